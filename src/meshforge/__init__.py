@@ -1,0 +1,45 @@
+"""meshforge: polygon mesh processing in one permissively licensed ``pip install``.
+
+>>> import meshforge as mf
+>>> m = mf.load("bunny.ply")
+>>> print(mf.analyze(m))
+"""
+
+from . import _numba  # noqa: F401  (chooses the kernel cache folder before any kernel exists)
+from .errors import (
+    InconsistentOrientationError,
+    InvalidMeshError,
+    MeshError,
+    MeshIOError,
+    NonManifoldEdgeError,
+    NonManifoldError,
+    NonManifoldVertexError,
+    NotTriangleMeshError,
+    SolverError,
+)
+from .mesh import Mesh
+from .io import load, save
+from .halfedge import HalfEdges
+from .analysis import analyze, TopologyReport
+from . import data
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Mesh",
+    "HalfEdges",
+    "load",
+    "save",
+    "analyze",
+    "TopologyReport",
+    "data",
+    "MeshError",
+    "InvalidMeshError",
+    "MeshIOError",
+    "NotTriangleMeshError",
+    "NonManifoldError",
+    "NonManifoldEdgeError",
+    "NonManifoldVertexError",
+    "InconsistentOrientationError",
+    "SolverError",
+]

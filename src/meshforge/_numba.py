@@ -1,0 +1,71 @@
+"""The one decorator for meshforge's numba kernels, and the choice of a writable cache folder.
+
+numba writes compiled kernels next to their source by default; in a read-only install with no
+writable HOME that fails at *import*.  Before numba is imported we therefore pick a folder:
+``$NUMBA_CACHE_DIR`` if set, else the user cache folder (``$XDG_CACHE_HOME`` or ``~/.cache``)
+under ``meshforge/numba``, else a per-user temporary folder.  Kernels compiled once are then
+loaded from that folder by every later process (about 0.4 s instead of tens of seconds).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+
+__all__ = ["kernel", "KERNELS", "cache_dir"]
+
+
+def _writable(folder: str) -> bool:
+    try:
+        os.makedirs(folder, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=folder, prefix=".probe", delete=True)
+        probe.close()
+        return True
+    except OSError:
+        return False
+
+
+def _choose_cache_dir() -> str | None:
+    chosen = os.environ.get("NUMBA_CACHE_DIR")
+    if chosen and _writable(chosen):
+        return chosen
+    candidates = []
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    if xdg:
+        candidates.append(os.path.join(xdg, "meshforge", "numba"))
+    home = os.path.expanduser("~")
+    if home and home != "~":
+        candidates.append(os.path.join(home, ".cache", "meshforge", "numba"))
+    uid = os.getuid() if hasattr(os, "getuid") else "user"
+    candidates.append(os.path.join(tempfile.gettempdir(), f"meshforge-numba-{uid}"))
+    for folder in candidates:
+        if _writable(folder):
+            return folder
+    return None
+
+
+cache_dir = _choose_cache_dir()
+if cache_dir is not None:
+    os.environ["NUMBA_CACHE_DIR"] = cache_dir
+
+import numba  # noqa: E402  (must follow the cache choice)
+
+if cache_dir is not None and "numba" in sys.modules:
+    # numba may have been imported before meshforge and read its config already.
+    numba.config.CACHE_DIR = cache_dir
+
+KERNELS: list = []
+"""Every dispatcher made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
+
+
+def kernel(function):
+    """Compile ``function`` as a meshforge kernel.
+
+    ``njit(cache=True, nogil=True, error_model="numpy")``: cached on disk, releases the GIL,
+    numpy's floating point semantics (inf/NaN instead of exceptions, measured 1.3–1.5x faster).
+    Without a writable cache folder the kernel still works but compiles in every process.
+    """
+    dispatcher = numba.njit(cache=cache_dir is not None, nogil=True, error_model="numpy")(function)
+    KERNELS.append(dispatcher)
+    return dispatcher

@@ -1,0 +1,107 @@
+"""The meshforge error hierarchy.
+
+Every error a user can meet is a :class:`MeshError`; each carries a message that names the
+element, file or line at fault and says what to do.  Kernels return status codes and the Python
+layer raises one of these, so no traceback from inside numpy or numba reaches the user.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "MeshError",
+    "InvalidMeshError",
+    "MeshIOError",
+    "NotTriangleMeshError",
+    "NonManifoldError",
+    "NonManifoldEdgeError",
+    "NonManifoldVertexError",
+    "InconsistentOrientationError",
+    "SolverError",
+]
+
+_LIST_AT_MOST = 10
+
+
+def _list_elements(elements: np.ndarray) -> str:
+    """``"3 (4, 17, 90)"`` for up to ten elements, ``"12 (4, 17, …)"`` beyond."""
+    elements = np.asarray(elements)
+    shown = ", ".join(str(e.tolist()) for e in elements[:_LIST_AT_MOST])
+    more = ", …" if len(elements) > _LIST_AT_MOST else ""
+    return f"{len(elements)} ({shown}{more})"
+
+
+class MeshError(Exception):
+    """Base class of every meshforge error."""
+
+
+class InvalidMeshError(MeshError, ValueError):
+    """Arrays given to :class:`~meshforge.Mesh` do not describe a mesh (shape, range, NaN …)."""
+
+
+class MeshIOError(MeshError, OSError):
+    """A file could not be read or written.
+
+    Attributes ``path``, ``line`` (1-based, text formats) and ``offset`` (byte offset, binary
+    formats) locate the fault; either may be ``None``.
+    """
+
+    def __init__(self, path, message: str, *, line: int | None = None, offset: int | None = None):
+        self.path = str(path)
+        self.line = line
+        self.offset = offset
+        self.reason = message
+        where = self.path
+        if line is not None:
+            where += f", line {line}"
+        if offset is not None:
+            where += f", byte {offset}"
+        super().__init__(f"{where}: {message}")
+
+    def __str__(self) -> str:  # OSError's __str__ would print errno fields
+        return self.args[0]
+
+
+class NotTriangleMeshError(MeshError, ValueError):
+    """An algorithm that needs triangles was given polygons."""
+
+
+class NonManifoldError(MeshError, ValueError):
+    """The face list cannot be represented by half-edges.
+
+    ``elements`` holds the offending elements (edges as (k, 2) vertex pairs, vertices as
+    indices), ``count`` their number.
+    """
+
+    what = "non-manifold elements"
+
+    def __init__(self, elements, hint: str = "run `meshforge repair` to fix it"):
+        self.elements = np.asarray(elements)
+        self.count = len(self.elements)
+        super().__init__(f"{_list_elements(self.elements)} {self.what}; {hint}")
+
+
+class NonManifoldEdgeError(NonManifoldError):
+    """Edges shared by more than two faces (``elements``: (k, 2) vertex pairs)."""
+
+    what = "non-manifold edges (shared by more than two faces)"
+
+
+class NonManifoldVertexError(NonManifoldError):
+    """Vertices whose faces form more than one fan (bow-ties; ``elements``: vertex ids)."""
+
+    what = "non-manifold vertices (more than one fan of faces)"
+
+
+class InconsistentOrientationError(NonManifoldError):
+    """Edges whose two faces traverse it in the same direction (``elements``: (k, 2) pairs)."""
+
+    what = "inconsistently oriented edges (both faces run the same way)"
+
+    def __init__(self, elements, hint: str = "run `meshforge orient` to fix it"):
+        super().__init__(elements, hint)
+
+
+class SolverError(MeshError, RuntimeError):
+    """A numerical solve failed (singular system, no convergence)."""

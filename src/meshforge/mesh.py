@@ -1,0 +1,537 @@
+"""The immutable :class:`Mesh`: vertices, polygon faces, named attributes and cached derived data.
+
+Faces are stored as CSR arrays — ``face_indices`` (all corners, face after face) and
+``face_offsets`` (F+1 start positions) — so triangles, quads and mixed polygons share one
+layout.  When every face has the same degree k, :attr:`Mesh.faces` is the dense (F, k) view
+of the same memory.  Arrays are read-only; an algorithm builds a new mesh with
+:meth:`Mesh.copy_with` instead of editing one, and derived data (normals, edges, half-edges,
+bounding box) are computed once and cached on the instance.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from types import MappingProxyType
+
+import numpy as np
+
+from .errors import InvalidMeshError, NotTriangleMeshError
+
+__all__ = ["Mesh", "INDEX_DTYPE"]
+
+INDEX_DTYPE = np.int32
+_INDEX_LIMIT = np.iinfo(INDEX_DTYPE).max
+
+_KEEP = object()
+
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
+
+
+def _as_index_array(values, what: str) -> np.ndarray:
+    array = np.asarray(values)
+    if array.size == 0:
+        return np.zeros(array.shape, dtype=INDEX_DTYPE)
+    if array.dtype.kind not in "iu":
+        if array.dtype.kind == "f" and np.all(np.isfinite(array)) and np.all(array == np.round(array)):
+            array = array.astype(np.int64)
+        else:
+            raise InvalidMeshError(f"{what} must be integers, got dtype {array.dtype}")
+    if array.max(initial=0) > _INDEX_LIMIT:
+        raise InvalidMeshError(f"{what} holds an index above {_INDEX_LIMIT}, the int32 limit")
+    return np.ascontiguousarray(array, dtype=INDEX_DTYPE)
+
+
+def _ragged_to_csr(faces: Sequence) -> tuple[np.ndarray, np.ndarray]:
+    degrees = np.fromiter((len(f) for f in faces), dtype=np.int64, count=len(faces))
+    offsets = np.zeros(len(faces) + 1, dtype=np.int64)
+    np.cumsum(degrees, out=offsets[1:])
+    flat = np.fromiter((i for f in faces for i in f), dtype=np.int64, count=int(offsets[-1]))
+    return flat, offsets
+
+
+class Mesh:
+    """A polygon mesh: vertices, faces and named per-vertex / per-face / per-corner attributes.
+
+    Parameters
+    ----------
+    vertices : (V, 3) array_like of float
+        Vertex positions; stored as float64.
+    faces : (F, k) array_like of int, a sequence of index sequences, or a flat index array
+        Dense faces of one degree, ragged polygons (lists of different lengths), or — with
+        ``face_offsets`` — the flat corner array of a CSR layout.  ``None`` means no faces.
+    face_offsets : (F+1,) array_like of int, optional
+        CSR start offsets: face ``f`` is ``faces[face_offsets[f]:face_offsets[f+1]]``.
+    vertex_attributes, face_attributes, corner_attributes : mapping of name to array
+        Arrays whose first axis has length V, F or C (the number of corners), e.g.
+        ``{"color": (V, 3) float}``, ``{"label": (F,) int}``, ``{"uv": (C, 2) float}``.
+    allow_degenerate_faces : bool, default False
+        Accept faces that repeat a vertex (found in real files; loaders pass ``True`` and
+        ``meshforge info`` counts them).  Every other check still applies.
+
+    Raises
+    ------
+    InvalidMeshError
+        Wrong shapes, non-finite coordinates, negative or out-of-range indices, faces with
+        fewer than three corners, repeated vertices in a face (unless allowed), or an
+        attribute of the wrong length.
+    """
+
+    def __init__(
+        self,
+        vertices,
+        faces=None,
+        *,
+        face_offsets=None,
+        vertex_attributes: Mapping | None = None,
+        face_attributes: Mapping | None = None,
+        corner_attributes: Mapping | None = None,
+        allow_degenerate_faces: bool = False,
+    ):
+        self._vertices = _readonly(self._check_vertices(vertices))
+        indices, offsets = self._faces_to_csr(faces, face_offsets)
+        self._face_indices = _readonly(indices)
+        self._face_offsets = _readonly(offsets)
+        self._check_faces(allow_degenerate_faces)
+        self._vertex_attributes = self._check_attributes(vertex_attributes, self.n_vertices, "vertex")
+        self._face_attributes = self._check_attributes(face_attributes, self.n_faces, "face")
+        self._corner_attributes = self._check_attributes(corner_attributes, self.n_corners, "corner")
+        self._cache: dict = {}
+
+    # ------------------------------------------------------------------ construction checks
+    @staticmethod
+    def _check_vertices(vertices) -> np.ndarray:
+        try:
+            array = np.array(vertices, dtype=np.float64, copy=True)
+        except (TypeError, ValueError) as error:
+            raise InvalidMeshError(f"vertices must be numbers: {error}") from None
+        if array.size == 0:
+            array = array.reshape(0, 3)
+        if array.ndim != 2 or array.shape[1] != 3:
+            raise InvalidMeshError(f"vertices must have shape (V, 3), got {array.shape}")
+        bad = ~np.isfinite(array).all(axis=1)
+        if bad.any():
+            first = int(np.flatnonzero(bad)[0])
+            raise InvalidMeshError(
+                f"{int(bad.sum())} vertices have NaN or infinite coordinates "
+                f"(first: vertex {first} = {array[first].tolist()})"
+            )
+        return array
+
+    def _faces_to_csr(self, faces, face_offsets) -> tuple[np.ndarray, np.ndarray]:
+        if face_offsets is not None:
+            indices = _as_index_array(faces if faces is not None else [], "face indices").ravel()
+            offsets = np.asarray(face_offsets)
+            if offsets.ndim != 1 or len(offsets) == 0 or offsets[0] != 0 or offsets[-1] != len(indices):
+                raise InvalidMeshError(
+                    "face_offsets must be 1-D, start at 0 and end at the number of face indices "
+                    f"({len(indices)})"
+                )
+            if np.any(np.diff(offsets) < 0):
+                raise InvalidMeshError("face_offsets must be non-decreasing")
+            return indices, _as_index_array(offsets, "face offsets")
+        if faces is None:
+            return np.zeros(0, INDEX_DTYPE), np.zeros(1, INDEX_DTYPE)
+        if isinstance(faces, np.ndarray) or (
+            isinstance(faces, Sequence) and len(faces) > 0 and not isinstance(faces[0], (Sequence, np.ndarray))
+        ):
+            dense = np.asarray(faces)
+        else:
+            try:
+                dense = np.asarray(faces)
+            except ValueError:  # ragged nested lists
+                dense = None
+            if dense is not None and dense.dtype == object:
+                dense = None
+            if dense is None:
+                flat, offsets = _ragged_to_csr(faces)
+                return _as_index_array(flat, "face indices"), _as_index_array(offsets, "face offsets")
+        if dense.size == 0:
+            return np.zeros(0, INDEX_DTYPE), np.zeros(1, INDEX_DTYPE)
+        if dense.ndim != 2:
+            raise InvalidMeshError(
+                f"faces must be an (F, k) array or a sequence of index sequences, got shape {dense.shape}"
+            )
+        n_faces, degree = dense.shape
+        indices = _as_index_array(dense, "face indices").ravel()
+        offsets = np.arange(0, (n_faces + 1) * degree, degree, dtype=np.int64)
+        return indices, _as_index_array(offsets, "face offsets")
+
+    def _check_faces(self, allow_degenerate_faces: bool) -> None:
+        degrees = self.face_degrees
+        short = np.flatnonzero(degrees < 3)
+        if len(short):
+            f = int(short[0])
+            raise InvalidMeshError(
+                f"{len(short)} faces have fewer than 3 vertices (first: face {f} has {int(degrees[f])}); "
+                "a face needs at least 3"
+            )
+        idx = self._face_indices
+        if len(idx) == 0:
+            return
+        n_vertices = self.n_vertices
+        out = np.flatnonzero((idx < 0) | (idx >= n_vertices))
+        if len(out):
+            corner = int(out[0])
+            face = int(np.searchsorted(self._face_offsets, corner, side="right") - 1)
+            raise InvalidMeshError(
+                f"{len(out)} face corners refer to missing vertices (first: face {face} refers to vertex "
+                f"{int(idx[corner])}, but the mesh has {n_vertices} vertices; indices are 0-based)"
+            )
+        if not allow_degenerate_faces:
+            repeated = self.degenerate_faces()
+            if len(repeated):
+                f = int(repeated[0])
+                raise InvalidMeshError(
+                    f"{len(repeated)} faces repeat a vertex (first: face {f} = {self.face(f).tolist()}); "
+                    "remove them or pass allow_degenerate_faces=True"
+                )
+
+    @staticmethod
+    def _check_attributes(attributes: Mapping | None, count: int, kind: str) -> Mapping:
+        checked = {}
+        for name, values in (attributes or {}).items():
+            array = np.array(values, copy=True)
+            if array.ndim == 0 or array.shape[0] != count:
+                raise InvalidMeshError(
+                    f"{kind} attribute {name!r} has {0 if array.ndim == 0 else array.shape[0]} rows, "
+                    f"expected one per {kind} ({count})"
+                )
+            checked[str(name)] = _readonly(array)
+        return MappingProxyType(checked)
+
+    # ------------------------------------------------------------------ basic arrays
+    @property
+    def vertices(self) -> np.ndarray:
+        """(V, 3) float64 vertex positions (read-only)."""
+        return self._vertices
+
+    @property
+    def face_indices(self) -> np.ndarray:
+        """(C,) int32: the corners of all faces, face after face (read-only)."""
+        return self._face_indices
+
+    @property
+    def face_offsets(self) -> np.ndarray:
+        """(F+1,) int32: face ``f`` owns corners ``face_offsets[f]:face_offsets[f+1]``."""
+        return self._face_offsets
+
+    @property
+    def n_vertices(self) -> int:
+        return len(self._vertices)
+
+    @property
+    def n_faces(self) -> int:
+        return len(self._face_offsets) - 1
+
+    @property
+    def n_corners(self) -> int:
+        return len(self._face_indices)
+
+    @property
+    def vertex_attributes(self) -> Mapping[str, np.ndarray]:
+        return self._vertex_attributes
+
+    @property
+    def face_attributes(self) -> Mapping[str, np.ndarray]:
+        return self._face_attributes
+
+    @property
+    def corner_attributes(self) -> Mapping[str, np.ndarray]:
+        return self._corner_attributes
+
+    def _cached(self, key, compute):
+        try:
+            return self._cache[key]
+        except KeyError:
+            value = compute()
+            if isinstance(value, np.ndarray):
+                _readonly(value)
+            self._cache[key] = value
+            return value
+
+    @property
+    def face_degrees(self) -> np.ndarray:
+        """(F,) number of corners of each face."""
+        return self._cached("face_degrees", lambda: np.diff(self._face_offsets).astype(INDEX_DTYPE))
+
+    @property
+    def uniform_degree(self) -> int | None:
+        """k when every face has k corners, else ``None`` (also ``None`` without faces)."""
+
+        def compute():
+            d = self.face_degrees
+            return int(d[0]) if len(d) and np.all(d == d[0]) else None
+
+        return self._cached("uniform_degree", compute)
+
+    @property
+    def is_triangle_mesh(self) -> bool:
+        return self.uniform_degree == 3
+
+    @property
+    def is_quad_mesh(self) -> bool:
+        return self.uniform_degree == 4
+
+    @property
+    def faces(self) -> np.ndarray:
+        """Dense (F, k) int32 view of the faces when all have degree k.
+
+        Raises ``InvalidMeshError`` for mixed polygons: use ``face_indices``/``face_offsets``,
+        :meth:`polygons` or :meth:`triangulate` then.
+        """
+        k = self.uniform_degree
+        if k is None:
+            if self.n_faces == 0:
+                return np.zeros((0, 3), INDEX_DTYPE)
+            raise InvalidMeshError(
+                "faces have mixed degrees "
+                f"({', '.join(map(str, np.unique(self.face_degrees)))}): use face_indices/face_offsets, "
+                "polygons() or triangulate()"
+            )
+        return self._face_indices.reshape(-1, k)
+
+    @property
+    def triangles(self) -> np.ndarray:
+        """(F, 3) int32 faces; raises :class:`NotTriangleMeshError` for polygon meshes."""
+        if not self.is_triangle_mesh and self.n_faces:
+            raise NotTriangleMeshError(
+                f"this operation needs a triangle mesh, but faces have degrees "
+                f"{', '.join(map(str, np.unique(self.face_degrees)))}; call mesh.triangulate() "
+                "or run `meshforge convert --triangulate`"
+            )
+        return self.faces
+
+    def face(self, f: int) -> np.ndarray:
+        """Vertex indices of face ``f``."""
+        return self._face_indices[self._face_offsets[f] : self._face_offsets[f + 1]]
+
+    def polygons(self) -> list[np.ndarray]:
+        """The faces as a list of index arrays (a Python object per face: for small meshes)."""
+        return np.split(self._face_indices, self._face_offsets[1:-1])
+
+    @property
+    def corner_faces(self) -> np.ndarray:
+        """(C,) the face that owns each corner."""
+        return self._cached(
+            "corner_faces", lambda: np.repeat(np.arange(self.n_faces, dtype=INDEX_DTYPE), self.face_degrees)
+        )
+
+    @property
+    def corner_next(self) -> np.ndarray:
+        """(C,) the next corner of the same face (cyclically)."""
+
+        def compute():
+            nxt = np.arange(1, self.n_corners + 1, dtype=INDEX_DTYPE)
+            ends = self._face_offsets[1:] - 1
+            nxt[ends] = self._face_offsets[:-1]
+            return nxt
+
+        return self._cached("corner_next", compute)
+
+    def degenerate_faces(self) -> np.ndarray:
+        """Indices of faces that use a vertex more than once."""
+        idx = self._face_indices
+        if self.uniform_degree is not None:
+            rows = np.sort(self.faces, axis=1)
+            return np.flatnonzero((rows[:, 1:] == rows[:, :-1]).any(axis=1))
+        order = np.lexsort((idx, self.corner_faces))
+        f_sorted, v_sorted = self.corner_faces[order], idx[order]
+        same = (f_sorted[1:] == f_sorted[:-1]) & (v_sorted[1:] == v_sorted[:-1])
+        return np.unique(f_sorted[1:][same])
+
+    # ------------------------------------------------------------------ derived geometry
+    @property
+    def face_vector_areas(self) -> np.ndarray:
+        """(F, 3) vector areas ½ Σ p_i × p_{i+1}: normal direction times area, exact for any polygon."""
+
+        def compute():
+            if self.n_faces == 0:
+                return np.zeros((0, 3))
+            p = self._vertices[self._face_indices]
+            # Relative to the first corner of each face: smaller round-off for far-away meshes.
+            p = p - np.repeat(p[self._face_offsets[:-1]], self.face_degrees, axis=0)
+            cross = np.cross(p, p[self.corner_next])
+            return 0.5 * np.add.reduceat(cross, self._face_offsets[:-1], axis=0)
+
+        return self._cached("face_vector_areas", compute)
+
+    @property
+    def face_areas(self) -> np.ndarray:
+        """(F,) face areas (of the vector area: exact for planar polygons)."""
+        return self._cached("face_areas", lambda: np.linalg.norm(self.face_vector_areas, axis=1))
+
+    @property
+    def face_normals(self) -> np.ndarray:
+        """(F, 3) unit face normals; zero for degenerate (zero-area) faces instead of NaN."""
+
+        def compute():
+            areas = self.face_areas
+            normals = np.zeros_like(self.face_vector_areas)
+            ok = areas > 0
+            normals[ok] = self.face_vector_areas[ok] / areas[ok, None]
+            return normals
+
+        return self._cached("face_normals", compute)
+
+    @property
+    def area(self) -> float:
+        return float(self.face_areas.sum())
+
+    @property
+    def volume(self) -> float:
+        """Signed enclosed volume Σ_f (c_f · A_f)/3 (meaningful for closed, consistently oriented meshes)."""
+
+        def compute():
+            if self.n_faces == 0:
+                return 0.0
+            origin = self._vertices.mean(axis=0) if self.n_vertices else np.zeros(3)
+            first = self._vertices[self._face_indices[self._face_offsets[:-1]]] - origin
+            return float(np.einsum("ij,ij->", first, self.face_vector_areas) / 3.0)
+
+        return self._cached("volume", compute)
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) axis-aligned bounding box [min, max] of the vertices (zeros when empty)."""
+
+        def compute():
+            if self.n_vertices == 0:
+                return np.zeros((2, 3))
+            return np.stack([self._vertices.min(axis=0), self._vertices.max(axis=0)])
+
+        return self._cached("bounds", compute)
+
+    @property
+    def bbox_diagonal(self) -> float:
+        b = self.bounds
+        return float(np.linalg.norm(b[1] - b[0]))
+
+    @property
+    def edges(self) -> np.ndarray:
+        """(E, 2) int32 unique undirected edges, each as (min, max), sorted."""
+        return self._cached("edges", lambda: self._edge_data()[0])
+
+    @property
+    def corner_edges(self) -> np.ndarray:
+        """(C,) the edge (row of :attr:`edges`) from each corner to the next corner of its face."""
+        return self._cached("corner_edges", lambda: self._edge_data()[1])
+
+    def _edge_data(self):
+        a = self._face_indices.astype(np.int64)
+        b = a[self.corner_next]
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        keys = lo * max(self.n_vertices, 1) + hi
+        unique, inverse = np.unique(keys, return_inverse=True)
+        n = max(self.n_vertices, 1)
+        edges = np.stack([unique // n, unique % n], axis=1).astype(INDEX_DTYPE)
+        return _readonly(edges), _readonly(inverse.astype(INDEX_DTYPE).ravel())
+
+    @property
+    def edge_lengths(self) -> np.ndarray:
+        """(E,) lengths of :attr:`edges`."""
+        return self._cached(
+            "edge_lengths",
+            lambda: np.linalg.norm(self._vertices[self.edges[:, 1]] - self._vertices[self.edges[:, 0]], axis=1),
+        )
+
+    @property
+    def halfedges(self):
+        """The :class:`~meshforge.halfedge.HalfEdges` connectivity (built once, cached).
+
+        Raises a :class:`~meshforge.errors.NonManifoldError` subclass when the faces cannot be
+        represented by half-edges; :func:`meshforge.analysis.analyze` reports without raising.
+        """
+        from .halfedge import HalfEdges
+
+        return self._cached("halfedges", lambda: HalfEdges.from_mesh(self))
+
+    # ------------------------------------------------------------------ new meshes from this one
+    def copy_with(
+        self,
+        *,
+        vertices=None,
+        faces=None,
+        face_offsets=None,
+        vertex_attributes=_KEEP,
+        face_attributes=_KEEP,
+        corner_attributes=_KEEP,
+        allow_degenerate_faces: bool = False,
+    ) -> "Mesh":
+        """A new mesh with some parts replaced; this one is not changed.
+
+        Attributes are kept where they still fit: vertex attributes when the vertex count is
+        unchanged, face and corner attributes when the faces are unchanged.  Pass a mapping to
+        replace them, or ``{}`` to drop them.
+        """
+        same_faces = faces is None and face_offsets is None
+        new_vertices = self._vertices if vertices is None else vertices
+        if same_faces:
+            faces, face_offsets = self._face_indices, self._face_offsets
+        keep_vertex = vertices is None or len(new_vertices) == self.n_vertices
+        if vertex_attributes is _KEEP:
+            vertex_attributes = self._vertex_attributes if keep_vertex else None
+        if face_attributes is _KEEP:
+            face_attributes = self._face_attributes if same_faces else None
+        if corner_attributes is _KEEP:
+            corner_attributes = self._corner_attributes if same_faces else None
+        return Mesh(
+            new_vertices,
+            faces,
+            face_offsets=face_offsets,
+            vertex_attributes=vertex_attributes,
+            face_attributes=face_attributes,
+            corner_attributes=corner_attributes,
+            allow_degenerate_faces=allow_degenerate_faces or (same_faces and len(self.degenerate_faces()) > 0),
+        )
+
+    def triangulate(self) -> "Mesh":
+        """Split every polygon into triangles; triangle meshes are returned unchanged.
+
+        Quads are cut along their shorter diagonal; larger polygons are fanned from their first
+        corner (right for convex polygons).  Face attributes are repeated on each triangle and
+        corner attributes follow their corners; face attribute ``"source_face"`` is added to
+        map each triangle to the polygon it came from.
+        """
+        if self.is_triangle_mesh or self.n_faces == 0:
+            return self
+        degrees = self.face_degrees.astype(np.int64)
+        starts = self._face_offsets[:-1].astype(np.int64)
+        n_tris = degrees - 2
+        source = np.repeat(np.arange(self.n_faces), n_tris)
+        # The i-th triangle of a face uses its corners (0, i+1, i+2): the fan.
+        local = np.arange(len(source)) - np.repeat(np.cumsum(n_tris) - n_tris, n_tris)
+        corners = np.stack([starts[source], starts[source] + local + 1, starts[source] + local + 2], axis=1)
+        quads = np.flatnonzero(degrees == 4)
+        if len(quads):
+            p = self._vertices[self._face_indices[starts[quads, None] + np.arange(4)]]
+            d02 = np.linalg.norm(p[:, 2] - p[:, 0], axis=1)
+            d13 = np.linalg.norm(p[:, 3] - p[:, 1], axis=1)
+            flip = quads[d13 < d02]
+            first = np.cumsum(n_tris)[flip] - 2  # the two triangles of each such quad
+            s = starts[flip]
+            corners[first] = np.stack([s + 1, s + 2, s + 3], axis=1)
+            corners[first + 1] = np.stack([s + 1, s + 3, s], axis=1)
+        corners = corners.astype(np.int64)
+        face_attributes = {name: values[source] for name, values in self._face_attributes.items()}
+        face_attributes["source_face"] = source.astype(INDEX_DTYPE)
+        return Mesh(
+            self._vertices,
+            self._face_indices[corners],
+            vertex_attributes=self._vertex_attributes,
+            face_attributes=face_attributes,
+            corner_attributes={name: values[corners.ravel()] for name, values in self._corner_attributes.items()},
+            allow_degenerate_faces=True,
+        )
+
+    # ------------------------------------------------------------------ display
+    def __repr__(self) -> str:
+        k = self.uniform_degree
+        kind = {3: "triangles", 4: "quads"}.get(k, "polygons") if self.n_faces else "faces"
+        attrs = [f"{where}:{name}" for where, table in (
+            ("v", self._vertex_attributes), ("f", self._face_attributes), ("c", self._corner_attributes))
+            for name in table]
+        extra = f", attributes=[{', '.join(attrs)}]" if attrs else ""
+        return f"<Mesh {self.n_vertices} vertices, {self.n_faces} {kind}{extra}>"
