@@ -90,6 +90,7 @@ class Mesh:
         corner_attributes: Mapping | None = None,
         allow_degenerate_faces: bool = False,
     ):
+        self._cache: dict = {}
         self._vertices = _readonly(self._check_vertices(vertices))
         indices, offsets = self._faces_to_csr(faces, face_offsets)
         self._face_indices = _readonly(indices)
@@ -98,7 +99,6 @@ class Mesh:
         self._vertex_attributes = self._check_attributes(vertex_attributes, self.n_vertices, "vertex")
         self._face_attributes = self._check_attributes(face_attributes, self.n_faces, "face")
         self._corner_attributes = self._check_attributes(corner_attributes, self.n_corners, "corner")
-        self._cache: dict = {}
 
     # ------------------------------------------------------------------ construction checks
     @staticmethod

@@ -1,0 +1,114 @@
+"""Common runner for meshforge-vs-peers benchmarks: one process, same inputs, ratio tables.
+
+Each ``bench_<topic>.py`` builds :class:`Table` objects, adds one :class:`Case` per library
+(meshforge first: ratios are relative to it) and prints them.  A peer that is not installed
+or fails shows up as a row with its error instead of stopping the run.  Times are the median
+of ``repeat`` runs after ``warmup`` runs, in-process with ``time.perf_counter``; the machines are
+shared and noisy, so quote the ratio column, not absolute times.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import statistics
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+SHARED_MESHES = Path(os.environ.get("MESHFORGE_SHARED_MESHES", Path(__file__).resolve().parents[2] / "shared" / "meshes"))
+
+
+def shared_mesh(name: str) -> Path | None:
+    """Path of ``../shared/meshes/<name>``, or ``None`` when the shared folder is absent."""
+    path = SHARED_MESHES / name
+    return path if path.exists() else None
+
+
+def have(module: str) -> bool:
+    try:
+        importlib.import_module(module)
+        return True
+    except Exception:  # a peer that fails to import (missing .so) is simply absent
+        return False
+
+
+@dataclass
+class Case:
+    name: str
+    run: Callable[[], Any]
+    quality: Callable[[Any], dict] | None = None
+    requires: tuple[str, ...] = ()
+
+
+@dataclass
+class Table:
+    title: str
+    cases: list[Case] = field(default_factory=list)
+    warmup: int = 1
+    repeat: int = 3
+
+    def add(self, name, run, *, quality=None, requires=()):
+        self.cases.append(Case(name, run, quality, tuple([requires] if isinstance(requires, str) else requires)))
+        return self
+
+    def measure(self) -> list[dict]:
+        rows = []
+        for case in self.cases:
+            row = {"name": case.name}
+            missing = [m for m in case.requires if not have(m)]
+            if missing:
+                row["error"] = f"not installed: {', '.join(missing)}"
+                rows.append(row)
+                continue
+            try:
+                for _ in range(self.warmup):
+                    result = case.run()
+                times = []
+                for _ in range(self.repeat):
+                    start = time.perf_counter()
+                    result = case.run()
+                    times.append(time.perf_counter() - start)
+                row["time"] = statistics.median(times)
+                row["min"] = min(times)
+                if case.quality is not None:
+                    row.update(case.quality(result))
+            except Exception as error:  # a failing peer is a row, not a crash
+                row["error"] = f"{type(error).__name__}: {str(error)[:120]}"
+            rows.append(row)
+        return rows
+
+    def print(self, file=sys.stdout) -> list[dict]:
+        rows = self.measure()
+        base = rows[0].get("time") if rows else None
+        extra = [k for r in rows for k in r if k not in ("name", "time", "min", "error")]
+        extra = list(dict.fromkeys(extra))
+        print(f"\n**{self.title}**\n", file=file)
+        header = ["library", "median", "min", f"x {rows[0]['name'] if rows else ''}", *extra, "note"]
+        print("| " + " | ".join(header) + " |", file=file)
+        print("|" + "---|" * len(header), file=file)
+        for r in rows:
+            t = r.get("time")
+            ratio = f"{t / base:.2f}" if (t is not None and base) else "-"
+            cells = [r["name"], _fmt_time(t), _fmt_time(r.get("min")), ratio]
+            cells += [_fmt(r.get(k)) for k in extra]
+            cells.append(r.get("error", ""))
+            print("| " + " | ".join(cells) + " |", file=file)
+        file.flush()
+        return rows
+
+
+def _fmt_time(t):
+    if t is None:
+        return "-"
+    return f"{t * 1e3:.1f} ms" if t < 1 else f"{t:.2f} s"
+
+
+def _fmt(value):
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
