@@ -1,0 +1,48 @@
+"""Helpers shared by the CLI commands: JSON output, progress bars, number formatting."""
+
+from __future__ import annotations
+
+import json
+import sys
+from contextlib import contextmanager
+
+
+def add_json_flag(parser) -> None:
+    parser.add_argument("--json", action="store_true", help="print a machine-readable JSON report on stdout")
+
+
+def print_json(report: dict) -> None:
+    json.dump(report, sys.stdout, indent=2, sort_keys=False)
+    sys.stdout.write("\n")
+
+
+@contextmanager
+def progress(description: str, total: int, *, enabled: bool = True):
+    """A rich progress bar on stderr (only on a terminal); yields ``advance(step_name)``."""
+    if not (enabled and sys.stderr.isatty()):
+        yield lambda name=None: None
+        return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(
+        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        TextColumn("{task.fields[step]}"), transient=True, console=_stderr_console(),
+    ) as bar:
+        task = bar.add_task(description, total=total, step="")
+
+        def advance(name=None):
+            bar.update(task, advance=1, step=name or "")
+
+        yield advance
+
+
+def _stderr_console():
+    from rich.console import Console
+
+    return Console(stderr=True)
+
+
+def fmt(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)

@@ -1,0 +1,102 @@
+"""Print what a mesh file holds: counts, topology and geometry.
+
+Counts (vertices, edges, faces by degree), connected components, boundary loops, non-manifold
+edges and vertices, orientation consistency, Euler characteristic and genus, whether it is
+closed, area, volume (closed meshes), bounding box, edge-length statistics, and the number of
+duplicate, degenerate and unreferenced elements.  Exit status is 0 even for a broken mesh:
+the report says what is wrong and which command fixes it.
+"""
+
+from __future__ import annotations
+
+from ..analysis import analyze
+from ..geometry import geometry_summary
+from ..io import load_with_report
+from ._common import add_json_flag, fmt, print_json
+
+NAME = "info"
+HELP = "print counts, topology and geometry of a mesh file"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("file", help="mesh file (.obj, .off, .ply, .stl)")
+    parser.add_argument("--elements", action="store_true",
+                        help="also list the offending elements (non-manifold edges/vertices, inconsistent edges)")
+    add_json_flag(parser)
+
+
+def report(path, *, elements: bool = False) -> dict:
+    """The info report of one file as a plain dict (what ``--json`` prints)."""
+    mesh, read = load_with_report(path)
+    topology = analyze(mesh)
+    geometry = geometry_summary(mesh, closed=topology.closed and topology.oriented)
+    return {
+        "file": str(path),
+        "read": read,
+        **topology.to_dict(elements=elements),
+        "geometry": geometry.to_dict(),
+        "attributes": {
+            "vertex": sorted(mesh.vertex_attributes),
+            "face": sorted(mesh.face_attributes),
+            "corner": sorted(mesh.corner_attributes),
+        },
+    }
+
+
+def advice(r: dict) -> list[str]:
+    hints = []
+    if r["nonmanifold_edges"] or r["nonmanifold_vertices"] or r["degenerate_faces"] or r["duplicate_faces"]:
+        hints.append("run `meshforge repair` to split non-manifold elements and drop degenerate/duplicate faces")
+    if not r["oriented"]:
+        hints.append("run `meshforge orient` to make the face orientation consistent")
+    return hints
+
+
+def run(args) -> int:
+    r = report(args.file, elements=args.elements)
+    if args.json:
+        print_json(r)
+        return 0
+    g = r["geometry"]
+    degrees = ", ".join(f"{_degree_name(k)} {v}" for k, v in sorted(r["face_degrees"].items(), key=lambda kv: int(kv[0])))
+    lines = [
+        f"{r['file']} ({r['read'].get('format', '?')})",
+        f"  vertices            {r['vertices']}  (unreferenced {r['unreferenced_vertices']}, "
+        f"duplicate positions {r['duplicate_vertices']})",
+        f"  edges               {r['edges']}  (boundary {r['boundary_edges']}, non-manifold {r['nonmanifold_edges']})",
+        f"  faces               {r['faces']}  ({degrees or 'none'}; degenerate {r['degenerate_faces']}, "
+        f"duplicate {r['duplicate_faces']})",
+        f"  components          {r['components']} through vertices, {r['components_edge']} through edges",
+        f"  boundary loops      {r['boundary_loops']}",
+        f"  non-manifold verts  {r['nonmanifold_vertices']}",
+        f"  orientation         {'consistent' if r['oriented'] else str(r['inconsistent_edges']) + ' inconsistent edges'}",
+        f"  closed              {'yes' if r['closed'] else 'no'}",
+        f"  euler characteristic {r['euler']}" + (f", genus {r['genus']}" if r.get("genus") is not None else ""),
+        f"  area                {fmt(g['area'])}",
+        f"  volume              {fmt(g['volume']) if g['volume'] is not None else '- (not closed and oriented)'}",
+        f"  bounding box        {_vec(g['bbox_min'])} .. {_vec(g['bbox_max'])}  (diagonal {fmt(g['bbox_diagonal'])})",
+        f"  edge length         min {fmt(g['edge_length_min'])}  mean {fmt(g['edge_length_mean'])}  "
+        f"max {fmt(g['edge_length_max'])}  std {fmt(g['edge_length_std'])}",
+        f"  zero-area faces     {g['zero_area_faces']}",
+    ]
+    ignored = r["read"].get("ignored_lines")
+    if ignored:
+        lines.append(f"  ignored lines       {ignored} ({', '.join(f'{k} {v}' for k, v in r['read'].get('ignored_line_kinds', {}).items())})")
+    attributes = [f"{where}:{name}" for where, names in r["attributes"].items() for name in names]
+    if attributes:
+        lines.append(f"  attributes          {', '.join(attributes)}")
+    if args.elements:
+        for key in ("nonmanifold_edge_list", "nonmanifold_vertex_list", "inconsistent_edge_list"):
+            if r.get(key):
+                lines.append(f"  {key.replace('_', ' ')}: {r[key][:50]}{' …' if len(r[key]) > 50 else ''}")
+    lines += [f"  hint: {h}" for h in advice(r)]
+    print("\n".join(lines))
+    return 0
+
+
+def _degree_name(k) -> str:
+    return {3: "tri", 4: "quad", 5: "pent", 6: "hex"}.get(int(k), f"{k}-gon")
+
+
+def _vec(v) -> str:
+    return "(" + ", ".join(fmt(x) for x in v) + ")"
