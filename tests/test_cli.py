@@ -1,0 +1,91 @@
+"""The command line: info (text and JSON), convert, demo, precompile, and error reporting."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+import meshforge as mf
+from meshforge import shapes
+from meshforge.cli import main
+
+
+def run_cli(capsys, *args):
+    code = main([*map(str, args)])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_info_json_has_plainly_named_keys(capsys):
+    code, out, _ = run_cli(capsys, "info", mf.data.path("hole_capsule"), "--json")
+    assert code == 0
+    report = json.loads(out)
+    for key in ("vertices", "faces", "edges", "boundary_loops", "nonmanifold_edges", "nonmanifold_vertices",
+                "components", "oriented", "closed", "euler", "geometry", "face_degrees"):
+        assert key in report
+    assert (report["vertices"], report["faces"], report["boundary_loops"]) == (89, 76, 3)
+    assert report["geometry"]["volume"] is None  # open mesh: no volume
+
+
+def test_info_text_names_problems_and_the_fix(capsys):
+    code, out, _ = run_cli(capsys, "info", mf.data.path("joined_tetrahedra"))
+    assert code == 0
+    assert "non-manifold 3" in out
+    assert "meshforge repair" in out
+
+
+def test_info_reports_volume_of_closed_mesh(capsys, tmp_path):
+    path = tmp_path / "sphere.ply"
+    mf.save(shapes.icosphere(3), path)
+    code, out, _ = run_cli(capsys, "info", path, "--json")
+    report = json.loads(out)
+    assert report["closed"] and report["genus"] == [0]
+    assert report["geometry"]["volume"] == pytest.approx(shapes.icosphere(3).volume)
+
+
+def test_info_on_a_missing_file_is_one_clear_line(capsys, tmp_path):
+    code, _, err = run_cli(capsys, "info", tmp_path / "nope.obj")
+    assert code == 2
+    assert "nope.obj" in err and "Traceback" not in err
+
+
+def test_info_on_a_malformed_file_names_the_line(capsys, tmp_path):
+    path = tmp_path / "bad.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")
+    code, _, err = run_cli(capsys, "info", path)
+    assert code == 2
+    assert "bad.obj" in err and "line 4" in err
+
+
+def test_convert_triangulates_and_writes_atomically(capsys, tmp_path):
+    out = tmp_path / "spot.stl"
+    code, text, _ = run_cli(capsys, "convert", mf.data.path("spot"), out, "--triangulate")
+    assert code == 0 and out.exists()
+    m = mf.load(out)
+    assert m.is_triangle_mesh and m.n_faces == 2 * 2928
+    assert not [p for p in tmp_path.iterdir() if p.name != "spot.stl"]  # no temporary left behind
+
+
+def test_demo_writes_its_results(capsys, tmp_path):
+    folder = tmp_path / "demo"
+    code, out, _ = run_cli(capsys, "demo", "--output", folder, "--json")
+    assert code == 0
+    summary = json.loads(out)
+    assert summary["vertices"] == 2930 and summary["faces"] == 2928 and summary["genus"] == [0]
+    for path in summary["written"]:
+        assert (folder / path.split("/")[-1]).exists()
+    assert json.loads((folder / "info.json").read_text())["closed"] is True
+
+
+def test_precompile_reaches_every_kernel(capsys):
+    code, out, _ = run_cli(capsys, "precompile", "--json")
+    result = json.loads(out)
+    assert result["not_reached"] == [] and code == 0
+
+
+def test_console_script_help_lists_commands():
+    result = subprocess.run([sys.executable, "-m", "meshforge.cli", "--help"], capture_output=True, text=True)
+    assert result.returncode == 0
+    for command in ("info", "convert", "demo", "precompile"):
+        assert command in result.stdout
