@@ -1,0 +1,721 @@
+"""Half-edge connectivity (:class:`HalfEdges`) built from a polygon face list, and its topological queries.
+
+The layout is PMP's ``SurfaceMesh``: half-edges are allocated in pairs, so the twin of ``h`` is
+``h ^ 1`` and its edge is ``h >> 1``; edge ``e`` owns half-edges ``2e`` (from its smaller vertex
+to its larger) and ``2e + 1``.  Half-edges without a face (``he_face == -1``) are boundary
+half-edges, linked into loops through ``he_next`` / ``he_prev`` like interior ones, so a
+traversal never needs a special case.  Edge ``e`` is row ``e`` of :attr:`Mesh.edges
+<meshforge.Mesh.edges>` (both are the unique vertex pairs in sorted order).
+
+Building checks that the faces describe an oriented 2-manifold (with boundary) and otherwise
+raises, most fundamental problem first:
+
+1. :class:`DegenerateFaceError` — a face repeats a vertex;
+2. :class:`~meshforge.errors.NonManifoldEdgeError` — an edge has more than two faces;
+3. :class:`~meshforge.errors.InconsistentOrientationError` — two faces run along their shared
+   edge in the same direction;
+4. :class:`~meshforge.errors.NonManifoldVertexError` — the faces around a vertex form more than
+   one fan (a bow-tie).
+
+Each error lists every offending element (``error.elements``, ``error.count``).
+:func:`meshforge.analysis.analyze` reports the same problems on any face list without raising.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ._numba import kernel
+from .errors import (
+    InconsistentOrientationError,
+    InvalidMeshError,
+    NonManifoldEdgeError,
+    NonManifoldError,
+    NonManifoldVertexError,
+    NotTriangleMeshError,
+)
+
+__all__ = ["HalfEdges", "Components", "DegenerateFaceError"]
+
+_INDEX = np.int32
+# Half-edge ids go up to 2 * (number of corners): they must stay below the int32 limit.
+_MAX_CORNERS = (np.iinfo(_INDEX).max - 1) // 2
+
+
+class DegenerateFaceError(NonManifoldError):
+    """Faces that use a vertex more than once (``elements``: face ids); no half-edge mesh can hold them."""
+
+    what = "degenerate faces (a vertex repeated within the face)"
+
+    def __init__(self, elements, hint: str = "run `meshforge repair` to remove them"):
+        super().__init__(elements, hint)
+
+
+class Components(NamedTuple):
+    """Connected components of a :class:`HalfEdges` mesh (faces connected through edges).
+
+    ``count`` components; ``face_labels`` (F,) and ``vertex_labels`` (V,) in ``0..count-1``,
+    numbered in the order of their smallest face; isolated vertices have label −1.
+    """
+
+    count: int
+    face_labels: np.ndarray
+    vertex_labels: np.ndarray
+
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
+
+
+def _readonly_view(array) -> np.ndarray:
+    """A read-only int32 view (Mesh arrays are read-only: kernels then compile one signature)."""
+    view = np.ascontiguousarray(array, dtype=_INDEX).view()
+    view.flags.writeable = False
+    return view
+
+
+class HalfEdges:
+    """Immutable half-edge connectivity of a polygon mesh (any face degrees, with boundary).
+
+    Build it with :meth:`from_mesh` (or ``mesh.halfedges``, cached) or :meth:`from_faces`.
+
+    Arrays (int32, read-only; H = 2E half-edges)
+    ----------------------------------------------
+    ``he_to_vertex`` (H,), ``he_from_vertex`` (H,), ``he_next`` (H,), ``he_prev`` (H,),
+    ``he_face`` (H,) (−1 on the boundary), ``he_twin`` (H,) (= ``h ^ 1``), ``vertex_he`` (V,)
+    (an outgoing half-edge, the boundary one for a boundary vertex, −1 for an isolated vertex),
+    ``face_he`` (F,) (the half-edge leaving the face's first corner), ``corner_halfedge`` (C,)
+    (the half-edge from corner c to the next corner of its face), ``edges`` (E, 2).
+
+    Invariants: ``he_twin[he_twin] == arange(H)``; ``he_next`` and ``he_prev`` are inverse
+    permutations; the ``he_next`` cycle of a face's half-edge has the face's degree and one
+    ``he_face``; boundary half-edges form closed ``he_next`` cycles of boundary half-edges;
+    ``he_to_vertex[he_prev[h]] == he_from_vertex[h]``.
+    """
+
+    __slots__ = ("_he_to", "_he_next", "_he_prev", "_he_face", "_vertex_he", "_face_he",
+                 "_corner_he", "_face_offsets", "_valence", "_n_vertices", "_cache")
+
+    def __init__(self, *, he_to_vertex, he_next, he_prev, he_face, vertex_he, face_he, corner_halfedge,
+                 face_offsets, valence):
+        """Wrap arrays that already satisfy the invariants; use :meth:`from_faces` to build them."""
+        self._he_to = _readonly(he_to_vertex)
+        self._he_next = _readonly(he_next)
+        self._he_prev = _readonly(he_prev)
+        self._he_face = _readonly(he_face)
+        self._vertex_he = _readonly(vertex_he)
+        self._face_he = _readonly(face_he)
+        self._corner_he = _readonly(corner_halfedge)
+        self._face_offsets = face_offsets if not face_offsets.flags.writeable else _readonly(face_offsets.copy())
+        self._valence = _readonly(valence)
+        self._n_vertices = len(vertex_he)
+        self._cache = {}
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_mesh(cls, mesh) -> "HalfEdges":
+        """The half-edges of a :class:`~meshforge.Mesh` (prefer the cached ``mesh.halfedges``)."""
+        return cls._build(mesh.face_indices, mesh.face_offsets, mesh.n_vertices)
+
+    @classmethod
+    def from_faces(cls, face_indices, face_offsets, n_vertices: int) -> "HalfEdges":
+        """Build from CSR faces: face ``f`` is ``face_indices[face_offsets[f]:face_offsets[f+1]]``.
+
+        Raises
+        ------
+        InvalidMeshError
+            The arrays are not a face list (offsets not increasing, a face with fewer than 3
+            corners, an index outside ``0..n_vertices-1``).
+        DegenerateFaceError, NonManifoldEdgeError, InconsistentOrientationError, NonManifoldVertexError
+            The faces are not an oriented manifold (see the module docstring).
+        """
+        indices = np.ascontiguousarray(np.asarray(face_indices).ravel(), dtype=np.int64)
+        offsets = np.ascontiguousarray(np.asarray(face_offsets).ravel(), dtype=np.int64)
+        n_vertices = int(n_vertices)
+        if n_vertices < 0 or n_vertices > np.iinfo(_INDEX).max:
+            raise InvalidMeshError(f"n_vertices must be in 0..{np.iinfo(_INDEX).max}, got {n_vertices}")
+        if len(offsets) == 0 or offsets[0] != 0 or offsets[-1] != len(indices):
+            raise InvalidMeshError(
+                f"face_offsets must start at 0 and end at the number of face indices ({len(indices)})")
+        degrees = np.diff(offsets)
+        short = np.flatnonzero(degrees < 3)
+        if len(short):
+            raise InvalidMeshError(
+                f"{len(short)} faces have fewer than 3 corners (first: face {int(short[0])} has "
+                f"{int(degrees[short[0]])}); a face needs at least 3")
+        bad = np.flatnonzero((indices < 0) | (indices >= n_vertices))
+        if len(bad):
+            raise InvalidMeshError(
+                f"{len(bad)} face corners refer to missing vertices (first: corner {int(bad[0])} refers to "
+                f"vertex {int(indices[bad[0]])}, but there are {n_vertices} vertices)")
+        return cls._build(indices.astype(_INDEX), offsets.astype(_INDEX), n_vertices)
+
+    @classmethod
+    def _build(cls, face_indices: np.ndarray, face_offsets: np.ndarray, n_vertices: int) -> "HalfEdges":
+        face_indices = _readonly_view(face_indices)
+        face_offsets = _readonly_view(face_offsets)
+        if len(face_indices) > _MAX_CORNERS:
+            raise InvalidMeshError(
+                f"{len(face_indices)} face corners: half-edge ids would exceed the int32 limit "
+                f"(at most {_MAX_CORNERS} corners)")
+        degenerate = np.flatnonzero(_degenerate_face_flags(face_indices, face_offsets, n_vertices))
+        if len(degenerate):
+            raise DegenerateFaceError(degenerate.astype(_INDEX))
+
+        corner_edge, edge_lo, edge_hi, sides, corner_to = _pair_corners(face_indices, face_offsets, n_vertices)
+        crowded = np.flatnonzero(sides > 2)
+        if len(crowded):
+            raise NonManifoldEdgeError(np.stack([edge_lo[crowded], edge_hi[crowded]], axis=1))
+
+        # Half-edge 2e runs from the smaller vertex to the larger: a corner going downhill uses 2e + 1.
+        corner_he = (2 * corner_edge + (face_indices > corner_to)).astype(_INDEX)
+        uses = np.bincount(corner_he, minlength=2 * len(edge_lo))
+        clashing = np.flatnonzero((uses[0::2] > 1) | (uses[1::2] > 1))
+        if len(clashing):
+            raise InconsistentOrientationError(np.stack([edge_lo[clashing], edge_hi[clashing]], axis=1))
+
+        status, he_to, he_next, he_prev, he_face, face_he, vertex_he, valence, pinched = _link_halfedges(
+            face_offsets, corner_he, edge_lo, edge_hi, n_vertices)
+        if status != 0:  # cannot happen after the checks above; a guard, not a code path
+            raise NonManifoldError(np.zeros(0, _INDEX), f"internal error {status} while linking the boundary")
+        pinched = np.flatnonzero(pinched)
+        if len(pinched):
+            raise NonManifoldVertexError(pinched.astype(_INDEX))
+        return cls(he_to_vertex=he_to, he_next=he_next, he_prev=he_prev, he_face=he_face, vertex_he=vertex_he,
+                   face_he=face_he, corner_halfedge=corner_he, face_offsets=face_offsets, valence=valence)
+
+    # ------------------------------------------------------------------ arrays and counts
+    def _cached(self, key, compute):
+        try:
+            return self._cache[key]
+        except KeyError:
+            value = compute()
+            if isinstance(value, np.ndarray):
+                _readonly(value)
+            self._cache[key] = value
+            return value
+
+    @property
+    def he_to_vertex(self) -> np.ndarray:
+        """(H,) the vertex each half-edge points to."""
+        return self._he_to
+
+    @property
+    def he_from_vertex(self) -> np.ndarray:
+        """(H,) the vertex each half-edge starts at (= ``he_to_vertex[h ^ 1]``)."""
+        return self._cached("he_from", lambda: self._he_to[self.he_twin])
+
+    @property
+    def he_twin(self) -> np.ndarray:
+        """(H,) the opposite half-edge, ``h ^ 1``."""
+        return self._cached("he_twin", lambda: np.arange(self.n_halfedges, dtype=_INDEX) ^ 1)
+
+    @property
+    def he_next(self) -> np.ndarray:
+        """(H,) the next half-edge in the same face (or boundary loop)."""
+        return self._he_next
+
+    @property
+    def he_prev(self) -> np.ndarray:
+        """(H,) the previous half-edge in the same face (or boundary loop)."""
+        return self._he_prev
+
+    @property
+    def he_face(self) -> np.ndarray:
+        """(H,) the face on the left of each half-edge; −1 for boundary half-edges."""
+        return self._he_face
+
+    @property
+    def he_edge(self) -> np.ndarray:
+        """(H,) the edge of each half-edge, ``h >> 1``."""
+        return self._cached("he_edge", lambda: np.arange(self.n_halfedges, dtype=_INDEX) >> 1)
+
+    @property
+    def vertex_he(self) -> np.ndarray:
+        """(V,) an outgoing half-edge; the outgoing boundary half-edge of a boundary vertex; −1 if isolated."""
+        return self._vertex_he
+
+    @property
+    def face_he(self) -> np.ndarray:
+        """(F,) the half-edge from each face's first corner to its second."""
+        return self._face_he
+
+    @property
+    def corner_halfedge(self) -> np.ndarray:
+        """(C,) the half-edge from corner c to the next corner of its face (maps corner data to half-edges)."""
+        return self._corner_he
+
+    @property
+    def face_offsets(self) -> np.ndarray:
+        """(F+1,) CSR offsets of the faces the half-edges were built from."""
+        return self._face_offsets
+
+    @property
+    def n_vertices(self) -> int:
+        return self._n_vertices
+
+    @property
+    def n_faces(self) -> int:
+        return len(self._face_he)
+
+    @property
+    def n_halfedges(self) -> int:
+        return len(self._he_to)
+
+    @property
+    def n_edges(self) -> int:
+        return len(self._he_to) // 2
+
+    @property
+    def edges(self) -> np.ndarray:
+        """(E, 2) int32 vertex pairs (smaller, larger), sorted: the same rows as ``Mesh.edges``."""
+        return self._cached("edges", lambda: np.ascontiguousarray(self._he_to.reshape(-1, 2)[:, ::-1]))
+
+    # ------------------------------------------------------------------ per-element queries
+    @property
+    def valence(self) -> np.ndarray:
+        """(V,) number of edges at each vertex (0 for isolated vertices)."""
+        return self._valence
+
+    @property
+    def is_boundary_halfedge(self) -> np.ndarray:
+        """(H,) True for half-edges without a face."""
+        return self._cached("is_boundary_halfedge", lambda: self._he_face < 0)
+
+    @property
+    def is_boundary_edge(self) -> np.ndarray:
+        """(E,) True for edges with one face."""
+        return self._cached("is_boundary_edge", lambda: self.is_boundary_halfedge.reshape(-1, 2).any(axis=1))
+
+    @property
+    def is_boundary_vertex(self) -> np.ndarray:
+        """(V,) True for vertices on a boundary edge (isolated vertices are not)."""
+
+        def compute():
+            h = self._vertex_he
+            flags = np.zeros(self.n_vertices, bool)
+            used = h >= 0
+            flags[used] = self._he_face[h[used]] < 0
+            return flags
+
+        return self._cached("is_boundary_vertex", compute)
+
+    @property
+    def edge_faces(self) -> np.ndarray:
+        """(E, 2) the faces left of half-edges 2e and 2e+1 (−1 where there is none)."""
+        return self._cached("edge_faces", lambda: np.ascontiguousarray(self._he_face.reshape(-1, 2)))
+
+    @property
+    def corner_neighbor_faces(self) -> np.ndarray:
+        """(C,) the face across the edge from corner c to the next corner (−1 on the boundary)."""
+        return self._cached("corner_neighbor_faces", lambda: self._he_face[self._corner_he ^ 1])
+
+    @property
+    def face_adjacency(self) -> np.ndarray:
+        """(F, 3) for triangle meshes: the face across edge (i, i+1) of each triangle, −1 on the boundary."""
+        degrees = np.diff(self._face_offsets)
+        if self.n_faces and not np.all(degrees == 3):
+            raise NotTriangleMeshError(
+                f"face_adjacency needs a triangle mesh, but faces have degrees "
+                f"{', '.join(map(str, np.unique(degrees)))}; use corner_neighbor_faces or face_neighbors(f), "
+                "or triangulate the mesh")
+        return self._cached("face_adjacency", lambda: self.corner_neighbor_faces.reshape(-1, 3))
+
+    def face_halfedges(self, f: int) -> np.ndarray:
+        """The half-edges of face ``f`` in corner order (half-edge i runs from corner i to corner i+1)."""
+        f = self._check_index(f, self.n_faces, "face")
+        return self._corner_he[self._face_offsets[f]:self._face_offsets[f + 1]]
+
+    def face_neighbors(self, f: int) -> np.ndarray:
+        """The faces across each edge of face ``f`` in corner order (−1 on the boundary)."""
+        f = self._check_index(f, self.n_faces, "face")
+        return self.corner_neighbor_faces[self._face_offsets[f]:self._face_offsets[f + 1]]
+
+    def vertex_halfedges(self, v: int) -> np.ndarray:
+        """Outgoing half-edges of ``v`` counter-clockwise, ending at ``vertex_he[v]``.
+
+        For a boundary vertex the first half-edge has the boundary on its clockwise side and the
+        last is the boundary half-edge, so faces run unbroken from first to last.
+        """
+        v = self._check_index(v, self.n_vertices, "vertex")
+        offsets, halfedges = self.vertex_ring_halfedges()
+        return halfedges[offsets[v]:offsets[v + 1]]
+
+    def vertex_ring(self, v: int) -> np.ndarray:
+        """The neighbours of ``v`` counter-clockwise; for a boundary vertex from one boundary neighbour to the other."""
+        return self._he_to[self.vertex_halfedges(v)]
+
+    def vertex_faces(self, v: int) -> np.ndarray:
+        """The faces around ``v`` counter-clockwise (face i lies between ring vertices i and i+1)."""
+        faces = self._he_face[self.vertex_halfedges(v)]
+        return faces[faces >= 0]
+
+    # ------------------------------------------------------------------ all-vertex rings (CSR)
+    def vertex_ring_halfedges(self) -> tuple[np.ndarray, np.ndarray]:
+        """CSR ``(offsets, halfedges)``: the outgoing half-edges of every vertex in ring order."""
+        return self._cached("ring_halfedges", lambda: tuple(
+            _readonly(a) for a in _ring_halfedges(self._vertex_he, self._he_prev, self._valence)))
+
+    def vertex_rings(self) -> tuple[np.ndarray, np.ndarray]:
+        """CSR ``(offsets, neighbours)``: every vertex's ordered 1-ring, as :meth:`vertex_ring`."""
+
+        def compute():
+            offsets, halfedges = self.vertex_ring_halfedges()
+            return offsets, _readonly(self._he_to[halfedges])
+
+        return self._cached("rings", compute)
+
+    def vertex_face_rings(self) -> tuple[np.ndarray, np.ndarray]:
+        """CSR ``(offsets, faces)``: every vertex's ordered faces, as :meth:`vertex_faces`."""
+
+        def compute():
+            offsets, halfedges = self.vertex_ring_halfedges()
+            faces = self._he_face[halfedges]
+            keep = faces >= 0
+            counts = np.add.reduceat(keep, offsets[:-1]) if len(keep) else np.zeros(self.n_vertices, np.int64)
+            counts[offsets[:-1] == offsets[1:]] = 0  # reduceat repeats the next value on empty rows
+            new_offsets = np.zeros(self.n_vertices + 1, _INDEX)
+            np.cumsum(counts, out=new_offsets[1:])
+            return _readonly(new_offsets), _readonly(faces[keep])
+
+        return self._cached("face_rings", compute)
+
+    # ------------------------------------------------------------------ global topology
+    def boundary_loops(self) -> list[np.ndarray]:
+        """The boundary cycles as int32 vertex arrays, in the order of their boundary half-edges.
+
+        Boundary half-edges run against the faces beside them: seen with the faces'
+        counter-clockwise side up, a disc's rim is listed clockwise.  Loops are ordered by their
+        smallest boundary half-edge, which each loop starts from.
+        """
+
+        def compute():
+            offsets, halfedges = _boundary_loop_halfedges(self._he_next, self._he_face)
+            starts = self.he_from_vertex[halfedges]
+            return [_readonly(loop) for loop in np.split(starts, offsets[1:-1])] if len(halfedges) else []
+
+        return list(self._cached("boundary_loops", compute))
+
+    @property
+    def n_boundary_loops(self) -> int:
+        return len(self.boundary_loops())
+
+    def components(self) -> Components:
+        """Connected components of faces through shared edges, with face and vertex labels."""
+
+        def compute():
+            pairs = self.edge_faces[(self.edge_faces >= 0).all(axis=1)]
+            count, face_labels = _union_find(self.n_faces, pairs[:, 0].copy(), pairs[:, 1].copy())
+            vertex_labels = np.full(self.n_vertices, -1, _INDEX)
+            used = self._vertex_he >= 0
+            h = self._vertex_he[used]
+            # The face of an outgoing half-edge, or of the twin when it is the boundary half-edge.
+            faces = np.where(self._he_face[h] >= 0, self._he_face[h], self._he_face[h ^ 1])
+            vertex_labels[used] = face_labels[faces]
+            return Components(int(count), _readonly(face_labels), _readonly(vertex_labels))
+
+        return self._cached("components", compute)
+
+    @property
+    def n_referenced_vertices(self) -> int:
+        """Vertices used by at least one face (isolated vertices are not part of the surface)."""
+        return int(np.count_nonzero(self._vertex_he >= 0))
+
+    @property
+    def euler_characteristic(self) -> int:
+        """V − E + F, counting only vertices used by a face (isolated vertices would add 1 each)."""
+        return self.n_referenced_vertices - self.n_edges + self.n_faces
+
+    @property
+    def genus(self) -> np.ndarray:
+        """(components,) genus of each component: χ = 2 − 2g − b with b its boundary loops."""
+
+        def compute():
+            count, face_labels, vertex_labels = self.components()
+            v = np.bincount(vertex_labels[vertex_labels >= 0], minlength=count)
+            f = np.bincount(face_labels, minlength=count)
+            edge_face = np.where(self.edge_faces[:, 0] >= 0, self.edge_faces[:, 0], self.edge_faces[:, 1])
+            e = np.bincount(face_labels[edge_face], minlength=count)
+            loops = self.boundary_loops()
+            loop_vertices = np.array([loop[0] for loop in loops], dtype=_INDEX)
+            b = np.bincount(vertex_labels[loop_vertices], minlength=count)
+            chi = v - e + f
+            return ((2 - b - chi) // 2).astype(_INDEX)
+
+        return self._cached("genus", compute)
+
+    @property
+    def is_closed(self) -> bool:
+        """No boundary edges."""
+        return not bool(self.is_boundary_halfedge.any())
+
+    @property
+    def is_manifold(self) -> bool:
+        """Always True: a face list that is not an oriented manifold raises instead of building."""
+        return True
+
+    def __repr__(self) -> str:
+        loops = self.n_boundary_loops
+        return (f"<HalfEdges {self.n_vertices} vertices, {self.n_edges} edges, {self.n_faces} faces, "
+                f"{self.components().count} components, "
+                f"{'closed' if loops == 0 else f'{loops} boundary loops'}, χ={self.euler_characteristic}>")
+
+    @staticmethod
+    def _check_index(i, n: int, what: str) -> int:
+        i = int(i)
+        if not 0 <= i < n:
+            raise IndexError(f"{what} {i} out of range 0..{n - 1}")
+        return i
+
+
+# ---------------------------------------------------------------------- kernels
+@kernel
+def _degenerate_face_flags(face_indices, face_offsets, n_vertices):
+    """(F,) True for faces that use a vertex twice (a stamp per vertex: O(C) for any degree)."""
+    n_faces = face_offsets.shape[0] - 1
+    stamp = np.full(n_vertices, -1, np.int32)
+    flags = np.zeros(n_faces, np.bool_)
+    for f in range(n_faces):
+        for c in range(face_offsets[f], face_offsets[f + 1]):
+            v = face_indices[c]
+            if stamp[v] == f:
+                flags[f] = True
+            stamp[v] = f
+    return flags
+
+
+@kernel
+def _pair_corners(face_indices, face_offsets, n_vertices):
+    """Group the corners (directed sides c → next(c)) by undirected edge.
+
+    A counting sort by the smaller vertex, then each vertex's bucket sorted by the larger one,
+    numbers the edges in (smaller, larger) order, as ``np.unique`` of the edge keys would.
+    Returns ``corner_edge`` (C,), ``edge_lo``, ``edge_hi``, ``sides`` (E,: corners per edge) and
+    ``corner_to`` (C,: the vertex of the next corner).
+    """
+    n_corners = face_indices.shape[0]
+    n_faces = face_offsets.shape[0] - 1
+    corner_to = np.empty(n_corners, np.int32)
+    for f in range(n_faces):
+        start, end = face_offsets[f], face_offsets[f + 1]
+        for c in range(start, end - 1):
+            corner_to[c] = face_indices[c + 1]
+        if end > start:
+            corner_to[end - 1] = face_indices[start]
+    bucket_start = np.zeros(n_vertices + 1, np.int32)
+    for c in range(n_corners):
+        bucket_start[min(face_indices[c], corner_to[c]) + 1] += 1
+    for v in range(n_vertices):
+        bucket_start[v + 1] += bucket_start[v]
+    fill = bucket_start[:-1].copy()
+    slot_corner = np.empty(n_corners, np.int32)
+    slot_hi = np.empty(n_corners, np.int32)
+    for c in range(n_corners):
+        a, b = face_indices[c], corner_to[c]
+        lo, hi = min(a, b), max(a, b)
+        p = fill[lo]
+        fill[lo] += 1
+        slot_corner[p] = c
+        slot_hi[p] = hi
+    for v in range(n_vertices):
+        start, end = bucket_start[v], bucket_start[v + 1]
+        if end - start <= 24:  # insertion sort: buckets hold about half a valence
+            for i in range(start + 1, end):
+                key, corner = slot_hi[i], slot_corner[i]
+                j = i - 1
+                while j >= start and slot_hi[j] > key:
+                    slot_hi[j + 1] = slot_hi[j]
+                    slot_corner[j + 1] = slot_corner[j]
+                    j -= 1
+                slot_hi[j + 1] = key
+                slot_corner[j + 1] = corner
+        else:  # a high-valence vertex: O(k log k), never O(k^2)
+            order = np.argsort(slot_hi[start:end], kind="mergesort")
+            slot_hi[start:end] = slot_hi[start:end][order]
+            slot_corner[start:end] = slot_corner[start:end][order]
+    corner_edge = np.empty(n_corners, np.int32)
+    edge_lo = np.empty(n_corners, np.int32)
+    edge_hi = np.empty(n_corners, np.int32)
+    sides = np.zeros(n_corners, np.int32)
+    n_edges = 0
+    for v in range(n_vertices):
+        for p in range(bucket_start[v], bucket_start[v + 1]):
+            if p == bucket_start[v] or slot_hi[p] != slot_hi[p - 1]:
+                edge_lo[n_edges] = v
+                edge_hi[n_edges] = slot_hi[p]
+                n_edges += 1
+            corner_edge[slot_corner[p]] = n_edges - 1
+            sides[n_edges - 1] += 1
+    return corner_edge, edge_lo[:n_edges].copy(), edge_hi[:n_edges].copy(), sides[:n_edges].copy(), corner_to
+
+
+@kernel
+def _link_halfedges(face_offsets, corner_he, edge_lo, edge_hi, n_vertices):
+    """Interior links from the faces, boundary loops from the free half-edges, and the fan check.
+
+    Returns ``status`` (0, or −1 if a boundary half-edge found no successor), the half-edge
+    arrays, ``valence`` and ``pinched`` (V,: more than one fan at the vertex).  A vertex with k
+    outgoing boundary half-edges also has k incoming ones (each face corner at it adds one of
+    each), so pairing them in any order makes ``he_next`` a permutation; k > 1 is a bow-tie, as
+    is a vertex whose rotation h → twin(prev(h)) does not reach all its outgoing half-edges.
+    """
+    n_faces = face_offsets.shape[0] - 1
+    n_edges = edge_lo.shape[0]
+    n_he = 2 * n_edges
+    he_to = np.empty(n_he, np.int32)
+    for e in range(n_edges):
+        he_to[2 * e] = edge_hi[e]
+        he_to[2 * e + 1] = edge_lo[e]
+    he_face = np.full(n_he, -1, np.int32)
+    he_next = np.full(n_he, -1, np.int32)
+    he_prev = np.full(n_he, -1, np.int32)
+    face_he = np.empty(n_faces, np.int32)
+    for f in range(n_faces):
+        start, end = face_offsets[f], face_offsets[f + 1]
+        face_he[f] = corner_he[start]
+        for c in range(start, end):
+            h = corner_he[c]
+            g = corner_he[c + 1] if c + 1 < end else corner_he[start]
+            he_face[h] = f
+            he_next[h] = g
+            he_prev[g] = h
+    valence = np.zeros(n_vertices, np.int32)
+    out_start = np.zeros(n_vertices + 1, np.int32)
+    for h in range(n_he):
+        v = he_to[h ^ 1]
+        valence[v] += 1
+        if he_face[h] < 0:
+            out_start[v + 1] += 1
+    for v in range(n_vertices):
+        out_start[v + 1] += out_start[v]
+    boundary_out = np.empty(out_start[n_vertices], np.int32)
+    fill = out_start[:-1].copy()
+    for h in range(n_he):
+        if he_face[h] < 0:
+            v = he_to[h ^ 1]
+            boundary_out[fill[v]] = h
+            fill[v] += 1
+    status = 0
+    taken = out_start[:-1].copy()
+    for h in range(n_he):
+        if he_face[h] < 0:
+            v = he_to[h]
+            if taken[v] >= out_start[v + 1]:
+                status = -1
+                continue
+            g = boundary_out[taken[v]]
+            taken[v] += 1
+            he_next[h] = g
+            he_prev[g] = h
+    vertex_he = np.full(n_vertices, -1, np.int32)
+    for v in range(n_vertices):
+        if out_start[v + 1] > out_start[v]:
+            vertex_he[v] = boundary_out[out_start[v]]
+    for h in range(n_he):
+        v = he_to[h ^ 1]
+        if vertex_he[v] < 0:
+            vertex_he[v] = h
+    pinched = np.zeros(n_vertices, np.bool_)
+    if status != 0:
+        return status, he_to, he_next, he_prev, he_face, face_he, vertex_he, valence, pinched
+    for v in range(n_vertices):
+        if out_start[v + 1] - out_start[v] > 1:
+            pinched[v] = True
+            continue
+        h0 = vertex_he[v]
+        if h0 < 0:
+            continue
+        h = h0
+        steps = 0
+        while True:  # a permutation cycle: returns to h0 within valence steps
+            h = he_prev[h] ^ 1
+            steps += 1
+            if h == h0 or steps > valence[v]:
+                break
+        if steps != valence[v]:
+            pinched[v] = True
+    return status, he_to, he_next, he_prev, he_face, face_he, vertex_he, valence, pinched
+
+
+@kernel
+def _ring_halfedges(vertex_he, he_prev, valence):
+    """CSR of every vertex's outgoing half-edges, counter-clockwise, starting after vertex_he."""
+    n_vertices = vertex_he.shape[0]
+    offsets = np.zeros(n_vertices + 1, np.int32)
+    for v in range(n_vertices):
+        offsets[v + 1] = offsets[v] + valence[v]
+    out = np.empty(offsets[n_vertices], np.int32)
+    for v in range(n_vertices):
+        h0 = vertex_he[v]
+        if h0 < 0:
+            continue
+        h = he_prev[h0] ^ 1
+        for i in range(offsets[v], offsets[v + 1]):
+            out[i] = h
+            h = he_prev[h] ^ 1
+    return offsets, out
+
+
+@kernel
+def _boundary_loop_halfedges(he_next, he_face):
+    """CSR ``(offsets, halfedges)`` of the boundary cycles, each from its smallest half-edge."""
+    n_he = he_next.shape[0]
+    n_boundary = 0
+    for h in range(n_he):
+        if he_face[h] < 0:
+            n_boundary += 1
+    visited = np.zeros(n_he, np.bool_)
+    out = np.empty(n_boundary, np.int32)
+    offsets = np.zeros(n_boundary + 1, np.int32)
+    n_loops = 0
+    p = 0
+    for h in range(n_he):
+        if he_face[h] >= 0 or visited[h]:
+            continue
+        g = h
+        while not visited[g] and p < n_boundary:
+            visited[g] = True
+            out[p] = g
+            p += 1
+            g = he_next[g]
+        n_loops += 1
+        offsets[n_loops] = p
+    return offsets[:n_loops + 1].copy(), out
+
+
+@kernel
+def _union_find(n, a, b):
+    """Connected components of n nodes joined by the pairs (a[i], b[i]).
+
+    Returns ``(count, labels)``, labels numbered in the order of each component's smallest node.
+    """
+    parent = np.arange(n).astype(np.int32)
+    for i in range(a.shape[0]):
+        x, y = a[i], b[i]
+        while parent[x] != x:  # path halving
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        while parent[y] != y:
+            parent[y] = parent[parent[y]]
+            y = parent[y]
+        if x != y:
+            if x < y:
+                parent[y] = x
+            else:
+                parent[x] = y
+    labels = np.empty(n, np.int32)
+    count = 0
+    for x in range(n):
+        r = x
+        while parent[r] != r:
+            r = parent[r]
+        parent[x] = r
+        if r == x:
+            labels[x] = count
+            count += 1
+        else:
+            labels[x] = labels[r]
+    return count, labels
