@@ -169,7 +169,7 @@ def analyze(mesh) -> TopologyReport:
     euler = n_referenced - n_edges + n_faces
 
     genus = None
-    if manifold and oriented and len(degenerate) == 0 and n_faces:
+    if manifold and oriented and len(degenerate) == 0:
         vertex_labels = node_labels[n_faces:]
         v = np.bincount(vertex_labels[referenced], minlength=n_components)
         e = np.bincount(vertex_labels[edge_lo[proper]], minlength=n_components)

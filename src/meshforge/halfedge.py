@@ -375,8 +375,8 @@ class HalfEdges:
             offsets, halfedges = self.vertex_ring_halfedges()
             faces = self._he_face[halfedges]
             keep = faces >= 0
-            counts = np.add.reduceat(keep, offsets[:-1]) if len(keep) else np.zeros(self.n_vertices, np.int64)
-            counts[offsets[:-1] == offsets[1:]] = 0  # reduceat repeats the next value on empty rows
+            owner = np.repeat(np.arange(self.n_vertices, dtype=_INDEX), self._valence)
+            counts = np.bincount(owner[keep], minlength=self.n_vertices)
             new_offsets = np.zeros(self.n_vertices + 1, _INDEX)
             np.cumsum(counts, out=new_offsets[1:])
             return _readonly(new_offsets), _readonly(faces[keep])
