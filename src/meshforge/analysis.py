@@ -182,12 +182,13 @@ def analyze(mesh) -> TopologyReport:
         b = np.bincount(vertex_labels[first_vertex_of_loop], minlength=n_components)
         genus = tuple(int(g) for g in (2 - b - (v - e + f)) // 2)
 
-    unique_degrees, degree_counts = np.unique(degrees, return_counts=True)
+    degree_counts = np.bincount(degrees)
+    unique_degrees = np.flatnonzero(degree_counts)
     return TopologyReport(
         vertices=n_vertices,
         faces=n_faces,
         edges=n_edges,
-        face_degrees={int(k): int(c) for k, c in zip(unique_degrees, degree_counts)},
+        face_degrees={int(k): int(degree_counts[k]) for k in unique_degrees},
         components=n_components,
         components_edge=int(edge_count),
         boundary_edges=int(np.count_nonzero(boundary)),
@@ -230,10 +231,10 @@ def _pinched_vertices(idx, corner_to, corner_next, corner_edge, other_side, prop
     keep = proper[corner_edge]
     a = np.concatenate([node_lo[keep], node_hi[keep]])
     b = np.concatenate([node_lo[other_side[keep]], node_hi[other_side[keep]]])
-    _, fan = _union_find(n_corners, a, b)
-    fans = np.unique(idx.astype(np.int64) * n_corners + fan) // n_corners
-    counts = np.bincount(fans, minlength=n_vertices)
-    return np.flatnonzero(counts > 1).astype(_INDEX)
+    n_fans, fan = _union_find(n_corners, a, b)
+    fan_vertex = np.empty(n_fans, _INDEX)
+    fan_vertex[fan] = idx  # joins never leave a vertex: every fan has one
+    return np.flatnonzero(np.bincount(fan_vertex, minlength=n_vertices) > 1).astype(_INDEX)
 
 
 def _duplicate_faces(idx, offsets, degrees) -> np.ndarray:
