@@ -1,0 +1,165 @@
+"""Reading and writing mesh files: OBJ, OFF, PLY and STL.
+
+>>> import meshforge as mf
+>>> mesh = mf.io.load("bunny.ply")
+>>> mf.io.save(mesh, "bunny.obj")
+>>> mesh, report = mf.io.load_with_report("part.stl")   # report: format, counts, welded vertices …
+
+Readers pick the format by file extension, or by content when the extension is unknown (PLY
+magic, OFF keyword, binary STL size check, ``solid``, OBJ statements).  Every problem with a
+file — missing, truncated, malformed, a header that claims more than the file holds — raises
+:class:`~meshforge.errors.MeshIOError` naming the file and the line (text) or byte offset
+(binary).  Writers replace the target atomically: the data go to a temporary file in the same
+folder that is renamed over the target only when complete.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import MeshError, MeshIOError
+from ..mesh import Mesh
+from . import _common, obj, off, ply, stl
+
+__all__ = ["load", "load_with_report", "save", "formats", "Format", "detect_format"]
+
+
+@dataclass(frozen=True)
+class Format:
+    """A supported file format."""
+
+    name: str
+    extensions: tuple[str, ...]
+    description: str
+    writes_binary: bool
+    writes_text: bool
+
+    def __str__(self) -> str:
+        return f"{self.name} ({', '.join(self.extensions)}): {self.description}"
+
+
+_FORMATS = {
+    "obj": Format("obj", (".obj",), "Wavefront OBJ: polygons, uv, normals, vertex colours (text)", False, True),
+    "off": Format("off", (".off",), "Object File Format (OFF/COFF/NOFF/STOFF): polygons, colours (text)", False, True),
+    "ply": Format("ply", (".ply",), "Stanford PLY: ascii and binary, any vertex/face properties, tristrips", True, True),
+    "stl": Format("stl", (".stl",), "STL: binary and ascii triangles, vertices welded on reading", True, True),
+}
+_EXTENSIONS = {ext: f.name for f in _FORMATS.values() for ext in f.extensions}
+_READERS = {"obj": obj.read_obj, "off": off.read_off, "ply": ply.read_ply, "stl": stl.read_stl}
+_OBJ_LINE = re.compile(rb"^[ \t]*(v|vt|vn|f|o|g|s|usemtl|mtllib|l|p)[ \t]", re.MULTILINE)
+_OFF_LINE = re.compile(rb"^(?:ST|C|N|4|n)*OFF(?![A-Za-z0-9_])")
+
+
+def formats() -> dict[str, Format]:
+    """The supported formats by name (``"obj"``, ``"off"``, ``"ply"``, ``"stl"``)."""
+    return dict(_FORMATS)
+
+
+def _normalise_format(path, name: str | None) -> str | None:
+    if name is None:
+        return None
+    key = str(name).lower().lstrip(".")
+    if key not in _FORMATS:
+        raise MeshIOError(path, f"unknown format {name!r}; supported: {', '.join(_FORMATS)}")
+    return key
+
+
+def _sniff(buf: np.ndarray) -> str | None:
+    head = buf[:8192].tobytes()
+    if head.startswith(b"ply") and head[3:4] in (b"\n", b"\r"):
+        return "ply"
+    if stl.is_binary_stl(buf):
+        return "stl"
+    stripped = head.lstrip()
+    if stripped[:5].lower() == b"solid":
+        return "stl"
+    for line in head.splitlines():
+        line = line.split(b"#", 1)[0].strip()
+        if not line:
+            continue
+        if _OFF_LINE.match(line):
+            return "off"
+        break
+    if _OBJ_LINE.search(head):
+        return "obj"
+    return None
+
+
+def detect_format(path, buf: np.ndarray | None = None) -> str:
+    """The format of ``path``: from its extension, else from its first bytes."""
+    by_extension = _EXTENSIONS.get(Path(path).suffix.lower())
+    if by_extension is not None:
+        return by_extension
+    if buf is None:
+        buf = _common.read_file(path)
+    found = _sniff(buf)
+    if found is None:
+        raise MeshIOError(
+            path, f"cannot tell the file format from the name or the content; pass format= ({', '.join(_FORMATS)})"
+        )
+    return found
+
+
+def load_with_report(path, *, format: str | None = None) -> tuple[Mesh, dict]:
+    """Read a mesh file and a dict of facts about the read.
+
+    The report always has ``"format"``, ``"binary"``, ``"vertices"`` and ``"faces"``, plus
+    per-format entries: OBJ ``"ignored_lines"`` / ``"ignored_line_kinds"`` (statements such as
+    ``l``, ``usemtl`` that were skipped), ``"uv"`` / ``"normal"`` (``"vertex"`` or ``"corner"``);
+    PLY ``"encoding"``, ``"elements"`` (name → count), ``"skipped_elements"``, ``"strip_triangles"``;
+    STL ``"welded_vertices"``, ``"solids"``, ``"solid_names"``; ``"dropped"`` lists data that had
+    no place in the mesh (e.g. colours on only some vertices).
+    """
+    fmt = _normalise_format(path, format)
+    buf = _common.read_file(path)
+    if fmt is None:
+        fmt = detect_format(path, buf)
+    try:
+        mesh, report = _READERS[fmt](path, buf)
+    except MeshIOError:
+        raise
+    except MeshError as error:
+        raise MeshIOError(path, f"the file does not describe a valid mesh: {error}") from None
+    except MemoryError:
+        raise MeshIOError(path, "not enough memory to read this file") from None
+    except Exception as error:  # a reader bug must still surface as a MeshIOError
+        raise MeshIOError(path, f"internal error while reading ({type(error).__name__}: {error}); please report it") from error
+    report["path"] = str(path)
+    report["file_size"] = int(len(buf))
+    return mesh, report
+
+
+def load(path, *, format: str | None = None) -> Mesh:
+    """Read a mesh file (OBJ, OFF, PLY or STL); see :func:`load_with_report`."""
+    return load_with_report(path, format=format)[0]
+
+
+def save(mesh: Mesh, path, *, format: str | None = None, binary: bool = True) -> None:
+    """Write ``mesh`` to ``path`` atomically; the format comes from ``format`` or the extension.
+
+    ``binary`` selects binary little-endian PLY / binary STL (default) or their ASCII forms;
+    OBJ and OFF are always text.  Raises :class:`MeshIOError` when the file cannot be written
+    or the format cannot hold the mesh (e.g. polygons in STL).
+    """
+    if not isinstance(mesh, Mesh):
+        raise TypeError(f"save() needs a meshforge.Mesh, got {type(mesh).__name__}")
+    fmt = _normalise_format(path, format) or _EXTENSIONS.get(Path(path).suffix.lower())
+    if fmt is None:
+        raise MeshIOError(
+            path, f"cannot tell the format from the extension {Path(path).suffix!r}; pass format= ({', '.join(_FORMATS)})"
+        )
+    if os.path.isdir(path):
+        raise MeshIOError(path, "is a folder")
+    if fmt == "obj":
+        obj.write_obj(mesh, path)
+    elif fmt == "off":
+        off.write_off(mesh, path)
+    elif fmt == "ply":
+        ply.write_ply(mesh, path, binary=bool(binary))
+    else:
+        stl.write_stl(mesh, path, binary=bool(binary))
