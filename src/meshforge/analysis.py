@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._numba import kernel
 from .halfedge import _pair_corners, _union_find
 
 __all__ = ["analyze", "TopologyReport"]
@@ -240,25 +241,20 @@ def _pinched_vertices(idx, corner_to, corner_next, corner_edge, other_side, prop
 def _duplicate_faces(idx, offsets, degrees) -> np.ndarray:
     """Faces whose sorted vertex list equals that of an earlier face (the later ones are listed)."""
     found = []
-    for degree in np.unique(degrees):
+    for degree in np.flatnonzero(np.bincount(degrees)):
         faces = np.flatnonzero(degrees == degree)
         if len(faces) < 2:
             continue
-        rows = np.sort(idx[offsets[faces][:, None] + np.arange(degree)], axis=1)
-        order = np.lexsort(rows.T[::-1])  # stable: an earlier face comes first among equals
-        rows = rows[order]
-        same = (rows[1:] == rows[:-1]).all(axis=1)
-        found.append(faces[order][1:][same])
+        rows = np.sort(idx[offsets[faces][:, None] + np.arange(degree)], axis=1).astype(np.int64)
+        found.append(faces[_repeats_earlier_row(rows)])
     return np.sort(np.concatenate(found)).astype(_INDEX) if found else np.zeros(0, _INDEX)
 
 
 def _duplicate_vertex_count(vertices: np.ndarray) -> int:
     if len(vertices) < 2:
         return 0
-    p = vertices + 0.0  # -0.0 and 0.0 are the same position
-    order = np.lexsort(p.T[::-1])
-    p = p[order]
-    return int(np.count_nonzero((p[1:] == p[:-1]).all(axis=1)))
+    bits = np.ascontiguousarray(vertices + 0.0).view(np.int64)  # + 0.0: -0.0 and 0.0 are one position
+    return int(np.count_nonzero(_repeats_earlier_row(bits)))
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:
@@ -269,3 +265,35 @@ def _readonly(array: np.ndarray) -> np.ndarray:
 
 def _degree_name(k) -> str:
     return {3: "tri", 4: "quad", 5: "pent", 6: "hex"}.get(int(k), f"{k}-gon")
+
+
+@kernel
+def _repeats_earlier_row(rows):
+    """(n,) True for each row of the (n, k) int64 array equal to an earlier row: an exact hash set, O(n k)."""
+    n, k = rows.shape
+    size = 1
+    while size < 2 * n:
+        size *= 2
+    table = np.full(size, -1, np.int64)
+    flags = np.zeros(n, np.bool_)
+    for i in range(n):
+        h = np.int64(0x2545F4914F6CDD1D)
+        for j in range(k):
+            h = (h ^ rows[i, j]) * np.int64(0x100000001B3)
+            h ^= h >> 29
+        slot = h & (size - 1)
+        while True:
+            other = table[slot]
+            if other < 0:
+                table[slot] = i
+                break
+            same = True
+            for j in range(k):
+                if rows[other, j] != rows[i, j]:
+                    same = False
+                    break
+            if same:
+                flags[i] = True
+                break
+            slot = (slot + 1) & (size - 1)
+    return flags
