@@ -329,20 +329,25 @@ def format_float(out, pos, x):
         return -1
     e10 = int(math.floor(math.log10(a)))
     digits17 = np.int64(0)
-    for _attempt in range(3):
+    for _attempt in range(4):
         k = 16 - e10
         ph, pl = _two_product(a, _P10_HI[k - _DD_MIN])
         pl += a * _P10_LO[k - _DD_MIN]
-        if ph < 1e16:
+        if ph >= 1e18:
+            e10 += 1
+            continue
+        whole = math.floor(ph)
+        d = np.int64(whole) + np.int64(math.floor((ph - whole) + pl + 0.5))
+        if d < 10000000000000000:
             e10 -= 1
             continue
-        if ph >= 1e17:
+        if d >= 100000000000000000:
+            if d >= 100000000000000010:
+                e10 += 1
+                continue
+            d = (d + 5) // 10
             e10 += 1
-            continue
-        digits17 = np.int64(ph) + np.int64(math.floor(pl + 0.5))
-        if digits17 >= 100000000000000000:
-            digits17 //= 10
-            e10 += 1
+        digits17 = d
         break
     if digits17 == 0:
         return -1

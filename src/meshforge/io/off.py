@@ -81,7 +81,7 @@ def read_off(path, buf: np.ndarray | None = None):
     nv, nf = counts[0], counts[1]
     has_st, has_c, has_n = "ST" in prefix, "C" in prefix, "N" in prefix
     remaining = len(buf) - body
-    need = nv * 6 + nf * 8 - 1
+    need = 2 * (nv + nf) - 1  # one line per element, at least a digit and a newline each
     if need > remaining:
         raise MeshIOError(
             path,
@@ -101,7 +101,7 @@ def read_off(path, buf: np.ndarray | None = None):
         raise MeshIOError(
             path,
             f"the file ends after {got_v} vertices and {got_f} faces but the header declares {nv} and {nf}",
-            line=_common.line_of(buf, len(buf)),
+            line=_common.line_of(buf, max(len(buf) - 1, 0)),
         )
     values = np.empty(count)
     line_first = np.empty(lines + 1, dtype=np.int64)

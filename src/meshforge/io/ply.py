@@ -377,7 +377,7 @@ def _read_ascii_elements(path, buf, start, elements: list[Element]):
         _common.apply_fallbacks(buf, fallbacks[: int(info[3])], values, path)
     if lines < total_lines:
         raise MeshIOError(
-            path, f"the file ends after {lines} records but the header declares {total_lines}", line=_common.line_of(buf, len(buf))
+            path, f"the file ends after {lines} records but the header declares {total_lines}", line=_common.line_of(buf, max(len(buf) - 1, 0))
         )
     decoded = []
     l0 = 0
