@@ -96,7 +96,8 @@ def inputs() -> list[tuple[str, Mesh]]:
         try:
             from meshforge.io import load
 
-            meshes.append((f"igea.ply {load(path).n_faces:,} tris", load(path)))
+            igea = load(path)
+            meshes.append((f"igea.ply {igea.n_faces:,} tris", igea))
         except Exception as error:  # io not there yet: the generated inputs still run
             print(f"(igea.ply skipped: {type(error).__name__}: {error})")
     return meshes

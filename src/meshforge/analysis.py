@@ -276,12 +276,19 @@ def _repeats_earlier_row(rows):
         size *= 2
     table = np.full(size, -1, np.int64)
     flags = np.zeros(n, np.bool_)
+    mask = np.uint64(size - 1)
+    shift = np.uint64(33)
     for i in range(n):
-        h = np.int64(0x2545F4914F6CDD1D)
+        h = np.uint64(0x2545F4914F6CDD1D)
         for j in range(k):
-            h = (h ^ rows[i, j]) * np.int64(0x100000001B3)
-            h ^= h >> 29
-        slot = h & (size - 1)
+            h = (h ^ np.uint64(rows[i, j])) * np.uint64(0x100000001B3)
+        # murmur3's 64-bit finaliser: the slot bits depend on every input bit (float32 values have zero low words)
+        h ^= h >> shift
+        h *= np.uint64(0xFF51AFD7ED558CCD)
+        h ^= h >> shift
+        h *= np.uint64(0xC4CEB9FE1A85EC53)
+        h ^= h >> shift
+        slot = np.int64(h & mask)
         while True:
             other = table[slot]
             if other < 0:
