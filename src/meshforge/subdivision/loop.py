@@ -1,0 +1,176 @@
+"""Loop subdivision (Loop 1987) with boundaries, sharp and semi-sharp creases, and its limit surface."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..mesh import Mesh
+from ._creases import Sharpness, child_edge_sharpness, child_vertex_sharpness
+from ._driver import Level, check_levels, require_triangles, run_levels
+from ._stencil import Stencil, Step
+from ._topology import Topology, split_triangles
+
+__all__ = ["loop", "loop_limit", "loop_beta"]
+
+_BETAS = ("loop", "warren")
+
+
+def loop(mesh: Mesh, *, levels: int = 1, creases=None, crease_angle: float | None = None, corners=None,
+         boundary: str = "crease", beta: str = "loop", return_matrix: bool = False):
+    """Loop subdivision: every triangle becomes four, the surface converges to a C² box spline.
+
+    Edge point of an interior edge ``(a, b)`` with opposite vertices ``c, d``:
+    ``3/8 (a + b) + 1/8 (c + d)``; vertex point of a vertex of valence n:
+    ``(1 - nβ) v + β Σ v_j`` with Loop's ``β = (5/8 - (3/8 + ¼ cos(2π/n))²) / n`` (or Warren's
+    ``3/(8n)``, ``3/16`` for n = 3).  On a regular mesh (valence 6) the limit surface is the
+    three-direction quartic box spline.  Boundary edges and infinitely sharp creases use the
+    cubic B-spline rules (edge ``½, ½``; vertex ``1/8, 3/4, 1/8``); vertices with three or more
+    sharp edges (or listed in ``corners``) are corners and stay fixed; semi-sharp edges
+    (sharpness ``s``) use the crease rules for ``⌊s⌋`` steps and blend for the fractional part
+    (see :mod:`meshforge.subdivision._creases`).
+
+    C. Loop, *Smooth subdivision surfaces based on triangles*, MS thesis, University of Utah,
+    1987; H. Hoppe et al., *Piecewise smooth surface reconstruction*, SIGGRAPH 1994;
+    T. DeRose, M. Kass, T. Truong, *Subdivision surfaces in character animation*, SIGGRAPH 1998.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        A triangle mesh, every edge in at most two faces.
+    levels : int, default 1
+        Number of subdivision steps (faces × 4 each).
+    creases : (k, 2) or (k, 3) array, mapping or (pairs, sharpness), optional
+        Crease edges as vertex pairs; infinitely sharp unless a sharpness is given (third
+        column, ``{(i, j): s}``, or ``(pairs, values)``).
+    crease_angle : float, optional
+        Also mark every edge whose dihedral angle exceeds this many degrees as sharp.
+    corners : array of vertex ids, mapping or (ids, sharpness), optional
+        Corner vertices (kept fixed); a finite value makes a semi-sharp vertex.
+    boundary : {"crease", "corners"}, default "crease"
+        Boundaries are always sharp creases (they converge to the cubic B-spline of the
+        boundary polygon); ``"corners"`` also pins boundary vertices with a single face.
+    beta : {"loop", "warren"}, default "loop"
+        The vertex weight: Loop's original or Warren's simplified ``3/(8n)``.
+    return_matrix : bool, default False
+        Also return the sparse subdivision matrix ``S`` (new vertices = ``S @ old``), the
+        product of the per-level matrices.
+
+    Returns
+    -------
+    Mesh, or (Mesh, scipy.sparse.csr_array)
+        Old vertices keep their indices (moved), edge points follow (``V + edge``, edges in
+        ``mesh.edges`` order at level 1).
+
+    Raises
+    ------
+    NotTriangleMeshError
+        For polygon meshes (call ``mesh.triangulate()`` first).
+    NonManifoldEdgeError
+        For edges shared by more than two faces.
+    """
+    levels = check_levels(levels)
+    _check_beta(beta)
+    require_triangles(mesh, "Loop subdivision")
+    topo = Topology.from_mesh(mesh)
+    sharp = Sharpness.from_arguments(mesh, topo, creases=creases, crease_angle=crease_angle, corners=corners,
+                                     boundary=boundary)
+    levels_of = _Levels(sharp, beta)
+
+    return run_levels(mesh, levels, levels_of.make, return_matrix=return_matrix, topology=topo)
+
+
+def loop_limit(mesh: Mesh, *, levels: int = 0, creases=None, crease_angle: float | None = None, corners=None,
+               boundary: str = "crease", beta: str = "loop", return_matrix: bool = False):
+    """Positions on the Loop limit surface: ``levels`` Loop steps, then the limit masks.
+
+    Interior vertex of valence n: ``(1 - nχ) v + χ Σ v_j`` with ``χ = 1 / (n + 3/(8β))``
+    (regular: ``½`` and ``1/12``, the box spline's values at the lattice points); boundary and
+    crease vertices: ``1/6, 2/3, 1/6`` over the two sharp neighbours (the cubic B-spline);
+    corners stay.  The connectivity is that of the level-``levels`` mesh.
+
+    Semi-sharp creases have no limit mask until they decay: ``levels`` must be at least the
+    largest finite sharpness (rounded up), else ``ValueError`` says how many.  Other
+    parameters as in :func:`loop`.
+    """
+    levels = check_levels(levels)
+    _check_beta(beta)
+    require_triangles(mesh, "the Loop limit")
+    topo = Topology.from_mesh(mesh)
+    sharp = Sharpness.from_arguments(mesh, topo, creases=creases, crease_angle=crease_angle, corners=corners,
+                                     boundary=boundary)
+    levels_of = _Levels(sharp, beta)
+
+    def finish(topo: Topology) -> Stencil:
+        levels_of.sharp.check_limit(levels)
+        return loop_limit_stencil(topo, levels_of.sharp, beta)
+
+    return run_levels(mesh, levels, levels_of.make, return_matrix=return_matrix, topology=topo, finish=finish)
+
+
+class _Levels:
+    """One Loop level after another, carrying the crease sharpness down to the children."""
+
+    def __init__(self, sharp: Sharpness, beta: str):
+        self.sharp = sharp
+        self.beta = beta
+
+    def make(self, topo: Topology) -> Level:
+        step = loop_step(topo, self.sharp, self.beta)
+        child, parent, corner_stencil = split_triangles(topo)
+        decayed = self.sharp.decayed()
+        self.sharp = Sharpness(child_edge_sharpness(decayed.edge, 3 * topo.n_faces),
+                               child_vertex_sharpness(decayed.vertex, child.n_vertices))
+        return Level(step, child, parent, corner_stencil)
+
+
+# ---------------------------------------------------------------------- masks
+def loop_beta(valence: np.ndarray, rule: str = "loop") -> np.ndarray:
+    """β(n): Loop's ``(5/8 - (3/8 + ¼ cos 2π/n)²)/n`` or Warren's ``3/(8n)`` (``3/16`` at n = 3)."""
+    valence = np.asarray(valence)
+    n = np.arange(1, int(valence.max(initial=0)) + 2, dtype=float)  # a table over the valences present
+    if rule == "warren":
+        table = np.where(n > 3, 3.0 / (8.0 * n), 3.0 / 16.0)
+    else:
+        table = (5.0 / 8.0 - (3.0 / 8.0 + 0.25 * np.cos(2.0 * np.pi / n)) ** 2) / n
+    return table[np.maximum(valence, 1) - 1]
+
+
+def loop_step(topo: Topology, sharp: Sharpness, beta: str) -> Step:
+    """The stencil of one Loop step: old vertices, then one edge point per edge."""
+    V, E = topo.n_vertices, topo.n_edges
+    cv, nxt, prv = topo.corner_vertex, topo.corner_next, topo.corner_prev
+    k1, k2 = topo.edge_corners[:, 0], topo.edge_corners[:, 1]
+    interior = k2 >= 0
+    a, b, c = cv[k1], cv[nxt[k1]], cv[prv[k1]]
+    d = np.where(interior, cv[prv[np.maximum(k2, 0)]], c)
+
+    stencil = Stencil(V + E, V)
+    t = sharp.edge_crease_weight()  # 1 on boundary and sharp edges
+    w_ab = 3.0 / 8.0 + t / 8.0
+    w_cd = (1.0 - t) / 8.0
+    stencil.dense(V + np.arange(E), np.stack([a, b, c, d], axis=1), np.stack([w_ab, w_ab, w_cd, w_cd], axis=1))
+
+    n = topo.valence
+    b_n = np.where(n > 0, loop_beta(n, beta), 0.0)
+    diag, nbr, _ = sharp.vertex_masks(topo, 1.0 - n * b_n, b_n)
+    rows, cols, _ = topo.edge_ends
+    stencil.dense(np.arange(V), np.arange(V), diag)
+    stencil.scattered(rows, cols, nbr)
+    return Step(stencil)
+
+
+def loop_limit_stencil(topo: Topology, sharp: Sharpness, beta: str) -> Stencil:
+    """Limit masks at the vertices of ``topo`` (same vertex count)."""
+    V = topo.n_vertices
+    n = topo.valence
+    b_n = np.where(n > 0, loop_beta(n, beta), 1.0)
+    chi = np.where(n > 0, 1.0 / (n + 3.0 / (8.0 * b_n)), 0.0)
+    diag, nbr, _ = sharp.vertex_masks(topo, 1.0 - n * chi, chi, crease_diag=2.0 / 3.0, crease_nbr=1.0 / 6.0,
+                                      limit=True)
+    rows, cols, _ = topo.edge_ends
+    return Stencil(V, V).dense(np.arange(V), np.arange(V), diag).scattered(rows, cols, nbr)
+
+
+def _check_beta(beta: str) -> None:
+    if beta not in _BETAS:
+        raise ValueError(f"beta must be one of {', '.join(map(repr, _BETAS))}, got {beta!r}")
