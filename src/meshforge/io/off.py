@@ -17,6 +17,7 @@ from . import _common
 
 __all__ = ["read_off", "write_off"]
 
+_INTEGER = re.compile(r"^[+-]?[0-9]+$", re.ASCII)
 _KEYWORD = re.compile(r"^((?:ST|C|N|4|n)*)OFF(?![A-Za-z0-9_])", re.ASCII)
 
 
@@ -50,14 +51,14 @@ def _header(path, buf: np.ndarray):
                 words = rest
                 if not words:
                     continue
-            elif not words[0].lstrip("+-").isdigit():
+            elif not _INTEGER.match(words[0]):
                 raise MeshIOError(path, f"not an OFF file: expected 'OFF' or the counts, found {words[0][:30]!r}", line=line_number)
             else:
                 keyword = ""
         for word in words:
             if len(counts) >= 3:
                 break
-            if not word.lstrip("+").isdigit():
+            if not _INTEGER.match(word) or word.startswith("-"):
                 raise MeshIOError(path, f"expected the vertex and face counts, found {word[:30]!r}", line=line_number)
             counts.append(int(word))
         if len(counts) >= 2:
@@ -155,7 +156,8 @@ def read_off(path, buf: np.ndarray | None = None):
     f_first = line_first[nv : nv + nf]
     f_count = line_first[nv + 1 : nv + nf + 1] - f_first
     degree_values = values[f_first]
-    degrees = degree_values.astype(np.int64)
+    with np.errstate(invalid="ignore"):
+        degrees = degree_values.astype(np.int64)
     bad = (degree_values != degrees) | (degrees < 3) | (degrees > f_count - 1)
     if bad.any():
         f = int(np.flatnonzero(bad)[0])
@@ -172,7 +174,8 @@ def read_off(path, buf: np.ndarray | None = None):
     total = int(offsets[-1])
     within = np.arange(total, dtype=np.int64) - np.repeat(offsets[:-1], degrees)
     raw = values[np.repeat(f_first + 1, degrees) + within]
-    indices = raw.astype(np.int64)
+    with np.errstate(invalid="ignore"):
+        indices = raw.astype(np.int64)
     bad = (raw != indices) | (indices < 0) | (indices >= nv)
     if bad.any():
         corner = int(np.flatnonzero(bad)[0])

@@ -16,6 +16,7 @@ skipped and reported.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -127,7 +128,7 @@ def _parse_header(path, buf: np.ndarray):
                 )
             encoding = words[1]
         elif keyword == "element":
-            if len(words) != 3 or not words[2].isdigit():
+            if len(words) != 3 or not re.fullmatch(r"[0-9]+", words[2], re.ASCII):
                 raise MeshIOError(path, "expected 'element <name> <count>'", line=number)
             elements.append(Element(words[1], int(words[2]), number))
         elif keyword == "property":
@@ -266,7 +267,7 @@ def _read_binary_element(path, buf, pos, element: Element, endian: str):
             if cursor + size > len(buf):
                 break
             k = int(np.frombuffer(buf, endian + p.count_dtype, 1, cursor)[0])
-            if k < 0:
+            if k < 0 or cursor + size + k * np.dtype(p.dtype).itemsize > len(buf):
                 break
             first_counts.append(k)
             fields.append((f"c{i}", endian + p.count_dtype))

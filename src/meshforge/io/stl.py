@@ -230,7 +230,16 @@ def _read_binary(path, buf):
             offset=80,
         )
     records = np.frombuffer(buf, dtype=_RECORD, count=n, offset=84)
-    vertices, triangles = weld(records["vertices"].reshape(-1, 3))
+    corners = records["vertices"].reshape(-1, 3)
+    finite = np.isfinite(corners).all(axis=1)
+    if not finite.all():
+        corner = int(np.flatnonzero(~finite)[0])
+        raise MeshIOError(
+            path,
+            f"triangle {corner // 3} has a NaN or infinite coordinate ({int((~finite).sum())} such corners)",
+            offset=84 + 50 * (corner // 3) + 12 + 12 * (corner % 3),
+        )
+    vertices, triangles = weld(corners)
     report = {"format": "stl", "binary": True, "triangles": n}
     header = buf[:80].tobytes().split(b"\0", 1)[0].decode("latin-1").strip()
     if header:
