@@ -18,7 +18,8 @@ from meshforge import (
     shapes,
 )
 from meshforge.analysis import analyze
-from meshforge.halfedge import Components, DegenerateFaceError, HalfEdges
+from meshforge.errors import DegenerateFaceError
+from meshforge.halfedge import Components, HalfEdges
 
 PROPERTY = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

@@ -69,7 +69,7 @@ def test_bad_input_raises_a_clear_error(vertices, faces, message):
 def test_degenerate_faces_are_accepted_when_allowed_and_reported():
     m = Mesh(np.eye(3), [[0, 1, 2], [0, 1, 1]], allow_degenerate_faces=True)
     assert m.degenerate_faces().tolist() == [1]
-    ragged = Mesh(np.eye(4), [[0, 1, 2, 3], [0, 1, 1]], allow_degenerate_faces=True)
+    ragged = Mesh(np.eye(4)[:, :3], [[0, 1, 2, 3], [0, 1, 1]], allow_degenerate_faces=True)
     assert ragged.degenerate_faces().tolist() == [1]
 
 

@@ -7,6 +7,7 @@
 
 from . import _numba  # noqa: F401  (chooses the kernel cache folder before any kernel exists)
 from .errors import (
+    DegenerateFaceError,
     InconsistentOrientationError,
     InvalidMeshError,
     MeshError,
@@ -41,5 +42,6 @@ __all__ = [
     "NonManifoldEdgeError",
     "NonManifoldVertexError",
     "InconsistentOrientationError",
+    "DegenerateFaceError",
     "SolverError",
 ]

@@ -38,7 +38,10 @@ def _choose_cache_dir() -> str | None:
     if home and home != "~":
         candidates.append(os.path.join(home, ".cache", "meshforge", "numba"))
     uid = os.getuid() if hasattr(os, "getuid") else "user"
-    candidates.append(os.path.join(tempfile.gettempdir(), f"meshforge-numba-{uid}"))
+    try:
+        candidates.append(os.path.join(tempfile.gettempdir(), f"meshforge-numba-{uid}"))
+    except FileNotFoundError:  # no usable temporary folder at all
+        pass
     for folder in candidates:
         if _writable(folder):
             return folder
@@ -56,16 +59,21 @@ if cache_dir is not None and "numba" in sys.modules:
     numba.config.CACHE_DIR = cache_dir
 
 KERNELS: list = []
-"""Every dispatcher made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
+"""Every entry-point dispatcher made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
 
 
-def kernel(function):
-    """Compile ``function`` as a meshforge kernel.
+def kernel(function=None, *, inner: bool = False):
+    """Compile ``function`` as a meshforge kernel: ``@kernel``, or ``@kernel(inner=True)``.
 
     ``njit(cache=True, nogil=True, error_model="numpy")``: cached on disk, releases the GIL,
     numpy's floating point semantics (inf/NaN instead of exceptions, measured 1.3–1.5x faster).
     Without a writable cache folder the kernel still works but compiles in every process.
+    ``inner=True`` marks a kernel called only from other kernels: it is compiled into its
+    callers, so ``meshforge precompile`` does not expect a signature of its own.
     """
+    if function is None:
+        return lambda f: kernel(f, inner=inner)
     dispatcher = numba.njit(cache=cache_dir is not None, nogil=True, error_model="numpy")(function)
-    KERNELS.append(dispatcher)
+    if not inner:
+        KERNELS.append(dispatcher)
     return dispatcher

@@ -18,6 +18,7 @@ __all__ = [
     "NonManifoldEdgeError",
     "NonManifoldVertexError",
     "InconsistentOrientationError",
+    "DegenerateFaceError",
     "SolverError",
 ]
 
@@ -100,6 +101,15 @@ class InconsistentOrientationError(NonManifoldError):
     what = "inconsistently oriented edges (both faces run the same way)"
 
     def __init__(self, elements, hint: str = "run `meshforge orient` to fix it"):
+        super().__init__(elements, hint)
+
+
+class DegenerateFaceError(NonManifoldError):
+    """Faces that use a vertex more than once (``elements``: face ids); no half-edge mesh can hold them."""
+
+    what = "degenerate faces (a vertex repeated within the face)"
+
+    def __init__(self, elements, hint: str = "run `meshforge repair` to remove them"):
         super().__init__(elements, hint)
 
 

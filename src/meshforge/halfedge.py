@@ -29,6 +29,7 @@ import numpy as np
 
 from ._numba import kernel
 from .errors import (
+    DegenerateFaceError,
     InconsistentOrientationError,
     InvalidMeshError,
     NonManifoldEdgeError,
@@ -37,20 +38,11 @@ from .errors import (
     NotTriangleMeshError,
 )
 
-__all__ = ["HalfEdges", "Components", "DegenerateFaceError"]
+__all__ = ["HalfEdges", "Components"]
 
 _INDEX = np.int32
 # Half-edge ids go up to 2 * (number of corners): they must stay below the int32 limit.
 _MAX_CORNERS = (np.iinfo(_INDEX).max - 1) // 2
-
-
-class DegenerateFaceError(NonManifoldError):
-    """Faces that use a vertex more than once (``elements``: face ids); no half-edge mesh can hold them."""
-
-    what = "degenerate faces (a vertex repeated within the face)"
-
-    def __init__(self, elements, hint: str = "run `meshforge repair` to remove them"):
-        super().__init__(elements, hint)
 
 
 class Components(NamedTuple):
