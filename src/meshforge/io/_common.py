@@ -108,6 +108,7 @@ OK = 0
 NOT_A_NUMBER = 1
 OUT_OF_RANGE = 2
 FALLBACK = 3
+INTERNAL = 9  # count and fill passes disagree (a bug): reported instead of writing out of bounds
 
 # ----------------------------------------------------------------------------------- numbers
 
@@ -461,6 +462,10 @@ def tokenize_lines(buf, start, max_lines, comment, fill, values, line_first, lin
             continue
         # a line with content starts here
         if fill:
+            if lines >= len(line_offset):
+                info[4] = INTERNAL
+                info[5] = i
+                return
             line_first[lines] = count
             line_offset[lines] = i
         while i < n and buf[i] != 10 and buf[i] != 13:
@@ -485,6 +490,10 @@ def tokenize_lines(buf, start, max_lines, comment, fill, values, line_first, lin
                     value = 0.0
                 elif status != OK:
                     info[4] = status
+                    info[5] = i
+                    return
+                if count >= len(values):
+                    info[4] = INTERNAL
                     info[5] = i
                     return
                 values[count] = value
@@ -695,6 +704,18 @@ def token_at(buf: np.ndarray, offset: int, limit: int = 40) -> str:
     if not text and offset >= len(buf):
         return "end of file"
     return repr(text.decode("latin-1"))
+
+
+def raise_tokenizer_error(path, buf: np.ndarray, info: np.ndarray) -> None:
+    """The MeshIOError for a failed :func:`tokenize_lines` (``info[4]`` status, ``info[5]`` offset)."""
+    status, at = int(info[4]), int(info[5])
+    if status == INTERNAL:
+        what = "internal error: the tokenizer passes disagree; please report it"
+    elif status == OUT_OF_RANGE:
+        what = f"number out of the range of a double, found {token_at(buf, at)}"
+    else:
+        what = f"expected a number, found {token_at(buf, at)}"
+    raise MeshIOError(path, what, line=line_of(buf, at))
 
 
 def apply_fallbacks(buf: np.ndarray, fallbacks: np.ndarray, targets, path) -> None:

@@ -34,7 +34,8 @@ _INFO_SIZE = 16
     _E_INDEX,
     _E_ZERO,
     _E_RELATIVE,
-) = range(1, 11)
+    _E_INTERNAL,
+) = range(1, 12)
 
 _KNOWN_STATEMENTS = {
     "l", "p", "o", "g", "s", "usemtl", "mtllib", "vp", "cstype", "deg", "bmat", "step", "curv",
@@ -142,6 +143,16 @@ def _obj_scan(buf, fill, totals, v_out, color_out, vt_out, vn_out, fv, fvt, fvn,
                 kind = 2
         elif c == 102 and length == 1:  # f
             kind = 3
+        if fill and (
+            (kind < 0 and n_ignored >= len(ignored))
+            or (kind == 0 and nv >= v_out.shape[0])
+            or (kind == 1 and nvt >= vt_out.shape[0])
+            or (kind == 2 and nvn >= vn_out.shape[0])
+            or (kind == 3 and nf + 1 >= len(face_offsets))
+        ):
+            info[_ERR] = _E_INTERNAL  # the passes disagree: never write past the arrays
+            info[_ERR_AT] = line_start
+            return
         if kind < 0:
             if fill:
                 ignored[n_ignored] = line_start
@@ -261,6 +272,10 @@ def _obj_scan(buf, fill, totals, v_out, color_out, vt_out, vn_out, fv, fvt, fvn,
                 info[_ERR_AT] = at
                 return
             if fill:
+                if nc + corners >= len(fv):
+                    info[_ERR] = _E_INTERNAL
+                    info[_ERR_AT] = at
+                    return
                 r = _resolve(vi, nv, totals[0], 0, at, info)
                 if r < 0:
                     return
@@ -341,7 +356,7 @@ def _raise(path, buf, info):
             "are defined before this line"
         )
     else:  # pragma: no cover
-        message = f"cannot parse (kernel status {code})"
+        message = f"internal error: cannot parse (kernel status {code}); please report it"
     raise MeshIOError(path, message, line=_common.line_of(buf, at))
 
 

@@ -112,9 +112,7 @@ def read_off(path, buf: np.ndarray | None = None):
         info[:] = 0
         _common.tokenize_lines(buf, np.int64(body), lines_wanted, np.int64(35), True, values, line_first, line_offset, fallbacks, info)
         if info[4]:
-            what = "number out of the range of a double" if info[4] == _common.OUT_OF_RANGE else "expected a number"
-            at = int(info[5])
-            raise MeshIOError(path, f"{what}, found {_common.token_at(buf, at)}", line=_common.line_of(buf, at))
+            _common.raise_tokenizer_error(path, buf, info)
         if info[3] <= len(fallbacks):
             break
         fallbacks = np.zeros((int(info[3]), 2), dtype=np.int64)

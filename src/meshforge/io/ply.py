@@ -369,8 +369,7 @@ def _read_ascii_elements(path, buf, start, elements: list[Element]):
             buf, np.int64(start), np.int64(total_lines), np.int64(-1), True, values, line_first, line_offset, fallbacks, info
         )
         if info[4]:
-            message = "number out of the range of a double" if info[4] == _common.OUT_OF_RANGE else "expected a number"
-            raise MeshIOError(path, f"{message}, found {_common.token_at(buf, int(info[5]))}", line=_common.line_of(buf, int(info[5])))
+            _common.raise_tokenizer_error(path, buf, info)
         if info[3] <= len(fallbacks):
             break
         fallbacks = np.zeros((int(info[3]), 2), dtype=np.int64)
@@ -725,7 +724,7 @@ def _columns_for(path, attributes: dict, n: int, names: dict) -> list:
     return columns
 
 
-def _pack_records(n: int, parts: list, endian: str) -> bytes:
+def _pack_records(n: int, parts: list, endian: str):
     """Binary records from parts ``(dtype, values (n,) | (n, k), counts or None)``."""
     if all(counts is None for _, _, counts in parts):
         fields = []
@@ -735,7 +734,7 @@ def _pack_records(n: int, parts: list, endian: str) -> bytes:
         records = np.empty(n, dtype=np.dtype(fields))
         for i, (_, values, _) in enumerate(parts):
             records[f"p{i}"] = values
-        return records.tobytes()
+        return records.view(np.uint8) if n else b""
     # ragged: scatter each part's bytes at per-record positions
     sizes = np.zeros(n, dtype=np.int64)
     blobs = []
@@ -756,7 +755,7 @@ def _pack_records(n: int, parts: list, endian: str) -> bytes:
         within = np.arange(total, dtype=np.int64) - np.repeat(np.cumsum(per) - per, per)
         out[np.repeat(cursor, per) + within] = raw
         cursor += per
-    return out.tobytes()
+    return out
 
 
 def write_ply(mesh, path, *, binary: bool = True, byteorder: str = "little") -> None:

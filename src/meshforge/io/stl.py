@@ -34,7 +34,7 @@ _ENDLOOP = _word(b"endloop")
 _ENDFACET = _word(b"endfacet")
 _ENDSOLID = _word(b"endsolid")
 
-_E_NUMBER, _E_RANGE, _E_KEYWORD, _E_VERTICES, _E_OUTSIDE, _E_EOF, _E_COORDS = range(1, 8)
+_E_NUMBER, _E_RANGE, _E_KEYWORD, _E_VERTICES, _E_OUTSIDE, _E_EOF, _E_COORDS, _E_INTERNAL = range(1, 9)
 
 
 @kernel
@@ -85,6 +85,10 @@ def _stl_ascii_scan(buf, fill, corners, solid_of_face, solid_lines, fallbacks, i
                     info[5] = axis
                     return
                 if fill:
+                    if 3 * facets + k >= corners.shape[0]:
+                        info[3] = _E_INTERNAL
+                        info[4] = start
+                        return
                     value, end, status = parse_float(buf, i, n)
                     if (status == OK or status == FALLBACK) and end < n:
                         d = buf[end]
@@ -124,6 +128,10 @@ def _stl_ascii_scan(buf, fill, corners, solid_of_face, solid_lines, fallbacks, i
                 return
             in_facet = False
             if fill:
+                if facets >= len(solid_of_face):
+                    info[3] = _E_INTERNAL
+                    info[4] = start
+                    return
                 solid_of_face[facets] = max(solids - 1, 0)
             facets += 1
         elif word == _SOLID:
@@ -132,6 +140,10 @@ def _stl_ascii_scan(buf, fill, corners, solid_of_face, solid_lines, fallbacks, i
                 info[4] = facet_at
                 return
             if fill:
+                if solids >= len(solid_lines):
+                    info[3] = _E_INTERNAL
+                    info[4] = start
+                    return
                 solid_lines[solids] = start
             solids += 1
         elif word == _ENDSOLID:
@@ -299,7 +311,8 @@ def _raise_ascii(path, buf, info):
         _E_EOF: "facet is not closed by 'endfacet'",
         _E_COORDS: f"vertex has {value} coordinates; it needs x y z",
     }
-    raise MeshIOError(path, messages.get(code, f"cannot parse (status {code})"), line=_common.line_of(buf, at))
+    message = messages.get(code, f"internal error: cannot parse (status {code}); please report it")
+    raise MeshIOError(path, message, line=_common.line_of(buf, at))
 
 
 def read_stl(path, buf: np.ndarray | None = None):
