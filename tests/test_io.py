@@ -784,3 +784,35 @@ def test_shared_reports():
     assert report["ignored_line_kinds"] == {"s": 1}
     _, report = load_with_report(SHARED / "conrod.stl")
     assert report["binary"] and report["header"].startswith("LOMSlice")
+
+
+# ----------------------------------------------------------------------------------- kernel cache
+
+_CACHE_SCRIPT = r"""
+import sys, tempfile, pathlib
+import numpy as np
+import meshforge as mf
+from meshforge._numba import KERNELS
+folder = pathlib.Path(tempfile.mkdtemp())
+mesh = mf.Mesh(np.random.default_rng(0).random((5, 3)), [[0, 1, 2, 3], [0, 2, 4]])
+tri = mesh.triangulate()
+for name, m, binary in (("a.obj", mesh, True), ("a.off", mesh, True), ("a.ply", mesh, False), ("b.ply", mesh, True),
+                        ("a.stl", tri, False), ("b.stl", tri, True)):
+    mf.io.save(m, folder / name, binary=binary)
+    mf.io.load(folder / name)
+io = [k for k in KERNELS if k.py_func.__module__.startswith("meshforge.io") and k.signatures]
+print(sum(sum(k.stats.cache_misses.values()) for k in io), max(len(k.signatures) for k in io), len(io))
+"""
+
+
+def test_io_kernels_load_from_cache_in_a_new_process():
+    import subprocess
+    import sys
+
+    runs = [subprocess.run([sys.executable, "-c", _CACHE_SCRIPT], capture_output=True, text=True, timeout=600) for _ in range(2)]
+    for run in runs:
+        assert run.returncode == 0, run.stderr
+    misses, most_signatures, n_kernels = map(int, runs[1].stdout.split())
+    assert n_kernels >= 6
+    assert most_signatures == 1, "a kernel was compiled for more than one set of argument types"
+    assert misses == 0, "the second process recompiled kernels instead of loading them from the cache"

@@ -593,6 +593,12 @@ def text_bytes(n_rows: int, prefix: bytes, n_floats: int = 0, n_ints: int = 0) -
     return np.empty(size, dtype=np.uint8)
 
 
+def kernel_array(values, dtype) -> np.ndarray:
+    """C-contiguous, writable array of ``dtype``: kernels always see one array type (one compile)."""
+    array = np.ascontiguousarray(values, dtype=dtype)
+    return array if array.flags.writeable else array.copy()
+
+
 def as_prefix(prefix: bytes) -> np.ndarray:
     return np.frombuffer(prefix, dtype=np.uint8).copy() if prefix else np.zeros(0, dtype=np.uint8)
 
@@ -603,7 +609,7 @@ def float_rows_bytes(prefix: bytes, rows: np.ndarray, *, cycle: list[tuple[bytes
     ``cycle`` instead gives (prefix, suffix) pairs used by rows in turn.  Kernel with a Python
     fallback for values it cannot format.
     """
-    rows = np.ascontiguousarray(rows, dtype=np.float64)
+    rows = kernel_array(rows, np.float64)
     if rows.ndim == 1:
         rows = rows[:, None]
     cycle = cycle or [(prefix, b"\n")]
@@ -635,12 +641,12 @@ def index_rows_bytes(
     count_first: bool = False,
     tail: np.ndarray | None = None,
 ) -> bytes | memoryview:
-    indices = np.ascontiguousarray(indices, dtype=np.int32)
-    offsets = np.ascontiguousarray(offsets, dtype=np.int32)
+    indices = kernel_array(indices, np.int32)
+    offsets = kernel_array(offsets, np.int32)
     n_faces = len(offsets) - 1
-    uv = _EMPTY_INT if uv_indices is None else np.ascontiguousarray(uv_indices, dtype=np.int32)
-    nrm = _EMPTY_INT if normal_indices is None else np.ascontiguousarray(normal_indices, dtype=np.int32)
-    tail = np.zeros((n_faces, 0)) if tail is None else np.ascontiguousarray(tail, dtype=np.float64).reshape(n_faces, -1)
+    uv = _EMPTY_INT if uv_indices is None else kernel_array(uv_indices, np.int32)
+    nrm = _EMPTY_INT if normal_indices is None else kernel_array(normal_indices, np.int32)
+    tail = np.zeros((n_faces, 0)) if tail is None else kernel_array(tail, np.float64).reshape(n_faces, -1)
     per_corner = 1 + (len(uv) > 0) + (len(nrm) > 0)
     out = text_bytes(n_faces, prefix, n_floats=tail.size, n_ints=len(indices) * per_corner)
     end = write_index_rows(
