@@ -113,7 +113,7 @@ INTERNAL = 9  # count and fill passes disagree (a bug): reported instead of writ
 # ----------------------------------------------------------------------------------- numbers
 
 
-@kernel
+@kernel(inner=True)
 def _mul128(a, b):
     a_lo = a & _M32
     a_hi = a >> _U32
@@ -129,7 +129,7 @@ def _mul128(a, b):
     return hi, lo
 
 
-@kernel
+@kernel(inner=True)
 def _leading_zeros(w):
     n = 0
     for bits in (32, 16, 8, 4, 2, 1):
@@ -140,7 +140,7 @@ def _leading_zeros(w):
     return n
 
 
-@kernel
+@kernel(inner=True)
 def decimal_to_double(w, q):
     """The double nearest to ``w * 10**q`` (w: uint64, q: int64) and whether it is certain."""
     if w == _U0 or q < -342:
@@ -185,7 +185,7 @@ def decimal_to_double(w, q):
     return math.ldexp(float(mantissa), power2 - 1075), True
 
 
-@kernel
+@kernel(inner=True)
 def parse_float(buf, i, n):
     """Parse ``[+-]digits[.digits][(e|E)[+-]digits]`` at ``buf[i]``.
 
@@ -255,7 +255,7 @@ def parse_float(buf, i, n):
     return (-value if neg else value), i, OK
 
 
-@kernel
+@kernel(inner=True)
 def parse_int(buf, i, n):
     """Parse ``[+-]digits`` at ``buf[i]``: ``(value, end, ok)``; at most 18 digits."""
     neg = False
@@ -272,7 +272,7 @@ def parse_int(buf, i, n):
     return (-value if neg else value), i, ok
 
 
-@kernel
+@kernel(inner=True)
 def _two_product(a, b):
     p = a * b
     c = 134217729.0 * a
@@ -285,7 +285,7 @@ def _two_product(a, b):
     return p, err
 
 
-@kernel
+@kernel(inner=True)
 def _write_uint(out, pos, value):
     """Decimal digits of ``value >= 0`` at ``out[pos:]``; returns the new position."""
     if value == 0:
@@ -305,7 +305,7 @@ def _write_uint(out, pos, value):
     return end
 
 
-@kernel
+@kernel(inner=True)
 def write_int(out, pos, value):
     if value < 0:
         out[pos] = 45
@@ -313,7 +313,7 @@ def write_int(out, pos, value):
     return _write_uint(out, pos, value)
 
 
-@kernel
+@kernel(inner=True)
 def format_float(out, pos, x):
     """Write ``x`` as a decimal that parses back to exactly ``x``; new position or -1."""
     if x != x or x == np.inf or x == -np.inf:
@@ -431,7 +431,7 @@ def format_float(out, pos, x):
 # ----------------------------------------------------------------------------------- tokenizer
 
 
-@kernel
+@kernel(inner=True)
 def _is_space(c):
     return c == 32 or c == 9 or c == 11 or c == 12
 

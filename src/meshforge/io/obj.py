@@ -45,17 +45,17 @@ _KNOWN_STATEMENTS = {
 }  # fmt: skip
 
 
-@kernel
+@kernel(inner=True)
 def _eol(c):
     return c == 10 or c == 13
 
 
-@kernel
+@kernel(inner=True)
 def _blank(c):
     return c == 32 or c == 9 or c == 11 or c == 12
 
 
-@kernel
+@kernel(inner=True)
 def _skip_blanks(buf, i, n):
     """Skip spaces, tabs and backslash line continuations."""
     while i < n:
@@ -71,7 +71,7 @@ def _skip_blanks(buf, i, n):
     return i
 
 
-@kernel
+@kernel(inner=True)
 def _resolve(index, defined, total, kind, at, info):
     """0-based index of a 1-based/negative OBJ reference; -1 (and the error in info) if invalid."""
     if index > 0:

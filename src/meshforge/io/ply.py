@@ -161,7 +161,7 @@ def _parse_header(path, buf: np.ndarray):
 # ----------------------------------------------------------------------------------- binary
 
 
-@kernel
+@kernel(inner=True)
 def _read_uint(buf, pos, size, big):
     value = 0
     if big:
