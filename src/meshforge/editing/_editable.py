@@ -1,0 +1,552 @@
+"""The Python face of the editing core: :class:`EditableMesh` and the thin entry kernels it calls."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._numba import kernel
+from ..errors import MeshError
+from ..mesh import Mesh
+from ._compact import INVARIANT_MESSAGES, check_state, collect_garbage, export_faces
+from ._guards import (
+    collapse_flips_normals,
+    collapse_quality,
+    face_quality,
+    is_collapse_ok,
+    is_flip_ok,
+    vertex_quality,
+)
+from ._operators import (
+    collapse,
+    flip,
+    insert_edge,
+    insert_vertex,
+    is_remove_edge_ok,
+    remove_edge,
+    split_edge,
+    split_face,
+)
+from ._state import (
+    EDGE_SLOTS,
+    FACE_SLOTS,
+    LIVE_EDGES,
+    LIVE_FACES,
+    LIVE_VERTICES,
+    NO_CAPACITY,
+    REFUSED,
+    STATUS_NAMES,
+    VERTEX_SLOTS,
+    EditState,
+    allocate_state,
+    find_halfedge,
+    resized_state,
+    valence,
+)
+
+_INT32_MAX = np.iinfo(np.int32).max
+
+
+class EditError(MeshError, ValueError):
+    """An editing operation was refused or named a deleted element (``status``: the kernel's code)."""
+
+    def __init__(self, message: str, status: int):
+        self.status = int(status)
+        super().__init__(message)
+
+
+class InvariantError(MeshError, AssertionError):
+    """The editable state broke a half-edge invariant (``code``, ``element``: see ``check_invariants``)."""
+
+    def __init__(self, code: int, element: int):
+        self.code = int(code)
+        self.element = int(element)
+        super().__init__(f"invariant {code} broken at element {element}: {INVARIANT_MESSAGES.get(code, '?')}")
+
+
+# ---------------------------------------------------------------------- entry kernels
+@kernel
+def _run_collapse(state, h, check):
+    if check and not is_collapse_ok(state, h):
+        return REFUSED
+    return collapse(state, h)
+
+
+@kernel
+def _run_flip(state, e, check):
+    if check and not is_flip_ok(state, e):
+        return REFUSED
+    return flip(state, e)
+
+
+@kernel
+def _run_split_edge(state, e, p):
+    return split_edge(state, e, p)
+
+
+@kernel
+def _run_split_face(state, f, p):
+    return split_face(state, f, p)
+
+
+@kernel
+def _run_insert_vertex(state, e, p):
+    return insert_vertex(state, e, p)
+
+
+@kernel
+def _run_insert_edge(state, h0, h1):
+    return insert_edge(state, h0, h1)
+
+
+@kernel
+def _run_remove_edge(state, e):
+    return remove_edge(state, e)
+
+
+@kernel
+def _run_guard(state, which, i):
+    """0: is_collapse_ok(h), 1: is_flip_ok(e), 2: is_remove_edge_ok(e)."""
+    if which == 0:
+        return is_collapse_ok(state, i)
+    if which == 1:
+        return is_flip_ok(state, i)
+    return is_remove_edge_ok(state, i)
+
+
+@kernel
+def _run_collapse_flips_normals(state, h, p, min_cos):
+    return collapse_flips_normals(state, h, p, min_cos)
+
+
+@kernel
+def _run_quality(state, which, i, p):
+    """0: collapse_quality(h, p), 1: vertex_quality(v), 2: face_quality(f)."""
+    if which == 0:
+        return collapse_quality(state, i, p)
+    if which == 1:
+        return vertex_quality(state, i)
+    return face_quality(state, i)
+
+
+@kernel
+def _run_query(state, which, a, b):
+    """0: find_halfedge(a, b), 1: valence(a)."""
+    if which == 0:
+        return find_halfedge(state, a, b)
+    return valence(state, a)
+
+
+@kernel
+def _run_collect_garbage(state):
+    return collect_garbage(state)
+
+
+@kernel
+def _boundary_flags(state):
+    """(vertex slots,) and (edge slots,) bool: live boundary vertices and edges."""
+    nv, ne = state.counts[VERTEX_SLOTS], state.counts[EDGE_SLOTS]
+    vertices = np.zeros(nv, np.bool_)
+    edges = np.zeros(ne, np.bool_)
+    for e in range(ne):
+        if state.edge_deleted[e]:
+            continue
+        for h in (2 * e, 2 * e + 1):
+            if state.he_face[h] < 0:
+                edges[e] = True
+                vertices[state.he_to[h]] = True
+                vertices[state.he_to[h ^ 1]] = True
+    return vertices, edges
+
+
+# ---------------------------------------------------------------------- the class
+class EditableMesh:
+    """A half-edge mesh that numba kernels can edit in place: collapse, split, flip, with guards.
+
+    Build it with :meth:`from_mesh`; edit with the methods below (each a thin kernel call) or
+    pass :attr:`state` to your own numba kernels and call the kernel-level operators of
+    :mod:`meshforge.editing` there; finish with :meth:`compact`, which returns a clean
+    :class:`~meshforge.Mesh`.  Element ids are slots: deleted elements keep theirs until
+    :meth:`collect_garbage` (in place) or :meth:`compact` (a new mesh) renumbers.
+
+    Vertex attributes with a numeric dtype travel as columns of ``state.vertex_data``: new
+    vertices get them interpolated (integer and boolean attributes: copied from the nearest
+    parent vertex); face attributes as ``state.face_data``, copied to the faces a face is
+    split into.  Corner attributes are not carried.
+    """
+
+    def __init__(self, state: EditState, *, vertex_layout=(), face_layout=()):
+        self.state = state
+        self._vertex_layout = tuple(vertex_layout)
+        self._face_layout = tuple(face_layout)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_mesh(cls, mesh: Mesh, *, extra_vertices: int = 0, extra_faces: int = 0,
+                  extra_edges: int | None = None) -> "EditableMesh":
+        """An editable copy of ``mesh`` with room for the given numbers of new elements.
+
+        ``extra_edges`` defaults to ``extra_vertices + extra_faces``, exactly what the splits
+        need (each split adds V + F edges).  Collapses and flips need no room.
+
+        Raises
+        ------
+        NonManifoldError
+            From ``mesh.halfedges`` when the faces are not an oriented manifold.
+        InvalidMeshError
+            When a capacity would exceed the int32 index range.
+        """
+        he = mesh.halfedges
+        n_v, n_e, n_f = he.n_vertices, he.n_edges, he.n_faces
+        extra_vertices, extra_faces = int(extra_vertices), int(extra_faces)
+        extra_edges = extra_vertices + extra_faces if extra_edges is None else int(extra_edges)
+        if min(extra_vertices, extra_faces, extra_edges) < 0:
+            raise ValueError("extra capacities must be >= 0")
+        vertex_columns, vertex_layout = _pack(mesh.vertex_attributes, n_v)
+        face_columns, face_layout = _pack(mesh.face_attributes, n_f)
+        cap_v, cap_e, cap_f = _check_capacity(n_v + extra_vertices, n_e + extra_edges, n_f + extra_faces)
+        state = allocate_state(cap_v, cap_e, cap_f, vertex_columns.shape[1], face_columns.shape[1])
+        n_h = 2 * n_e
+        state.he_to[:n_h] = he.he_to_vertex
+        state.he_next[:n_h] = he.he_next
+        state.he_prev[:n_h] = he.he_prev
+        state.he_face[:n_h] = he.he_face
+        state.vertex_he[:n_v] = he.vertex_he
+        state.face_he[:n_f] = he.face_he
+        state.points[:n_v] = mesh.vertices
+        state.vertex_data[:n_v] = vertex_columns
+        state.vertex_data_nearest[:] = _nearest_columns(vertex_layout)
+        state.face_data[:n_f] = face_columns
+        state.counts[VERTEX_SLOTS] = state.counts[LIVE_VERTICES] = n_v
+        state.counts[EDGE_SLOTS] = state.counts[LIVE_EDGES] = n_e
+        state.counts[FACE_SLOTS] = state.counts[LIVE_FACES] = n_f
+        return cls(state, vertex_layout=vertex_layout, face_layout=face_layout)
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_vertices(self) -> int:
+        """Live vertices."""
+        return int(self.state.counts[LIVE_VERTICES])
+
+    @property
+    def n_edges(self) -> int:
+        return int(self.state.counts[LIVE_EDGES])
+
+    @property
+    def n_faces(self) -> int:
+        return int(self.state.counts[LIVE_FACES])
+
+    @property
+    def euler_characteristic(self) -> int:
+        """V − E + F over live elements (an isolated vertex counts 1)."""
+        return self.n_vertices - self.n_edges + self.n_faces
+
+    @property
+    def vertex_slots(self) -> int:
+        """Vertex ids in use, live or deleted: valid ids are ``0 .. vertex_slots - 1``."""
+        return int(self.state.counts[VERTEX_SLOTS])
+
+    @property
+    def edge_slots(self) -> int:
+        return int(self.state.counts[EDGE_SLOTS])
+
+    @property
+    def face_slots(self) -> int:
+        return int(self.state.counts[FACE_SLOTS])
+
+    @property
+    def capacity(self) -> tuple[int, int, int]:
+        """(vertices, edges, faces) slots allocated."""
+        s = self.state
+        return len(s.vertex_he), len(s.edge_deleted), len(s.face_he)
+
+    @property
+    def points(self) -> np.ndarray:
+        """(vertex_slots, 3) positions, a writable view (deleted slots hold stale values)."""
+        return self.state.points[:self.vertex_slots]
+
+    @property
+    def locked_vertex(self) -> np.ndarray:
+        """(vertex_slots,) writable view: locked vertices are never removed by a collapse."""
+        return self.state.locked_vertex[:self.vertex_slots]
+
+    @property
+    def locked_edge(self) -> np.ndarray:
+        """(edge_slots,) writable view: locked edges are never collapsed, flipped, moved or removed."""
+        return self.state.locked_edge[:self.edge_slots]
+
+    def live_vertices(self) -> np.ndarray:
+        return np.flatnonzero(~self.state.vertex_deleted[:self.vertex_slots])
+
+    def live_edges(self) -> np.ndarray:
+        return np.flatnonzero(~self.state.edge_deleted[:self.edge_slots])
+
+    def live_faces(self) -> np.ndarray:
+        return np.flatnonzero(~self.state.face_deleted[:self.face_slots])
+
+    def lock_boundary(self) -> None:
+        """Lock every boundary vertex and boundary edge (adds to the current locks)."""
+        vertices, edges = _boundary_flags(self.state)
+        self.locked_vertex[vertices] = True
+        self.locked_edge[edges] = True
+
+    # ------------------------------------------------------------------ queries
+    def halfedge(self, e: int, i: int = 0) -> int:
+        """Half-edge ``2e + i`` of edge e."""
+        return 2 * int(e) + int(i)
+
+    def from_vertex(self, h: int) -> int:
+        return int(self.state.he_to[int(h) ^ 1])
+
+    def to_vertex(self, h: int) -> int:
+        return int(self.state.he_to[int(h)])
+
+    def edge_vertices(self, e: int) -> tuple[int, int]:
+        """(from, to) of half-edge 2e."""
+        return self.from_vertex(2 * int(e)), self.to_vertex(2 * int(e))
+
+    def find_halfedge(self, a: int, b: int) -> int:
+        """The half-edge a → b, or −1."""
+        return int(_run_query(self.state, 0, self._vertex(a), self._vertex(b)))
+
+    def valence(self, v: int) -> int:
+        return int(_run_query(self.state, 1, self._vertex(v), 0))
+
+    def is_boundary_vertex(self, v: int) -> bool:
+        h = self.state.vertex_he[self._vertex(v)]
+        return bool(h < 0 or self.state.he_face[h] < 0)
+
+    def is_boundary_edge(self, e: int) -> bool:
+        e = self._edge(e)
+        return bool(self.state.he_face[2 * e] < 0 or self.state.he_face[2 * e + 1] < 0)
+
+    def vertex_ring(self, v: int) -> np.ndarray:
+        """The neighbours of v in rotation order (clockwise, as the kernels rotate)."""
+        s = self.state
+        h0 = int(s.vertex_he[self._vertex(v)])
+        ring = []
+        h = h0
+        while h0 >= 0:
+            ring.append(int(s.he_to[h]))
+            h = int(s.he_next[h ^ 1])
+            if h == h0:
+                break
+        return np.array(ring, np.int32)
+
+    def face_vertices(self, f: int) -> np.ndarray:
+        s = self.state
+        h0 = int(s.face_he[self._face(f)])
+        corners = []
+        h = h0
+        while True:
+            corners.append(int(s.he_to[h ^ 1]))
+            h = int(s.he_next[h])
+            if h == h0:
+                break
+        return np.array(corners, np.int32)
+
+    # ------------------------------------------------------------------ guards
+    def is_collapse_ok(self, h: int) -> bool:
+        """See :func:`meshforge.editing.is_collapse_ok` (link condition, boundary rules, locks)."""
+        return bool(_run_guard(self.state, 0, int(h)))
+
+    def is_flip_ok(self, e: int) -> bool:
+        return bool(_run_guard(self.state, 1, int(e)))
+
+    def is_remove_edge_ok(self, e: int) -> bool:
+        return bool(_run_guard(self.state, 2, int(e)))
+
+    def collapse_flips_normals(self, h: int, p=None, *, max_angle: float = 90.0) -> bool:
+        """Collapsing h with the kept vertex at p (default: where it is) turns a face by more than
+        ``max_angle`` degrees or makes it degenerate."""
+        return bool(_run_collapse_flips_normals(self.state, self._halfedge(h), self._collapse_point(h, p),
+                                                float(np.cos(np.radians(max_angle)))))
+
+    def collapse_quality(self, h: int, p=None) -> tuple[float, float]:
+        """(smallest angle in degrees, largest aspect ratio) of the triangles left by collapsing h."""
+        angle, aspect = _run_quality(self.state, 0, self._halfedge(h), self._collapse_point(h, p))
+        return float(np.degrees(angle)), float(aspect)
+
+    def vertex_quality(self, v: int) -> tuple[float, float]:
+        """(smallest angle in degrees, largest aspect ratio) of the triangles around v."""
+        angle, aspect = _run_quality(self.state, 1, self._vertex(v), np.zeros(3))
+        return float(np.degrees(angle)), float(aspect)
+
+    def face_quality(self, f: int) -> tuple[float, float]:
+        angle, aspect = _run_quality(self.state, 2, self._face(f), np.zeros(3))
+        return float(np.degrees(angle)), float(aspect)
+
+    # ------------------------------------------------------------------ operators
+    def collapse(self, h: int, p=None, *, check: bool = True) -> int:
+        """Collapse half-edge h (its from-vertex goes); the kept vertex moves to p if given.
+
+        With ``check`` (default) a collapse that :meth:`is_collapse_ok` refuses raises
+        :class:`EditError` and changes nothing.  Returns the kept vertex.
+        """
+        target = None if p is None else _point(p)
+        v = self._status(_run_collapse(self.state, int(h), bool(check)), "collapse", h)
+        if target is not None:
+            self.state.points[v] = target
+        return v
+
+    def flip(self, e: int, *, check: bool = True) -> int:
+        """Flip edge e (two triangles: the other diagonal); raises :class:`EditError` if refused."""
+        return self._status(_run_flip(self.state, int(e), bool(check)), "flip", e)
+
+    def split_edge(self, e: int, p=None) -> int:
+        """New vertex at p (default: the midpoint) on edge e, its triangles split; returns the vertex."""
+        if p is None:
+            a, b = self.edge_vertices(self._edge(e))
+            p = 0.5 * (self.state.points[a] + self.state.points[b])
+        return self._grow_and_run(_run_split_edge, int(e), _point(p), "split_edge", extra=(1, 3, 2))
+
+    def split_face(self, f: int, p=None) -> int:
+        """New vertex at p (default: the centroid) inside face f, fanned to its corners; returns it."""
+        if p is None:
+            p = self.state.points[self.face_vertices(f)].mean(axis=0)
+        degree = len(self.face_vertices(f))
+        return self._grow_and_run(_run_split_face, int(f), _point(p), "split_face", extra=(1, degree, degree - 1))
+
+    def insert_vertex(self, e: int, p=None) -> int:
+        """New vertex at p (default: midpoint) on edge e without splitting faces; returns it."""
+        if p is None:
+            a, b = self.edge_vertices(self._edge(e))
+            p = 0.5 * (self.state.points[a] + self.state.points[b])
+        return self._grow_and_run(_run_insert_vertex, int(e), _point(p), "insert_vertex", extra=(1, 1, 0))
+
+    def insert_edge(self, h0: int, h1: int) -> int:
+        """Cut the face of h0 and h1 from to(h0) to to(h1); returns the new half-edge."""
+        return self._grow_and_run(_run_insert_edge, int(h0), int(h1), "insert_edge", extra=(0, 1, 1))
+
+    def remove_edge(self, e: int) -> int:
+        """Merge the two faces of edge e (refused when they share another vertex); returns the face kept."""
+        return self._status(_run_remove_edge(self.state, int(e)), "remove_edge", e)
+
+    # ------------------------------------------------------------------ capacity and output
+    def reserve(self, n_vertices: int = 0, n_faces: int = 0, n_edges: int | None = None) -> None:
+        """Make room for at least this many *more* vertices, faces and edges (edges default V + F).
+
+        Reallocates (copies) the arrays: kernels must be given the new :attr:`state`.
+        """
+        n_edges = int(n_vertices) + int(n_faces) if n_edges is None else int(n_edges)
+        cap_v, cap_e, cap_f = self.capacity
+        need = (self.vertex_slots + int(n_vertices), self.edge_slots + n_edges, self.face_slots + int(n_faces))
+        if need[0] <= cap_v and need[1] <= cap_e and need[2] <= cap_f:
+            return
+        self.state = resized_state(self.state, *_check_capacity(max(cap_v, need[0]), max(cap_e, need[1]),
+                                                                max(cap_f, need[2])))
+
+    def collect_garbage(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Renumber in place without the deleted elements; returns (vertex_map, edge_map, face_map) old → new."""
+        return _run_collect_garbage(self.state)
+
+    def compact(self) -> tuple[Mesh, np.ndarray, np.ndarray]:
+        """The live mesh as a new :class:`~meshforge.Mesh`, with (vertex_map, face_map) old → new (−1: deleted).
+
+        Vertex and face attributes of the source mesh come back with their names and dtypes
+        (rows of new elements as described in the class docstring).  This editable mesh is not
+        changed and stays usable.
+        """
+        vertex_map, face_map, indices, offsets = export_faces(self.state)
+        keep_v = vertex_map >= 0
+        keep_f = face_map >= 0
+        mesh = Mesh(self.points[keep_v], indices, face_offsets=offsets,
+                    vertex_attributes=_unpack(self.state.vertex_data[:self.vertex_slots][keep_v], self._vertex_layout),
+                    face_attributes=_unpack(self.state.face_data[:self.face_slots][keep_f], self._face_layout))
+        return mesh, vertex_map, face_map
+
+    def check_invariants(self) -> None:
+        """Check every half-edge invariant of the live elements; raise :class:`InvariantError` at the first broken one."""
+        code, element = check_state(self.state)
+        if code != 0:
+            raise InvariantError(code, element)
+
+    def __repr__(self) -> str:
+        cap_v, cap_e, cap_f = self.capacity
+        return (f"<EditableMesh {self.n_vertices} vertices, {self.n_edges} edges, {self.n_faces} faces "
+                f"(slots {self.vertex_slots}/{cap_v}, {self.edge_slots}/{cap_e}, {self.face_slots}/{cap_f})>")
+
+    # ------------------------------------------------------------------ helpers
+    def _grow_and_run(self, entry, a, b, name, *, extra):
+        status = entry(self.state, a, b)
+        if status == NO_CAPACITY:
+            cap_v, cap_e, cap_f = self.capacity
+            self.reserve(max(extra[0], cap_v // 2), max(extra[2], cap_f // 2), max(extra[1], cap_e // 2))
+            status = entry(self.state, a, b)
+        return self._status(status, name, a)
+
+    @staticmethod
+    def _status(status, name, element) -> int:
+        status = int(status)
+        if status < 0:
+            raise EditError(f"{name}({element}): {STATUS_NAMES.get(status, status)}", status)
+        return status
+
+    def _collapse_point(self, h, p):
+        return self.state.points[self.to_vertex(h)].copy() if p is None else _point(p)
+
+    def _vertex(self, v) -> int:
+        return _in_range(v, self.vertex_slots, "vertex")
+
+    def _edge(self, e) -> int:
+        return _in_range(e, self.edge_slots, "edge")
+
+    def _face(self, f) -> int:
+        return _in_range(f, self.face_slots, "face")
+
+    def _halfedge(self, h) -> int:
+        return _in_range(h, 2 * self.edge_slots, "half-edge")
+
+
+def _in_range(i, n: int, what: str) -> int:
+    i = int(i)
+    if not 0 <= i < n:
+        raise IndexError(f"{what} {i} out of range 0..{n - 1}")
+    return i
+
+
+def _point(p) -> np.ndarray:
+    p = np.ascontiguousarray(p, dtype=np.float64).reshape(-1)
+    if p.shape != (3,) or not np.isfinite(p).all():
+        raise ValueError(f"a point must be 3 finite numbers, got {p!r}")
+    return p
+
+
+def _check_capacity(cap_v: int, cap_e: int, cap_f: int) -> tuple[int, int, int]:
+    if max(cap_v, 2 * cap_e, cap_f) > _INT32_MAX:
+        from ..errors import InvalidMeshError
+
+        raise InvalidMeshError(f"capacity ({cap_v} vertices, {cap_e} edges, {cap_f} faces) exceeds the int32 ids")
+    return int(cap_v), int(cap_e), int(cap_f)
+
+
+def _nearest_columns(layout) -> np.ndarray:
+    """(columns,) bool: which packed columns are copied from the nearest parent (integer, boolean)."""
+    return np.array([nearest for (_, _, tail, nearest) in layout for _ in range(int(np.prod(tail, dtype=np.int64)))],
+                    dtype=np.bool_)
+
+
+def _pack(attributes, n: int):
+    """Numeric attributes as float64 columns; layout entries (name, dtype, tail shape, nearest)."""
+    columns, layout = [], []
+    for name, values in attributes.items():
+        values = np.asarray(values)
+        if values.dtype.kind not in "biuf":
+            continue  # strings, objects, complex: not carried
+        if values.dtype.kind in "iu" and values.size and np.abs(values).max() > 2**53:
+            continue  # would not survive float64
+        columns.append(values.reshape(n, -1).astype(np.float64))
+        layout.append((name, values.dtype, values.shape[1:], values.dtype.kind != "f"))
+    data = np.concatenate(columns, axis=1) if columns else np.zeros((n, 0))
+    return np.ascontiguousarray(data), layout
+
+
+def _unpack(data: np.ndarray, layout) -> dict:
+    attributes, start = {}, 0
+    for name, dtype, tail, nearest in layout:
+        width = int(np.prod(tail, dtype=np.int64))
+        block = data[:, start:start + width]
+        start += width
+        if nearest:
+            block = np.rint(block)
+        attributes[name] = block.astype(dtype).reshape((len(data),) + tuple(tail))
+    return attributes

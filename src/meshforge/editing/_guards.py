@@ -1,0 +1,352 @@
+"""Guards for the operators: topological validity (link condition, flip validity) and geometric checks.
+
+Topological guards return ``True`` when the operation keeps an oriented 2-manifold and honour
+the locks (``state.locked_vertex``, ``state.locked_edge``).  Geometric guards are separate
+kernels so that an algorithm pays only for the ones it uses: fold-over after a collapse, and
+the worst angle / aspect ratio of the triangles around a vertex or a collapse.  Angles are in
+radians at this level.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._state import EDGE_SLOTS, core, find_halfedge, next_stamp
+
+DEGENERATE_AREA = 1e-12
+"""A face counts as degenerate when |twice its vector area| ≤ this × (its longest side)²."""
+
+_NOWHERE = (0.0, 0.0, 0.0)
+"""The ``p`` passed with v0 = v1 = −1: positions as they are now."""
+
+
+# ---------------------------------------------------------------------- topology
+@core
+def _opposite_vertex(he_to, he_next, he_face, h):
+    """The third vertex of the triangle of ``h``; −1 on the boundary or when the face is a polygon."""
+    if he_face[h] < 0:
+        return -1
+    h1 = he_next[h]
+    if he_next[he_next[h1]] != h:
+        return -1
+    return he_to[h1]
+
+
+@core
+def _is_ear(he_next, he_face, h):
+    """The triangle of h has both other sides on the boundary (collapsing h would leave a dangling edge)."""
+    h1 = he_next[h]
+    h2 = he_next[h1]
+    return max(he_face[h1 ^ 1], he_face[h2 ^ 1]) < 0
+
+
+@core
+def is_collapse_ok(state, h):
+    """Collapsing ``h`` (from-vertex removed, to-vertex kept) keeps an oriented 2-manifold.
+
+    The link condition of Dey et al. (1999) with PMP's boundary rules.  Refused when
+    - the edge is deleted, from(h) is locked, or any edge at from(h) is locked (it would move
+      or vanish; collapsing *onto* a locked vertex is allowed — keep its position);
+    - a triangle beside the edge has its two other sides on the boundary (an ear: the
+      collapse would leave a dangling edge; this also refuses the last triangle);
+    - both faces beside the edge are triangles with the same opposite vertex;
+    - the edge is interior but both endpoints are on the boundary (the result would be a
+      pinched, non-manifold vertex);
+    - the endpoints have a common neighbour other than the opposite vertices of the
+      triangles beside the edge (two edges would merge into one with > 2 faces);
+    - the edge is inside a tetrahedron (the opposite vertices are joined by an edge whose two
+      triangles are the other two faces: two faces on the same three vertices would remain);
+    - a polygon face (degree > 3) at from(h), other than the two beside the edge, contains
+      to(h) (it would repeat a vertex).
+    """
+    if h < 0 or h >= 2 * state.counts[EDGE_SLOTS]:
+        return False
+    if state.edge_deleted[h >> 1]:
+        return False
+    he_to, he_next, he_face = state.he_to, state.he_next, state.he_face
+    vertex_he, stamp, locked_edge = state.vertex_he, state.stamp, state.locked_edge
+    o = h ^ 1
+    v0 = he_to[o]
+    v1 = he_to[h]
+    if state.locked_vertex[v0]:
+        return False
+    fh = he_face[h]
+    fo = he_face[o]
+    vl = _opposite_vertex(he_to, he_next, he_face, h)
+    vr = _opposite_vertex(he_to, he_next, he_face, o)
+    if vl >= 0:
+        if _is_ear(he_next, he_face, h) or vl == vr:
+            return False
+    if vr >= 0:
+        if _is_ear(he_next, he_face, o):
+            return False
+    if fh >= 0 and fo >= 0:
+        # An interior edge between two boundary vertices.
+        if max(he_face[vertex_he[v0]], he_face[vertex_he[v1]]) < 0:
+            return False
+    # Mark the neighbours of v1, then walk the ring of v0.
+    mark = next_stamp(state)
+    g0 = vertex_he[v1]
+    g = g0
+    while True:
+        stamp[he_to[g]] = mark
+        g = he_next[g ^ 1]
+        if g == g0:
+            break
+    valence0 = 0
+    g0 = vertex_he[v0]
+    g = g0
+    while True:
+        valence0 += 1
+        if locked_edge[g >> 1]:
+            return False
+        w = he_to[g]
+        if stamp[w] == mark:
+            if w != v1 and w != vl and w != vr:
+                return False
+        f = he_face[g]
+        if f >= 0 and f != fh and f != fo:
+            k = he_next[g]
+            if he_next[he_next[k]] != g:  # a polygon: must not contain v1
+                while k != g:
+                    if he_to[k] == v1:
+                        return False
+                    k = he_next[k]
+        g = he_next[g ^ 1]
+        if g == g0:
+            break
+    if valence0 == 3 and vl >= 0 and vr >= 0:
+        if _in_tetrahedron(state, v0, v1, vl, vr):
+            return False
+    return True
+
+
+@core
+def _in_tetrahedron(state, v0, v1, vl, vr):
+    """Edge vl–vr exists and its two faces are triangles with third vertices v0 and v1."""
+    he_to, he_next, he_face = state.he_to, state.he_next, state.he_face
+    g = find_halfedge(state, vl, vr)
+    if g < 0:
+        return False
+    a = _opposite_vertex(he_to, he_next, he_face, g)
+    b = _opposite_vertex(he_to, he_next, he_face, g ^ 1)
+    return (a == v0 and b == v1) or (a == v1 and b == v0)
+
+
+@core
+def is_flip_ok(state, e):
+    """Flipping edge ``e`` keeps a manifold: e is live, unlocked, interior, between two triangles,
+    their opposite vertices differ and are not joined by an edge already.
+
+    As in PMP there is no valence rule: an interior endpoint of valence 3 is refused by the
+    existing-edge test anyway; a boundary endpoint of valence 3 may drop to valence 2.
+    """
+    if e < 0 or e >= state.counts[EDGE_SLOTS]:
+        return False
+    if state.edge_deleted[e]:
+        return False
+    if state.locked_edge[e]:
+        return False
+    he_to, he_next, he_face = state.he_to, state.he_next, state.he_face
+    h0 = 2 * e
+    h1 = h0 + 1
+    a = _opposite_vertex(he_to, he_next, he_face, h0)
+    b = _opposite_vertex(he_to, he_next, he_face, h1)
+    if min(a, b) < 0:
+        return False
+    if a == b:
+        return False
+    return find_halfedge(state, a, b) < 0
+
+
+# ---------------------------------------------------------------------- geometry
+@core
+def _position(points, w, v0, v1, p, k):
+    """Coordinate k of vertex w after collapsing v0 into v1 placed at p (now, with v0 = v1 = −1)."""
+    if w == v0 or w == v1:
+        return p[k]
+    return points[w, k]
+
+
+@core
+def _face_normal_after(he_to, he_next, points, h, v0, v1, p):
+    """Twice the vector area of the face of h (Newell, relative to its first corner) and its longest side².
+
+    Positions are those after collapsing v0 into v1 at p (pass v0 = v1 = −1 for the current ones).
+    """
+    w0 = he_to[h ^ 1]
+    ox = _position(points, w0, v0, v1, p, 0)
+    oy = _position(points, w0, v0, v1, p, 1)
+    oz = _position(points, w0, v0, v1, p, 2)
+    nx = ny = nz = 0.0
+    longest = 0.0
+    ax = ay = az = 0.0
+    g = h
+    while True:
+        w = he_to[g]
+        bx = _position(points, w, v0, v1, p, 0) - ox
+        by = _position(points, w, v0, v1, p, 1) - oy
+        bz = _position(points, w, v0, v1, p, 2) - oz
+        nx += ay * bz - az * by
+        ny += az * bx - ax * bz
+        nz += ax * by - ay * bx
+        side = (bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2
+        longest = max(longest, side)
+        ax, ay, az = bx, by, bz
+        g = he_next[g]
+        if g == h:
+            break
+    return nx, ny, nz, longest
+
+
+@core
+def _face_folds(he_to, he_next, points, g, v0, v1, p, min_cos):
+    """The face of g turns by more than acos(min_cos) or becomes degenerate in the collapse."""
+    nx, ny, nz, _ = _face_normal_after(he_to, he_next, points, g, -1, -1, _NOWHERE)
+    mx, my, mz, longest = _face_normal_after(he_to, he_next, points, g, v0, v1, p)
+    before = np.sqrt(nx * nx + ny * ny + nz * nz)
+    after = np.sqrt(mx * mx + my * my + mz * mz)
+    if before <= 0.0:
+        return False  # already degenerate: no direction to keep
+    if after <= DEGENERATE_AREA * longest:
+        return True
+    return nx * mx + ny * my + nz * mz < min_cos * before * after
+
+
+@core
+def collapse_flips_normals(state, h, p, min_cos):
+    """Collapsing ``h`` with the kept vertex at ``p`` folds the surface.
+
+    True when a face that survives the collapse (around either endpoint; the triangles beside
+    the edge vanish) turns its normal by more than acos(``min_cos``) — pass
+    ``np.cos(max_angle)`` — or becomes degenerate (twice its area ≤ :data:`DEGENERATE_AREA` ×
+    longest side²).  Faces degenerate already are not judged.
+    """
+    he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
+        state.points
+    o = h ^ 1
+    v0 = he_to[o]
+    v1 = he_to[h]
+    fh = he_face[h]
+    fo = he_face[o]
+    # Triangles beside the edge vanish; polygons beside it survive and are judged once, from v0.
+    skip_h = -2
+    skip_o = -2
+    if fh >= 0:
+        if he_next[he_next[he_next[h]]] == h:
+            skip_h = fh
+    if fo >= 0:
+        if he_next[he_next[he_next[o]]] == o:
+            skip_o = fo
+    for centre in (v0, v1):
+        g0 = vertex_he[centre]
+        g = g0
+        while True:
+            f = he_face[g]
+            judge = f >= 0 and f != skip_h and f != skip_o
+            if centre == v1 and (f == fh or f == fo):
+                judge = False
+            if judge:
+                if _face_folds(he_to, he_next, points, g, v0, v1, p, min_cos):
+                    return True
+            g = he_next[g ^ 1]
+            if g == g0:
+                break
+    return False
+
+
+@core
+def triangle_min_angle(ax, ay, az, bx, by, bz, cx, cy, cz):
+    """The smallest corner angle (radians) of triangle abc, atan2(|u × v|, u · v) at each corner."""
+    best = np.inf
+    for corner in range(3):
+        if corner == 0:
+            ux, uy, uz, vx, vy, vz = bx - ax, by - ay, bz - az, cx - ax, cy - ay, cz - az
+        elif corner == 1:
+            ux, uy, uz, vx, vy, vz = cx - bx, cy - by, cz - bz, ax - bx, ay - by, az - bz
+        else:
+            ux, uy, uz, vx, vy, vz = ax - cx, ay - cy, az - cz, bx - cx, by - cy, bz - cz
+        wx, wy, wz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+        best = min(best, np.arctan2(np.sqrt(wx * wx + wy * wy + wz * wz), ux * vx + uy * vy + uz * vz))
+    return best
+
+
+@core
+def triangle_aspect_ratio(ax, ay, az, bx, by, bz, cx, cy, cz):
+    """√3 l_max² / (4A): 1 for an equilateral triangle, ∞ for a degenerate one (as geometry.quality)."""
+    ux, uy, uz = bx - ax, by - ay, bz - az
+    vx, vy, vz = cx - ax, cy - ay, cz - az
+    wx, wy, wz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+    double_area = np.sqrt(wx * wx + wy * wy + wz * wz)
+    longest = max(ux * ux + uy * uy + uz * uz, max(vx * vx + vy * vy + vz * vz,
+                                                   (cx - bx) ** 2 + (cy - by) ** 2 + (cz - bz) ** 2))
+    if double_area <= 0.0:
+        return np.inf
+    return np.sqrt(3.0) * longest / (2.0 * double_area)
+
+
+@core
+def _triangle_quality_after(he_to, he_next, points, g, v0, v1, p):
+    """(min angle, aspect ratio) of the triangle of g after collapsing v0 into v1 at p (v0 = v1 = −1: now)."""
+    a = he_to[g ^ 1]
+    b = he_to[g]
+    c = he_to[he_next[g]]
+    ax, ay, az = _position(points, a, v0, v1, p, 0), _position(points, a, v0, v1, p, 1), \
+        _position(points, a, v0, v1, p, 2)
+    bx, by, bz = _position(points, b, v0, v1, p, 0), _position(points, b, v0, v1, p, 1), \
+        _position(points, b, v0, v1, p, 2)
+    cx, cy, cz = _position(points, c, v0, v1, p, 0), _position(points, c, v0, v1, p, 1), \
+        _position(points, c, v0, v1, p, 2)
+    return (triangle_min_angle(ax, ay, az, bx, by, bz, cx, cy, cz),
+            triangle_aspect_ratio(ax, ay, az, bx, by, bz, cx, cy, cz))
+
+
+@core
+def _ring_quality(state, centres, skip_a, skip_b, v0, v1, p):
+    """(smallest angle, largest aspect) of the triangles around the vertices ``centres``.
+
+    Faces ``skip_a`` and ``skip_b`` are left out; a triangle at two centres must be one of
+    them (true for the endpoints of an edge), so none is counted twice.
+    """
+    he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
+        state.points
+    min_angle = np.inf
+    max_aspect = 0.0
+    for i in range(len(centres)):
+        g0 = vertex_he[centres[i]]
+        if g0 < 0:
+            continue
+        g = g0
+        while True:
+            f = he_face[g]
+            if f >= 0 and f != skip_a and f != skip_b:
+                if he_next[he_next[he_next[g]]] == g:
+                    angle, aspect = _triangle_quality_after(he_to, he_next, points, g, v0, v1, p)
+                    min_angle = min(min_angle, angle)
+                    max_aspect = max(max_aspect, aspect)
+            g = he_next[g ^ 1]
+            if g == g0:
+                break
+    return min_angle, max_aspect
+
+
+@core
+def collapse_quality(state, h, p):
+    """(smallest angle, largest aspect ratio) of the triangles that survive collapsing ``h`` with
+    the kept vertex at ``p`` (radians; polygons are skipped; (inf, 0.0) when there are none)."""
+    o = h ^ 1
+    v0 = state.he_to[o]
+    v1 = state.he_to[h]
+    return _ring_quality(state, (v0, v1), state.he_face[h], state.he_face[o], v0, v1, p)
+
+
+@core
+def vertex_quality(state, v):
+    """(smallest angle, largest aspect ratio) of the triangles around ``v`` now (radians; (inf, 0.0) if none)."""
+    return _ring_quality(state, (v,), -2, -2, -1, -1, _NOWHERE)
+
+
+@core
+def face_quality(state, f):
+    """(smallest angle, aspect ratio) of triangle ``f`` (radians)."""
+    return _triangle_quality_after(state.he_to, state.he_next, state.points, state.face_he[f], -1, -1, _NOWHERE)
