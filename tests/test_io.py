@@ -50,7 +50,7 @@ MESHES = {"triangles": tetrahedron, "quads": cube_quads, "mixed": mixed_polygons
 
 def with_attributes(mesh: Mesh, *, corner_uv=False, colors="uint8", normals=True) -> Mesh:
     rng = np.random.default_rng(7)
-    v, f, c = mesh.n_vertices, mesh.n_faces, mesh.n_corners
+    v, c = mesh.n_vertices, mesh.n_corners
     vertex_attributes = {}
     if normals:
         vertex_attributes["normal"] = rng.standard_normal((v, 3))

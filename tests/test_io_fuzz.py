@@ -75,6 +75,16 @@ def samples(tmp_path_factory) -> dict[str, tuple[str, bytes]]:
     return out
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _warm_kernels(samples, tmp_path_factory):
+    """Load every sample once untimed, so compiling kernels (cold cache) is not timed below."""
+    folder = tmp_path_factory.mktemp("warm")
+    for name, (suffix, data) in samples.items():
+        path = folder / f"{name}{suffix}"
+        path.write_bytes(data)
+        load(path)
+
+
 def _check(path, data: bytes) -> None:
     path.write_bytes(data)
     start = time.perf_counter()
