@@ -17,7 +17,7 @@ The layout and every precondition are in ``docs/editing.md``.
 """
 
 from ._compact import INVARIANT_MESSAGES, check_state, collect_garbage, export_faces
-from ._editable import EditableMesh, EditError, InvariantError
+from ._editable import EditableMesh, EditError, InvariantError, precompile_tour
 from ._guards import (
     DEGENERATE_AREA,
     collapse_flips_normals,
@@ -72,7 +72,7 @@ from ._state import (
 )
 
 __all__ = [
-    "EditableMesh", "EditState", "EditError", "InvariantError",
+    "EditableMesh", "EditState", "EditError", "InvariantError", "precompile_tour",
     # operators
     "collapse", "split_edge", "split_face", "flip", "insert_vertex", "insert_edge", "remove_edge",
     # guards

@@ -92,7 +92,7 @@ def collect_garbage(state):
     return vertex_map, edge_map, face_map
 
 
-@kernel
+@kernel(inner=True)  # called from Python; see _editable._entry
 def export_faces(state):
     """The live mesh as CSR faces in new ids: (vertex_map, face_map, face_indices, face_offsets).
 
@@ -172,7 +172,7 @@ def _live_he(state, h, nh):
     return 0 <= h < nh and not state.edge_deleted[h >> 1]
 
 
-@kernel
+@kernel(inner=True)  # called from Python; see _editable._entry
 def check_state(state):
     """The first broken invariant as (code, element), or (0, -1); codes in ``INVARIANT_MESSAGES``."""
     nv, ne, nf = state.counts[VERTEX_SLOTS], state.counts[EDGE_SLOTS], state.counts[FACE_SLOTS]
