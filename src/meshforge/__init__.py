@@ -22,7 +22,7 @@ from .mesh import Mesh
 from .io import load, save
 from .halfedge import HalfEdges
 from .analysis import analyze, TopologyReport
-from . import data
+from . import data, geometry, shapes
 
 __version__ = "0.1.0"
 
@@ -34,6 +34,8 @@ __all__ = [
     "analyze",
     "TopologyReport",
     "data",
+    "geometry",
+    "shapes",
     "MeshError",
     "InvalidMeshError",
     "MeshIOError",

@@ -468,8 +468,6 @@ class Mesh:
         """
         same_faces = faces is None and face_offsets is None
         new_vertices = self._vertices if vertices is None else vertices
-        if same_faces:
-            faces, face_offsets = self._face_indices, self._face_offsets
         keep_vertex = vertices is None or len(new_vertices) == self.n_vertices
         if vertex_attributes is _KEEP:
             vertex_attributes = self._vertex_attributes if keep_vertex else None
@@ -477,6 +475,10 @@ class Mesh:
             face_attributes = self._face_attributes if same_faces else None
         if corner_attributes is _KEEP:
             corner_attributes = self._corner_attributes if same_faces else None
+        if same_faces and keep_vertex:
+            return self._with_same_faces(new_vertices, vertex_attributes, face_attributes, corner_attributes)
+        if same_faces:
+            faces, face_offsets = self._face_indices, self._face_offsets
         return Mesh(
             new_vertices,
             faces,
@@ -486,6 +488,24 @@ class Mesh:
             corner_attributes=corner_attributes,
             allow_degenerate_faces=allow_degenerate_faces or (same_faces and len(self.degenerate_faces()) > 0),
         )
+
+    _TOPOLOGY_CACHE = ("face_degrees", "uniform_degree", "edges", "corner_edges", "corner_faces", "corner_next",
+                       "halfedges")
+
+    def _with_same_faces(self, vertices, vertex_attributes, face_attributes, corner_attributes) -> "Mesh":
+        """New positions on the same faces: the face checks already passed, and connectivity caches
+        (edges, half-edges …) depend on the faces only, so both carry over."""
+        mesh = object.__new__(Mesh)
+        mesh._cache = {k: self._cache[k] for k in self._TOPOLOGY_CACHE if k in self._cache}
+        mesh._vertices = _readonly(self._check_vertices(vertices))
+        mesh._face_indices, mesh._face_offsets = self._face_indices, self._face_offsets
+        mesh._vertex_attributes = (self._vertex_attributes if vertex_attributes is self._vertex_attributes
+                                   else self._check_attributes(vertex_attributes, mesh.n_vertices, "vertex"))
+        mesh._face_attributes = (self._face_attributes if face_attributes is self._face_attributes
+                                 else self._check_attributes(face_attributes, mesh.n_faces, "face"))
+        mesh._corner_attributes = (self._corner_attributes if corner_attributes is self._corner_attributes
+                                   else self._check_attributes(corner_attributes, mesh.n_corners, "corner"))
+        return mesh
 
     def triangulate(self) -> "Mesh":
         """Split every polygon into triangles; triangle meshes are returned unchanged.
