@@ -1,12 +1,13 @@
 """Editing core throughput: collapse, split and flip passes inside numba, ops per second.
 
-Inputs are generated: a 1M-triangle grid (collapsed in random order to 10 % of its faces) and a
-100k-triangle icosphere-like closed mesh (every edge split once, then a valence-improving
-flip pass).  Each pass is one numba kernel calling the kernel-level operators of
-``meshforge.editing`` (the way decimation and remeshing call them), so the figures are the
-per-operation cost with no Python in the loop.  No peer library exposes these operators to
-compiled user code; the comparison row rebuilds the same result with numpy (1-to-4 midpoint
-subdivision + a fresh half-edge build for the split pass).
+Times are the fastest of three runs on fresh copies.  Inputs are generated: a 1M-triangle grid, collapsed to 10 % of its faces with edges tried in
+random order (memory-bound: the worst case; the same on a 100k grid that fits in cache), and an
+82k-triangle icosphere (every edge split once, then a valence-improving flip pass).  Each pass
+is one numba kernel calling the kernel-level operators of ``meshforge.editing`` the way
+decimation and remeshing call them, so the figures are the per-operation cost with no Python
+in the loop.  No peer library exposes such operators to compiled user code; for the split pass
+the comparison rows produce the same mesh by 1-to-4 midpoint subdivision (numpy + a fresh
+half-edge build, and Open3D's ``subdivide_midpoint``).
 
     python benchmarks/bench_editing.py [--quick]
 """
@@ -20,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from harness import have  # noqa: E402
 
 from meshforge import Mesh, shapes  # noqa: E402
 from meshforge._numba import kernel  # noqa: E402
@@ -141,37 +143,69 @@ def timed(function, *args):
     return result, time.perf_counter() - start
 
 
+def best_of(repeat, prepare, run):
+    """(result, fastest time) of ``run(prepare())`` over ``repeat`` fresh inputs: the machines are shared."""
+    best = None
+    for _ in range(repeat):
+        subject = prepare()
+        result, seconds = timed(run, subject)
+        if best is None or seconds < best[1]:
+            best = (result, seconds, subject)
+    return best
+
+
 def main(quick: bool = False) -> None:
     collapse_faces = 100_000 if quick else 1_000_000
     split_faces = 20_000 if quick else 100_000
+    repeat = 1 if quick else 3
     rows = []
 
     grid = grid_mesh(collapse_faces)
-    em, t_build = timed(EditableMesh.from_mesh, grid)
+    _, t_halfedges = timed(lambda: grid.halfedges)
+    em, t_build, _ = best_of(repeat, lambda: grid, EditableMesh.from_mesh)
     rng = np.random.default_rng(1)
     order = rng.permutation(2 * em.edge_slots).astype(np.int64)
     warm = EditableMesh.from_mesh(shapes.grid(20, 20))
     random_collapses(warm.state, order[order < 2 * warm.edge_slots], 100)
-    (attempts, collapses), t = timed(random_collapses, em.state, order, grid.n_faces // 10)
+    (attempts, collapses), t, em = best_of(repeat, lambda: EditableMesh.from_mesh(grid),
+                                           lambda m: random_collapses(m.state, order, grid.n_faces // 10))
     em.check_invariants()
-    rows.append((f"random collapses {grid.n_faces:,} → {em.n_faces:,} faces", attempts, collapses, t))
-    (mesh, _, _), t_compact = timed(em.compact)
+    rows.append((f"collapses, random order {grid.n_faces:,} → {em.n_faces:,} faces", attempts, collapses, t))
+    small = grid_mesh(collapse_faces // 10)
+    small_order = rng.permutation(2 * EditableMesh.from_mesh(small).edge_slots).astype(np.int64)
+    (attempts, collapses), t, em_small = best_of(
+        repeat, lambda: EditableMesh.from_mesh(small),
+        lambda m: random_collapses(m.state, small_order, small.n_faces // 10))
+    em_small.check_invariants()
+    rows.append((f"collapses, random order {small.n_faces:,} → {em_small.n_faces:,} faces (cache-resident)",
+                 attempts, collapses, t))
+    (mesh, _, _), t_compact, _ = best_of(repeat, lambda: em, lambda m: m.compact())
     rows.append((f"compact() → Mesh ({mesh.n_faces:,} faces)", 1, 1, t_compact))
-    rows.append((f"EditableMesh.from_mesh ({grid.n_faces:,} faces)", 1, 1, t_build))
+    rows.append((f"EditableMesh.from_mesh ({grid.n_faces:,} faces; + {t_halfedges * 1e3:.0f} ms for mesh.halfedges)",
+                 1, 1, t_build))
 
-    sphere = shapes.icosphere(int(round(np.log(split_faces / 20) / np.log(4))))
-    em = EditableMesh.from_mesh(sphere, extra_vertices=sphere.halfedges.n_edges,
-                                extra_faces=2 * sphere.halfedges.n_edges)
+    sphere = shapes.icosphere(round(np.log(split_faces / 20) / np.log(4)))
+    n_edges = sphere.halfedges.n_edges
     split_all_edges(EditableMesh.from_mesh(shapes.icosahedron(), extra_vertices=30, extra_faces=60).state, 30)
-    n_edges = em.edge_slots
-    splits, t = timed(split_all_edges, em.state, n_edges)
+    splits, t, em = best_of(repeat, lambda: EditableMesh.from_mesh(sphere, extra_vertices=n_edges,
+                                                                   extra_faces=2 * n_edges),
+                            lambda m: split_all_edges(m.state, n_edges))
     em.check_invariants()
     rows.append((f"split every edge once ({sphere.n_faces:,} → {em.n_faces:,} faces)", n_edges, splits, t))
-    baseline, t_numpy = timed(numpy_split_baseline, sphere)
+    baseline, t_numpy, _ = best_of(repeat, lambda: sphere, numpy_split_baseline)
     rows.append((f"  numpy baseline: 1-to-4 midpoint subdivision + half-edge rebuild ({baseline.n_faces:,} faces)",
                  n_edges, n_edges, t_numpy))
+    if have("open3d"):
+        import open3d as o3d
+
+        legacy = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(sphere.vertices.copy()),
+                                           o3d.utility.Vector3iVector(sphere.faces.copy()))
+        result, t_o3d, _ = best_of(repeat, lambda: legacy, lambda m: m.subdivide_midpoint(1))
+        rows.append((f"  Open3D subdivide_midpoint ({len(result.triangles):,} faces)", n_edges, n_edges, t_o3d))
     valence_flips(EditableMesh.from_mesh(shapes.icosahedron()).state)
-    (attempts, flips), t = timed(valence_flips, em.state)
+    split_mesh = em.compact()[0]
+    (attempts, flips), t, em = best_of(repeat, lambda: EditableMesh.from_mesh(split_mesh),
+                                       lambda m: valence_flips(m.state))
     em.check_invariants()
     rows.append((f"valence flip pass ({em.n_faces:,} faces)", attempts, flips, t))
 

@@ -32,6 +32,7 @@ from ._state import (
     LIVE_EDGES,
     LIVE_FACES,
     LIVE_VERTICES,
+    DELETED,
     NO_CAPACITY,
     REFUSED,
     STATUS_NAMES,
@@ -520,6 +521,9 @@ class EditableMesh:
         return status
 
     def _collapse_point(self, h, p):
+        h = self._halfedge(h)
+        if self.state.edge_deleted[h >> 1]:
+            raise EditError(f"half-edge {h}: {STATUS_NAMES[DELETED]}", DELETED)
         return self.state.points[self.to_vertex(h)].copy() if p is None else _point(p)
 
     def _vertex(self, v) -> int:
