@@ -97,11 +97,19 @@ def _corner_contributions(mesh: Mesh, code: int) -> np.ndarray:
 
 
 def _normalize_rows(vectors: np.ndarray) -> np.ndarray:
-    lengths = np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
-    ok = lengths > 0
-    vectors[ok] /= lengths[ok, None]
-    vectors[~ok] = 0.0
+    _normalize_rows_in_place(vectors)
     return vectors
+
+
+@kernel
+def _normalize_rows_in_place(vectors):
+    """Unit rows; rows of zero length stay zero."""
+    for i in range(len(vectors)):
+        length = np.sqrt(vectors[i, 0] ** 2 + vectors[i, 1] ** 2 + vectors[i, 2] ** 2)
+        if length > 0.0:
+            vectors[i, 0] /= length
+            vectors[i, 1] /= length
+            vectors[i, 2] /= length
 
 
 @kernel
