@@ -11,9 +11,9 @@ import argparse
 import sys
 
 from ..errors import MeshError
-from . import convert, demo, info, precompile
+from . import convert, demo, info, normals, orient, precompile
 
-COMMANDS = (info, convert, demo, precompile)
+COMMANDS = (info, convert, normals, orient, demo, precompile)
 
 
 def build_parser() -> argparse.ArgumentParser:
