@@ -181,9 +181,10 @@ def test_collapsing_until_every_collapse_is_refused_keeps_a_valid_mesh(name, see
 
 
 @settings(max_examples=30, deadline=None)
-@given(steps=st.lists(st.tuples(st.sampled_from(("insert_vertex", "insert_edge", "remove_edge", "split_face")),
+@given(steps=st.lists(st.tuples(st.sampled_from(("insert_vertex", "insert_edge", "remove_edge", "split_face",
+                                                 "collapse")),
                                 st.integers(0, 10_000)), min_size=1, max_size=30))
-def test_polygon_operations_keep_invariants_and_change_euler_exactly(steps):
+def test_polygon_operations_and_collapses_keep_invariants_and_change_euler_exactly(steps):
     em = EditableMesh.from_mesh(shapes.torus(n_major=6, n_minor=4, quads=True))
     chi = em.euler_characteristic
     for kind, pick in steps:
@@ -205,6 +206,15 @@ def test_polygon_operations_keep_invariants_and_change_euler_exactly(steps):
             k = len(em.face_vertices(f))
             em.split_face(f)
             expected = (1, k, k - 1)
+        elif kind == "collapse":
+            edges = em.live_edges()
+            h = int(2 * edges[pick % len(edges)] + (pick // len(edges)) % 2)
+            if em.is_collapse_ok(h):
+                # A triangle beside the edge disappears with one more edge; a polygon loses a corner.
+                sides = [int(em.state.he_face[g]) for g in (h, h ^ 1)]
+                triangles = sum(1 for f in sides if f >= 0 and len(em.face_vertices(f)) == 3)
+                em.collapse(h)
+                expected = (-1, -1 - triangles, -triangles)
         else:
             faces = em.live_faces()
             f = int(faces[pick % len(faces)])
@@ -294,6 +304,18 @@ def test_collapse_that_would_close_a_triangular_hole_is_refused():
         a, b = em.from_vertex(h), em.to_vertex(h)
         if (a < 3) == (b < 3):  # an edge of a triangular end: its third rim vertex is a common neighbour
             assert not em.is_collapse_ok(h)
+
+
+@pytest.mark.parametrize("faces, collapsed", [
+    ([[2, 0, 1, 3], [3, 0, 2], [0, 3, 1]], (2, 0)),  # the quad would shrink onto triangle (0, 3, 1)
+    ([[3, 1, 0, 2], [0, 1, 3, 2]], (3, 1)),  # two quads back to back would both shrink to (0, 1, 2)
+    ([[3, 0, 2, 1], [3, 2, 0], [2, 3, 1]], (2, 0)),  # the quad would shrink onto (2, 3, 1) renamed
+], ids=["quad-onto-triangle", "quad-onto-quad", "quad-onto-renamed-triangle"])
+def test_collapse_that_leaves_two_triangles_on_the_same_vertices_is_refused(faces, collapsed):
+    # Closed polygon meshes found by a random search: each collapse passed the vertex link test.
+    mesh = Mesh(np.random.default_rng(0).random((4, 3)), faces)
+    em = EditableMesh.from_mesh(mesh)
+    assert not em.is_collapse_ok(em.find_halfedge(*collapsed))
 
 
 def test_collapse_of_the_last_triangle_is_refused():
@@ -461,8 +483,13 @@ def test_split_without_room_returns_no_capacity_and_changes_nothing_until_reserv
 def test_operators_on_deleted_elements_report_deleted():
     em = EditableMesh.from_mesh(shapes.icosphere(1))
     h = next(h for h in range(2 * em.edge_slots) if em.is_collapse_ok(h))
+    face = int(em.state.he_face[h])
     em.collapse(h)
     assert _kernel_collapse(em.state, h) == DELETED
+    with pytest.raises(EditError):
+        em.split_face(face)
+    with pytest.raises(EditError):
+        em.collapse_quality(h)
     with pytest.raises(EditError):
         em.flip(h >> 1)
     with pytest.raises(EditError):

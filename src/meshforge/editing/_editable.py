@@ -359,7 +359,7 @@ class EditableMesh:
         return bool(self.state.he_face[2 * e] < 0 or self.state.he_face[2 * e + 1] < 0)
 
     def vertex_ring(self, v: int) -> np.ndarray:
-        """The neighbours of v in rotation order (clockwise, as the kernels rotate)."""
+        """The neighbours of v in rotation order (clockwise, as the kernels rotate; empty if deleted)."""
         s = self.state
         h0 = int(s.vertex_he[self._vertex(v)])
         ring = []
@@ -372,8 +372,12 @@ class EditableMesh:
         return np.array(ring, np.int32)
 
     def face_vertices(self, f: int) -> np.ndarray:
+        """The corners of live face f, from the from-vertex of its ``face_he``."""
         s = self.state
-        h0 = int(s.face_he[self._face(f)])
+        f = self._face(f)
+        if s.face_deleted[f]:
+            raise EditError(f"face {f}: {STATUS_NAMES[DELETED]}", DELETED)
+        h0 = int(s.face_he[f])
         corners = []
         h = h0
         while True:

@@ -41,6 +41,25 @@ def _is_ear(he_next, he_face, h):
 
 
 @core
+def _quad_becomes_duplicate(he_to, he_next, he_face, h, v0, v1):
+    """The face of h is a quad whose collapse leaves a triangle (v1, a, b) on the same vertices as
+    another triangle: an existing (v1, b, a) or (v0, b, a) (renamed by the collapse), or the quad
+    on the other side of the edge shrinking too."""
+    h2 = he_next[he_next[h]]
+    h3 = he_next[h2]
+    if he_next[h3] != h:
+        return False
+    g = h2 ^ 1
+    opposite = _opposite_vertex(he_to, he_next, he_face, g)
+    if opposite == v0 or opposite == v1:
+        return True
+    f = he_face[g]
+    if f < 0 or f != he_face[h ^ 1]:
+        return False
+    return he_next[he_next[he_next[he_next[g]]]] == g
+
+
+@core
 def is_collapse_ok(state, h):
     """Collapsing ``h`` (from-vertex removed, to-vertex kept) keeps an oriented 2-manifold.
 
@@ -55,7 +74,8 @@ def is_collapse_ok(state, h):
     - the endpoints have a common neighbour other than the opposite vertices of the
       triangles beside the edge (two edges would merge into one with > 2 faces);
     - the edge is inside a tetrahedron (the opposite vertices are joined by an edge whose two
-      triangles are the other two faces: two faces on the same three vertices would remain);
+      triangles are the other two faces: two faces on the same three vertices would remain),
+      or a quad beside the edge would shrink onto an existing triangle the same way;
     - a polygon face (degree > 3) at from(h), other than the two beside the edge, contains
       to(h) (it would repeat a vertex).
     """
@@ -79,6 +99,12 @@ def is_collapse_ok(state, h):
             return False
     if vr >= 0:
         if _is_ear(he_next, he_face, o):
+            return False
+    if fh >= 0 and vl < 0:
+        if _quad_becomes_duplicate(he_to, he_next, he_face, h, v0, v1):
+            return False
+    if fo >= 0 and vr < 0:
+        if _quad_becomes_duplicate(he_to, he_next, he_face, o, v0, v1):
             return False
     if fh >= 0 and fo >= 0:
         # An interior edge between two boundary vertices.
