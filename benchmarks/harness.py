@@ -76,7 +76,7 @@ class Table:
                 if case.quality is not None:
                     row.update(case.quality(result))
             except Exception as error:  # a failing peer is a row, not a crash
-                row["error"] = f"{type(error).__name__}: {str(error)[:120]}"
+                row["error"] = f"{type(error).__name__}: {str(error).splitlines()[0][:120] if str(error) else ''}"
             rows.append(row)
         return rows
 
