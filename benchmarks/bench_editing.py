@@ -1,7 +1,8 @@
 """Editing core throughput: collapse, split and flip passes inside numba, ops per second.
 
-Times are the fastest of three runs on fresh copies.  Inputs are generated: a 1M-triangle grid, collapsed to 10 % of its faces with edges tried in
-random order (memory-bound: the worst case; the same on a 100k grid that fits in cache), and an
+Times are the fastest of three runs on fresh copies.  Inputs are generated: a 1M-triangle
+grid, collapsed to 10 % of its faces with edges tried in random order (memory-bound: the worst
+case; the same on a 100k grid that fits in cache), and an
 82k-triangle icosphere (every edge split once, then a valence-improving flip pass).  Each pass
 is one numba kernel calling the kernel-level operators of ``meshforge.editing`` the way
 decimation and remeshing call them, so the figures are the per-operation cost with no Python

@@ -27,12 +27,12 @@ from ._operators import (
     split_face,
 )
 from ._state import (
+    DELETED,
     EDGE_SLOTS,
     FACE_SLOTS,
     LIVE_EDGES,
     LIVE_FACES,
     LIVE_VERTICES,
-    DELETED,
     NO_CAPACITY,
     REFUSED,
     STATUS_NAMES,
@@ -498,7 +498,7 @@ class EditableMesh:
         return mesh, vertex_map, face_map
 
     def check_invariants(self) -> None:
-        """Check every half-edge invariant of the live elements; raise :class:`InvariantError` at the first broken one."""
+        """Check every half-edge invariant of the live elements; raise :class:`InvariantError` at the first failure."""
         code, element = check_state(self.state)
         if code != 0:
             raise InvariantError(code, element)

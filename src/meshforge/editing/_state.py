@@ -20,9 +20,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numpy as np
-
 import numba
+import numpy as np
 
 from .._numba import cache_dir
 
