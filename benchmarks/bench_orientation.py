@@ -73,8 +73,8 @@ def peers(table, v, f, reference_normals):
     def igl_orient():
         import igl
 
-        ff, components = igl.bfs_orient(np.array(f))
-        return igl.orient_outward(np.array(v), ff, components)[0]
+        ff, components = igl.bfs_orient(np.array(f, dtype=np.int64))
+        return igl.orient_outward(np.array(v), ff, components.reshape(-1, 1).astype(np.int64))[0]
 
     table.add("igl bfs_orient + orient_outward", igl_orient, quality=quality, requires="igl")
 
