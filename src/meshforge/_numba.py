@@ -62,18 +62,26 @@ KERNELS: list = []
 """Every entry-point dispatcher made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
 
 
-def kernel(function=None, *, inner: bool = False):
-    """Compile ``function`` as a meshforge kernel: ``@kernel``, or ``@kernel(inner=True)``.
+def kernel(function=None, *, inner: bool = False, refcount: bool = True):
+    """Compile ``function`` as a meshforge kernel: ``@kernel``, or ``@kernel(inner=..., refcount=...)``.
 
     ``njit(cache=True, nogil=True, error_model="numpy")``: cached on disk, releases the GIL,
     numpy's floating point semantics (inf/NaN instead of exceptions, measured 1.3–1.5x faster).
     Without a writable cache folder the kernel still works but compiles in every process.
+
     ``inner=True`` marks a kernel called only from other kernels: it is compiled into its
     callers, so ``meshforge precompile`` does not expect a signature of its own.
+    ``refcount=False`` compiles without numba's reference counting (its private ``_nrt`` flag):
+    for tiny kernels that never allocate and are called millions of times with many array
+    arguments (the editing operators), where the increfs/decrefs cost more than the work.
+    Such a kernel must not create arrays.
     """
     if function is None:
-        return lambda f: kernel(f, inner=inner)
-    dispatcher = numba.njit(cache=cache_dir is not None, nogil=True, error_model="numpy")(function)
+        return lambda f: kernel(f, inner=inner, refcount=refcount)
+    options = dict(cache=cache_dir is not None, nogil=True, error_model="numpy")
+    if not refcount:
+        options["_nrt"] = False
+    dispatcher = numba.njit(**options)(function)
     if not inner:
         KERNELS.append(dispatcher)
     return dispatcher

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from .._numba import cache_dir
+from .._numba import kernel
 
 # ---------------------------------------------------------------------- counts slots
 VERTEX_SLOTS = 0
@@ -133,17 +133,16 @@ def resized_state(state: EditState, cap_v: int, cap_e: int, cap_f: int) -> EditS
     return new
 
 
-def core(function):
-    """``kernel(inner=True)`` compiled without numba's reference counting, for the editing kernels.
+core = kernel(inner=True, refcount=False)
+"""The editing operators, guards and queries: inner kernels without reference counting.
 
-    A kernel taking the state increfs and decrefs all of its arrays on entry and exit when
-    numba cannot prune the pairs (it cannot once the body branches): 34 atomic operations,
-    0.2–0.3 µs per call — more than a collapse itself.  The operators, guards and queries never
-    allocate, so they need no reference counting: compiled without it they cost a plain call
-    (LLVM inlines the small ones into their callers).  Kernels that allocate (garbage
-    collection, export, checks) use :func:`~meshforge._numba.kernel`.
-    """
-    return numba.njit(cache=cache_dir is not None, nogil=True, error_model="numpy", _nrt=False)(function)
+A kernel taking the state increfs and decrefs all of its arrays on entry and exit when numba
+cannot prune the pairs (it cannot once the body branches): 34 atomic operations, 0.2–0.3 µs per
+call — more than a collapse itself.  The operators, guards and queries never allocate, so they
+need no reference counting: compiled without it they cost a plain call (LLVM inlines the small
+ones into their callers).  Kernels that allocate (garbage collection, export, checks) use
+:func:`~meshforge._numba.kernel`.
+"""
 
 
 # ---------------------------------------------------------------------- queries (kernel level)
