@@ -1,0 +1,301 @@
+"""Mesh decimation by greedy edge collapse (quadric error, edge length, Melax, 1-ring distance).
+
+>>> import meshforge as mf
+>>> from meshforge.decimation import decimate
+>>> coarse, result = decimate(mf.shapes.icosphere(4), ratio=0.1)
+>>> result.reached, coarse.n_faces
+(True, 512)
+
+One engine (:mod:`._engine`, a single numba loop over the editable half-edge state of
+:mod:`meshforge.editing`) with pluggable costs (:mod:`._costs`).  Formulas, defaults,
+benchmarks and citations: ``docs/decimation.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..editing import EditableMesh
+from ..errors import NotTriangleMeshError
+from ..mesh import Mesh
+from ._costs import COSTS, COST_QEM, COST_RING
+from ._engine import (
+    I_AREA_WEIGHTED,
+    I_BOUNDARY_QUADRICS,
+    I_COST,
+    I_MAX_VALENCE,
+    I_TARGET_FACES,
+    N_FLOAT_PARAMS,
+    N_INT_PARAMS,
+    N_STATS,
+    P_BOUNDARY_WEIGHT,
+    P_MAX_ASPECT,
+    P_MAX_COST,
+    P_MIN_ANGLE,
+    P_MIN_COS,
+    S_COLLAPSES,
+    S_HEAP_SIZE,
+    S_POPPED,
+    S_REBUILDS,
+    S_REFUSED_NORMAL,
+    S_REFUSED_QUALITY,
+    S_REFUSED_TOPOLOGY,
+    S_REFUSED_VALENCE,
+    S_STATUS,
+    STOP_CHUNK,
+    STOP_EXHAUSTED,
+    STOP_MAX_ERROR,
+    STOP_NAMES,
+    STOP_TARGET,
+    init_engine,
+    run_engine,
+)
+
+__all__ = ["decimate", "DecimationResult", "COST_NAMES", "precompile_tour"]
+
+COST_NAMES = tuple(COSTS)
+"""Accepted values of ``cost``: ``"qem"``, ``"length"``, ``"melax"``, ``"ring"``."""
+
+DEFAULT_MAX_NORMAL_ANGLE = 90.0
+"""Degrees: a surviving face may not turn by more (Garland & Heckbert 1997 reject flipped normals)."""
+DEFAULT_BOUNDARY_WEIGHT = 1000.0
+"""Weight of the perpendicular boundary planes (QSlim's default penalty)."""
+
+_CHUNK = 1 << 62
+
+
+@dataclass(frozen=True)
+class DecimationResult:
+    """What :func:`decimate` did.
+
+    ``reached`` is True when the face target was met (or, with only ``max_error``, when the run
+    stopped at the error bound); ``stop_reason`` is one of ``"target reached"``, ``"max_error
+    reached"``, ``"no valid collapse left"``.  ``max_cost`` is the largest cost of a collapse
+    done, and ``max_error`` its error in length units (QEM and ring: √cost; length and Melax:
+    the cost itself).  The ``refused_*`` counts are candidates popped from the heap and
+    refused by each check (a candidate may be refused several times).
+    """
+
+    cost: str
+    faces_before: int
+    faces_after: int
+    vertices_before: int
+    vertices_after: int
+    target_faces: int
+    reached: bool
+    stop_reason: str
+    collapses: int
+    candidates_popped: int
+    refused_topology: int
+    refused_normal_flip: int
+    refused_quality: int
+    refused_valence: int
+    max_cost: float
+    max_error: float
+    seconds: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def decimate(
+    mesh: Mesh,
+    *,
+    target_faces: int | None = None,
+    ratio: float | None = None,
+    max_error: float | None = None,
+    cost: str = "qem",
+    keep_boundary: bool = False,
+    max_normal_angle: float = DEFAULT_MAX_NORMAL_ANGLE,
+    min_angle: float | None = None,
+    max_aspect: float | None = None,
+    max_valence: int | None = None,
+    feature_angle: float | None = None,
+    area_weighted: bool = False,
+    boundary_quadrics: bool = True,
+    boundary_weight: float = DEFAULT_BOUNDARY_WEIGHT,
+    progress=None,
+) -> tuple[Mesh, DecimationResult]:
+    """Simplify a triangle mesh by greedy edge collapses, cheapest first.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        An oriented manifold triangle mesh (boundaries allowed); not changed.
+    target_faces : int, optional
+        Stop when at most this many faces are left.
+    ratio : float, optional
+        ``target_faces = round(ratio × faces)``, 0 < ratio ≤ 1 (give one of the two).
+    max_error : float, optional
+        Stop before the first collapse whose error exceeds this (length units: QEM and ring
+        compare √cost — for unweighted QEM an upper bound of the distance to every merged
+        plane — length and Melax compare the cost).  Alone, it decimates as far as the bound
+        allows; with a target, whichever comes first.
+    cost : {"qem", "length", "melax", "ring"}, default "qem"
+        Garland & Heckbert quadrics with optimal placement; edge length (midpoint); Melax's
+        length × curvature factor (half-edge collapse); seed 001's 1-ring distance (centroid).
+    keep_boundary : bool, default False
+        Lock boundary vertices and edges: the boundary stays exactly where it is.
+    max_normal_angle : float, default 90
+        Degrees a surviving face may turn in one collapse (90: no flipped faces); degenerate
+        results are refused too.
+    min_angle : float, optional
+        Degrees: refuse a collapse that leaves a triangle with a smaller angle (unless the
+        neighbourhood was already worse).
+    max_aspect : float, optional
+        Refuse a collapse that leaves a triangle with a larger aspect ratio √3 l²_max / (4A)
+        (unless the neighbourhood was already worse).
+    max_valence : int, optional
+        Refuse a collapse whose kept vertex would get more neighbours.
+    feature_angle : float, optional
+        Degrees: lock edges whose dihedral angle exceeds this (they and their vertices are
+        never moved).
+    area_weighted : bool, default False
+        Weight each plane of the QEM by its triangle's area (Garland's thesis; the 1997 paper
+        used unweighted planes).  Boundary planes are then weighted by the edge length².
+    boundary_quadrics : bool, default True
+        QEM: add a plane through each boundary edge, perpendicular to its face, weighted by
+        ``boundary_weight``.
+    boundary_weight : float, default 1000
+    progress : callable, optional
+        Called as ``progress(faces_now)`` about every 1 % of the work.
+
+    Returns
+    -------
+    (Mesh, DecimationResult)
+        The simplified mesh (vertex and face attributes of the kept elements carried), and
+        what was done.
+
+    Raises
+    ------
+    NotTriangleMeshError
+        For polygon faces (triangulate first).
+    NonManifoldError
+        (and subclasses) when the faces are not an oriented manifold; run `meshforge repair`.
+    ValueError
+        For bad parameters.
+    """
+    start = time.perf_counter()
+    if not isinstance(mesh, Mesh):
+        raise TypeError(f"decimate expects a meshforge Mesh, got {type(mesh).__name__}")
+    if cost not in COSTS:
+        raise ValueError(f"cost must be one of {', '.join(COST_NAMES)}, got {cost!r}")
+    if target_faces is not None and ratio is not None:
+        raise ValueError("give target_faces or ratio, not both")
+    if target_faces is None and ratio is None and max_error is None:
+        raise ValueError("give target_faces, ratio or max_error")
+    if mesh.n_faces and not mesh.is_triangle_mesh:
+        raise NotTriangleMeshError(
+            f"decimation needs a triangle mesh; this one has faces of degrees {sorted(set(mesh.face_degrees.tolist()))}"
+            "; triangulate it first")
+    n_faces = mesh.n_faces
+    if ratio is not None:
+        ratio = float(ratio)
+        if not 0.0 < ratio <= 1.0:
+            raise ValueError(f"ratio must be in (0, 1], got {ratio}")
+        target = int(round(ratio * n_faces))
+    elif target_faces is not None:
+        target = int(target_faces)
+        if target < 0:
+            raise ValueError(f"target_faces must be >= 0, got {target}")
+    else:
+        target = 0
+    if max_error is not None and not float(max_error) >= 0.0:
+        raise ValueError(f"max_error must be >= 0, got {max_error}")
+    if not 0.0 < float(max_normal_angle) <= 180.0:
+        raise ValueError(f"max_normal_angle must be in (0, 180] degrees, got {max_normal_angle}")
+    if max_valence is not None and int(max_valence) < 3:
+        raise ValueError(f"max_valence must be >= 3, got {max_valence}")
+
+    em = EditableMesh.from_mesh(mesh)  # raises NonManifoldError (with the `meshforge repair` hint)
+    state = em.state
+    if keep_boundary:
+        em.lock_boundary()
+    if feature_angle is not None and n_faces:
+        _lock_features(em, mesh, float(feature_angle))
+
+    code = COSTS[cost]
+    cap_v, cap_e = len(state.vertex_he), len(state.edge_deleted)
+    n_e = em.edge_slots
+    quadrics = np.zeros((cap_v if code == COST_QEM else 0, 10))
+    ring = np.zeros((cap_v if code == COST_RING else 0, 5))
+    place = np.zeros((cap_e, 3))
+    best_h = np.zeros(cap_e, np.int32)
+    version = np.zeros(cap_e, np.int32)
+    heap_cap = max(2 * n_e, n_e + 64)
+    key = np.zeros(heap_cap)
+    edge = np.zeros(heap_cap, np.int32)
+    ver = np.zeros(heap_cap, np.int32)
+    stats = np.zeros(N_STATS, np.int64)
+    max_cost_done = np.zeros(1)
+
+    fparams = np.zeros(N_FLOAT_PARAMS)
+    fparams[P_MIN_COS] = math.cos(math.radians(float(max_normal_angle)))
+    if max_error is None:
+        fparams[P_MAX_COST] = np.inf
+    else:
+        fparams[P_MAX_COST] = float(max_error) ** 2 if code in (COST_QEM, COST_RING) else float(max_error)
+    fparams[P_MIN_ANGLE] = math.radians(float(min_angle)) if min_angle is not None else 0.0
+    fparams[P_MAX_ASPECT] = float(max_aspect) if max_aspect is not None else np.inf
+    fparams[P_BOUNDARY_WEIGHT] = float(boundary_weight)
+    iparams = np.zeros(N_INT_PARAMS, np.int64)
+    iparams[I_COST] = code
+    iparams[I_TARGET_FACES] = target
+    iparams[I_MAX_VALENCE] = int(max_valence) if max_valence is not None else 0
+    iparams[I_AREA_WEIGHTED] = int(bool(area_weighted))
+    iparams[I_BOUNDARY_QUADRICS] = int(bool(boundary_quadrics))
+
+    args = (state, fparams, iparams, quadrics, ring, place, best_h, version, key, edge, ver, stats)
+    init_engine(*args)
+    if progress is None:
+        run_engine(*args, max_cost_done, _CHUNK)
+    else:
+        chunk = max(1, (n_faces - target) // 200)  # a collapse removes about two faces
+        while True:
+            run_engine(*args, max_cost_done, chunk)
+            progress(em.n_faces)
+            if stats[S_STATUS] != STOP_CHUNK:
+                break
+
+    out, _, _ = em.compact()
+    status = int(stats[S_STATUS])
+    reached = status == STOP_TARGET or (status == STOP_MAX_ERROR and target_faces is None and ratio is None)
+    worst = float(max_cost_done[0])
+    result = DecimationResult(
+        cost=cost,
+        faces_before=n_faces, faces_after=out.n_faces,
+        vertices_before=mesh.n_vertices, vertices_after=out.n_vertices,
+        target_faces=target, reached=bool(reached), stop_reason=STOP_NAMES[status],
+        collapses=int(stats[S_COLLAPSES]), candidates_popped=int(stats[S_POPPED]),
+        refused_topology=int(stats[S_REFUSED_TOPOLOGY]), refused_normal_flip=int(stats[S_REFUSED_NORMAL]),
+        refused_quality=int(stats[S_REFUSED_QUALITY]), refused_valence=int(stats[S_REFUSED_VALENCE]),
+        max_cost=worst, max_error=math.sqrt(worst) if code in (COST_QEM, COST_RING) else worst,
+        seconds=time.perf_counter() - start,
+    )
+    return out, result
+
+
+def _lock_features(em: EditableMesh, mesh: Mesh, feature_angle: float) -> None:
+    """Lock the edges whose two faces meet at a dihedral angle above ``feature_angle`` degrees."""
+    state = em.state
+    n_e = em.edge_slots
+    f0 = state.he_face[0:2 * n_e:2]
+    f1 = state.he_face[1:2 * n_e:2]
+    interior = (f0 >= 0) & (f1 >= 0)
+    normals = mesh.face_normals
+    cos = np.einsum("ij,ij->i", normals[f0[interior]], normals[f1[interior]])
+    sharp = np.zeros(n_e, bool)
+    sharp[np.flatnonzero(interior)] = cos < math.cos(math.radians(feature_angle))
+    em.locked_edge[sharp] = True
+
+
+def precompile_tour() -> None:
+    """Run every cost through the engine once on a tiny mesh (for ``meshforge precompile``)."""
+    from ..shapes import grid
+
+    for name in COST_NAMES:
+        decimate(grid(4, 4), ratio=0.5, cost=name, min_angle=1.0, max_valence=12)

@@ -1,0 +1,341 @@
+"""The greedy collapse engine: one numba loop over the editable state with an array min-heap.
+
+Every live edge has one candidate collapse (its cost, direction ``best_h[e]`` and placement
+``place[e]``).  Candidates sit in a binary min-heap of (cost, edge, version) over flat arrays;
+when an edge's cost changes its version goes up and a new entry is pushed, so stale entries
+are skipped when they surface (lazy deletion).  When the heap's buffer is full it is rebuilt
+in place from the entries that are still current (at most one per live edge), so the buffers
+are sized once, before the loop.
+
+The loop: pop the cheapest current entry; stop if the face target is reached, the heap is
+empty, or the cost exceeds the error bound; check the collapse (``is_collapse_ok``: link
+condition, boundary rules and locks; the maximum valence; ``collapse_flips_normals``; the
+optional minimum angle / maximum aspect ratio); collapse, write the placement, merge the
+vertex data (quadrics or 1-ring sums) and re-cost the edges around the kept vertex (and, for
+Melax's cost, which depends on face normals, the edges around its neighbours).  A refused
+candidate leaves the heap until a collapse next to it re-costs it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._numba import kernel
+from ..editing import (
+    EDGE_SLOTS,
+    FACE_SLOTS,
+    LIVE_FACES,
+    VERTEX_SLOTS,
+    collapse,
+    collapse_flips_normals,
+    collapse_quality,
+    is_collapse_ok,
+    vertex_quality,
+)
+from ._costs import COST_MELAX, COST_QEM, COST_RING, add_plane, edge_cost
+
+_inner = kernel(inner=True, refcount=False)
+# Entry kernels: registered as inner until ``meshforge precompile``'s tour calls precompile_tour().
+_entry = kernel(inner=True)
+
+# Stop reasons.
+STOP_TARGET = 0
+STOP_MAX_ERROR = 1
+STOP_EXHAUSTED = 2
+STOP_CHUNK = 3
+STOP_NAMES = {STOP_TARGET: "target reached", STOP_MAX_ERROR: "max_error reached",
+              STOP_EXHAUSTED: "no valid collapse left", STOP_CHUNK: "paused"}
+
+# Float parameters.
+P_MIN_COS = 0
+P_MAX_COST = 1
+P_MIN_ANGLE = 2
+P_MAX_ASPECT = 3
+P_BOUNDARY_WEIGHT = 4
+N_FLOAT_PARAMS = 5
+# Integer parameters.
+I_COST = 0
+I_TARGET_FACES = 1
+I_MAX_VALENCE = 2
+I_AREA_WEIGHTED = 3
+I_BOUNDARY_QUADRICS = 4
+N_INT_PARAMS = 5
+# Statistics (int64 out array).
+S_STATUS = 0
+S_COLLAPSES = 1
+S_POPPED = 2
+S_REFUSED_TOPOLOGY = 3
+S_REFUSED_NORMAL = 4
+S_REFUSED_QUALITY = 5
+S_REFUSED_VALENCE = 6
+S_REBUILDS = 7
+S_HEAP_SIZE = 8
+N_STATS = 9
+
+
+# ---------------------------------------------------------------------- heap
+@_inner
+def _sift_up(key, edge, ver, i):
+    k, e, v = key[i], edge[i], ver[i]
+    while i > 0:
+        parent = (i - 1) >> 1
+        if key[parent] <= k:
+            break
+        key[i], edge[i], ver[i] = key[parent], edge[parent], ver[parent]
+        i = parent
+    key[i], edge[i], ver[i] = k, e, v
+
+
+@_inner
+def _sift_down(key, edge, ver, i, size):
+    k, e, v = key[i], edge[i], ver[i]
+    while True:
+        child = 2 * i + 1
+        if child >= size:
+            break
+        right = child + 1
+        if right < size and key[right] < key[child]:
+            child = right
+        if key[child] >= k:
+            break
+        key[i], edge[i], ver[i] = key[child], edge[child], ver[child]
+        i = child
+    key[i], edge[i], ver[i] = k, e, v
+
+
+@_inner
+def _heapify(key, edge, ver, size):
+    for i in range((size >> 1) - 1, -1, -1):
+        _sift_down(key, edge, ver, i, size)
+
+
+@_inner
+def _rebuild(key, edge, ver, size, version, edge_deleted):
+    """Drop stale entries and re-heapify in place; returns the new size."""
+    n = 0
+    for i in range(size):
+        e = edge[i]
+        if ver[i] == version[e] and not edge_deleted[e]:
+            key[n], edge[n], ver[n] = key[i], e, ver[i]
+            n += 1
+    _heapify(key, edge, ver, n)
+    return n
+
+
+@_inner
+def _recost(state, cost_code, e, quadrics, ring, merged, place, best_h, version, key, edge, ver, size, stats):
+    """Re-cost edge e and push it (its older entries become stale); returns the new heap size."""
+    version[e] += 1
+    c = edge_cost(state, cost_code, e, quadrics, ring, merged, place, best_h)
+    if not c < np.inf:
+        return size
+    if size == len(key):
+        size = _rebuild(key, edge, ver, size, version, state.edge_deleted)
+        stats[S_REBUILDS] += 1
+    key[size], edge[size], ver[size] = c, e, version[e]
+    _sift_up(key, edge, ver, size)
+    return size + 1
+
+
+# ---------------------------------------------------------------------- set-up
+@_entry
+def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, version, key, edge, ver, stats):
+    """Vertex data (quadrics or 1-ring sums), every edge's first cost, and the heap."""
+    he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
+        state.points
+    cost_code = iparams[I_COST]
+    n_v = state.counts[VERTEX_SLOTS]
+    n_e = state.counts[EDGE_SLOTS]
+    n_f = state.counts[FACE_SLOTS]
+    if cost_code == COST_QEM:
+        area_weighted = iparams[I_AREA_WEIGHTED] != 0
+        for f in range(n_f):
+            if state.face_deleted[f]:
+                continue
+            g = state.face_he[f]
+            a = he_to[g ^ 1]
+            b = he_to[g]
+            c = he_to[he_next[g]]
+            ux, uy, uz = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
+            vx, vy, vz = points[c, 0] - points[a, 0], points[c, 1] - points[a, 1], points[c, 2] - points[a, 2]
+            nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+            length = np.sqrt(nx * nx + ny * ny + nz * nz)
+            if not length > 0.0:
+                continue
+            w = 0.5 * length if area_weighted else 1.0
+            nx, ny, nz = nx / length, ny / length, nz / length
+            d = -(nx * points[a, 0] + ny * points[a, 1] + nz * points[a, 2])
+            add_plane(quadrics, a, nx, ny, nz, d, w)
+            add_plane(quadrics, b, nx, ny, nz, d, w)
+            add_plane(quadrics, c, nx, ny, nz, d, w)
+        if iparams[I_BOUNDARY_QUADRICS] != 0:
+            weight = fparams[P_BOUNDARY_WEIGHT]
+            for h in range(2 * n_e):
+                if state.edge_deleted[h >> 1] or he_face[h] >= 0:
+                    continue
+                g = h ^ 1  # the interior side, from b to a
+                a = he_to[h ^ 1]
+                b = he_to[h]
+                c = he_to[he_next[g]]
+                ex, ey, ez = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
+                vx, vy, vz = points[c, 0] - points[a, 0], points[c, 1] - points[a, 1], points[c, 2] - points[a, 2]
+                fx, fy, fz = ey * vz - ez * vy, ez * vx - ex * vz, ex * vy - ey * vx  # face normal (any sign)
+                nx, ny, nz = ey * fz - ez * fy, ez * fx - ex * fz, ex * fy - ey * fx  # ⟂ edge and face normal
+                length = np.sqrt(nx * nx + ny * ny + nz * nz)
+                if not length > 0.0:
+                    continue
+                nx, ny, nz = nx / length, ny / length, nz / length
+                d = -(nx * points[a, 0] + ny * points[a, 1] + nz * points[a, 2])
+                w = weight
+                if area_weighted:
+                    w *= ex * ex + ey * ey + ez * ez
+                add_plane(quadrics, a, nx, ny, nz, d, w)
+                add_plane(quadrics, b, nx, ny, nz, d, w)
+    elif cost_code == COST_RING:
+        for v in range(n_v):
+            g0 = vertex_he[v]
+            if state.vertex_deleted[v] or g0 < 0:
+                continue
+            g = g0
+            while True:
+                w = he_to[g]
+                ring[v, 0] += 1.0
+                ring[v, 1] += points[w, 0]
+                ring[v, 2] += points[w, 1]
+                ring[v, 3] += points[w, 2]
+                ring[v, 4] += points[w, 0] ** 2 + points[w, 1] ** 2 + points[w, 2] ** 2
+                g = he_next[g ^ 1]
+                if g == g0:
+                    break
+    merged = np.zeros(10)
+    size = 0
+    for e in range(n_e):
+        if state.edge_deleted[e]:
+            continue
+        c = edge_cost(state, cost_code, e, quadrics, ring, merged, place, best_h)
+        if c < np.inf:
+            key[size], edge[size], ver[size] = c, e, version[e]
+            size += 1
+    _heapify(key, edge, ver, size)
+    stats[S_HEAP_SIZE] = size
+
+
+# ---------------------------------------------------------------------- the loop
+@_inner
+def _valence(he_next, vertex_he, v):
+    n = 0
+    g0 = vertex_he[v]
+    g = g0
+    while True:
+        n += 1
+        g = he_next[g ^ 1]
+        if g == g0:
+            break
+    return n
+
+
+@_entry
+def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, version, key, edge, ver, stats, max_cost_done,
+               chunk):
+    """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK)."""
+    he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
+        state.points
+    edge_deleted, counts = state.edge_deleted, state.counts
+    cost_code = iparams[I_COST]
+    target = iparams[I_TARGET_FACES]
+    max_valence = iparams[I_MAX_VALENCE]
+    min_cos = fparams[P_MIN_COS]
+    max_cost = fparams[P_MAX_COST]
+    min_angle = fparams[P_MIN_ANGLE]
+    max_aspect = fparams[P_MAX_ASPECT]
+    check_quality = min_angle > 0.0 or max_aspect < np.inf
+    merged = np.zeros(10)
+    p = np.zeros(3)
+    size = stats[S_HEAP_SIZE]
+    done = 0
+    status = STOP_EXHAUSTED
+    while True:
+        if counts[LIVE_FACES] <= target:
+            status = STOP_TARGET
+            break
+        if done >= chunk:
+            status = STOP_CHUNK
+            break
+        if size == 0:
+            status = STOP_EXHAUSTED
+            break
+        c, e, v = key[0], edge[0], ver[0]
+        size -= 1
+        if size > 0:
+            key[0], edge[0], ver[0] = key[size], edge[size], ver[size]
+            _sift_down(key, edge, ver, 0, size)
+        if edge_deleted[e] or v != version[e]:
+            continue
+        stats[S_POPPED] += 1
+        if c > max_cost:
+            status = STOP_MAX_ERROR
+            # Put it back so that a later call with a larger bound can resume.
+            key[size], edge[size], ver[size] = c, e, v
+            _sift_up(key, edge, ver, size)
+            size += 1
+            break
+        h = best_h[e]
+        if not is_collapse_ok(state, h):
+            stats[S_REFUSED_TOPOLOGY] += 1
+            continue
+        v0 = he_to[h ^ 1]
+        v1 = he_to[h]
+        if max_valence > 0:
+            sides = (1 if he_face[h] >= 0 else 0) + (1 if he_face[h ^ 1] >= 0 else 0)
+            if _valence(he_next, vertex_he, v0) + _valence(he_next, vertex_he, v1) - 2 - sides > max_valence:
+                stats[S_REFUSED_VALENCE] += 1
+                continue
+        p[0], p[1], p[2] = place[e, 0], place[e, 1], place[e, 2]
+        if collapse_flips_normals(state, h, p, min_cos):
+            stats[S_REFUSED_NORMAL] += 1
+            continue
+        if check_quality:
+            angle, aspect = collapse_quality(state, h, p)
+            if angle < min_angle or aspect > max_aspect:
+                a0, s0 = vertex_quality(state, v0)
+                a1, s1 = vertex_quality(state, v1)
+                if (angle < min_angle and angle < min(a0, a1)) or (aspect > max_aspect and aspect > max(s0, s1)):
+                    stats[S_REFUSED_QUALITY] += 1
+                    continue
+        kept = collapse(state, h)
+        if kept < 0:  # cannot happen after is_collapse_ok; be safe
+            stats[S_REFUSED_TOPOLOGY] += 1
+            continue
+        points[v1, 0], points[v1, 1], points[v1, 2] = p[0], p[1], p[2]
+        if cost_code == COST_QEM:
+            for k in range(10):
+                quadrics[v1, k] += quadrics[v0, k]
+        elif cost_code == COST_RING:
+            for k in range(5):
+                ring[v1, k] += ring[v0, k]
+        done += 1
+        stats[S_COLLAPSES] += 1
+        if c > max_cost_done[0]:
+            max_cost_done[0] = c
+        # Re-cost the edges around the kept vertex (and around its neighbours for Melax).
+        g0 = vertex_he[v1]
+        g = g0
+        while True:
+            size = _recost(state, cost_code, g >> 1, quadrics, ring, merged, place, best_h, version, key, edge, ver,
+                           size, stats)
+            if cost_code == COST_MELAX:
+                w = he_to[g]
+                k0 = vertex_he[w]
+                k = k0
+                while True:
+                    if he_to[k] != v1:
+                        size = _recost(state, cost_code, k >> 1, quadrics, ring, merged, place, best_h, version, key,
+                                       edge, ver, size, stats)
+                    k = he_next[k ^ 1]
+                    if k == k0:
+                        break
+            g = he_next[g ^ 1]
+            if g == g0:
+                break
+    stats[S_HEAP_SIZE] = size
+    stats[S_STATUS] = status
