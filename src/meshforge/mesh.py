@@ -15,6 +15,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from ._numba import kernel
 from .errors import InvalidMeshError, NotTriangleMeshError
 
 __all__ = ["Mesh", "INDEX_DTYPE"]
@@ -420,14 +421,28 @@ class Mesh:
         return self._cached("corner_edges", lambda: self._edge_data()[1])
 
     def _edge_data(self):
-        a = self._face_indices.astype(np.int64)
-        b = a[self.corner_next]
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        keys = lo * max(self.n_vertices, 1) + hi
-        unique, inverse = np.unique(keys, return_inverse=True)
-        n = max(self.n_vertices, 1)
-        edges = np.stack([unique // n, unique % n], axis=1).astype(INDEX_DTYPE)
-        return _readonly(edges), _readonly(inverse.astype(INDEX_DTYPE).ravel())
+        # the half-edge build's counting sort: numbers edges in (min, max) order, as np.unique would
+        from .halfedge import _pair_corners
+
+        corner_edge, lo, hi, sides, _ = _pair_corners(self._face_indices, self._face_offsets, self.n_vertices)
+        self._cache["edge_sides"] = _readonly(sides)
+        return _readonly(np.stack([lo, hi], axis=1)), _readonly(corner_edge)
+
+    @property
+    def edge_corners(self) -> tuple[np.ndarray, np.ndarray]:
+        """CSR ``(offsets (E+1,), corners (C,))``: the face corners whose side runs along each edge.
+
+        ``corners[offsets[e]:offsets[e+1]]`` lists them in corner order; their count is the
+        number of faces at the edge (1 boundary, 2 manifold, more: non-manifold).
+        """
+
+        def compute():
+            self.edges  # fills edge_sides
+            offsets = np.zeros(len(self.edges) + 1, dtype=np.int64)
+            np.cumsum(self._cache["edge_sides"], out=offsets[1:])
+            return _readonly(offsets), _readonly(_counting_sort(self.corner_edges, offsets))
+
+        return self._cached("edge_corners", compute)
 
     @property
     def edge_lengths(self) -> np.ndarray:
@@ -489,8 +504,8 @@ class Mesh:
             allow_degenerate_faces=allow_degenerate_faces or (same_faces and len(self.degenerate_faces()) > 0),
         )
 
-    _TOPOLOGY_CACHE = ("face_degrees", "uniform_degree", "edges", "corner_edges", "corner_faces", "corner_next",
-                       "halfedges")
+    _TOPOLOGY_CACHE = ("face_degrees", "uniform_degree", "edges", "corner_edges", "edge_sides", "edge_corners",
+                       "corner_faces", "corner_next", "halfedges")
 
     def _with_same_faces(self, vertices, vertex_attributes, face_attributes, corner_attributes) -> "Mesh":
         """New positions on the same faces: the face checks already passed, and connectivity caches
@@ -555,3 +570,15 @@ class Mesh:
             for name in table]
         extra = f", attributes=[{', '.join(attrs)}]" if attrs else ""
         return f"<Mesh {self.n_vertices} vertices, {self.n_faces} {kind}{extra}>"
+
+
+@kernel
+def _counting_sort(keys, offsets):
+    """Indices of ``keys`` grouped by key (stable), given the CSR ``offsets`` of the key counts."""
+    fill = offsets[:-1].copy()
+    order = np.empty(len(keys), dtype=np.int32)
+    for i in range(len(keys)):
+        k = keys[i]
+        order[fill[k]] = i
+        fill[k] += 1
+    return order

@@ -28,7 +28,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ._numba import kernel
-from .mesh import INDEX_DTYPE, Mesh
+from .mesh import INDEX_DTYPE, Mesh, _counting_sort
 
 __all__ = ["OrientationReport", "orient", "orient_faces"]
 
@@ -148,12 +148,11 @@ class _Edges:
 def _directed_edges(mesh: Mesh) -> _Edges:
     tail = mesh.face_indices
     head = tail[mesh.corner_next]
-    order = np.argsort(mesh.corner_edges, kind="stable").astype(INDEX_DTYPE)
-    order = order[tail[order] != head[order]]  # a repeated vertex makes no edge
-    keys = mesh.corner_edges[order]
-    start = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]]) if len(keys) else np.zeros(0, np.int64)
-    size = np.diff(np.r_[start, len(keys)])
-    return _Edges(tail, head, mesh.corner_faces, order, start.astype(INDEX_DTYPE), size.astype(INDEX_DTYPE))
+    offsets, order = mesh.edge_corners
+    start, size = offsets[:-1], np.diff(offsets)
+    loop = tail[order[start]] == head[order[start]]  # a repeated vertex in a face makes no edge
+    return _Edges(tail, head, mesh.corner_faces, order, start[~loop].astype(INDEX_DTYPE),
+                  size[~loop].astype(INDEX_DTYPE))
 
 
 def _orient_patches(mesh: Mesh, edges: _Edges):
@@ -167,9 +166,9 @@ def _orient_patches(mesh: Mesh, edges: _Edges):
     src = np.concatenate([f1, f2])
     dst = np.concatenate([f2, f1])
     parity = np.concatenate([same_direction, same_direction]).astype(np.int8)
-    by_src = np.argsort(src, kind="stable")
     offsets = np.zeros(mesh.n_faces + 1, dtype=np.int64)
     np.cumsum(np.bincount(src, minlength=mesh.n_faces), out=offsets[1:])
+    by_src = _counting_sort(src.astype(INDEX_DTYPE), offsets)
     patch = np.empty(mesh.n_faces, dtype=INDEX_DTYPE)
     flip = np.empty(mesh.n_faces, dtype=np.bool_)
     non_orientable = _bfs_orient(offsets, dst[by_src].astype(INDEX_DTYPE), parity[by_src], patch, flip)
