@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse.csgraph as csgraph
+from conftest import shared_mesh
 from scipy import sparse
 from scipy.interpolate import BSpline
 from scipy.spatial import cKDTree
@@ -23,10 +24,16 @@ from scipy.spatial import cKDTree
 import meshforge as mf
 from meshforge import Mesh, NonManifoldEdgeError, NotTriangleMeshError, shapes
 from meshforge.subdivision import (
-    butterfly, catmull_clark, catmull_clark_limit, doo_sabin, loop, loop_limit, midpoint, sqrt3, tri_to_quad,
+    butterfly,
+    catmull_clark,
+    catmull_clark_limit,
+    doo_sabin,
+    loop,
+    loop_limit,
+    midpoint,
+    sqrt3,
+    tri_to_quad,
 )
-
-from conftest import shared_mesh
 
 
 # ---------------------------------------------------------------------- independent helpers
@@ -42,9 +49,10 @@ def topology_counts(mesh: Mesh) -> dict:
     if len(boundary):
         graph = sparse.coo_matrix((np.ones(len(boundary)), (boundary[:, 0], boundary[:, 1])),
                                   shape=(mesh.n_vertices, mesh.n_vertices))
-        n, labels = csgraph.connected_components(graph, directed=False)
+        _, labels = csgraph.connected_components(graph, directed=False)
         loops = len(np.unique(labels[np.unique(boundary)]))
-    return {"V": mesh.n_vertices, "E": len(edges), "F": mesh.n_faces, "euler": mesh.n_vertices - len(edges) + mesh.n_faces,
+    return {"V": mesh.n_vertices, "E": len(edges), "F": mesh.n_faces,
+            "euler": mesh.n_vertices - len(edges) + mesh.n_faces,
             "boundary_edges": len(boundary), "boundary_loops": loops, "max_edge_faces": int(counts.max())}
 
 
@@ -105,7 +113,8 @@ def test_loop_limit_of_a_regular_grid_is_the_quartic_box_spline():
     g = shapes.grid(n, n, size=(n * h, n * h))  # diagonals run along (1, 1): the three-direction lattice
     xy = g.vertices[:, :2]
     mesh = g.copy_with(vertices=np.column_stack([xy, cubic(xy[:, 0], xy[:, 1])]))
-    inside = lambda p: np.all((p[:, :2] > 3.5 * h) & (p[:, :2] < (n - 3.5) * h), axis=1)  # noqa: E731
+    def inside(p):
+        return np.all((p[:, :2] > 3.5 * h) & (p[:, :2] < (n - 3.5) * h), axis=1)
     for levels in (0, 1, 2):
         limit = loop_limit(mesh, levels=levels).vertices
         sel = inside(limit)
@@ -352,7 +361,8 @@ def test_closed_catmull_clark_gives_only_quads_and_reproduces_spot_quadrangulate
     d, match = cKDTree(reference.vertices).query(result.vertices)
     assert d.max() < 1e-5 * reference.bbox_diagonal  # the OBJ stores 6 decimals
     assert len(np.unique(match)) == result.n_vertices
-    rotate = lambda f: tuple(np.roll(f, -np.argmin(f)))  # noqa: E731
+    def rotate(f):
+        return tuple(np.roll(f, -np.argmin(f)))
     assert {rotate(f) for f in match[result.faces]} == {rotate(f) for f in reference.faces}
 
 

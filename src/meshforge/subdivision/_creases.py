@@ -72,6 +72,13 @@ class Sharpness:
         """Sharpness of the children (before mapping to child edges): ``max(s - 1, 0)``."""
         return Sharpness(np.maximum(self.edge - 1.0, 0.0), np.maximum(self.vertex - 1.0, 0.0))
 
+    def for_children(self, n_new_edges: int, n_child_vertices: int) -> "Sharpness":
+        """The decayed sharpness on the child level of a refinement with the shared numbering:
+        edge halves ``2e, 2e+1`` inherit, the ``n_new_edges`` new edges are smooth, old vertices
+        keep theirs and new vertices are smooth."""
+        d = self.decayed()
+        return Sharpness(child_edge_sharpness(d.edge, n_new_edges), child_vertex_sharpness(d.vertex, n_child_vertices))
+
     def check_limit(self, levels_done: int) -> None:
         semi = np.isfinite(self.edge) & (self.edge > 0)
         semi_v = np.isfinite(self.vertex) & (self.vertex > 0)

@@ -16,8 +16,8 @@ carries the attributes through those steps:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -83,11 +83,11 @@ def float_attributes(attributes) -> dict:
 
 def run_levels(mesh: Mesh, levels: int, make_level: Callable[[Topology], Level], *,
                return_matrix: bool = False, topology: Topology | None = None,
-               finish: Callable[[np.ndarray, Topology], np.ndarray] | None = None):
+               finish: Callable[[Topology], Stencil] | None = None):
     """Apply ``levels`` steps of a scheme; returns the new mesh, or ``(mesh, S)``.
 
-    ``finish(X, topo)`` may post-process the vertex data of the last level (limit projection)
-    and must be linear when a matrix is asked for (it then returns a Stencil via ``X=None``).
+    ``finish(topo)``, when given, returns a square :class:`Stencil` on the last level's vertices
+    (the limit projection), applied after the last step and included in ``S``.
     """
     topo = topology if topology is not None else Topology.from_mesh(mesh)
     data = VertexData(mesh)

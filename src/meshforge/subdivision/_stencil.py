@@ -27,32 +27,44 @@ class Stencil:
     def __init__(self, n_out: int, n_in: int):
         self.n_out = int(n_out)
         self.n_in = int(n_in)
-        self._dense: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
-        self._scattered: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self._terms: list[tuple[np.ndarray, np.ndarray, np.ndarray | float]] = []
 
     def dense(self, rows, cols, weights) -> "Stencil":
-        """Rows ``rows`` (m,) get ``sum_j weights[:, j] * X[cols[:, j]]``; ``cols`` is (m, k).
+        """Rows ``rows`` (m,) get ``sum_j weights[j] * X[cols[j]]`` over k terms.
 
-        ``weights`` is (m, k) or (k,) (the same weights for every row); with a 1-D ``cols``
-        (one term per row) it is (m,) or a scalar.  Terms of all blocks add up.
+        ``cols`` is an (m, k) array or a sequence of k arrays of length m (no stacking
+        needed); ``weights`` likewise an (m, k) array, k per-row arrays or k scalars, one
+        scalar for all, or — with one term per row — an (m,) array.  Terms of all blocks add up.
         """
         rows = np.asarray(rows)
-        cols = np.asarray(cols)
-        weights = np.asarray(weights, dtype=np.float64)
-        if cols.ndim == 1:  # one term per row: weights are per row (or one scalar)
-            cols = cols[:, None]
-            weights = weights.reshape(-1, 1)
-        weights = np.broadcast_to(weights, cols.shape)
-        if len(rows):
-            self._dense.append((rows, cols, weights))
+        if not len(rows):
+            return self
+        if isinstance(cols, (list, tuple)):
+            columns = [np.asarray(c) for c in cols]
+        else:
+            cols = np.asarray(cols)
+            columns = [cols] if cols.ndim == 1 else [cols[:, j] for j in range(cols.shape[1])]
+        if isinstance(weights, (list, tuple)) and len(weights) == len(columns):
+            per_column = list(weights)
+        else:
+            w = np.asarray(weights, dtype=np.float64)
+            if len(columns) == 1:
+                per_column = [w]
+            elif w.ndim == 0:
+                per_column = [w] * len(columns)
+            elif w.ndim == 2:
+                per_column = [w[:, j] for j in range(w.shape[1])]
+            else:
+                per_column = list(w)
+        for c, w in zip(columns, per_column):
+            self._terms.append((rows, c, w))
         return self
 
     def scattered(self, rows, cols, weights) -> "Stencil":
         """Add ``weights[i] * X[cols[i]]`` to row ``rows[i]`` for every i (rows may repeat)."""
         rows = np.asarray(rows)
         if len(rows):
-            weights = np.broadcast_to(np.asarray(weights, dtype=np.float64), rows.shape)
-            self._scattered.append((rows, np.asarray(cols), weights))
+            self._terms.append((rows, np.asarray(cols), weights))
         return self
 
     def apply(self, X: np.ndarray) -> np.ndarray:
@@ -60,22 +72,14 @@ class Stencil:
         return self.coo() @ np.asarray(X, dtype=np.float64)
 
     def coo(self) -> sp.coo_array:
-        """The blocks as one COO matrix (duplicates not summed: scipy's COO product adds them)."""
-        rows, cols, vals = [], [], []
-        for r, c, w in self._dense:
-            rows.append(np.repeat(r, c.shape[1]) if c.shape[1] > 1 else r)
-            cols.append(c.ravel())
-            vals.append(w.ravel())
-        for r, c, w in self._scattered:
-            rows.append(r)
-            cols.append(c)
-            vals.append(w)
-        if not rows:
+        """All terms as one COO matrix (duplicates not summed: scipy's COO product adds them)."""
+        if not self._terms:
             return sp.coo_array((self.n_out, self.n_in))
         index = np.int32 if max(self.n_out, self.n_in) < 2**31 - 1 else np.int64
-        rows = np.concatenate(rows).astype(index, copy=False)
-        cols = np.concatenate(cols).astype(index, copy=False)
-        return sp.coo_array((np.concatenate(vals), (rows, cols)), shape=(self.n_out, self.n_in))
+        rows = np.concatenate([r for r, _, _ in self._terms]).astype(index, copy=False)
+        cols = np.concatenate([c for _, c, _ in self._terms]).astype(index, copy=False)
+        vals = np.concatenate([np.broadcast_to(np.asarray(w, dtype=np.float64), r.shape) for r, _, w in self._terms])
+        return sp.coo_array((vals, (rows, cols)), shape=(self.n_out, self.n_in))
 
     def matrix(self) -> sp.csr_array:
         """The (n_out, n_in) CSR matrix of this stencil (duplicates summed, zeros removed)."""

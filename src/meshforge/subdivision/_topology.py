@@ -35,12 +35,18 @@ _LIMIT = np.iinfo(INDEX).max
 class Topology:
     """Faces, edges and corner-edge incidence of one level (arrays only, no Python objects)."""
 
-    def __init__(self, n_vertices: int, corner_vertex, face_offsets, edges, corner_edges, degree: int | None = None):
+    def __init__(self, n_vertices: int, corner_vertex, face_offsets, edges, corner_edges=None,
+                 degree: int | None = None):
+        """``edges`` may be a callable returning ``(edges, corner_edges)``: a refinement's last
+        level then never pays for an edge table nobody reads."""
         self.n_vertices = int(n_vertices)
         self.corner_vertex = np.asarray(corner_vertex, dtype=INDEX)
         self.face_offsets = np.asarray(face_offsets, dtype=INDEX)
-        self.edges = np.asarray(edges, dtype=INDEX)
-        self.corner_edges = np.asarray(corner_edges, dtype=INDEX)
+        if callable(edges):
+            self._edge_source = edges
+        else:
+            self.edges = np.asarray(edges, dtype=INDEX)
+            self.corner_edges = np.asarray(corner_edges, dtype=INDEX)
         if degree is None:
             d = np.diff(self.face_offsets)
             degree = int(d[0]) if len(d) and np.all(d == d[0]) else None
@@ -70,6 +76,14 @@ class Topology:
         unique, inverse = np.unique(keys, return_inverse=True)
         edges = np.stack([unique // n, unique % n], axis=1)
         return cls(n_vertices, corner_vertex, face_offsets, edges, inverse.ravel())
+
+    def __getattr__(self, name):
+        if name in ("edges", "corner_edges") and "_edge_source" in self.__dict__:
+            edges, corner_edges = self.__dict__.pop("_edge_source")()
+            self.edges = np.asarray(edges, dtype=INDEX)
+            self.corner_edges = np.asarray(corner_edges, dtype=INDEX)
+            return self.__dict__[name]
+        raise AttributeError(name)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -264,6 +278,13 @@ def _corner_next(face_offsets: np.ndarray, n_corners: int) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- refinements
+# columns of (a, b, c, m0, m1, m2) for the four child faces, and of (near0..2, far0..2, I0..2)
+# for their corner edges: (a, m0, m2) -> (near0, I0, far2), (m0, b, m1) -> (far0, near1, I1),
+# (m2, m1, c) -> (I2, far1, near2), (m0, m1, m2) -> (I1, I2, I0)
+_TRI_FACES = np.array([0, 3, 5, 3, 1, 4, 5, 4, 2, 3, 4, 5])
+_TRI_CORNER_EDGES = np.array([0, 6, 5, 3, 1, 7, 8, 4, 2, 7, 8, 6])
+
+
 def split_triangles(topo: Topology):
     """1-to-4 split of a triangle mesh at the edge midpoints (Loop, butterfly, midpoint).
 
@@ -276,33 +297,26 @@ def split_triangles(topo: Topology):
     """
     V, E, F = topo.n_vertices, topo.n_edges, topo.n_faces
     _check_size(12 * F, 2 * E + 3 * F)
-    cv = topo.corner_vertex.reshape(F, 3)
     ce = topo.corner_edges.reshape(F, 3)
-    side = topo.corner_side.reshape(F, 3)
-    m = V + ce  # edge vertex after each corner: m[:,0] = ab, m[:,1] = bc, m[:,2] = ca
-    a, b, c = cv[:, 0], cv[:, 1], cv[:, 2]
-    m0, m1, m2 = m[:, 0], m[:, 1], m[:, 2]
-    faces = np.stack([a, m0, m2, m0, b, m1, m2, m1, c, m0, m1, m2], axis=1).reshape(-1)
+    # per face: a, b, c, m0 = ab, m1 = bc, m2 = ca (m: the edge vertex after each corner)
+    base = np.concatenate([topo.corner_vertex.reshape(F, 3), V + ce], axis=1)
+    faces = np.take(base, _TRI_FACES, axis=1).ravel()
 
-    near = 2 * ce + side        # half of the outgoing edge at the corner's own vertex
-    far = 2 * ce + 1 - side     # half at the next vertex
-    inner = 2 * E + 3 * np.arange(F, dtype=INDEX)[:, None] + np.arange(3)  # I0=(m2,m0), I1=(m0,m1), I2=(m1,m2)
-    i0, i1, i2 = inner[:, 0], inner[:, 1], inner[:, 2]
-    corner_edges = np.stack([
-        near[:, 0], i0, far[:, 2],
-        far[:, 0], near[:, 1], i1,
-        i2, far[:, 1], near[:, 2],
-        i1, i2, i0,
-    ], axis=1).reshape(-1)
+    def edge_tables():
+        side = topo.corner_side.reshape(F, 3)
+        near = 2 * ce + side        # half of the outgoing edge at the corner's own vertex
+        far = 2 * ce + 1 - side     # half at the next vertex
+        inner = 2 * E + 3 * np.arange(F, dtype=INDEX)[:, None] + np.arange(3, dtype=INDEX)  # I0, I1, I2
+        corner_edges = np.take(np.concatenate([near, far, inner], axis=1), _TRI_CORNER_EDGES, axis=1).ravel()
+        edges = np.empty((2 * E + 3 * F, 2), dtype=INDEX)
+        mid = V + np.arange(E, dtype=INDEX)
+        edges[0:2 * E:2, 0], edges[0:2 * E:2, 1] = topo.edges[:, 0], mid
+        edges[1:2 * E:2, 0], edges[1:2 * E:2, 1] = topo.edges[:, 1], mid
+        edges[2 * E:, 0] = np.take(base, [5, 3, 4], axis=1).ravel()  # I0 = (m2, m0), I1 = (m0, m1), I2 = (m1, m2)
+        edges[2 * E:, 1] = np.take(base, [3, 4, 5], axis=1).ravel()
+        return edges, corner_edges
 
-    edges = np.empty((2 * E + 3 * F, 2), dtype=INDEX)
-    mid = V + np.arange(E, dtype=INDEX)
-    edges[0:2 * E:2, 0], edges[0:2 * E:2, 1] = topo.edges[:, 0], mid
-    edges[1:2 * E:2, 0], edges[1:2 * E:2, 1] = topo.edges[:, 1], mid
-    edges[2 * E:, 0] = np.stack([m2, m0, m1], axis=1).reshape(-1)
-    edges[2 * E:, 1] = np.stack([m0, m1, m2], axis=1).reshape(-1)
-
-    child = Topology(V + E, faces, np.arange(0, 12 * F + 1, 3, dtype=INDEX), edges, corner_edges, degree=3)
+    child = Topology(V + E, faces, np.arange(0, 12 * F + 1, 3, dtype=INDEX), edge_tables, degree=3)
     return child, lambda: np.repeat(np.arange(F, dtype=INDEX), 4), lambda: _triangle_corner_stencil(F)
 
 
@@ -331,20 +345,21 @@ def split_polygons(topo: Topology):
     cv, ce, prev, cf = topo.corner_vertex, topo.corner_edges, topo.corner_prev, topo.corner_face
     faces = np.stack([cv, V + ce, V + E + cf, V + ce[prev]], axis=1).reshape(-1)
 
-    side = topo.corner_side
-    near = 2 * ce + side
-    far = 2 * ce + 1 - side
-    spoke = 2 * E + np.arange(C, dtype=INDEX)  # edge (E(out of c), F(face of c))
-    corner_edges = np.stack([near, spoke, spoke[prev], far[prev]], axis=1).reshape(-1)
+    def edge_tables():
+        side = topo.corner_side
+        near = 2 * ce + side
+        far = 2 * ce + 1 - side
+        spoke = 2 * E + np.arange(C, dtype=INDEX)  # edge (E(out of c), F(face of c))
+        corner_edges = np.stack([near, spoke, spoke[prev], far[prev]], axis=1).reshape(-1)
+        edges = np.empty((2 * E + C, 2), dtype=INDEX)
+        mid = V + np.arange(E, dtype=INDEX)
+        edges[0:2 * E:2, 0], edges[0:2 * E:2, 1] = topo.edges[:, 0], mid
+        edges[1:2 * E:2, 0], edges[1:2 * E:2, 1] = topo.edges[:, 1], mid
+        edges[2 * E:, 0] = V + ce
+        edges[2 * E:, 1] = V + E + cf
+        return edges, corner_edges
 
-    edges = np.empty((2 * E + C, 2), dtype=INDEX)
-    mid = V + np.arange(E, dtype=INDEX)
-    edges[0:2 * E:2, 0], edges[0:2 * E:2, 1] = topo.edges[:, 0], mid
-    edges[1:2 * E:2, 0], edges[1:2 * E:2, 1] = topo.edges[:, 1], mid
-    edges[2 * E:, 0] = V + ce
-    edges[2 * E:, 1] = V + E + cf
-
-    child = Topology(V + E + F, faces, np.arange(0, 4 * C + 1, 4, dtype=INDEX), edges, corner_edges, degree=4)
+    child = Topology(V + E + F, faces, np.arange(0, 4 * C + 1, 4, dtype=INDEX), edge_tables, degree=4)
     return child, lambda: cf, lambda: _polygon_corner_stencil(topo)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..mesh import Mesh
-from ._creases import Sharpness, child_edge_sharpness, child_vertex_sharpness
+from ._creases import Sharpness
 from ._driver import Level, check_levels, run_levels
 from ._stencil import Stencil, Step
 from ._topology import Topology, split_polygons
@@ -88,14 +88,21 @@ class _Levels:
     """One Catmull-Clark level after another, carrying the crease sharpness to the children."""
 
     def __init__(self, sharp: Sharpness):
-        self.sharp = sharp
+        self._sharp = sharp
+
+    @property
+    def sharp(self) -> Sharpness:
+        """The sharpness of the level about to be subdivided (the children's, built on demand)."""
+        if callable(self._sharp):
+            self._sharp = self._sharp()
+        return self._sharp
 
     def make(self, topo: Topology) -> Level:
-        step = catmull_clark_step(topo, self.sharp)
+        sharp = self.sharp
+        step = catmull_clark_step(topo, sharp)
         child, parent, corner_stencil = split_polygons(topo)
-        decayed = self.sharp.decayed()
-        self.sharp = Sharpness(child_edge_sharpness(decayed.edge, topo.n_corners),
-                               child_vertex_sharpness(decayed.vertex, child.n_vertices))
+        n_new, n_child = topo.n_corners, child.n_vertices
+        self._sharp = lambda: sharp.for_children(n_new, n_child)
         return Level(step, child, parent, corner_stencil)
 
 
@@ -121,8 +128,7 @@ def catmull_clark_step(topo: Topology, sharp: Sharpness) -> Step:
     t = sharp.edge_crease_weight()
     w_ab = 0.25 + 0.25 * t
     w_f = 0.25 * (1.0 - t)
-    main.dense(V + np.arange(E), np.stack([topo.edges[:, 0], topo.edges[:, 1], V + f0, V + f1], axis=1),
-               np.stack([w_ab, w_ab, w_f, w_f], axis=1))
+    main.dense(V + np.arange(E), [topo.edges[:, 0], topo.edges[:, 1], V + f0, V + f1], [w_ab, w_ab, w_f, w_f])
 
     n = topo.valence.astype(float)
     has = n > 0

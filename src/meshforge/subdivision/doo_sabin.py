@@ -66,7 +66,7 @@ def doo_sabin_weights(n: int) -> np.ndarray:
 def _make_level(topo: Topology) -> Level:
     order, offsets, _ = topo.fans
     C, V = topo.n_corners, topo.n_vertices
-    cv, cf, nxt, prv = topo.corner_vertex, topo.corner_face, topo.corner_next, topo.corner_prev
+    cv, cf, nxt = topo.corner_vertex, topo.corner_face, topo.corner_next
 
     rows, cols, weights = _corner_weights(topo)
     step = Step(Stencil(C, V).scattered(rows, cv[cols], weights))

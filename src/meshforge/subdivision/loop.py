@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..mesh import Mesh
-from ._creases import Sharpness, child_edge_sharpness, child_vertex_sharpness
+from ._creases import Sharpness
 from ._driver import Level, check_levels, require_triangles, run_levels
 from ._stencil import Stencil, Step
 from ._topology import Topology, split_triangles
@@ -111,15 +111,22 @@ class _Levels:
     """One Loop level after another, carrying the crease sharpness down to the children."""
 
     def __init__(self, sharp: Sharpness, beta: str):
-        self.sharp = sharp
+        self._sharp = sharp
         self.beta = beta
 
+    @property
+    def sharp(self) -> Sharpness:
+        """The sharpness of the level about to be subdivided (the children's, built on demand)."""
+        if callable(self._sharp):
+            self._sharp = self._sharp()
+        return self._sharp
+
     def make(self, topo: Topology) -> Level:
-        step = loop_step(topo, self.sharp, self.beta)
+        sharp = self.sharp
+        step = loop_step(topo, sharp, self.beta)
         child, parent, corner_stencil = split_triangles(topo)
-        decayed = self.sharp.decayed()
-        self.sharp = Sharpness(child_edge_sharpness(decayed.edge, 3 * topo.n_faces),
-                               child_vertex_sharpness(decayed.vertex, child.n_vertices))
+        n_new, n_child = 3 * topo.n_faces, child.n_vertices
+        self._sharp = lambda: sharp.for_children(n_new, n_child)
         return Level(step, child, parent, corner_stencil)
 
 
@@ -148,7 +155,7 @@ def loop_step(topo: Topology, sharp: Sharpness, beta: str) -> Step:
     t = sharp.edge_crease_weight()  # 1 on boundary and sharp edges
     w_ab = 3.0 / 8.0 + t / 8.0
     w_cd = (1.0 - t) / 8.0
-    stencil.dense(V + np.arange(E), np.stack([a, b, c, d], axis=1), np.stack([w_ab, w_ab, w_cd, w_cd], axis=1))
+    stencil.dense(V + np.arange(E), [a, b, c, d], [w_ab, w_ab, w_cd, w_cd])
 
     n = topo.valence
     b_n = np.where(n > 0, loop_beta(n, beta), 0.0)

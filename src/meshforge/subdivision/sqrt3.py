@@ -68,7 +68,7 @@ def sqrt3_alpha(valence) -> np.ndarray:
 
 
 def _level(topo: Topology, *, even: bool) -> Level:
-    V, F, E = topo.n_vertices, topo.n_faces, topo.n_edges
+    V, F = topo.n_vertices, topo.n_faces
     cv, cf, nxt, prv = topo.corner_vertex, topo.corner_face, topo.corner_next, topo.corner_prev
     boundary = topo.boundary_edge
     face_on_boundary = np.zeros(F, dtype=bool)

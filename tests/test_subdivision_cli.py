@@ -1,0 +1,70 @@
+"""`meshforge subdivide`: the command module on its own (its registration lives in cli/__init__)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+import meshforge as mf
+from meshforge.cli import subdivide as command
+from meshforge.subdivision import catmull_clark, loop
+
+
+def run(argv, capsys=None):
+    parser = argparse.ArgumentParser(prog="meshforge subdivide")
+    command.add_arguments(parser)
+    return command.run(parser.parse_args(argv))
+
+
+@pytest.fixture
+def capsule(tmp_path):
+    path = tmp_path / "capsule.obj"
+    mf.save(mf.data.load("hole_capsule"), path)
+    return path
+
+
+def test_subdivide_writes_the_scheme_result_and_a_json_report(capsule, tmp_path, capsys):
+    out = tmp_path / "cc.ply"
+    assert run([str(capsule), "-o", str(out), "--scheme", "catmull-clark", "--levels", "2", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    expected = catmull_clark(mf.load(capsule), levels=2)
+    assert (report["vertices"], report["faces"]) == (expected.n_vertices, expected.n_faces)
+    written = mf.load(out)
+    assert np.abs(written.vertices - expected.vertices).max() < 1e-6
+    assert np.array_equal(written.faces, expected.faces)
+
+
+def test_subdivide_reads_a_crease_file_and_a_crease_angle(capsule, tmp_path, capsys):
+    mesh = mf.load(capsule).triangulate()
+    tri = tmp_path / "tri.off"
+    mf.save(mesh, tri)
+    edges = mesh.edges[:6]
+    creases = tmp_path / "creases.txt"
+    creases.write_text("# i j sharpness\n" + "\n".join(f"{i} {j} 2.5" for i, j in edges[:3])
+                       + "\n" + "\n".join(f"{i},{j}" for i, j in edges[3:]) + "\n")
+    out = tmp_path / "loop.obj"
+    assert run([str(tri), "-o", str(out), "--scheme", "loop", "--levels", "2", "--creases", str(creases),
+                "--crease-angle", "60", "--beta", "warren"]) == 0
+    sharp = np.column_stack([edges, [2.5, 2.5, 2.5, np.inf, np.inf, np.inf]])
+    expected = loop(mesh, levels=2, creases=sharp, crease_angle=60, beta="warren")
+    assert np.abs(mf.load(out).vertices - expected.vertices).max() < 1e-6
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_subdivide_reports_bad_input_in_one_line(capsule, tmp_path, capsys):
+    out = str(tmp_path / "x.obj")
+    with pytest.raises(mf.NotTriangleMeshError, match="triangulate"):
+        run([str(capsule), "-o", out, "--scheme", "loop"])  # the CLI main prints it as one line
+    assert run([str(capsule), "-o", out, "--scheme", "sqrt3", "--triangulate", "--levels", "2"]) == 0
+    assert run([str(capsule), "-o", out, "--scheme", "butterfly", "--crease-angle", "30"]) == 2
+    assert "apply to loop and catmull-clark" in capsys.readouterr().err
+    bad = tmp_path / "bad.txt"
+    bad.write_text("0 88\n")  # not an edge
+    assert run([str(capsule), "-o", out, "--scheme", "catmull-clark", "--creases", str(bad)]) == 2
+    assert "not edges" in capsys.readouterr().err
+    with pytest.raises(mf.MeshIOError, match="line 1"):
+        bad.write_text("0 x\n")
+        run([str(capsule), "-o", out, "--scheme", "catmull-clark", "--creases", str(bad)])
