@@ -271,3 +271,43 @@ def test_shared_meshes_with_holes_and_islands():
         assert after.manifold == before.manifold
         assert after.boundary_loops == before.boundary_loops
         assert result.reached or result.stop_reason == "no valid collapse left"
+
+
+# ---------------------------------------------------------------------- command line
+def _run_decimate_cli(argv):
+    import argparse
+
+    from meshforge.cli import decimate as command
+
+    parser = argparse.ArgumentParser()
+    command.add_arguments(parser)
+    return command.run(parser.parse_args(argv))
+
+
+def test_cli_writes_the_decimated_mesh_and_json(tmp_path, capsys):
+    import json
+
+    source = tmp_path / "sphere.ply"
+    mf.save(bumpy_sphere(3), source)
+    out = tmp_path / "out.obj"
+    code = _run_decimate_cli([str(source), "-o", str(out), "--target-faces", "300", "--cost", "melax", "--json"])
+    assert code == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["faces_after"] <= 300 and report["reached"] and report["cost"] == "melax"
+    assert mf.load(out).n_faces == report["faces_after"]
+    code = _run_decimate_cli([str(source), "-o", str(out), "--ratio", "0.5", "--keep-boundary"])
+    assert code == 0 and "wrote" in capsys.readouterr().out
+
+
+def test_cli_refuses_missing_target_and_bad_ratio(tmp_path, capsys):
+    source = tmp_path / "sphere.ply"
+    mf.save(shapes.icosphere(2), source)
+    assert _run_decimate_cli([str(source), "-o", str(tmp_path / "o.ply")]) == 2
+    assert _run_decimate_cli([str(source), "-o", str(tmp_path / "o.ply"), "--ratio", "2"]) == 2
+    assert "error" in capsys.readouterr().err
+
+
+def test_precompile_tour_runs():
+    from meshforge.decimation import precompile_tour
+
+    precompile_tour()

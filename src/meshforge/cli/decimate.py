@@ -1,0 +1,84 @@
+"""Decimate a triangle mesh by greedy edge collapse: quadric error (default), edge length, Melax, 1-ring.
+
+Give one stopping rule or two: --target-faces N or --ratio R (fraction of the faces to keep),
+and/or --max-error E (length units).  The output is manifold when the input is; no face turns
+by more than --max-normal-angle degrees (default 90: no flips).  Formulas and defaults are in
+docs/decimation.md.  Non-manifold input is refused: run `meshforge repair` first.
+
+Examples:
+  meshforge decimate scan.ply -o scan_10.ply --ratio 0.1
+  meshforge decimate part.obj -o part_2k.obj --target-faces 2000 --keep-boundary --json
+  meshforge decimate bunny.obj -o bunny_melax.obj --ratio 0.2 --cost melax
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from ..io import load, save
+from ._common import add_json_flag, print_json, progress
+
+NAME = "decimate"
+HELP = "simplify a triangle mesh by edge collapse (qem, length, melax, ring)"
+
+
+def add_arguments(parser) -> None:
+    from ..decimation import COST_NAMES, DEFAULT_MAX_NORMAL_ANGLE
+
+    parser.add_argument("input", help="mesh file to read (.obj .off .ply .stl)")
+    parser.add_argument("-o", "--output", required=True, help="file to write; the extension picks the format")
+    target = parser.add_mutually_exclusive_group()
+    target.add_argument("--target-faces", type=int, metavar="N", help="stop at N faces or fewer")
+    target.add_argument("--ratio", type=float, metavar="R", help="keep this fraction of the faces (0 < R <= 1)")
+    parser.add_argument("--max-error", type=float, metavar="E", help="stop before a collapse with a larger error")
+    parser.add_argument("--cost", choices=COST_NAMES, default="qem", help="collapse cost (default qem)")
+    parser.add_argument("--keep-boundary", action="store_true", help="never move or remove boundary vertices")
+    parser.add_argument("--max-normal-angle", type=float, default=DEFAULT_MAX_NORMAL_ANGLE, metavar="DEG",
+                        help=f"largest turn of a face normal in one collapse (default {DEFAULT_MAX_NORMAL_ANGLE:g})")
+    parser.add_argument("--min-angle", type=float, metavar="DEG", help="refuse collapses leaving smaller angles")
+    parser.add_argument("--max-aspect", type=float, metavar="A", help="refuse collapses leaving larger aspect ratios")
+    parser.add_argument("--max-valence", type=int, metavar="K", help="refuse collapses giving a vertex more neighbours")
+    parser.add_argument("--feature-angle", type=float, metavar="DEG",
+                        help="lock edges whose dihedral angle exceeds DEG degrees")
+    parser.add_argument("--area-weighted", action="store_true", help="QEM: weight planes by triangle area")
+    parser.add_argument("--ascii", action="store_true", help="write text PLY/STL instead of binary")
+    add_json_flag(parser)
+
+
+def run(args) -> int:
+    from ..decimation import decimate
+
+    if args.target_faces is None and args.ratio is None and args.max_error is None:
+        print("meshforge decimate: error: give --target-faces, --ratio or --max-error", file=sys.stderr)
+        return 2
+    mesh = load(args.input)
+    start = time.perf_counter()
+    # decimate() reports about every 1/200 of the collapses (~ 1/100 of the faces to remove).
+    with progress(f"decimating ({args.cost})", total=100, enabled=not args.json) as advance:
+        def report(faces_now):
+            advance(f"{faces_now} faces")
+
+        try:
+            result_mesh, result = decimate(
+                mesh, target_faces=args.target_faces, ratio=args.ratio, max_error=args.max_error, cost=args.cost,
+                keep_boundary=args.keep_boundary, max_normal_angle=args.max_normal_angle, min_angle=args.min_angle,
+                max_aspect=args.max_aspect, max_valence=args.max_valence, feature_angle=args.feature_angle,
+                area_weighted=args.area_weighted, progress=report)
+        except ValueError as error:
+            from ..errors import MeshError
+
+            if isinstance(error, MeshError):
+                raise
+            print(f"meshforge decimate: error: {error}", file=sys.stderr)
+            return 2
+    seconds = time.perf_counter() - start
+    save(result_mesh, args.output, binary=not args.ascii)
+    summary = {"input": args.input, "output": args.output, **result.to_dict(), "seconds": round(seconds, 6)}
+    if args.json:
+        print_json(summary)
+    else:
+        why = "" if result.reached else f" (target not reached: {result.stop_reason})"
+        print(f"wrote {args.output}: {result.faces_before} -> {result.faces_after} faces, "
+              f"{result.collapses} collapses ({args.cost}) in {seconds:.3f} s{why}")
+    return 0
