@@ -55,12 +55,10 @@ class Topology:
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_mesh(cls, mesh) -> "Topology":
-        """Level 0, with the edges in ``mesh.edges`` order; raises on edges in more than two faces.
-
-        The edges are recomputed here (one sort) rather than read from ``mesh.edges`` and
-        ``mesh.corner_edges``, which currently sort once each.
-        """
-        topo = cls.from_faces(mesh.n_vertices, mesh.face_indices, mesh.face_offsets)
+        """Level 0: the mesh's own (cached) ``edges`` and ``corner_edges``; raises on edges in
+        more than two faces."""
+        topo = cls(mesh.n_vertices, mesh.face_indices, mesh.face_offsets, mesh.edges, mesh.corner_edges,
+                   mesh.uniform_degree)
         topo.check_manifold_edges()
         return topo
 

@@ -23,7 +23,8 @@ def doo_sabin(mesh: Mesh, *, levels: int = 1, return_matrix: bool = False):
     i.e. ``9/16, 3/16, 1/16, 3/16`` for quads.  (Seed 001's "midpoint of the centroid and the
     vertex" gives ``5/8, 1/8, 1/8, 1/8``; that is not Doo-Sabin.)  New faces: an *F-face* inside
     every old face (same degree), a quad *E-face* across every interior edge, and a *V-face*
-    around every interior vertex (degree = valence).
+    around every interior vertex (degree = valence; none below 3).  Isolated vertices vanish:
+    the new vertices are the old corners.
 
     Boundary (documented choice; the 1978 paper has no boundary rule): the corners next to a
     boundary edge move by Chaikin's rule instead — ``3/4`` on the corner's vertex, ``1/4`` on the

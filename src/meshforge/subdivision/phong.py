@@ -63,7 +63,8 @@ def phong(mesh: Mesh, *, levels: int = 1, alpha: float = 0.75, normals=None, seg
     coo = linear.coo()
     rows, cols, w = coo.row, coo.col, coo.data
     offset = np.einsum("ij,ij->i", p[rows] - mesh.vertices[cols], N[cols]) * w
-    correction = np.stack([np.bincount(rows, offset * N[cols, d], minlength=len(p)) for d in range(3)], axis=1)
+    correction = np.stack([np.bincount(rows, offset * N[cols, d], minlength=len(p)) for d in range(3)],
+                          axis=1).astype(float)
     X[:, :3] = p - float(alpha) * correction
     vertices, vertex_attributes = data.unpack(X)
 
@@ -98,7 +99,8 @@ def vertex_normals(mesh: Mesh, weighting: str = "angle") -> np.ndarray:
         angles = np.arctan2(sin, cos)
         per_corner = (angles[:, :, None] * mesh.face_normals[:, None, :]).reshape(-1, 3)
     idx = tri.ravel()
-    sums = np.stack([np.bincount(idx, per_corner[:, d], minlength=mesh.n_vertices) for d in range(3)], axis=1)
+    sums = np.stack([np.bincount(idx, per_corner[:, d], minlength=mesh.n_vertices) for d in range(3)],
+                    axis=1).astype(float)
     length = np.linalg.norm(sums, axis=1, keepdims=True)
     return np.divide(sums, length, out=np.zeros_like(sums), where=length > 0)
 
