@@ -311,3 +311,34 @@ def test_precompile_tour_runs():
     from meshforge.decimation import precompile_tour
 
     precompile_tour()
+
+
+def test_engine_fold_test_agrees_with_the_editing_guard():
+    from meshforge._numba import kernel
+    from meshforge.decimation._engine import _ring_folds
+    from meshforge.editing import EditableMesh, collapse_flips_normals
+
+    @kernel(inner=True)
+    def compare(state, points_p, min_cos):
+        disagree = 0
+        for h in range(len(points_p)):
+            p = points_p[h]
+            v0, v1 = state.he_to[h ^ 1], state.he_to[h]
+            fh, fo = state.he_face[h], state.he_face[h ^ 1]
+            mine = (_ring_folds(state.he_to, state.he_next, state.he_face, state.vertex_he, state.points, v0, fh, fo,
+                                p[0], p[1], p[2], min_cos)
+                    or _ring_folds(state.he_to, state.he_next, state.he_face, state.vertex_he, state.points, v1, fh,
+                                   fo, p[0], p[1], p[2], min_cos))
+            if mine != collapse_flips_normals(state, h, p, min_cos):
+                disagree += 1
+        return disagree
+
+    m = bumpy_sphere(2)
+    em = EditableMesh.from_mesh(m)
+    rng = np.random.default_rng(3)
+    n_h = 2 * em.edge_slots
+    a = em.state.points[em.state.he_to[np.arange(n_h) ^ 1]]
+    b = em.state.points[em.state.he_to[np.arange(n_h)]]
+    p = 0.5 * (a + b) + rng.normal(scale=0.05, size=(n_h, 3))
+    for angle in (30.0, 60.0, 90.0):
+        assert compare(em.state, np.ascontiguousarray(p), np.cos(np.radians(angle))) == 0

@@ -225,11 +225,11 @@ def decimate(
     ring = np.zeros((cap_v if code == COST_RING else 0, 5))
     place = np.zeros((cap_e, 3))
     best_h = np.zeros(cap_e, np.int32)
-    version = np.zeros(cap_e, np.int32)
-    heap_cap = max(2 * n_e, n_e + 64)
-    key = np.zeros(heap_cap)
-    edge = np.zeros(heap_cap, np.int32)
-    ver = np.zeros(heap_cap, np.int32)
+    cur = np.full(cap_e, np.inf)
+    heap = np.zeros(max(2 * n_e, n_e + 64), np.uint64)
+    seen = np.zeros(cap_e, np.bool_)
+    f32 = np.zeros(1, np.float32)
+    u32 = f32.view(np.uint32)
     stats = np.zeros(N_STATS, np.int64)
     max_cost_done = np.zeros(1)
 
@@ -249,7 +249,7 @@ def decimate(
     iparams[I_AREA_WEIGHTED] = int(bool(area_weighted))
     iparams[I_BOUNDARY_QUADRICS] = int(bool(boundary_quadrics))
 
-    args = (state, fparams, iparams, quadrics, ring, place, best_h, version, key, edge, ver, stats)
+    args = (state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, seen, f32, u32, stats)
     init_engine(*args)
     if progress is None:
         run_engine(*args, max_cost_done, _CHUNK)

@@ -1,16 +1,18 @@
 """The greedy collapse engine: one numba loop over the editable state with an array min-heap.
 
-Every live edge has one candidate collapse (its cost, direction ``best_h[e]`` and placement
-``place[e]``).  Candidates sit in a binary min-heap of (cost, edge, version) over flat arrays;
-when an edge's cost changes its version goes up and a new entry is pushed, so stale entries
-are skipped when they surface (lazy deletion).  When the heap's buffer is full it is rebuilt
-in place from the entries that are still current (at most one per live edge), so the buffers
-are sized once, before the loop.
+Every live edge has one candidate collapse (its cost ``cur[e]``, direction ``best_h[e]`` and
+placement ``place[e]``).  Candidates sit in a binary min-heap over one flat uint64 array (cost
+bits and edge id packed in each entry); when an edge's cost changes a new entry is pushed and
+the old ones no longer match ``cur[e]``, so they are skipped when they surface (lazy deletion,
+the current cost acting as the version stamp).  When the heap's buffer is full it is rebuilt in
+place from the entries that are still current (at most one per live edge), so the buffers are
+sized once, before the loop.
 
 The loop: pop the cheapest current entry; stop if the face target is reached, the heap is
 empty, or the cost exceeds the error bound; check the collapse (``is_collapse_ok``: link
-condition, boundary rules and locks; the maximum valence; ``collapse_flips_normals``; the
-optional minimum angle / maximum aspect ratio); collapse, write the placement, merge the
+condition, boundary rules and locks; the maximum valence; no face turning by more than the
+maximum angle nor becoming degenerate — ``collapse_flips_normals``' test, specialised to
+triangles; the optional minimum angle / maximum aspect ratio); collapse, write the placement, merge the
 vertex data (quadrics or 1-ring sums) and re-cost the edges around the kept vertex (and, for
 Melax's cost, which depends on face normals, the edges around its neighbours).  A refused
 candidate leaves the heap until a collapse next to it re-costs it.
@@ -27,7 +29,7 @@ from ..editing import (
     LIVE_FACES,
     VERTEX_SLOTS,
     collapse,
-    collapse_flips_normals,
+    DEGENERATE_AREA,
     collapse_quality,
     is_collapse_ok,
     vertex_quality,
@@ -74,72 +76,102 @@ N_STATS = 9
 
 
 # ---------------------------------------------------------------------- heap
+# An entry is one uint64: the float32 bits of the cost (order-preserving for costs >= 0) in the
+# high half, the edge in the low half, so a heap level costs one 8-byte load.  ``cur[e]`` holds
+# the edge's current cost (inf: no valid entry); an entry is current when its high half equals
+# the float32 bits of cur[e].  Codec scratch: ``f32`` (1,) float32 and ``u32``, a uint32 view of it.
+_LOW = np.uint64(0xFFFFFFFF)
+_SHIFT = np.uint64(32)
+
+
 @_inner
-def _sift_up(key, edge, ver, i):
-    k, e, v = key[i], edge[i], ver[i]
+def _bits(c, f32, u32):
+    f32[0] = c
+    return np.uint64(u32[0])
+
+
+@_inner
+def _is_current(x, cur, edge_deleted, f32, u32):
+    e = np.int64(x & _LOW)
+    if edge_deleted[e]:
+        return False
+    c = cur[e]
+    if not c < np.inf:
+        return False
+    return _bits(c, f32, u32) == (x >> _SHIFT)
+
+
+@_inner
+def _sift_up(heap, i):
+    x = heap[i]
     while i > 0:
         parent = (i - 1) >> 1
-        if key[parent] <= k:
+        if heap[parent] <= x:
             break
-        key[i], edge[i], ver[i] = key[parent], edge[parent], ver[parent]
+        heap[i] = heap[parent]
         i = parent
-    key[i], edge[i], ver[i] = k, e, v
+    heap[i] = x
 
 
 @_inner
-def _sift_down(key, edge, ver, i, size):
-    k, e, v = key[i], edge[i], ver[i]
+def _sift_down(heap, i, size):
+    x = heap[i]
     while True:
         child = 2 * i + 1
         if child >= size:
             break
         right = child + 1
-        if right < size and key[right] < key[child]:
+        if right < size and heap[right] < heap[child]:
             child = right
-        if key[child] >= k:
+        if heap[child] >= x:
             break
-        key[i], edge[i], ver[i] = key[child], edge[child], ver[child]
+        heap[i] = heap[child]
         i = child
-    key[i], edge[i], ver[i] = k, e, v
+    heap[i] = x
 
 
 @_inner
-def _heapify(key, edge, ver, size):
+def _heapify(heap, size):
     for i in range((size >> 1) - 1, -1, -1):
-        _sift_down(key, edge, ver, i, size)
+        _sift_down(heap, i, size)
 
 
 @_inner
-def _rebuild(key, edge, ver, size, version, edge_deleted):
-    """Drop stale entries and re-heapify in place; returns the new size."""
+def _rebuild(heap, size, cur, edge_deleted, seen, f32, u32):
+    """Drop stale and duplicate entries and re-heapify in place; returns the new size."""
     n = 0
     for i in range(size):
-        e = edge[i]
-        if ver[i] == version[e] and not edge_deleted[e]:
-            key[n], edge[n], ver[n] = key[i], e, ver[i]
+        x = heap[i]
+        e = np.int64(x & _LOW)
+        if _is_current(x, cur, edge_deleted, f32, u32) and not seen[e]:
+            seen[e] = True
+            heap[n] = x
             n += 1
-    _heapify(key, edge, ver, n)
+    for i in range(n):
+        seen[np.int64(heap[i] & _LOW)] = False
+    _heapify(heap, n)
     return n
 
 
 @_inner
-def _recost(state, cost_code, e, quadrics, ring, merged, place, best_h, version, key, edge, ver, size, stats):
+def _recost(state, cost_code, e, quadrics, ring, merged, place, best_h, cur, heap, size, seen, f32, u32, stats):
     """Re-cost edge e and push it (its older entries become stale); returns the new heap size."""
-    version[e] += 1
     c = edge_cost(state, cost_code, e, quadrics, ring, merged, place, best_h)
     if not c < np.inf:
+        cur[e] = np.inf
         return size
-    if size == len(key):
-        size = _rebuild(key, edge, ver, size, version, state.edge_deleted)
+    cur[e] = c
+    if size == len(heap):
+        size = _rebuild(heap, size, cur, state.edge_deleted, seen, f32, u32)
         stats[S_REBUILDS] += 1
-    key[size], edge[size], ver[size] = c, e, version[e]
-    _sift_up(key, edge, ver, size)
+    heap[size] = (_bits(c, f32, u32) << _SHIFT) | np.uint64(e)
+    _sift_up(heap, size)
     return size + 1
 
 
 # ---------------------------------------------------------------------- set-up
 @_entry
-def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, version, key, edge, ver, stats):
+def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, seen, f32, u32, stats):
     """Vertex data (quadrics or 1-ring sums), every edge's first cost, and the heap."""
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
@@ -214,13 +246,51 @@ def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, version,
             continue
         c = edge_cost(state, cost_code, e, quadrics, ring, merged, place, best_h)
         if c < np.inf:
-            key[size], edge[size], ver[size] = c, e, version[e]
+            cur[e] = c
+            heap[size] = (_bits(c, f32, u32) << _SHIFT) | np.uint64(e)
             size += 1
-    _heapify(key, edge, ver, size)
+        else:
+            cur[e] = np.inf
+    _heapify(heap, size)
     stats[S_HEAP_SIZE] = size
 
 
 # ---------------------------------------------------------------------- the loop
+@_inner
+def _ring_folds(he_to, he_next, he_face, vertex_he, points, centre, skip_a, skip_b, px, py, pz, min_cos):
+    """A triangle around ``centre`` (other than faces skip_a, skip_b) turns by more than acos(min_cos)
+    or becomes degenerate when ``centre`` moves to p — the test of ``collapse_flips_normals`` for
+    triangle meshes, reading only (to, next) of each spoke (the engine's hot path)."""
+    cx, cy, cz = points[centre, 0], points[centre, 1], points[centre, 2]
+    g0 = vertex_he[centre]
+    g = g0
+    while True:
+        f = he_face[g]
+        if f >= 0 and f != skip_a and f != skip_b:
+            b = he_to[g]
+            c = he_to[he_next[g]]
+            bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
+            qx, qy, qz = points[c, 0], points[c, 1], points[c, 2]
+            ex, ey, ez = qx - bx, qy - by, qz - bz  # the side opposite the centre
+            ux, uy, uz = bx - cx, by - cy, bz - cz
+            nx, ny, nz = uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex
+            ux, uy, uz = bx - px, by - py, bz - pz
+            mx, my, mz = uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex
+            before = np.sqrt(nx * nx + ny * ny + nz * nz)
+            if before > 0.0:
+                after = np.sqrt(mx * mx + my * my + mz * mz)
+                vx, vy, vz = qx - px, qy - py, qz - pz
+                longest = max(ex * ex + ey * ey + ez * ez, max(ux * ux + uy * uy + uz * uz, vx * vx + vy * vy + vz * vz))
+                if after <= DEGENERATE_AREA * longest:
+                    return True
+                if nx * mx + ny * my + nz * mz < min_cos * before * after:
+                    return True
+        g = he_next[g ^ 1]
+        if g == g0:
+            break
+    return False
+
+
 @_inner
 def _valence(he_next, vertex_he, v):
     n = 0
@@ -235,7 +305,7 @@ def _valence(he_next, vertex_he, v):
 
 
 @_entry
-def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, version, key, edge, ver, stats, max_cost_done,
+def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, seen, f32, u32, stats, max_cost_done,
                chunk):
     """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK)."""
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
@@ -264,21 +334,24 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, version, 
         if size == 0:
             status = STOP_EXHAUSTED
             break
-        c, e, v = key[0], edge[0], ver[0]
-        size -= 1
-        if size > 0:
-            key[0], edge[0], ver[0] = key[size], edge[size], ver[size]
-            _sift_down(key, edge, ver, 0, size)
-        if edge_deleted[e] or v != version[e]:
+        x = heap[0]
+        if not _is_current(x, cur, edge_deleted, f32, u32):
+            size -= 1
+            if size > 0:
+                heap[0] = heap[size]
+                _sift_down(heap, 0, size)
             continue
+        e = np.int64(x & _LOW)
+        c = cur[e]
         stats[S_POPPED] += 1
         if c > max_cost:
-            status = STOP_MAX_ERROR
-            # Put it back so that a later call with a larger bound can resume.
-            key[size], edge[size], ver[size] = c, e, v
-            _sift_up(key, edge, ver, size)
-            size += 1
+            status = STOP_MAX_ERROR  # left in the heap: a later call with a larger bound resumes
             break
+        size -= 1
+        if size > 0:
+            heap[0] = heap[size]
+            _sift_down(heap, 0, size)
+        cur[e] = np.inf  # no valid entry until a collapse next to it re-costs it
         h = best_h[e]
         if not is_collapse_ok(state, h):
             stats[S_REFUSED_TOPOLOGY] += 1
@@ -291,7 +364,10 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, version, 
                 stats[S_REFUSED_VALENCE] += 1
                 continue
         p[0], p[1], p[2] = place[e, 0], place[e, 1], place[e, 2]
-        if collapse_flips_normals(state, h, p, min_cos):
+        fh = he_face[h]
+        fo = he_face[h ^ 1]
+        if (_ring_folds(he_to, he_next, he_face, vertex_he, points, v0, fh, fo, p[0], p[1], p[2], min_cos)
+                or _ring_folds(he_to, he_next, he_face, vertex_he, points, v1, fh, fo, p[0], p[1], p[2], min_cos)):
             stats[S_REFUSED_NORMAL] += 1
             continue
         if check_quality:
@@ -321,16 +397,16 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, version, 
         g0 = vertex_he[v1]
         g = g0
         while True:
-            size = _recost(state, cost_code, g >> 1, quadrics, ring, merged, place, best_h, version, key, edge, ver,
-                           size, stats)
+            size = _recost(state, cost_code, g >> 1, quadrics, ring, merged, place, best_h, cur, heap, size, seen,
+                           f32, u32, stats)
             if cost_code == COST_MELAX:
                 w = he_to[g]
                 k0 = vertex_he[w]
                 k = k0
                 while True:
                     if he_to[k] != v1:
-                        size = _recost(state, cost_code, k >> 1, quadrics, ring, merged, place, best_h, version, key,
-                                       edge, ver, size, stats)
+                        size = _recost(state, cost_code, k >> 1, quadrics, ring, merged, place, best_h, cur, heap,
+                                       size, seen, f32, u32, stats)
                     k = he_next[k ^ 1]
                     if k == k0:
                         break

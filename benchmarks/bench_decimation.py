@@ -1,0 +1,124 @@
+"""Decimation: meshforge (QEM) vs fast-simplification, pyfqmr, Open3D, PyMeshLab and meshoptimizer.
+
+Inputs: igea.ply (268,686 F) and skull.obj (100,002 F) from ../shared/meshes, decimated to 10 %
+and 1 % of their faces.  Quality: Metro-style symmetric Hausdorff and RMS distance between the
+input and the result (``meshforge.geometry.distance.surface_distance``, 10 samples per face of
+each mesh plus its vertices), relative to the input's bounding-box diagonal; faces left;
+manifoldness of the output (``meshforge.analyze``).  Times include each library's own
+conversions from numpy arrays (meshforge: half-edge build, decimation and compaction).
+
+    python benchmarks/bench_decimation.py [--quick]
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+import meshforge as mf
+from harness import Table, shared_mesh
+from meshforge.decimation import decimate
+from meshforge.geometry.distance import surface_distance
+
+
+def quality_of(reference: mf.Mesh):
+    def quality(result):
+        vertices, faces = result
+        faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+        out = mf.Mesh(np.asarray(vertices, dtype=np.float64), faces, allow_degenerate_faces=True)
+        d = surface_distance(reference, out).symmetric
+        report = mf.analyze(out)
+        return {"faces": int(out.n_faces), "Hausdorff": d.hausdorff_relative, "RMS": d.rms_relative,
+                "manifold": "yes" if report.manifold else "**no**"}
+
+    return quality
+
+
+def add_cases(table: Table, mesh: mf.Mesh, target: int) -> None:
+    v = np.array(mesh.vertices, dtype=np.float64)
+    f = np.array(mesh.faces, dtype=np.int32)
+    quality = quality_of(mesh)
+
+    def meshforge_qem(**options):
+        def run():
+            out, _ = decimate(mf.Mesh(v, f), target_faces=target, **options)
+            return out.vertices, out.faces
+
+        return run
+
+    table.add("meshforge qem", meshforge_qem(), quality=quality)
+    table.add("meshforge qem (area-weighted)", meshforge_qem(area_weighted=True), quality=quality)
+
+    def fast_simplification_run():
+        import fast_simplification
+
+        return fast_simplification.simplify(v, f, 1.0 - target / len(f))
+
+    table.add("fast-simplification", fast_simplification_run, quality=quality, requires="fast_simplification")
+
+    def pyfqmr_run():
+        import pyfqmr
+
+        s = pyfqmr.Simplify()
+        s.setMesh(v, f)
+        s.simplify_mesh(target_count=target, aggressiveness=7, preserve_border=False, verbose=False)
+        vertices, faces, _ = s.getMesh()
+        return vertices, faces
+
+    table.add("pyfqmr", pyfqmr_run, quality=quality, requires="pyfqmr")
+
+    def open3d_run():
+        import open3d as o3d
+
+        m = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(v), o3d.utility.Vector3iVector(f))
+        out = m.simplify_quadric_decimation(target_number_of_triangles=target)
+        return np.asarray(out.vertices), np.asarray(out.triangles)
+
+    table.add("open3d simplify_quadric_decimation", open3d_run, quality=quality, requires="open3d")
+
+    def pymeshlab_run():
+        import pymeshlab
+
+        ms = pymeshlab.MeshSet()
+        ms.add_mesh(pymeshlab.Mesh(v, f))
+        ms.meshing_decimation_quadric_edge_collapse(targetfacenum=target)
+        m = ms.current_mesh()
+        return m.vertex_matrix(), m.face_matrix()
+
+    table.add("pymeshlab quadric_edge_collapse", pymeshlab_run, quality=quality, requires="pymeshlab")
+
+    def meshoptimizer_run():
+        import meshoptimizer
+
+        indices = f.astype(np.uint32).reshape(-1)
+        destination = np.zeros_like(indices)
+        count = meshoptimizer.simplify(destination, indices, v.astype(np.float32), target_index_count=3 * target,
+                                       target_error=1.0)
+        return v, destination[:count].reshape(-1, 3)
+
+    table.add("meshoptimizer simplify", meshoptimizer_run, quality=quality, requires="meshoptimizer")
+
+
+def main(argv) -> None:
+    quick = "--quick" in argv
+    names = ["skull.obj"] if quick else ["igea.ply", "skull.obj"]
+    # Warm the kernels (first compilation, or loading them from the cache) outside the timings.
+    decimate(mf.shapes.icosphere(3), ratio=0.5)
+    decimate(mf.shapes.icosphere(3), ratio=0.5, area_weighted=True)
+    for name in names:
+        path = shared_mesh(name)
+        if path is None:
+            print(f"skipping {name}: ../shared/meshes not present")
+            continue
+        mesh = mf.load(path)
+        mesh = mf.Mesh(mesh.vertices, mesh.faces)  # positions and triangles only
+        for ratio in (0.1, 0.01):
+            target = int(round(ratio * mesh.n_faces))
+            table = Table(f"decimate to {ratio:.0%} - {name} ({mesh.n_faces} -> {target} faces)", warmup=1, repeat=3)
+            add_cases(table, mesh, target)
+            table.print()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
