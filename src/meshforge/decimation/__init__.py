@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -50,6 +50,7 @@ from ._engine import (
     STOP_EXHAUSTED,
     STOP_MAX_ERROR,
     STOP_NAMES,
+    STOP_RECORD_FULL,
     STOP_TARGET,
     init_engine,
     run_engine,
@@ -97,9 +98,13 @@ class DecimationResult:
     max_cost: float
     max_error: float
     seconds: float
+    records: dict | None = field(default=None, repr=False, compare=False)
+    """With ``record=True``: the collapse records as arrays (see :mod:`meshforge.progressive`)."""
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        out = asdict(self)
+        out.pop("records")
+        return out
 
 
 def decimate(
@@ -119,6 +124,7 @@ def decimate(
     boundary_quadrics: bool = True,
     boundary_weight: float = DEFAULT_BOUNDARY_WEIGHT,
     progress=None,
+    record: bool = False,
 ) -> tuple[Mesh, DecimationResult]:
     """Simplify a triangle mesh by greedy edge collapses, cheapest first.
 
@@ -163,6 +169,9 @@ def decimate(
     boundary_weight : float, default 1000
     progress : callable, optional
         Called as ``progress(faces_now)`` about every 1 % of the work.
+    record : bool, default False
+        Record every collapse (for :class:`meshforge.progressive.ProgressiveMesh`); the
+        records are then in ``result.records``.
 
     Returns
     -------
@@ -251,15 +260,17 @@ def decimate(
 
     args = (state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, seen, f32, u32, stats)
     init_engine(*args)
-    if progress is None:
-        run_engine(*args, max_cost_done, _CHUNK)
-    else:
-        chunk = max(1, (n_faces - target) // 200)  # a collapse removes about two faces
-        while True:
-            run_engine(*args, max_cost_done, chunk)
+    records = _Records(n_faces if record else 0)
+    chunk = _CHUNK if progress is None else max(1, (n_faces - target) // 200)  # a collapse removes ~2 faces
+    while True:
+        run_engine(*args, max_cost_done, chunk, *records.arrays())
+        if stats[S_STATUS] == STOP_RECORD_FULL:
+            records.grow()
+            continue
+        if progress is not None:
             progress(em.n_faces)
-            if stats[S_STATUS] != STOP_CHUNK:
-                break
+        if stats[S_STATUS] != STOP_CHUNK:
+            break
 
     out, _, _ = em.compact()
     status = int(stats[S_STATUS])
@@ -275,8 +286,40 @@ def decimate(
         refused_quality=int(stats[S_REFUSED_QUALITY]), refused_valence=int(stats[S_REFUSED_VALENCE]),
         max_cost=worst, max_error=math.sqrt(worst) if code in (COST_QEM, COST_RING) else worst,
         seconds=time.perf_counter() - start,
+        records=records.result() if record else None,
     )
     return out, result
+
+
+class _Records:
+    """Growable buffers for the engine's collapse records (empty when not recording)."""
+
+    def __init__(self, n_faces: int):
+        n = max(n_faces // 2, 16) if n_faces else 0
+        self.rec_int = np.zeros((n, 4), np.int32)
+        self.rec_float = np.zeros((n, 9))
+        self.rec_off = np.zeros(n + 1, np.int64)
+        self.rec_faces = np.zeros(6 * n, np.int32)
+        self.rec_count = np.zeros(2, np.int64)
+
+    def arrays(self):
+        return self.rec_int, self.rec_float, self.rec_off, self.rec_faces, self.rec_count
+
+    def grow(self) -> None:
+        k, n_fe = int(self.rec_count[0]), int(self.rec_count[1])
+        if k >= len(self.rec_int):
+            n = 2 * len(self.rec_int)
+            self.rec_int = np.concatenate([self.rec_int, np.zeros_like(self.rec_int)])[:n]
+            self.rec_float = np.concatenate([self.rec_float, np.zeros_like(self.rec_float)])[:n]
+            self.rec_off = np.concatenate([self.rec_off, np.zeros(n + 1 - len(self.rec_off), np.int64)])
+        else:
+            self.rec_faces = np.concatenate([self.rec_faces, np.zeros(max(len(self.rec_faces), 1024), np.int32)])
+        assert n_fe <= len(self.rec_faces)
+
+    def result(self) -> dict:
+        k, n_fe = int(self.rec_count[0]), int(self.rec_count[1])
+        return {"collapses": self.rec_int[:k].copy(), "positions": self.rec_float[:k].copy(),
+                "offsets": self.rec_off[:k + 1].copy(), "faces": self.rec_faces[:n_fe].copy()}
 
 
 def _lock_features(em: EditableMesh, mesh: Mesh, feature_angle: float) -> None:

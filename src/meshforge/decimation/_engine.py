@@ -45,8 +45,15 @@ STOP_TARGET = 0
 STOP_MAX_ERROR = 1
 STOP_EXHAUSTED = 2
 STOP_CHUNK = 3
+STOP_RECORD_FULL = 4
 STOP_NAMES = {STOP_TARGET: "target reached", STOP_MAX_ERROR: "max_error reached",
-              STOP_EXHAUSTED: "no valid collapse left", STOP_CHUNK: "paused"}
+              STOP_EXHAUSTED: "no valid collapse left", STOP_CHUNK: "paused", STOP_RECORD_FULL: "record buffer full"}
+
+# Collapse records (progressive meshes), recorded when ``rec_int`` has rows:
+# rec_int[k] = (v0 removed, v1 kept, face beside h or −1, face beside twin(h) or −1);
+# rec_float[k] = (v0's position, v1's position before, v1's position after);
+# rec_faces[rec_off[k]:rec_off[k + 1]] = the faces around v0 that survive (their corner v0 becomes v1);
+# rec_count = (records, face entries).
 
 # Float parameters.
 P_MIN_COS = 0
@@ -306,7 +313,7 @@ def _valence(he_next, vertex_he, v):
 
 @_entry
 def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, seen, f32, u32, stats, max_cost_done,
-               chunk):
+               chunk, rec_int, rec_float, rec_off, rec_faces, rec_count):
     """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK)."""
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
@@ -324,7 +331,11 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
     size = stats[S_HEAP_SIZE]
     done = 0
     status = STOP_EXHAUSTED
+    recording = len(rec_int) > 0
     while True:
+        if recording and rec_count[0] >= len(rec_int):
+            status = STOP_RECORD_FULL
+            break
         if counts[LIVE_FACES] <= target:
             status = STOP_TARGET
             break
@@ -378,6 +389,40 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
                 if (angle < min_angle and angle < min(a0, a1)) or (aspect > max_aspect and aspect > max(s0, s1)):
                     stats[S_REFUSED_QUALITY] += 1
                     continue
+        if recording:
+            k = rec_count[0]
+            n_fe = rec_count[1]
+            fh = he_face[h]
+            fo = he_face[h ^ 1]
+            g0 = vertex_he[v0]
+            g = g0
+            fits = True
+            while True:
+                f = he_face[g]
+                if f >= 0 and f != fh and f != fo:
+                    if n_fe >= len(rec_faces):
+                        fits = False
+                        break
+                    rec_faces[n_fe] = f
+                    n_fe += 1
+                g = he_next[g ^ 1]
+                if g == g0:
+                    break
+            if not fits:  # put the candidate back and let Python grow the buffers
+                cur[e] = c
+                heap[size] = (_bits(c, f32, u32) << _SHIFT) | np.uint64(e)
+                _sift_up(heap, size)
+                size += 1
+                status = STOP_RECORD_FULL
+                break
+            rec_int[k, 0], rec_int[k, 1], rec_int[k, 2], rec_int[k, 3] = v0, v1, fh, fo
+            for j in range(3):
+                rec_float[k, j] = points[v0, j]
+                rec_float[k, 3 + j] = points[v1, j]
+                rec_float[k, 6 + j] = p[j]
+            rec_off[k + 1] = n_fe
+            rec_count[0] = k + 1
+            rec_count[1] = n_fe
         kept = collapse(state, h)
         if kept < 0:  # cannot happen after is_collapse_ok; be safe
             stats[S_REFUSED_TOPOLOGY] += 1
