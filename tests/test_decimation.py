@@ -297,6 +297,14 @@ def test_cli_writes_the_decimated_mesh_and_json(tmp_path, capsys):
     assert mf.load(out).n_faces == report["faces_after"]
     code = _run_decimate_cli([str(source), "-o", str(out), "--ratio", "0.5", "--keep-boundary"])
     assert code == 0 and "wrote" in capsys.readouterr().out
+    pm_path = tmp_path / "sphere.pm"
+    code = _run_decimate_cli([str(source), "-o", str(out), "--ratio", "0.2", "--progressive", str(pm_path)])
+    assert code == 0
+    from meshforge.progressive import ProgressiveMesh
+
+    pm = ProgressiveMesh.load(pm_path)
+    assert pm.mesh(level=pm.n_levels).n_faces == mf.load(out).n_faces
+    assert pm.mesh(level=0).n_faces == 1280
 
 
 def test_cli_refuses_missing_target_and_bad_ratio(tmp_path, capsys):

@@ -9,6 +9,7 @@ Examples:
   meshforge decimate scan.ply -o scan_10.ply --ratio 0.1
   meshforge decimate part.obj -o part_2k.obj --target-faces 2000 --keep-boundary --json
   meshforge decimate bunny.obj -o bunny_melax.obj --ratio 0.2 --cost melax
+  meshforge decimate scan.ply -o scan_1k.ply --target-faces 1000 --progressive scan.pm
 """
 
 from __future__ import annotations
@@ -42,6 +43,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--feature-angle", type=float, metavar="DEG",
                         help="lock edges whose dihedral angle exceeds DEG degrees")
     parser.add_argument("--area-weighted", action="store_true", help="QEM: weight planes by triangle area")
+    parser.add_argument("--progressive", metavar="OUT.pm",
+                        help="also write a progressive mesh (every collapse recorded; see meshforge.progressive)")
     parser.add_argument("--ascii", action="store_true", help="write text PLY/STL instead of binary")
     add_json_flag(parser)
 
@@ -64,7 +67,7 @@ def run(args) -> int:
                 mesh, target_faces=args.target_faces, ratio=args.ratio, max_error=args.max_error, cost=args.cost,
                 keep_boundary=args.keep_boundary, max_normal_angle=args.max_normal_angle, min_angle=args.min_angle,
                 max_aspect=args.max_aspect, max_valence=args.max_valence, feature_angle=args.feature_angle,
-                area_weighted=args.area_weighted, progress=report)
+                area_weighted=args.area_weighted, progress=report, record=args.progressive is not None)
         except ValueError as error:
             from ..errors import MeshError
 
@@ -75,6 +78,11 @@ def run(args) -> int:
     seconds = time.perf_counter() - start
     save(result_mesh, args.output, binary=not args.ascii)
     summary = {"input": args.input, "output": args.output, **result.to_dict(), "seconds": round(seconds, 6)}
+    if args.progressive is not None:
+        from ..progressive import ProgressiveMesh
+
+        ProgressiveMesh(mesh.vertices, mesh.triangles, result.records).save(args.progressive)
+        summary["progressive"] = args.progressive
     if args.json:
         print_json(summary)
     else:
