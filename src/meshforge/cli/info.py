@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from ..analysis import analyze
 from ..geometry import geometry_summary
+from ..geometry.quality import quality_section
 from ..io import load_with_report
 from ._common import add_json_flag, fmt, print_json
 
@@ -35,6 +36,7 @@ def report(path, *, elements: bool = False) -> dict:
         "read": read,
         **topology.to_dict(elements=elements),
         "geometry": geometry.to_dict(),
+        "quality": quality_section(mesh),
         "attributes": {
             "vertex": sorted(mesh.vertex_attributes),
             "face": sorted(mesh.face_attributes),
@@ -79,6 +81,7 @@ def run(args) -> int:
         f"max {fmt(g['edge_length_max'])}  std {fmt(g['edge_length_std'])}",
         f"  zero-area faces     {g['zero_area_faces']}",
     ]
+    lines += _quality_lines(r["quality"])
     ignored = r["read"].get("ignored_lines")
     if ignored:
         lines.append(f"  ignored lines       {ignored} ({', '.join(f'{k} {v}' for k, v in r['read'].get('ignored_line_kinds', {}).items())})")
@@ -92,6 +95,18 @@ def run(args) -> int:
     lines += [f"  hint: {h}" for h in advice(r)]
     print("\n".join(lines))
     return 0
+
+
+def _quality_lines(q: dict) -> list[str]:
+    if "q_mean" not in q:
+        return [f"  quality             {q.get('note', '-')}"]
+    return [
+        f"  triangle quality    Q min {fmt(q['q_min'])}  mean {fmt(q['q_mean'])}  (1 = equilateral)",
+        f"  angles              min {fmt(q['angle_min'])}  max {fmt(q['angle_max'])} deg;  "
+        f"{100 * q['share_min_angle_below_30']:.1f}% with an angle < 30, "
+        f"{100 * q['share_max_angle_above_120']:.1f}% with an angle > 120",
+        f"  regular vertices    {100 * q['regular_vertex_share']:.1f}% (valence 6 inside, 4 on the boundary)",
+    ]
 
 
 def _degree_name(k) -> str:

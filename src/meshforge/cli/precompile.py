@@ -23,30 +23,131 @@ def add_arguments(parser) -> None:
 
 
 def tour_steps():
-    """(name, callable) pairs that together call every kernel at least once."""
-    from .. import analysis, data, io
+    """(name, callable) pairs that together call every entry kernel at least once."""
+    return [
+        ("file formats", _tour_io),
+        ("connectivity", _tour_connectivity),
+        ("normals and curvature", _tour_normals_curvature),
+        ("spatial index and distances", _tour_spatial),
+        ("orientation", _tour_orientation),
+        ("editing", _tour_editing),
+        ("subdivision", _tour_subdivision),
+        ("smoothing", _tour_smoothing),
+        ("decimation", _tour_decimation),
+    ]
 
-    def round_trips(name):
-        def run():
-            mesh = io.load(data.path(name))
-            analysis.analyze(mesh)
-            if mesh.n_faces and analysis.analyze(mesh).manifold and analysis.analyze(mesh).oriented:
-                he = mesh.halfedges
-                he.vertex_rings()
-                he.boundary_loops()
-                he.components()
-            with tempfile.TemporaryDirectory() as folder:
-                for ext in ("obj", "off", "ply", "stl"):
-                    target = mesh.triangulate() if ext == "stl" else mesh
-                    path = Path(folder) / f"m.{ext}"
-                    io.save(target, path)
+
+def _tour_io():
+    from .. import data, io
+
+    for name in data.names():
+        mesh = io.load(data.path(name))
+        with tempfile.TemporaryDirectory() as folder:
+            for ext in ("obj", "off", "ply", "stl"):
+                target = mesh.triangulate() if ext == "stl" else mesh
+                path = Path(folder) / f"m.{ext}"
+                io.save(target, path)
+                io.load(path)
+                if ext in ("ply", "stl"):
+                    io.save(target, path, binary=False)
                     io.load(path)
-                    if ext in ("ply", "stl"):
-                        io.save(target, path, binary=False)
-                        io.load(path)
-        return run
 
-    return [(f"{name}", round_trips(name)) for name in data.names()]
+
+def _tour_connectivity():
+    from .. import analysis, data, shapes
+
+    for mesh in (data.load("spot"), data.load("hole_capsule"), shapes.icosphere(2)):
+        analysis.analyze(mesh)
+        he = mesh.halfedges
+        he.vertex_rings()
+        he.vertex_face_rings()
+        he.boundary_loops()
+        he.components()
+        he.genus
+    analysis.analyze(data.load("joined_tetrahedra"))
+
+
+def _tour_normals_curvature():
+    from .. import data, shapes
+    from ..geometry import curvature, normals
+
+    for mesh in (shapes.icosphere(2), data.load("spot_control")):
+        for weighting in normals.WEIGHTINGS:
+            normals.vertex_normals(mesh, weighting=weighting)
+        normals.corner_normals(mesh)
+    sphere = shapes.icosphere(2)
+    curvature.principal_curvatures(sphere)
+
+
+def _tour_spatial():
+    import numpy as np
+
+    from .. import shapes
+    from ..geometry import distance, quality, spatial
+
+    sphere, torus = shapes.icosphere(2), shapes.torus()
+    bvh = spatial.BVH.of(sphere)
+    points = np.random.default_rng(0).normal(size=(64, 3))
+    bvh.closest_point(points)
+    bvh.ray_first_hit(points, -points)
+    bvh.ray_hit_count(points, -points)
+    bvh.winding_number(points)
+    bvh.winding_number(points, exact=True)
+    bvh.overlapping_pairs()
+    bvh.overlapping_pairs(spatial.BVH.of(torus))
+    distance.surface_distance(sphere, torus)
+    quality.mesh_quality(sphere)
+    quality.quality_section(sphere)
+
+
+def _tour_orientation():
+    from .. import data, shapes
+    from ..orientation import orient
+
+    orient(data.load("multibody"))
+    orient(shapes.cylinder())
+
+
+def _tour_editing():
+    from .. import editing
+
+    editing.precompile_tour()
+
+
+def _tour_subdivision():
+    import numpy as np
+
+    from .. import data, shapes, subdivision
+
+    tri, quads, open_quads = shapes.icosphere(1), data.load("spot_control"), data.load("hole_capsule")
+    for scheme in (subdivision.loop, subdivision.sqrt3, subdivision.butterfly, subdivision.midpoint,
+                   subdivision.phong, subdivision.tri_to_quad):
+        scheme(tri)
+    for scheme in (subdivision.catmull_clark, subdivision.doo_sabin, subdivision.quad_to_tri):
+        scheme(quads)
+        scheme(open_quads)
+    subdivision.loop_limit(tri)
+    subdivision.catmull_clark_limit(quads)
+    subdivision.loop(tri, crease_angle=30)
+    subdivision.catmull_clark(quads, crease_angle=30)
+    square = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
+    subdivision.chaikin(square, closed=True)
+    subdivision.four_point(square, closed=True)
+
+
+def _tour_smoothing():
+    from .. import data, shapes, smoothing
+
+    sphere = shapes.icosphere(2)
+    for method in smoothing.METHODS.values():
+        method(sphere)
+    smoothing.fair(data.load("hole_capsule").triangulate(), [0, 1, 2])
+
+
+def _tour_decimation():
+    from .. import decimation
+
+    decimation.precompile_tour()
 
 
 def run(args) -> int:
