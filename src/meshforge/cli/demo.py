@@ -1,9 +1,11 @@
 """Run meshforge's main job on a bundled sample mesh and write the results to a folder.
 
-Loads Spot (a public-domain quad mesh bundled with meshforge), inspects it, builds its half-edge
-connectivity, triangulates it and writes it in every supported format into ``meshforge-demo/``
-(or ``--output``), with the inspection report as ``info.json``.  Later versions add smoothing,
-remeshing, decimation and subdivision steps.
+On Spot (a public-domain quad mesh bundled with meshforge): load and inspect it, build its
+half-edge connectivity, Catmull-Clark subdivide it once, triangulate, add noise and remove it
+again with Taubin smoothing, decimate the result with quadric error metrics to 10 % of its
+faces and measure the Metro distance between the two, computing curvature and normals on the
+way.  Every intermediate mesh is written into ``meshforge-demo/`` (or ``--output``), with the
+inspection report as ``info.json`` and a summary of every step as ``summary.json``.
 """
 
 from __future__ import annotations
@@ -12,13 +14,20 @@ import json
 import time
 from pathlib import Path
 
-from .. import data
+import numpy as np
+
+from .. import data, decimation, smoothing, subdivision
+from ..geometry.curvature import mean_curvature
+from ..geometry.distance import surface_distance
+from ..geometry.normals import vertex_normals
 from ..io import load, save
 from . import info
 from ._common import add_json_flag, print_json, progress
 
 NAME = "demo"
 HELP = "run the main job on a bundled sample mesh, results in ./meshforge-demo/"
+
+_STEPS = 9
 
 
 def add_arguments(parser) -> None:
@@ -32,22 +41,32 @@ def run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     source = data.path(args.mesh)
     steps = []
+    with progress("demo", total=_STEPS, enabled=not args.json) as advance:
 
-    def step(what, function):
-        start = time.perf_counter()
-        value = function()
-        steps.append({"step": what, "seconds": round(time.perf_counter() - start, 4)})
-        advance(what)
-        return value
+        def step(what, function, path=None):
+            start = time.perf_counter()
+            value = function()
+            mesh = value[0] if isinstance(value, tuple) else value
+            if path is not None:
+                save(mesh, out / path)
+            steps.append({"step": what, "seconds": round(time.perf_counter() - start, 4),
+                          **({"wrote": str(out / path), "vertices": mesh.n_vertices, "faces": mesh.n_faces}
+                             if path else {})})
+            advance(what)
+            return value
 
-    with progress("demo", total=5, enabled=not args.json) as advance:
-        mesh = step(f"load {source.name}", lambda: load(source))
+        mesh = step(f"load {source.name}", lambda: load(source), "input.ply")
         report = step("inspect", lambda: info.report(source))
         halfedges = step("half-edge connectivity", lambda: mesh.halfedges)
-        triangles = step("triangulate", mesh.triangulate)
-        written = step("write obj/off/ply/stl", lambda: _write_all(mesh, triangles, out))
+        fine = step("Catmull-Clark subdivision, 1 level", lambda: subdivision.catmull_clark(mesh), "catmull_clark.obj")
+        triangles = step("triangulate", fine.triangulate, "triangles.ply")
+        noisy = step("add 1% Gaussian noise along the normals", lambda: _noisy(triangles), "noisy.ply")
+        smooth = step("Taubin smoothing, 10 iterations", lambda: smoothing.taubin(noisy, iterations=10), "smoothed.ply")
+        coarse, result = step("QEM decimation to 10% of the faces",
+                              lambda: decimation.decimate(smooth, ratio=0.1), "decimated.ply")
+        distance = step("Metro distance decimated <-> smoothed", lambda: surface_distance(coarse, smooth))
+    curvature = mean_curvature(smooth)
     (out / "info.json").write_text(json.dumps(report, indent=2) + "\n")
-    written.append(str(out / "info.json"))
     summary = {
         "mesh": args.mesh,
         "vertices": mesh.n_vertices,
@@ -56,26 +75,41 @@ def run(args) -> int:
         "boundary_loops": report["boundary_loops"],
         "euler": report["euler"],
         "genus": report["genus"],
+        "subdivided_faces": fine.n_faces,
         "triangles": triangles.n_faces,
-        "written": written,
+        "noise_rms_before": _rms_offset(noisy, triangles),
+        "noise_rms_after_taubin": _rms_offset(smooth, triangles),
+        "decimated_faces": coarse.n_faces,
+        "decimation_reached_target": result.reached,
+        "hausdorff_relative": distance.symmetric.hausdorff_relative,
+        "rms_relative": distance.symmetric.rms_relative,
+        "mean_curvature_median": float(np.median(curvature)),
         "steps": steps,
+        "written": [s["wrote"] for s in steps if "wrote" in s] + [str(out / "info.json"), str(out / "summary.json")],
     }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if args.json:
         print_json(summary)
         return 0
-    print(f"meshforge demo on bundled mesh {args.mesh!r} ({source.name})")
-    print(f"  loaded      {mesh.n_vertices} vertices, {mesh.n_faces} faces, {halfedges.n_edges} edges")
-    print(f"  inspected   closed={report['closed']}, components={report['components']}, "
+    print(f"meshforge demo on bundled mesh {args.mesh!r} ({source.name}), results in {out}/")
+    for s in steps:
+        detail = f" -> {s['wrote']} ({s['vertices']} vertices, {s['faces']} faces)" if "wrote" in s else ""
+        print(f"  {s['seconds']:7.3f} s  {s['step']}{detail}")
+    print(f"  inspected: closed={report['closed']}, components={report['components']}, "
           f"euler={report['euler']}, genus={report['genus']}")
-    print(f"  triangulated into {triangles.n_faces} triangles")
-    for path in written:
-        print(f"  wrote       {path}")
+    print(f"  noise RMS {summary['noise_rms_before']:.3g} -> {summary['noise_rms_after_taubin']:.3g} after smoothing")
+    print(f"  decimated to {coarse.n_faces} faces: Hausdorff {100 * summary['hausdorff_relative']:.3f}% "
+          f"and RMS {100 * summary['rms_relative']:.4f}% of the bounding-box diagonal")
+    print(f"  wrote {out / 'info.json'} and {out / 'summary.json'}")
     return 0
 
 
-def _write_all(mesh, triangles, out: Path) -> list[str]:
-    targets = [(mesh, out / "spot.obj"), (mesh, out / "spot.off"), (mesh, out / "spot.ply"),
-               (triangles, out / "spot_triangles.stl")]
-    for m, path in targets:
-        save(m, path)
-    return [str(p) for _, p in targets]
+def _noisy(mesh):
+    rng = np.random.default_rng(0)
+    sigma = 0.01 * mesh.bbox_diagonal / np.sqrt(3)
+    offsets = rng.normal(scale=sigma, size=(mesh.n_vertices, 1)) * vertex_normals(mesh)
+    return mesh.copy_with(vertices=mesh.vertices + offsets)
+
+
+def _rms_offset(mesh, reference) -> float:
+    return float(np.sqrt(np.mean(np.sum((mesh.vertices - reference.vertices) ** 2, axis=1))))
