@@ -27,6 +27,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._cache import Cached
+from ._cache import readonly as _readonly
 from ._numba import kernel
 from .errors import (
     DegenerateFaceError,
@@ -57,11 +59,6 @@ class Components(NamedTuple):
     vertex_labels: np.ndarray
 
 
-def _readonly(array: np.ndarray) -> np.ndarray:
-    array.flags.writeable = False
-    return array
-
-
 def _readonly_view(array) -> np.ndarray:
     """A read-only int32 view (Mesh arrays are read-only: kernels then compile one signature)."""
     view = np.ascontiguousarray(array, dtype=_INDEX).view()
@@ -69,7 +66,7 @@ def _readonly_view(array) -> np.ndarray:
     return view
 
 
-class HalfEdges:
+class HalfEdges(Cached):
     """Immutable half-edge connectivity of a polygon mesh (any face degrees, with boundary).
 
     Build it with :meth:`from_mesh` (or ``mesh.halfedges``, cached) or :meth:`from_faces`.
@@ -180,16 +177,6 @@ class HalfEdges:
                    face_he=face_he, corner_halfedge=corner_he, face_offsets=face_offsets, valence=valence)
 
     # ------------------------------------------------------------------ arrays and counts
-    def _cached(self, key, compute):
-        try:
-            return self._cache[key]
-        except KeyError:
-            value = compute()
-            if isinstance(value, np.ndarray):
-                _readonly(value)
-            self._cache[key] = value
-            return value
-
     @property
     def he_to_vertex(self) -> np.ndarray:
         """(H,) the vertex each half-edge points to."""

@@ -15,6 +15,8 @@ from types import MappingProxyType
 
 import numpy as np
 
+from ._cache import Cached
+from ._cache import readonly as _readonly
 from ._numba import kernel
 from .errors import InvalidMeshError, NotTriangleMeshError
 
@@ -24,11 +26,6 @@ INDEX_DTYPE = np.int32
 _INDEX_LIMIT = np.iinfo(INDEX_DTYPE).max
 
 _KEEP = object()
-
-
-def _readonly(array: np.ndarray) -> np.ndarray:
-    array.flags.writeable = False
-    return array
 
 
 def _as_index_array(values, what: str) -> np.ndarray:
@@ -53,7 +50,7 @@ def _ragged_to_csr(faces: Sequence) -> tuple[np.ndarray, np.ndarray]:
     return flat, offsets
 
 
-class Mesh:
+class Mesh(Cached):
     """A polygon mesh: vertices, faces and named per-vertex / per-face / per-corner attributes.
 
     Parameters
@@ -242,16 +239,6 @@ class Mesh:
     @property
     def corner_attributes(self) -> Mapping[str, np.ndarray]:
         return self._corner_attributes
-
-    def _cached(self, key, compute):
-        try:
-            return self._cache[key]
-        except KeyError:
-            value = compute()
-            if isinstance(value, np.ndarray):
-                _readonly(value)
-            self._cache[key] = value
-            return value
 
     @property
     def face_degrees(self) -> np.ndarray:
