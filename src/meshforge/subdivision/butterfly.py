@@ -114,6 +114,8 @@ def butterfly_step(topo: Topology, w: float) -> Step:
 
 
 def _ring_stencils(topo: Topology, stencil: Stencil, ex_a, ex_b, k1, k2) -> None:
+    if not (ex_a.any() or ex_b.any()):
+        return
     V = topo.n_vertices
     cv = topo.corner_vertex
     order, offsets, _ = topo.fans
@@ -126,8 +128,6 @@ def _ring_stencils(topo: Topology, stencil: Stencil, ex_a, ex_b, k1, k2) -> None
     edges = np.concatenate([at_a, at_b])
     start = np.concatenate([k1[at_a], k2[at_b]])  # k2 runs b -> a, so it sits at b
     share = np.where(ex_a[edges] & ex_b[edges], 0.5, 1.0)
-    if not len(edges):
-        return
     centre = cv[start]
     K = count[centre]
     stencil.dense(V + edges, centre, 0.75 * share)
