@@ -5,10 +5,16 @@ writable HOME that fails at *import*.  Before numba is imported we therefore pic
 ``$NUMBA_CACHE_DIR`` if set, else the user cache folder (``$XDG_CACHE_HOME`` or ``~/.cache``)
 under ``meshforge/numba``, else a per-user temporary folder.  Kernels compiled once are then
 loaded from that folder by every later process (about 0.4 s instead of tens of seconds).
+
+numba invalidates a cached kernel only when *its own* source file changes, not when an inner
+kernel it inlined from another file does.  The kernels therefore live in a sub-folder named
+after a fingerprint of all of meshforge's source files (names, sizes, modification times): an
+upgrade or an edit anywhere gives a fresh cache instead of stale machine code.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 import tempfile
@@ -48,7 +54,26 @@ def _choose_cache_dir() -> str | None:
     return None
 
 
-cache_dir = _choose_cache_dir()
+def _source_fingerprint() -> str:
+    package = os.path.dirname(os.path.abspath(__file__))
+    digest = hashlib.sha1()
+    for folder, subfolders, files in sorted(os.walk(package)):
+        subfolders[:] = sorted(d for d in subfolders if d != "__pycache__")
+        for name in sorted(f for f in files if f.endswith(".py")):
+            stat = os.stat(os.path.join(folder, name))
+            digest.update(f"{os.path.relpath(os.path.join(folder, name), package)}:{stat.st_size}:"
+                          f"{stat.st_mtime_ns}\n".encode())
+    return digest.hexdigest()[:12]
+
+
+def _versioned(folder: str | None) -> str | None:
+    if folder is None:
+        return None
+    versioned = os.path.join(folder, f"src-{_source_fingerprint()}")
+    return versioned if _writable(versioned) else None
+
+
+cache_dir = _versioned(_choose_cache_dir())
 if cache_dir is not None:
     os.environ["NUMBA_CACHE_DIR"] = cache_dir
 
