@@ -114,9 +114,11 @@ def test_closest_point_same_with_threads_and_cached_on_mesh():
         np.testing.assert_array_equal(x, y)
 
 
-def test_bvh_needs_triangles_and_handles_empty_meshes():
+def test_bvh_needs_triangles_finite_queries_and_handles_empty_meshes():
     with pytest.raises(NotTriangleMeshError):
         BVH(shapes.cube())
+    with pytest.raises(ValueError, match="row 1"):
+        BVH(shapes.tetrahedron()).closest_point([[0, 0, 0], [np.nan, 0, 0]])
     empty = BVH(Mesh(np.zeros((0, 3))))
     d, f, c, b = empty.closest_point(np.zeros((2, 3)))
     assert np.all(np.isinf(d)) and np.all(f == -1)

@@ -34,6 +34,7 @@ METRO_SAMPLES_PER_FACE = 10
 """Metro's default total sample count is "approx. 10× the face number"."""
 
 DistanceFunction = Callable[[np.ndarray], np.ndarray]
+_CHUNK = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -125,9 +126,10 @@ def sample_surface(mesh: Mesh, *, count: int | None = None, density: float | Non
     faces = np.minimum(faces, len(areas) - 1).astype(np.int32)
     r1 = np.sqrt(rng.random(count))
     r2 = rng.random(count)
-    corners = mesh.vertices[triangles[faces]]
-    points = ((1.0 - r1)[:, None] * corners[:, 0] + (r1 * (1.0 - r2))[:, None] * corners[:, 1]
-              + (r1 * r2)[:, None] * corners[:, 2])
+    corners = triangles[faces]
+    points = (1.0 - r1)[:, None] * mesh.vertices[corners[:, 0]]
+    points += (r1 * (1.0 - r2))[:, None] * mesh.vertices[corners[:, 1]]
+    points += (r1 * r2)[:, None] * mesh.vertices[corners[:, 2]]
     return points, faces
 
 
@@ -181,7 +183,13 @@ def surface_distance(
 
 def _distance_to(mesh: Mesh) -> DistanceFunction:
     bvh = BVH.of(mesh)
-    return lambda points: bvh.closest_point(points)[0]
+
+    def distances(points: np.ndarray) -> np.ndarray:
+        # in chunks: closest_point also returns (Q, 3) points and weights that are not needed here
+        parts = [bvh.closest_point(points[i : i + _CHUNK])[0] for i in range(0, len(points), _CHUNK)]
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    return distances
 
 
 def _directed(mesh: Mesh, distance_to: DistanceFunction, samples, include_vertices, seed, diagonal):

@@ -46,9 +46,10 @@ _Q_SCALE = 6.0 / np.sqrt(3.0)
 
 
 def _sides(mesh: Mesh) -> np.ndarray:
-    """(F, 3) edge lengths of each triangle: side k runs from corner k to corner k+1."""
-    triangles = mesh.triangles
-    return mesh.edge_lengths[mesh.corner_edges].reshape(len(triangles), 3)
+    """(F, 3) edge lengths of each triangle, side k from corner k to corner k+1 (cached on the mesh:
+    every measure below needs them)."""
+    n_faces = len(mesh.triangles)
+    return mesh._cached("triangle_sides", lambda: mesh.edge_lengths[mesh.corner_edges].reshape(n_faces, 3))
 
 
 def _ratio(numerator: np.ndarray, denominator: np.ndarray, *, where_zero: float) -> np.ndarray:

@@ -4,8 +4,8 @@
 triangles' box centres per axis, Wald 2007) into leaves of at most ``leaf_size`` triangles,
 partitioning one index array in place, and fits the node boxes bottom-up: O(F log F).  Every node
 covers a contiguous range of the reordered triangles, which the queries and the winding-number
-moments use.  (A Morton-sorted linear BVH built 2x faster but answered closest-point queries on
-``skull.obj`` ~12% slower; queries dominate.)
+moments use.  (A linear BVH, split at the highest differing Morton bit, built a little faster on
+``skull.obj`` but answered closest-point queries ~12% slower; queries dominate.)
 
 Queries take arrays and return arrays; each is one numba kernel:
 
@@ -93,7 +93,12 @@ class BVH:
         self.n_faces = len(triangles)
         corners = mesh.vertices[triangles]  # (F, 3, 3)
         self._bbox = (mesh.bounds if self.n_faces else np.zeros((2, 3))).copy()
-        order = np.arange(self.n_faces, dtype=np.int32)
+        a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+        low, high = np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)  # 2x faster than axis=1
+        centre = 0.5 * (low + high)
+        # Starting from Morton order keeps the rows each node scans near each other in memory.
+        order = np.argsort(_morton_codes(centre, self._bbox)).astype(np.int32)
+        prims = np.concatenate([low, high, centre], axis=1)[order]
         capacity = max(2 * self.n_faces - 1, 1)
         left = np.full(capacity, -1, np.int32)
         right = np.full(capacity, -1, np.int32)
@@ -101,9 +106,7 @@ class BVH:
         count = np.zeros(capacity, np.int32)
         n_nodes = 0
         if self.n_faces:
-            low, high = corners.min(axis=1), corners.max(axis=1)
-            n_nodes = _build_tree(low, high, 0.5 * (low + high), np.int32(leaf_size), np.int32(_BINS),
-                                  order, left, right, start, count)
+            n_nodes = _build_tree(prims, np.int32(leaf_size), np.int32(_BINS), order, left, right, start, count)
         if n_nodes < 0:
             raise MeshError("BVH build: internal stack overflow (please report this mesh)")
         self.triangle_order = order
@@ -220,9 +223,10 @@ class BVH:
         and varies smoothly for open surfaces and soups (Jacobson et al. 2013).
 
         Unless ``exact``, a node whose centre is farther than ``beta`` × its radius from q
-        contributes its second-order far-field expansion (Barill et al. 2018) about its area-
-        weighted centroid p̃: the dipole term N·(p̃ − q)/(4π|p̃ − q|³) with N = Σ A_f n_f, plus
-        the first-order correction from the moments Σ A_f n_f ⊗ (c_f − p̃).
+        contributes its far-field expansion (Barill et al. 2018) about its area-weighted
+        centroid p̃: the dipole term N·(p̃ − q)/(4π|p̃ − q|³) with N = Σ A_f n_f, plus the first-
+        and second-order corrections from the moments Σ A_f n_f ⊗ (c_f − p̃) and
+        Σ_f n_f ⊗ ∫_f (x − p̃)(x − p̃)ᵀ dA.  ``beta`` trades speed for accuracy (docs/spatial.md).
 
         Returns (Q,) float64.
         """
@@ -280,11 +284,8 @@ class BVH:
         shared element are never reported; coincident vertices with different indices are not
         shared.
         """
-        if other is None:
-            other_self = True
-            other = self
-        else:
-            other_self = False
+        same = other is None
+        other = self if same else other
         if not self.n_faces or not other.n_faces:
             return np.zeros((0, 2), np.int32)
         low = np.minimum(self._bbox[0], other._bbox[0])
@@ -296,7 +297,7 @@ class BVH:
             found = _overlapping_pairs(
                 self._corners, self._indices, self.node_box, self.node_left, self.node_right,
                 self.node_start, self.node_count, other._corners, other.node_box, other.node_left,
-                other.node_right, other.node_start, other.node_count, other_self, eps, pairs)
+                other.node_right, other.node_start, other.node_count, same, eps, pairs)
             if found < 0:
                 raise MeshError("overlapping_pairs: internal stack overflow (please report this mesh)")
             if found <= capacity:
@@ -304,7 +305,7 @@ class BVH:
             capacity = found
         pairs = pairs[:found]
         pairs = np.stack([self.triangle_order[pairs[:, 0]], other.triangle_order[pairs[:, 1]]], axis=1)
-        if other_self:
+        if same:
             pairs.sort(axis=1)
         pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
         return pairs.astype(np.int32)
@@ -341,6 +342,11 @@ def _as_points(points) -> np.ndarray:
         points = points.reshape(1, 3)
     if points.ndim != 2 or points.shape[1] != 3:
         raise ValueError(f"expected (N, 3) points, got shape {points.shape}")
+    bad = ~np.isfinite(points).all(axis=1)
+    if bad.any():
+        first = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"{int(bad.sum())} query rows are NaN or infinite (first: row {first} = "
+                         f"{points[first].tolist()})")
     return points
 
 
@@ -374,21 +380,23 @@ def _query_order(points: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def _build_tree(tri_lo, tri_hi, centre, leaf_size, n_bins, order, left, right, start, count):
-    """Top-down binned-SAH build; reorders ``order`` so that every node is a contiguous range.
+def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
+    """Top-down binned-SAH build over ``prims`` (F, 9) rows [box min, box max, box centre].
 
-    Nodes come out in depth-first order (children after their parent).  Each split minimises
-    area(left)·n_left + area(right)·n_right over ``n_bins`` bins per axis of the triangles' box
-    centres (Wald 2007); ranges whose centres coincide are halved.  Returns the number of nodes,
-    −1 on overflow.
+    Nodes come out in depth-first order (children after their parent) and each covers a
+    contiguous range of ``order``; ``prims`` rows are swapped along with ``order`` so that every
+    pass reads memory in sequence.  Each split minimises area(left)·n_left + area(right)·n_right
+    over ``n_bins`` bins per axis of the box centres (Wald 2007); ranges whose centres coincide
+    are halved.  Returns the number of nodes, −1 on overflow.
     """
     n = order.shape[0]
     stack = np.empty(_STACK, np.int32)
-    bin_count = np.zeros(n_bins, np.int64)
-    bin_box = np.empty((n_bins, 6))
+    bin_count = np.zeros((3, n_bins), np.int64)
+    bin_box = np.empty((3, n_bins, 6))
     right_area = np.empty(n_bins)
     low = np.empty(3)
     high = np.empty(3)
+    scale = np.empty(3)
     start[0] = 0
     count[0] = n
     stack[0] = 0
@@ -405,41 +413,40 @@ def _build_tree(tri_lo, tri_hi, centre, leaf_size, n_bins, order, left, right, s
             low[k] = np.inf
             high[k] = -np.inf
         for i in range(s, s + c):
-            f = order[i]
             for k in range(3):
-                x = centre[f, k]
-                low[k] = min(low[k], x)
-                high[k] = max(high[k], x)
+                low[k] = min(low[k], prims[i, 6 + k])
+                high[k] = max(high[k], prims[i, 6 + k])
+        for k in range(3):
+            scale[k] = n_bins / (high[k] - low[k]) if high[k] > low[k] else 0.0
+            for b in range(n_bins):
+                bin_count[k, b] = 0
+                for j in range(3):
+                    bin_box[k, b, j] = np.inf
+                    bin_box[k, b, 3 + j] = -np.inf
+        for i in range(s, s + c):  # one pass bins all three axes
+            for k in range(3):
+                b = min(int((prims[i, 6 + k] - low[k]) * scale[k]), n_bins - 1)
+                bin_count[k, b] += 1
+                for j in range(3):
+                    bin_box[k, b, j] = min(bin_box[k, b, j], prims[i, j])
+                    bin_box[k, b, 3 + j] = max(bin_box[k, b, 3 + j], prims[i, 3 + j])
         best_cost = np.inf
         best_axis = -1
         best_bin = -1
         for k in range(3):
-            if not high[k] > low[k]:
+            if scale[k] == 0.0:
                 continue
-            scale = n_bins / (high[k] - low[k])
-            for b in range(n_bins):
-                bin_count[b] = 0
-                for j in range(3):
-                    bin_box[b, j] = np.inf
-                    bin_box[b, 3 + j] = -np.inf
-            for i in range(s, s + c):
-                f = order[i]
-                b = min(int((centre[f, k] - low[k]) * scale), n_bins - 1)
-                bin_count[b] += 1
-                for j in range(3):
-                    bin_box[b, j] = min(bin_box[b, j], tri_lo[f, j])
-                    bin_box[b, 3 + j] = max(bin_box[b, 3 + j], tri_hi[f, j])
-            _sweep_areas(bin_count, bin_box, n_bins - 1, 0, -1, right_area)
+            _suffix_areas(bin_count[k], bin_box[k], right_area)
             n_left = 0
             lx, ly, lz, hx, hy, hz = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
             for b in range(n_bins - 1):
-                if bin_count[b] == 0:
+                if bin_count[k, b] == 0:
                     continue
-                n_left += bin_count[b]
-                lx, ly, lz = min(lx, bin_box[b, 0]), min(ly, bin_box[b, 1]), min(lz, bin_box[b, 2])
-                hx, hy, hz = max(hx, bin_box[b, 3]), max(hy, bin_box[b, 4]), max(hz, bin_box[b, 5])
+                n_left += bin_count[k, b]
                 if n_left == c:
                     break
+                lx, ly, lz = min(lx, bin_box[k, b, 0]), min(ly, bin_box[k, b, 1]), min(lz, bin_box[k, b, 2])
+                hx, hy, hz = max(hx, bin_box[k, b, 3]), max(hy, bin_box[k, b, 4]), max(hz, bin_box[k, b, 5])
                 dx, dy, dz = hx - lx, hy - ly, hz - lz
                 cost = (dx * dy + dy * dz + dz * dx) * n_left + right_area[b + 1] * (c - n_left)
                 if cost < best_cost:
@@ -450,16 +457,19 @@ def _build_tree(tri_lo, tri_hi, centre, leaf_size, n_bins, order, left, right, s
             split = s + c // 2
         else:
             k = best_axis
-            scale = n_bins / (high[k] - low[k])
             i = s
             j = s + c - 1
             while i <= j:
-                f = order[i]
-                if min(int((centre[f, k] - low[k]) * scale), n_bins - 1) <= best_bin:
+                if min(int((prims[i, 6 + k] - low[k]) * scale[k]), n_bins - 1) <= best_bin:
                     i += 1
                 else:
+                    f = order[i]
                     order[i] = order[j]
                     order[j] = f
+                    for m in range(9):
+                        x = prims[i, m]
+                        prims[i, m] = prims[j, m]
+                        prims[j, m] = x
                     j -= 1
             split = i
         if top + 2 > _STACK:
@@ -480,10 +490,10 @@ def _build_tree(tri_lo, tri_hi, centre, leaf_size, n_bins, order, left, right, s
 
 
 @kernel
-def _sweep_areas(bin_count, bin_box, first, last, step, area):
-    """Half surface area of the union of bins ``first`` … ``last`` (inclusive), for each stop."""
+def _suffix_areas(bin_count, bin_box, area):
+    """area[b] = half the surface area of the union of the boxes of bins b, b+1, …"""
     lx, ly, lz, hx, hy, hz = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
-    for b in range(first, last + step, step):
+    for b in range(bin_count.shape[0] - 1, -1, -1):
         if bin_count[b]:
             lx, ly, lz = min(lx, bin_box[b, 0]), min(ly, bin_box[b, 1]), min(lz, bin_box[b, 2])
             hx, hy, hz = max(hx, bin_box[b, 3]), max(hy, bin_box[b, 4]), max(hz, bin_box[b, 5])
@@ -1051,8 +1061,9 @@ def _edge_meets_triangle(t1, i, c0, c1, t2, j, eps, tmp):
 
 
 @kernel
-def _separated_by_plane(t1, i, t2, j, eps):
-    """All corners of triangle j lie farther than ``eps`` on one side of the plane of triangle i."""
+def _separated_by_plane(t1, i, t2, j, eps, skip):
+    """The corners of triangle j (except those whose bit is set in ``skip``) all lie farther than
+    ``eps`` on one side of the plane of triangle i."""
     ux, uy, uz = t1[i, 3] - t1[i, 0], t1[i, 4] - t1[i, 1], t1[i, 5] - t1[i, 2]
     vx, vy, vz = t1[i, 6] - t1[i, 0], t1[i, 7] - t1[i, 1], t1[i, 8] - t1[i, 2]
     nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
@@ -1061,22 +1072,24 @@ def _separated_by_plane(t1, i, t2, j, eps):
         return False
     above = 0
     below = 0
+    tested = 0
     for corner in range(3):
+        if skip & (1 << corner):
+            continue
+        tested += 1
         d = (nx * (t2[j, 3 * corner] - t1[i, 0]) + ny * (t2[j, 3 * corner + 1] - t1[i, 1])
              + nz * (t2[j, 3 * corner + 2] - t1[i, 2])) / length
         if d > eps:
             above += 1
         elif d < -eps:
             below += 1
-    return above == 3 or below == 3
+    return tested > 0 and (above == tested or below == tested)
 
 
 @kernel
 def _triangles_meet(t1, i, idx1, t2, j, idx2, check_shared, eps, tmp):
     """Whether triangles i (of t1) and j (of t2) intersect, judged beyond shared vertices when
     ``check_shared`` (see :meth:`BVH.overlapping_pairs`)."""
-    if _separated_by_plane(t1, i, t2, j, eps) or _separated_by_plane(t2, j, t1, i, eps):
-        return False
     shared = 0
     a = -1
     b = -1
@@ -1091,6 +1104,10 @@ def _triangles_meet(t1, i, idx1, t2, j, idx2, check_shared, eps, tmp):
                     b = cj
                     mask1 |= 1 << ci
                     mask2 |= 1 << cj
+    # the shared corners lie on both planes; the others decide whether a triangle stays on one
+    # side of the other's plane (then the two meet at most in what they share)
+    if _separated_by_plane(t1, i, t2, j, eps, mask2) or _separated_by_plane(t2, j, t1, i, eps, mask1):
+        return False
     if shared == 0:
         for k in range(3):
             if (_edge_meets_triangle(t1, i, k, (k + 1) % 3, t2, j, eps, tmp)
