@@ -22,7 +22,9 @@ from .mesh import Mesh
 from .io import load, save
 from .halfedge import HalfEdges
 from .analysis import analyze, TopologyReport
-from . import data, geometry, shapes
+from . import data, decimation, editing, geometry, orientation, shapes, smoothing, subdivision
+from .orientation import orient
+from .progressive import ProgressiveMesh
 
 __version__ = "0.1.0"
 
@@ -34,6 +36,13 @@ __all__ = [
     "analyze",
     "TopologyReport",
     "data",
+    "decimation",
+    "editing",
+    "orientation",
+    "orient",
+    "ProgressiveMesh",
+    "smoothing",
+    "subdivision",
     "geometry",
     "shapes",
     "MeshError",

@@ -400,20 +400,22 @@ class Mesh(Cached):
     @property
     def edges(self) -> np.ndarray:
         """(E, 2) int32 unique undirected edges, each as (min, max), sorted."""
-        return self._cached("edges", lambda: self._edge_data()[0])
+        return self._cached("edges", lambda: self._edge_data("edges"))
 
     @property
     def corner_edges(self) -> np.ndarray:
         """(C,) the edge (row of :attr:`edges`) from each corner to the next corner of its face."""
-        return self._cached("corner_edges", lambda: self._edge_data()[1])
+        return self._cached("corner_edges", lambda: self._edge_data("corner_edges"))
 
-    def _edge_data(self):
-        # the half-edge build's counting sort: numbers edges in (min, max) order, as np.unique would
+    def _edge_data(self, key: str) -> np.ndarray:
+        """Fill the edge caches in one pass (the half-edge build's counting sort, which numbers
+        edges in (min, max) order as np.unique would) and return the one asked for."""
         from .halfedge import _pair_corners
 
         corner_edge, lo, hi, sides, _ = _pair_corners(self._face_indices, self._face_offsets, self.n_vertices)
-        self._cache["edge_sides"] = _readonly(sides)
-        return _readonly(np.stack([lo, hi], axis=1)), _readonly(corner_edge)
+        self._cache.update(edges=_readonly(np.stack([lo, hi], axis=1)), corner_edges=_readonly(corner_edge),
+                           edge_sides=_readonly(sides))
+        return self._cache[key]
 
     @property
     def edge_corners(self) -> tuple[np.ndarray, np.ndarray]:
