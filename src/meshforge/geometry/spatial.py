@@ -684,6 +684,23 @@ def _box_distance2(box, node, px, py, pz):
 
 
 @kernel
+def _push_nearer_last(stack, key, top, a, key_a, b, key_b, bound):
+    """Push the children whose key is below ``bound``, the farther first so that the nearer one is
+    popped (visited) first; returns the new stack top."""
+    if key_a > key_b:
+        a, key_a, b, key_b = b, key_b, a, key_a
+    if key_b < bound:
+        stack[top] = b
+        key[top] = key_b
+        top += 1
+    if key_a < bound:
+        stack[top] = a
+        key[top] = key_a
+        top += 1
+    return top
+
+
+@kernel
 def _closest_points(points, order, corners, box, left, right, start, count, dist2, face, closest, bary):
     stack = np.empty(_STACK, np.int32)
     stack_d = np.empty(_STACK)
@@ -718,25 +735,7 @@ def _closest_points(points, order, corners, box, left, right, start, count, dist
             db = _box_distance2(box, b, px, py, pz)
             if top + 2 > _STACK:
                 return _STACK_OVERFLOW
-            # push the farther child first so that the nearer one is visited first
-            if da <= db:
-                if db < best:
-                    stack[top] = b
-                    stack_d[top] = db
-                    top += 1
-                if da < best:
-                    stack[top] = a
-                    stack_d[top] = da
-                    top += 1
-            else:
-                if da < best:
-                    stack[top] = a
-                    stack_d[top] = da
-                    top += 1
-                if db < best:
-                    stack[top] = b
-                    stack_d[top] = db
-                    top += 1
+            top = _push_nearer_last(stack, stack_d, top, a, da, b, db, best)
         previous = best_slot
         dist2[q] = best
         face[q] = best_slot
@@ -839,24 +838,7 @@ def _first_hits(origins, directions, inverse, order, corners, box, left, right, 
             tb = _ray_box(box, b, ox, oy, oz, ix, iy, iz, best)
             if top + 2 > _STACK:
                 return _STACK_OVERFLOW
-            if ta <= tb:
-                if tb < np.inf:
-                    stack[top] = b
-                    stack_t[top] = tb
-                    top += 1
-                if ta < np.inf:
-                    stack[top] = a
-                    stack_t[top] = ta
-                    top += 1
-            else:
-                if ta < np.inf:
-                    stack[top] = a
-                    stack_t[top] = ta
-                    top += 1
-                if tb < np.inf:
-                    stack[top] = b
-                    stack_t[top] = tb
-                    top += 1
+            top = _push_nearer_last(stack, stack_t, top, a, ta, b, tb, np.inf)
         if best_slot >= 0:
             t[r] = best
             face[r] = best_slot
@@ -1174,7 +1156,6 @@ def _overlapping_pairs(t1, idx1, box1, left1, right1, start1, count1,
     stack = np.empty((_PAIR_STACK, 2), np.int32)
     tmp = np.empty(6)
     found = 0
-    capacity = pairs.shape[0]
     stack[0, 0] = 0
     stack[0, 1] = 0
     top = 1
@@ -1187,10 +1168,7 @@ def _overlapping_pairs(t1, idx1, box1, left1, right1, start1, count1,
                 for i in range(start1[a], start1[a] + count1[a]):
                     for j in range(i + 1, start1[a] + count1[a]):
                         if _triangles_meet(t1, i, idx1, t1, j, idx1, True, eps, tmp):
-                            if found < capacity:
-                                pairs[found, 0] = i
-                                pairs[found, 1] = j
-                            found += 1
+                            found = _record(pairs, found, i, j)
                 continue
             if top + 3 > _PAIR_STACK:
                 return -1
@@ -1207,11 +1185,9 @@ def _overlapping_pairs(t1, idx1, box1, left1, right1, start1, count1,
         if leaf_a and leaf_b:
             for i in range(start1[a], start1[a] + count1[a]):
                 for j in range(start2[b], start2[b] + count2[b]):
+                    # vertex indices are compared only within one mesh (``same``)
                     if _triangles_meet(t1, i, idx1, t2, j, idx1, same, eps, tmp):
-                        if found < capacity:
-                            pairs[found, 0] = i
-                            pairs[found, 1] = j
-                        found += 1
+                        found = _record(pairs, found, i, j)
             continue
         if top + 2 > _PAIR_STACK:
             return -1
@@ -1223,3 +1199,12 @@ def _overlapping_pairs(t1, idx1, box1, left1, right1, start1, count1,
             stack[top + 1, 0], stack[top + 1, 1] = a, right2[b]
         top += 2
     return found
+
+
+@kernel
+def _record(pairs, found, i, j):
+    """Store pair (i, j) as row ``found`` if there is room; the count goes on regardless."""
+    if found < pairs.shape[0]:
+        pairs[found, 0] = i
+        pairs[found, 1] = j
+    return found + 1
