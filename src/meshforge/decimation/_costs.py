@@ -141,13 +141,11 @@ def _face_unit_normal(he_to, he_next, points, g):
 
 
 @_inner
-def melax_curvature(state, h):
+def melax_curvature(he_to, he_next, he_face, vertex_he, points, h):
     """max_{f ∈ T_u} min_{g ∈ T_uv} (1 − n_f · n_g) / 2 for u = from(h), v = to(h).
 
     A boundary u on an interior edge counts 1 (the collapse would pull the boundary inwards).
     """
-    he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
-        state.points
     fh = he_face[h]
     fo = he_face[h ^ 1]
     u = he_to[h ^ 1]
@@ -180,16 +178,18 @@ def melax_curvature(state, h):
 
 # ---------------------------------------------------------------------- one edge
 @_inner
-def edge_cost(state, cost_code, e, quadrics, ring, merged, place, best_h):
+def edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, ring,
+              merged, place, best_h):
     """Cost of collapsing edge e (inf when it cannot be collapsed); writes place[e] and best_h[e].
 
-    ``merged`` is a (10,) scratch buffer for the summed quadric / ring data.
+    ``merged`` is a (10,) scratch buffer for the summed quadric / ring data.  The state's arrays
+    are passed one by one: a call taking the whole state marshals all of its arrays, which
+    cost more than the QEM solve itself in the re-costing loop.
     """
-    he_to, points, locked_vertex = state.he_to, state.points, state.locked_vertex
     h = 2 * e
     a = he_to[h + 1]  # from(2e)
     b = he_to[h]      # to(2e)
-    if state.locked_edge[e]:
+    if locked_edge[e]:
         return np.inf
     lock_a = locked_vertex[a]
     lock_b = locked_vertex[b]
@@ -199,8 +199,8 @@ def edge_cost(state, cost_code, e, quadrics, ring, merged, place, best_h):
     bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
     if cost_code == COST_MELAX:
         length = np.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
-        c_ab = np.inf if lock_a else length * melax_curvature(state, h)      # a removed, b kept
-        c_ba = np.inf if lock_b else length * melax_curvature(state, h + 1)  # b removed, a kept
+        c_ab = np.inf if lock_a else length * melax_curvature(he_to, he_next, he_face, vertex_he, points, h)      # a removed, b kept
+        c_ba = np.inf if lock_b else length * melax_curvature(he_to, he_next, he_face, vertex_he, points, h + 1)  # b removed, a kept
         if c_ab <= c_ba:
             best_h[e] = h
             place[e, 0], place[e, 1], place[e, 2] = bx, by, bz

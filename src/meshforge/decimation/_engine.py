@@ -161,15 +161,17 @@ def _rebuild(heap, size, cur, edge_deleted, seen, f32, u32):
 
 
 @_inner
-def _recost(state, cost_code, e, quadrics, ring, merged, place, best_h, cur, heap, size, seen, f32, u32, stats):
+def _recost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, edge_deleted,
+            quadrics, ring, merged, place, best_h, cur, heap, size, seen, f32, u32, stats):
     """Re-cost edge e and push it (its older entries become stale); returns the new heap size."""
-    c = edge_cost(state, cost_code, e, quadrics, ring, merged, place, best_h)
+    c = edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, ring,
+                  merged, place, best_h)
     if not c < np.inf:
         cur[e] = np.inf
         return size
     cur[e] = c
     if size == len(heap):
-        size = _rebuild(heap, size, cur, state.edge_deleted, seen, f32, u32)
+        size = _rebuild(heap, size, cur, edge_deleted, seen, f32, u32)
         stats[S_REBUILDS] += 1
     heap[size] = (_bits(c, f32, u32) << _SHIFT) | np.uint64(e)
     _sift_up(heap, size)
@@ -251,7 +253,8 @@ def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, hea
     for e in range(n_e):
         if state.edge_deleted[e]:
             continue
-        c = edge_cost(state, cost_code, e, quadrics, ring, merged, place, best_h)
+        c = edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, state.locked_vertex, state.locked_edge,
+                      quadrics, ring, merged, place, best_h)
         if c < np.inf:
             cur[e] = c
             heap[size] = (_bits(c, f32, u32) << _SHIFT) | np.uint64(e)
@@ -318,6 +321,7 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
     edge_deleted, counts = state.edge_deleted, state.counts
+    locked_vertex, locked_edge = state.locked_vertex, state.locked_edge
     cost_code = iparams[I_COST]
     target = iparams[I_TARGET_FACES]
     max_valence = iparams[I_MAX_VALENCE]
@@ -442,15 +446,16 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         g0 = vertex_he[v1]
         g = g0
         while True:
-            size = _recost(state, cost_code, g >> 1, quadrics, ring, merged, place, best_h, cur, heap, size, seen,
-                           f32, u32, stats)
+            size = _recost(cost_code, g >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
+                           edge_deleted, quadrics, ring, merged, place, best_h, cur, heap, size, seen, f32, u32, stats)
             if cost_code == COST_MELAX:
                 w = he_to[g]
                 k0 = vertex_he[w]
                 k = k0
                 while True:
                     if he_to[k] != v1:
-                        size = _recost(state, cost_code, k >> 1, quadrics, ring, merged, place, best_h, cur, heap,
+                        size = _recost(cost_code, k >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex,
+                                       locked_edge, edge_deleted, quadrics, ring, merged, place, best_h, cur, heap,
                                        size, seen, f32, u32, stats)
                     k = he_next[k ^ 1]
                     if k == k0:
