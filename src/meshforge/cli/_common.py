@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from contextlib import contextmanager
 
@@ -11,9 +12,23 @@ def add_json_flag(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print a machine-readable JSON report on stdout")
 
 
+def to_json(report: dict) -> str:
+    """Strict JSON text: NaN and ±inf (statistics of empty sets) become null."""
+    return json.dumps(_finite(report), indent=2, allow_nan=False) + "\n"
+
+
 def print_json(report: dict) -> None:
-    json.dump(report, sys.stdout, indent=2, sort_keys=False)
-    sys.stdout.write("\n")
+    sys.stdout.write(to_json(report))
+
+
+def _finite(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
 
 
 @contextmanager

@@ -10,7 +10,6 @@ inspection report as ``info.json`` and a summary of every step as ``summary.json
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -22,7 +21,7 @@ from ..geometry.distance import surface_distance
 from ..geometry.normals import vertex_normals
 from ..io import load, save
 from . import info
-from ._common import add_json_flag, print_json, progress
+from ._common import add_json_flag, print_json, progress, to_json
 
 NAME = "demo"
 HELP = "run the main job on a bundled sample mesh, results in ./meshforge-demo/"
@@ -66,7 +65,7 @@ def run(args) -> int:
                               lambda: decimation.decimate(smooth, ratio=0.1), "decimated.ply")
         distance = step("Metro distance decimated <-> smoothed", lambda: surface_distance(coarse, smooth))
     curvature = mean_curvature(smooth)
-    (out / "info.json").write_text(json.dumps(report, indent=2) + "\n")
+    (out / "info.json").write_text(to_json(report))
     summary = {
         "mesh": args.mesh,
         "vertices": mesh.n_vertices,
@@ -87,7 +86,7 @@ def run(args) -> int:
         "steps": steps,
         "written": [s["wrote"] for s in steps if "wrote" in s] + [str(out / "info.json"), str(out / "summary.json")],
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "summary.json").write_text(to_json(summary))
     if args.json:
         print_json(summary)
         return 0

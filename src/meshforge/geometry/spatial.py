@@ -489,7 +489,7 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
     return n_nodes
 
 
-@kernel
+@kernel(inner=True)
 def _suffix_areas(bin_count, bin_box, area):
     """area[b] = half the surface area of the union of the boxes of bins b, b+1, …"""
     lx, ly, lz, hx, hy, hz = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
@@ -607,7 +607,7 @@ def _fit_moments(corners, origin, left, right, start, count, normal, center, rad
 # ====================================================================== kernels: closest point
 
 
-@kernel
+@kernel(inner=True)
 def _point_triangle(px, py, pz, t, slot, out):
     """Ericson's region method: closest point of triangle ``slot`` to p.
 
@@ -670,7 +670,7 @@ def _point_triangle(px, py, pz, t, slot, out):
     return dx * dx + dy * dy + dz * dz
 
 
-@kernel
+@kernel(inner=True)
 def _box_distance2(box, node, px, py, pz):
     d2 = 0.0
     for k, p in ((0, px), (1, py), (2, pz)):
@@ -976,7 +976,7 @@ def _far_field(normal, first, second, node, r, r2):
 # ====================================================================== kernels: triangle pairs
 
 
-@kernel
+@kernel(inner=True)
 def _segment_segment2(px, py, pz, qx, qy, qz, ax, ay, az, bx, by, bz):
     """Squared distance between segments pq and ab (Ericson §5.1.9, degenerate cases guarded)."""
     d1x, d1y, d1z = qx - px, qy - py, qz - pz
@@ -1013,7 +1013,7 @@ def _segment_segment2(px, py, pz, qx, qy, qz, ax, ay, az, bx, by, bz):
     return dx * dx + dy * dy + dz * dz
 
 
-@kernel
+@kernel(inner=True)
 def _edge_meets_triangle(t1, i, c0, c1, t2, j, eps, tmp):
     """Whether the edge from corner c0 to corner c1 of triangle i comes within ``eps`` of triangle j.
 
@@ -1042,7 +1042,7 @@ def _edge_meets_triangle(t1, i, c0, c1, t2, j, eps, tmp):
             or _segment_segment2(px, py, pz, qx, qy, qz, cx, cy, cz, ax, ay, az) <= eps2)
 
 
-@kernel
+@kernel(inner=True)
 def _separated_by_plane(t1, i, t2, j, eps, skip):
     """The corners of triangle j (except those whose bit is set in ``skip``) all lie farther than
     ``eps`` on one side of the plane of triangle i."""
@@ -1068,7 +1068,7 @@ def _separated_by_plane(t1, i, t2, j, eps, skip):
     return tested > 0 and (above == tested or below == tested)
 
 
-@kernel
+@kernel(inner=True)
 def _triangles_meet(t1, i, idx1, t2, j, idx2, check_shared, eps, tmp):
     """Whether triangles i (of t1) and j (of t2) intersect, judged beyond shared vertices when
     ``check_shared`` (see :meth:`BVH.overlapping_pairs`)."""
@@ -1105,7 +1105,7 @@ def _triangles_meet(t1, i, idx1, t2, j, idx2, check_shared, eps, tmp):
     return True  # the same three vertices: coincident triangles
 
 
-@kernel
+@kernel(inner=True)
 def _free_corner(mask):
     """The corner (0, 1, 2) whose bit is not set in a mask with two bits set."""
     if not mask & 1:
@@ -1113,7 +1113,7 @@ def _free_corner(mask):
     return 1 if not mask & 2 else 2
 
 
-@kernel
+@kernel(inner=True)
 def _folded(t1, i, free1, t2, j, free2, eps):
     """Triangles sharing an edge overlap when coplanar within ``eps`` with their free corners
     (``free1`` of i, ``free2`` of j) on the same side of the edge."""
@@ -1137,7 +1137,7 @@ def _folded(t1, i, free1, t2, j, free2, eps):
     return (sx * fx + sy * fy + sz * fz) * (sx * gx + sy * gy + sz * gz) > 0.0
 
 
-@kernel
+@kernel(inner=True)
 def _boxes_overlap(box1, a, box2, b, eps):
     for k in range(3):
         if box1[a, k] > box2[b, 3 + k] + eps or box2[b, k] > box1[a, 3 + k] + eps:
