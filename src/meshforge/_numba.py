@@ -70,7 +70,28 @@ def _versioned(folder: str | None) -> str | None:
     if folder is None:
         return None
     versioned = os.path.join(folder, f"src-{_source_fingerprint()}")
-    return versioned if _writable(versioned) else None
+    fresh = not os.path.isdir(versioned)
+    if not _writable(versioned):
+        return None
+    if fresh:
+        _prune_old_caches(folder, keep=versioned)
+    return versioned
+
+
+def _prune_old_caches(folder: str, *, keep: str, newest: int = 3, older_than: float = 3600.0) -> None:
+    """Drop caches of earlier sources: all but the ``newest`` few, and only those unused for an hour
+    (a process of the earlier version may still be running)."""
+    import shutil
+    import time
+
+    try:
+        entries = [os.path.join(folder, n) for n in os.listdir(folder) if n.startswith("src-")]
+        entries = sorted((e for e in entries if e != keep), key=os.path.getmtime, reverse=True)
+        for entry in entries[newest - 1:]:
+            if time.time() - os.path.getmtime(entry) > older_than:
+                shutil.rmtree(entry, ignore_errors=True)
+    except OSError:
+        pass
 
 
 cache_dir = _versioned(_choose_cache_dir())
