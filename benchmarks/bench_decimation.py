@@ -15,19 +15,19 @@ from __future__ import annotations
 import sys
 
 import numpy as np
+from harness import Table, shared_mesh
 
 import meshforge as mf
-from harness import Table, shared_mesh
 from meshforge.decimation import decimate
 from meshforge.geometry.distance import surface_distance
 
 
-def quality_of(reference: mf.Mesh):
+def quality_of(reference: mf.Mesh, samples: int | None = None):
     def quality(result):
         vertices, faces = result
         faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
         out = mf.Mesh(np.asarray(vertices, dtype=np.float64), faces, allow_degenerate_faces=True)
-        d = surface_distance(reference, out).symmetric
+        d = surface_distance(reference, out, samples=samples).symmetric
         report = mf.analyze(out)
         return {"faces": int(out.n_faces), "Hausdorff": d.hausdorff_relative, "RMS": d.rms_relative,
                 "manifold": "yes" if report.manifold else "**no**"}
@@ -35,10 +35,10 @@ def quality_of(reference: mf.Mesh):
     return quality
 
 
-def add_cases(table: Table, mesh: mf.Mesh, target: int) -> None:
+def add_cases(table: Table, mesh: mf.Mesh, target: int, *, samples: int | None = None, slow_peers: bool = True) -> None:
     v = np.array(mesh.vertices, dtype=np.float64)
     f = np.array(mesh.faces, dtype=np.int32)
-    quality = quality_of(mesh)
+    quality = quality_of(mesh, samples)
 
     def meshforge_qem(**options):
         def run():
@@ -75,7 +75,8 @@ def add_cases(table: Table, mesh: mf.Mesh, target: int) -> None:
         out = m.simplify_quadric_decimation(target_number_of_triangles=target)
         return np.asarray(out.vertices), np.asarray(out.triangles)
 
-    table.add("open3d simplify_quadric_decimation", open3d_run, quality=quality, requires="open3d")
+    if slow_peers:
+        table.add("open3d simplify_quadric_decimation", open3d_run, quality=quality, requires="open3d")
 
     def pymeshlab_run():
         import pymeshlab
@@ -103,6 +104,7 @@ def add_cases(table: Table, mesh: mf.Mesh, target: int) -> None:
 def main(argv) -> None:
     quick = "--quick" in argv
     names = ["skull.obj"] if quick else ["igea.ply", "skull.obj"]
+    big = "--no-big" not in argv and not quick
     # Warm the kernels (first compilation, or loading them from the cache) outside the timings.
     decimate(mf.shapes.icosphere(3), ratio=0.5)
     decimate(mf.shapes.icosphere(3), ratio=0.5, area_weighted=True)
@@ -118,6 +120,16 @@ def main(argv) -> None:
             table = Table(f"decimate to {ratio:.0%} - {name} ({mesh.n_faces} -> {target} faces)", warmup=1, repeat=3)
             add_cases(table, mesh, target)
             table.print()
+    if big and shared_mesh("igea.ply") is not None:
+        # igea Loop-subdivided once (~1.07M faces); one timed run each, 2M samples per direction.
+        from meshforge.subdivision import loop
+
+        mesh = loop(mf.Mesh(mf.load(shared_mesh("igea.ply")).vertices, mf.load(shared_mesh("igea.ply")).faces))
+        mesh = mf.Mesh(mesh.vertices, mesh.faces)
+        target = int(round(0.1 * mesh.n_faces))
+        table = Table(f"decimate to 10% - igea Loop x1 ({mesh.n_faces} -> {target} faces)", warmup=0, repeat=1)
+        add_cases(table, mesh, target, samples=2_000_000, slow_peers=False)
+        table.print()
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import shared_mesh
 
 import meshforge as mf
 from meshforge import shapes
@@ -12,8 +13,6 @@ from meshforge.decimation import COST_NAMES, decimate
 from meshforge.decimation._costs import add_plane, quadric_optimum, quadric_value
 from meshforge.errors import NonManifoldError, NotTriangleMeshError
 from meshforge.geometry.distance import surface_distance
-
-from conftest import shared_mesh
 
 
 def cube_grid(n=8):
@@ -210,7 +209,7 @@ def test_unreachable_target_says_why():
 
 def test_constraints_refuse_collapses():
     m = bumpy_sphere(3)
-    free, rf = decimate(m, ratio=0.1)
+    _, rf = decimate(m, ratio=0.1)
     strict, rs = decimate(m, ratio=0.1, min_angle=20.0, max_valence=8, max_normal_angle=30.0)
     assert rs.refused_quality + rs.refused_valence + rs.refused_normal_flip > rf.refused_normal_flip
     from meshforge.halfedge import HalfEdges  # noqa: F401
@@ -220,7 +219,7 @@ def test_constraints_refuse_collapses():
 
 def test_feature_angle_locks_the_cube_edges():
     cube = cube_grid(4)
-    out, result = decimate(cube, target_faces=12, feature_angle=30.0)
+    out, _ = decimate(cube, target_faces=12, feature_angle=30.0)
     # edges between faces are locked: cube edge vertices all stay
     assert out.n_vertices >= 8 + 12 * 3
     assert np.abs(np.abs(out.vertices).max(axis=1) - 1.0).max() < 1e-12

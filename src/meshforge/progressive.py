@@ -83,7 +83,7 @@ class ProgressiveMesh:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def build(cls, mesh: Mesh, **options) -> "ProgressiveMesh":
+    def build(cls, mesh: Mesh, **options) -> ProgressiveMesh:
         """Decimate ``mesh`` while recording (options as :func:`~meshforge.decimation.decimate`;
         default: as far as the valid collapses go), starting at the full level."""
         from .decimation import decimate
@@ -159,7 +159,7 @@ class ProgressiveMesh:
                                 positions=self.positions, offsets=self.offsets, faces_changed=self.faces_changed)
 
     @classmethod
-    def load(cls, path) -> "ProgressiveMesh":
+    def load(cls, path) -> ProgressiveMesh:
         with np.load(path) as data:
             return cls(data["vertices"], data["faces"], {
                 "collapses": data["collapses"], "positions": data["positions"], "offsets": data["offsets"],

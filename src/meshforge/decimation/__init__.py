@@ -22,7 +22,7 @@ import numpy as np
 from ..editing import EditableMesh
 from ..errors import NotTriangleMeshError
 from ..mesh import Mesh
-from ._costs import COSTS, COST_QEM, COST_RING
+from ._costs import COST_QEM, COST_RING, COSTS
 from ._engine import (
     I_AREA_WEIGHTED,
     I_BOUNDARY_QUADRICS,
@@ -38,16 +38,13 @@ from ._engine import (
     P_MIN_ANGLE,
     P_MIN_COS,
     S_COLLAPSES,
-    S_HEAP_SIZE,
     S_POPPED,
-    S_REBUILDS,
     S_REFUSED_NORMAL,
     S_REFUSED_QUALITY,
     S_REFUSED_TOPOLOGY,
     S_REFUSED_VALENCE,
     S_STATUS,
     STOP_CHUNK,
-    STOP_EXHAUSTED,
     STOP_MAX_ERROR,
     STOP_NAMES,
     STOP_RECORD_FULL,
@@ -56,7 +53,7 @@ from ._engine import (
     run_engine,
 )
 
-__all__ = ["decimate", "DecimationResult", "COST_NAMES", "precompile_tour"]
+__all__ = ["COST_NAMES", "DecimationResult", "decimate", "precompile_tour"]
 
 COST_NAMES = tuple(COSTS)
 """Accepted values of ``cost``: ``"qem"``, ``"length"``, ``"melax"``, ``"ring"``."""

@@ -24,12 +24,12 @@ import numpy as np
 
 from .._numba import kernel
 from ..editing import (
+    DEGENERATE_AREA,
     EDGE_SLOTS,
     FACE_SLOTS,
     LIVE_FACES,
     VERTEX_SLOTS,
     collapse,
-    DEGENERATE_AREA,
     collapse_quality,
     is_collapse_ok,
     vertex_quality,
@@ -440,8 +440,7 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
                 ring[v1, k] += ring[v0, k]
         done += 1
         stats[S_COLLAPSES] += 1
-        if c > max_cost_done[0]:
-            max_cost_done[0] = c
+        max_cost_done[0] = max(max_cost_done[0], c)
         # Re-cost the edges around the kept vertex (and around its neighbours for Melax).
         g0 = vertex_he[v1]
         g = g0
