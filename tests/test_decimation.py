@@ -349,3 +349,14 @@ def test_engine_fold_test_agrees_with_the_editing_guard():
     p = 0.5 * (a + b) + rng.normal(scale=0.05, size=(n_h, 3))
     for angle in (30.0, 60.0, 90.0):
         assert compare(em.state, np.ascontiguousarray(p), np.cos(np.radians(angle))) == 0
+
+
+@pytest.mark.parametrize("cost", ["qem", "ring"])
+def test_lazy_recosting_matches_eager(cost):
+    m = bumpy_sphere(3)
+    lazy, rl = decimate(m, ratio=0.1, cost=cost)
+    eager, re = decimate(m, ratio=0.1, cost=cost, lazy=False)
+    assert rl.faces_after == re.faces_after
+    dl = surface_distance(m, lazy).symmetric
+    de = surface_distance(m, eager).symmetric
+    assert dl.rms == pytest.approx(de.rms, rel=0.05)

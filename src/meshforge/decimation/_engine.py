@@ -14,7 +14,10 @@ condition, boundary rules and locks; the maximum valence; no face turning by mor
 maximum angle nor becoming degenerate — ``collapse_flips_normals``' test, specialised to
 triangles; the optional minimum angle / maximum aspect ratio); collapse, write the placement, merge the
 vertex data (quadrics or 1-ring sums) and re-cost the edges around the kept vertex (and, for
-Melax's cost, which depends on face normals, the edges around its neighbours).  A refused
+Melax's cost, which depends on face normals, the edges around its neighbours).  For QEM and
+the 1-ring cost the merged data only grow, so an edge's old cost is a lower bound of its new
+one: those edges are only flagged dirty and re-costed when they reach the top of the heap
+(lazy evaluation; a re-costed edge that is no longer the cheapest goes back down).  A refused
 candidate leaves the heap until a collapse next to it re-costs it.
 """
 
@@ -68,7 +71,8 @@ I_TARGET_FACES = 1
 I_MAX_VALENCE = 2
 I_AREA_WEIGHTED = 3
 I_BOUNDARY_QUADRICS = 4
-N_INT_PARAMS = 5
+I_LAZY = 5
+N_INT_PARAMS = 6
 # Statistics (int64 out array).
 S_STATUS = 0
 S_COLLAPSES = 1
@@ -316,7 +320,7 @@ def _valence(he_next, vertex_he, v):
 
 @_entry
 def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, seen, f32, u32, stats, max_cost_done,
-               chunk, rec_int, rec_float, rec_off, rec_faces, rec_count):
+               chunk, rec_int, rec_float, rec_off, rec_faces, rec_count, dirty):
     """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK)."""
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
@@ -336,6 +340,7 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
     done = 0
     status = STOP_EXHAUSTED
     recording = len(rec_int) > 0
+    lazy = iparams[I_LAZY] != 0
     while True:
         if recording and rec_count[0] >= len(rec_int):
             status = STOP_RECORD_FULL
@@ -358,6 +363,25 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
             continue
         e = np.int64(x & _LOW)
         c = cur[e]
+        if lazy and dirty[e]:
+            # Lazy re-costing (QEM, ring): the key is a lower bound of the new cost, since the
+            # merged data only grew.  Re-cost now; if it changed, the new entry replaces the top.
+            dirty[e] = False
+            c = edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
+                          quadrics, ring, merged, place, best_h)
+            if not c < np.inf:
+                cur[e] = np.inf
+                size -= 1
+                if size > 0:
+                    heap[0] = heap[size]
+                    _sift_down(heap, 0, size)
+                continue
+            cur[e] = c
+            fresh = (_bits(c, f32, u32) << _SHIFT) | np.uint64(e)
+            if fresh != x:
+                heap[0] = fresh
+                _sift_down(heap, 0, size)
+                continue
         stats[S_POPPED] += 1
         if c > max_cost:
             status = STOP_MAX_ERROR  # left in the heap: a later call with a larger bound resumes
@@ -445,8 +469,14 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         g0 = vertex_he[v1]
         g = g0
         while True:
-            size = _recost(cost_code, g >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
-                           edge_deleted, quadrics, ring, merged, place, best_h, cur, heap, size, seen, f32, u32, stats)
+            e2 = g >> 1
+            if lazy and cur[e2] < np.inf:
+                dirty[e2] = True  # it has a heap entry: re-costed when it reaches the top
+            else:
+                dirty[e2] = False
+                size = _recost(cost_code, e2, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
+                               edge_deleted, quadrics, ring, merged, place, best_h, cur, heap, size, seen, f32, u32,
+                               stats)
             if cost_code == COST_MELAX:
                 w = he_to[g]
                 k0 = vertex_he[w]
