@@ -63,3 +63,9 @@ def test_records_grow_past_their_first_buffer():
     pm = ProgressiveMesh(grid.vertices, grid.triangles, result.records)
     assert pm.mesh(level=pm.n_levels).n_faces == result.faces_after
     assert np.array_equal(pm.mesh(level=0).triangles, grid.triangles)
+
+
+def test_precompile_tour_runs():
+    from meshforge.progressive import precompile_tour
+
+    precompile_tour()

@@ -22,10 +22,13 @@ import numpy as np
 from ._numba import kernel
 from .mesh import Mesh
 
-__all__ = ["ProgressiveMesh"]
+__all__ = ["ProgressiveMesh", "precompile_tour"]
+
+# Entry kernels: registered as inner until ``meshforge precompile``'s tour calls precompile_tour().
+_entry = kernel(inner=True)
 
 
-@kernel
+@_entry
 def _coarsen(faces, alive, points, collapses, positions, offsets, face_list, start, stop):
     for k in range(start, stop):
         v0, v1, fa, fb = collapses[k, 0], collapses[k, 1], collapses[k, 2], collapses[k, 3]
@@ -42,7 +45,7 @@ def _coarsen(faces, alive, points, collapses, positions, offsets, face_list, sta
             points[v1, j] = positions[k, 6 + j]
 
 
-@kernel
+@_entry
 def _refine(faces, alive, points, collapses, positions, offsets, face_list, start, stop):
     for k in range(start - 1, stop - 1, -1):
         v0, v1, fa, fb = collapses[k, 0], collapses[k, 1], collapses[k, 2], collapses[k, 3]
@@ -168,3 +171,12 @@ class ProgressiveMesh:
     def __repr__(self) -> str:
         return (f"<ProgressiveMesh {self.max_faces} -> {self.min_faces} faces, {self.n_levels} levels, "
                 f"at level {self.level} ({self.faces_at(self.level)} faces)>")
+
+
+def precompile_tour() -> None:
+    """Build, coarsen and refine a tiny progressive mesh (for ``meshforge precompile``)."""
+    from .shapes import icosphere
+
+    pm = ProgressiveMesh.build(icosphere(1))
+    pm.mesh(level=pm.n_levels)
+    pm.mesh(level=0)
