@@ -1,0 +1,301 @@
+"""What every smoother shares: which vertices move, the row-normalised neighbour stencil, the report.
+
+A :class:`Stencil` holds, for every vertex row, the weights of its neighbours (the edges of
+:attr:`Mesh.edges`) after the boundary rule and the kept vertices are applied:
+
+- ``boundary="fixed"`` (default): boundary vertices do not move;
+- ``"smooth"``: boundary vertices are smoothed with their whole 1-ring like interior vertices
+  (the boundary then shrinks inwards);
+- ``"along"``: a boundary vertex is smoothed with its two neighbours *on the boundary curve*
+  only, i.e. by the 1-D Laplacian of the boundary polygon.  The curve weights are those of the
+  chosen surface weights on the boundary edges, except cotan, whose 1-D analogue (the
+  piecewise-linear FEM Laplacian of a polygon) is the inverse edge length.  Boundary vertices
+  with more than two boundary edges (pinched, non-manifold) stay fixed.
+
+Vertices in ``keep`` (indices or a (V,) bool mask) and vertices whose neighbour weights do not
+sum to a positive value (isolated vertices; with raw cotan weights, rare degenerate fans) never
+move either.  A boundary edge is an edge used by exactly one
+face corner, so none of this needs a manifold mesh.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import connected_components
+
+from ..errors import SolverError
+from ..geometry.laplacian import WEIGHTS, EdgeOperator, edge_weights
+from ..mesh import Mesh
+
+__all__ = ["BOUNDARY_MODES", "SmoothingReport", "Stencil", "vertex_mask", "moved", "finish", "factorize",
+           "unconstrained", "SOLVERS", "SPDSolver"]
+
+BOUNDARY_MODES = ("fixed", "smooth", "along")
+_STALE_ATTRIBUTES = ("normal", "normals")
+"""Vertex and corner attributes that moving the vertices makes wrong; they are dropped."""
+
+
+@dataclass(frozen=True)
+class SmoothingReport:
+    """What a smoother did (returned with the mesh when ``return_report=True``)."""
+
+    method: str
+    iterations: int
+    """Iterations (or solves) actually done."""
+    moved_vertices: int
+    """Vertices free to move (not on a fixed boundary, not kept, not isolated)."""
+    volume_before: float | None
+    volume_after: float | None
+    """Signed enclosed volumes; ``None`` unless the mesh is closed (every edge has two faces)."""
+    seconds: float
+    details: dict = field(default_factory=dict)
+    """Method-specific values: the parameters used (with defaults resolved), solver, σ …"""
+
+    @property
+    def volume_ratio(self) -> float | None:
+        """volume_after / volume_before (``None`` for open meshes)."""
+        if self.volume_before is None or self.volume_after is None or self.volume_before == 0:
+            return None
+        return self.volume_after / self.volume_before
+
+    def to_dict(self) -> dict:
+        out = asdict(self)
+        out["volume_ratio"] = self.volume_ratio
+        return out
+
+
+def vertex_mask(mesh: Mesh, vertices, what: str = "keep") -> np.ndarray:
+    """(V,) bool from ``None``, vertex indices or a (V,) bool mask."""
+    mask = np.zeros(mesh.n_vertices, dtype=bool)
+    if vertices is None:
+        return mask
+    values = np.asarray(vertices)
+    if values.dtype == bool:
+        if values.shape != (mesh.n_vertices,):
+            raise ValueError(f"{what} mask must have one entry per vertex ({mesh.n_vertices}), got {values.shape}")
+        return values.copy()
+    if values.size and values.dtype.kind not in "iu":
+        raise ValueError(f"{what} must be vertex indices or a bool mask, got dtype {values.dtype}")
+    values = values.astype(np.int64).ravel()
+    if values.size and (values.min() < 0 or values.max() >= mesh.n_vertices):
+        raise ValueError(f"{what} holds vertex ids outside 0..{mesh.n_vertices - 1}")
+    mask[values] = True
+    return mask
+
+
+def check_weights(weights: str) -> None:
+    if weights not in WEIGHTS:
+        raise ValueError(f"unknown weights {weights!r}; choose one of {', '.join(WEIGHTS)}")
+
+
+def check_iterations(iterations) -> int:
+    if int(iterations) != iterations or iterations < 0:
+        raise ValueError(f"iterations must be a non-negative integer, got {iterations}")
+    return int(iterations)
+
+
+class Stencil:
+    """Per-row neighbour weights of a mesh and the step matrices built from them.
+
+    ``upper[e]`` is the weight of edge e in the row of its smaller vertex, ``lower[e]`` in the
+    row of its larger vertex (they differ only on ``"along"`` boundary rows); ``row_sums`` their
+    sums; ``free`` the vertices that move.  The row-normalised average P = D⁻¹W is a convex
+    combination when all weights are non-negative, which is why cotan weights are clamped at 0
+    here by default (``nonnegative``), as PMP's explicit smoothing does.
+    """
+
+    def __init__(self, mesh: Mesh, weights: str = "uniform", *, boundary: str = "fixed", keep=None,
+                 sigma: float | None = None, clamp: bool = True, nonnegative: bool = True):
+        check_weights(weights)
+        if boundary not in BOUNDARY_MODES:
+            raise ValueError(f"unknown boundary mode {boundary!r}; choose one of {', '.join(BOUNDARY_MODES)}")
+        self.mesh = mesh
+        self.weights = weights
+        self.boundary = boundary
+        edges = mesh.edges
+        self.op = EdgeOperator(mesh.n_vertices, edges)
+        w = edge_weights(mesh, weights, sigma=sigma, clamp=clamp, nonnegative=nonnegative)
+        uses = np.bincount(mesh.corner_edges, minlength=len(edges))
+        boundary_edge = uses == 1
+        self.closed = bool(len(edges)) and bool(np.all(uses == 2))
+        boundary_count = np.bincount(edges[boundary_edge].ravel(), minlength=mesh.n_vertices)
+        self.boundary_vertices = boundary_count > 0
+        fixed = vertex_mask(mesh, keep)
+        upper, lower = w, w
+        self.along = np.zeros(mesh.n_vertices, dtype=bool)
+        if boundary == "fixed":
+            fixed |= self.boundary_vertices
+        elif boundary == "along":
+            along = boundary_count == 2
+            fixed |= self.boundary_vertices & ~along
+            self.along = along
+            curve = edge_weights(mesh, "inverse-length" if weights == "cotan" else weights, sigma=sigma)
+            curve = np.where(boundary_edge, curve, 0.0)
+            upper = np.where(along[self.op.lo], curve, w)
+            lower = np.where(along[self.op.hi], curve, w)
+        self.upper, self.lower = upper, lower
+        self.row_sums = self.op.row_sums(upper, lower)
+        fixed |= ~(self.row_sums > 0)
+        self.free = ~fixed
+        self.along &= self.free
+        self._inverse_row_sums = np.divide(1.0, self.row_sums, out=np.zeros(mesh.n_vertices), where=self.free)
+
+    @property
+    def n_free(self) -> int:
+        return int(self.free.sum())
+
+    def step(self, lam: float) -> sp.csr_array:
+        """x ↦ x + λ (P x − x) on free rows, x on fixed rows (P = D⁻¹ W, the umbrella average)."""
+        scale = lam * self._inverse_row_sums   # 0 on fixed rows
+        return self.op.matrix(self.upper, self.lower, 1.0 - lam * self.free, row_scale=scale)
+
+    def average(self) -> sp.csr_array:
+        """x ↦ P x on free rows, x on fixed rows (= :meth:`step` with λ = 1)."""
+        return self.step(1.0)
+
+    def laplacian(self, *, normalized: bool) -> sp.csr_array:
+        """W − D with every row (``normalized=False``), or P − I with the rows of fixed vertices zero."""
+        if normalized:
+            return self.op.matrix(self.upper, self.lower, -self.free.astype(float), row_scale=self._inverse_row_sums)
+        return self.op.matrix(self.upper, self.lower, -self.row_sums)
+
+
+def volume_or_none(mesh: Mesh, closed: bool) -> float | None:
+    return float(mesh.volume) if closed else None
+
+
+def moved(mesh: Mesh, positions: np.ndarray) -> Mesh:
+    """``mesh`` with new vertex positions; normal attributes, which moving makes wrong, are dropped."""
+    vertex_attributes = {k: v for k, v in mesh.vertex_attributes.items() if k not in _STALE_ATTRIBUTES}
+    corner_attributes = {k: v for k, v in mesh.corner_attributes.items() if k not in _STALE_ATTRIBUTES}
+    return mesh.copy_with(vertices=positions, vertex_attributes=vertex_attributes,
+                          corner_attributes=corner_attributes)
+
+
+def finish(mesh: Mesh, positions: np.ndarray, *, method: str, iterations: int, stencil_free: int, closed: bool,
+           started: float, return_report: bool, details: dict | None = None):
+    """The new mesh and, if asked for, its :class:`SmoothingReport`."""
+    result = moved(mesh, positions)
+    if not return_report:
+        return result
+    report = SmoothingReport(
+        method=method, iterations=iterations, moved_vertices=int(stencil_free),
+        volume_before=volume_or_none(mesh, closed), volume_after=volume_or_none(result, closed),
+        seconds=time.perf_counter() - started, details=details or {},
+    )
+    return result, report
+
+
+def unconstrained(n_vertices: int, edges: np.ndarray, free: np.ndarray, constrained: np.ndarray) -> bool:
+    """True if some connected component has free vertices but no ``constrained`` vertex.
+
+    On such a component a Laplacian system only knows differences of positions, so its matrix
+    has the constant vectors in its kernel; SuperLU would not always notice and return a
+    meaningless solution instead of failing.
+    """
+    graph = sp.coo_array((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n_vertices, n_vertices))
+    _, labels = connected_components(graph, directed=False)
+    needs = np.zeros(labels.max() + 1 if len(labels) else 0, dtype=bool)
+    needs[labels[free]] = True
+    needs[labels[constrained]] = False
+    return bool(needs.any())
+
+
+def factorize(matrix: sp.sparray, *, symmetric: bool, what: str):
+    """A solve function for ``matrix`` (sparse LU, SuperLU), factorised once and reused.
+
+    Symmetric systems use SuperLU's symmetric mode (minimum-degree ordering of AᵀA + A,
+    diagonal pivots), which kept the factors 2x smaller than COLAMD on the systems measured in
+    docs/smoothing.md.
+    """
+    matrix = sp.csc_matrix(matrix)
+    try:
+        if symmetric:
+            lu = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                           options={"SymmetricMode": True})
+        else:
+            lu = spla.splu(matrix)
+    except RuntimeError as error:  # "Factor is exactly singular"
+        raise SolverError(f"{what}: the sparse system is singular ({error}); "
+                          "fix at least one vertex per connected component") from None
+    return lu.solve
+
+
+SOLVERS = ("auto", "direct", "cg")
+DIRECT_LIMIT = 5_000
+"""Default for ``solver="auto"``: factorise systems of at most this many unknowns, CG above."""
+CG_TOLERANCE = 1e-10
+
+
+class SPDSolver:
+    """Repeated solves with one symmetric positive definite matrix, three right-hand sides at once.
+
+    ``"direct"``: one SuperLU factorisation, reused by every :meth:`solve`.  ``"cg"``: conjugate
+    gradients with a Jacobi preconditioner on all three columns together, warm-started from
+    ``x0``, to a residual of 1e-10 relative to the right-hand side; if that fails within
+    10·√n + 100 steps it falls back to the factorisation.  ``"auto"`` picks direct up to
+    ``direct_limit`` unknowns (and for non-symmetric systems), CG above; each caller sets the
+    limit it measured (docs/smoothing.md): the global least-squares normal equations need 30–35
+    CG steps on every mesh, so CG wins from a few thousand unknowns, while the implicit cotan
+    system of an irregular scan needs 50–130 steps and the factorisation stays faster up to
+    about 80k vertices.
+    """
+
+    def __init__(self, matrix: sp.sparray, *, solver: str = "auto", what: str = "solve", symmetric: bool = True,
+                 direct_limit: int = DIRECT_LIMIT):
+        if solver not in SOLVERS:
+            raise ValueError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
+        self.matrix = sp.csr_array(matrix)
+        self.what = what
+        self.symmetric = symmetric
+        n = self.matrix.shape[0]
+        self.method = solver if solver != "auto" else ("direct" if n <= direct_limit or not symmetric else "cg")
+        self._direct = None
+        self.iterations: list[int] = []
+        if self.method == "direct":
+            self._direct = factorize(self.matrix, symmetric=symmetric, what=what)
+        else:
+            diagonal = self.matrix.diagonal()
+            if not np.all(diagonal > 0):
+                raise SolverError(f"{what}: the matrix is not positive definite (non-positive diagonal)")
+            self._inverse_diagonal = 1.0 / diagonal
+            self._max_steps = int(10 * np.sqrt(n)) + 100
+
+    def solve(self, rhs: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray:
+        if self.method == "cg":
+            x = self._cg(rhs, x0)
+            if x is not None:
+                return x
+            self.method = "direct"   # did not converge: fall back, and stay there for later solves
+            self._direct = factorize(self.matrix, symmetric=self.symmetric, what=self.what)
+        return self._direct(rhs)
+
+    def _cg(self, b: np.ndarray, x0):
+        A, dinv = self.matrix, self._inverse_diagonal[:, None]
+        x = np.zeros_like(b) if x0 is None else np.array(x0, dtype=float)
+        r = b - A @ x
+        b_norm = np.linalg.norm(b, axis=0)
+        tolerance = CG_TOLERANCE * np.maximum(b_norm, max(b_norm.max(), np.finfo(float).tiny))
+        z = dinv * r
+        p = z.copy()
+        rz = np.einsum("ij,ij->j", r, z)
+        for step in range(self._max_steps + 1):
+            if np.all(np.linalg.norm(r, axis=0) <= tolerance):
+                self.iterations.append(step)
+                return x
+            Ap = A @ p
+            pAp = np.einsum("ij,ij->j", p, Ap)
+            alpha = np.divide(rz, pAp, out=np.zeros_like(rz), where=pAp > 0)
+            x += alpha * p
+            r -= alpha * Ap
+            z = dinv * r
+            rz_next = np.einsum("ij,ij->j", r, z)
+            beta = np.divide(rz_next, rz, out=np.zeros_like(rz), where=rz > 0)
+            rz = rz_next
+            p = z + beta * p
+        return None
