@@ -119,7 +119,7 @@ def cotangent_weights(mesh: Mesh, *, clamp: bool = True) -> np.ndarray:
     Raises :class:`NotTriangleMeshError` for polygon meshes (call ``mesh.triangulate()`` first).
     Edges of more than two triangles (non-manifold) sum all their opposite angles.
     """
-    triangles = _triangles(mesh, "cotangent weights")
+    triangles = _triangles(mesh, "the cotan Laplacian")
     return _cotan_edge_weights(_frozen(mesh.vertices, np.float64), _frozen(triangles, np.int32),
                                _frozen(mesh.corner_edges, np.int32), len(mesh.edges), COT_CLAMP if clamp else np.inf)
 
