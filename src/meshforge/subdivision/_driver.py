@@ -138,3 +138,31 @@ def build_mesh(vertices, topo: Topology, vertex_attributes=None, face_attributes
     return Mesh(vertices, faces, face_offsets=offsets, vertex_attributes=vertex_attributes,
                 face_attributes=face_attributes, corner_attributes=corner_attributes,
                 allow_degenerate_faces=True)
+
+
+class CreasedLevels:
+    """One level after another of a crease-aware scheme, carrying the sharpness down to the children.
+
+    ``step(topo, sharp)`` gives the level's stencils, ``split(topo)`` its child topology
+    (child, parent map, corner stencil) and ``new_edges(topo)`` how many child edges the split
+    creates, which the children's sharpness arrays are sized by.
+    """
+
+    def __init__(self, sharp, step: Callable, split: Callable, new_edges: Callable):
+        self._sharp = sharp
+        self._step, self._split, self._new_edges = step, split, new_edges
+
+    @property
+    def sharp(self):
+        """The sharpness of the level about to be subdivided (the children's, built on demand)."""
+        if callable(self._sharp):
+            self._sharp = self._sharp()
+        return self._sharp
+
+    def make(self, topo: Topology) -> Level:
+        sharp = self.sharp
+        step = self._step(topo, sharp)
+        child, parent, corner_stencil = self._split(topo)
+        n_new, n_child = self._new_edges(topo), child.n_vertices
+        self._sharp = lambda: sharp.for_children(n_new, n_child)
+        return Level(step, child, parent, corner_stencil)

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..mesh import Mesh
 from ._creases import Sharpness
-from ._driver import Level, check_levels, run_levels
+from ._driver import CreasedLevels, check_levels, run_levels
 from ._stencil import Stencil, Step
 from ._topology import Topology, split_polygons
 
@@ -53,7 +53,7 @@ def catmull_clark(mesh: Mesh, *, levels: int = 1, creases=None, crease_angle: fl
     topo = Topology.from_mesh(mesh)
     sharp = Sharpness.from_arguments(mesh, topo, creases=creases, crease_angle=crease_angle, corners=corners,
                                      boundary=boundary)
-    return run_levels(mesh, levels, _Levels(sharp).make, return_matrix=return_matrix, topology=topo)
+    return run_levels(mesh, levels, _levels(sharp).make, return_matrix=return_matrix, topology=topo)
 
 
 def catmull_clark_limit(mesh: Mesh, *, levels: int | None = None, creases=None, crease_angle: float | None = None,
@@ -75,7 +75,7 @@ def catmull_clark_limit(mesh: Mesh, *, levels: int | None = None, creases=None, 
     topo = Topology.from_mesh(mesh)
     sharp = Sharpness.from_arguments(mesh, topo, creases=creases, crease_angle=crease_angle, corners=corners,
                                      boundary=boundary)
-    levels_of = _Levels(sharp)
+    levels_of = _levels(sharp)
 
     def finish(topo: Topology) -> Stencil:
         levels_of.sharp.check_limit(levels)
@@ -84,26 +84,8 @@ def catmull_clark_limit(mesh: Mesh, *, levels: int | None = None, creases=None, 
     return run_levels(mesh, levels, levels_of.make, return_matrix=return_matrix, topology=topo, finish=finish)
 
 
-class _Levels:
-    """One Catmull-Clark level after another, carrying the crease sharpness to the children."""
-
-    def __init__(self, sharp: Sharpness):
-        self._sharp = sharp
-
-    @property
-    def sharp(self) -> Sharpness:
-        """The sharpness of the level about to be subdivided (the children's, built on demand)."""
-        if callable(self._sharp):
-            self._sharp = self._sharp()
-        return self._sharp
-
-    def make(self, topo: Topology) -> Level:
-        sharp = self.sharp
-        step = catmull_clark_step(topo, sharp)
-        child, parent, corner_stencil = split_polygons(topo)
-        n_new, n_child = topo.n_corners, child.n_vertices
-        self._sharp = lambda: sharp.for_children(n_new, n_child)
-        return Level(step, child, parent, corner_stencil)
+def _levels(sharp: Sharpness) -> CreasedLevels:
+    return CreasedLevels(sharp, catmull_clark_step, split_polygons, lambda topo: topo.n_corners)
 
 
 def face_point_stencil(topo: Topology) -> Stencil:

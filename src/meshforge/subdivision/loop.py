@@ -6,7 +6,7 @@ import numpy as np
 
 from ..mesh import Mesh
 from ._creases import Sharpness
-from ._driver import Level, check_levels, require_triangles, run_levels
+from ._driver import CreasedLevels, check_levels, require_triangles, run_levels
 from ._stencil import Stencil, Step
 from ._topology import Topology, split_triangles
 
@@ -74,7 +74,7 @@ def loop(mesh: Mesh, *, levels: int = 1, creases=None, crease_angle: float | Non
     topo = Topology.from_mesh(mesh)
     sharp = Sharpness.from_arguments(mesh, topo, creases=creases, crease_angle=crease_angle, corners=corners,
                                      boundary=boundary)
-    levels_of = _Levels(sharp, beta)
+    levels_of = _levels(sharp, beta)
 
     return run_levels(mesh, levels, levels_of.make, return_matrix=return_matrix, topology=topo)
 
@@ -98,7 +98,7 @@ def loop_limit(mesh: Mesh, *, levels: int = 0, creases=None, crease_angle: float
     topo = Topology.from_mesh(mesh)
     sharp = Sharpness.from_arguments(mesh, topo, creases=creases, crease_angle=crease_angle, corners=corners,
                                      boundary=boundary)
-    levels_of = _Levels(sharp, beta)
+    levels_of = _levels(sharp, beta)
 
     def finish(topo: Topology) -> Stencil:
         levels_of.sharp.check_limit(levels)
@@ -107,27 +107,9 @@ def loop_limit(mesh: Mesh, *, levels: int = 0, creases=None, crease_angle: float
     return run_levels(mesh, levels, levels_of.make, return_matrix=return_matrix, topology=topo, finish=finish)
 
 
-class _Levels:
-    """One Loop level after another, carrying the crease sharpness down to the children."""
-
-    def __init__(self, sharp: Sharpness, beta: str):
-        self._sharp = sharp
-        self.beta = beta
-
-    @property
-    def sharp(self) -> Sharpness:
-        """The sharpness of the level about to be subdivided (the children's, built on demand)."""
-        if callable(self._sharp):
-            self._sharp = self._sharp()
-        return self._sharp
-
-    def make(self, topo: Topology) -> Level:
-        sharp = self.sharp
-        step = loop_step(topo, sharp, self.beta)
-        child, parent, corner_stencil = split_triangles(topo)
-        n_new, n_child = 3 * topo.n_faces, child.n_vertices
-        self._sharp = lambda: sharp.for_children(n_new, n_child)
-        return Level(step, child, parent, corner_stencil)
+def _levels(sharp: Sharpness, beta: str) -> CreasedLevels:
+    return CreasedLevels(sharp, lambda topo, sh: loop_step(topo, sh, beta), split_triangles,
+                         lambda topo: 3 * topo.n_faces)
 
 
 # ---------------------------------------------------------------------- masks
