@@ -112,7 +112,7 @@ class TopologyReport:
             f"components            {self.components} through vertices, {self.components_edge} through edges",
             f"boundary loops        {self.boundary_loops}",
             f"non-manifold vertices {self.nonmanifold_vertices}",
-            f"orientation           " + ("consistent" if self.oriented
+            "orientation           " + ("consistent" if self.oriented
                                           else f"{self.inconsistent_edges} inconsistent edges"),
             f"closed                {'yes' if self.closed else 'no'}; manifold {'yes' if self.manifold else 'no'}",
             f"euler characteristic  {self.euler}{genus}",
