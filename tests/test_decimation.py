@@ -360,3 +360,11 @@ def test_lazy_recosting_matches_eager(cost):
     dl = surface_distance(m, lazy).symmetric
     de = surface_distance(m, eager).symmetric
     assert dl.rms == pytest.approx(de.rms, rel=0.05)
+
+
+def test_target_vertices():
+    m = bumpy_sphere(3)
+    out, result = decimate(m, target_vertices=100)
+    assert result.reached and out.n_vertices == 100 and out.n_faces == 196
+    out, result = decimate(m, target_vertices=100, target_faces=400)  # the face target comes first
+    assert result.reached and out.n_faces <= 400 and out.n_vertices > 100

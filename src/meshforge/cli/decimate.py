@@ -32,6 +32,7 @@ def add_arguments(parser) -> None:
     target = parser.add_mutually_exclusive_group()
     target.add_argument("--target-faces", type=int, metavar="N", help="stop at N faces or fewer")
     target.add_argument("--ratio", type=float, metavar="R", help="keep this fraction of the faces (0 < R <= 1)")
+    parser.add_argument("--target-vertices", type=int, metavar="N", help="stop at N vertices or fewer")
     parser.add_argument("--max-error", type=float, metavar="E", help="stop before a collapse with a larger error")
     parser.add_argument("--cost", choices=COST_NAMES, default="qem", help="collapse cost (default qem)")
     parser.add_argument("--keep-boundary", action="store_true", help="never move or remove boundary vertices")
@@ -52,8 +53,9 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from ..decimation import decimate
 
-    if args.target_faces is None and args.ratio is None and args.max_error is None:
-        print("meshforge decimate: error: give --target-faces, --ratio or --max-error", file=sys.stderr)
+    if args.target_faces is None and args.ratio is None and args.max_error is None and args.target_vertices is None:
+        print("meshforge decimate: error: give --target-faces, --ratio, --target-vertices or --max-error",
+              file=sys.stderr)
         return 2
     mesh = load(args.input)
     start = time.perf_counter()
@@ -64,7 +66,8 @@ def run(args) -> int:
 
         try:
             result_mesh, result = decimate(
-                mesh, target_faces=args.target_faces, ratio=args.ratio, max_error=args.max_error, cost=args.cost,
+                mesh, target_faces=args.target_faces, ratio=args.ratio, target_vertices=args.target_vertices,
+                max_error=args.max_error, cost=args.cost,
                 keep_boundary=args.keep_boundary, max_normal_angle=args.max_normal_angle, min_angle=args.min_angle,
                 max_aspect=args.max_aspect, max_valence=args.max_valence, feature_angle=args.feature_angle,
                 area_weighted=args.area_weighted, progress=report, record=args.progressive is not None)

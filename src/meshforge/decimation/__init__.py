@@ -30,6 +30,7 @@ from ._engine import (
     I_LAZY,
     I_MAX_VALENCE,
     I_TARGET_FACES,
+    I_TARGET_VERTICES,
     N_FLOAT_PARAMS,
     N_INT_PARAMS,
     N_STATS,
@@ -110,6 +111,7 @@ def decimate(
     *,
     target_faces: int | None = None,
     ratio: float | None = None,
+    target_vertices: int | None = None,
     max_error: float | None = None,
     cost: str = "qem",
     keep_boundary: bool = False,
@@ -135,6 +137,8 @@ def decimate(
         Stop when at most this many faces are left.
     ratio : float, optional
         ``target_faces = round(ratio × faces)``, 0 < ratio ≤ 1 (give one of the two).
+    target_vertices : int, optional
+        Stop when at most this many vertices are left (with a face target: whichever first).
     max_error : float, optional
         Stop before the first collapse whose error exceeds this (length units: QEM and ring
         compare √cost — for unweighted QEM an upper bound of the distance to every merged
@@ -198,8 +202,10 @@ def decimate(
         raise ValueError(f"cost must be one of {', '.join(COST_NAMES)}, got {cost!r}")
     if target_faces is not None and ratio is not None:
         raise ValueError("give target_faces or ratio, not both")
-    if target_faces is None and ratio is None and max_error is None:
-        raise ValueError("give target_faces, ratio or max_error")
+    if target_faces is None and ratio is None and max_error is None and target_vertices is None:
+        raise ValueError("give target_faces, ratio, target_vertices or max_error")
+    if target_vertices is not None and int(target_vertices) < 0:
+        raise ValueError(f"target_vertices must be >= 0, got {target_vertices}")
     if mesh.n_faces and not mesh.is_triangle_mesh:
         raise NotTriangleMeshError(
             f"decimation needs a triangle mesh; this one has faces of degrees {sorted(set(mesh.face_degrees.tolist()))}"
@@ -257,6 +263,7 @@ def decimate(
     iparams = np.zeros(N_INT_PARAMS, np.int64)
     iparams[I_COST] = code
     iparams[I_TARGET_FACES] = target
+    iparams[I_TARGET_VERTICES] = int(target_vertices) if target_vertices is not None else -1
     iparams[I_MAX_VALENCE] = int(max_valence) if max_valence is not None else 0
     iparams[I_AREA_WEIGHTED] = int(bool(area_weighted))
     iparams[I_BOUNDARY_QUADRICS] = int(bool(boundary_quadrics))
@@ -279,7 +286,8 @@ def decimate(
 
     out, _, _ = em.compact()
     status = int(stats[S_STATUS])
-    reached = status == STOP_TARGET or (status == STOP_MAX_ERROR and target_faces is None and ratio is None)
+    reached = status == STOP_TARGET or (status == STOP_MAX_ERROR and target_faces is None and ratio is None
+                                        and target_vertices is None)
     worst = float(max_cost_done[0])
     result = DecimationResult(
         cost=cost,

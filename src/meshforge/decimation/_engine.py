@@ -31,6 +31,7 @@ from ..editing import (
     EDGE_SLOTS,
     FACE_SLOTS,
     LIVE_FACES,
+    LIVE_VERTICES,
     VERTEX_SLOTS,
     collapse,
     collapse_quality,
@@ -72,7 +73,8 @@ I_MAX_VALENCE = 2
 I_AREA_WEIGHTED = 3
 I_BOUNDARY_QUADRICS = 4
 I_LAZY = 5
-N_INT_PARAMS = 6
+I_TARGET_VERTICES = 6
+N_INT_PARAMS = 7
 # Statistics (int64 out array).
 S_STATUS = 0
 S_COLLAPSES = 1
@@ -328,6 +330,7 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
     locked_vertex, locked_edge = state.locked_vertex, state.locked_edge
     cost_code = iparams[I_COST]
     target = iparams[I_TARGET_FACES]
+    target_vertices = iparams[I_TARGET_VERTICES]
     max_valence = iparams[I_MAX_VALENCE]
     min_cos = fparams[P_MIN_COS]
     max_cost = fparams[P_MAX_COST]
@@ -345,7 +348,7 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         if recording and rec_count[0] >= len(rec_int):
             status = STOP_RECORD_FULL
             break
-        if counts[LIVE_FACES] <= target:
+        if counts[LIVE_FACES] <= target or counts[LIVE_VERTICES] <= target_vertices:
             status = STOP_TARGET
             break
         if done >= chunk:
