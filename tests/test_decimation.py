@@ -259,6 +259,12 @@ def test_attributes_travel():
     out, _ = decimate(m, ratio=0.3, cost="melax")  # Melax keeps vertices in place: heights stay exact
     assert np.allclose(out.vertex_attributes["height"], out.vertices[:, 2])
     assert len(out.face_attributes["label"]) == out.n_faces
+    # a linear attribute is interpolated exactly at midpoints (edge-length cost)
+    out, _ = decimate(m, ratio=0.3, cost="length")
+    assert np.allclose(out.vertex_attributes["height"], out.vertices[:, 2], atol=1e-12)
+    # QEM places off the edge: the attribute follows the projection onto the edge, close to linear
+    out, _ = decimate(m, ratio=0.3)
+    assert np.abs(out.vertex_attributes["height"] - out.vertices[:, 2]).max() < 0.05
 
 
 def test_shared_meshes_with_holes_and_islands():

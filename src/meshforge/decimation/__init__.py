@@ -183,8 +183,9 @@ def decimate(
     Returns
     -------
     (Mesh, DecimationResult)
-        The simplified mesh (vertex and face attributes of the kept elements carried), and
-        what was done.
+        The simplified mesh and what was done.  Numeric vertex attributes are interpolated at
+        each new position (projected onto the collapsed edge; integer and boolean ones come
+        from the nearer end); face attributes of the surviving faces are kept.
 
     Raises
     ------

@@ -328,6 +328,7 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         state.points
     edge_deleted, counts = state.edge_deleted, state.counts
     locked_vertex, locked_edge = state.locked_vertex, state.locked_edge
+    vertex_data, data_nearest = state.vertex_data, state.vertex_data_nearest
     cost_code = iparams[I_COST]
     target = iparams[I_TARGET_FACES]
     target_vertices = iparams[I_TARGET_VERTICES]
@@ -454,10 +455,25 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
             rec_off[k + 1] = n_fe
             rec_count[0] = k + 1
             rec_count[1] = n_fe
+        # Carried vertex data: interpolated at the projection of p onto the edge (labels: nearest end).
+        n_data = vertex_data.shape[1]
+        t = 1.0
+        if n_data > 0:
+            dx, dy, dz = points[v1, 0] - points[v0, 0], points[v1, 1] - points[v0, 1], points[v1, 2] - points[v0, 2]
+            length2 = dx * dx + dy * dy + dz * dz
+            if length2 > 0.0:
+                t = ((p[0] - points[v0, 0]) * dx + (p[1] - points[v0, 1]) * dy + (p[2] - points[v0, 2]) * dz) / length2
+                t = min(1.0, max(0.0, t))
         kept = collapse(state, h)
         if kept < 0:  # cannot happen after is_collapse_ok; be safe
             stats[S_REFUSED_TOPOLOGY] += 1
             continue
+        for k in range(n_data):
+            if data_nearest[k]:
+                if t < 0.5:
+                    vertex_data[v1, k] = vertex_data[v0, k]
+            else:
+                vertex_data[v1, k] = (1.0 - t) * vertex_data[v0, k] + t * vertex_data[v1, k]
         points[v1, 0], points[v1, 1], points[v1, 2] = p[0], p[1], p[2]
         if cost_code == COST_QEM:
             for k in range(10):
