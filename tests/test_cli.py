@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import meshforge as mf
@@ -89,3 +90,25 @@ def test_console_script_help_lists_commands():
     assert result.returncode == 0
     for command in ("info", "convert", "demo", "precompile"):
         assert command in result.stdout
+
+
+def test_lod_extracts_any_face_count_from_a_progressive_mesh(capsys, tmp_path):
+    source = tmp_path / "sphere.ply"
+    mf.save(shapes.icosphere(3), source)
+    code, _, _ = run_cli(capsys, "decimate", source, "-o", tmp_path / "small.ply", "--ratio", "0.1",
+                         "--progressive", tmp_path / "sphere.pm")
+    assert code == 0
+    code, out, _ = run_cli(capsys, "lod", tmp_path / "sphere.pm", "--faces", "600", "-o", tmp_path / "lod.obj",
+                           "--json")
+    assert code == 0 and json.loads(out)["faces"] == mf.load(tmp_path / "lod.obj").n_faces
+    assert abs(json.loads(out)["faces"] - 600) <= 2
+    run_cli(capsys, "lod", tmp_path / "sphere.pm", "--faces", "99999", "-o", tmp_path / "full.obj")
+    full = mf.load(tmp_path / "full.obj")
+    assert full.n_faces == 1280 and np.allclose(np.sort(full.vertices, axis=0), np.sort(shapes.icosphere(3).vertices, axis=0))
+
+
+def test_lod_on_a_file_that_is_not_a_progressive_mesh_is_one_clear_line(capsys, tmp_path):
+    bad = tmp_path / "x.pm"
+    bad.write_text("not a progressive mesh")
+    code, _, err = run_cli(capsys, "lod", bad, "--faces", "3", "-o", tmp_path / "y.obj")
+    assert code == 2 and "x.pm" in err and "Traceback" not in err

@@ -24,8 +24,8 @@ from .mesh import Mesh
 
 __all__ = ["ProgressiveMesh", "precompile_tour"]
 
-# Entry kernels: registered as inner until ``meshforge precompile``'s tour calls precompile_tour().
-_entry = kernel(inner=True)
+# Entry kernels (``meshforge precompile``'s tour reaches each of them).
+_entry = kernel
 
 
 @_entry

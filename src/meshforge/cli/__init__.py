@@ -11,9 +11,9 @@ import argparse
 import sys
 
 from ..errors import MeshError
-from . import convert, decimate, demo, distance, info, normals, orient, precompile, smooth, subdivide
+from . import convert, decimate, demo, distance, info, lod, normals, orient, precompile, smooth, subdivide
 
-COMMANDS = (info, convert, distance, normals, orient, smooth, subdivide, decimate, demo, precompile)
+COMMANDS = (info, convert, distance, normals, orient, smooth, subdivide, decimate, lod, demo, precompile)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -145,13 +145,10 @@ def _tour_smoothing():
 
 
 def _tour_decimation():
-    from .. import decimation, shapes
-    from ..progressive import ProgressiveMesh
+    from .. import decimation, progressive
 
     decimation.precompile_tour()
-    progressive = ProgressiveMesh.build(shapes.icosphere(2), ratio=0.2)
-    progressive.mesh(faces=progressive.min_faces)
-    progressive.mesh(faces=progressive.max_faces)
+    progressive.precompile_tour()
 
 
 def run(args) -> int:

@@ -41,8 +41,8 @@ from ..editing import (
 from ._costs import COST_MELAX, COST_QEM, COST_RING, add_plane, edge_cost
 
 _inner = kernel(inner=True, refcount=False)
-# Entry kernels: registered as inner until ``meshforge precompile``'s tour calls precompile_tour().
-_entry = kernel(inner=True)
+# Entry kernels (``meshforge precompile``'s tour reaches each of them).
+_entry = kernel
 
 # Stop reasons.
 STOP_TARGET = 0

@@ -65,10 +65,8 @@ class InvariantError(MeshError, AssertionError):
 
 
 # ---------------------------------------------------------------------- entry kernels
-# Thin kernels called from Python.  They are registered as ``inner`` for now: ``meshforge
-# precompile``'s tour does not exercise the editing module yet and would report them as not
-# reached.  Once the tour calls :func:`precompile_tour`, make ``_entry`` plain ``kernel``.
-_entry = kernel(inner=True)
+# Thin kernels called from Python (``meshforge precompile``'s tour reaches each of them).
+_entry = kernel
 
 
 @_entry
