@@ -126,14 +126,21 @@ def _qem_place(q, ax, ay, az, bx, by, bz):
 
 # ---------------------------------------------------------------------- Melax
 @_inner
-def _face_unit_normal(he_to, he_next, points, g):
-    """Unit normal of the triangle of half-edge g (zero vector when degenerate)."""
+def face_cross(he_to, he_next, points, g):
+    """(p_b − p_a) × (p_c − p_a) for the triangle a → b → c of half-edge g (a = its tail): twice the
+    vector area."""
     a = he_to[g ^ 1]
     b = he_to[g]
     c = he_to[he_next[g]]
     ux, uy, uz = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
     vx, vy, vz = points[c, 0] - points[a, 0], points[c, 1] - points[a, 1], points[c, 2] - points[a, 2]
-    nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+    return uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+
+
+@_inner
+def _face_unit_normal(he_to, he_next, points, g):
+    """Unit normal of the triangle of half-edge g (zero vector when degenerate)."""
+    nx, ny, nz = face_cross(he_to, he_next, points, g)
     n = np.sqrt(nx * nx + ny * ny + nz * nz)
     if n > 0.0:
         return nx / n, ny / n, nz / n

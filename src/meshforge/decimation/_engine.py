@@ -38,7 +38,7 @@ from ..editing import (
     is_collapse_ok,
     vertex_quality,
 )
-from ._costs import COST_MELAX, COST_QEM, COST_RING, add_plane, edge_cost
+from ._costs import COST_MELAX, COST_QEM, COST_RING, add_plane, edge_cost, face_cross
 
 _inner = kernel(inner=True, refcount=False)
 # Entry kernels (``meshforge precompile``'s tour reaches each of them).
@@ -200,12 +200,8 @@ def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, hea
             if state.face_deleted[f]:
                 continue
             g = state.face_he[f]
-            a = he_to[g ^ 1]
-            b = he_to[g]
-            c = he_to[he_next[g]]
-            ux, uy, uz = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
-            vx, vy, vz = points[c, 0] - points[a, 0], points[c, 1] - points[a, 1], points[c, 2] - points[a, 2]
-            nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+            a, b, c = he_to[g ^ 1], he_to[g], he_to[he_next[g]]
+            nx, ny, nz = face_cross(he_to, he_next, points, g)
             length = np.sqrt(nx * nx + ny * ny + nz * nz)
             if not length > 0.0:
                 continue
