@@ -8,6 +8,7 @@ unexpected failure), never as a traceback.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from ..errors import MeshError
@@ -45,6 +46,15 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"meshforge {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into `head` and the like: not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except Exception as error:  # a bug of ours: one line, the traceback only on request
+        if os.environ.get("MESHFORGE_DEBUG"):
+            raise
+        print(f"meshforge {args.command}: internal error: {type(error).__name__}: {error} "
+              "(please report it; set MESHFORGE_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover
