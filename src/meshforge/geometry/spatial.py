@@ -683,7 +683,7 @@ def _box_distance2(box, node, px, py, pz):
     return d2
 
 
-@kernel
+@kernel(inner=True)
 def _push_nearer_last(stack, key, top, a, key_a, b, key_b, bound):
     """Push the children whose key is below ``bound``, the farther first so that the nearer one is
     popped (visited) first; returns the new stack top."""
@@ -748,7 +748,7 @@ def _closest_points(points, order, corners, box, left, right, start, count, dist
 # ====================================================================== kernels: rays
 
 
-@kernel
+@kernel(inner=True)
 def _ray_triangle(ox, oy, oz, dx, dy, dz, t, slot, out):
     """Möller–Trumbore: ray parameter of the hit (inf for none); writes (u, v) into ``out``."""
     ax, ay, az = t[slot, 0], t[slot, 1], t[slot, 2]
@@ -779,7 +779,7 @@ def _ray_triangle(ox, oy, oz, dx, dy, dz, t, slot, out):
     return hit
 
 
-@kernel
+@kernel(inner=True)
 def _ray_box(box, node, ox, oy, oz, ix, iy, iz, t_max):
     """Entry parameter of the ray into the node box (slab test), inf when it misses before t_max."""
     t0 = 0.0
@@ -884,7 +884,7 @@ def _hit_counts(origins, directions, inverse, order, corners, box, left, right, 
 # ====================================================================== kernels: winding numbers
 
 
-@kernel
+@kernel(inner=True)
 def _solid_angle(px, py, pz, t, slot):
     """Signed solid angle of triangle ``slot`` seen from p (Van Oosterom–Strackee)."""
     ax, ay, az = t[slot, 0] - px, t[slot, 1] - py, t[slot, 2] - pz
@@ -932,7 +932,7 @@ def _winding_numbers(points, order, corners, left, right, start, count, normal, 
     return _OK
 
 
-@kernel
+@kernel(inner=True)
 def _far_field(normal, first, second, node, r, r2):
     """Σ_f ∫ n·(x − q)/|x − q|³ dA of a node, Taylor-expanded about its centroid (r = p̃ − q).
 
@@ -1201,7 +1201,7 @@ def _overlapping_pairs(t1, idx1, box1, left1, right1, start1, count1,
     return found
 
 
-@kernel
+@kernel(inner=True)
 def _record(pairs, found, i, j):
     """Store pair (i, j) as row ``found`` if there is room; the count goes on regardless."""
     if found < pairs.shape[0]:
