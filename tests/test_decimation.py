@@ -3,14 +3,24 @@ manifold output, no flips, boundaries, targets, errors, every cost."""
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pytest
 from conftest import shared_mesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import meshforge as mf
 from meshforge import shapes
 from meshforge.decimation import COST_NAMES, decimate
 from meshforge.decimation._costs import add_plane, quadric_optimum, quadric_value
+from meshforge.decimation._heap import (
+    entry_of,
+    heap_pop,
+    heap_remove,
+    heap_set,
+    item_of,
+)
 from meshforge.errors import NonManifoldError, NotTriangleMeshError
 from meshforge.geometry.distance import surface_distance
 
@@ -357,15 +367,48 @@ def test_engine_fold_test_agrees_with_the_editing_guard():
         assert compare(em.state, np.ascontiguousarray(p), np.cos(np.radians(angle))) == 0
 
 
-@pytest.mark.parametrize("cost", ["qem", "ring"])
-def test_lazy_recosting_matches_eager(cost):
-    m = bumpy_sphere(3)
-    lazy, rl = decimate(m, ratio=0.1, cost=cost)
-    eager, re = decimate(m, ratio=0.1, cost=cost, lazy=False)
-    assert rl.faces_after == re.faces_after
-    dl = surface_distance(m, lazy).symmetric
-    de = surface_distance(m, eager).symmetric
-    assert dl.rms == pytest.approx(de.rms, rel=0.05)
+@numba.njit(cache=False)
+def _replay_heap(ops, items, keys, n_items):
+    """Apply (op, item, key) to the indexed heap; return the popped items in order."""
+    heap = np.zeros(n_items, np.uint64)
+    pos = np.full(n_items, -1, np.int32)
+    f32 = np.zeros(1, np.float32)
+    u32 = f32.view(np.uint32)
+    size = 0
+    popped = []
+    for k in range(len(ops)):
+        if ops[k] == 0:
+            size = heap_set(heap, pos, size, entry_of(keys[k], items[k], f32, u32))
+        elif ops[k] == 1:
+            size = heap_remove(heap, pos, size, items[k])
+        elif size > 0:
+            popped.append(item_of(heap[0]))
+            size = heap_pop(heap, pos, size)
+    while size > 0:
+        popped.append(item_of(heap[0]))
+        size = heap_pop(heap, pos, size)
+    return np.array(popped + [-1])[:-1]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 2), st.integers(0, 19), st.floats(0.0, 1e6, width=32)), max_size=200))
+def test_indexed_heap_matches_a_sorted_reference(ops):
+    """Random set / remove / pop sequences pop in (key, item) order, like a dict kept sorted."""
+    reference = {}
+    expected = []
+    for op, item, key in ops:
+        if op == 0:
+            reference[item] = key
+        elif op == 1:
+            reference.pop(item, None)
+        elif reference:
+            top = min(reference, key=lambda i: (reference[i], i))
+            expected.append(top)
+            del reference[top]
+    expected += sorted(reference, key=lambda i: (reference[i], i))
+    arr = np.array(ops, dtype=np.float64).reshape(-1, 3)
+    got = _replay_heap(arr[:, 0].astype(np.int64), arr[:, 1].astype(np.int64), arr[:, 2], 20)
+    assert got.tolist() == expected
 
 
 def test_target_vertices():

@@ -27,7 +27,6 @@ from ._engine import (
     I_AREA_WEIGHTED,
     I_BOUNDARY_QUADRICS,
     I_COST,
-    I_LAZY,
     I_MAX_VALENCE,
     I_TARGET_FACES,
     I_TARGET_VERTICES,
@@ -125,7 +124,6 @@ def decimate(
     boundary_weight: float = DEFAULT_BOUNDARY_WEIGHT,
     progress=None,
     record: bool = False,
-    lazy: bool = True,
 ) -> tuple[Mesh, DecimationResult]:
     """Simplify a triangle mesh by greedy edge collapses, cheapest first.
 
@@ -172,10 +170,6 @@ def decimate(
     boundary_weight : float, default 1000
     progress : callable, optional
         Called as ``progress(faces_now)`` about every 1 % of the work.
-    lazy : bool, default True
-        QEM and ring: re-cost the edges around a collapse only when they reach the top of the
-        heap (their old cost is a lower bound, the merged data only grow).  False re-costs them
-        at once (the textbook order; the results differ only in ties and fallback placements).
     record : bool, default False
         Record every collapse (for :class:`meshforge.progressive.ProgressiveMesh`); the
         records are then in ``result.records``.
@@ -245,8 +239,8 @@ def decimate(
     place = np.zeros((cap_e, 3))
     best_h = np.zeros(cap_e, np.int32)
     cur = np.full(cap_e, np.inf)
-    heap = np.zeros(max(2 * n_e, n_e + 64), np.uint64)
-    seen = np.zeros(cap_e, np.bool_)
+    heap = np.zeros(max(n_e, 1), np.uint64)
+    pos = np.full(cap_e, -1, np.int32)
     f32 = np.zeros(1, np.float32)
     u32 = f32.view(np.uint32)
     stats = np.zeros(N_STATS, np.int64)
@@ -268,15 +262,13 @@ def decimate(
     iparams[I_MAX_VALENCE] = int(max_valence) if max_valence is not None else 0
     iparams[I_AREA_WEIGHTED] = int(bool(area_weighted))
     iparams[I_BOUNDARY_QUADRICS] = int(bool(boundary_quadrics))
-    iparams[I_LAZY] = int(code in (COST_QEM, COST_RING) and lazy)
-    dirty = np.zeros(cap_e, np.bool_)
 
-    args = (state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, seen, f32, u32, stats)
+    args = (state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats)
     init_engine(*args)
     records = _Records(n_faces if record else 0)
     chunk = _CHUNK if progress is None else max(1, (n_faces - target) // 200)  # a collapse removes ~2 faces
     while True:
-        run_engine(*args, max_cost_done, chunk, *records.arrays(), dirty)
+        run_engine(*args, max_cost_done, chunk, *records.arrays())
         if stats[S_STATUS] == STOP_RECORD_FULL:
             records.grow()
             continue

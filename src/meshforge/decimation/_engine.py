@@ -1,23 +1,16 @@
-"""The greedy collapse engine: one numba loop over the editable state with an array min-heap.
+"""The greedy collapse engine: one numba loop over the editable state with an indexed heap.
 
 Every live edge has one candidate collapse (its cost ``cur[e]``, direction ``best_h[e]`` and
-placement ``place[e]``).  Candidates sit in a binary min-heap over one flat uint64 array (cost
-bits and edge id packed in each entry); when an edge's cost changes a new entry is pushed and
-the old ones no longer match ``cur[e]``, so they are skipped when they surface (lazy deletion,
-the current cost acting as the version stamp).  When the heap's buffer is full it is rebuilt in
-place from the entries that are still current (at most one per live edge), so the buffers are
-sized once, before the loop.
+placement ``place[e]``) and at most one entry in an indexed 4-ary min-heap (``_heap``).
 
-The loop: pop the cheapest current entry; stop if the face target is reached, the heap is
-empty, or the cost exceeds the error bound; check the collapse (``is_collapse_ok``: link
-condition, boundary rules and locks; the maximum valence; no face turning by more than the
-maximum angle nor becoming degenerate — ``collapse_flips_normals``' test, specialised to
-triangles; the optional minimum angle / maximum aspect ratio); collapse, write the placement, merge the
-vertex data (quadrics or 1-ring sums) and re-cost the edges around the kept vertex (and, for
-Melax's cost, which depends on face normals, the edges around its neighbours).  For QEM and
-the 1-ring cost the merged data only grow, so an edge's old cost is a lower bound of its new
-one: those edges are only flagged dirty and re-costed when they reach the top of the heap
-(lazy evaluation; a re-costed edge that is no longer the cheapest goes back down).  A refused
+The loop: look at the cheapest entry; stop if the face or vertex target is reached, the heap is
+empty, or the cost exceeds the error bound; pop it and check the collapse (``is_collapse_ok``:
+link condition, boundary rules and locks; the maximum valence; no face turning by more than
+the maximum angle nor becoming degenerate — ``collapse_flips_normals``' test, specialised to
+triangles; the optional minimum angle / maximum aspect ratio); collapse, write the placement,
+merge the vertex data (quadrics or 1-ring sums), drop the edges the collapse deleted from the
+heap, and re-cost the edges around the kept vertex (and, for Melax's cost, which depends on
+face normals, the edges around its neighbours), moving each entry from where it is.  A refused
 candidate leaves the heap until a collapse next to it re-costs it.
 """
 
@@ -39,6 +32,7 @@ from ..editing import (
     vertex_quality,
 )
 from ._costs import COST_MELAX, COST_QEM, COST_RING, add_plane, edge_cost, face_cross
+from ._heap import entry_of, heap_build, heap_pop, heap_remove, heap_set, item_of
 
 _inner = kernel(inner=True, refcount=False)
 # Entry kernels (``meshforge precompile``'s tour reaches each of them).
@@ -72,9 +66,8 @@ I_TARGET_FACES = 1
 I_MAX_VALENCE = 2
 I_AREA_WEIGHTED = 3
 I_BOUNDARY_QUADRICS = 4
-I_LAZY = 5
-I_TARGET_VERTICES = 6
-N_INT_PARAMS = 7
+I_TARGET_VERTICES = 5
+N_INT_PARAMS = 6
 # Statistics (int64 out array).
 S_STATUS = 0
 S_COLLAPSES = 1
@@ -83,110 +76,26 @@ S_REFUSED_TOPOLOGY = 3
 S_REFUSED_NORMAL = 4
 S_REFUSED_QUALITY = 5
 S_REFUSED_VALENCE = 6
-S_REBUILDS = 7
-S_HEAP_SIZE = 8
-N_STATS = 9
-
-
-# ---------------------------------------------------------------------- heap
-# An entry is one uint64: the float32 bits of the cost (order-preserving for costs >= 0) in the
-# high half, the edge in the low half, so a heap level costs one 8-byte load.  ``cur[e]`` holds
-# the edge's current cost (inf: no valid entry); an entry is current when its high half equals
-# the float32 bits of cur[e].  Codec scratch: ``f32`` (1,) float32 and ``u32``, a uint32 view of it.
-_LOW = np.uint64(0xFFFFFFFF)
-_SHIFT = np.uint64(32)
+S_HEAP_SIZE = 7
+N_STATS = 8
 
 
 @_inner
-def _bits(c, f32, u32):
-    f32[0] = c
-    return np.uint64(u32[0])
-
-
-@_inner
-def _is_current(x, cur, edge_deleted, f32, u32):
-    e = np.int64(x & _LOW)
-    if edge_deleted[e]:
-        return False
-    c = cur[e]
-    if not c < np.inf:
-        return False
-    return _bits(c, f32, u32) == (x >> _SHIFT)
-
-
-@_inner
-def _sift_up(heap, i):
-    x = heap[i]
-    while i > 0:
-        parent = (i - 1) >> 1
-        if heap[parent] <= x:
-            break
-        heap[i] = heap[parent]
-        i = parent
-    heap[i] = x
-
-
-@_inner
-def _sift_down(heap, i, size):
-    x = heap[i]
-    while True:
-        child = 2 * i + 1
-        if child >= size:
-            break
-        right = child + 1
-        if right < size and heap[right] < heap[child]:
-            child = right
-        if heap[child] >= x:
-            break
-        heap[i] = heap[child]
-        i = child
-    heap[i] = x
-
-
-@_inner
-def _heapify(heap, size):
-    for i in range((size >> 1) - 1, -1, -1):
-        _sift_down(heap, i, size)
-
-
-@_inner
-def _rebuild(heap, size, cur, edge_deleted, seen, f32, u32):
-    """Drop stale and duplicate entries and re-heapify in place; returns the new size."""
-    n = 0
-    for i in range(size):
-        x = heap[i]
-        e = np.int64(x & _LOW)
-        if _is_current(x, cur, edge_deleted, f32, u32) and not seen[e]:
-            seen[e] = True
-            heap[n] = x
-            n += 1
-    for i in range(n):
-        seen[np.int64(heap[i] & _LOW)] = False
-    _heapify(heap, n)
-    return n
-
-
-@_inner
-def _recost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, edge_deleted,
-            quadrics, ring, merged, place, best_h, cur, heap, size, seen, f32, u32, stats):
-    """Re-cost edge e and push it (its older entries become stale); returns the new heap size."""
+def _recost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, ring,
+            merged, place, best_h, cur, heap, pos, size, f32, u32):
+    """Re-cost edge e and move (or insert, or remove) its heap entry; returns the new heap size."""
     c = edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, ring,
                   merged, place, best_h)
     if not c < np.inf:
         cur[e] = np.inf
-        return size
+        return heap_remove(heap, pos, size, e)
     cur[e] = c
-    if size == len(heap):
-        size = _rebuild(heap, size, cur, edge_deleted, seen, f32, u32)
-        stats[S_REBUILDS] += 1
-    heap[size] = (_bits(c, f32, u32) << _SHIFT) | np.uint64(e)
-    _sift_up(heap, size)
-    return size + 1
+    return heap_set(heap, pos, size, entry_of(c, e, f32, u32))
 
 
 # ---------------------------------------------------------------------- set-up
 @_entry
-def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, seen, f32, u32, stats):
+def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats):
     """Vertex data (quadrics or 1-ring sums), every edge's first cost, and the heap."""
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
@@ -259,11 +168,11 @@ def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, hea
                       quadrics, ring, merged, place, best_h)
         if c < np.inf:
             cur[e] = c
-            heap[size] = (_bits(c, f32, u32) << _SHIFT) | np.uint64(e)
+            heap[size] = entry_of(c, e, f32, u32)
             size += 1
         else:
             cur[e] = np.inf
-    _heapify(heap, size)
+    heap_build(heap, pos, size)
     stats[S_HEAP_SIZE] = size
 
 
@@ -317,11 +226,11 @@ def _valence(he_next, vertex_he, v):
 
 
 @_entry
-def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, seen, f32, u32, stats, max_cost_done,
-               chunk, rec_int, rec_float, rec_off, rec_faces, rec_count, dirty):
+def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats, max_cost_done,
+               chunk, rec_int, rec_float, rec_off, rec_faces, rec_count):
     """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK)."""
-    he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
-        state.points
+    he_to, he_next, he_prev, he_face, vertex_he, points = state.he_to, state.he_next, state.he_prev, state.he_face, \
+        state.vertex_he, state.points
     edge_deleted, counts = state.edge_deleted, state.counts
     locked_vertex, locked_edge = state.locked_vertex, state.locked_edge
     vertex_data, data_nearest = state.vertex_data, state.vertex_data_nearest
@@ -340,7 +249,6 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
     done = 0
     status = STOP_EXHAUSTED
     recording = len(rec_int) > 0
-    lazy = iparams[I_LAZY] != 0
     while True:
         if recording and rec_count[0] >= len(rec_int):
             status = STOP_RECORD_FULL
@@ -354,57 +262,28 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         if size == 0:
             status = STOP_EXHAUSTED
             break
-        x = heap[0]
-        if not _is_current(x, cur, edge_deleted, f32, u32):
-            size -= 1
-            if size > 0:
-                heap[0] = heap[size]
-                _sift_down(heap, 0, size)
-            continue
-        e = np.int64(x & _LOW)
+        e = item_of(heap[0])
         c = cur[e]
-        if lazy and dirty[e]:
-            # Lazy re-costing (QEM, ring): the key is a lower bound of the new cost, since the
-            # merged data only grew.  Re-cost now; if it changed, the new entry replaces the top.
-            dirty[e] = False
-            c = edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
-                          quadrics, ring, merged, place, best_h)
-            if not c < np.inf:
-                cur[e] = np.inf
-                size -= 1
-                if size > 0:
-                    heap[0] = heap[size]
-                    _sift_down(heap, 0, size)
-                continue
-            cur[e] = c
-            fresh = (_bits(c, f32, u32) << _SHIFT) | np.uint64(e)
-            if fresh != x:
-                heap[0] = fresh
-                _sift_down(heap, 0, size)
-                continue
         stats[S_POPPED] += 1
         if c > max_cost:
             status = STOP_MAX_ERROR  # left in the heap: a later call with a larger bound resumes
             break
-        size -= 1
-        if size > 0:
-            heap[0] = heap[size]
-            _sift_down(heap, 0, size)
-        cur[e] = np.inf  # no valid entry until a collapse next to it re-costs it
+        size = heap_pop(heap, pos, size)
+        cur[e] = np.inf  # no entry until a collapse next to it re-costs it
         h = best_h[e]
         if not is_collapse_ok(state, h):
             stats[S_REFUSED_TOPOLOGY] += 1
             continue
         v0 = he_to[h ^ 1]
         v1 = he_to[h]
+        fh = he_face[h]
+        fo = he_face[h ^ 1]
         if max_valence > 0:
-            sides = (1 if he_face[h] >= 0 else 0) + (1 if he_face[h ^ 1] >= 0 else 0)
+            sides = (1 if fh >= 0 else 0) + (1 if fo >= 0 else 0)
             if _valence(he_next, vertex_he, v0) + _valence(he_next, vertex_he, v1) - 2 - sides > max_valence:
                 stats[S_REFUSED_VALENCE] += 1
                 continue
         p[0], p[1], p[2] = place[e, 0], place[e, 1], place[e, 2]
-        fh = he_face[h]
-        fo = he_face[h ^ 1]
         if (_ring_folds(he_to, he_next, he_face, vertex_he, points, v0, fh, fo, p[0], p[1], p[2], min_cos)
                 or _ring_folds(he_to, he_next, he_face, vertex_he, points, v1, fh, fo, p[0], p[1], p[2], min_cos)):
             stats[S_REFUSED_NORMAL] += 1
@@ -417,59 +296,24 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
                 if (angle < min_angle and angle < min(a0, a1)) or (aspect > max_aspect and aspect > max(s0, s1)):
                     stats[S_REFUSED_QUALITY] += 1
                     continue
-        if recording:
-            k = rec_count[0]
-            n_fe = rec_count[1]
-            fh = he_face[h]
-            fo = he_face[h ^ 1]
-            g0 = vertex_he[v0]
-            g = g0
-            fits = True
-            while True:
-                f = he_face[g]
-                if f >= 0 and f != fh and f != fo:
-                    if n_fe >= len(rec_faces):
-                        fits = False
-                        break
-                    rec_faces[n_fe] = f
-                    n_fe += 1
-                g = he_next[g ^ 1]
-                if g == g0:
-                    break
-            if not fits:  # put the candidate back and let Python grow the buffers
-                cur[e] = c
-                heap[size] = (_bits(c, f32, u32) << _SHIFT) | np.uint64(e)
-                _sift_up(heap, size)
-                size += 1
-                status = STOP_RECORD_FULL
-                break
-            rec_int[k, 0], rec_int[k, 1], rec_int[k, 2], rec_int[k, 3] = v0, v1, fh, fo
-            for j in range(3):
-                rec_float[k, j] = points[v0, j]
-                rec_float[k, 3 + j] = points[v1, j]
-                rec_float[k, 6 + j] = p[j]
-            rec_off[k + 1] = n_fe
-            rec_count[0] = k + 1
-            rec_count[1] = n_fe
-        # Carried vertex data: interpolated at the projection of p onto the edge (labels: nearest end).
-        n_data = vertex_data.shape[1]
-        t = 1.0
-        if n_data > 0:
-            dx, dy, dz = points[v1, 0] - points[v0, 0], points[v1, 1] - points[v0, 1], points[v1, 2] - points[v0, 2]
-            length2 = dx * dx + dy * dy + dz * dz
-            if length2 > 0.0:
-                t = ((p[0] - points[v0, 0]) * dx + (p[1] - points[v0, 1]) * dy + (p[2] - points[v0, 2]) * dz) / length2
-                t = min(1.0, max(0.0, t))
-        kept = collapse(state, h)
-        if kept < 0:  # cannot happen after is_collapse_ok; be safe
+        if recording and not _record(he_next, he_face, vertex_he, points, h, v0, v1, p, rec_int, rec_float, rec_off,
+                                     rec_faces, rec_count):
+            cur[e] = c  # put the candidate back and let Python grow the buffers
+            size = heap_set(heap, pos, size, entry_of(c, e, f32, u32))
+            status = STOP_RECORD_FULL
+            break
+        t = _edge_parameter(points, v0, v1, p) if vertex_data.shape[1] > 0 else 1.0
+        # The edges the collapse deletes besides e: the v0 side of each triangle beside h.
+        side_h = he_prev[h] >> 1 if fh >= 0 else -1
+        side_o = he_next[h ^ 1] >> 1 if fo >= 0 else -1
+        if collapse(state, h) < 0:  # cannot happen after is_collapse_ok; be safe
             stats[S_REFUSED_TOPOLOGY] += 1
             continue
-        for k in range(n_data):
-            if data_nearest[k]:
-                if t < 0.5:
-                    vertex_data[v1, k] = vertex_data[v0, k]
-            else:
-                vertex_data[v1, k] = (1.0 - t) * vertex_data[v0, k] + t * vertex_data[v1, k]
+        for side in (side_h, side_o):
+            if side >= 0 and edge_deleted[side]:
+                cur[side] = np.inf
+                size = heap_remove(heap, pos, size, side)
+        _carry_vertex_data(vertex_data, data_nearest, v0, v1, t)
         points[v1, 0], points[v1, 1], points[v1, 2] = p[0], p[1], p[2]
         if cost_code == COST_QEM:
             for k in range(10):
@@ -484,23 +328,16 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         g0 = vertex_he[v1]
         g = g0
         while True:
-            e2 = g >> 1
-            if lazy and cur[e2] < np.inf:
-                dirty[e2] = True  # it has a heap entry: re-costed when it reaches the top
-            else:
-                dirty[e2] = False
-                size = _recost(cost_code, e2, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
-                               edge_deleted, quadrics, ring, merged, place, best_h, cur, heap, size, seen, f32, u32,
-                               stats)
+            size = _recost(cost_code, g >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
+                           quadrics, ring, merged, place, best_h, cur, heap, pos, size, f32, u32)
             if cost_code == COST_MELAX:
-                w = he_to[g]
-                k0 = vertex_he[w]
+                k0 = vertex_he[he_to[g]]
                 k = k0
                 while True:
                     if he_to[k] != v1:
                         size = _recost(cost_code, k >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex,
-                                       locked_edge, edge_deleted, quadrics, ring, merged, place, best_h, cur, heap,
-                                       size, seen, f32, u32, stats)
+                                       locked_edge, quadrics, ring, merged, place, best_h, cur, heap, pos, size, f32,
+                                       u32)
                     k = he_next[k ^ 1]
                     if k == k0:
                         break
@@ -509,3 +346,55 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
                 break
     stats[S_HEAP_SIZE] = size
     stats[S_STATUS] = status
+
+
+@_inner
+def _edge_parameter(points, v0, v1, p):
+    """t in [0, 1] of the projection of p onto the segment v0 → v1 (1 for a zero-length edge)."""
+    dx, dy, dz = points[v1, 0] - points[v0, 0], points[v1, 1] - points[v0, 1], points[v1, 2] - points[v0, 2]
+    length2 = dx * dx + dy * dy + dz * dz
+    if not length2 > 0.0:
+        return 1.0
+    t = ((p[0] - points[v0, 0]) * dx + (p[1] - points[v0, 1]) * dy + (p[2] - points[v0, 2]) * dz) / length2
+    return min(1.0, max(0.0, t))
+
+
+@_inner
+def _carry_vertex_data(vertex_data, data_nearest, v0, v1, t):
+    """v1's attributes after v0 → v1 at parameter t: interpolated, or (labels) from the nearer end."""
+    for k in range(vertex_data.shape[1]):
+        if data_nearest[k]:
+            if t < 0.5:
+                vertex_data[v1, k] = vertex_data[v0, k]
+        else:
+            vertex_data[v1, k] = (1.0 - t) * vertex_data[v0, k] + t * vertex_data[v1, k]
+
+
+@_inner
+def _record(he_next, he_face, vertex_he, points, h, v0, v1, p, rec_int, rec_float, rec_off, rec_faces, rec_count):
+    """Append the collapse of h (v0 → v1 at p) to the records; False when the face buffer is full."""
+    k = rec_count[0]
+    n_fe = rec_count[1]
+    fh = he_face[h]
+    fo = he_face[h ^ 1]
+    g0 = vertex_he[v0]
+    g = g0
+    while True:
+        f = he_face[g]
+        if f >= 0 and f != fh and f != fo:
+            if n_fe >= len(rec_faces):
+                return False
+            rec_faces[n_fe] = f
+            n_fe += 1
+        g = he_next[g ^ 1]
+        if g == g0:
+            break
+    rec_int[k, 0], rec_int[k, 1], rec_int[k, 2], rec_int[k, 3] = v0, v1, fh, fo
+    for j in range(3):
+        rec_float[k, j] = points[v0, j]
+        rec_float[k, 3 + j] = points[v1, j]
+        rec_float[k, 6 + j] = p[j]
+    rec_off[k + 1] = n_fe
+    rec_count[0] = k + 1
+    rec_count[1] = n_fe
+    return True
