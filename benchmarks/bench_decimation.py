@@ -116,7 +116,7 @@ def main(argv) -> None:
         mesh = mf.load(path)
         mesh = mf.Mesh(mesh.vertices, mesh.faces)  # positions and triangles only
         for ratio in (0.1, 0.01):
-            target = int(round(ratio * mesh.n_faces))
+            target = round(ratio * mesh.n_faces)
             table = Table(f"decimate to {ratio:.0%} - {name} ({mesh.n_faces} -> {target} faces)", warmup=1, repeat=3)
             add_cases(table, mesh, target)
             table.print()
@@ -126,7 +126,7 @@ def main(argv) -> None:
 
         mesh = loop(mf.Mesh(mf.load(shared_mesh("igea.ply")).vertices, mf.load(shared_mesh("igea.ply")).faces))
         mesh = mf.Mesh(mesh.vertices, mesh.faces)
-        target = int(round(0.1 * mesh.n_faces))
+        target = round(0.1 * mesh.n_faces)
         table = Table(f"decimate to 10% - igea Loop x1 ({mesh.n_faces} -> {target} faces)", warmup=0, repeat=1)
         add_cases(table, mesh, target, samples=2_000_000, slow_peers=False)
         table.print()

@@ -417,3 +417,71 @@ def test_target_vertices():
     assert result.reached and out.n_vertices == 100 and out.n_faces == 196
     out, result = decimate(m, target_vertices=100, target_faces=400)  # the face target comes first
     assert result.reached and out.n_faces <= 400 and out.n_vertices > 100
+
+
+# ---------------------------------------------------------------------- decimation in parts
+def test_parts_keep_a_closed_manifold_reach_the_target_and_match_one_piece_quality():
+    m = bumpy_sphere(5)  # 20,480 faces: parts of ~1,300 faces
+    one, _ = decimate(m, ratio=0.05, parts=1)
+    base = surface_distance(m, one).symmetric.rms
+    for parts in (2, 5, 16):
+        out, result = decimate(m, ratio=0.05, parts=parts, threads=2)
+        assert result.parts == parts and result.reached and out.n_faces == one.n_faces
+        rep = mf.analyze(out)
+        assert rep.manifold and rep.closed and rep.euler == 2
+        assert flipped_faces(m, out) == 0
+        assert surface_distance(m, out).symmetric.rms < 1.3 * base
+
+
+def test_parts_split_the_quadrics_exactly(monkeypatch):
+    """With the parts doing nothing, the glued mesh is the input and its quadrics are the input's."""
+    from meshforge.decimation import _parts
+    from meshforge.decimation._parts import global_quadrics
+
+    g = shapes.grid(30, 30)  # open: boundary planes count too
+    v = g.vertices.copy()
+    v[:, 2] = 0.2 * np.sin(3 * v[:, 0]) * np.cos(2 * v[:, 1])
+    g = g.copy_with(vertices=v)
+    seen = {}
+    glue = _parts._glue
+
+    def spy(*args):
+        merged, quadrics = glue(*args)
+        seen["merged"], seen["quadrics"] = merged, quadrics
+        return merged, quadrics
+
+    monkeypatch.setattr(_parts, "_first_level", lambda engines: -1.0)
+    monkeypatch.setattr(_parts, "_glue", spy)
+    decimate(g, ratio=0.5, parts=7)
+    merged = seen["merged"]
+    assert merged.n_faces == g.n_faces and merged.n_vertices == g.n_vertices
+    he = merged.halfedges
+    expected = np.zeros((merged.n_vertices, 10))
+    global_quadrics(he.he_to_vertex, he.he_next, he.he_face, he.face_he, merged.vertices, False, True, 1000.0,
+                    expected)
+    assert np.allclose(seen["quadrics"], expected, rtol=1e-12, atol=1e-12)
+
+
+def test_parts_keep_the_boundary_and_carry_attributes():
+    g = shapes.grid(60, 60)
+    v = g.vertices.copy()
+    v[:, 2] = 0.1 * np.sin(4 * v[:, 0]) * np.cos(3 * v[:, 1])
+    g = g.copy_with(vertices=v, vertex_attributes={"height": v[:, 2].copy()},
+                    face_attributes={"label": np.arange(g.n_faces)})
+    boundary = {tuple(p) for p in v[np.unique(g.edges[_boundary_edge_mask(g)])]}
+    out, result = decimate(g, ratio=0.1, parts=6, keep_boundary=True)
+    assert result.reached and mf.analyze(out).boundary_loops == 1
+    assert {tuple(p) for p in out.vertices[np.unique(out.edges[_boundary_edge_mask(out)])]} == boundary
+    assert np.abs(out.vertex_attributes["height"] - out.vertices[:, 2]).max() < 0.05
+    labels = out.face_attributes["label"]
+    assert len(labels) == out.n_faces and len(np.unique(labels)) == out.n_faces  # surviving faces keep theirs
+
+
+def test_parts_need_qem_and_no_recording():
+    m = bumpy_sphere(2)
+    for options in (dict(cost="length"), dict(record=True), dict(feature_angle=30.0), dict(target_vertices=10)):
+        with pytest.raises(ValueError, match="parts"):
+            decimate(m, ratio=0.5, parts=2, **options)
+    with pytest.raises(ValueError, match="parts"):
+        decimate(m, ratio=0.5, parts=0)
+    assert decimate(m, ratio=0.5)[1].parts == 1  # small meshes: one piece by default

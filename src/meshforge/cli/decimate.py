@@ -17,6 +17,7 @@ from __future__ import annotations
 import sys
 import time
 
+from ..decimation import PART_FACES, PARTS_MIN_FACES
 from ..io import load, save
 from ._common import add_json_flag, print_json, progress
 
@@ -46,6 +47,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--area-weighted", action="store_true", help="QEM: weight planes by triangle area")
     parser.add_argument("--progressive", metavar="OUT.pm",
                         help="also write a progressive mesh (every collapse recorded; see meshforge.progressive)")
+    parser.add_argument("--parts", type=int, metavar="N",
+                        help="QEM: decimate in N cache-sized parts (in parallel), then globally; default: "
+                             f"about one part per {PART_FACES} faces for meshes of {PARTS_MIN_FACES} faces or more, "
+                             "1 (one piece) below")
+    parser.add_argument("--threads", type=int, metavar="N", help="threads for the parts (default: one per CPU)")
     parser.add_argument("--ascii", action="store_true", help="write text PLY/STL instead of binary")
     add_json_flag(parser)
 
@@ -70,7 +76,8 @@ def run(args) -> int:
                 max_error=args.max_error, cost=args.cost,
                 keep_boundary=args.keep_boundary, max_normal_angle=args.max_normal_angle, min_angle=args.min_angle,
                 max_aspect=args.max_aspect, max_valence=args.max_valence, feature_angle=args.feature_angle,
-                area_weighted=args.area_weighted, progress=report, record=args.progressive is not None)
+                area_weighted=args.area_weighted, progress=report, record=args.progressive is not None,
+                parts=args.parts, threads=args.threads)
         except ValueError as error:
             from ..errors import MeshError
 

@@ -32,7 +32,6 @@ from ._engine import (
     I_TARGET_VERTICES,
     N_FLOAT_PARAMS,
     N_INT_PARAMS,
-    N_STATS,
     P_BOUNDARY_WEIGHT,
     P_MAX_ASPECT,
     P_MAX_COST,
@@ -45,16 +44,14 @@ from ._engine import (
     S_REFUSED_TOPOLOGY,
     S_REFUSED_VALENCE,
     S_STATUS,
-    STOP_CHUNK,
     STOP_MAX_ERROR,
     STOP_NAMES,
-    STOP_RECORD_FULL,
     STOP_TARGET,
-    init_engine,
-    run_engine,
+    Engine,
 )
+from ._parts import PART_FACES, PARTS_MIN_FACES, decimate_in_parts, parts_for
 
-__all__ = ["COST_NAMES", "DecimationResult", "decimate", "precompile_tour"]
+__all__ = ["COST_NAMES", "PARTS_MIN_FACES", "PART_FACES", "DecimationResult", "decimate", "precompile_tour"]
 
 COST_NAMES = tuple(COSTS)
 """Accepted values of ``cost``: ``"qem"``, ``"length"``, ``"melax"``, ``"ring"``."""
@@ -63,9 +60,6 @@ DEFAULT_MAX_NORMAL_ANGLE = 90.0
 """Degrees: a surviving face may not turn by more (Garland & Heckbert 1997 reject flipped normals)."""
 DEFAULT_BOUNDARY_WEIGHT = 1000.0
 """Weight of the perpendicular boundary planes (QSlim's default penalty)."""
-
-_CHUNK = 1 << 62
-
 
 @dataclass(frozen=True)
 class DecimationResult:
@@ -96,6 +90,7 @@ class DecimationResult:
     max_cost: float
     max_error: float
     seconds: float
+    parts: int = 1
     records: dict | None = field(default=None, repr=False, compare=False)
     """With ``record=True``: the collapse records as arrays (see :mod:`meshforge.progressive`)."""
 
@@ -124,6 +119,8 @@ def decimate(
     boundary_weight: float = DEFAULT_BOUNDARY_WEIGHT,
     progress=None,
     record: bool = False,
+    parts: int | None = None,
+    threads: int | None = None,
 ) -> tuple[Mesh, DecimationResult]:
     """Simplify a triangle mesh by greedy edge collapses, cheapest first.
 
@@ -170,6 +167,14 @@ def decimate(
     boundary_weight : float, default 1000
     progress : callable, optional
         Called as ``progress(faces_now)`` about every 1 % of the work.
+    parts : int, optional
+        Decimate in this many parts (cut along a Z-order curve, seams locked, in parallel
+        threads), then globally to the exact target; by default ``ceil(F / PART_FACES)`` parts
+        for QEM runs on meshes of at least ``PARTS_MIN_FACES`` faces, else 1 (one piece).  The
+        quadrics stay exact; see ``docs/decimation.md``.  Needs ``cost="qem"`` and no
+        ``record``, ``feature_angle`` or ``target_vertices``.
+    threads : int, optional
+        Threads for the parts (default: the number of CPUs).
     record : bool, default False
         Record every collapse (for :class:`meshforge.progressive.ProgressiveMesh`); the
         records are then in ``result.records``.
@@ -224,28 +229,48 @@ def decimate(
     if max_valence is not None and int(max_valence) < 3:
         raise ValueError(f"max_valence must be >= 3, got {max_valence}")
 
-    em = EditableMesh.from_mesh(mesh)  # raises NonManifoldError (with the `meshforge repair` hint)
-    state = em.state
-    if keep_boundary:
-        em.lock_boundary()
-    if feature_angle is not None and n_faces:
-        _lock_features(em, mesh, float(feature_angle))
-
+    fparams, iparams = _parameters(code=COSTS[cost], target=target, target_vertices=target_vertices,
+                                   max_error=max_error, max_normal_angle=max_normal_angle, min_angle=min_angle,
+                                   max_aspect=max_aspect, max_valence=max_valence, area_weighted=area_weighted,
+                                   boundary_quadrics=boundary_quadrics, boundary_weight=boundary_weight)
+    n_parts = parts_for(mesh, cost=cost, parts=parts, record=record, feature_angle=feature_angle,
+                         target_vertices=target_vertices)
+    if n_parts > 1:
+        out, stats, worst = decimate_in_parts(mesh, fparams, iparams, n_parts=n_parts, keep_boundary=keep_boundary,
+                                              threads=threads, progress=progress)
+        records = None
+    else:
+        em = EditableMesh.from_mesh(mesh)  # raises NonManifoldError (with the `meshforge repair` hint)
+        if keep_boundary:
+            em.lock_boundary()
+        if feature_angle is not None and n_faces:
+            _lock_features(em, mesh, float(feature_angle))
+        engine = Engine(em, fparams, iparams, record=record)
+        engine.run(progress=progress)
+        stats, worst, records = engine.stats, engine.max_cost, engine.records
+        out, _, _ = em.compact()
+    status = int(stats[S_STATUS])
     code = COSTS[cost]
-    cap_v, cap_e = len(state.vertex_he), len(state.edge_deleted)
-    n_e = em.edge_slots
-    quadrics = np.zeros((cap_v if code == COST_QEM else 0, 10))
-    ring = np.zeros((cap_v if code == COST_RING else 0, 5))
-    place = np.zeros((cap_e, 3))
-    best_h = np.zeros(cap_e, np.int32)
-    cur = np.full(cap_e, np.inf)
-    heap = np.zeros(max(n_e, 1), np.uint64)
-    pos = np.full(cap_e, -1, np.int32)
-    f32 = np.zeros(1, np.float32)
-    u32 = f32.view(np.uint32)
-    stats = np.zeros(N_STATS, np.int64)
-    max_cost_done = np.zeros(1)
+    reached = status == STOP_TARGET or (status == STOP_MAX_ERROR and target_faces is None and ratio is None
+                                        and target_vertices is None)
+    result = DecimationResult(
+        cost=cost,
+        faces_before=n_faces, faces_after=out.n_faces,
+        vertices_before=mesh.n_vertices, vertices_after=out.n_vertices,
+        target_faces=target, reached=bool(reached), stop_reason=STOP_NAMES[status],
+        collapses=int(stats[S_COLLAPSES]), candidates_popped=int(stats[S_POPPED]),
+        refused_topology=int(stats[S_REFUSED_TOPOLOGY]), refused_normal_flip=int(stats[S_REFUSED_NORMAL]),
+        refused_quality=int(stats[S_REFUSED_QUALITY]), refused_valence=int(stats[S_REFUSED_VALENCE]),
+        max_cost=worst, max_error=math.sqrt(worst) if code in (COST_QEM, COST_RING) else worst,
+        seconds=time.perf_counter() - start, parts=n_parts,
+        records=records.result() if record else None,
+    )
+    return out, result
 
+
+def _parameters(*, code, target, target_vertices, max_error, max_normal_angle, min_angle, max_aspect, max_valence,
+                area_weighted, boundary_quadrics, boundary_weight):
+    """The engine's float and integer parameter arrays."""
     fparams = np.zeros(N_FLOAT_PARAMS)
     fparams[P_MIN_COS] = math.cos(math.radians(float(max_normal_angle)))
     if max_error is None:
@@ -262,70 +287,7 @@ def decimate(
     iparams[I_MAX_VALENCE] = int(max_valence) if max_valence is not None else 0
     iparams[I_AREA_WEIGHTED] = int(bool(area_weighted))
     iparams[I_BOUNDARY_QUADRICS] = int(bool(boundary_quadrics))
-
-    args = (state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats)
-    init_engine(*args)
-    records = _Records(n_faces if record else 0)
-    chunk = _CHUNK if progress is None else max(1, (n_faces - target) // 200)  # a collapse removes ~2 faces
-    while True:
-        run_engine(*args, max_cost_done, chunk, *records.arrays())
-        if stats[S_STATUS] == STOP_RECORD_FULL:
-            records.grow()
-            continue
-        if progress is not None:
-            progress(em.n_faces)
-        if stats[S_STATUS] != STOP_CHUNK:
-            break
-
-    out, _, _ = em.compact()
-    status = int(stats[S_STATUS])
-    reached = status == STOP_TARGET or (status == STOP_MAX_ERROR and target_faces is None and ratio is None
-                                        and target_vertices is None)
-    worst = float(max_cost_done[0])
-    result = DecimationResult(
-        cost=cost,
-        faces_before=n_faces, faces_after=out.n_faces,
-        vertices_before=mesh.n_vertices, vertices_after=out.n_vertices,
-        target_faces=target, reached=bool(reached), stop_reason=STOP_NAMES[status],
-        collapses=int(stats[S_COLLAPSES]), candidates_popped=int(stats[S_POPPED]),
-        refused_topology=int(stats[S_REFUSED_TOPOLOGY]), refused_normal_flip=int(stats[S_REFUSED_NORMAL]),
-        refused_quality=int(stats[S_REFUSED_QUALITY]), refused_valence=int(stats[S_REFUSED_VALENCE]),
-        max_cost=worst, max_error=math.sqrt(worst) if code in (COST_QEM, COST_RING) else worst,
-        seconds=time.perf_counter() - start,
-        records=records.result() if record else None,
-    )
-    return out, result
-
-
-class _Records:
-    """Growable buffers for the engine's collapse records (empty when not recording)."""
-
-    def __init__(self, n_faces: int):
-        n = max(n_faces // 2, 16) if n_faces else 0
-        self.rec_int = np.zeros((n, 4), np.int32)
-        self.rec_float = np.zeros((n, 9))
-        self.rec_off = np.zeros(n + 1, np.int64)
-        self.rec_faces = np.zeros(6 * n, np.int32)
-        self.rec_count = np.zeros(2, np.int64)
-
-    def arrays(self):
-        return self.rec_int, self.rec_float, self.rec_off, self.rec_faces, self.rec_count
-
-    def grow(self) -> None:
-        k, n_fe = int(self.rec_count[0]), int(self.rec_count[1])
-        if k >= len(self.rec_int):
-            n = 2 * len(self.rec_int)
-            self.rec_int = np.concatenate([self.rec_int, np.zeros_like(self.rec_int)])[:n]
-            self.rec_float = np.concatenate([self.rec_float, np.zeros_like(self.rec_float)])[:n]
-            self.rec_off = np.concatenate([self.rec_off, np.zeros(n + 1 - len(self.rec_off), np.int64)])
-        else:
-            self.rec_faces = np.concatenate([self.rec_faces, np.zeros(max(len(self.rec_faces), 1024), np.int32)])
-        assert n_fe <= len(self.rec_faces)
-
-    def result(self) -> dict:
-        k, n_fe = int(self.rec_count[0]), int(self.rec_count[1])
-        return {"collapses": self.rec_int[:k].copy(), "positions": self.rec_float[:k].copy(),
-                "offsets": self.rec_off[:k + 1].copy(), "faces": self.rec_faces[:n_fe].copy()}
+    return fparams, iparams
 
 
 def _lock_features(em: EditableMesh, mesh: Mesh, feature_angle: float) -> None:
@@ -348,3 +310,4 @@ def precompile_tour() -> None:
 
     for name in COST_NAMES:
         decimate(grid(4, 4), ratio=0.5, cost=name, min_angle=1.0, max_valence=12)
+    decimate(grid(8, 8), ratio=0.25, parts=2)

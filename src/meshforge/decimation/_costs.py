@@ -60,6 +60,51 @@ def add_plane(q, v, a, b, c, d, w):
 
 
 @_inner
+def vertex_quadrics(he_to, he_next, he_face, face_he, face_deleted, edge_deleted, points, n_faces, n_edges,
+                    area_weighted, boundary_planes, boundary_weight, quadrics):
+    """Q_v += Σ K_p over the planes of v's triangles (and, with ``boundary_planes``, of the planes
+    through each boundary edge perpendicular to its face, weighted ``boundary_weight``)."""
+    for f in range(n_faces):
+        if face_deleted[f]:
+            continue
+        g = face_he[f]
+        a, b, c = he_to[g ^ 1], he_to[g], he_to[he_next[g]]
+        nx, ny, nz = face_cross(he_to, he_next, points, g)
+        length = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if not length > 0.0:
+            continue
+        w = 0.5 * length if area_weighted else 1.0
+        nx, ny, nz = nx / length, ny / length, nz / length
+        d = -(nx * points[a, 0] + ny * points[a, 1] + nz * points[a, 2])
+        add_plane(quadrics, a, nx, ny, nz, d, w)
+        add_plane(quadrics, b, nx, ny, nz, d, w)
+        add_plane(quadrics, c, nx, ny, nz, d, w)
+    if not boundary_planes:
+        return
+    for h in range(2 * n_edges):
+        if edge_deleted[h >> 1] or he_face[h] >= 0:
+            continue
+        g = h ^ 1  # the interior side, from b to a
+        a = he_to[h ^ 1]
+        b = he_to[h]
+        c = he_to[he_next[g]]
+        ex, ey, ez = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
+        vx, vy, vz = points[c, 0] - points[a, 0], points[c, 1] - points[a, 1], points[c, 2] - points[a, 2]
+        fx, fy, fz = ey * vz - ez * vy, ez * vx - ex * vz, ex * vy - ey * vx  # face normal (any sign)
+        nx, ny, nz = ey * fz - ez * fy, ez * fx - ex * fz, ex * fy - ey * fx  # ⟂ edge and face normal
+        length = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if not length > 0.0:
+            continue
+        nx, ny, nz = nx / length, ny / length, nz / length
+        d = -(nx * points[a, 0] + ny * points[a, 1] + nz * points[a, 2])
+        w = boundary_weight
+        if area_weighted:
+            w *= ex * ex + ey * ey + ez * ez
+        add_plane(quadrics, a, nx, ny, nz, d, w)
+        add_plane(quadrics, b, nx, ny, nz, d, w)
+
+
+@_inner
 def quadric_value(q, x, y, z):
     """vᵀ Q v for v = (x, y, z, 1); Q given as its 10 upper-triangle entries."""
     return (q[0] * x * x + 2.0 * q[1] * x * y + 2.0 * q[2] * x * z + 2.0 * q[3] * x

@@ -31,7 +31,7 @@ from ..editing import (
     is_collapse_ok,
     vertex_quality,
 )
-from ._costs import COST_MELAX, COST_QEM, COST_RING, add_plane, edge_cost, face_cross
+from ._costs import COST_MELAX, COST_QEM, COST_RING, edge_cost, vertex_quadrics
 from ._heap import entry_of, heap_build, heap_pop, heap_remove, heap_set, item_of
 
 _inner = kernel(inner=True, refcount=False)
@@ -44,6 +44,7 @@ STOP_MAX_ERROR = 1
 STOP_EXHAUSTED = 2
 STOP_CHUNK = 3
 STOP_RECORD_FULL = 4
+_CHUNK = 1 << 62
 STOP_NAMES = {STOP_TARGET: "target reached", STOP_MAX_ERROR: "max_error reached",
               STOP_EXHAUSTED: "no valid collapse left", STOP_CHUNK: "paused", STOP_RECORD_FULL: "record buffer full"}
 
@@ -67,7 +68,8 @@ I_MAX_VALENCE = 2
 I_AREA_WEIGHTED = 3
 I_BOUNDARY_QUADRICS = 4
 I_TARGET_VERTICES = 5
-N_INT_PARAMS = 6
+I_QUADRICS_GIVEN = 6
+N_INT_PARAMS = 7
 # Statistics (int64 out array).
 S_STATUS = 0
 S_COLLAPSES = 1
@@ -103,46 +105,10 @@ def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, hea
     n_v = state.counts[VERTEX_SLOTS]
     n_e = state.counts[EDGE_SLOTS]
     n_f = state.counts[FACE_SLOTS]
-    if cost_code == COST_QEM:
-        area_weighted = iparams[I_AREA_WEIGHTED] != 0
-        for f in range(n_f):
-            if state.face_deleted[f]:
-                continue
-            g = state.face_he[f]
-            a, b, c = he_to[g ^ 1], he_to[g], he_to[he_next[g]]
-            nx, ny, nz = face_cross(he_to, he_next, points, g)
-            length = np.sqrt(nx * nx + ny * ny + nz * nz)
-            if not length > 0.0:
-                continue
-            w = 0.5 * length if area_weighted else 1.0
-            nx, ny, nz = nx / length, ny / length, nz / length
-            d = -(nx * points[a, 0] + ny * points[a, 1] + nz * points[a, 2])
-            add_plane(quadrics, a, nx, ny, nz, d, w)
-            add_plane(quadrics, b, nx, ny, nz, d, w)
-            add_plane(quadrics, c, nx, ny, nz, d, w)
-        if iparams[I_BOUNDARY_QUADRICS] != 0:
-            weight = fparams[P_BOUNDARY_WEIGHT]
-            for h in range(2 * n_e):
-                if state.edge_deleted[h >> 1] or he_face[h] >= 0:
-                    continue
-                g = h ^ 1  # the interior side, from b to a
-                a = he_to[h ^ 1]
-                b = he_to[h]
-                c = he_to[he_next[g]]
-                ex, ey, ez = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
-                vx, vy, vz = points[c, 0] - points[a, 0], points[c, 1] - points[a, 1], points[c, 2] - points[a, 2]
-                fx, fy, fz = ey * vz - ez * vy, ez * vx - ex * vz, ex * vy - ey * vx  # face normal (any sign)
-                nx, ny, nz = ey * fz - ez * fy, ez * fx - ex * fz, ex * fy - ey * fx  # ⟂ edge and face normal
-                length = np.sqrt(nx * nx + ny * ny + nz * nz)
-                if not length > 0.0:
-                    continue
-                nx, ny, nz = nx / length, ny / length, nz / length
-                d = -(nx * points[a, 0] + ny * points[a, 1] + nz * points[a, 2])
-                w = weight
-                if area_weighted:
-                    w *= ex * ex + ey * ey + ez * ez
-                add_plane(quadrics, a, nx, ny, nz, d, w)
-                add_plane(quadrics, b, nx, ny, nz, d, w)
+    if cost_code == COST_QEM and iparams[I_QUADRICS_GIVEN] == 0:
+        vertex_quadrics(he_to, he_next, he_face, state.face_he, state.face_deleted, state.edge_deleted, points, n_f,
+                        n_e, iparams[I_AREA_WEIGHTED] != 0, iparams[I_BOUNDARY_QUADRICS] != 0,
+                        fparams[P_BOUNDARY_WEIGHT], quadrics)
     elif cost_code == COST_RING:
         for v in range(n_v):
             g0 = vertex_he[v]
@@ -213,6 +179,32 @@ def _ring_folds(he_to, he_next, he_face, vertex_he, points, centre, skip_a, skip
 
 
 @_inner
+def _joins_seam_vertices(he_to, he_next, vertex_he, seam, v0, v1):
+    """Collapsing v0 into the seam vertex v1 makes a new edge from v1 to another seam vertex."""
+    g0 = vertex_he[v0]
+    g = g0
+    while True:
+        w = he_to[g]
+        if w != v1 and seam[w]:
+            adjacent = False
+            k0 = vertex_he[v1]
+            k = k0
+            while True:
+                if he_to[k] == w:
+                    adjacent = True
+                    break
+                k = he_next[k ^ 1]
+                if k == k0:
+                    break
+            if not adjacent:
+                return True
+        g = he_next[g ^ 1]
+        if g == g0:
+            break
+    return False
+
+
+@_inner
 def _valence(he_next, vertex_he, v):
     n = 0
     g0 = vertex_he[v]
@@ -227,8 +219,13 @@ def _valence(he_next, vertex_he, v):
 
 @_entry
 def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats, max_cost_done,
-               chunk, rec_int, rec_float, rec_off, rec_faces, rec_count):
-    """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK)."""
+               chunk, rec_int, rec_float, rec_off, rec_faces, rec_count, seam):
+    """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK).
+
+    ``seam`` (empty, or a flag per vertex slot): the locked seam vertices of a part
+    (:mod:`._parts`); a collapse may not join two of them by a new edge, which the part on the
+    other side of the seam could create too.
+    """
     he_to, he_next, he_prev, he_face, vertex_he, points = state.he_to, state.he_next, state.he_prev, state.he_face, \
         state.vertex_he, state.points
     edge_deleted, counts = state.edge_deleted, state.counts
@@ -278,6 +275,9 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         v1 = he_to[h]
         fh = he_face[h]
         fo = he_face[h ^ 1]
+        if len(seam) > 0 and seam[v1] and _joins_seam_vertices(he_to, he_next, vertex_he, seam, v0, v1):
+            stats[S_REFUSED_TOPOLOGY] += 1
+            continue
         if max_valence > 0:
             sides = (1 if fh >= 0 else 0) + (1 if fo >= 0 else 0)
             if _valence(he_next, vertex_he, v0) + _valence(he_next, vertex_he, v1) - 2 - sides > max_valence:
@@ -398,3 +398,93 @@ def _record(he_next, he_face, vertex_he, points, h, v0, v1, p, rec_int, rec_floa
     rec_count[0] = k + 1
     rec_count[1] = n_fe
     return True
+
+
+# ---------------------------------------------------------------------- the driver
+class Engine:
+    """The engine's buffers for one editable mesh (changed in place), resumable with new bounds.
+
+    ``quadrics`` (QEM): the vertices' starting quadrics, (vertex slots, 10); computed from the
+    faces when not given.  ``seam``: flags of a part's seam vertices (see ``run_engine``).
+    After a run, ``stats``, ``max_cost`` (the largest cost applied), ``quadrics`` (per vertex
+    slot) and ``records`` hold what was done.
+    """
+
+    def __init__(self, em, fparams, iparams, *, quadrics=None, seam=None, record=False):
+        state = em.state
+        self.em = em
+        code = int(iparams[I_COST])
+        cap_v, cap_e = len(state.vertex_he), len(state.edge_deleted)
+        self.fparams = fparams.copy()
+        self.iparams = iparams.copy()
+        self.iparams[I_QUADRICS_GIVEN] = int(quadrics is not None)
+        self.quadrics = np.zeros((cap_v if code == COST_QEM else 0, 10))
+        if quadrics is not None:
+            self.quadrics[:len(quadrics)] = quadrics
+        ring = np.zeros((cap_v if code == COST_RING else 0, 5))
+        self.cost = np.full(cap_e, np.inf)  # the current cost of each edge (inf: no heap entry)
+        f32 = np.zeros(1, np.float32)
+        self.stats = np.zeros(N_STATS, np.int64)
+        self._max_cost = np.zeros(1)
+        self._args = (state, self.fparams, self.iparams, self.quadrics, ring, np.zeros((cap_e, 3)),
+                      np.zeros(cap_e, np.int32), self.cost, np.zeros(max(em.edge_slots, 1), np.uint64),
+                      np.full(cap_e, -1, np.int32), f32, f32.view(np.uint32), self.stats)
+        init_engine(*self._args)
+        self._seam = np.zeros(0, np.bool_)
+        if seam is not None:
+            self._seam = np.zeros(cap_v, np.bool_)
+            self._seam[:len(seam)] = seam
+        self.records = _Records(em.n_faces if record else 0)
+
+    @property
+    def max_cost(self) -> float:
+        return float(self._max_cost[0])
+
+    def run(self, *, target_faces=None, max_cost=None, progress=None) -> int:
+        """Collapse until a stop (the given bounds replace the parameters'); returns the stop code."""
+        if target_faces is not None:
+            self.iparams[I_TARGET_FACES] = target_faces
+        if max_cost is not None:
+            self.fparams[P_MAX_COST] = max_cost
+        n_faces = self.em.n_faces
+        chunk = _CHUNK if progress is None else max(1, (n_faces - int(self.iparams[I_TARGET_FACES])) // 200)
+        while True:
+            run_engine(*self._args, self._max_cost, chunk, *self.records.arrays(), self._seam)
+            if self.stats[S_STATUS] == STOP_RECORD_FULL:
+                self.records.grow()
+                continue
+            if progress is not None:
+                progress(self.em.n_faces)
+            if self.stats[S_STATUS] != STOP_CHUNK:
+                return int(self.stats[S_STATUS])
+
+
+class _Records:
+    """Growable buffers for the engine's collapse records (empty when not recording)."""
+
+    def __init__(self, n_faces: int):
+        n = max(n_faces // 2, 16) if n_faces else 0
+        self.rec_int = np.zeros((n, 4), np.int32)
+        self.rec_float = np.zeros((n, 9))
+        self.rec_off = np.zeros(n + 1, np.int64)
+        self.rec_faces = np.zeros(6 * n, np.int32)
+        self.rec_count = np.zeros(2, np.int64)
+
+    def arrays(self):
+        return self.rec_int, self.rec_float, self.rec_off, self.rec_faces, self.rec_count
+
+    def grow(self) -> None:
+        k, n_fe = int(self.rec_count[0]), int(self.rec_count[1])
+        if k >= len(self.rec_int):
+            n = 2 * len(self.rec_int)
+            self.rec_int = np.concatenate([self.rec_int, np.zeros_like(self.rec_int)])[:n]
+            self.rec_float = np.concatenate([self.rec_float, np.zeros_like(self.rec_float)])[:n]
+            self.rec_off = np.concatenate([self.rec_off, np.zeros(n + 1 - len(self.rec_off), np.int64)])
+        else:
+            self.rec_faces = np.concatenate([self.rec_faces, np.zeros(max(len(self.rec_faces), 1024), np.int32)])
+        assert n_fe <= len(self.rec_faces)
+
+    def result(self) -> dict:
+        k, n_fe = int(self.rec_count[0]), int(self.rec_count[1])
+        return {"collapses": self.rec_int[:k].copy(), "positions": self.rec_float[:k].copy(),
+                "offsets": self.rec_off[:k + 1].copy(), "faces": self.rec_faces[:n_fe].copy()}
