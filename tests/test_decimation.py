@@ -255,11 +255,13 @@ def test_errors():
         decimate(shapes.icosphere(1), ratio=1.5)
     with pytest.raises(ValueError):
         decimate(shapes.icosphere(1), ratio=0.5, cost="nope")
-    # three triangles on one edge: non-manifold, the typed error points to `meshforge repair`
+    # three triangles on one edge: non-manifold; on request the typed error points to `meshforge repair`
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], float)
     f = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]])
     with pytest.raises(NonManifoldError, match="repair"):
-        decimate(mf.Mesh(v, f), ratio=0.5)
+        decimate(mf.Mesh(v, f), ratio=0.5, nonmanifold="refuse")
+    with pytest.raises(ValueError, match="nonmanifold"):
+        decimate(mf.Mesh(v, f), ratio=0.5, nonmanifold="fix")
 
 
 def test_attributes_travel():
@@ -485,3 +487,49 @@ def test_parts_need_qem_and_no_recording():
     with pytest.raises(ValueError, match="parts"):
         decimate(m, ratio=0.5, parts=0)
     assert decimate(m, ratio=0.5)[1].parts == 1  # small meshes: one piece by default
+
+
+# ---------------------------------------------------------------------- non-manifold input
+def _book_of_sheets(n=24):
+    """Three wavy grid sheets sharing their middle row (a line of non-manifold edges), and a
+    fourth sheet touching them in one corner vertex only (a non-manifold vertex)."""
+    sheets = []
+    base = shapes.grid(n, n)
+    for k, angle in enumerate((0.0, 2.1, 4.2)):
+        v = base.vertices.copy()
+        x, y = v[:, 0], v[:, 1] * 0.5 + 0.05 * np.sin(6 * v[:, 0] + k)  # y in [0, .5]: the shared row at y = 0
+        y[base.vertices[:, 1] == 0] = 0.0
+        sheets.append(np.stack([x, y * np.cos(angle), y * np.sin(angle)], axis=1))
+    corner = base.vertices * [0.4, 0.4, 0] + [1.0, 0.0, 0.0]  # touches (1, 0, 0), a corner of the shared row
+    vertices = np.concatenate(sheets + [corner])
+    faces = np.concatenate([base.faces + i * base.n_vertices for i in range(4)])
+    from meshforge.repair import clean
+
+    m, _ = clean(mf.Mesh(vertices, faces))  # weld the shared rows and the corner
+    return m
+
+
+def test_nonmanifold_input_is_decimated_and_its_defects_stay_where_they_were():
+    m = _book_of_sheets()
+    before = mf.analyze(m)
+    assert before.nonmanifold_edges > 0 and before.nonmanifold_vertices > 0
+    out, result = decimate(m, ratio=0.2)
+    after = mf.analyze(out)
+    assert result.reached and result.locked_cut_vertices > 0
+    assert (after.nonmanifold_edges, after.nonmanifold_vertices) == (before.nonmanifold_edges,
+                                                                    before.nonmanifold_vertices)
+    # the non-manifold row is kept exactly: its vertices are all still there, unmoved
+    row = m.vertices[(np.abs(m.vertices[:, 1:]).max(axis=1) == 0) & (m.vertices[:, 0] <= 1.0)]
+    assert {tuple(p) for p in row} <= {tuple(p) for p in out.vertices}
+    assert surface_distance(m, out).symmetric.hausdorff < 0.05
+
+
+def test_shared_nonmanifold_meshes_keep_their_defects():
+    for name in ("lato000.ply", "cycloidal.ply", "non_manif_hole.ply"):
+        m = mf.load(shared_mesh(name))
+        before = mf.analyze(m)
+        out, result = decimate(m, ratio=0.1)
+        after = mf.analyze(out)
+        assert result.reached, name
+        assert (after.nonmanifold_edges, after.nonmanifold_vertices, after.boundary_loops) == \
+            (before.nonmanifold_edges, before.nonmanifold_vertices, before.boundary_loops), name

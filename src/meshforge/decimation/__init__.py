@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..editing import EditableMesh
-from ..errors import NotTriangleMeshError
+from ..errors import DegenerateFaceError, NonManifoldError, NotTriangleMeshError
 from ..mesh import Mesh
 from ._costs import COST_QEM, COST_RING, COSTS
 from ._engine import (
@@ -49,7 +49,7 @@ from ._engine import (
     STOP_TARGET,
     Engine,
 )
-from ._parts import PART_FACES, PARTS_MIN_FACES, decimate_in_parts, parts_for
+from ._parts import PART_FACES, PARTS_MIN_FACES, surviving_slots, decimate_in_parts, parts_for
 
 __all__ = ["COST_NAMES", "PARTS_MIN_FACES", "PART_FACES", "DecimationResult", "decimate", "precompile_tour"]
 
@@ -91,6 +91,7 @@ class DecimationResult:
     max_error: float
     seconds: float
     parts: int = 1
+    locked_cut_vertices: int = 0
     records: dict | None = field(default=None, repr=False, compare=False)
     """With ``record=True``: the collapse records as arrays (see :mod:`meshforge.progressive`)."""
 
@@ -121,6 +122,7 @@ def decimate(
     record: bool = False,
     parts: int | None = None,
     threads: int | None = None,
+    nonmanifold: str = "keep",
 ) -> tuple[Mesh, DecimationResult]:
     """Simplify a triangle mesh by greedy edge collapses, cheapest first.
 
@@ -175,6 +177,13 @@ def decimate(
         ``record``, ``feature_angle`` or ``target_vertices``.
     threads : int, optional
         Threads for the parts (default: the number of CPUs).
+    nonmanifold : {"keep", "refuse"}, default "keep"
+        What to do with a mesh that is not an oriented manifold (edges with three or more faces,
+        inconsistently wound neighbours, vertices with several fans of faces).  ``"keep"``: cut
+        it there into a manifold (:func:`meshforge.repair.split_nonmanifold`), lock the cut
+        vertices, decimate the rest and glue the cuts back, so the output is non-manifold exactly
+        where the input was and nowhere else (``result.locked_cut_vertices`` counts those
+        vertices).  ``"refuse"``: raise the half-edge build's ``NonManifoldError``.
     record : bool, default False
         Record every collapse (for :class:`meshforge.progressive.ProgressiveMesh`); the
         records are then in ``result.records``.
@@ -191,7 +200,8 @@ def decimate(
     NotTriangleMeshError
         For polygon faces (triangulate first).
     NonManifoldError
-        (and subclasses) when the faces are not an oriented manifold; run `meshforge repair`.
+        (and subclasses) with ``nonmanifold="refuse"`` when the faces are not an oriented
+        manifold; ``DegenerateFaceError`` for faces that repeat a vertex (run `meshforge repair`).
     ValueError
         For bad parameters.
     """
@@ -233,22 +243,33 @@ def decimate(
                                    max_error=max_error, max_normal_angle=max_normal_angle, min_angle=min_angle,
                                    max_aspect=max_aspect, max_valence=max_valence, area_weighted=area_weighted,
                                    boundary_quadrics=boundary_quadrics, boundary_weight=boundary_weight)
-    n_parts = parts_for(mesh, cost=cost, parts=parts, record=record, feature_angle=feature_angle,
-                         target_vertices=target_vertices)
+    if nonmanifold not in ("keep", "refuse"):
+        raise ValueError(f"nonmanifold must be 'keep' or 'refuse', got {nonmanifold!r}")
+    work, origin, locked = _manifold_work_mesh(mesh, refuse=nonmanifold == "refuse")
+    n_parts = parts_for(work, cost=cost, parts=parts, record=record, feature_angle=feature_angle,
+                        target_vertices=target_vertices)
     if n_parts > 1:
-        out, stats, worst = decimate_in_parts(mesh, fparams, iparams, n_parts=n_parts, keep_boundary=keep_boundary,
-                                              threads=threads, progress=progress)
+        out, stats, worst, source = decimate_in_parts(work, fparams, iparams, n_parts=n_parts,
+                                                      keep_boundary=keep_boundary, locked=locked, threads=threads,
+                                                      progress=progress)
         records = None
     else:
-        em = EditableMesh.from_mesh(mesh)  # raises NonManifoldError (with the `meshforge repair` hint)
+        em = EditableMesh.from_mesh(work)
         if keep_boundary:
             em.lock_boundary()
+        if locked is not None:
+            em.locked_vertex[locked] = True
         if feature_angle is not None and n_faces:
-            _lock_features(em, mesh, float(feature_angle))
-        engine = Engine(em, fparams, iparams, record=record)
+            _lock_features(em, work, float(feature_angle))
+        engine = Engine(em, fparams, iparams, record=record, seam=locked)  # cut copies: like a part's seams
         engine.run(progress=progress)
         stats, worst, records = engine.stats, engine.max_cost, engine.records
-        out, _, _ = em.compact()
+        out, vertex_map, _ = em.compact()
+        source = surviving_slots(vertex_map)
+    if origin is not None:  # glue the cut copies back: the input's non-manifold spots come back as they were
+        from ..repair import weld
+
+        out = weld(out, np.where(locked[source], origin[source], len(origin) + np.arange(out.n_vertices)))
     status = int(stats[S_STATUS])
     code = COSTS[cost]
     reached = status == STOP_TARGET or (status == STOP_MAX_ERROR and target_faces is None and ratio is None
@@ -263,6 +284,7 @@ def decimate(
         refused_quality=int(stats[S_REFUSED_QUALITY]), refused_valence=int(stats[S_REFUSED_VALENCE]),
         max_cost=worst, max_error=math.sqrt(worst) if code in (COST_QEM, COST_RING) else worst,
         seconds=time.perf_counter() - start, parts=n_parts,
+        locked_cut_vertices=0 if locked is None else int(np.count_nonzero(np.bincount(origin) > 1)),
         records=records.result() if record else None,
     )
     return out, result
@@ -288,6 +310,27 @@ def _parameters(*, code, target, target_vertices, max_error, max_normal_angle, m
     iparams[I_AREA_WEIGHTED] = int(bool(area_weighted))
     iparams[I_BOUNDARY_QUADRICS] = int(bool(boundary_quadrics))
     return fparams, iparams
+
+
+def _manifold_work_mesh(mesh: Mesh, *, refuse: bool):
+    """(work mesh, origin, locked): ``mesh`` itself when it is an oriented manifold (origin and
+    locked None); else (unless ``refuse``) ``mesh`` cut along its non-manifold and inconsistent
+    edges and vertices (:func:`meshforge.repair.split_nonmanifold`), the origin of each of its
+    vertices, and its copied vertices, to be locked."""
+    try:
+        mesh.halfedges
+        return mesh, None, None
+    except DegenerateFaceError:
+        raise
+    except NonManifoldError:
+        if refuse:
+            raise
+    from ..repair import split_nonmanifold  # repair's cut is decimation's way around non-manifold spots
+
+    work, split = split_nonmanifold(mesh)
+    origin = np.asarray(split.vertex_origin)
+    locked = np.bincount(origin, minlength=mesh.n_vertices)[origin] > 1
+    return work, origin, locked
 
 
 def _lock_features(em: EditableMesh, mesh: Mesh, feature_angle: float) -> None:

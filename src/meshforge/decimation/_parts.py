@@ -80,8 +80,14 @@ def parts_for(mesh: Mesh, *, cost: str, parts, record: bool, feature_angle, targ
     return math.ceil(mesh.n_faces / PART_FACES)
 
 
-def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_boundary: bool, threads, progress):
-    """Decimate ``mesh`` in ``n_parts`` parts, then globally (see the module docstring); returns (Mesh, stats, max cost)."""
+def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_boundary: bool, locked, threads, progress):
+    """Decimate ``mesh`` in ``n_parts`` parts, then globally (see the module docstring).
+
+    ``locked``: None or a flag per vertex of ``mesh``: cut copies of one input vertex, never
+    moved or removed, and never joined by a new edge (see ``run_engine``'s ``seam``).  Returns (Mesh,
+    stats, max cost, source): ``source[j]`` is the vertex of ``mesh`` that output vertex j is
+    (moved, with the vertices collapsed into it).
+    """
     he = mesh.halfedges  # raises NonManifoldError (with the `meshforge repair` hint)
     points = mesh.vertices
     n_faces = mesh.n_faces
@@ -110,7 +116,7 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
         em = EditableMesh.from_mesh(part)
         if keep_boundary:
             em.lock_boundary()
-        seam = fan_seam[fans]
+        seam = fan_seam[fans] if locked is None else fan_seam[fans] | locked[vertices]
         em.locked_vertex[seam] = True
         engine = Engine(em, fparams, iparams, quadrics=quadrics[vertices] * first_fan[fans, None], seam=seam)
         floor = math.ceil(target * len(faces) / max(n_faces, 1))  # its share: the parts never undershoot the target
@@ -134,19 +140,24 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
                 break
             tau = min(bound, LEVEL_STEP * tau)
         done = list(pool.map(_finish_part, started))
-    merged, merged_quadrics = _glue(mesh, done, fan_vertex, fan_seam)
+    merged, merged_quadrics, merged_source = _glue(mesh, done, fan_vertex, fan_seam)
     em = EditableMesh.from_mesh(merged)
     if keep_boundary:
         em.lock_boundary()
-    final = Engine(em, fparams, iparams, quadrics=merged_quadrics)
+    seam = None
+    if locked is not None:
+        seam = locked[merged_source]
+        em.locked_vertex[seam] = True
+    final = Engine(em, fparams, iparams, quadrics=merged_quadrics, seam=seam)
     final.run(progress=progress)
-    out, _, _ = em.compact()
+    out, vertex_map, _ = em.compact()
     total = np.zeros(N_STATS, np.int64)
     counted = list(_COUNTED)
     for engine, _, _ in [*started, (final, None, None)]:
         total[counted] += engine.stats[counted]
     total[S_STATUS] = final.stats[S_STATUS]
-    return out, total, max(engine.max_cost for engine, _, _ in [*started, (final, None, None)])
+    return out, total, max(engine.max_cost for engine, _, _ in [*started, (final, None, None)]), \
+        merged_source[surviving_slots(vertex_map)]
 
 
 def _run_part(tau, started) -> int:
@@ -165,13 +176,19 @@ def _finish_part(started):
     """A part's mesh, and per vertex its quadric and fan."""
     engine, fans, _ = started
     out, vertex_map, _ = engine.em.compact()
-    kept = np.flatnonzero(vertex_map >= 0)
-    kept = kept[np.argsort(vertex_map[kept])]
+    kept = surviving_slots(vertex_map)
     return out, engine.quadrics[kept], fans[kept]
 
 
+def surviving_slots(vertex_map):
+    """The inverse of a compaction's old → new vertex map (−1: deleted): the old slot of each new vertex."""
+    kept = np.flatnonzero(vertex_map >= 0)
+    return kept[np.argsort(vertex_map[kept])]
+
+
 def _glue(mesh: Mesh, done, fan_vertex, fan_seam):
-    """One mesh from the decimated parts: the copies of each seam vertex become one vertex again."""
+    """One mesh from the decimated parts (the copies of each seam vertex become one vertex again),
+    its vertices' quadrics, and the input vertex each of them is."""
     n_v = mesh.n_vertices
     keys, offsets, next_key = [], [0], n_v
     for out, _, fans in done:
@@ -192,7 +209,8 @@ def _glue(mesh: Mesh, done, fan_vertex, fan_seam):
                          for k in mesh.vertex_attributes}
     face_attributes = {k: np.concatenate([out.face_attributes[k] for out, *_ in done]) for k in mesh.face_attributes}
     merged = Mesh(stacked[first], faces, vertex_attributes=vertex_attributes, face_attributes=face_attributes)
-    return merged, quadrics
+    source = fan_vertex[np.concatenate([fans for _, _, fans in done])[first]]
+    return merged, quadrics, source
 
 
 def _group(labels, n_groups):
@@ -214,15 +232,24 @@ def global_quadrics(he_to, he_next, he_face, face_he, points, area_weighted, bou
                     len(he_to) // 2, area_weighted, boundary_planes, boundary_weight, quadrics)
 
 
+@kernel
 def _morton_parts(points, faces, n_parts):
-    """Part of each face: ``n_parts`` runs of equal length along the Z-order curve of the centroids."""
-    order = np.argsort(_morton_codes(points, faces), kind="stable")
-    part = np.empty(len(faces), np.int32)
-    part[order] = (np.arange(len(faces), dtype=np.int64) * n_parts // max(len(faces), 1)).astype(np.int32)
+    """Part of each face: ``n_parts`` runs of about equal length along the Z-order curve of the
+    centroids (a counting sort on the codes' top 16 bits: O(F))."""
+    codes = _morton_codes(points, faces)
+    n = len(faces)
+    counts = np.zeros((1 << 16) + 1, np.int64)
+    for f in range(n):
+        counts[(codes[f] >> np.uint64(14)) + np.uint64(1)] += 1
+    for b in range(1 << 16):
+        counts[b + 1] += counts[b]
+    part = np.empty(n, np.int32)
+    for f in range(n):
+        part[f] = counts[codes[f] >> np.uint64(14)] * n_parts // max(n, 1)
     return part
 
 
-@kernel
+@kernel(inner=True)
 def _morton_codes(points, faces):
     """30-bit Z-order codes of the face centroids in the bounding box (10 bits per axis)."""
     n = len(faces)
