@@ -448,9 +448,10 @@ def test_parts_split_the_quadrics_exactly(monkeypatch):
     glue = _parts._glue
 
     def spy(*args):
-        merged, quadrics = glue(*args)
+        merged, quadrics, source = glue(*args)
         seen["merged"], seen["quadrics"] = merged, quadrics
-        return merged, quadrics
+        assert np.array_equal(merged.vertices, g.vertices[source])  # nothing moved: each vertex is its source
+        return merged, quadrics, source
 
     monkeypatch.setattr(_parts, "_first_level", lambda engines: -1.0)
     monkeypatch.setattr(_parts, "_glue", spy)

@@ -49,7 +49,13 @@ from ._engine import (
     STOP_TARGET,
     Engine,
 )
-from ._parts import PART_FACES, PARTS_MIN_FACES, surviving_slots, decimate_in_parts, parts_for
+from ._parts import (
+    PART_FACES,
+    PARTS_MIN_FACES,
+    decimate_in_parts,
+    parts_for,
+    surviving_slots,
+)
 
 __all__ = ["COST_NAMES", "PARTS_MIN_FACES", "PART_FACES", "DecimationResult", "decimate", "precompile_tour"]
 
@@ -318,14 +324,16 @@ def _manifold_work_mesh(mesh: Mesh, *, refuse: bool):
     edges and vertices (:func:`meshforge.repair.split_nonmanifold`), the origin of each of its
     vertices, and its copied vertices, to be locked."""
     try:
-        mesh.halfedges
+        _ = mesh.halfedges  # the check (cached on the mesh for the engine)
         return mesh, None, None
     except DegenerateFaceError:
         raise
     except NonManifoldError:
         if refuse:
             raise
-    from ..repair import split_nonmanifold  # repair's cut is decimation's way around non-manifold spots
+    from ..repair import (
+        split_nonmanifold,  # repair's cut is decimation's way around non-manifold spots
+    )
 
     work, split = split_nonmanifold(mesh)
     origin = np.asarray(split.vertex_origin)
