@@ -1,8 +1,8 @@
 """The editing core: operators keep every half-edge invariant and change V − E + F exactly as documented.
 
-Property tests run random sequences of guard-approved collapses, splits and flips on closed,
-open and holed meshes; PMP-style fixtures (one-ring, open cone, L-shape, tetrahedron,
-triangular tube) pin the guards' boundary cases.
+Property tests run random sequences of guard-approved collapses, splits, flips and vertex
+removals (with the hole re-triangulated) on closed, open and holed meshes; PMP-style fixtures
+(one-ring, open cone, L-shape, tetrahedron, triangular tube) pin the guards' boundary cases.
 """
 
 from __future__ import annotations
@@ -109,7 +109,46 @@ def check_compact(em: EditableMesh) -> Mesh:
 
 # ---------------------------------------------------------------------- properties
 
-OPERATIONS = ("collapse", "split_edge", "split_face", "flip")
+OPERATIONS = ("collapse", "split_edge", "split_face", "flip", "remove_vertex")
+
+
+def plan_diagonals(em: EditableMesh, corners: list[int]) -> list[tuple[int, int]] | None:
+    """Diagonals triangulating the polygon ``corners`` (cyclic order) that are not edges of the mesh, or None.
+
+    Recursive: split off the first diagonal that does not exist yet, then triangulate both halves.
+    """
+    n = len(corners)
+    if n <= 3:
+        return []
+    for i in range(n - 2):
+        for j in range(i + 2, n):
+            if (i == 0 and j == n - 1) or em.find_halfedge(corners[i], corners[j]) >= 0:
+                continue
+            first = plan_diagonals(em, corners[i:j + 1])
+            second = plan_diagonals(em, corners[j:] + corners[:i + 1])
+            if first is not None and second is not None:
+                return [(corners[i], corners[j])] + first + second
+    return None
+
+
+def remove_and_triangulate(em: EditableMesh, v: int) -> bool:
+    """Remove v and triangulate its hole with insert_diagonal; False (nothing changed) when refused."""
+    if not em.is_remove_vertex_ok(v):
+        return False
+    ring = [int(w) for w in em.vertex_ring(v)][::-1]  # the hole's corners, in its cyclic order
+    diagonals = plan_diagonals(em, ring)
+    if diagonals is None:
+        return False
+    hole = em.remove_vertex(v)
+    assert sorted(em.face_vertices(hole).tolist()) == sorted(ring)
+    region = [hole]
+    for a, b in diagonals:
+        f = next(f for f in region if {a, b} <= set(em.face_vertices(f).tolist()))
+        h = em.insert_diagonal(f, a, b)
+        assert (em.from_vertex(h), em.to_vertex(h)) == (a, b)
+        region.append(int(em.state.he_face[h ^ 1]))
+    assert all(len(em.face_vertices(f)) == 3 for f in region)
+    return True
 
 
 def apply_random_operation(em: EditableMesh, kind: str, pick: int) -> tuple[int, int, int] | None:
@@ -134,6 +173,13 @@ def apply_random_operation(em: EditableMesh, kind: str, pick: int) -> tuple[int,
         faces = em.live_faces()
         em.split_face(int(faces[pick % len(faces)]))
         return (1, 3, 2)
+    if kind == "remove_vertex":
+        vertices = em.live_vertices()
+        v = int(vertices[pick % len(vertices)])
+        boundary = em.is_boundary_vertex(v)
+        if not remove_and_triangulate(em, v):
+            return None
+        return (-1, -2, -1) if boundary else (-1, -3, -2)
     edges = em.live_edges()
     e = int(edges[pick % len(edges)])
     if not em.is_flip_ok(e):
@@ -182,7 +228,7 @@ def test_collapsing_until_every_collapse_is_refused_keeps_a_valid_mesh(name, see
 
 @settings(max_examples=30, deadline=None)
 @given(steps=st.lists(st.tuples(st.sampled_from(("insert_vertex", "insert_edge", "remove_edge", "split_face",
-                                                 "collapse")),
+                                                 "collapse", "remove_vertex")),
                                 st.integers(0, 10_000)), min_size=1, max_size=30))
 def test_polygon_operations_and_collapses_keep_invariants_and_change_euler_exactly(steps):
     em = EditableMesh.from_mesh(shapes.torus(n_major=6, n_minor=4, quads=True))
@@ -206,6 +252,15 @@ def test_polygon_operations_and_collapses_keep_invariants_and_change_euler_exact
             k = len(em.face_vertices(f))
             em.split_face(f)
             expected = (1, k, k - 1)
+        elif kind == "remove_vertex":
+            vertices = em.live_vertices()
+            v = int(vertices[pick % len(vertices)])
+            if em.is_remove_vertex_ok(v):
+                n = em.valence(v)  # the torus is closed: n edges go, n faces become one
+                corners = sum(len(em.face_vertices(f)) - 2 for f in set(_faces_around(em, v)))
+                f = em.remove_vertex(v)
+                assert len(em.face_vertices(f)) == corners
+                expected = (-1, -n, -(n - 1))
         elif kind == "collapse":
             edges = em.live_edges()
             h = int(2 * edges[pick % len(edges)] + (pick // len(edges)) % 2)
@@ -231,6 +286,116 @@ def test_polygon_operations_and_collapses_keep_invariants_and_change_euler_exact
         assert tuple(a - b for a, b in zip(counts(em), before)) == expected, kind
         assert em.euler_characteristic == chi
     check_compact(em)
+
+
+def _faces_around(em: EditableMesh, v: int) -> list[int]:
+    """The faces at v in rotation order (−1 for the boundary gap)."""
+    s = em.state
+    h0 = int(s.vertex_he[v])
+    faces, h = [], h0
+    while True:
+        faces.append(int(s.he_face[h]))
+        h = int(s.he_next[h ^ 1])
+        if h == h0:
+            return faces
+
+
+@settings(max_examples=25, deadline=None)
+@given(name=st.sampled_from(sorted(MESHES)), seed=st.integers(0, 2**31 - 1))
+def test_removing_vertices_until_every_removal_is_refused_keeps_a_valid_mesh(name, seed):
+    em = EditableMesh.from_mesh(MESHES[name](), extra_faces=400)
+    chi = em.euler_characteristic
+    rng = np.random.default_rng(seed)
+    progress = True
+    while progress:
+        progress = False
+        for v in rng.permutation(em.vertex_slots):
+            if not em.state.vertex_deleted[v] and remove_and_triangulate(em, int(v)):
+                progress = True
+                em.check_invariants()
+    assert em.euler_characteristic == chi
+    mesh = check_compact(em)
+    if name == "icosphere":  # a closed genus-0 surface ends as a tetrahedron, as with collapses
+        assert (mesh.n_vertices, mesh.n_faces) == (4, 4)
+
+
+# ---------------------------------------------------------------------- vertex removal fixtures
+
+
+def test_remove_vertex_of_a_one_ring_leaves_the_rim_polygon():
+    em = EditableMesh.from_mesh(one_ring(6))
+    assert em.is_remove_vertex_ok(0)
+    f = em.remove_vertex(0)
+    em.check_invariants()
+    assert counts(em) == (6, 6, 1)
+    corners = em.face_vertices(f).tolist()
+    assert sorted(corners) == [1, 2, 3, 4, 5, 6]
+    start = corners.index(1)
+    assert corners[start:] + corners[:start] == [1, 2, 3, 4, 5, 6]  # the rim's own orientation
+    mesh = check_compact(em)
+    assert mesh.face_degrees.tolist() == [6]
+
+
+def test_remove_boundary_vertex_closes_the_hole_with_a_boundary_edge():
+    em = EditableMesh.from_mesh(shapes.grid(3, 3))
+    v = 1  # (0, 1/3) on the left side: neighbours 0 and 2 along the boundary, two inside
+    ring = sorted(int(w) for w in em.vertex_ring(v))
+    assert em.is_boundary_vertex(v) and len(ring) == 4 and {0, 2} <= set(ring)
+    before = counts(em)
+    f = em.remove_vertex(v)
+    em.check_invariants()
+    assert tuple(a - b for a, b in zip(counts(em), before)) == (-1, -3, -2)
+    assert sorted(em.face_vertices(f).tolist()) == ring
+    h = em.find_halfedge(0, 2)
+    assert h >= 0 and em.is_boundary_edge(h >> 1)
+    assert [em.is_boundary_vertex(w) for w in ring] == [w in (0, 2) for w in ring]
+
+
+def test_remove_vertex_is_refused_on_tetrahedron_ear_triangular_hole_and_locks():
+    tetra = EditableMesh.from_mesh(shapes.tetrahedron())
+    assert not any(tetra.is_remove_vertex_ok(v) for v in range(4))  # the triangle would duplicate a face
+    with pytest.raises(EditError):
+        tetra.remove_vertex(0)
+    tetra.check_invariants()
+    ear = EditableMesh.from_mesh(Mesh([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], [[0, 1, 2], [0, 2, 3]]))
+    assert not ear.is_remove_vertex_ok(1) and not ear.is_remove_vertex_ok(3)  # one triangle each
+    assert ear.is_remove_vertex_ok(0)
+    tube = EditableMesh.from_mesh(triangular_tube())
+    assert not any(tube.is_remove_vertex_ok(v) for v in range(6))  # both neighbours on the rim are joined
+    em = EditableMesh.from_mesh(one_ring(6))
+    em.locked_vertex[0] = True
+    assert not em.is_remove_vertex_ok(0)
+    em.locked_vertex[0] = False
+    em.locked_edge[em.find_halfedge(0, 4) >> 1] = True
+    assert not em.is_remove_vertex_ok(0)
+    em.locked_edge[:] = False
+    assert em.is_remove_vertex_ok(0)
+    em.remove_vertex(0)
+    with pytest.raises(EditError):
+        em.remove_vertex(0)
+
+
+def test_remove_vertex_is_refused_when_the_hole_would_repeat_a_vertex():
+    # Two quads at v share corner w, which is not a neighbour of v: the hole would pass w twice.
+    vertices = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [1, 1, 0], [1, -1, 0], [0, 1, 0], [0, -1, 0]], float)
+    v, a, w, b, c, d, e = range(7)
+    faces = [[v, b, w, a], [v, a, w, c], [v, c, e], [v, e, d], [v, d, b]]
+    em = EditableMesh.from_mesh(Mesh(vertices, faces))
+    assert not em.is_remove_vertex_ok(v)
+
+
+def test_insert_diagonal_cuts_the_face_between_two_corners():
+    em = EditableMesh.from_mesh(one_ring(6))
+    f = em.remove_vertex(0)
+    h = em.insert_diagonal(f, 1, 4)
+    em.check_invariants()
+    assert int(em.state.he_face[h]) == f
+    assert sorted(em.face_vertices(f).tolist()) == [1, 4, 5, 6]  # f keeps the corners from 4 on to 1
+    assert sorted(em.face_vertices(int(em.state.he_face[h ^ 1])).tolist()) == [1, 2, 3, 4]
+    with pytest.raises(EditError):
+        em.insert_diagonal(f, 4, 5)  # neighbours along the face
+    with pytest.raises(EditError):
+        em.insert_diagonal(f, 1, 2)  # 2 is not a corner of f
 
 
 # ---------------------------------------------------------------------- collapse fixtures

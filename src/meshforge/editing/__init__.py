@@ -5,7 +5,7 @@ all use it).  Two levels:
 
 - Python: :class:`EditableMesh` — ``EditableMesh.from_mesh(mesh, extra_vertices=…,
   extra_faces=…)``, methods ``collapse``, ``split_edge``, ``split_face``, ``flip``,
-  ``insert_vertex``, ``insert_edge``, ``remove_edge``, the guards, ``reserve``,
+  ``insert_vertex``, ``insert_edge``, ``remove_edge``, ``remove_vertex``, ``insert_diagonal``, the guards, ``reserve``,
   ``collect_garbage``, ``compact`` (→ a clean :class:`~meshforge.Mesh` and index maps) and
   ``check_invariants``.
 - Kernels: ``em.state`` (an :class:`EditState` of flat arrays) goes into your own ``@kernel``
@@ -23,8 +23,10 @@ from ._guards import (
     collapse_flips_normals,
     collapse_quality,
     face_quality,
+    hole_start,
     is_collapse_ok,
     is_flip_ok,
+    is_remove_vertex_ok,
     triangle_aspect_ratio,
     triangle_min_angle,
     vertex_quality,
@@ -32,10 +34,12 @@ from ._guards import (
 from ._operators import (
     collapse,
     flip,
+    insert_diagonal,
     insert_edge,
     insert_vertex,
     is_remove_edge_ok,
     remove_edge,
+    remove_vertex,
     split_edge,
     split_face,
 )
@@ -75,13 +79,15 @@ __all__ = [
     "EditableMesh", "EditState", "EditError", "InvariantError", "precompile_tour",
     # operators
     "collapse", "split_edge", "split_face", "flip", "insert_vertex", "insert_edge", "remove_edge",
+    "remove_vertex", "insert_diagonal",
     # guards
-    "is_collapse_ok", "is_flip_ok", "is_remove_edge_ok", "collapse_flips_normals", "collapse_quality",
+    "is_collapse_ok", "is_flip_ok", "is_remove_edge_ok", "is_remove_vertex_ok", "collapse_flips_normals",
+    "collapse_quality",
     "vertex_quality", "face_quality", "triangle_min_angle", "triangle_aspect_ratio", "DEGENERATE_AREA",
     # queries
     "he_twin", "he_edge", "he_from", "rotate_ccw", "rotate_cw", "valence", "face_degree", "is_triangle",
     "find_halfedge", "is_boundary_vertex", "is_boundary_edge", "is_boundary_halfedge", "is_live_halfedge",
-    "adjust_outgoing_halfedge", "has_room",
+    "adjust_outgoing_halfedge", "has_room", "hole_start",
     # garbage collection, export, checks
     "collect_garbage", "export_faces", "check_state", "INVARIANT_MESSAGES",
     # counts slots and status codes

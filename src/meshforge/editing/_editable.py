@@ -14,15 +14,18 @@ from ._guards import (
     face_quality,
     is_collapse_ok,
     is_flip_ok,
+    is_remove_vertex_ok,
     vertex_quality,
 )
 from ._operators import (
     collapse,
     flip,
+    insert_diagonal,
     insert_edge,
     insert_vertex,
     is_remove_edge_ok,
     remove_edge,
+    remove_vertex,
     split_edge,
     split_face,
 )
@@ -109,13 +112,25 @@ def _run_remove_edge(state, e):
 
 
 @_entry
+def _run_remove_vertex(state, v):
+    return remove_vertex(state, v)
+
+
+@_entry
+def _run_insert_diagonal(state, f, ab):
+    return insert_diagonal(state, f, ab[0], ab[1])
+
+
+@_entry
 def _run_guard(state, which, i):
-    """0: is_collapse_ok(h), 1: is_flip_ok(e), 2: is_remove_edge_ok(e)."""
+    """0: is_collapse_ok(h), 1: is_flip_ok(e), 2: is_remove_edge_ok(e), 3: is_remove_vertex_ok(v)."""
     if which == 0:
         return is_collapse_ok(state, i)
     if which == 1:
         return is_flip_ok(state, i)
-    return is_remove_edge_ok(state, i)
+    if which == 2:
+        return is_remove_edge_ok(state, i)
+    return is_remove_vertex_ok(state, i)
 
 
 @_entry
@@ -175,6 +190,7 @@ def precompile_tour() -> None:
     em.face_quality(0)
     em.is_flip_ok(0)
     em.is_remove_edge_ok(0)
+    em.is_remove_vertex_ok(0)
     em.valence(0)
     em.find_halfedge(0, 1)
     em.lock_boundary()
@@ -190,6 +206,10 @@ def precompile_tour() -> None:
     f = next(int(f) for f in em.live_faces() if len(em.face_vertices(int(f))) > 3)
     h0 = int(em.state.face_he[f])
     em.insert_edge(h0, int(em.state.he_next[em.state.he_next[h0]]))
+    v = next(int(v) for v in em.live_vertices() if em.is_remove_vertex_ok(int(v)) and em.valence(int(v)) > 3)
+    f = em.remove_vertex(v)
+    hole = em.face_vertices(f)
+    em.insert_diagonal(f, hole[0], hole[2])
     em.check_invariants()
     em.compact()
     em.collect_garbage()
@@ -396,6 +416,10 @@ class EditableMesh:
     def is_remove_edge_ok(self, e: int) -> bool:
         return bool(_run_guard(self.state, 2, int(e)))
 
+    def is_remove_vertex_ok(self, v: int) -> bool:
+        """See :func:`meshforge.editing.is_remove_vertex_ok` (the hole polygon stays simple; locks; no ears)."""
+        return bool(_run_guard(self.state, 3, self._vertex(v)))
+
     def collapse_flips_normals(self, h: int, p=None, *, max_angle: float = 90.0) -> bool:
         """Collapsing h with the kept vertex at p (default: where it is) turns a face by more than
         ``max_angle`` degrees or makes it degenerate."""
@@ -461,6 +485,19 @@ class EditableMesh:
     def remove_edge(self, e: int) -> int:
         """Merge the two faces of edge e (refused when they share another vertex); returns the face kept."""
         return self._status(_run_remove_edge(self.state, int(e)), "remove_edge", e)
+
+    def remove_vertex(self, v: int) -> int:
+        """Remove vertex v with its edges and faces; returns the one polygon face left for the hole.
+
+        Refused (:class:`EditError`) when :meth:`is_remove_vertex_ok` says no.  Triangulate the
+        hole with :meth:`insert_diagonal`.
+        """
+        return self._status(_run_remove_vertex(self.state, int(v)), "remove_vertex", v)
+
+    def insert_diagonal(self, f: int, a: int, b: int) -> int:
+        """Cut face f between its corners a and b; returns the new half-edge a → b (f keeps b … a)."""
+        pair = np.array([int(a), int(b)], np.int64)
+        return self._grow_and_run(_run_insert_diagonal, int(f), pair, "insert_diagonal", extra=(0, 1, 1))
 
     # ------------------------------------------------------------------ capacity and output
     def reserve(self, n_vertices: int = 0, n_faces: int = 0, n_edges: int | None = None) -> None:

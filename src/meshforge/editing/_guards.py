@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._state import EDGE_SLOTS, core, find_halfedge, next_stamp
+from ._state import EDGE_SLOTS, VERTEX_SLOTS, core, find_halfedge, next_stamp
 
 DEGENERATE_AREA = 1e-12
 """A face counts as degenerate when |twice its vector area| ≤ this × (its longest side)²."""
@@ -183,6 +183,101 @@ def is_flip_ok(state, e):
     if a == b:
         return False
     return find_halfedge(state, a, b) < 0
+
+
+@core
+def hole_start(state, v):
+    """The outgoing half-edge of ``v`` whose face begins the hole polygon of ``remove_vertex(v)``.
+
+    The hole's corners run counter-clockwise around v, from face to face by ``twin(prev(g))``:
+    for an interior vertex from ``vertex_he[v]``; for a boundary vertex from the twin of the
+    boundary half-edge that enters v, so that the walk ends at ``vertex_he[v]`` (the boundary
+    half-edge that leaves v).  −1 for an isolated vertex.
+    """
+    h0 = state.vertex_he[v]
+    if h0 < 0:
+        return -1
+    if state.he_face[h0] < 0:
+        return state.he_prev[h0] ^ 1
+    return h0
+
+
+@core
+def is_remove_vertex_ok(state, v):
+    """``remove_vertex(v)`` keeps an oriented 2-manifold.
+
+    The hole polygon's corners are the vertices of v's faces other than v, in order (for a
+    boundary vertex, closed by a new boundary edge between its two boundary neighbours).
+    Refused when
+    - v is deleted, isolated or locked, or an edge at v is locked;
+    - the polygon repeats a vertex (two faces at v share a vertex besides their common
+      spoke: the polygon would pinch);
+    - the polygon is a triangle on the same three vertices as a triangle across one of its
+      sides (a vertex of valence 3 on a tetrahedron);
+    - v is on the boundary and its two boundary neighbours are joined by an edge already
+      (the hole is a triangle: closing it would duplicate that edge), or v has a single face
+      (an *ear*: there is no hole to leave — remove its triangle with ``collapse`` along a
+      boundary edge of v instead).
+    Costs one walk around v and its faces.
+    """
+    n_v = state.counts[VERTEX_SLOTS]
+    if v < 0 or v >= n_v:
+        return False
+    if state.vertex_deleted[v] or state.locked_vertex[v]:
+        return False
+    he_to, he_next, he_prev, he_face = state.he_to, state.he_next, state.he_prev, state.he_face
+    stamp, locked_edge = state.stamp, state.locked_edge
+    start = hole_start(state, v)
+    if start < 0:
+        return False
+    boundary = he_face[state.vertex_he[v]] < 0
+    mark = next_stamp(state)
+    corners = 0
+    g = start
+    while True:
+        if locked_edge[g >> 1]:
+            return False
+        k = he_next[g]
+        last = he_prev[g]
+        while k != last:  # the face's sides away from v: the hole's sides
+            w = he_to[k ^ 1]
+            if stamp[w] == mark:
+                return False
+            stamp[w] = mark
+            corners += 1
+            k = he_next[k]
+        g = last ^ 1
+        if he_face[g] < 0 or g == start:
+            break
+    if boundary:
+        if locked_edge[g >> 1]:  # the boundary half-edge leaving v
+            return False
+        w = he_to[g]
+        if stamp[w] == mark:
+            return False
+        stamp[w] = mark
+        corners += 1
+        if corners == 2 or find_halfedge(state, he_to[start], w) >= 0:
+            return False
+    if corners == 3:
+        # A triangular hole: no triangle across one of its sides may have the third corner opposite.
+        g = start
+        while True:
+            k = he_next[g]
+            last = he_prev[g]
+            while k != last:
+                t = k ^ 1
+                if he_face[t] >= 0:
+                    t1 = he_next[t]
+                    if he_next[he_next[t1]] == t:
+                        opposite = he_to[t1]
+                        if opposite != v and stamp[opposite] == mark:
+                            return False
+                k = he_next[k]
+            g = last ^ 1
+            if he_face[g] < 0 or g == start:
+                break
+    return True
 
 
 # ---------------------------------------------------------------------- geometry

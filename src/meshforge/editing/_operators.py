@@ -1,4 +1,5 @@
-"""The topological operators: collapse, split_edge, split_face, flip, insert_vertex, insert_edge, remove_edge.
+"""The topological operators: collapse, split_edge, split_face, flip, insert_vertex, insert_edge, remove_edge,
+remove_vertex and insert_diagonal.
 
 Every operator is a numba kernel compiled into its callers (``@kernel(inner=True)``), takes the
 :class:`~meshforge.editing.EditState` first, changes it in place and returns an element id
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._guards import hole_start, is_remove_vertex_ok
 from ._state import (
     BOUNDARY,
     DELETED,
@@ -22,6 +24,7 @@ from ._state import (
     NO_CAPACITY,
     NOT_TRIANGLE,
     REFUSED,
+    VERTEX_SLOTS,
     adjust_outgoing_halfedge,
     core,
     delete_edge,
@@ -573,3 +576,103 @@ def remove_edge(state, e):
     delete_face(state, f0)
     delete_edge(state, e)
     return f1
+
+
+# ---------------------------------------------------------------------- vertex removal
+@core
+def remove_vertex(state, v):
+    """Remove vertex ``v`` with its edges and faces, leaving one polygon face for the hole.
+
+    The hole's corners are the vertices of v's faces other than v, in their order around v
+    (Schroeder, Zarge & Lorensen 1992: the loop that vertex removal re-triangulates; fill it
+    with :func:`insert_diagonal`).  For a boundary vertex the hole is closed by a new boundary
+    edge from the neighbour before v along the boundary to the one after it; that edge takes
+    the slot of v's incoming boundary edge.  Checks :func:`is_remove_vertex_ok` itself.
+
+    Euler change for v of valence n: interior V−1, E−n, F−(n−1) (the n triangles become one
+    n-gon); boundary V−1, E−(n−1), F−(n−2) (n−1 triangles become one n-gon).  Ids of the other
+    elements do not change; the hole keeps the id of the face of ``hole_start(v)``.  Returns
+    that face, or ``DELETED``, ``REFUSED``.
+    """
+    if v < 0 or v >= state.counts[VERTEX_SLOTS]:
+        return DELETED
+    if state.vertex_deleted[v]:
+        return DELETED
+    if not is_remove_vertex_ok(state, v):
+        return REFUSED
+    he_to, he_next, he_prev, he_face = state.he_to, state.he_next, state.he_prev, state.he_face
+    vertex_he, face_he = state.vertex_he, state.face_he
+    out = vertex_he[v]
+    boundary = he_face[out] < 0
+    start = hole_start(state, v)
+    keep = he_face[start]
+    first_side = he_next[start]
+    last_side = -1
+    g = start
+    while True:
+        f = he_face[g]
+        into_v = he_prev[g]
+        side = he_next[g]
+        if last_side >= 0:
+            link(state, last_side, side)
+        while side != into_v:  # the face's sides away from v join the hole
+            he_face[side] = keep
+            last_side = side
+            side = he_next[side]
+        a = he_to[g]
+        if not (boundary and g == start):
+            if vertex_he[a] == g ^ 1:
+                vertex_he[a] = he_next[g]  # a hole side leaving a (never a boundary half-edge)
+            delete_edge(state, g >> 1)
+        if f != keep:
+            delete_face(state, f)
+        g = into_v ^ 1
+        if he_face[g] < 0 or g == start:
+            break
+    if boundary:
+        # Reuse the edge of start (v → c, twin c → v on the boundary) as the closing edge b → c.
+        incoming = start ^ 1
+        he_to[incoming] = he_to[out]
+        link(state, incoming, he_next[out])
+        link(state, last_side, start)
+        link(state, start, first_side)
+        he_face[start] = keep
+        delete_edge(state, out >> 1)
+    else:
+        link(state, last_side, first_side)
+    face_he[keep] = first_side
+    delete_vertex(state, v)
+    return keep
+
+
+@core
+def insert_diagonal(state, f, a, b):
+    """Cut face ``f`` with a new edge between its corners ``a`` and ``b`` (:func:`insert_edge` by vertices).
+
+    With h the returned half-edge a → b, f keeps the corners from b on to a (``he_face[h]``)
+    and the new face ``he_face[h ^ 1]`` holds those from a on to b.  Repeated on the faces it
+    leaves, this triangulates the hole of :func:`remove_vertex`.  Euler change: E+1, F+1.
+    Returns h, or ``DELETED``, ``REFUSED`` (a or b not a corner of f, neighbours along it, or
+    joined by an edge already), ``NO_CAPACITY``.
+    """
+    if f < 0 or f >= state.counts[FACE_SLOTS]:
+        return DELETED
+    if state.face_deleted[f]:
+        return DELETED
+    he_to, he_next = state.he_to, state.he_next
+    h0 = -1
+    h1 = -1
+    start = state.face_he[f]
+    k = start
+    while True:
+        w = he_to[k]
+        if w == a:
+            h0 = k
+        elif w == b:
+            h1 = k
+        k = he_next[k]
+        if k == start:
+            break
+    if h0 < 0 or h1 < 0:
+        return REFUSED
+    return insert_edge(state, h0, h1)
