@@ -18,7 +18,7 @@ import numpy as np
 from harness import Table, shared_mesh
 
 import meshforge as mf
-from meshforge.decimation import decimate
+from meshforge.decimation import PARTS_MIN_FACES, decimate
 from meshforge.geometry.distance import surface_distance
 
 
@@ -48,6 +48,9 @@ def add_cases(table: Table, mesh: mf.Mesh, target: int, *, samples: int | None =
         return run
 
     table.add("meshforge qem", meshforge_qem(), quality=quality)
+    if len(f) >= PARTS_MIN_FACES:  # the default above decimates in parts: compare one piece and one thread
+        table.add("meshforge qem, parts, 1 thread", meshforge_qem(threads=1), quality=quality)
+        table.add("meshforge qem, one piece", meshforge_qem(parts=1), quality=quality)
     table.add("meshforge qem (area-weighted)", meshforge_qem(area_weighted=True), quality=quality)
 
     def fast_simplification_run():
@@ -124,12 +127,37 @@ def main(argv) -> None:
         # igea Loop-subdivided once (~1.07M faces); one timed run each, 2M samples per direction.
         from meshforge.subdivision import loop
 
-        mesh = loop(mf.Mesh(mf.load(shared_mesh("igea.ply")).vertices, mf.load(shared_mesh("igea.ply")).faces))
+        igea = mf.load(shared_mesh("igea.ply"))
+        mesh = loop(mf.Mesh(igea.vertices, igea.faces))
         mesh = mf.Mesh(mesh.vertices, mesh.faces)
-        target = round(0.1 * mesh.n_faces)
-        table = Table(f"decimate to 10% - igea Loop x1 ({mesh.n_faces} -> {target} faces)", warmup=0, repeat=1)
-        add_cases(table, mesh, target, samples=2_000_000, slow_peers=False)
-        table.print()
+        for ratio in (0.1, 0.01):
+            target = round(ratio * mesh.n_faces)
+            table = Table(f"decimate to {ratio:.0%} - igea Loop x1 ({mesh.n_faces} -> {target} faces)", warmup=1,
+                          repeat=3)
+            add_cases(table, mesh, target, samples=2_000_000, slow_peers=False)
+            table.print()
+    messy(quick)
+
+
+def messy(quick: bool) -> None:
+    """Meshes with holes, islands and non-manifold spots, to 10 %: what is kept, and the error."""
+    names = ["plane_holes.obj"] if quick else ["stanford-bunny.obj", "plane_holes.obj", "lato000.ply",
+                                               "cycloidal.ply", "non_manif_hole.ply"]
+    print("\n## decimate to 10% (keep_boundary=False) - messy meshes\n")
+    print("| mesh | faces | reached | boundary loops | non-manifold edges / vertices | RMS | Hausdorff |")
+    print("|---|---|---|---|---|---|---|")
+    for name in names:
+        path = shared_mesh(name)
+        if path is None:
+            continue
+        mesh = mf.load(path)
+        out, result = decimate(mesh, ratio=0.1)
+        before, after = mf.analyze(mesh), mf.analyze(out)
+        d = surface_distance(mesh, out).symmetric
+        print(f"| {name} | {mesh.n_faces} → {out.n_faces} | {result.reached} | {before.boundary_loops} → "
+              f"{after.boundary_loops} | {before.nonmanifold_edges} / {before.nonmanifold_vertices} → "
+              f"{after.nonmanifold_edges} / {after.nonmanifold_vertices} | {d.rms_relative:.2e} | "
+              f"{d.hausdorff_relative:.2e} |")
 
 
 if __name__ == "__main__":

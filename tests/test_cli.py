@@ -112,3 +112,22 @@ def test_lod_on_a_file_that_is_not_a_progressive_mesh_is_one_clear_line(capsys, 
     bad.write_text("not a progressive mesh")
     code, _, err = run_cli(capsys, "lod", bad, "--faces", "3", "-o", tmp_path / "y.obj")
     assert code == 2 and "x.pm" in err and "Traceback" not in err
+
+
+def test_decimate_by_vertex_removal_and_on_nonmanifold_input(capsys, tmp_path):
+    sphere = tmp_path / "sphere.ply"
+    mf.save(shapes.icosphere(3), sphere)
+    code, out, _ = run_cli(capsys, "decimate", sphere, "-o", tmp_path / "vr.ply", "--ratio", "0.25",
+                           "--operator", "vertex-removal", "--json")
+    assert code == 0
+    report = json.loads(out)
+    assert report["cost"] == "vertex-removal" and report["faces_after"] <= 320 and report["reached"]
+    assert mf.analyze(mf.load(tmp_path / "vr.ply")).manifold
+    # joined tetrahedra: three non-manifold edges; decimated around them by default, refused on request
+    path = mf.data.path("joined_tetrahedra")
+    code, out, _ = run_cli(capsys, "decimate", path, "-o", tmp_path / "jt.obj", "--ratio", "0.5", "--json")
+    assert code == 0 and json.loads(out)["locked_cut_vertices"] == 3
+    assert mf.analyze(mf.load(tmp_path / "jt.obj")).nonmanifold_edges == 3
+    code, _, err = run_cli(capsys, "decimate", path, "-o", tmp_path / "jt2.obj", "--ratio", "0.5",
+                           "--nonmanifold", "refuse")
+    assert code == 2 and "meshforge repair" in err and not (tmp_path / "jt2.obj").exists()

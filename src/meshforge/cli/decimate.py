@@ -3,13 +3,16 @@
 Give one stopping rule or two: --target-faces N or --ratio R (fraction of the faces to keep),
 and/or --max-error E (length units).  The output is manifold when the input is; no face turns
 by more than --max-normal-angle degrees (default 90: no flips).  Formulas and defaults are in
-docs/decimation.md.  Non-manifold input is refused: run `meshforge repair` first.
+docs/decimation.md.  Non-manifold input is decimated around its defects, which stay exactly
+where they were (--nonmanifold refuse: stop with an error instead; `meshforge repair` cuts
+them for good).  Large meshes are decimated in parts in parallel, then globally (--parts).
 
 Examples:
   meshforge decimate scan.ply -o scan_10.ply --ratio 0.1
   meshforge decimate part.obj -o part_2k.obj --target-faces 2000 --keep-boundary --json
   meshforge decimate bunny.obj -o bunny_melax.obj --ratio 0.2 --cost melax
   meshforge decimate scan.ply -o scan_1k.ply --target-faces 1000 --progressive scan.pm
+  meshforge decimate scan.ply -o scan_10.ply --ratio 0.1 --operator vertex-removal
 """
 
 from __future__ import annotations
@@ -36,6 +39,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--target-vertices", type=int, metavar="N", help="stop at N vertices or fewer")
     parser.add_argument("--max-error", type=float, metavar="E", help="stop before a collapse with a larger error")
     parser.add_argument("--cost", choices=COST_NAMES, default="qem", help="collapse cost (default qem)")
+    parser.add_argument("--operator", choices=("edge-collapse", "vertex-removal"), default="edge-collapse",
+                        help="edge-collapse (default; every option applies) or vertex-removal (Schroeder et al. "
+                             "1992: distance-to-plane error; --target-faces/--ratio/--max-error, --keep-boundary, "
+                             "--feature-angle, --max-normal-angle only)")
     parser.add_argument("--keep-boundary", action="store_true", help="never move or remove boundary vertices")
     parser.add_argument("--max-normal-angle", type=float, default=DEFAULT_MAX_NORMAL_ANGLE, metavar="DEG",
                         help=f"largest turn of a face normal in one collapse (default {DEFAULT_MAX_NORMAL_ANGLE:g})")
@@ -52,12 +59,15 @@ def add_arguments(parser) -> None:
                              f"about one part per {PART_FACES} faces for meshes of {PARTS_MIN_FACES} faces or more, "
                              "1 (one piece) below")
     parser.add_argument("--threads", type=int, metavar="N", help="threads for the parts (default: one per CPU)")
+    parser.add_argument("--nonmanifold", choices=("keep", "refuse"), default="keep",
+                        help="non-manifold or inconsistently oriented input: keep = decimate around the defects "
+                             "and leave them as they are (default); refuse = stop with an error")
     parser.add_argument("--ascii", action="store_true", help="write text PLY/STL instead of binary")
     add_json_flag(parser)
 
 
 def run(args) -> int:
-    from ..decimation import decimate
+    from ..decimation import decimate, vertex_decimation
 
     if args.target_faces is None and args.ratio is None and args.max_error is None and args.target_vertices is None:
         print("meshforge decimate: error: give --target-faces, --ratio, --target-vertices or --max-error",
@@ -65,19 +75,29 @@ def run(args) -> int:
         return 2
     mesh = load(args.input)
     start = time.perf_counter()
+    label = args.cost if args.operator == "edge-collapse" else "vertex removal"
     # decimate() reports about every 1/200 of the collapses (~ 1/100 of the faces to remove).
-    with progress(f"decimating ({args.cost})", total=100, enabled=not args.json) as advance:
+    with progress(f"decimating ({label})", total=100, enabled=not args.json) as advance:
         def report(faces_now):
             advance(f"{faces_now} faces")
 
         try:
-            result_mesh, result = decimate(
-                mesh, target_faces=args.target_faces, ratio=args.ratio, target_vertices=args.target_vertices,
-                max_error=args.max_error, cost=args.cost,
-                keep_boundary=args.keep_boundary, max_normal_angle=args.max_normal_angle, min_angle=args.min_angle,
-                max_aspect=args.max_aspect, max_valence=args.max_valence, feature_angle=args.feature_angle,
-                area_weighted=args.area_weighted, progress=report, record=args.progressive is not None,
-                parts=args.parts, threads=args.threads)
+            if args.operator == "vertex-removal":
+                if args.target_vertices is not None or args.progressive is not None:
+                    raise ValueError("--operator vertex-removal takes no --target-vertices or --progressive")
+                result_mesh, result = vertex_decimation(
+                    mesh, target_faces=args.target_faces, ratio=args.ratio, max_error=args.max_error,
+                    keep_boundary=args.keep_boundary, feature_angle=args.feature_angle,
+                    max_normal_angle=args.max_normal_angle, progress=report)
+            else:
+                result_mesh, result = decimate(
+                    mesh, target_faces=args.target_faces, ratio=args.ratio, target_vertices=args.target_vertices,
+                    max_error=args.max_error, cost=args.cost,
+                    keep_boundary=args.keep_boundary, max_normal_angle=args.max_normal_angle,
+                    min_angle=args.min_angle, max_aspect=args.max_aspect, max_valence=args.max_valence,
+                    feature_angle=args.feature_angle, area_weighted=args.area_weighted, progress=report,
+                    record=args.progressive is not None, parts=args.parts, threads=args.threads,
+                    nonmanifold=args.nonmanifold)
         except ValueError as error:
             from ..errors import MeshError
 
@@ -98,5 +118,6 @@ def run(args) -> int:
     else:
         why = "" if result.reached else f" (target not reached: {result.stop_reason})"
         print(f"wrote {args.output}: {result.faces_before} -> {result.faces_after} faces, "
-              f"{result.collapses} collapses ({args.cost}) in {seconds:.3f} s{why}")
+              f"{result.collapses} {'collapses' if args.operator == 'edge-collapse' else 'vertices removed'} "
+              f"({label}) in {seconds:.3f} s{why}")
     return 0

@@ -146,8 +146,10 @@ def _tour_smoothing():
 
 def _tour_decimation():
     from .. import decimation, progressive
+    from ..decimation import _vertex_removal
 
     decimation.precompile_tour()
+    _vertex_removal.precompile_tour()
     progressive.precompile_tour()
 
 

@@ -56,8 +56,10 @@ from ._parts import (
     parts_for,
     surviving_slots,
 )
+from ._vertex_removal import vertex_decimation
 
-__all__ = ["COST_NAMES", "PARTS_MIN_FACES", "PART_FACES", "DecimationResult", "decimate", "precompile_tour"]
+__all__ = ["COST_NAMES", "PARTS_MIN_FACES", "PART_FACES", "DecimationResult", "decimate", "precompile_tour",
+           "vertex_decimation"]
 
 COST_NAMES = tuple(COSTS)
 """Accepted values of ``cost``: ``"qem"``, ``"length"``, ``"melax"``, ``"ring"``."""
