@@ -12,9 +12,9 @@ import os
 import sys
 
 from ..errors import MeshError
-from . import convert, decimate, demo, distance, info, lod, normals, orient, precompile, smooth, subdivide
+from . import convert, decimate, demo, distance, info, lod, normals, orient, precompile, repair, smooth, subdivide
 
-COMMANDS = (info, convert, distance, normals, orient, smooth, subdivide, decimate, lod, demo, precompile)
+COMMANDS = (info, convert, distance, normals, orient, repair, smooth, subdivide, decimate, lod, demo, precompile)
 
 
 def build_parser() -> argparse.ArgumentParser:

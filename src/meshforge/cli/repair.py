@@ -1,0 +1,75 @@
+"""Repair a mesh file: merge duplicate vertices, drop degenerate and duplicate faces and unused
+vertices, cut non-manifold edges and split non-manifold vertices, and orient the faces.
+
+The result is an oriented 2-manifold (with boundary) that every meshforge command accepts;
+nothing is moved, and only degenerate and duplicate faces are dropped.  Cut edges become
+boundary edges lying on each other, split vertices become copies at the same position.
+Hole filling and self-intersections are not repaired (yet).  See docs/repair.md.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..analysis import analyze
+from ..io import load, save
+from ..repair import repair
+from ._common import add_json_flag, print_json
+
+NAME = "repair"
+HELP = "clean, cut non-manifold edges/vertices and orient: a manifold mesh"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("input", help="mesh file to read")
+    parser.add_argument("-o", "--output", required=True, help="file to write")
+    parser.add_argument("--merge-distance", type=float, default=0.0, metavar="D",
+                        help="merge vertices within distance D, in mesh units (default 0: only exactly equal "
+                             "positions; `meshforge info` shows the edge lengths to choose from)")
+    parser.add_argument("--no-split", action="store_true",
+                        help="do not cut non-manifold edges or split non-manifold vertices (the result may "
+                             "then stay non-manifold)")
+    parser.add_argument("--no-orient", action="store_true",
+                        help="do not re-orient faces; inconsistently oriented edges are cut instead")
+    parser.add_argument("--consistent-only", action="store_true",
+                        help="only make neighbouring faces agree; do not choose the outward side (each part "
+                             "keeps the side of its first face: for assemblies of touching or nested solids, "
+                             "which the outward vote can misjudge)")
+    add_json_flag(parser)
+
+
+def run(args) -> int:
+    mesh = load(args.input)
+    out, report = repair(mesh, merge_distance=args.merge_distance, split=not args.no_split,
+                         orient=not args.no_orient, outward=not args.consistent_only)
+    save(out, args.output)
+    topology = analyze(out)
+    warnings = []
+    if Path(args.output).suffix.lower() == ".stl" and report.split is not None and report.split.added_vertices:
+        warnings.append(f"STL stores no connectivity: a reader welds the {report.split.added_vertices} vertex "
+                        "copies back (non-manifold again); write .ply, .obj or .off to keep the split")
+    result = {"input": args.input, "output": args.output, **report.to_dict(),
+              "result": {key: topology.to_dict()[key] for key in
+                         ("manifold", "oriented", "closed", "components", "boundary_loops")},
+              "warnings": warnings}
+    if args.json:
+        print_json(result)
+        return 0
+    c, s, o = report.clean, report.split, report.orientation
+    steps = [f"merged {c.merged_vertices} vertices",
+             f"removed {c.degenerate_faces} degenerate and {c.duplicate_faces} duplicate faces",
+             f"removed {c.unreferenced_vertices} unreferenced vertices"]
+    if s is not None:
+        steps.append(f"cut {s.nonmanifold_edges} non-manifold and {s.inconsistent_edges} inconsistent edges, "
+                     f"split {s.split_vertices} vertices (+{s.added_vertices} copies)")
+    if o is not None:
+        steps.append(f"flipped {o.flipped_faces} faces")
+    print(f"wrote {args.output}: " + "; ".join(steps))
+    print(f"  {out.n_vertices} vertices, {out.n_faces} faces: "
+          f"{'manifold' if topology.manifold else 'NOT manifold'}, "
+          f"{'oriented' if topology.oriented else f'{topology.inconsistent_edges} inconsistent edges'}, "
+          f"{'closed' if topology.closed else f'{topology.boundary_loops} boundary loops'}, "
+          f"{topology.components} components")
+    for warning in warnings:
+        print(f"  note: {warning}")
+    return 0

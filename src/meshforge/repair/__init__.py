@@ -1,0 +1,25 @@
+"""Model repair, first part: a clean, manifold, oriented face list from whatever a file held.
+
+>>> import meshforge as mf
+>>> from meshforge import repair
+>>> fixed, report = repair.repair(mf.load("part.stl"))      # clean → split_nonmanifold → orient
+>>> cut, split = repair.split_nonmanifold(mesh)              # cut into an oriented 2-manifold
+>>> repair.weld(cut, split)                                  # … and back: equals mesh
+
+- :func:`clean` — merge duplicate vertices (exact or within a distance), drop degenerate,
+  duplicate faces and unreferenced vertices;
+- :func:`split_nonmanifold` — cut non-manifold (and inconsistent) edges and give every fan of a
+  vertex its own vertex, without moving or dropping anything (Guéziec et al. 2001, the cut);
+- :func:`weld` — merge the copies again;
+- :func:`repair` — the three steps above plus :func:`meshforge.orientation.orient`.
+
+Every function returns a new mesh and a report record with ``to_dict()``; inputs are never
+changed.  Definitions, parameters and the benchmark: docs/repair.md.  Hole filling,
+self-intersections and volumetric repair come later.
+"""
+
+from ._clean import CleanReport, clean
+from ._repair import RepairReport, repair
+from ._split import SplitReport, split_nonmanifold, weld
+
+__all__ = ["CleanReport", "RepairReport", "SplitReport", "clean", "repair", "split_nonmanifold", "weld"]
