@@ -131,3 +131,8 @@ def test_decimate_by_vertex_removal_and_on_nonmanifold_input(capsys, tmp_path):
     code, _, err = run_cli(capsys, "decimate", path, "-o", tmp_path / "jt2.obj", "--ratio", "0.5",
                            "--nonmanifold", "refuse")
     assert code == 2 and "meshforge repair" in err and not (tmp_path / "jt2.obj").exists()
+
+
+def test_python_dash_m_meshforge_runs_the_cli():
+    done = subprocess.run([sys.executable, "-m", "meshforge", "--version"], capture_output=True, text=True, check=False)
+    assert done.returncode == 0 and done.stdout.startswith("meshforge ")

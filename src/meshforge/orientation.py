@@ -110,8 +110,8 @@ def orient_faces(mesh: Mesh, *, outward: bool = True, gap: float = 0.25, samples
         open_groups=int(n_groups - closed.sum()),
         non_orientable_patches=int(non_orientable),
         undecided_groups=undecided,
-        seam_links=used,
-        conflicting_links=conflicts,
+        seam_links=int(used),
+        conflicting_links=int(conflicts),
     )
     return flip, report
 
