@@ -90,20 +90,25 @@ def heap_build(heap, pos, size):
 
 
 @_inner
-def heap_set(heap, pos, size, entry):
-    """Insert ``entry``, or move its item's entry to the new key; returns the new size."""
-    item = entry & LOW
-    i = pos[item]
-    if i < 0:
-        heap[size] = entry
-        _sift_up(heap, pos, size)
-        return size + 1
+def _replace(heap, pos, i, entry, size):
+    """Put ``entry`` in slot i (of a heap of ``size``) and restore the order around it."""
     old = heap[i]
     heap[i] = entry
     if entry < old:
         _sift_up(heap, pos, i)
     else:
         _sift_down(heap, pos, i, size)
+
+
+@_inner
+def heap_set(heap, pos, size, entry):
+    """Insert ``entry``, or move its item's entry to the new key; returns the new size."""
+    i = pos[entry & LOW]
+    if i < 0:
+        heap[size] = entry
+        _sift_up(heap, pos, size)
+        return size + 1
+    _replace(heap, pos, i, entry, size)
     return size
 
 
@@ -115,15 +120,8 @@ def heap_remove(heap, pos, size, item):
         return size
     pos[item] = -1
     size -= 1
-    if i == size:
-        return size
-    x = heap[size]
-    old = heap[i]
-    heap[i] = x
-    if x < old:
-        _sift_up(heap, pos, i)
-    else:
-        _sift_down(heap, pos, i, size)
+    if i < size:
+        _replace(heap, pos, i, heap[size], size)
     return size
 
 
