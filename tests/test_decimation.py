@@ -534,3 +534,283 @@ def test_shared_nonmanifold_meshes_keep_their_defects():
         assert result.reached, name
         assert (after.nonmanifold_edges, after.nonmanifold_vertices, after.boundary_loops) == \
             (before.nonmanifold_edges, before.nonmanifold_vertices, before.boundary_loops), name
+
+
+# ---------------------------------------------------------------------- attribute quadrics (Garland & Heckbert 1998)
+def _triangle_plane_distance2(points, x):
+    """Squared distance of x from the affine plane through the three points (in R^n)."""
+    p, q, r = points
+    basis = np.linalg.qr(np.stack([q - p, r - p], axis=1))[0]
+    d = x - p
+    return float(d @ d - (basis.T @ d) @ (basis.T @ d))
+
+
+def _engine_quadrics(mesh, coords, *, area_weighted=False, boundary=False):
+    from meshforge.decimation._costs import generalized_quadrics, generalized_size
+
+    he = mesh.halfedges
+    size = generalized_size(3 + coords.shape[1])
+    q = np.zeros((mesh.n_vertices, size + coords.shape[1]))  # a row: the quadric, then the attributes
+    q[:, size:] = coords
+    generalized_quadrics(he.he_to_vertex, he.he_next, he.he_face, he.face_he, np.zeros(he.n_faces, np.bool_),
+                         np.zeros(he.n_edges, np.bool_), mesh.vertices, he.n_faces, he.n_edges, area_weighted, boundary,
+                         1000.0, q)
+    return q[:, :size]
+
+
+def test_attribute_quadric_is_the_squared_distance_to_the_triangle_planes_in_r_n():
+    from meshforge.decimation._costs import generalized_value
+
+    m = bumpy_sphere(1)
+    rng = np.random.default_rng(3)
+    coords = rng.normal(size=(m.n_vertices, 4))
+    q = _engine_quadrics(m, coords)
+    points = np.concatenate([m.vertices, coords], axis=1)
+    v = 7
+    around = [f for f in range(m.n_faces) if v in m.triangles[f]]
+    for x in rng.normal(size=(10, 7)):
+        expected = sum(_triangle_plane_distance2(points[m.triangles[f]], x) for f in around)
+        w = np.concatenate([q[v], x])
+        assert generalized_value.py_func(w, 7, len(q[v])) == pytest.approx(expected, rel=1e-9)
+
+
+def test_attribute_quadric_minimiser_solves_the_system_and_reports_singular_ones():
+    from meshforge.decimation._costs import (
+        _upper,
+        generalized_optimum,
+        generalized_scratch,
+        generalized_size,
+    )
+
+    rng = np.random.default_rng(4)
+    n = 8
+    size = generalized_size.py_func(n)
+    a = rng.normal(size=(n, n))
+    for matrix, solvable in ((a @ a.T + np.eye(n), True), (a[:, :5] @ a[:, :5].T, False)):
+        b = rng.normal(size=n)
+        w = np.zeros(generalized_scratch.py_func(n))
+        for i in range(n):
+            for j in range(i, n):
+                w[_upper.py_func(n, i, j)] = matrix[i, j]
+        w[size - 1 - n:size - 1] = b
+        x = size + 2 * n
+        assert generalized_optimum.py_func(w, n, x, size + 5 * n) == solvable
+        if solvable:
+            assert np.allclose(w[x:x + n], np.linalg.solve(matrix, -b), atol=1e-10)
+
+
+def test_attribute_quadrics_without_attributes_equal_the_plain_qem():
+    from meshforge.decimation._parts import global_quadrics
+
+    m = bumpy_sphere(4)
+    for area_weighted in (False, True):
+        q = _engine_quadrics(m, np.zeros((m.n_vertices, 0)), area_weighted=area_weighted)
+        plain = np.zeros((m.n_vertices, 10))
+        he = m.halfedges
+        global_quadrics(he.he_to_vertex, he.he_next, he.he_face, he.face_he, m.vertices, area_weighted, True, 1000.0,
+                        plain)
+        # (A00 A01 A02 A11 A12 A22 b0 b1 b2 c) against (A00 A01 A02 b0 A11 A12 b1 A22 b2 c)
+        assert np.allclose(q, plain[:, [0, 1, 2, 4, 5, 7, 3, 6, 8, 9]], rtol=1e-9, atol=1e-12)
+        a, ra = decimate(m, ratio=0.1, area_weighted=area_weighted)
+        b, rb = decimate(m, ratio=0.1, area_weighted=area_weighted, quadric_attributes=())
+        assert np.array_equal(a.triangles, b.triangles)
+        assert np.abs(a.vertices - b.vertices).max() < 1e-9
+        assert rb.max_error == pytest.approx(ra.max_error, rel=1e-9)
+
+
+def _colour_at(mesh, colours, points):
+    """Barycentric interpolation of per-vertex colours at 2D points of a flat mesh (z = 0)."""
+    tri = mesh.vertices[mesh.triangles][:, :, :2]
+    a, u, v = tri[:, 0], tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    det = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    rel = points[:, None, :] - a[None]
+    l1 = (rel[..., 0] * v[:, 1] - rel[..., 1] * v[:, 0]) / det
+    l2 = (u[:, 0] * rel[..., 1] - u[:, 1] * rel[..., 0]) / det
+    inside = (l1 >= -1e-9) & (l2 >= -1e-9) & (1 - l1 - l2 >= -1e-9)
+    assert inside.any(axis=1).all()
+    f = inside.argmax(axis=1)
+    i = np.arange(len(points))
+    weights = np.stack([1 - l1[i, f] - l2[i, f], l1[i, f], l2[i, f]], axis=1)
+    return np.einsum("pk,pkc->pc", weights, colours[mesh.triangles[f]])
+
+
+def test_attribute_quadrics_keep_a_colour_step_on_a_flat_grid():
+    grid = shapes.grid(40, 40)
+    x, y = grid.vertices[:, 0], grid.vertices[:, 1]
+    colour = np.stack([(x >= 0.5).astype(float), y, np.zeros_like(x)], axis=1)  # a step in red, a ramp in green
+    grid = grid.copy_with(vertex_attributes={"color": colour})
+    points = np.random.default_rng(0).uniform(0.001, 0.999, size=(3000, 2))
+    truth = _colour_at(grid, colour, points)
+    plain, rp = decimate(grid, target_faces=200)
+    attributed, ra = decimate(grid, target_faces=200, quadric_attributes=("color",))
+    assert rp.faces_after == ra.faces_after == 200
+    error_plain = np.abs(_colour_at(plain, plain.vertex_attributes["color"], points) - truth).mean()
+    error_attributed = np.abs(_colour_at(attributed, attributed.vertex_attributes["color"], points) - truth).mean()
+    assert error_plain > 0.03  # measured 0.077: plain QEM smears the step (every collapse costs 0 on a plane)
+    assert error_attributed < 1e-9  # measured 0: the step's column of cells and the ramp are kept exactly
+    assert attributed.vertex_attributes["color"].dtype == colour.dtype
+
+
+def test_attribute_values_come_from_the_minimiser():
+    """A linear colour field puts the triangles in R^6 in a 3-flat: the minimiser's colour is the
+    field at the new position, where the projection onto the edge (plain QEM) is not."""
+    m = bumpy_sphere(3)
+    field = np.array([[0.3, -0.2, 0.5], [0.1, 0.4, 0.0], [0.0, 0.2, -0.3]])
+    m = m.copy_with(vertex_attributes={"rgb": m.vertices @ field, "label": np.arange(m.n_vertices)})
+    out, result = decimate(m, ratio=0.1, quadric_attributes=["rgb"], attribute_weight=0.5)
+    assert result.reached
+    assert np.abs(out.vertex_attributes["rgb"] - out.vertices @ field).max() < 1e-6
+    plain, _ = decimate(m, ratio=0.1)
+    assert np.abs(plain.vertex_attributes["rgb"] - plain.vertices @ field).max() > 1e-3
+    assert list(out.vertex_attributes) == ["rgb", "label"] and out.vertex_attributes["label"].dtype == np.int64
+
+
+# ---------------------------------------------------------------------- seams and corner attributes
+CHART_OFFSETS = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]])
+
+
+def atlas_grid(n=24):
+    """A height field on [0, 1]² in three UV charts (x < ½; x > ½, y < ½; x > ½, y > ½), per-corner
+    UVs uv = 0.9 (x, y) + offset of the chart.  The seams x = ½ and y = ½ are straight in 3D too."""
+    g = shapes.grid(n, n)
+    v = g.vertices.copy()
+    v[:, 2] = 0.1 * np.sin(2 * np.pi * v[:, 0]) * np.cos(np.pi * v[:, 1])
+    centroids = v[g.triangles].mean(axis=1)
+    chart = np.where(centroids[:, 0] < 0.5, 0, np.where(centroids[:, 1] < 0.5, 1, 2))
+    uv = 0.9 * v[g.triangles][:, :, :2] + CHART_OFFSETS[chart][:, None, :]
+    return g.copy_with(vertices=v, corner_attributes={"uv": uv.reshape(-1, 2), "chart": np.repeat(chart, 3)})
+
+
+def _seam_edges(mesh):
+    """(E, 2) vertices of the seam edges (corner UVs differ, or boundary), by a direct reference."""
+    uv = mesh.corner_attributes["uv"].reshape(-1, 3, 2)
+    corner = {}
+    for f, tri in enumerate(mesh.triangles):
+        for i in range(3):
+            corner[(f, int(tri[i]))] = uv[f, i]
+    he = mesh.halfedges
+    seams = []
+    for e in range(he.n_edges):
+        f0, f1 = he.he_face[2 * e], he.he_face[2 * e + 1]
+        a, b = he.he_to_vertex[2 * e + 1], he.he_to_vertex[2 * e]
+        if f0 < 0 or f1 < 0 or any(np.abs(corner[(f0, v)] - corner[(f1, v)]).max() > 1e-9 for v in (a, b)):
+            seams.append((a, b))
+    return np.array(seams).reshape(-1, 2)
+
+
+def _distance_to_segments(points, a, b):
+    d = b - a
+    t = np.clip(np.einsum("pij,ij->pi", points[:, None] - a[None], d) / np.einsum("ij,ij->i", d, d), 0, 1)
+    return np.linalg.norm(points[:, None] - (a[None] + t[..., None] * d[None]), axis=2).min(axis=1)
+
+
+@pytest.mark.parametrize("cost", COST_NAMES)
+def test_seams_stay_on_the_input_seams_and_uvs_stay_continuous_inside_charts(cost):
+    m = atlas_grid()
+    seams_in = _seam_edges(m)
+    out, result = decimate(m, ratio=0.1, cost=cost, corner_attributes=True)
+    assert result.reached and mf.analyze(out).manifold
+    assert result.seam_corners == 4  # the T-junction and the three ends of the seams on the boundary
+    uv = out.corner_attributes["uv"].reshape(-1, 3, 2)
+    chart = out.corner_attributes["chart"].reshape(-1, 3)
+    assert (chart == chart[:, :1]).all()  # labels come from the nearer end, and a face stays in one chart
+    # every output seam vertex lies on an input seam (they are straight: exactly) ...
+    seams = _seam_edges(out)
+    on_seam = np.unique(seams)
+    d = _distance_to_segments(out.vertices[on_seam], m.vertices[seams_in[:, 0]], m.vertices[seams_in[:, 1]])
+    assert d.max() < 1e-12
+    # ... and in UV too: its corners have their chart's UV of that point
+    chart_uv = 0.9 * out.vertices[out.triangles][:, :, :2] + CHART_OFFSETS[chart[:, 0]][:, None, :]
+    at_seam = np.isin(out.triangles, on_seam)
+    assert np.abs(uv - chart_uv)[at_seam].max() < 1e-12
+    # UV is continuous inside the charts: an output edge between two faces of one chart is no seam
+    he = out.halfedges
+    faces = he.he_face.reshape(-1, 2)
+    is_seam = np.zeros(he.n_edges, bool)
+    lookup = {tuple(sorted(s)) for s in seams.tolist()}
+    ends = he.he_to_vertex.reshape(-1, 2)
+    is_seam[[tuple(sorted(p)) in lookup for p in ends.tolist()]] = True
+    interior = (faces >= 0).all(axis=1)
+    same_chart = interior & (chart[faces[:, 0], 0] == chart[faces[:, 1], 0])
+    assert not is_seam[same_chart].any()
+    assert 10 < len(on_seam) < 100  # the seams were decimated too (the input has 130 seam vertices)
+
+
+def test_seams_on_a_curved_atlas_stay_on_the_input_seam():
+    """A zigzag seam (hemispheres of an icosphere): collapses along it keep its vertices on it
+    (on a segment of the input seam, or at an end of a chord)."""
+    s = shapes.icosphere(4)
+    chart = (s.vertices[s.triangles].mean(axis=1)[:, 2] > 0).astype(int)
+    uv = 0.45 * s.vertices[s.triangles][:, :, :2] + np.array([[0.5, 0.5], [1.5, 0.5]])[chart][:, None, :]
+    m = s.copy_with(corner_attributes={"uv": uv.reshape(-1, 2)})
+    seams_in = _seam_edges(m)
+    for ratio in (0.2, 0.02):
+        out, result = decimate(m, ratio=ratio, corner_attributes=("uv",))
+        assert result.reached and mf.analyze(out).closed
+        seams = _seam_edges(out)
+        on_seam = np.unique(seams)
+        assert len(on_seam) >= 3
+        d = _distance_to_segments(out.vertices[on_seam], m.vertices[seams_in[:, 0]], m.vertices[seams_in[:, 1]])
+        assert d.max() < 1e-12
+        uv = out.corner_attributes["uv"].reshape(-1, 3, 2)
+        side = (uv[:, :, 0] > 1.0).astype(int)
+        expected = 0.45 * out.vertices[out.triangles][:, :, :2] + np.array([[0.5, 0.5], [1.5, 0.5]])[side]
+        assert np.abs(uv - expected)[np.isin(out.triangles, on_seam)].max() < 1e-12
+
+
+def test_corner_attributes_are_dropped_unless_asked_for():
+    m = atlas_grid(8)
+    out, _ = decimate(m, ratio=0.3)
+    assert dict(out.corner_attributes) == {}
+    out, _ = decimate(m, ratio=0.3, corner_attributes=["chart"])
+    assert set(out.corner_attributes) == {"chart"} and len(out.corner_attributes["chart"]) == 3 * out.n_faces
+    assert "__decimation_corner_records__" not in out.face_attributes
+
+
+def test_features_slide_along_sharp_edges():
+    cube = cube_grid(8)
+    locked, rl = decimate(cube, target_faces=12, feature_angle=30.0)
+    assert not rl.reached and rl.faces_after > 200  # locked edges cannot be shortened
+    out, result = decimate(cube, target_faces=12, feature_angle=30.0, features="slide")
+    assert result.reached and out.n_vertices == 8
+    assert np.abs(np.abs(out.vertices) - 1.0).max() < 1e-12
+    out, result = decimate(cube, target_faces=100, feature_angle=30.0, features="slide")
+    on_edges = (np.abs(np.abs(out.vertices) - 1.0) < 1e-12).sum(axis=1) >= 2
+    assert result.reached and surface_distance(cube, out).symmetric.hausdorff_relative < 1e-12
+    assert {tuple(np.sign(v).astype(int)) for v in out.vertices[on_edges] if np.all(np.abs(v) == 1)} == \
+        {(i, j, k) for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)}  # the corners stay
+
+
+def test_attributes_with_records_and_nonmanifold_input():
+    from meshforge.progressive import ProgressiveMesh
+
+    m = atlas_grid(12)
+    m = m.copy_with(vertex_attributes={"rgb": np.abs(m.vertices)})
+    out, result = decimate(m, ratio=0.2, record=True, quadric_attributes=("rgb",), corner_attributes=True)
+    pm = ProgressiveMesh(m.vertices, m.triangles, result.records)
+    coarse = pm.mesh(level=pm.n_levels)
+    assert coarse.n_faces == out.n_faces
+    assert np.allclose(np.sort(coarse.vertices, axis=0), np.sort(out.vertices, axis=0))
+    book = _book_of_sheets(8)
+    book = book.copy_with(corner_attributes={"uv": np.tile([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], (book.n_faces, 1))})
+    out, result = decimate(book, ratio=0.5, corner_attributes=True)
+    assert len(out.corner_attributes["uv"]) == 3 * out.n_faces
+
+
+def test_attribute_option_errors():
+    m = atlas_grid(6)
+    m = m.copy_with(vertex_attributes={"rgb": np.abs(m.vertices), "id": np.arange(m.n_vertices)})
+    for options, match in ((dict(quadric_attributes=("nope",)), "not a vertex attribute"),
+                           (dict(quadric_attributes=("uv",)), "corner attribute"),
+                           (dict(quadric_attributes=("id",)), "floating point"),
+                           (dict(quadric_attributes=("rgb",), cost="ring"), "cost='qem'"),
+                           (dict(quadric_attributes=("rgb",), attribute_weight=0.0), "attribute_weight"),
+                           (dict(quadric_attributes=("rgb",), parts=2), "parts"),
+                           (dict(corner_attributes=True, parts=2), "parts"),
+                           (dict(corner_attributes=("normal",)), "not in the mesh"),
+                           (dict(features="glide"), "features")):
+        with pytest.raises(ValueError, match=match):
+            decimate(m, ratio=0.5, **options)
+    wide = m.copy_with(vertex_attributes={"big": np.zeros((m.n_vertices, 10))})
+    with pytest.raises(ValueError, match="at most 9"):
+        decimate(wide, ratio=0.5, quadric_attributes=("big",))

@@ -22,7 +22,14 @@ import numpy as np
 from ..editing import EditableMesh
 from ..errors import DegenerateFaceError, NonManifoldError, NotTriangleMeshError
 from ..mesh import Mesh
-from ._costs import COST_QEM, COST_RING, COSTS
+from ._attributes import CarriedAttributes, check_quadric_attributes, seam_valence
+from ._costs import (
+    COST_QEM,
+    COST_QEM_ATTRIBUTES,
+    COST_RING,
+    COSTS,
+    MAX_QUADRIC_ATTRIBUTES,
+)
 from ._engine import (
     I_AREA_WEIGHTED,
     I_BOUNDARY_QUADRICS,
@@ -58,8 +65,8 @@ from ._parts import (
 )
 from ._vertex_removal import vertex_decimation
 
-__all__ = ["COST_NAMES", "PARTS_MIN_FACES", "PART_FACES", "DecimationResult", "decimate", "precompile_tour",
-           "vertex_decimation"]
+__all__ = ["COST_NAMES", "FEATURE_MODES", "MAX_QUADRIC_ATTRIBUTES", "PARTS_MIN_FACES", "PART_FACES",
+           "DecimationResult", "decimate", "precompile_tour", "vertex_decimation"]
 
 COST_NAMES = tuple(COSTS)
 """Accepted values of ``cost``: ``"qem"``, ``"length"``, ``"melax"``, ``"ring"``."""
@@ -68,6 +75,8 @@ DEFAULT_MAX_NORMAL_ANGLE = 90.0
 """Degrees: a surviving face may not turn by more (Garland & Heckbert 1997 reject flipped normals)."""
 DEFAULT_BOUNDARY_WEIGHT = 1000.0
 """Weight of the perpendicular boundary planes (QSlim's default penalty)."""
+FEATURE_MODES = ("lock", "slide")
+"""Accepted values of ``features``: sharp edges locked, or collapsed only along themselves."""
 
 @dataclass(frozen=True)
 class DecimationResult:
@@ -100,6 +109,8 @@ class DecimationResult:
     seconds: float
     parts: int = 1
     locked_cut_vertices: int = 0
+    seam_corners: int = 0
+    """Vertices locked because one, or three or more, seam (or sliding feature) edges meet there."""
     records: dict | None = field(default=None, repr=False, compare=False)
     """With ``record=True``: the collapse records as arrays (see :mod:`meshforge.progressive`)."""
 
@@ -123,6 +134,10 @@ def decimate(
     max_aspect: float | None = None,
     max_valence: int | None = None,
     feature_angle: float | None = None,
+    features: str = "lock",
+    quadric_attributes=None,
+    attribute_weight: float = 1.0,
+    corner_attributes=None,
     area_weighted: bool = False,
     boundary_quadrics: bool = True,
     boundary_weight: float = DEFAULT_BOUNDARY_WEIGHT,
@@ -166,8 +181,30 @@ def decimate(
     max_valence : int, optional
         Refuse a collapse whose kept vertex would get more neighbours.
     feature_angle : float, optional
-        Degrees: lock edges whose dihedral angle exceeds this (they and their vertices are
-        never moved).
+        Degrees: the edges whose dihedral angle exceeds this are sharp features, treated as
+        ``features`` says.
+    features : {"lock", "slide"}, default "lock"
+        ``"lock"``: sharp edges and their vertices are never moved.  ``"slide"``: sharp edges
+        are collapsed only along themselves, like seams (below): a vertex on one sharp line
+        moves along it, a vertex where the number of sharp edges is not 2 is a locked corner.
+    quadric_attributes : sequence of str, optional
+        Float vertex attributes (at most ``MAX_QUADRIC_ATTRIBUTES`` = 9 columns in all, e.g.
+        ``("color", "uv")``) that join the position in the quadric: Garland & Heckbert's 1998
+        quadric in R^n, n = 3 + columns, and the kept vertex takes their values at the
+        minimiser.  Each attribute is scaled by ``attribute_weight`` × bounding-box diagonal /
+        its range (the largest max − min over its columns).  QEM only.  ``()``: the R^n engine
+        with no attribute (it equals the plain QEM).
+    attribute_weight : float, default 1
+        The attributes' weight in the quadric against the position (> 0).
+    corner_attributes : True or sequence of str, optional
+        Corner attributes to carry (``True``: all numeric ones; e.g. ``("uv",)`` for per-corner
+        UVs), respecting their seams: an edge whose two faces' values differ at either end, or a
+        boundary edge, is a seam; a seam vertex is removed only along a seam edge onto the next
+        vertex of its seam (PMP's feature rule), and stays on the input seam; a vertex with one
+        or three or more seam edges is locked.  The values of the merged wedges are
+        interpolated at the new position.  By default (None) corner attributes are dropped, as
+        are those not named (a field that is discontinuous everywhere, like flat per-face
+        normals stored per corner, would lock every vertex).
     area_weighted : bool, default False
         Weight each plane of the QEM by its triangle's area (Garland's thesis; the 1997 paper
         used unweighted planes).  Boundary planes are then weighted by the edge length².
@@ -182,7 +219,8 @@ def decimate(
         threads), then globally to the exact target; by default ``ceil(F / PART_FACES)`` parts
         for QEM runs on meshes of at least ``PARTS_MIN_FACES`` faces, else 1 (one piece).  The
         quadrics stay exact; see ``docs/decimation.md``.  Needs ``cost="qem"`` and no
-        ``record``, ``feature_angle`` or ``target_vertices``.
+        ``record``, ``feature_angle``, ``target_vertices``, ``quadric_attributes`` or carried
+        corner attributes.
     threads : int, optional
         Threads for the parts (default: the number of CPUs).
     nonmanifold : {"keep", "refuse"}, default "keep"
@@ -201,7 +239,9 @@ def decimate(
     (Mesh, DecimationResult)
         The simplified mesh and what was done.  Numeric vertex attributes are interpolated at
         each new position (projected onto the collapsed edge; integer and boolean ones come
-        from the nearer end); face attributes of the surviving faces are kept.
+        from the nearer end), those of ``quadric_attributes`` come from the minimiser; face
+        attributes of the surviving faces are kept; corner attributes as ``corner_attributes``
+        says.  The progressive-mesh records hold positions only, no corner data.
 
     Raises
     ------
@@ -246,40 +286,65 @@ def decimate(
         raise ValueError(f"max_normal_angle must be in (0, 180] degrees, got {max_normal_angle}")
     if max_valence is not None and int(max_valence) < 3:
         raise ValueError(f"max_valence must be >= 3, got {max_valence}")
+    if features not in FEATURE_MODES:
+        raise ValueError(f"features must be one of {', '.join(FEATURE_MODES)}, got {features!r}")
+    corner_names = _corner_names(mesh, corner_attributes)
+    if quadric_attributes is not None:
+        if cost != "qem":
+            raise ValueError(f"quadric_attributes need cost='qem', got {cost!r}")
+        quadric_attributes = check_quadric_attributes(mesh, quadric_attributes, attribute_weight)
 
-    fparams, iparams = _parameters(code=COSTS[cost], target=target, target_vertices=target_vertices,
+    code = COSTS[cost] if quadric_attributes is None else COST_QEM_ATTRIBUTES
+    fparams, iparams = _parameters(code=code, target=target, target_vertices=target_vertices,
                                    max_error=max_error, max_normal_angle=max_normal_angle, min_angle=min_angle,
                                    max_aspect=max_aspect, max_valence=max_valence, area_weighted=area_weighted,
                                    boundary_quadrics=boundary_quadrics, boundary_weight=boundary_weight)
     if nonmanifold not in ("keep", "refuse"):
         raise ValueError(f"nonmanifold must be 'keep' or 'refuse', got {nonmanifold!r}")
     work, origin, locked = _manifold_work_mesh(mesh, refuse=nonmanifold == "refuse")
+    carried = CarriedAttributes.prepare(work, quadric_attributes=quadric_attributes,
+                                        attribute_weight=attribute_weight, corner_names=corner_names)
     n_parts = parts_for(work, cost=cost, parts=parts, record=record, feature_angle=feature_angle,
-                        target_vertices=target_vertices)
+                        target_vertices=target_vertices,
+                        attributes=quadric_attributes is not None or carried.corner_mode)
     if n_parts > 1:
-        out, stats, worst, source = decimate_in_parts(work, fparams, iparams, n_parts=n_parts,
+        out, stats, worst, source = decimate_in_parts(carried.mesh, fparams, iparams, n_parts=n_parts,
                                                       keep_boundary=keep_boundary, locked=locked, threads=threads,
                                                       progress=progress)
         records = None
+        seam_corners = 0
     else:
-        em = EditableMesh.from_mesh(work)
+        em = EditableMesh.from_mesh(carried.mesh)
         if keep_boundary:
             em.lock_boundary()
         if locked is not None:
             em.locked_vertex[locked] = True
+        seam_edge = carried.seam_edges() if carried.corner_mode else None
         if feature_angle is not None and n_faces:
-            _lock_features(em, work, float(feature_angle))
-        engine = Engine(em, fparams, iparams, record=record, seam=locked)  # cut copies: like a part's seams
+            sharp = _sharp_edges(em, work, float(feature_angle))
+            if features == "lock":
+                em.locked_edge[sharp] = True
+            else:
+                seam_edge = sharp if seam_edge is None else seam_edge | sharp
+        on_seam, seam_corners = None, 0
+        if seam_edge is not None:
+            valence = seam_valence(em.state.he_to, seam_edge, em.vertex_slots)
+            corners = (valence != 0) & (valence != 2)
+            em.locked_vertex[corners] = True
+            on_seam, seam_corners = valence > 0, int(np.count_nonzero(corners))
+        engine = Engine(em, fparams, iparams, record=record, seam=locked,  # cut copies: like a part's seams
+                        coords=carried.coords, seam_edge=seam_edge, on_seam=on_seam,
+                        corner_nearest=carried.corner_nearest)
         engine.run(progress=progress)
         stats, worst, records = engine.stats, engine.max_cost, engine.records
         out, vertex_map, _ = em.compact()
         source = surviving_slots(vertex_map)
+        out = carried.finish(out, source, engine.coords)
     if origin is not None:  # glue the cut copies back: the input's non-manifold spots come back as they were
         from ..repair import weld
 
         out = weld(out, np.where(locked[source], origin[source], len(origin) + np.arange(out.n_vertices)))
     status = int(stats[S_STATUS])
-    code = COSTS[cost]
     reached = status == STOP_TARGET or (status == STOP_MAX_ERROR and target_faces is None and ratio is None
                                         and target_vertices is None)
     result = DecimationResult(
@@ -290,9 +355,10 @@ def decimate(
         collapses=int(stats[S_COLLAPSES]), candidates_popped=int(stats[S_POPPED]),
         refused_topology=int(stats[S_REFUSED_TOPOLOGY]), refused_normal_flip=int(stats[S_REFUSED_NORMAL]),
         refused_quality=int(stats[S_REFUSED_QUALITY]), refused_valence=int(stats[S_REFUSED_VALENCE]),
-        max_cost=worst, max_error=math.sqrt(worst) if code in (COST_QEM, COST_RING) else worst,
+        max_cost=worst, max_error=math.sqrt(worst) if code in (COST_QEM, COST_QEM_ATTRIBUTES, COST_RING) else worst,
         seconds=time.perf_counter() - start, parts=n_parts,
         locked_cut_vertices=0 if locked is None else int(np.count_nonzero(np.bincount(origin) > 1)),
+        seam_corners=seam_corners,
         records=records.result() if record else None,
     )
     return out, result
@@ -306,7 +372,8 @@ def _parameters(*, code, target, target_vertices, max_error, max_normal_angle, m
     if max_error is None:
         fparams[P_MAX_COST] = np.inf
     else:
-        fparams[P_MAX_COST] = float(max_error) ** 2 if code in (COST_QEM, COST_RING) else float(max_error)
+        fparams[P_MAX_COST] = float(max_error) ** 2 if code in (COST_QEM, COST_QEM_ATTRIBUTES, COST_RING) \
+            else float(max_error)
     fparams[P_MIN_ANGLE] = math.radians(float(min_angle)) if min_angle is not None else 0.0
     fparams[P_MAX_ASPECT] = float(max_aspect) if max_aspect is not None else np.inf
     fparams[P_BOUNDARY_WEIGHT] = float(boundary_weight)
@@ -318,6 +385,21 @@ def _parameters(*, code, target, target_vertices, max_error, max_normal_angle, m
     iparams[I_AREA_WEIGHTED] = int(bool(area_weighted))
     iparams[I_BOUNDARY_QUADRICS] = int(bool(boundary_quadrics))
     return fparams, iparams
+
+
+def _corner_names(mesh: Mesh, corner_attributes) -> tuple:
+    """The names of the corner attributes to carry (ValueError for unknown or non-numeric ones)."""
+    if corner_attributes is None or corner_attributes is False:
+        return ()
+    if corner_attributes is True:
+        return tuple(k for k, v in mesh.corner_attributes.items() if np.asarray(v).dtype.kind in "biuf")
+    names = (corner_attributes,) if isinstance(corner_attributes, str) else tuple(corner_attributes)
+    for name in names:
+        if name not in mesh.corner_attributes:
+            raise ValueError(f"corner attribute {name!r} is not in the mesh; it has {sorted(mesh.corner_attributes)}")
+        if np.asarray(mesh.corner_attributes[name]).dtype.kind not in "biuf":
+            raise ValueError(f"corner attribute {name!r} is not numeric ({mesh.corner_attributes[name].dtype})")
+    return names
 
 
 def _manifold_work_mesh(mesh: Mesh, *, refuse: bool):
@@ -343,8 +425,8 @@ def _manifold_work_mesh(mesh: Mesh, *, refuse: bool):
     return work, origin, locked
 
 
-def _lock_features(em: EditableMesh, mesh: Mesh, feature_angle: float) -> None:
-    """Lock the edges whose two faces meet at a dihedral angle above ``feature_angle`` degrees."""
+def _sharp_edges(em: EditableMesh, mesh: Mesh, feature_angle: float) -> np.ndarray:
+    """(edge slots,) bool: the edges whose two faces meet at a dihedral angle above ``feature_angle`` degrees."""
     state = em.state
     n_e = em.edge_slots
     f0 = state.he_face[0:2 * n_e:2]
@@ -354,7 +436,7 @@ def _lock_features(em: EditableMesh, mesh: Mesh, feature_angle: float) -> None:
     cos = np.einsum("ij,ij->i", normals[f0[interior]], normals[f1[interior]])
     sharp = np.zeros(n_e, bool)
     sharp[np.flatnonzero(interior)] = cos < math.cos(math.radians(feature_angle))
-    em.locked_edge[sharp] = True
+    return sharp
 
 
 def precompile_tour() -> None:
@@ -364,3 +446,11 @@ def precompile_tour() -> None:
     for name in COST_NAMES:
         decimate(grid(4, 4), ratio=0.5, cost=name, min_angle=1.0, max_valence=12)
     decimate(grid(8, 8), ratio=0.25, parts=2)
+    # Attribute quadric, corner records with seams, sliding features.
+    mesh = grid(6, 6)
+    corners = mesh.vertices[mesh.triangles].reshape(-1, 3)
+    chart = np.repeat(mesh.vertices[mesh.triangles].mean(axis=1)[:, 0] > 0.5, 3)
+    mesh = mesh.copy_with(vertex_attributes={"color": mesh.vertices.copy()},
+                          corner_attributes={"uv": corners[:, :2] + chart[:, None], "chart": chart})
+    decimate(mesh, ratio=0.3, quadric_attributes=("color",), corner_attributes=True, feature_angle=30.0,
+             features="slide")

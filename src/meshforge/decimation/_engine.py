@@ -12,6 +12,13 @@ merge the vertex data (quadrics or 1-ring sums), drop the edges the collapse del
 heap, and re-cost the edges around the kept vertex (and, for Melax's cost, which depends on
 face normals, the edges around its neighbours), moving each entry from where it is.  A refused
 candidate leaves the heap until a collapse next to it re-costs it.
+
+Attributes (``docs/decimation.md``, *Attributes* and *Seams*): with the attribute quadric
+(``COST_QEM_ATTRIBUTES``) the scaled vertex attributes are part of the point (they follow the
+quadric in each row of ``quadrics``), and the kept vertex takes the minimiser's; with seams
+(``seams``) a seam vertex moves only along its seam, and with corner records
+(``corner_nearest`` non-empty) each face keeps its three (vertex, corner values) records in the
+first columns of ``state.face_data``, which every collapse updates (:func:`_carry_corners`).
 """
 
 from __future__ import annotations
@@ -31,7 +38,22 @@ from ..editing import (
     is_collapse_ok,
     vertex_quality,
 )
-from ._costs import COST_MELAX, COST_QEM, COST_RING, edge_cost, vertex_quadrics
+from ._costs import (
+    COST_MELAX,
+    COST_QEM,
+    COST_QEM_ATTRIBUTES,
+    COST_RING,
+    NOT_SEAM,
+    SEAM,
+    SEAM_SEGMENT,
+    attribute_columns,
+    edge_cost,
+    generalized_quadrics,
+    generalized_scratch,
+    generalized_size,
+    merges_seam,
+    vertex_quadrics,
+)
 from ._heap import entry_of, heap_build, heap_pop, heap_remove, heap_set, item_of
 
 _inner = kernel(inner=True, refcount=False)
@@ -84,10 +106,10 @@ N_STATS = 8
 
 @_inner
 def _recost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, ring,
-            merged, place, best_h, cur, heap, pos, size, f32, u32):
+            merged, place, best_h, cur, heap, pos, size, f32, u32, seams):
     """Re-cost edge e and move (or insert, or remove) its heap entry; returns the new heap size."""
     c = edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, ring,
-                  merged, place, best_h)
+                  merged, place, best_h, seams)
     if not c < np.inf:
         cur[e] = np.inf
         return heap_remove(heap, pos, size, e)
@@ -97,7 +119,7 @@ def _recost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_ver
 
 # ---------------------------------------------------------------------- set-up
 @_entry
-def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats):
+def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats, seams):
     """Vertex data (quadrics or 1-ring sums), every edge's first cost, and the heap."""
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
@@ -109,6 +131,10 @@ def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, hea
         vertex_quadrics(he_to, he_next, he_face, state.face_he, state.face_deleted, state.edge_deleted, points, n_f,
                         n_e, iparams[I_AREA_WEIGHTED] != 0, iparams[I_BOUNDARY_QUADRICS] != 0,
                         fparams[P_BOUNDARY_WEIGHT], quadrics)
+    elif cost_code == COST_QEM_ATTRIBUTES and iparams[I_QUADRICS_GIVEN] == 0:
+        generalized_quadrics(he_to, he_next, he_face, state.face_he, state.face_deleted, state.edge_deleted, points,
+                             n_f, n_e, iparams[I_AREA_WEIGHTED] != 0, iparams[I_BOUNDARY_QUADRICS] != 0,
+                             fparams[P_BOUNDARY_WEIGHT], quadrics)
     elif cost_code == COST_RING:
         for v in range(n_v):
             g0 = vertex_he[v]
@@ -125,13 +151,13 @@ def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, hea
                 g = he_next[g ^ 1]
                 if g == g0:
                     break
-    merged = np.zeros(10)
+    merged = np.zeros(_scratch_size(cost_code, quadrics))
     size = 0
     for e in range(n_e):
         if state.edge_deleted[e]:
             continue
         c = edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, state.locked_vertex, state.locked_edge,
-                      quadrics, ring, merged, place, best_h)
+                      quadrics, ring, merged, place, best_h, seams)
         if c < np.inf:
             cur[e] = c
             heap[size] = entry_of(c, e, f32, u32)
@@ -140,6 +166,13 @@ def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, hea
             cur[e] = np.inf
     heap_build(heap, pos, size)
     stats[S_HEAP_SIZE] = size
+
+
+@kernel(inner=True)
+def _scratch_size(cost_code, quadrics):
+    if cost_code == COST_QEM_ATTRIBUTES:
+        return generalized_scratch(3 + attribute_columns(quadrics.shape[1]))
+    return 10
 
 
 # ---------------------------------------------------------------------- the loop
@@ -218,19 +251,22 @@ def _valence(he_next, vertex_he, v):
 
 
 @_entry
-def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats, max_cost_done,
-               chunk, rec_int, rec_float, rec_off, rec_faces, rec_count, seam):
+def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats, seams,
+               max_cost_done, chunk, rec_int, rec_float, rec_off, rec_faces, rec_count, seam, corner_nearest):
     """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK).
 
     ``seam`` (empty, or a flag per vertex slot): the locked seam vertices of a part
     (:mod:`._parts`); a collapse may not join two of them by a new edge, which the part on the
-    other side of the seam could create too.
+    other side of the seam could create too.  ``seams`` (attribute seams: a code per edge slot,
+    then a flag per vertex slot, see :func:`._costs.edge_cost`) and ``corner_nearest`` (corner
+    records: per value column, copied from the nearer end instead of interpolated) are empty
+    when not used.
     """
     he_to, he_next, he_prev, he_face, vertex_he, points = state.he_to, state.he_next, state.he_prev, state.he_face, \
         state.vertex_he, state.points
     edge_deleted, counts = state.edge_deleted, state.counts
     locked_vertex, locked_edge = state.locked_vertex, state.locked_edge
-    vertex_data, data_nearest = state.vertex_data, state.vertex_data_nearest
+    vertex_data, data_nearest, face_data = state.vertex_data, state.vertex_data_nearest, state.face_data
     cost_code = iparams[I_COST]
     target = iparams[I_TARGET_FACES]
     target_vertices = iparams[I_TARGET_VERTICES]
@@ -240,7 +276,11 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
     min_angle = fparams[P_MIN_ANGLE]
     max_aspect = fparams[P_MAX_ASPECT]
     check_quality = min_angle > 0.0 or max_aspect < np.inf
-    merged = np.zeros(10)
+    merged = np.zeros(_scratch_size(cost_code, quadrics))
+    corners = len(corner_nearest) > 0
+    wedge_values = np.zeros((2, len(corner_nearest)))
+    has_seams = len(seams) > 0
+    n_edge_slots = len(best_h)  # where the vertex flags of ``seams`` start
     p = np.zeros(3)
     size = stats[S_HEAP_SIZE]
     done = 0
@@ -278,6 +318,9 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         if len(seam) > 0 and seam[v1] and _joins_seam_vertices(he_to, he_next, vertex_he, seam, v0, v1):
             stats[S_REFUSED_TOPOLOGY] += 1
             continue
+        if has_seams and seams[e] != NOT_SEAM and merges_seam(he_next, he_face, seams, h):  # the ring changed
+            stats[S_REFUSED_TOPOLOGY] += 1                                                  # since it was costed
+            continue
         if max_valence > 0:
             sides = (1 if fh >= 0 else 0) + (1 if fo >= 0 else 0)
             if _valence(he_next, vertex_he, v0) + _valence(he_next, vertex_he, v1) - 2 - sides > max_valence:
@@ -302,10 +345,13 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
             size = heap_set(heap, pos, size, entry_of(c, e, f32, u32))
             status = STOP_RECORD_FULL
             break
-        t = _edge_parameter(points, v0, v1, p) if vertex_data.shape[1] > 0 else 1.0
+        t = _edge_parameter(points, v0, v1, p) if vertex_data.shape[1] > 0 or corners else 1.0
         # The edges the collapse deletes besides e: the v0 side of each triangle beside h.
         side_h = he_prev[h] >> 1 if fh >= 0 else -1
         side_o = he_next[h ^ 1] >> 1 if fo >= 0 else -1
+        if corners:  # on the rings before the collapse (it cannot fail after is_collapse_ok)
+            _carry_corners(he_next, he_face, face_data, seams, corner_nearest, wedge_values, h, v0, v1, t)
+        v0_seam = _other_seam_edge(he_next, vertex_he, seams, v0, e) if has_seams and seams[e] != NOT_SEAM else -1
         if collapse(state, h) < 0:  # cannot happen after is_collapse_ok; be safe
             stats[S_REFUSED_TOPOLOGY] += 1
             continue
@@ -314,6 +360,11 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
                 cur[side] = np.inf
                 size = heap_remove(heap, pos, size, side)
         _carry_vertex_data(vertex_data, data_nearest, v0, v1, t)
+        if has_seams and seams[n_edge_slots + v1] != 0:
+            if p[0] != points[v1, 0] or p[1] != points[v1, 1] or p[2] != points[v1, 2]:
+                _seam_chords(he_next, vertex_he, seams, v1)  # v1 moved: its seam edges are chords now
+            elif v0_seam >= 0:
+                seams[v0_seam] = SEAM  # v0's other seam edge now joins v1: a chord
         points[v1, 0], points[v1, 1], points[v1, 2] = p[0], p[1], p[2]
         if cost_code == COST_QEM:
             for k in range(10):
@@ -321,6 +372,13 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         elif cost_code == COST_RING:
             for k in range(5):
                 ring[v1, k] += ring[v0, k]
+        elif cost_code == COST_QEM_ATTRIBUTES:
+            width = quadrics.shape[1]
+            m = attribute_columns(width)
+            for k in range(width - m):
+                quadrics[v1, k] += quadrics[v0, k]
+            for k in range(m):
+                quadrics[v1, width - m + k] = place[e, 3 + k]  # the minimiser's attributes
         done += 1
         stats[S_COLLAPSES] += 1
         max_cost_done[0] = max(max_cost_done[0], c)
@@ -329,7 +387,7 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         g = g0
         while True:
             size = _recost(cost_code, g >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
-                           quadrics, ring, merged, place, best_h, cur, heap, pos, size, f32, u32)
+                           quadrics, ring, merged, place, best_h, cur, heap, pos, size, f32, u32, seams)
             if cost_code == COST_MELAX:
                 k0 = vertex_he[he_to[g]]
                 k = k0
@@ -337,7 +395,7 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
                     if he_to[k] != v1:
                         size = _recost(cost_code, k >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex,
                                        locked_edge, quadrics, ring, merged, place, best_h, cur, heap, pos, size, f32,
-                                       u32)
+                                       u32, seams)
                     k = he_next[k ^ 1]
                     if k == k0:
                         break
@@ -368,6 +426,96 @@ def _carry_vertex_data(vertex_data, data_nearest, v0, v1, t):
                 vertex_data[v1, k] = vertex_data[v0, k]
         else:
             vertex_data[v1, k] = (1.0 - t) * vertex_data[v0, k] + t * vertex_data[v1, k]
+
+
+@_inner
+def _carry_corners(he_next, he_face, face_data, seams, nearest, sides, h, v0, v1, t):
+    """Update the corner records for the collapse of h (v0 → v1 at parameter t along v0 → v1).
+
+    Each side of the edge (the face beside h, the face beside its twin) gives its wedge's new
+    value at v1: (1 − t)·(its corner value at v0) + t·(its corner value at v1) (from the nearer
+    end for label columns).  Every surviving face around v0 gets, in its record of v0, the
+    vertex v1 and the value of its side; when v1 moves (t < 1), every face around v1 gets its
+    side's value too.  Sides change where the walk around the vertex crosses a seam edge:
+    a removable vertex has no seam edge or two, the edge itself and one more, so the faces
+    around it form one wedge or the two wedges beside the edge.  (A kept vertex that moves is
+    such a vertex too; one that does not, t = 1, keeps its values.)
+    """
+    n_values = len(nearest)
+    stride = 1 + n_values
+    fh = he_face[h]
+    fo = he_face[h ^ 1]
+    for side in range(2):
+        f = fh if side == 0 else fo
+        if f < 0 or (side == 1 and seams[h >> 1] == NOT_SEAM):  # one side only, or one wedge across a non-seam
+            f = fh if fh >= 0 else fo                        # edge (its values agree up to the seam tolerance)
+        r0 = _record_of(face_data, f, v0, stride)
+        r1 = _record_of(face_data, f, v1, stride)
+        for k in range(n_values):
+            x0 = face_data[f, r0 + 1 + k]
+            x1 = face_data[f, r1 + 1 + k]
+            if nearest[k]:
+                sides[side, k] = x0 if t < 0.5 else x1
+            else:
+                sides[side, k] = (1.0 - t) * x0 + t * x1
+    _write_wedges(he_next, he_face, face_data, seams, sides, stride, h, 0, v0, v1, fh, fo)
+    if t < 1.0:
+        _write_wedges(he_next, he_face, face_data, seams, sides, stride, h ^ 1, 1, v1, v1, fh, fo)
+
+
+@_inner
+def _other_seam_edge(he_next, vertex_he, seams, v, e):
+    """The seam edge at v other than e (−1 if none)."""
+    g0 = vertex_he[v]
+    g = g0
+    while True:
+        if seams[g >> 1] != NOT_SEAM and g >> 1 != e:
+            return g >> 1
+        g = he_next[g ^ 1]
+        if g == g0:
+            return -1
+
+
+@_inner
+def _seam_chords(he_next, vertex_he, seams, v):
+    """The seam segments at v become chords (SEAM_SEGMENT → SEAM)."""
+    g0 = vertex_he[v]
+    g = g0
+    while True:
+        if seams[g >> 1] == SEAM_SEGMENT:
+            seams[g >> 1] = SEAM
+        g = he_next[g ^ 1]
+        if g == g0:
+            break
+
+
+@_inner
+def _write_wedges(he_next, he_face, face_data, seams, sides, stride, g0, side, v, new_v, fh, fo):
+    """Walk the faces around from(g0) starting with the face of g0 (on ``side``), flipping sides at
+    seam edges; set each face's record of v (other than fh and fo) to (new_v, its side's values)."""
+    g = g0
+    while True:
+        f = he_face[g]
+        if f >= 0 and f != fh and f != fo:
+            r = _record_of(face_data, f, v, stride)
+            face_data[f, r] = new_v
+            for k in range(stride - 1):
+                face_data[f, r + 1 + k] = sides[side, k]
+        if seams[g >> 1] != NOT_SEAM:
+            side ^= 1
+        g = he_next[g ^ 1]
+        if g == g0:
+            break
+
+
+@_inner
+def _record_of(face_data, f, v, stride):
+    """Column of face f's corner record of vertex v (the faces' records always hold their vertices)."""
+    if face_data[f, stride] == v:
+        return stride
+    if face_data[f, 2 * stride] == v:
+        return 2 * stride
+    return 0
 
 
 @_inner
@@ -406,11 +554,16 @@ class Engine:
 
     ``quadrics`` (QEM): the vertices' starting quadrics, (vertex slots, 10); computed from the
     faces when not given.  ``seam``: flags of a part's seam vertices (see ``run_engine``).
-    After a run, ``stats``, ``max_cost`` (the largest cost applied), ``quadrics`` (per vertex
-    slot) and ``records`` hold what was done.
+    ``coords`` (the attribute quadric, ``I_COST = COST_QEM_ATTRIBUTES``): the scaled attributes
+    per vertex, (vertex slots, m).  ``seam_edge`` (per edge) and ``on_seam`` (per vertex): the
+    attribute seams.  ``corner_nearest``: per corner value column, copied from the nearer end
+    (labels) — given, the first columns of ``face_data`` are the faces' corner records.  After a
+    run, ``stats``, ``max_cost`` (the largest cost applied), ``quadrics`` and ``coords`` (per
+    vertex slot) and ``records`` hold what was done.
     """
 
-    def __init__(self, em, fparams, iparams, *, quadrics=None, seam=None, record=False):
+    def __init__(self, em, fparams, iparams, *, quadrics=None, seam=None, record=False, coords=None, seam_edge=None,
+                 on_seam=None, corner_nearest=None):
         state = em.state
         self.em = em
         code = int(iparams[I_COST])
@@ -418,22 +571,32 @@ class Engine:
         self.fparams = fparams.copy()
         self.iparams = iparams.copy()
         self.iparams[I_QUADRICS_GIVEN] = int(quadrics is not None)
-        self.quadrics = np.zeros((cap_v if code == COST_QEM else 0, 10))
+        m = 0 if coords is None else coords.shape[1]
+        width = generalized_size(3 + m) if code == COST_QEM_ATTRIBUTES else 10
+        # The attribute quadric's rows: the quadric, then the vertex's attribute coordinates.
+        self.quadrics = np.zeros((cap_v if code in (COST_QEM, COST_QEM_ATTRIBUTES) else 0, width + m))
         if quadrics is not None:
-            self.quadrics[:len(quadrics)] = quadrics
+            self.quadrics[:len(quadrics), :width] = quadrics
+        self.coords = self.quadrics[:, width:]
+        if coords is not None:
+            self.coords[:len(coords)] = coords
         ring = np.zeros((cap_v if code == COST_RING else 0, 5))
         self.cost = np.full(cap_e, np.inf)  # the current cost of each edge (inf: no heap entry)
         f32 = np.zeros(1, np.float32)
         self.stats = np.zeros(N_STATS, np.int64)
         self._max_cost = np.zeros(1)
-        self._args = (state, self.fparams, self.iparams, self.quadrics, ring, np.zeros((cap_e, 3)),
+        seams = np.zeros(0, np.uint8)
+        if seam_edge is not None:  # every seam edge starts as a segment of the input seam
+            seams = np.zeros(cap_e + cap_v, np.uint8)
+            seams[:len(seam_edge)] = np.where(seam_edge, SEAM_SEGMENT, NOT_SEAM)
+            seams[cap_e:cap_e + len(on_seam)] = on_seam
+        self._args = (state, self.fparams, self.iparams, self.quadrics, ring, np.zeros((cap_e, 3 + m)),
                       np.zeros(cap_e, np.int32), self.cost, np.zeros(max(em.edge_slots, 1), np.uint64),
-                      np.full(cap_e, -1, np.int32), f32, f32.view(np.uint32), self.stats)
+                      np.full(cap_e, -1, np.int32), f32, f32.view(np.uint32), self.stats, seams)
         init_engine(*self._args)
-        self._seam = np.zeros(0, np.bool_)
-        if seam is not None:
-            self._seam = np.zeros(cap_v, np.bool_)
-            self._seam[:len(seam)] = seam
+        self._seam = _padded(seam, cap_v)
+        self._corner_nearest = np.zeros(0, np.bool_) if corner_nearest is None else \
+            np.ascontiguousarray(corner_nearest, np.bool_)
         self.records = _Records(em.n_faces if record else 0)
 
     @property
@@ -449,7 +612,7 @@ class Engine:
         n_faces = self.em.n_faces
         chunk = _CHUNK if progress is None else max(1, (n_faces - int(self.iparams[I_TARGET_FACES])) // 200)
         while True:
-            run_engine(*self._args, self._max_cost, chunk, *self.records.arrays(), self._seam)
+            run_engine(*self._args, self._max_cost, chunk, *self.records.arrays(), self._seam, self._corner_nearest)
             if self.stats[S_STATUS] == STOP_RECORD_FULL:
                 self.records.grow()
                 continue
@@ -457,6 +620,15 @@ class Engine:
                 progress(self.em.n_faces)
             if self.stats[S_STATUS] != STOP_CHUNK:
                 return int(self.stats[S_STATUS])
+
+
+def _padded(flags, n: int) -> np.ndarray:
+    """``flags`` (one per slot in use) as a bool array of the capacity ``n``; empty when None."""
+    if flags is None:
+        return np.zeros(0, np.bool_)
+    out = np.zeros(n, np.bool_)
+    out[:len(flags)] = flags
+    return out
 
 
 class _Records:

@@ -65,15 +65,15 @@ LEVEL_STEP = 2.0
 _COUNTED = (S_COLLAPSES, S_POPPED, S_REFUSED_TOPOLOGY, S_REFUSED_NORMAL, S_REFUSED_QUALITY, S_REFUSED_VALENCE)
 
 
-def parts_for(mesh: Mesh, *, cost: str, parts, record: bool, feature_angle, target_vertices) -> int:
+def parts_for(mesh: Mesh, *, cost: str, parts, record: bool, feature_angle, target_vertices, attributes=False) -> int:
     """How many parts ``decimate`` uses: ``parts`` if given, else 1 below ``PARTS_MIN_FACES`` faces."""
-    eligible = cost == "qem" and not record and feature_angle is None and target_vertices is None
+    eligible = cost == "qem" and not record and feature_angle is None and target_vertices is None and not attributes
     if parts is not None:
         parts = int(parts)
         if parts < 1:
             raise ValueError(f"parts must be >= 1, got {parts}")
         if parts > 1 and not eligible:
-            raise ValueError("parts > 1 needs cost='qem' and no record, feature_angle or target_vertices")
+            raise ValueError("parts > 1 needs cost='qem' and no record, feature_angle, target_vertices or attributes")
         return min(parts, max(mesh.n_faces, 1))
     if not eligible or mesh.n_faces < PARTS_MIN_FACES:
         return 1
