@@ -32,7 +32,7 @@ import numpy as np
 
 from .._numba import kernel
 from ..editing import EditableMesh
-from ..mesh import Mesh
+from ..mesh import Mesh, _counting_sort
 from ._costs import vertex_quadrics
 from ._engine import (
     I_AREA_WEIGHTED,
@@ -214,11 +214,10 @@ def _glue(mesh: Mesh, done, fan_vertex, fan_seam):
 
 
 def _group(labels, n_groups):
-    """(order, starts): the indices sorted by label (stable), and where each label's run starts."""
-    order = np.argsort(labels, kind="stable").astype(np.int32)
+    """(order, starts): the indices sorted by label (stable, a counting sort), and where each label's run starts."""
     starts = np.zeros(n_groups + 1, np.int64)
     starts[1:] = np.cumsum(np.bincount(labels, minlength=n_groups))
-    return order, starts
+    return _counting_sort(labels, starts), starts
 
 
 # ---------------------------------------------------------------------- kernels
