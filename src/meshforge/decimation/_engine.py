@@ -252,8 +252,11 @@ def _valence(he_next, vertex_he, v):
 
 @_entry
 def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats, seams,
-               max_cost_done, chunk, rec_int, rec_float, rec_off, rec_faces, rec_count, seam, corner_nearest):
+               max_cost_done, chunk, rec_int, rec_float, rec_off, rec_faces, rec_count, seam, corner_nearest, dirty):
     """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK).
+
+    ``dirty`` (empty, or a flag per edge slot) switches on lazy re-costing: the edges around a
+    collapse that have a heap entry are only flagged, and re-costed when they reach the top.
 
     ``seam`` (empty, or a flag per vertex slot): the locked seam vertices of a part
     (:mod:`._parts`); a collapse may not join two of them by a new edge, which the part on the
@@ -286,6 +289,7 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
     done = 0
     status = STOP_EXHAUSTED
     recording = len(rec_int) > 0
+    lazy = len(dirty) > 0
     while True:
         if recording and rec_count[0] >= len(rec_int):
             status = STOP_RECORD_FULL
@@ -300,6 +304,11 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
             status = STOP_EXHAUSTED
             break
         e = item_of(heap[0])
+        if lazy and dirty[e]:  # its key is a lower bound of its cost: re-cost, then look again
+            dirty[e] = False
+            size = _recost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
+                           quadrics, ring, merged, place, best_h, cur, heap, pos, size, f32, u32, seams)
+            continue
         c = cur[e]
         stats[S_POPPED] += 1
         if c > max_cost:
@@ -358,6 +367,8 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         for side in (side_h, side_o):
             if side >= 0 and edge_deleted[side]:
                 cur[side] = np.inf
+                if lazy:
+                    dirty[side] = False
                 size = heap_remove(heap, pos, size, side)
         _carry_vertex_data(vertex_data, data_nearest, v0, v1, t)
         if has_seams and seams[n_edge_slots + v1] != 0:
@@ -386,8 +397,12 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         g0 = vertex_he[v1]
         g = g0
         while True:
-            size = _recost(cost_code, g >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
-                           quadrics, ring, merged, place, best_h, cur, heap, pos, size, f32, u32, seams)
+            if lazy and pos[g >> 1] >= 0:
+                dirty[g >> 1] = True
+            else:
+                size = _recost(cost_code, g >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex,
+                               locked_edge, quadrics, ring, merged, place, best_h, cur, heap, pos, size, f32, u32,
+                               seams)
             if cost_code == COST_MELAX:
                 k0 = vertex_he[he_to[g]]
                 k = k0
@@ -595,6 +610,9 @@ class Engine:
                       np.full(cap_e, -1, np.int32), f32, f32.view(np.uint32), self.stats, seams)
         init_engine(*self._args)
         self._seam = _padded(seam, cap_v)
+        # Lazy re-costing where an edge's cost can only grow: QEM and the 1-ring sums (sums of
+        # squares), without attribute seams (whose rules change with the ring).
+        self._dirty = np.zeros(cap_e if code in (COST_QEM, COST_RING) and seam_edge is None else 0, np.bool_)
         self._corner_nearest = np.zeros(0, np.bool_) if corner_nearest is None else \
             np.ascontiguousarray(corner_nearest, np.bool_)
         self.records = _Records(em.n_faces if record else 0)
@@ -612,7 +630,8 @@ class Engine:
         n_faces = self.em.n_faces
         chunk = _CHUNK if progress is None else max(1, (n_faces - int(self.iparams[I_TARGET_FACES])) // 200)
         while True:
-            run_engine(*self._args, self._max_cost, chunk, *self.records.arrays(), self._seam, self._corner_nearest)
+            run_engine(*self._args, self._max_cost, chunk, *self.records.arrays(), self._seam, self._corner_nearest,
+                       self._dirty)
             if self.stats[S_STATUS] == STOP_RECORD_FULL:
                 self.records.grow()
                 continue
