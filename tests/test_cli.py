@@ -136,3 +136,20 @@ def test_decimate_by_vertex_removal_and_on_nonmanifold_input(capsys, tmp_path):
 def test_python_dash_m_meshforge_runs_the_cli():
     done = subprocess.run([sys.executable, "-m", "meshforge", "--version"], capture_output=True, text=True, check=False)
     assert done.returncode == 0 and done.stdout.startswith("meshforge ")
+
+
+def test_decimate_carries_corner_uvs_and_colour_quadrics(capsys, tmp_path):
+    """Per-corner UVs with a seam (PLY keeps them per corner) survive decimation; colours can join the quadric."""
+    g = shapes.grid(12, 12)
+    corners = g.vertices[g.faces]
+    uv = corners[..., :2] + np.where(corners[..., :1] < 0.5, 0.0, 1.0)  # two charts: a seam at x = 0.5
+    mesh = g.copy_with(corner_attributes={"uv": uv.reshape(-1, 2)},
+                       vertex_attributes={"color": np.repeat(g.vertices[:, :1], 3, axis=1)})
+    path = tmp_path / "g.ply"
+    mf.save(mesh, path)
+    for extra, kept in ((["--corner-attributes"], "uv"), (["--quadric-attributes", "color"], "color")):
+        out_path = tmp_path / f"out_{kept}.ply"
+        code, out, _ = run_cli(capsys, "decimate", path, "-o", out_path, "--ratio", "0.3", *extra, "--json")
+        assert code == 0 and json.loads(out)["reached"]
+        result = mf.load(out_path)
+        assert kept in (result.corner_attributes if kept == "uv" else result.vertex_attributes)

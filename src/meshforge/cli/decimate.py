@@ -51,7 +51,17 @@ def add_arguments(parser) -> None:
     parser.add_argument("--max-valence", type=int, metavar="K", help="refuse collapses giving a vertex more neighbours")
     parser.add_argument("--feature-angle", type=float, metavar="DEG",
                         help="lock edges whose dihedral angle exceeds DEG degrees")
+    parser.add_argument("--features", choices=("lock", "slide"), default="lock",
+                        help="with --feature-angle: lock sharp edges (default) or collapse them only along themselves")
     parser.add_argument("--area-weighted", action="store_true", help="QEM: weight planes by triangle area")
+    parser.add_argument("--quadric-attributes", nargs="+", metavar="NAME",
+                        help="QEM: float vertex attributes (e.g. color) that join the position in the quadric "
+                             "(Garland & Heckbert 1998); at most 9 columns in all")
+    parser.add_argument("--attribute-weight", type=float, default=1.0, metavar="W",
+                        help="weight of those attributes against the position (default 1)")
+    parser.add_argument("--corner-attributes", nargs="*", metavar="NAME",
+                        help="carry these corner attributes (none given: all numeric ones, e.g. OBJ texture "
+                             "coordinates) and collapse their seams only along themselves; by default they are dropped")
     parser.add_argument("--progressive", metavar="OUT.pm",
                         help="also write a progressive mesh (every collapse recorded; see meshforge.progressive)")
     parser.add_argument("--parts", type=int, metavar="N",
@@ -97,7 +107,9 @@ def run(args) -> int:
                     min_angle=args.min_angle, max_aspect=args.max_aspect, max_valence=args.max_valence,
                     feature_angle=args.feature_angle, area_weighted=args.area_weighted, progress=report,
                     record=args.progressive is not None, parts=args.parts, threads=args.threads,
-                    nonmanifold=args.nonmanifold)
+                    nonmanifold=args.nonmanifold, features=args.features,
+                    quadric_attributes=args.quadric_attributes, attribute_weight=args.attribute_weight,
+                    corner_attributes=_corner_choice(args.corner_attributes))
         except ValueError as error:
             from ..errors import MeshError
 
@@ -121,3 +133,10 @@ def run(args) -> int:
               f"{result.collapses} {'collapses' if args.operator == 'edge-collapse' else 'vertices removed'} "
               f"({label}) in {seconds:.3f} s{why}")
     return 0
+
+
+def _corner_choice(names):
+    """--corner-attributes: absent → None (dropped), given bare → True (all), else the names."""
+    if names is None:
+        return None
+    return True if len(names) == 0 else tuple(names)

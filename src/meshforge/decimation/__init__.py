@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..editing import EditableMesh
-from ..errors import DegenerateFaceError, NonManifoldError, NotTriangleMeshError
+from ..errors import DegenerateFaceError, NonManifoldError
 from ..mesh import Mesh
 from ._attributes import CarriedAttributes, check_quadric_attributes, seam_valence
 from ._costs import (
@@ -63,6 +63,7 @@ from ._parts import (
     parts_for,
     surviving_slots,
 )
+from ._targets import check_triangles, face_target
 from ._vertex_removal import vertex_decimation
 
 __all__ = ["COST_NAMES", "FEATURE_MODES", "MAX_QUADRIC_ATTRIBUTES", "PARTS_MIN_FACES", "PART_FACES",
@@ -264,26 +265,10 @@ def decimate(
         raise ValueError("give target_faces, ratio, target_vertices or max_error")
     if target_vertices is not None and int(target_vertices) < 0:
         raise ValueError(f"target_vertices must be >= 0, got {target_vertices}")
-    if mesh.n_faces and not mesh.is_triangle_mesh:
-        raise NotTriangleMeshError(
-            f"decimation needs a triangle mesh; this one has faces of degrees {sorted(set(mesh.face_degrees.tolist()))}"
-            "; triangulate it first")
+    check_triangles(mesh, "decimation")
     n_faces = mesh.n_faces
-    if ratio is not None:
-        ratio = float(ratio)
-        if not 0.0 < ratio <= 1.0:
-            raise ValueError(f"ratio must be in (0, 1], got {ratio}")
-        target = round(ratio * n_faces)
-    elif target_faces is not None:
-        target = int(target_faces)
-        if target < 0:
-            raise ValueError(f"target_faces must be >= 0, got {target}")
-    else:
-        target = 0
-    if max_error is not None and not float(max_error) >= 0.0:
-        raise ValueError(f"max_error must be >= 0, got {max_error}")
-    if not 0.0 < float(max_normal_angle) <= 180.0:
-        raise ValueError(f"max_normal_angle must be in (0, 180] degrees, got {max_normal_angle}")
+    target = face_target(n_faces, target_faces=target_faces, ratio=ratio, max_error=max_error,
+                         max_normal_angle=max_normal_angle)
     if max_valence is not None and int(max_valence) < 3:
         raise ValueError(f"max_valence must be >= 3, got {max_valence}")
     if features not in FEATURE_MODES:

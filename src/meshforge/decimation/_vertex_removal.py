@@ -62,9 +62,9 @@ from ..editing import (
     is_remove_vertex_ok,
     remove_vertex,
 )
-from ..errors import NotTriangleMeshError
 from ..mesh import Mesh
 from ._heap import entry_of, heap_build, heap_pop, heap_remove, heap_set, item_of
+from ._targets import check_triangles, face_target
 
 __all__ = ["MAX_LOOP", "VERTEX_CLASSES", "precompile_tour", "vertex_decimation"]
 
@@ -207,26 +207,10 @@ def vertex_decimation(
         raise ValueError("give target_faces or ratio, not both")
     if target_faces is None and ratio is None and max_error is None:
         raise ValueError("give target_faces, ratio or max_error")
-    if mesh.n_faces and not mesh.is_triangle_mesh:
-        raise NotTriangleMeshError(
-            "vertex decimation needs a triangle mesh; this one has faces of degrees "
-            f"{sorted(set(mesh.face_degrees.tolist()))}; triangulate it first")
+    check_triangles(mesh, "vertex decimation")
     n_faces = mesh.n_faces
-    if ratio is not None:
-        ratio = float(ratio)
-        if not 0.0 < ratio <= 1.0:
-            raise ValueError(f"ratio must be in (0, 1], got {ratio}")
-        target = round(ratio * n_faces)
-    elif target_faces is not None:
-        target = int(target_faces)
-        if target < 0:
-            raise ValueError(f"target_faces must be >= 0, got {target}")
-    else:
-        target = 0
-    if max_error is not None and not float(max_error) >= 0.0:
-        raise ValueError(f"max_error must be >= 0, got {max_error}")
-    if not 0.0 < float(max_normal_angle) <= 180.0:
-        raise ValueError(f"max_normal_angle must be in (0, 180] degrees, got {max_normal_angle}")
+    target = face_target(n_faces, target_faces=target_faces, ratio=ratio, max_error=max_error,
+                         max_normal_angle=max_normal_angle)
     if feature_angle is not None and not 0.0 <= float(feature_angle) <= 180.0:
         raise ValueError(f"feature_angle must be in [0, 180] degrees, got {feature_angle}")
 
