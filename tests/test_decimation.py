@@ -182,6 +182,12 @@ def test_keep_boundary_keeps_the_boundary_exactly(cost):
     assert out_boundary == boundary
 
 
+def _boundary_edge_mask_raw(mesh):
+    """Edges with one face, from the edge list (works on non-manifold meshes too)."""
+    offsets, _ = mesh.edge_corners
+    return np.diff(offsets) == 1
+
+
 def _boundary_edge_mask(mesh):
     he = mesh.halfedges
     n_e = he.n_edges
@@ -280,14 +286,18 @@ def test_attributes_travel():
 
 
 def test_shared_meshes_with_holes_and_islands():
-    for name in ("stanford-bunny.obj", "plane_holes.obj"):
+    for name in ("stanford-bunny.obj", "plane_holes.obj", "lato000.ply"):
         m = mf.load(shared_mesh(name))
         before = mf.analyze(m)
         out, result = decimate(m, ratio=0.1, keep_boundary=True)
         after = mf.analyze(out)
         assert after.manifold == before.manifold
-        assert after.boundary_loops == before.boundary_loops
+        assert (after.boundary_loops, after.nonmanifold_vertices) == (before.boundary_loops,
+                                                                       before.nonmanifold_vertices)
         assert result.reached or result.stop_reason == "no valid collapse left"
+        # keep_boundary: the boundary vertices are all still there, unmoved
+        boundary = {tuple(p) for p in m.vertices[np.unique(m.edges[_boundary_edge_mask_raw(m)])]}
+        assert boundary <= {tuple(p) for p in out.vertices}, name
 
 
 # ---------------------------------------------------------------------- command line
