@@ -63,7 +63,7 @@ from ._parts import (
     parts_for,
     surviving_slots,
 )
-from ._targets import check_triangles, face_target
+from ._targets import check_triangles, face_target, sharp_edges
 from ._vertex_removal import vertex_decimation
 
 __all__ = ["COST_NAMES", "FEATURE_MODES", "MAX_QUADRIC_ATTRIBUTES", "PARTS_MIN_FACES", "PART_FACES",
@@ -306,7 +306,7 @@ def decimate(
             em.locked_vertex[locked] = True
         seam_edge = carried.seam_edges() if carried.corner_mode else None
         if feature_angle is not None and n_faces:
-            sharp = _sharp_edges(em, work, float(feature_angle))
+            sharp = sharp_edges(em, work, float(feature_angle))
             if features == "lock":
                 em.locked_edge[sharp] = True
             else:
@@ -408,20 +408,6 @@ def _manifold_work_mesh(mesh: Mesh, *, refuse: bool):
     origin = np.asarray(split.vertex_origin)
     locked = np.bincount(origin, minlength=mesh.n_vertices)[origin] > 1
     return work, origin, locked
-
-
-def _sharp_edges(em: EditableMesh, mesh: Mesh, feature_angle: float) -> np.ndarray:
-    """(edge slots,) bool: the edges whose two faces meet at a dihedral angle above ``feature_angle`` degrees."""
-    state = em.state
-    n_e = em.edge_slots
-    f0 = state.he_face[0:2 * n_e:2]
-    f1 = state.he_face[1:2 * n_e:2]
-    interior = (f0 >= 0) & (f1 >= 0)
-    normals = mesh.face_normals
-    cos = np.einsum("ij,ij->i", normals[f0[interior]], normals[f1[interior]])
-    sharp = np.zeros(n_e, bool)
-    sharp[np.flatnonzero(interior)] = cos < math.cos(math.radians(feature_angle))
-    return sharp
 
 
 def precompile_tour() -> None:

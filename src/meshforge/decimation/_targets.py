@@ -1,6 +1,10 @@
-"""The checks and the face target that both decimation operators (edge collapse, vertex removal) share."""
+"""What both decimation operators (edge collapse, vertex removal) share: checks, the face target, sharp edges."""
 
 from __future__ import annotations
+
+import math
+
+import numpy as np
 
 from ..errors import NotTriangleMeshError
 
@@ -31,3 +35,18 @@ def face_target(n_faces: int, *, target_faces, ratio, max_error, max_normal_angl
             raise ValueError(f"target_faces must be >= 0, got {target}")
         return target
     return 0
+
+
+def sharp_edges(em, mesh, feature_angle: float) -> np.ndarray:
+    """(edge slots,) bool: the interior edges whose two faces meet at a dihedral angle above
+    ``feature_angle`` degrees (``em`` an editable copy of ``mesh``, faces in the same order)."""
+    state = em.state
+    n_e = em.edge_slots
+    f0 = state.he_face[0:2 * n_e:2]
+    f1 = state.he_face[1:2 * n_e:2]
+    interior = (f0 >= 0) & (f1 >= 0)
+    normals = mesh.face_normals
+    cos = np.einsum("ij,ij->i", normals[f0[interior]], normals[f1[interior]])
+    sharp = np.zeros(n_e, bool)
+    sharp[np.flatnonzero(interior)] = cos < math.cos(math.radians(feature_angle))
+    return sharp

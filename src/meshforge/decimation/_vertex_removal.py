@@ -64,7 +64,7 @@ from ..editing import (
 )
 from ..mesh import Mesh
 from ._heap import entry_of, heap_build, heap_pop, heap_remove, heap_set, item_of
-from ._targets import check_triangles, face_target
+from ._targets import check_triangles, face_target, sharp_edges
 
 __all__ = ["MAX_LOOP", "VERTEX_CLASSES", "precompile_tour", "vertex_decimation"]
 
@@ -220,7 +220,7 @@ def vertex_decimation(
         em.lock_boundary()
     feature = np.zeros(len(em.state.edge_deleted), np.bool_)
     if feature_angle is not None and n_faces:
-        feature[:em.edge_slots] = _feature_edges(em, mesh, float(feature_angle))
+        feature[:em.edge_slots] = sharp_edges(em, mesh, float(feature_angle))
 
     n_v = em.vertex_slots
     cur = np.full(n_v, np.inf)
@@ -268,20 +268,6 @@ def vertex_decimation(
         seconds=time.perf_counter() - start,
     )
     return out, result
-
-
-def _feature_edges(em: EditableMesh, mesh: Mesh, feature_angle: float) -> np.ndarray:
-    """(edge slots,) bool: interior edges whose two faces meet at a dihedral angle above ``feature_angle``."""
-    state = em.state
-    n_e = em.edge_slots
-    f0 = state.he_face[0:2 * n_e:2]
-    f1 = state.he_face[1:2 * n_e:2]
-    interior = (f0 >= 0) & (f1 >= 0)
-    normals = mesh.face_normals
-    cos = np.einsum("ij,ij->i", normals[f0[interior]], normals[f1[interior]])
-    sharp = np.zeros(n_e, bool)
-    sharp[np.flatnonzero(interior)] = cos < math.cos(math.radians(feature_angle))
-    return sharp
 
 
 def precompile_tour() -> None:
