@@ -182,17 +182,10 @@ def test_keep_boundary_keeps_the_boundary_exactly(cost):
     assert out_boundary == boundary
 
 
-def _boundary_edge_mask_raw(mesh):
-    """Edges with one face, from the edge list (works on non-manifold meshes too)."""
+def _boundary_edge_mask(mesh):
+    """``mesh.edges`` with one face (from the edge list: works on non-manifold meshes too)."""
     offsets, _ = mesh.edge_corners
     return np.diff(offsets) == 1
-
-
-def _boundary_edge_mask(mesh):
-    he = mesh.halfedges
-    n_e = he.n_edges
-    f = he.he_face.reshape(n_e, 2)
-    return (f < 0).any(axis=1)
 
 
 def test_boundary_quadrics_keep_a_plane_outline():
@@ -296,7 +289,7 @@ def test_shared_meshes_with_holes_and_islands():
                                                                        before.nonmanifold_vertices)
         assert result.reached or result.stop_reason == "no valid collapse left"
         # keep_boundary: the boundary vertices are all still there, unmoved
-        boundary = {tuple(p) for p in m.vertices[np.unique(m.edges[_boundary_edge_mask_raw(m)])]}
+        boundary = {tuple(p) for p in m.vertices[np.unique(m.edges[_boundary_edge_mask(m)])]}
         assert boundary <= {tuple(p) for p in out.vertices}, name
 
 

@@ -63,6 +63,7 @@ from ..editing import (
     remove_vertex,
 )
 from ..mesh import Mesh
+from ._engine import STOP_CHUNK, STOP_EXHAUSTED, STOP_MAX_ERROR, STOP_TARGET
 from ._heap import entry_of, heap_build, heap_pop, heap_remove, heap_set, item_of
 from ._targets import check_triangles, face_target, sharp_edges
 
@@ -93,10 +94,7 @@ SPLIT_TOLERANCE = 1e-9
 makes the split invalid (its triangle would be degenerate in the average plane)."""
 
 # Stop reasons.
-STOP_TARGET = 0
-STOP_MAX_ERROR = 1
-STOP_EXHAUSTED = 2
-STOP_CHUNK = 3
+# (the edge-collapse engine's codes, and one of its own)
 STOP_NO_CAPACITY = 4
 STOP_NAMES = {STOP_TARGET: "target reached", STOP_MAX_ERROR: "max_error reached",
               STOP_EXHAUSTED: "no valid removal left", STOP_CHUNK: "paused", STOP_NO_CAPACITY: "needs room"}
