@@ -151,13 +151,13 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
     final = Engine(em, fparams, iparams, quadrics=merged_quadrics, seam=seam)
     final.run(progress=progress)
     out, vertex_map, _ = em.compact()
+    engines = [engine for engine, _, _ in started] + [final]
     total = np.zeros(N_STATS, np.int64)
     counted = list(_COUNTED)
-    for engine, _, _ in [*started, (final, None, None)]:
+    for engine in engines:
         total[counted] += engine.stats[counted]
     total[S_STATUS] = final.stats[S_STATUS]
-    return out, total, max(engine.max_cost for engine, _, _ in [*started, (final, None, None)]), \
-        merged_source[surviving_slots(vertex_map)]
+    return out, total, max(engine.max_cost for engine in engines), merged_source[surviving_slots(vertex_map)]
 
 
 def _run_part(tau, started) -> int:
@@ -189,16 +189,10 @@ def surviving_slots(vertex_map):
 def _glue(mesh: Mesh, done, fan_vertex, fan_seam):
     """One mesh from the decimated parts (the copies of each seam vertex become one vertex again),
     its vertices' quadrics, and the input vertex each of them is."""
-    n_v = mesh.n_vertices
-    keys, offsets, next_key = [], [0], n_v
-    for out, _, fans in done:
-        key = np.where(fan_seam[fans], fan_vertex[fans], -1).astype(np.int64)
-        fresh = key < 0
-        key[fresh] = next_key + np.arange(int(fresh.sum()))
-        next_key += int(fresh.sum())
-        keys.append(key)
-        offsets.append(offsets[-1] + out.n_vertices)
-    keys = np.concatenate(keys)
+    fans = np.concatenate([part_fans for _, _, part_fans in done])
+    # a seam copy's key is its input vertex; every other vertex gets a key of its own
+    keys = np.where(fan_seam[fans], fan_vertex[fans], mesh.n_vertices + np.arange(len(fans)))
+    offsets = np.cumsum([0] + [out.n_vertices for out, *_ in done])
     _, first, merged_of = np.unique(keys, return_index=True, return_inverse=True)
     stacked = np.concatenate([out.vertices for out, *_ in done])
     q = np.concatenate([part_q for _, part_q, *_ in done])
@@ -209,8 +203,7 @@ def _glue(mesh: Mesh, done, fan_vertex, fan_seam):
                          for k in mesh.vertex_attributes}
     face_attributes = {k: np.concatenate([out.face_attributes[k] for out, *_ in done]) for k in mesh.face_attributes}
     merged = Mesh(stacked[first], faces, vertex_attributes=vertex_attributes, face_attributes=face_attributes)
-    source = fan_vertex[np.concatenate([fans for _, _, fans in done])[first]]
-    return merged, quadrics, source
+    return merged, quadrics, fan_vertex[fans[first]]
 
 
 def _group(labels, n_groups):
