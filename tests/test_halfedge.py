@@ -19,7 +19,13 @@ from meshforge import (
 )
 from meshforge.analysis import analyze
 from meshforge.errors import DegenerateFaceError
-from meshforge.halfedge import Components, HalfEdges
+from meshforge.halfedge import (
+    Components,
+    HalfEdges,
+    _all_triangles,
+    _connect,
+    _degenerate_face_flags,
+)
 
 PROPERTY = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -508,3 +514,93 @@ def test_huge_bowtie_fan_raises_instead_of_hanging():
     with pytest.raises(NonManifoldVertexError) as caught:
         Mesh(vertices, faces).halfedges
     assert caught.value.elements.tolist() == [0]
+
+
+# ---------------------------------------------------------------------- the triangle path equals the CSR path
+def _connect_both_ways(mesh: Mesh) -> list:
+    """The build of a triangle mesh through the triangle path (``face_offsets=None``) and the CSR
+    path: the arrays, or the error type and its elements."""
+    results = []
+    for spans in (None, mesh.face_offsets):
+        try:
+            results.append(_connect(mesh.face_indices, spans, mesh.n_vertices))
+        except NonManifoldError as error:
+            results.append((type(error), error.elements.dtype, error.elements.tolist()))
+    return results
+
+
+def _assert_same_build(mesh: Mesh):
+    triangles, general = _connect_both_ways(mesh)
+    if isinstance(triangles, tuple):
+        assert triangles == general
+        return triangles[0]
+    assert triangles.keys() == general.keys()
+    for name, array in triangles.items():
+        assert array.dtype == general[name].dtype and np.array_equal(array, general[name]), name
+    return None
+
+
+@st.composite
+def damaged_triangle_meshes(draw):
+    """Random triangle meshes (holes, parts, isolated vertices), some with one of the four problems added."""
+    mesh = draw(random_meshes(kinds=("grid", "icosphere")))
+    faces = mesh.face_indices.reshape(-1, 3).tolist()
+    if faces:
+        f = draw(st.integers(0, len(faces) - 1))
+        damage = draw(st.sampled_from(["none", "flip", "twice", "repeat", "drop"]))
+        if damage == "flip":
+            faces[f] = faces[f][::-1]
+        elif damage == "twice":
+            faces.append(faces[f][::-1])
+        elif damage == "repeat":
+            faces.append([faces[f][0], faces[f][1], faces[f][0]])
+        elif damage == "drop":  # removing a face's neighbours often leaves a bow-tie
+            keep = [g for g in faces if faces[f][0] not in g or g == faces[f]]
+            faces = keep + [g for g in faces if faces[f][0] in g and g != faces[f]][::2]
+    return Mesh(mesh.vertices, faces if faces else None, allow_degenerate_faces=True)
+
+
+@PROPERTY
+@given(damaged_triangle_meshes())
+def test_triangle_path_builds_the_same_arrays_or_raises_the_same_error_as_the_csr_path(mesh):
+    _assert_same_build(mesh)
+
+
+@pytest.mark.parametrize("make, error", [
+    (one_triangle, None),
+    (lambda: fan(6, closed=False), None),
+    (lambda: fan(40, closed=True), None),  # a bucket too big for the insertion sort
+    (open_cone, None),
+    (shapes.cylinder, None),
+    (shapes.icosphere, None),
+    (lambda: Mesh(np.vstack([shapes.grid(3, 3).vertices, [[9, 9, 9]]]), shapes.grid(3, 3).faces[1:]), None),
+    (lambda: Mesh(np.eye(3).tolist() + [[1, 1, 1]], [[0, 1, 2], [0, 2, 2], [1, 3, 2]],
+                  allow_degenerate_faces=True), DegenerateFaceError),
+    (lambda: double_pyramid(keep_shared_face_twice=True), NonManifoldEdgeError),
+    (lambda: flipped(shapes.icosahedron(), 7), InconsistentOrientationError),
+    (lambda: flipped(shapes.grid(3, 3), 0), InconsistentOrientationError),
+    (bowtie, NonManifoldVertexError),
+    (two_tetrahedra_at_a_vertex, NonManifoldVertexError),
+])
+def test_triangle_path_matches_the_csr_path_on_fixtures(make, error):
+    mesh = make()
+    assert _all_triangles(mesh.face_offsets)
+    assert _assert_same_build(mesh) is error
+
+
+def test_only_all_triangle_meshes_take_the_triangle_path():
+    assert _all_triangles(np.array([0, 3, 6], np.int32)) and _all_triangles(np.array([0], np.int32))
+    assert not _all_triangles(np.array([0, 3, 7], np.int32))
+    assert not _all_triangles(l_shape().face_offsets)
+
+
+@pytest.mark.parametrize("degree", [3, 4, 16, 17, 40])
+def test_degenerate_face_flags_of_any_degree(degree):
+    rng = np.random.default_rng(degree)
+    faces = [rng.choice(60, degree, replace=bool(i % 2)) for i in range(40)]
+    indices = np.concatenate(faces).astype(np.int32)
+    offsets = np.arange(0, degree * 41, degree, dtype=np.int32)
+    expected = [len(set(f.tolist())) < degree for f in faces]
+    assert _degenerate_face_flags(indices, offsets, 60).tolist() == expected
+    if degree == 3:
+        assert _degenerate_face_flags(indices, None, 60).tolist() == expected

@@ -66,6 +66,39 @@ def _readonly_view(array) -> np.ndarray:
     return view
 
 
+def _edge_pairs(he_to, edges) -> np.ndarray:
+    """(k, 2) (smaller, larger) vertex pairs of ``edges`` (half-edge 2e runs from smaller to larger)."""
+    return np.stack([he_to[2 * edges + 1], he_to[2 * edges]], axis=1)
+
+
+def _connect(face_indices, face_offsets, n_vertices: int) -> dict:
+    """The half-edge arrays of checked CSR faces (``face_offsets=None``: all triangles), as
+    keyword arguments of :class:`HalfEdges`; raises the errors of the module docstring in order."""
+    degenerate = np.flatnonzero(_degenerate_face_flags(face_indices, face_offsets, n_vertices))
+    if len(degenerate):
+        raise DegenerateFaceError(degenerate.astype(_INDEX))
+
+    bucket_start, keys, n_edges = _sorted_sides(face_indices, face_offsets, n_vertices)
+    he_to, corner_he, valence, vertex_he, crowded, clashing, boundary = _number_halfedges(
+        bucket_start, keys, n_edges)
+    del bucket_start, keys  # 12 bytes a corner, not needed any more
+    if len(crowded):
+        raise NonManifoldEdgeError(_edge_pairs(he_to, crowded))
+    if len(clashing):
+        raise InconsistentOrientationError(_edge_pairs(he_to, clashing))
+
+    he_next, he_prev, he_face, face_he = _link_faces(face_offsets, corner_he, len(he_to))
+    status, pinched = _link_boundary(he_to, he_next, he_prev, vertex_he, boundary)
+    if status != 0:  # cannot happen after the checks above; a guard, not a code path
+        raise NonManifoldError(np.zeros(0, _INDEX), f"internal error {status} while linking the boundary")
+    _mark_pinched_fans(he_prev, vertex_he, valence, pinched)
+    pinched = np.flatnonzero(pinched)
+    if len(pinched):
+        raise NonManifoldVertexError(pinched.astype(_INDEX))
+    return dict(he_to_vertex=he_to, he_next=he_next, he_prev=he_prev, he_face=he_face, vertex_he=vertex_he,
+                face_he=face_he, corner_halfedge=corner_he, valence=valence)
+
+
 class HalfEdges(Cached):
     """Immutable half-edge connectivity of a polygon mesh (any face degrees, with boundary).
 
@@ -150,31 +183,8 @@ class HalfEdges(Cached):
             raise InvalidMeshError(
                 f"{len(face_indices)} face corners: half-edge ids would exceed the int32 limit "
                 f"(at most {_MAX_CORNERS} corners)")
-        degenerate = np.flatnonzero(_degenerate_face_flags(face_indices, face_offsets, n_vertices))
-        if len(degenerate):
-            raise DegenerateFaceError(degenerate.astype(_INDEX))
-
-        corner_edge, edge_lo, edge_hi, sides, corner_to = _pair_corners(face_indices, face_offsets, n_vertices)
-        crowded = np.flatnonzero(sides > 2)
-        if len(crowded):
-            raise NonManifoldEdgeError(np.stack([edge_lo[crowded], edge_hi[crowded]], axis=1))
-
-        # Half-edge 2e runs from the smaller vertex to the larger: a corner going downhill uses 2e + 1.
-        corner_he = (2 * corner_edge + (face_indices > corner_to)).astype(_INDEX)
-        uses = np.bincount(corner_he, minlength=2 * len(edge_lo))
-        clashing = np.flatnonzero((uses[0::2] > 1) | (uses[1::2] > 1))
-        if len(clashing):
-            raise InconsistentOrientationError(np.stack([edge_lo[clashing], edge_hi[clashing]], axis=1))
-
-        status, he_to, he_next, he_prev, he_face, face_he, vertex_he, valence, pinched = _link_halfedges(
-            face_offsets, corner_he, edge_lo, edge_hi, n_vertices)
-        if status != 0:  # cannot happen after the checks above; a guard, not a code path
-            raise NonManifoldError(np.zeros(0, _INDEX), f"internal error {status} while linking the boundary")
-        pinched = np.flatnonzero(pinched)
-        if len(pinched):
-            raise NonManifoldVertexError(pinched.astype(_INDEX))
-        return cls(he_to_vertex=he_to, he_next=he_next, he_prev=he_prev, he_face=he_face, vertex_he=vertex_he,
-                   face_he=face_he, corner_halfedge=corner_he, face_offsets=face_offsets, valence=valence)
+        spans = None if _all_triangles(face_offsets) else face_offsets
+        return cls(face_offsets=face_offsets, **_connect(face_indices, spans, n_vertices))
 
     # ------------------------------------------------------------------ arrays and counts
     @property
@@ -451,14 +461,66 @@ class HalfEdges(Cached):
 
 
 # ---------------------------------------------------------------------- kernels
+# The build kernels take ``face_offsets=None`` for a mesh of triangles only: numba then compiles
+# a variant without the CSR look-ups, whose face loops have a fixed length of three.
+
+_SIDE = (1 << 32) - 1
+"""Mask of a side key's low half: ``2 * corner + downhill`` (see :func:`_sorted_sides`)."""
+
+
+@kernel(inner=True)
+def _n_faces(face_indices, face_offsets):
+    """The number of faces (``face_indices`` has three corners a face when ``face_offsets`` is None)."""
+    if face_offsets is None:
+        return face_indices.shape[0] // 3
+    return face_offsets.shape[0] - 1
+
+
+@kernel(inner=True)
+def _face_span(face_offsets, f):
+    """The corners ``start..end-1`` of face ``f`` (``3f..3f+2`` for triangles)."""
+    if face_offsets is None:
+        return 3 * f, 3 * f + 3
+    return face_offsets[f], face_offsets[f + 1]
+
+
+@kernel
+def _all_triangles(face_offsets):
+    """True when every face has three corners (the build then passes ``face_offsets=None``)."""
+    for f in range(face_offsets.shape[0] - 1):
+        if face_offsets[f + 1] - face_offsets[f] != 3:
+            return False
+    return True
+
+
+@kernel(inner=True)
+def _repeats_a_vertex(face_indices, start, end):
+    """Whether corners ``start..end-1`` name a vertex twice (every pair compared: for small faces)."""
+    for i in range(start + 1, end):
+        for j in range(start, i):
+            if face_indices[i] == face_indices[j]:
+                return True
+    return False
+
+
 @kernel
 def _degenerate_face_flags(face_indices, face_offsets, n_vertices):
-    """(F,) True for faces that use a vertex twice (a stamp per vertex: O(C) for any degree)."""
-    n_faces = face_offsets.shape[0] - 1
-    stamp = np.full(n_vertices, -1, np.int32)
+    """(F,) True for faces that use a vertex twice.
+
+    Small faces compare their corners pairwise; a face of more than 16 corners uses a stamp per
+    vertex instead (O(degree), allocated at the first such face).
+    """
+    n_faces = _n_faces(face_indices, face_offsets)
     flags = np.zeros(n_faces, np.bool_)
+    stamp = np.empty(0, np.int32)
     for f in range(n_faces):
-        for c in range(face_offsets[f], face_offsets[f + 1]):
+        start, end = _face_span(face_offsets, f)
+        if end - start <= 16:
+            flags[f] = _repeats_a_vertex(face_indices, start, end)
+            continue
+        if stamp.shape[0] == 0:
+            stamp = np.full(n_vertices, -1, np.int32)
+        for c in range(start, end):
             v = face_indices[c]
             if stamp[v] == f:
                 flags[f] = True
@@ -466,157 +528,231 @@ def _degenerate_face_flags(face_indices, face_offsets, n_vertices):
     return flags
 
 
+@kernel(inner=True)
+def _sort_bucket(keys, start, end):
+    """Sort ``keys[start:end]``: insertion sort for the usual few keys, O(k log k) for a big bucket."""
+    if end - start > 24:
+        keys[start:end] = np.sort(keys[start:end])
+        return
+    for i in range(start + 1, end):
+        key = keys[i]
+        j = i - 1
+        while j >= start and keys[j] > key:
+            keys[j + 1] = keys[j]
+            j -= 1
+        keys[j + 1] = key
+
+
+@kernel
+def _sorted_sides(face_indices, face_offsets, n_vertices):
+    """The face sides (corner c → next corner) sorted by undirected edge, with the number of edges.
+
+    A side from ``a`` to ``b`` is the key ``max(a, b) << 32 | 2c + (a > b)``, in the bucket of
+    ``min(a, b)``: a counting sort by the smaller vertex, then each bucket sorted, orders the
+    sides by (smaller, larger) vertex, as ``np.unique`` of the edges would, and a side's key also
+    says which way it runs.  Returns ``bucket_start`` (V+1,), ``keys`` (C,) and the edge count.
+    """
+    n_faces = _n_faces(face_indices, face_offsets)
+    bucket_start = np.zeros(n_vertices + 1, np.int32)
+    for f in range(n_faces):
+        start, end = _face_span(face_offsets, f)
+        a = face_indices[end - 1]
+        for c in range(start, end):
+            b = face_indices[c]
+            bucket_start[min(a, b) + 1] += 1
+            a = b
+    for v in range(n_vertices):
+        bucket_start[v + 1] += bucket_start[v]
+    fill = bucket_start[:-1].copy()
+    keys = np.empty(face_indices.shape[0], np.int64)
+    for f in range(n_faces):
+        start, end = _face_span(face_offsets, f)
+        corner, a = end - 1, face_indices[end - 1]
+        for c in range(start, end):
+            b = face_indices[c]
+            lo = min(a, b)
+            keys[fill[lo]] = (np.int64(max(a, b)) << 32) | (2 * corner + (a > b))
+            fill[lo] += 1
+            corner, a = c, b
+    n_edges = 0
+    for v in range(n_vertices):
+        start, end = bucket_start[v], bucket_start[v + 1]
+        _sort_bucket(keys, start, end)
+        n_edges += end > start
+        for p in range(start + 1, end):
+            n_edges += (keys[p] >> 32) != (keys[p - 1] >> 32)
+    return bucket_start, keys, n_edges
+
+
 @kernel
 def _pair_corners(face_indices, face_offsets, n_vertices):
     """Group the corners (directed sides c → next(c)) by undirected edge.
 
-    A counting sort by the smaller vertex, then each vertex's bucket sorted by the larger one,
-    numbers the edges in (smaller, larger) order, as ``np.unique`` of the edge keys would.
-    Returns ``corner_edge`` (C,), ``edge_lo``, ``edge_hi``, ``sides`` (E,: corners per edge) and
-    ``corner_to`` (C,: the vertex of the next corner).
+    Edges are numbered in (smaller, larger) vertex order, as ``np.unique`` of the edge keys would
+    (see :func:`_sorted_sides`).  Returns ``corner_edge`` (C,), ``edge_lo``, ``edge_hi``,
+    ``sides`` (E,: corners per edge) and ``corner_to`` (C,: the vertex of the next corner).
     """
-    n_corners = face_indices.shape[0]
-    n_faces = face_offsets.shape[0] - 1
-    corner_to = np.empty(n_corners, np.int32)
-    for f in range(n_faces):
+    bucket_start, keys, n_edges = _sorted_sides(face_indices, face_offsets, n_vertices)
+    corner_edge = np.empty(face_indices.shape[0], np.int32)
+    edge_lo = np.empty(n_edges, np.int32)
+    edge_hi = np.empty(n_edges, np.int32)
+    sides = np.zeros(n_edges, np.int32)
+    e = -1
+    for v in range(n_vertices):
+        start, end = bucket_start[v], bucket_start[v + 1]
+        for p in range(start, end):
+            hi = keys[p] >> 32
+            if p == start or hi != keys[p - 1] >> 32:
+                e += 1
+                edge_lo[e] = v
+                edge_hi[e] = hi
+            corner_edge[(keys[p] & _SIDE) >> 1] = e
+            sides[e] += 1
+    corner_to = np.empty(face_indices.shape[0], np.int32)
+    for f in range(face_offsets.shape[0] - 1):
         start, end = face_offsets[f], face_offsets[f + 1]
         for c in range(start, end - 1):
             corner_to[c] = face_indices[c + 1]
-        if end > start:
-            corner_to[end - 1] = face_indices[start]
-    bucket_start = np.zeros(n_vertices + 1, np.int32)
-    for c in range(n_corners):
-        bucket_start[min(face_indices[c], corner_to[c]) + 1] += 1
-    for v in range(n_vertices):
-        bucket_start[v + 1] += bucket_start[v]
-    fill = bucket_start[:-1].copy()
-    slot_corner = np.empty(n_corners, np.int32)
-    slot_hi = np.empty(n_corners, np.int32)
-    for c in range(n_corners):
-        a, b = face_indices[c], corner_to[c]
-        lo, hi = min(a, b), max(a, b)
-        p = fill[lo]
-        fill[lo] += 1
-        slot_corner[p] = c
-        slot_hi[p] = hi
-    for v in range(n_vertices):
-        start, end = bucket_start[v], bucket_start[v + 1]
-        if end - start <= 24:  # insertion sort: buckets hold about half a valence
-            for i in range(start + 1, end):
-                key, corner = slot_hi[i], slot_corner[i]
-                j = i - 1
-                while j >= start and slot_hi[j] > key:
-                    slot_hi[j + 1] = slot_hi[j]
-                    slot_corner[j + 1] = slot_corner[j]
-                    j -= 1
-                slot_hi[j + 1] = key
-                slot_corner[j + 1] = corner
-        else:  # a high-valence vertex: O(k log k), never O(k^2)
-            order = np.argsort(slot_hi[start:end], kind="mergesort")
-            slot_hi[start:end] = slot_hi[start:end][order]
-            slot_corner[start:end] = slot_corner[start:end][order]
-    corner_edge = np.empty(n_corners, np.int32)
-    edge_lo = np.empty(n_corners, np.int32)
-    edge_hi = np.empty(n_corners, np.int32)
-    sides = np.zeros(n_corners, np.int32)
-    n_edges = 0
-    for v in range(n_vertices):
-        for p in range(bucket_start[v], bucket_start[v + 1]):
-            if p == bucket_start[v] or slot_hi[p] != slot_hi[p - 1]:
-                edge_lo[n_edges] = v
-                edge_hi[n_edges] = slot_hi[p]
-                n_edges += 1
-            corner_edge[slot_corner[p]] = n_edges - 1
-            sides[n_edges - 1] += 1
-    return corner_edge, edge_lo[:n_edges].copy(), edge_hi[:n_edges].copy(), sides[:n_edges].copy(), corner_to
+        corner_to[end - 1] = face_indices[start]
+    return corner_edge, edge_lo, edge_hi, sides, corner_to
+
+
+@kernel(inner=True)
+def _file_odd_edge(e, sides, downhill, odd, n_odd):
+    """File edge ``e`` unless two faces run along it in opposite directions, as most do.
+
+    Rows of ``odd`` (counts in ``n_odd``): 0 crowded edges (more than two faces), 1 clashing
+    edges (two faces the same way), 2 the free half-edge of each boundary edge (one face).
+    """
+    if sides > 2:
+        row = 0
+    elif sides == 2:
+        if downhill == 1:
+            return
+        row = 1
+    else:
+        row, e = 2, 2 * e + 1 - downhill
+    odd[row, n_odd[row]] = e
+    n_odd[row] += 1
 
 
 @kernel
-def _link_halfedges(face_offsets, corner_he, edge_lo, edge_hi, n_vertices):
-    """Interior links from the faces, boundary loops from the free half-edges, and the fan check.
+def _number_halfedges(bucket_start, keys, n_edges):
+    """Number the edges and half-edges from the sorted sides of :func:`_sorted_sides`.
 
-    Returns ``status`` (0, or −1 if a boundary half-edge found no successor), the half-edge
-    arrays, ``valence`` and ``pinched`` (V,: more than one fan at the vertex).  A vertex with k
-    outgoing boundary half-edges also has k incoming ones (each face corner at it adds one of
-    each), so pairing them in any order makes ``he_next`` a permutation; k > 1 is a bow-tie, as
-    is a vertex whose rotation h → twin(prev(h)) does not reach all its outgoing half-edges.
+    Edge ``e`` is the e-th distinct (smaller, larger) pair; a side running downhill (larger to
+    smaller vertex) is half-edge ``2e + 1``, else ``2e``.  Returns ``he_to`` (H,),
+    ``corner_he`` (C,), ``valence`` (V,), ``vertex_he`` (V,: the smallest outgoing half-edge,
+    −1 for an isolated vertex), and the crowded edges, clashing edges and boundary half-edges
+    (each in increasing order; see :func:`_file_odd_edge`).
     """
-    n_faces = face_offsets.shape[0] - 1
-    n_edges = edge_lo.shape[0]
-    n_he = 2 * n_edges
-    he_to = np.empty(n_he, np.int32)
-    for e in range(n_edges):
-        he_to[2 * e] = edge_hi[e]
-        he_to[2 * e + 1] = edge_lo[e]
+    n_vertices = bucket_start.shape[0] - 1
+    he_to = np.empty(2 * n_edges, np.int32)
+    corner_he = np.empty(keys.shape[0], np.int32)
+    valence = np.zeros(n_vertices, np.int32)
+    vertex_he = np.full(n_vertices, -1, np.int32)
+    odd = np.empty((3, n_edges), np.int32)
+    n_odd = np.zeros(3, np.int64)
+    e = -1
+    sides = downhill = 0
+    for v in range(n_vertices):
+        start, end = bucket_start[v], bucket_start[v + 1]
+        for p in range(start, end):
+            hi = keys[p] >> 32
+            if p == start or hi != keys[p - 1] >> 32:
+                e += 1
+                sides = downhill = 0
+                he_to[2 * e] = hi
+                he_to[2 * e + 1] = v
+                valence[v] += 1
+                valence[hi] += 1
+                if vertex_he[v] < 0:
+                    vertex_he[v] = 2 * e
+                if vertex_he[hi] < 0:
+                    vertex_he[hi] = 2 * e + 1
+            side = keys[p] & _SIDE
+            sides += 1
+            downhill += side & 1
+            corner_he[side >> 1] = 2 * e + (side & 1)
+            if (p + 1 == end or hi != keys[p + 1] >> 32) and (sides != 2 or downhill != 1):
+                _file_odd_edge(e, sides, downhill, odd, n_odd)
+    crowded, clashing, boundary = odd[0, :n_odd[0]], odd[1, :n_odd[1]], odd[2, :n_odd[2]]
+    return he_to, corner_he, valence, vertex_he, crowded.copy(), clashing.copy(), boundary.copy()
+
+
+@kernel
+def _link_faces(face_offsets, corner_he, n_he):
+    """``he_next``, ``he_prev``, ``he_face`` of the face half-edges (boundary ones: face −1, links
+    left for :func:`_link_boundary`) and ``face_he``."""
+    n_faces = _n_faces(corner_he, face_offsets)
+    he_next = np.empty(n_he, np.int32)
+    he_prev = np.empty(n_he, np.int32)
     he_face = np.full(n_he, -1, np.int32)
-    he_next = np.full(n_he, -1, np.int32)
-    he_prev = np.full(n_he, -1, np.int32)
     face_he = np.empty(n_faces, np.int32)
     for f in range(n_faces):
-        start, end = face_offsets[f], face_offsets[f + 1]
+        start, end = _face_span(face_offsets, f)
         face_he[f] = corner_he[start]
+        h = corner_he[end - 1]
         for c in range(start, end):
-            h = corner_he[c]
-            g = corner_he[c + 1] if c + 1 < end else corner_he[start]
+            g = corner_he[c]
             he_face[h] = f
             he_next[h] = g
             he_prev[g] = h
-    valence = np.zeros(n_vertices, np.int32)
-    out_start = np.zeros(n_vertices + 1, np.int32)
-    for h in range(n_he):
-        v = he_to[h ^ 1]
-        valence[v] += 1
-        if he_face[h] < 0:
-            out_start[v + 1] += 1
-    for v in range(n_vertices):
-        out_start[v + 1] += out_start[v]
-    boundary_out = np.empty(out_start[n_vertices], np.int32)
-    fill = out_start[:-1].copy()
-    for h in range(n_he):
-        if he_face[h] < 0:
-            v = he_to[h ^ 1]
-            boundary_out[fill[v]] = h
-            fill[v] += 1
-    status = 0
-    taken = out_start[:-1].copy()
-    for h in range(n_he):
-        if he_face[h] < 0:
-            v = he_to[h]
-            if taken[v] >= out_start[v + 1]:
-                status = -1
-                continue
-            g = boundary_out[taken[v]]
-            taken[v] += 1
-            he_next[h] = g
-            he_prev[g] = h
-    vertex_he = np.full(n_vertices, -1, np.int32)
-    for v in range(n_vertices):
-        if out_start[v + 1] > out_start[v]:
-            vertex_he[v] = boundary_out[out_start[v]]
-    for h in range(n_he):
-        v = he_to[h ^ 1]
-        if vertex_he[v] < 0:
-            vertex_he[v] = h
+            h = g
+    return he_next, he_prev, he_face, face_he
+
+
+@kernel
+def _link_boundary(he_to, he_next, he_prev, vertex_he, boundary):
+    """Link the boundary half-edges (increasing) into loops; ``vertex_he`` of a boundary vertex
+    becomes its smallest outgoing boundary half-edge.
+
+    Returns ``status`` (0, or −1 if a boundary half-edge found no successor) and ``pinched``
+    (V,): vertices with more than one outgoing boundary half-edge, a bow-tie.  Each boundary
+    half-edge into a vertex is followed by the vertex's first outgoing one, so the links are a
+    permutation only where no vertex is pinched; otherwise the build raises anyway.
+    """
+    n_vertices = vertex_he.shape[0]
+    first_out = np.full(n_vertices, -1, np.int32)
     pinched = np.zeros(n_vertices, np.bool_)
-    if status != 0:
-        return status, he_to, he_next, he_prev, he_face, face_he, vertex_he, valence, pinched
-    for v in range(n_vertices):
-        if out_start[v + 1] - out_start[v] > 1:
+    for h in boundary:
+        v = he_to[h ^ 1]
+        if first_out[v] >= 0:
             pinched[v] = True
-            continue
+        else:
+            first_out[v] = h
+            vertex_he[v] = h
+    for h in boundary:
+        g = first_out[he_to[h]]
+        if g < 0:
+            return -1, pinched
+        he_next[h] = g
+        he_prev[g] = h
+    return 0, pinched
+
+
+@kernel
+def _mark_pinched_fans(he_prev, vertex_he, valence, pinched):
+    """Mark in ``pinched`` the vertices whose faces form more than one fan.
+
+    A vertex with k outgoing boundary half-edges also has k incoming ones (each face corner at
+    it adds one of each); k > 1 is already marked.  Otherwise the rotation h → twin(prev(h))
+    from ``vertex_he`` is a permutation cycle, which must reach all ``valence`` outgoing
+    half-edges.
+    """
+    for v in range(vertex_he.shape[0]):
         h0 = vertex_he[v]
-        if h0 < 0:
+        if pinched[v] or h0 < 0:
             continue
         h = h0
         steps = 0
-        while True:  # a permutation cycle: returns to h0 within valence steps
+        while True:  # returns to h0 within valence steps
             h = he_prev[h] ^ 1
             steps += 1
             if h == h0 or steps > valence[v]:
                 break
         if steps != valence[v]:
             pinched[v] = True
-    return status, he_to, he_next, he_prev, he_face, face_he, vertex_he, valence, pinched
 
 
 @kernel
