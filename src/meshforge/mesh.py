@@ -320,15 +320,12 @@ class Mesh(Cached):
         return self._cached("corner_next", compute)
 
     def degenerate_faces(self) -> np.ndarray:
-        """Indices of faces that use a vertex more than once."""
-        idx = self._face_indices
-        if self.uniform_degree is not None:
-            rows = np.sort(self.faces, axis=1)
-            return np.flatnonzero((rows[:, 1:] == rows[:, :-1]).any(axis=1))
-        order = np.lexsort((idx, self.corner_faces))
-        f_sorted, v_sorted = self.corner_faces[order], idx[order]
-        same = (f_sorted[1:] == f_sorted[:-1]) & (v_sorted[1:] == v_sorted[:-1])
-        return np.unique(f_sorted[1:][same])
+        """Indices of faces that use a vertex more than once (int64; int32 for mixed degrees)."""
+        from .halfedge import _degenerate_face_flags
+
+        spans = None if self.uniform_degree == 3 else self._face_offsets  # None: the kernel's triangle variant
+        faces = np.flatnonzero(_degenerate_face_flags(self._face_indices, spans, self.n_vertices))
+        return faces if self.uniform_degree is not None else faces.astype(INDEX_DTYPE)
 
     # ------------------------------------------------------------------ derived geometry
     @property
