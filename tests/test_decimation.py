@@ -451,14 +451,14 @@ def test_parts_split_the_quadrics_exactly(monkeypatch):
     glue = _parts._glue
 
     def spy(*args):
-        merged, quadrics, source = glue(*args)
-        seen["merged"], seen["quadrics"] = merged, quadrics
-        assert np.array_equal(merged.vertices, g.vertices[source])  # nothing moved: each vertex is its source
-        return merged, quadrics, source
+        merged, quadrics, fans = glue(*args)
+        seen["merged"], seen["quadrics"] = merged, quadrics  # the last call glues the whole mesh
+        return merged, quadrics, fans
 
-    monkeypatch.setattr(_parts, "_first_level", lambda engines: -1.0)
+    monkeypatch.setattr(_parts, "_advance", lambda pool, pieces, tau, *rest: tau)  # the parts do nothing
     monkeypatch.setattr(_parts, "_glue", spy)
-    decimate(g, ratio=0.5, parts=7)
+    monkeypatch.setattr(_parts, "GROUP_PARTS", 3)  # levels of 1, 3, 9 and all 20 leaf parts
+    decimate(g, ratio=0.5, parts=20)
     merged = seen["merged"]
     assert merged.n_faces == g.n_faces and merged.n_vertices == g.n_vertices
     he = merged.halfedges
@@ -466,6 +466,8 @@ def test_parts_split_the_quadrics_exactly(monkeypatch):
     global_quadrics(he.he_to_vertex, he.he_next, he.he_face, he.face_he, merged.vertices, False, True, 1000.0,
                     expected)
     assert np.allclose(seen["quadrics"], expected, rtol=1e-12, atol=1e-12)
+    order = np.lexsort(merged.vertices.T[::-1])  # nothing moved: the same points as the input
+    assert np.array_equal(merged.vertices[order], g.vertices[np.lexsort(g.vertices.T[::-1])])
 
 
 def test_parts_keep_the_boundary_and_carry_attributes():
@@ -481,6 +483,48 @@ def test_parts_keep_the_boundary_and_carry_attributes():
     assert np.abs(out.vertex_attributes["height"] - out.vertices[:, 2]).max() < 0.05
     labels = out.face_attributes["label"]
     assert len(labels) == out.n_faces and len(np.unique(labels)) == out.n_faces  # surviving faces keep theirs
+
+
+@pytest.mark.parametrize("n_parts", [2, 7, 40])
+def test_leaf_parts_built_from_the_whole_mesh_are_valid_and_hold_its_faces(n_parts):
+    """Each leaf's half-edges, cut from the whole mesh's, pass the editing core's invariant check
+    and hold exactly the leaf's faces (on the copies of their vertices), with holes and pinches."""
+    from meshforge.decimation import _parts
+    from meshforge.editing import EditableMesh
+
+    g = shapes.grid(40, 40)
+    keep = ~np.isin(g.faces, [300, 820, 1200]).any(axis=1)  # three holes: the 1-rings of three vertices
+    m = mf.Mesh(g.vertices, g.faces[keep])
+    he = m.halfedges
+    part_of_face = _parts._morton_parts(m.vertices, m.faces, n_parts)
+    fan_of_he, fan_vertex, fan_part, _, _ = _parts._fans(he.he_to_vertex, he.he_next, he.he_face, he.vertex_he,
+                                                         part_of_face, n_parts)
+    fan_order, fan_starts = _parts._group(fan_part, n_parts)
+    face_order, face_starts = _parts._group(part_of_face, n_parts)
+    fan_local = _parts._rank_in_group(fan_order, fan_starts)
+    face_local = _parts._rank_in_group(face_order, face_starts)
+    scratch = np.empty(len(he.he_next), np.int32)
+    for p in range(n_parts):
+        fans = fan_order[fan_starts[p]:fan_starts[p + 1]]
+        faces = face_order[face_starts[p]:face_starts[p + 1]]
+        arrays = _parts._leaf_halfedges(he.he_next, he.he_prev, he.he_face, he.face_he, fan_of_he, fan_local,
+                                        part_of_face, face_local, faces, p, len(fans), scratch)
+        em = EditableMesh.from_halfedges(m.vertices[fan_vertex[fans]], arrays)
+        em.check_invariants()
+        out, vertex_map, _ = em.compact()
+        got = fan_vertex[fans[_parts.surviving_slots(vertex_map)]][out.faces]
+        assert np.array_equal(np.sort(got, axis=1)[np.lexsort(np.sort(got, axis=1).T[::-1])],
+                              np.sort(m.faces[faces], axis=1)[np.lexsort(np.sort(m.faces[faces], axis=1).T[::-1])])
+        assert mf.analyze(out).manifold
+
+
+def test_parts_finish_on_a_mostly_flat_mesh():
+    """Zero costs (flat regions) make the first cost bound 0; the bounds must still grow (this hung)."""
+    g = shapes.grid(80, 80)
+    v = g.vertices.copy()
+    v[:, 2] = np.where(v[:, 0] > 0.7, 0.1 * np.sin(9 * v[:, 0]) * np.cos(7 * v[:, 1]), 0.0)
+    out, result = decimate(g.copy_with(vertices=v), ratio=0.02, parts=8)
+    assert result.reached and out.n_faces <= result.target_faces and mf.analyze(out).manifold
 
 
 def test_parts_need_qem_and_no_recording():

@@ -621,6 +621,13 @@ class Engine:
     def max_cost(self) -> float:
         return float(self._max_cost[0])
 
+    @property
+    def next_cost(self) -> float:
+        """The cost of the heap's top candidate (a lower bound if it awaits re-costing); inf when empty."""
+        if self.stats[S_HEAP_SIZE] == 0:
+            return np.inf
+        return float(self.cost[int(self._args[8][0]) & 0xFFFFFFFF])
+
     def run(self, *, target_faces=None, max_cost=None, progress=None) -> int:
         """Collapse until a stop (the given bounds replace the parameters'); returns the stop code."""
         if target_faces is not None:

@@ -54,11 +54,13 @@ from ._engine import (
 
 PARTS_MIN_FACES = 200_000
 """Meshes with fewer faces are decimated in one piece (unless ``parts`` is given)."""
-PART_FACES = 50_000
-"""Faces per part: the engine's working set of a part then stays in the caches."""
+PART_FACES = 8_000
+"""Faces per leaf part: the engine's working set of a leaf then stays in a core's L2 cache."""
+GROUP_PARTS = 8
+"""Parts glued into one part of the next level up."""
 PART_SLACK = 1.5
-"""The parts stop once all of them together have at most this many times the target's faces;
-the global pass does the rest."""
+"""The parts of a level stop once all of them together have at most this many times the
+target's faces (plus the faces kept by the level's locked seams); the next level does the rest."""
 LEVEL_STEP = 2.0
 """The parts advance in lock-step through cost bounds growing by this factor."""
 
@@ -66,7 +68,7 @@ _COUNTED = (S_COLLAPSES, S_POPPED, S_REFUSED_TOPOLOGY, S_REFUSED_NORMAL, S_REFUS
 
 
 def parts_for(mesh: Mesh, *, cost: str, parts, record: bool, feature_angle, target_vertices, attributes=False) -> int:
-    """How many parts ``decimate`` uses: ``parts`` if given, else 1 below ``PARTS_MIN_FACES`` faces."""
+    """How many (leaf) parts ``decimate`` uses: ``parts`` if given, else 1 below ``PARTS_MIN_FACES`` faces."""
     eligible = cost == "qem" and not record and feature_angle is None and target_vertices is None and not attributes
     if parts is not None:
         parts = int(parts)
@@ -80,8 +82,17 @@ def parts_for(mesh: Mesh, *, cost: str, parts, record: bool, feature_angle, targ
     return math.ceil(mesh.n_faces / PART_FACES)
 
 
+def level_sizes(n_parts: int) -> list[int]:
+    """Leaf parts per part at each level: 1, GROUP_PARTS, GROUP_PARTS², … while a level has
+    several parts, then ``n_parts`` (the whole mesh: the global pass)."""
+    sizes = [1]
+    while sizes[-1] * GROUP_PARTS < n_parts:
+        sizes.append(sizes[-1] * GROUP_PARTS)
+    return sizes + [n_parts] if n_parts > 1 else sizes
+
+
 def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_boundary: bool, locked, threads, progress):
-    """Decimate ``mesh`` in ``n_parts`` parts, then globally (see the module docstring).
+    """Decimate ``mesh`` in ``n_parts`` leaf parts, level by level up to the whole (see the module docstring).
 
     ``locked``: None or a flag per vertex of ``mesh``: cut copies of one input vertex, never
     moved or removed, and never joined by a new edge (see ``run_engine``'s ``seam``).  Returns (Mesh,
@@ -95,73 +106,97 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
     global_quadrics(he.he_to_vertex, he.he_next, he.he_face, he.face_he, points, iparams[I_AREA_WEIGHTED] != 0,
                     iparams[I_BOUNDARY_QUADRICS] != 0, fparams[P_BOUNDARY_WEIGHT], quadrics)
     part_of_face = _morton_parts(points, mesh.faces, n_parts)
-    fan_of_he, fan_vertex, fan_part, first_fan = _fans(he.he_to_vertex, he.he_next, he.he_face, he.vertex_he,
-                                                       part_of_face, n_parts)
-    copies = np.bincount(fan_vertex, minlength=mesh.n_vertices)
-    fan_seam = copies[fan_vertex] > 1
+    fan_of_he, fan_vertex, fan_part, first_fan, joined = _fans(he.he_to_vertex, he.he_next, he.he_face, he.vertex_he,
+                                                               part_of_face, n_parts)
+    sizes = level_sizes(n_parts)
+    labels, seam_of_fan, seam_vertices = _level_fans(fan_vertex, fan_part, joined, np.array(sizes, np.int64))
     fan_order, fan_starts = _group(fan_part, n_parts)
     face_order, face_starts = _group(part_of_face, n_parts)
-    local = np.empty(len(fan_vertex), np.int32)
-    local[fan_order] = np.arange(len(fan_order)) - np.repeat(fan_starts[:-1], np.diff(fan_starts))
-    corners = np.stack([he.face_he, he.he_next[he.face_he], he.he_next[he.he_next[he.face_he]]], axis=1)
-    local_faces = local[fan_of_he[corners]]
+    fan_local = _rank_in_group(fan_order, fan_starts)
+    face_local = _rank_in_group(face_order, face_starts)
+    he_local = np.empty(len(he.he_next), np.int32)  # scratch of the leaves: each writes its faces' half-edges
+    target = int(iparams[I_TARGET_FACES])
+    bound = float(fparams[P_MAX_COST])
+    engines = []
 
-    def start_part(p):
+    def start(level, em, fans, quadrics_of_fans, first):
+        """An engine for one part of ``level`` (an EditableMesh): its seams (and the cut copies)
+        locked, its floor its share of the target."""
+        if keep_boundary:
+            em.lock_boundary()
+        seam = seam_of_fan[level, fans]
+        if locked is not None:
+            seam = seam | locked[fan_vertex[fans]]
+        em.locked_vertex[seam] = True
+        engine = Engine(em, fparams, iparams, quadrics=quadrics_of_fans, seam=seam)
+        leaves_faces = face_starts[min(first + sizes[level], n_parts)] - face_starts[first]
+        floor = math.ceil(target * leaves_faces / max(n_faces, 1))  # its share: the parts never undershoot the target
+        return engine, fans, floor
+
+    def start_leaf(p):
         fans = fan_order[fan_starts[p]:fan_starts[p + 1]]
         faces = face_order[face_starts[p]:face_starts[p + 1]]
         vertices = fan_vertex[fans]
-        part = Mesh(points[vertices], local_faces[faces],
-                    vertex_attributes={k: v[vertices] for k, v in mesh.vertex_attributes.items()},
-                    face_attributes={k: v[faces] for k, v in mesh.face_attributes.items()})
-        em = EditableMesh.from_mesh(part)
-        if keep_boundary:
-            em.lock_boundary()
-        seam = fan_seam[fans] if locked is None else fan_seam[fans] | locked[vertices]
-        em.locked_vertex[seam] = True
-        engine = Engine(em, fparams, iparams, quadrics=quadrics[vertices] * first_fan[fans, None], seam=seam)
-        floor = math.ceil(target * len(faces) / max(n_faces, 1))  # its share: the parts never undershoot the target
-        return engine, fans, floor
+        arrays = _leaf_halfedges(he.he_next, he.he_prev, he.he_face, he.face_he, fan_of_he, fan_local, part_of_face,
+                                 face_local, faces, p, len(fans), he_local)
+        part = EditableMesh.from_halfedges(points[vertices], arrays,
+                                           vertex_attributes={k: v[vertices] for k, v in mesh.vertex_attributes.items()},
+                                           face_attributes={k: v[faces] for k, v in mesh.face_attributes.items()})
+        return start(0, part, fans, quadrics[vertices] * first_fan[fans, None], p)
 
-    target = int(iparams[I_TARGET_FACES])
-    bound = float(fparams[P_MAX_COST])
-    # The locked seams keep their full resolution through the parts (about two faces per seam
-    # vertex more than the global pass will leave): they do not count against the target.
-    enough = PART_SLACK * target + 2 * int(np.count_nonzero(copies > 1))
+    def start_group(level, g, done):
+        merged, merged_quadrics, fans = _glue(mesh, done, labels[level])
+        return start(level, EditableMesh.from_mesh(merged), fans, merged_quadrics, g * sizes[level])
+
     workers = max(1, min(int(threads) if threads else (os.cpu_count() or 1), n_parts))
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        started = list(pool.map(start_part, range(n_parts)))
-        tau = min(bound, _first_level([engine for engine, _, _ in started]))
-        while True:
-            statuses = list(pool.map(partial(_run_part, tau), started))
-            faces_now = sum(engine.em.n_faces for engine, _, _ in started)
-            if progress is not None:
-                progress(faces_now)
-            if faces_now <= enough or tau >= bound or all(x != STOP_MAX_ERROR for x in statuses):
-                break
-            tau = min(bound, LEVEL_STEP * tau)
-        done = list(pool.map(_finish_part, started))
-    merged, merged_quadrics, merged_source = _glue(mesh, done, fan_vertex, fan_seam)
+        pieces = list(pool.map(start_leaf, range(n_parts)))
+        tau = min(bound, _first_level([engine for engine, _, _ in pieces]))
+        for level in range(len(sizes) - 1):
+            engines += [engine for engine, _, _ in pieces]
+            enough = PART_SLACK * target + 2 * int(seam_vertices[level])
+            tau = _advance(pool, pieces, tau, bound, enough, progress)
+            done = list(pool.map(_finish_part, pieces))
+            if level + 2 < len(sizes):  # the next level has parts (the last one is the global pass)
+                step = sizes[level + 1] // sizes[level]
+                groups = [done[i:i + step] for i in range(0, len(done), step)]
+                pieces = list(pool.map(partial(start_group, level + 1), range(len(groups)), groups))
+    merged, merged_quadrics, fans = _glue(mesh, done, labels[-1])
     em = EditableMesh.from_mesh(merged)
     if keep_boundary:
         em.lock_boundary()
     seam = None
     if locked is not None:
-        seam = locked[merged_source]
+        seam = locked[fan_vertex[fans]]
         em.locked_vertex[seam] = True
     final = Engine(em, fparams, iparams, quadrics=merged_quadrics, seam=seam)
     final.run(progress=progress)
     out, vertex_map, _ = em.compact()
-    engines = [engine for engine, _, _ in started] + [final]
+    engines.append(final)
     total = np.zeros(N_STATS, np.int64)
     counted = list(_COUNTED)
     for engine in engines:
         total[counted] += engine.stats[counted]
     total[S_STATUS] = final.stats[S_STATUS]
-    return out, total, max(engine.max_cost for engine in engines), merged_source[surviving_slots(vertex_map)]
+    return out, total, max(engine.max_cost for engine in engines), fan_vertex[fans[surviving_slots(vertex_map)]]
 
 
-def _run_part(tau, started) -> int:
-    engine, _, floor = started
+def _advance(pool, pieces, tau, bound, enough, progress) -> float:
+    """Run the parts through the cost bounds tau, LEVEL_STEP·tau, … until they have at most
+    ``enough`` faces together, the bound is reached or no part can go on; returns the last bound."""
+    while True:
+        statuses = list(pool.map(partial(_run_part, tau), pieces))
+        faces_now = sum(engine.em.n_faces for engine, _, _ in pieces)
+        if progress is not None:
+            progress(faces_now)
+        if faces_now <= enough or tau >= bound or all(x != STOP_MAX_ERROR for x in statuses):
+            return tau
+        # at least to the cheapest candidate left (a bound of 0 — a flat mesh — would never grow)
+        tau = min(bound, max(LEVEL_STEP * tau, min(engine.next_cost for engine, _, _ in pieces)))
+
+
+def _run_part(tau, piece) -> int:
+    engine, _, floor = piece
     return engine.run(max_cost=tau, target_faces=floor)
 
 
@@ -172,9 +207,9 @@ def _first_level(engines) -> float:
     return float(np.median(sample)) if len(sample) else np.inf
 
 
-def _finish_part(started):
-    """A part's mesh, and per vertex its quadric and fan."""
-    engine, fans, _ = started
+def _finish_part(piece):
+    """A part's mesh, and per vertex its quadric and leaf fan."""
+    engine, fans, _ = piece
     out, vertex_map, _ = engine.em.compact()
     kept = surviving_slots(vertex_map)
     return out, engine.quadrics[kept], fans[kept]
@@ -186,14 +221,13 @@ def surviving_slots(vertex_map):
     return kept[np.argsort(vertex_map[kept])]
 
 
-def _glue(mesh: Mesh, done, fan_vertex, fan_seam):
-    """One mesh from the decimated parts (the copies of each seam vertex become one vertex again),
-    its vertices' quadrics, and the input vertex each of them is."""
+def _glue(mesh: Mesh, done, label_of_fan):
+    """One mesh from decimated parts: the vertices whose leaf fans have one label (the copies of a
+    vertex in one fan of the level) become one vertex again.  Returns the mesh, its vertices'
+    quadrics, and a leaf fan of each of its vertices."""
     fans = np.concatenate([part_fans for _, _, part_fans in done])
-    # a seam copy's key is its input vertex; every other vertex gets a key of its own
-    keys = np.where(fan_seam[fans], fan_vertex[fans], mesh.n_vertices + np.arange(len(fans)))
     offsets = np.cumsum([0] + [out.n_vertices for out, *_ in done])
-    _, first, merged_of = np.unique(keys, return_index=True, return_inverse=True)
+    _, first, merged_of = np.unique(label_of_fan[fans], return_index=True, return_inverse=True)
     stacked = np.concatenate([out.vertices for out, *_ in done])
     q = np.concatenate([part_q for _, part_q, *_ in done])
     quadrics = np.zeros((len(first), 10))
@@ -203,7 +237,7 @@ def _glue(mesh: Mesh, done, fan_vertex, fan_seam):
                          for k in mesh.vertex_attributes}
     face_attributes = {k: np.concatenate([out.face_attributes[k] for out, *_ in done]) for k in mesh.face_attributes}
     merged = Mesh(stacked[first], faces, vertex_attributes=vertex_attributes, face_attributes=face_attributes)
-    return merged, quadrics, fan_vertex[fans[first]]
+    return merged, quadrics, fans[first]
 
 
 def _group(labels, n_groups):
@@ -211,6 +245,13 @@ def _group(labels, n_groups):
     starts = np.zeros(n_groups + 1, np.int64)
     starts[1:] = np.cumsum(np.bincount(labels, minlength=n_groups))
     return _counting_sort(labels, starts), starts
+
+
+def _rank_in_group(order, starts):
+    """Each index's position within its group (the inverse of ``_group``'s order, less the group's start)."""
+    rank = np.empty(len(order), np.int32)
+    rank[order] = np.arange(len(order)) - np.repeat(starts[:-1], np.diff(starts))
+    return rank
 
 
 # ---------------------------------------------------------------------- kernels
@@ -222,6 +263,72 @@ def global_quadrics(he_to, he_next, he_face, face_he, points, area_weighted, bou
     none_deleted_e = np.zeros(len(he_to) // 2, np.bool_)
     vertex_quadrics(he_to, he_next, he_face, face_he, none_deleted_f, none_deleted_e, points, len(face_he),
                     len(he_to) // 2, area_weighted, boundary_planes, boundary_weight, quadrics)
+
+
+@kernel
+def _leaf_halfedges(he_next, he_prev, he_face, face_he, fan_of_he, fan_local, part_of_face, face_local, faces, p,
+                    n_vertices, he_local):
+    """The half-edge arrays (``EditableMesh.from_halfedges``' layout) of leaf part p, straight
+    from the whole mesh's half-edges: its vertices are its fans (numbered by ``fan_local``), its
+    faces ``faces`` (in that order), its edges numbered as its faces meet them.
+
+    An edge whose other face is outside the part is a boundary edge of the part; the successor
+    of its boundary half-edge, which ends at the fan of the tail u of the inner half-edge g, is
+    found by turning around u from g, face by face within the part, to the last inner
+    half-edge k into u: the boundary half-edge leaves u along k's edge.  ``he_local`` (one per
+    half-edge of the whole mesh) is scratch: the part writes the entries of its faces' half-edges only.
+    """
+    n_f = len(faces)
+    n_e = 0
+    for lf in range(n_f):  # number the edges: an inner edge takes the number its first face gave it
+        g = face_he[faces[lf]]
+        for _ in range(3):
+            t = he_face[g ^ 1]
+            if t >= 0 and part_of_face[t] == p and face_local[t] < lf:
+                he_local[g] = he_local[g ^ 1]
+            else:
+                he_local[g] = n_e
+                n_e += 1
+            g = he_next[g]
+    he_to = np.empty(2 * n_e, np.int32)
+    nxt = np.empty(2 * n_e, np.int32)
+    prv = np.empty(2 * n_e, np.int32)
+    face = np.full(2 * n_e, -1, np.int32)
+    vertex_he = np.empty(n_vertices, np.int32)
+    local_face_he = np.empty(n_f, np.int32)
+    for lf in range(n_f):
+        g = face_he[faces[lf]]
+        local_face_he[lf] = 2 * he_local[g] + (g & 1)
+        for _ in range(3):
+            lh = 2 * he_local[g] + (g & 1)
+            n = he_next[g]
+            q = he_prev[g]
+            face[lh] = lf
+            nxt[lh] = 2 * he_local[n] + (n & 1)
+            prv[lh] = 2 * he_local[q] + (q & 1)
+            he_to[lh] = fan_local[fan_of_he[n]]
+            he_to[lh ^ 1] = fan_local[fan_of_he[g]]
+            vertex_he[fan_local[fan_of_he[g]]] = lh
+            g = n
+    for lf in range(n_f):  # the boundary loops (after the inner links: a boundary vertex_he wins)
+        g = face_he[faces[lf]]
+        for _ in range(3):
+            t = he_face[g ^ 1]
+            if t < 0 or part_of_face[t] != p:
+                b = (2 * he_local[g] + (g & 1)) ^ 1
+                k = g
+                while True:
+                    q = he_prev[k]
+                    f = he_face[q ^ 1]
+                    if f < 0 or part_of_face[f] != p:
+                        break
+                    k = q ^ 1
+                out = (2 * he_local[q] + (q & 1)) ^ 1
+                nxt[b] = out
+                prv[out] = b
+                vertex_he[fan_local[fan_of_he[g]]] = out
+            g = he_next[g]
+    return he_to, nxt, prv, face, vertex_he, local_face_he
 
 
 @kernel
@@ -270,14 +377,17 @@ def _fans(he_to, he_next, he_face, vertex_he, part_of_face, n_parts):
     """Cut each vertex's ring of faces into fans: maximal runs of consecutive faces of one part.
 
     Returns ``fan_of_he`` (the fan of the corner of he_face[g] at the tail of each half-edge g;
-    −1 on the boundary), and per fan its vertex, its part and whether it is its vertex's first
-    fan (the copy that carries the vertex's quadric).
+    −1 on the boundary), and per fan its vertex, its part, whether it is its vertex's first
+    fan (the copy that carries the vertex's quadric) and whether the next fan of its vertex
+    (the first, after the last) follows it with no boundary gap between them.  The fans of a
+    vertex are numbered consecutively in ring order.
     """
     n_h = len(he_to)
     fan_of_he = np.full(n_h, -1, np.int32)
     fan_vertex = np.empty(n_h, np.int32)
     fan_part = np.empty(n_h, np.int32)
     first = np.zeros(n_h, np.bool_)
+    joined = np.zeros(n_h, np.bool_)
     ring = np.empty(max(n_h, 1), np.int64)
     n_fans = 0
     for v in range(len(vertex_he)):
@@ -300,7 +410,7 @@ def _fans(he_to, he_next, he_face, vertex_he, part_of_face, n_parts):
             if f >= 0 and (f_prev < 0 or part_of_face[f_prev] != part_of_face[f]):
                 start = i
                 break
-        is_first = True
+        first_of_v = n_fans
         previous = -1
         for j in range(k):
             g = ring[(start + j) % k]
@@ -309,11 +419,66 @@ def _fans(he_to, he_next, he_face, vertex_he, part_of_face, n_parts):
                 previous = -1
                 continue
             if previous < 0 or part_of_face[f] != previous:
+                if previous >= 0:
+                    joined[n_fans - 1] = True
                 fan_vertex[n_fans] = v
                 fan_part[n_fans] = part_of_face[f]
-                first[n_fans] = is_first
-                is_first = False
+                first[n_fans] = n_fans == first_of_v
                 n_fans += 1
                 previous = part_of_face[f]
             fan_of_he[g] = n_fans - 1
-    return fan_of_he, fan_vertex[:n_fans].copy(), fan_part[:n_fans].copy(), first[:n_fans].copy()
+        if n_fans > first_of_v and he_face[ring[(start + k - 1) % k]] >= 0:
+            joined[n_fans - 1] = True  # no gap before the first fan: the ring closes
+    return (fan_of_he, fan_vertex[:n_fans].copy(), fan_part[:n_fans].copy(), first[:n_fans].copy(),
+            joined[:n_fans].copy())
+
+
+@kernel
+def _level_fans(fan_vertex, fan_part, joined, sizes):
+    """The fans of each level: the leaf fans of a vertex that follow each other in its ring with
+    their parts in one part of the level (``sizes[level]`` consecutive leaf parts) are one fan.
+
+    Returns ``labels`` (levels × leaf fans: the level's fan of each leaf fan, numbered over the
+    whole mesh), ``seam`` (levels × leaf fans: its vertex has several fans at that level — a
+    seam vertex of the level's parts) and the number of such vertices per level.
+    """
+    n_levels = len(sizes)
+    n_fans = len(fan_vertex)
+    labels = np.empty((n_levels, n_fans), np.int32)
+    seam = np.zeros((n_levels, n_fans), np.bool_)
+    seam_vertices = np.zeros(n_levels, np.int64)
+    for level in range(n_levels):
+        size = sizes[level]
+        n_labels = 0
+        s = 0
+        while s < n_fans:
+            e = s + 1
+            while e < n_fans and fan_vertex[e] == fan_vertex[s]:
+                e += 1
+            # A fan that does not run on into the next one (cyclically) ends a run: label from after it.
+            cut = -1
+            for i in range(s, e):
+                after = i + 1 if i + 1 < e else s
+                if not (joined[i] and fan_part[i] // size == fan_part[after] // size):
+                    cut = i
+                    break
+            if cut < 0:  # one run all around
+                for i in range(s, e):
+                    labels[level, i] = n_labels
+                n_labels += 1
+                s = e
+                continue
+            runs = 0
+            for j in range(e - s):
+                i = s + (cut + 1 - s + j) % (e - s)
+                before = i - 1 if i > s else e - 1
+                if j == 0 or not (joined[before] and fan_part[before] // size == fan_part[i] // size):
+                    n_labels += 1
+                    runs += 1
+                labels[level, i] = n_labels - 1
+            if runs > 1:
+                seam_vertices[level] += 1
+                for i in range(s, e):
+                    seam[level, i] = True
+            s = e
+    return labels, seam, seam_vertices

@@ -253,23 +253,38 @@ class EditableMesh:
             When a capacity would exceed the int32 index range.
         """
         he = mesh.halfedges
-        n_v, n_e, n_f = he.n_vertices, he.n_edges, he.n_faces
+        return cls.from_halfedges(mesh.vertices, (he.he_to_vertex, he.he_next, he.he_prev, he.he_face, he.vertex_he,
+                                                  he.face_he), vertex_attributes=mesh.vertex_attributes,
+                                  face_attributes=mesh.face_attributes, extra_vertices=extra_vertices,
+                                  extra_faces=extra_faces, extra_edges=extra_edges)
+
+    @classmethod
+    def from_halfedges(cls, points, halfedges, *, vertex_attributes=None, face_attributes=None,
+                       extra_vertices: int = 0, extra_faces: int = 0, extra_edges: int | None = None) -> "EditableMesh":
+        """An editable mesh from half-edge arrays ``(he_to, he_next, he_prev, he_face, vertex_he,
+        face_he)`` in the layout of :class:`~meshforge.halfedge.HalfEdges` (half-edges 2e and
+        2e + 1 are twins; a boundary vertex's ``vertex_he`` is its outgoing boundary half-edge).
+        They are trusted, not checked: for arrays derived from a checked mesh (e.g. a part of
+        one); :meth:`check_invariants` verifies them.  Capacities as in :meth:`from_mesh`.
+        """
+        he_to, he_next, he_prev, he_face, vertex_he, face_he = halfedges
+        n_v, n_e, n_f = len(vertex_he), len(he_to) // 2, len(face_he)
         extra_vertices, extra_faces = int(extra_vertices), int(extra_faces)
         extra_edges = extra_vertices + extra_faces if extra_edges is None else int(extra_edges)
         if min(extra_vertices, extra_faces, extra_edges) < 0:
             raise ValueError("extra capacities must be >= 0")
-        vertex_columns, vertex_layout = _pack(mesh.vertex_attributes, n_v)
-        face_columns, face_layout = _pack(mesh.face_attributes, n_f)
+        vertex_columns, vertex_layout = _pack(vertex_attributes or {}, n_v)
+        face_columns, face_layout = _pack(face_attributes or {}, n_f)
         cap_v, cap_e, cap_f = _check_capacity(n_v + extra_vertices, n_e + extra_edges, n_f + extra_faces)
         state = allocate_state(cap_v, cap_e, cap_f, vertex_columns.shape[1], face_columns.shape[1])
         n_h = 2 * n_e
-        state.he_to[:n_h] = he.he_to_vertex
-        state.he_next[:n_h] = he.he_next
-        state.he_prev[:n_h] = he.he_prev
-        state.he_face[:n_h] = he.he_face
-        state.vertex_he[:n_v] = he.vertex_he
-        state.face_he[:n_f] = he.face_he
-        state.points[:n_v] = mesh.vertices
+        state.he_to[:n_h] = he_to
+        state.he_next[:n_h] = he_next
+        state.he_prev[:n_h] = he_prev
+        state.he_face[:n_h] = he_face
+        state.vertex_he[:n_v] = vertex_he
+        state.face_he[:n_f] = face_he
+        state.points[:n_v] = points
         state.vertex_data[:n_v] = vertex_columns
         state.vertex_data_nearest[:] = _nearest_columns(vertex_layout)
         state.face_data[:n_f] = face_columns
