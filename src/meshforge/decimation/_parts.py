@@ -62,7 +62,9 @@ PART_SLACK = 1.5
 """The parts of a level stop once all of them together have at most this many times the
 target's faces (plus the faces kept by the level's locked seams); the next level does the rest."""
 LEVEL_STEP = 2.0
-"""The parts advance in lock-step through cost bounds growing by this factor."""
+"""The parts advance in lock-step through cost bounds growing by at least this factor …"""
+MAX_LEVEL_STEP = 8.0
+"""… and at most this one."""
 
 _COUNTED = (S_COLLAPSES, S_POPPED, S_REFUSED_TOPOLOGY, S_REFUSED_NORMAL, S_REFUSED_QUALITY, S_REFUSED_VALENCE)
 
@@ -100,74 +102,30 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
     (moved, with the vertices collapsed into it).
     """
     he = mesh.halfedges  # raises NonManifoldError (with the `meshforge repair` hint)
-    points = mesh.vertices
-    n_faces = mesh.n_faces
-    quadrics = np.zeros((mesh.n_vertices, 10))
-    global_quadrics(he.he_to_vertex, he.he_next, he.he_face, he.face_he, points, iparams[I_AREA_WEIGHTED] != 0,
-                    iparams[I_BOUNDARY_QUADRICS] != 0, fparams[P_BOUNDARY_WEIGHT], quadrics)
-    part_of_face = _morton_parts(points, mesh.faces, n_parts)
-    fan_of_he, fan_vertex, fan_part, first_fan, joined = _fans(he.he_to_vertex, he.he_next, he.he_face, he.vertex_he,
-                                                               part_of_face, n_parts)
-    sizes = level_sizes(n_parts)
-    labels, seam_of_fan, seam_vertices = _level_fans(fan_vertex, fan_part, joined, np.array(sizes, np.int64))
-    fan_order, fan_starts = _group(fan_part, n_parts)
-    face_order, face_starts = _group(part_of_face, n_parts)
-    fan_local = _rank_in_group(fan_order, fan_starts)
-    face_local = _rank_in_group(face_order, face_starts)
-    he_local = np.empty(len(he.he_next), np.int32)  # scratch of the leaves: each writes its faces' half-edges
     target = int(iparams[I_TARGET_FACES])
     bound = float(fparams[P_MAX_COST])
     engines = []
-
-    def start(level, em, fans, quadrics_of_fans, first):
-        """An engine for one part of ``level`` (an EditableMesh): its seams (and the cut copies)
-        locked, its floor its share of the target."""
-        if keep_boundary:
-            em.lock_boundary()
-        seam = seam_of_fan[level, fans]
-        if locked is not None:
-            seam = seam | locked[fan_vertex[fans]]
-        em.locked_vertex[seam] = True
-        engine = Engine(em, fparams, iparams, quadrics=quadrics_of_fans, seam=seam)
-        leaves_faces = face_starts[min(first + sizes[level], n_parts)] - face_starts[first]
-        floor = math.ceil(target * leaves_faces / max(n_faces, 1))  # its share: the parts never undershoot the target
-        return engine, fans, floor
-
-    def start_leaf(p):
-        fans = fan_order[fan_starts[p]:fan_starts[p + 1]]
-        faces = face_order[face_starts[p]:face_starts[p + 1]]
-        vertices = fan_vertex[fans]
-        arrays = _leaf_halfedges(he.he_next, he.he_prev, he.he_face, he.face_he, fan_of_he, fan_local, part_of_face,
-                                 face_local, faces, p, len(fans), he_local)
-        part = EditableMesh.from_halfedges(points[vertices], arrays,
-                                           vertex_attributes={k: v[vertices] for k, v in mesh.vertex_attributes.items()},
-                                           face_attributes={k: v[faces] for k, v in mesh.face_attributes.items()})
-        return start(0, part, fans, quadrics[vertices] * first_fan[fans, None], p)
-
-    def start_group(level, g, done):
-        merged, merged_quadrics, fans = _glue(mesh, done, labels[level])
-        return start(level, EditableMesh.from_mesh(merged), fans, merged_quadrics, g * sizes[level])
-
     workers = max(1, min(int(threads) if threads else (os.cpu_count() or 1), n_parts))
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        pieces = list(pool.map(start_leaf, range(n_parts)))
+        cut = _Cut(mesh, he, fparams, iparams, n_parts, keep_boundary, locked, pool)
+        pieces = list(pool.map(cut.start_leaf, range(n_parts)))
         tau = min(bound, _first_level([engine for engine, _, _ in pieces]))
-        for level in range(len(sizes) - 1):
+        for level in range(len(cut.sizes) - 1):
             engines += [engine for engine, _, _ in pieces]
-            enough = PART_SLACK * target + 2 * int(seam_vertices[level])
+            enough = PART_SLACK * target + 2 * int(cut.seam_vertices[level])
             tau = _advance(pool, pieces, tau, bound, enough, progress)
             done = list(pool.map(_finish_part, pieces))
-            if level + 2 < len(sizes):  # the next level has parts (the last one is the global pass)
-                step = sizes[level + 1] // sizes[level]
+            if level + 2 < len(cut.sizes):  # the next level has parts (the last one is the global pass)
+                step = cut.sizes[level + 1] // cut.sizes[level]
                 groups = [done[i:i + step] for i in range(0, len(done), step)]
-                pieces = list(pool.map(partial(start_group, level + 1), range(len(groups)), groups))
-    merged, merged_quadrics, fans = _glue(mesh, done, labels[-1])
+                pieces = list(pool.map(partial(cut.start_group, level + 1), range(len(groups)), groups))
+    merged, merged_quadrics, fans = _glue(mesh, done, cut.labels[-1])
     em = EditableMesh.from_mesh(merged)
     if keep_boundary:
         em.lock_boundary()
     seam = None
     if locked is not None:
-        seam = locked[fan_vertex[fans]]
+        seam = locked[cut.fan_vertex[fans]]
         em.locked_vertex[seam] = True
     final = Engine(em, fparams, iparams, quadrics=merged_quadrics, seam=seam)
     final.run(progress=progress)
@@ -178,12 +136,78 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
     for engine in engines:
         total[counted] += engine.stats[counted]
     total[S_STATUS] = final.stats[S_STATUS]
-    return out, total, max(engine.max_cost for engine in engines), fan_vertex[fans[surviving_slots(vertex_map)]]
+    return out, total, max(engine.max_cost for engine in engines), cut.fan_vertex[fans[surviving_slots(vertex_map)]]
+
+
+class _Cut:
+    """The cut of a mesh into leaf parts (Z-order runs), its fans at every level, and the engines of the parts.
+
+    A part's engine has its level's seam vertices (and the cut copies ``locked``) locked, the
+    exact share of the quadrics, and its share of the target as a floor.  The vertex quadrics
+    are computed in ``pool`` while the cut is made.
+    """
+
+    def __init__(self, mesh, he, fparams, iparams, n_parts, keep_boundary, locked, pool):
+        self.mesh, self.he, self.fparams, self.iparams = mesh, he, fparams, iparams
+        self.keep_boundary, self.locked, self.n_parts = keep_boundary, locked, n_parts
+        points = mesh.vertices
+        self.quadrics = np.zeros((mesh.n_vertices, 10))
+        quadrics_done = pool.submit(global_quadrics, he.he_to_vertex, he.he_next, he.he_face, he.face_he, points,
+                                    iparams[I_AREA_WEIGHTED] != 0, iparams[I_BOUNDARY_QUADRICS] != 0,
+                                    fparams[P_BOUNDARY_WEIGHT], self.quadrics)
+        self.part_of_face = _morton_parts(points, mesh.faces, n_parts)
+        self.fan_of_he, self.fan_vertex, fan_part, self.first_fan, joined = _fans(
+            he.he_to_vertex, he.he_next, he.he_face, he.vertex_he, self.part_of_face, n_parts)
+        self.sizes = level_sizes(n_parts)
+        self.labels, self.seam_of_fan, self.seam_vertices = _level_fans(self.fan_vertex, fan_part, joined,
+                                                                        np.array(self.sizes, np.int64))
+        self.fan_order, self.fan_starts = _group(fan_part, n_parts)
+        self.face_order, self.face_starts = _group(self.part_of_face, n_parts)
+        self.fan_local = _rank_in_group(self.fan_order, self.fan_starts)
+        self.face_local = _rank_in_group(self.face_order, self.face_starts)
+        self.he_local = np.empty(len(he.he_next), np.int32)  # the leaves' scratch: each writes its own faces' entries
+        quadrics_done.result()
+
+    def start_leaf(self, p):
+        """The engine of leaf part p, its state cut straight from the whole mesh's half-edges."""
+        he, mesh = self.he, self.mesh
+        fans = self.fan_order[self.fan_starts[p]:self.fan_starts[p + 1]]
+        faces = self.face_order[self.face_starts[p]:self.face_starts[p + 1]]
+        vertices = self.fan_vertex[fans]
+        arrays = _leaf_halfedges(he.he_next, he.he_prev, he.he_face, he.face_he, self.fan_of_he, self.fan_local,
+                                 self.part_of_face, self.face_local, faces, p, len(fans), self.he_local)
+        em = EditableMesh.from_halfedges(mesh.vertices[vertices], arrays,
+                                         vertex_attributes={k: v[vertices] for k, v in mesh.vertex_attributes.items()},
+                                         face_attributes={k: v[faces] for k, v in mesh.face_attributes.items()})
+        return self._start(0, em, fans, self.quadrics[vertices] * self.first_fan[fans, None], p)
+
+    def start_group(self, level, g, done):
+        """The engine of part g of ``level``: the finished parts ``done`` of the level below, glued."""
+        merged, merged_quadrics, fans = _glue(self.mesh, done, self.labels[level])
+        return self._start(level, EditableMesh.from_mesh(merged), fans, merged_quadrics, g * self.sizes[level])
+
+    def _start(self, level, em, fans, quadrics, first_leaf):
+        if self.keep_boundary:
+            em.lock_boundary()
+        seam = self.seam_of_fan[level, fans]
+        if self.locked is not None:
+            seam = seam | self.locked[self.fan_vertex[fans]]
+        em.locked_vertex[seam] = True
+        engine = Engine(em, self.fparams, self.iparams, quadrics=quadrics, seam=seam)
+        starts = self.face_starts
+        faces = starts[min(first_leaf + self.sizes[level], self.n_parts)] - starts[first_leaf]
+        floor = math.ceil(int(self.iparams[I_TARGET_FACES]) * faces / max(self.mesh.n_faces, 1))
+        return engine, fans, floor  # the floor, its share of the target: the parts never undershoot it
 
 
 def _advance(pool, pieces, tau, bound, enough, progress) -> float:
-    """Run the parts through the cost bounds tau, LEVEL_STEP·tau, … until they have at most
-    ``enough`` faces together, the bound is reached or no part can go on; returns the last bound."""
+    """Run the parts through growing cost bounds until they have at most ``enough`` faces
+    together, the bound is reached or no part can go on; returns the last bound.
+
+    Each bound is the secant step on log faces against log bound aimed at ``enough``, kept
+    between LEVEL_STEP and MAX_LEVEL_STEP times the last one (a part re-entered at a new bound
+    starts with cold caches: fewer, larger steps where the face count is far from the goal)."""
+    previous = None
     while True:
         statuses = list(pool.map(partial(_run_part, tau), pieces))
         faces_now = sum(engine.em.n_faces for engine, _, _ in pieces)
@@ -191,8 +215,14 @@ def _advance(pool, pieces, tau, bound, enough, progress) -> float:
             progress(faces_now)
         if faces_now <= enough or tau >= bound or all(x != STOP_MAX_ERROR for x in statuses):
             return tau
+        step = LEVEL_STEP
+        if previous is not None and 0.0 < previous[0] < tau and previous[1] > faces_now:
+            slope = math.log(previous[1] / faces_now) / math.log(tau / previous[0])
+            wanted = math.log(faces_now / max(enough, 1.0)) / slope  # log of the step
+            step = math.exp(min(math.log(MAX_LEVEL_STEP), max(math.log(LEVEL_STEP), wanted)))
+        previous = (tau, faces_now)
         # at least to the cheapest candidate left (a bound of 0 — a flat mesh — would never grow)
-        tau = min(bound, max(LEVEL_STEP * tau, min(engine.next_cost for engine, _, _ in pieces)))
+        tau = min(bound, max(step * tau, min(engine.next_cost for engine, _, _ in pieces)))
 
 
 def _run_part(tau, piece) -> int:
@@ -230,8 +260,7 @@ def _glue(mesh: Mesh, done, label_of_fan):
     _, first, merged_of = np.unique(label_of_fan[fans], return_index=True, return_inverse=True)
     stacked = np.concatenate([out.vertices for out, *_ in done])
     q = np.concatenate([part_q for _, part_q, *_ in done])
-    quadrics = np.zeros((len(first), 10))
-    np.add.at(quadrics, merged_of, q)
+    quadrics = _sum_rows(q, merged_of, len(first))
     faces = np.concatenate([merged_of[out.faces + offsets[i]] for i, (out, *_) in enumerate(done)])
     vertex_attributes = {k: np.concatenate([out.vertex_attributes[k] for out, *_ in done])[first]
                          for k in mesh.vertex_attributes}
@@ -263,6 +292,16 @@ def global_quadrics(he_to, he_next, he_face, face_he, points, area_weighted, bou
     none_deleted_e = np.zeros(len(he_to) // 2, np.bool_)
     vertex_quadrics(he_to, he_next, he_face, face_he, none_deleted_f, none_deleted_e, points, len(face_he),
                     len(he_to) // 2, area_weighted, boundary_planes, boundary_weight, quadrics)
+
+
+@kernel
+def _sum_rows(rows, into, n):
+    """(n, columns): the sum of the ``rows`` that go to each of n rows (``into``: the target row of each)."""
+    out = np.zeros((n, rows.shape[1]))
+    for i in range(len(rows)):
+        for k in range(rows.shape[1]):
+            out[into[i], k] += rows[i, k]
+    return out
 
 
 @kernel
