@@ -32,6 +32,7 @@ from ..editing import (
     FACE_SLOTS,
     LIVE_FACES,
     LIVE_VERTICES,
+    STAMP,
     VERTEX_SLOTS,
     collapse,
     collapse_quality,
@@ -196,14 +197,17 @@ def _ring_folds(he_to, he_next, he_face, vertex_he, points, centre, skip_a, skip
             nx, ny, nz = uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex
             ux, uy, uz = bx - px, by - py, bz - pz
             mx, my, mz = uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex
-            before = np.sqrt(nx * nx + ny * ny + nz * nz)
-            if before > 0.0:
-                after = np.sqrt(mx * mx + my * my + mz * mz)
+            before2 = nx * nx + ny * ny + nz * nz
+            if before2 > 0.0:
+                after2 = mx * mx + my * my + mz * mz
                 vx, vy, vz = qx - px, qy - py, qz - pz
                 longest = max(ex * ex + ey * ey + ez * ez, max(ux * ux + uy * uy + uz * uz, vx * vx + vy * vy + vz * vz))
-                if after <= DEGENERATE_AREA * longest:
+                if after2 <= (DEGENERATE_AREA * longest) ** 2:
                     return True
-                if nx * mx + ny * my + nz * mz < min_cos * before * after:
+                # n·m < min_cos |n| |m|, squared
+                dot = nx * mx + ny * my + nz * mz
+                bound2 = min_cos * min_cos * before2 * after2
+                if (dot < 0.0 and (min_cos >= 0.0 or dot * dot > bound2)) or (min_cos > 0.0 and dot * dot < bound2):
                     return True
         g = he_next[g ^ 1]
         if g == g0:
@@ -212,25 +216,15 @@ def _ring_folds(he_to, he_next, he_face, vertex_he, points, centre, skip_a, skip
 
 
 @_inner
-def _joins_seam_vertices(he_to, he_next, vertex_he, seam, v0, v1):
-    """Collapsing v0 into the seam vertex v1 makes a new edge from v1 to another seam vertex."""
+def _joins_seam_vertices(he_to, he_next, vertex_he, seam, stamp, mark, v0, v1):
+    """Collapsing v0 into the seam vertex v1 makes a new edge from v1 to another seam vertex
+    (``stamp[w] == mark`` on the neighbours w of v1, as ``is_collapse_ok`` leaves them)."""
     g0 = vertex_he[v0]
     g = g0
     while True:
         w = he_to[g]
-        if w != v1 and seam[w]:
-            adjacent = False
-            k0 = vertex_he[v1]
-            k = k0
-            while True:
-                if he_to[k] == w:
-                    adjacent = True
-                    break
-                k = he_next[k ^ 1]
-                if k == k0:
-                    break
-            if not adjacent:
-                return True
+        if w != v1 and seam[w] and stamp[w] != mark:
+            return True
         g = he_next[g ^ 1]
         if g == g0:
             break
@@ -324,7 +318,8 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         v1 = he_to[h]
         fh = he_face[h]
         fo = he_face[h ^ 1]
-        if len(seam) > 0 and seam[v1] and _joins_seam_vertices(he_to, he_next, vertex_he, seam, v0, v1):
+        if len(seam) > 0 and seam[v1] and _joins_seam_vertices(he_to, he_next, vertex_he, seam, state.stamp,
+                                                               counts[STAMP], v0, v1):
             stats[S_REFUSED_TOPOLOGY] += 1
             continue
         if has_seams and seams[e] != NOT_SEAM and merges_seam(he_next, he_face, seams, h):  # the ring changed

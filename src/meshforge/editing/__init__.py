@@ -55,6 +55,7 @@ from ._state import (
     NOT_TRIANGLE,
     OK,
     REFUSED,
+    STAMP,
     STATUS_NAMES,
     VERTEX_SLOTS,
     EditState,
@@ -91,6 +92,6 @@ __all__ = [
     # garbage collection, export, checks
     "collect_garbage", "export_faces", "check_state", "INVARIANT_MESSAGES",
     # counts slots and status codes
-    "VERTEX_SLOTS", "EDGE_SLOTS", "FACE_SLOTS", "LIVE_VERTICES", "LIVE_EDGES", "LIVE_FACES",
+    "VERTEX_SLOTS", "EDGE_SLOTS", "FACE_SLOTS", "LIVE_VERTICES", "LIVE_EDGES", "LIVE_FACES", "STAMP",
     "OK", "DELETED", "NO_CAPACITY", "NOT_TRIANGLE", "BOUNDARY", "REFUSED", "STATUS_NAMES",
 ]

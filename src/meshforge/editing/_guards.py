@@ -78,6 +78,9 @@ def is_collapse_ok(state, h):
       or a quad beside the edge would shrink onto an existing triangle the same way;
     - a polygon face (degree > 3) at from(h), other than the two beside the edge, contains
       to(h) (it would repeat a vertex).
+
+    When it returns True, ``state.stamp`` holds the mark ``state.counts[STAMP]`` on exactly the
+    neighbours of to(h) (callers may use it to test adjacency to to(h) in O(1)).
     """
     if h < 0 or h >= 2 * state.counts[EDGE_SLOTS]:
         return False
