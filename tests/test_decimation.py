@@ -455,7 +455,8 @@ def test_parts_split_the_quadrics_exactly(monkeypatch):
         seen["merged"], seen["quadrics"] = merged, quadrics  # the last call glues the whole mesh
         return merged, quadrics, fans
 
-    monkeypatch.setattr(_parts, "_advance", lambda pool, pieces, tau, *rest: tau)  # the parts do nothing
+    monkeypatch.setattr(_parts, "_first_level", lambda *args: -1.0)  # the parts do nothing
+    monkeypatch.setattr(_parts, "_advance", lambda pool, pieces, tau, *rest: tau)
     monkeypatch.setattr(_parts, "_glue", spy)
     monkeypatch.setattr(_parts, "GROUP_PARTS", 3)  # levels of 1, 3, 9 and all 20 leaf parts
     decimate(g, ratio=0.5, parts=20)

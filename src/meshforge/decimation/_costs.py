@@ -162,7 +162,7 @@ def quadric_optimum(q):
 
 
 @_inner
-def _qem_place(q, ax, ay, az, bx, by, bz, segment_only):
+def qem_place(q, ax, ay, az, bx, by, bz, segment_only):
     """(cost, x, y, z) of the best QEM point for the merged quadric q on the edge a–b (on the
     segment a–b when ``segment_only``: a collapse along a seam)."""
     if not segment_only:
@@ -417,7 +417,7 @@ def generalized_optimum(w, n, x, mat):
 @_inner
 def _generalized_place(w, n, segment_only):
     """The cost of the best point in R^n for the merged quadric w[0:K] on the edge a–b (points at
-    w[K:K+n], w[K+n:K+2n]); the point goes to w[K+2n:K+3n].  As :func:`_qem_place`: the
+    w[K:K+n], w[K+n:K+2n]); the point goes to w[K+2n:K+3n].  As :func:`qem_place`: the
     minimiser unless ill-conditioned, farther than FAR edge lengths from the midpoint or
     ``segment_only``; else the best point of the segment (both ends, the midpoint, the clamped
     1D minimum q(a + t d) = q(a) + 2 t g + t² h)."""
@@ -624,7 +624,7 @@ def edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_v
             x, y, z = bx, by, bz
             c = max(quadric_value(merged, x, y, z), 0.0)
         else:
-            c, x, y, z = _qem_place(merged, ax, ay, az, bx, by, bz, along)
+            c, x, y, z = qem_place(merged, ax, ay, az, bx, by, bz, along)
         place[e, 0], place[e, 1], place[e, 2] = x, y, z
         return c
     if cost_code == COST_QEM_ATTRIBUTES:

@@ -33,7 +33,7 @@ import numpy as np
 from .._numba import kernel
 from ..editing import EditableMesh
 from ..mesh import Mesh, _counting_sort
-from ._costs import vertex_quadrics
+from ._costs import qem_place, vertex_quadrics
 from ._engine import (
     I_AREA_WEIGHTED,
     I_BOUNDARY_QUADRICS,
@@ -108,17 +108,22 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
     workers = max(1, min(int(threads) if threads else (os.cpu_count() or 1), n_parts))
     with ThreadPoolExecutor(max_workers=workers) as pool:
         cut = _Cut(mesh, he, fparams, iparams, n_parts, keep_boundary, locked, pool)
-        pieces = list(pool.map(cut.start_leaf, range(n_parts)))
-        tau = min(bound, _first_level([engine for engine, _, _ in pieces]))
-        for level in range(len(cut.sizes) - 1):
+        tau = min(bound, _first_level(he, cut.quadrics, mesh.vertices))
+        started = list(pool.map(partial(cut.start_leaf, tau), range(n_parts)))
+        level = 0
+        while True:
+            pieces = [piece for piece, _ in started]
             engines += [engine for engine, _, _ in pieces]
-            enough = PART_SLACK * target + 2 * int(cut.seam_vertices[level])
-            tau = _advance(pool, pieces, tau, bound, enough, progress)
+            tau = _advance(pool, pieces, tau, bound, cut.enough(level, target), progress,
+                           [status for _, status in started])
             done = list(pool.map(_finish_part, pieces))
-            if level + 2 < len(cut.sizes):  # the next level has parts (the last one is the global pass)
-                step = cut.sizes[level + 1] // cut.sizes[level]
-                groups = [done[i:i + step] for i in range(0, len(done), step)]
-                pieces = list(pool.map(partial(cut.start_group, level + 1), range(len(groups)), groups))
+            below = level
+            level = cut.next_level(level, target, sum(out.n_faces for out, _, _ in done))
+            if level == len(cut.sizes) - 1:  # the global pass
+                break
+            step = cut.sizes[level] // cut.sizes[below]
+            groups = [done[i:i + step] for i in range(0, len(done), step)]
+            started = list(pool.map(partial(cut.start_group, level, tau), range(len(groups)), groups))
     merged, merged_quadrics, fans = _glue(mesh, done, cut.labels[-1])
     em = EditableMesh.from_mesh(merged)
     if keep_boundary:
@@ -168,8 +173,18 @@ class _Cut:
         self.he_local = np.empty(len(he.he_next), np.int32)  # the leaves' scratch: each writes its own faces' entries
         quadrics_done.result()
 
-    def start_leaf(self, p):
-        """The engine of leaf part p, its state cut straight from the whole mesh's half-edges."""
+    def enough(self, level, target) -> float:
+        """The parts of ``level`` stop at this many faces: PART_SLACK times the target, and the
+        faces their locked seams keep (about two per seam vertex, which the next level frees)."""
+        return PART_SLACK * target + 2 * int(self.seam_vertices[level])
+
+    def next_level(self, level, target, faces) -> int:
+        """The next level up whose parts have work to do with ``faces`` faces (the last, global one always has)."""
+        last = len(self.sizes) - 1
+        return next((k for k in range(level + 1, last) if self.enough(k, target) < faces), last)
+
+    def start_leaf(self, tau, p):
+        """The engine of leaf part p, its state cut straight from the whole mesh's half-edges, run to ``tau``."""
         he, mesh = self.he, self.mesh
         fans = self.fan_order[self.fan_starts[p]:self.fan_starts[p + 1]]
         faces = self.face_order[self.face_starts[p]:self.face_starts[p + 1]]
@@ -179,14 +194,15 @@ class _Cut:
         em = EditableMesh.from_halfedges(mesh.vertices[vertices], arrays,
                                          vertex_attributes={k: v[vertices] for k, v in mesh.vertex_attributes.items()},
                                          face_attributes={k: v[faces] for k, v in mesh.face_attributes.items()})
-        return self._start(0, em, fans, self.quadrics[vertices] * self.first_fan[fans, None], p)
+        return self._start(0, tau, em, fans, self.quadrics[vertices] * self.first_fan[fans, None], p)
 
-    def start_group(self, level, g, done):
-        """The engine of part g of ``level``: the finished parts ``done`` of the level below, glued."""
+    def start_group(self, level, tau, g, done):
+        """The engine of part g of ``level`` (the finished parts ``done`` of the level below, glued), run to ``tau``."""
         merged, merged_quadrics, fans = _glue(self.mesh, done, self.labels[level])
-        return self._start(level, EditableMesh.from_mesh(merged), fans, merged_quadrics, g * self.sizes[level])
+        return self._start(level, tau, EditableMesh.from_mesh(merged), fans, merged_quadrics, g * self.sizes[level])
 
-    def _start(self, level, em, fans, quadrics, first_leaf):
+    def _start(self, level, tau, em, fans, quadrics, first_leaf):
+        """((engine, fans, floor), the stop code of its first run, to ``tau`` while its arrays are in the cache)."""
         if self.keep_boundary:
             em.lock_boundary()
         seam = self.seam_of_fan[level, fans]
@@ -197,19 +213,23 @@ class _Cut:
         starts = self.face_starts
         faces = starts[min(first_leaf + self.sizes[level], self.n_parts)] - starts[first_leaf]
         floor = math.ceil(int(self.iparams[I_TARGET_FACES]) * faces / max(self.mesh.n_faces, 1))
-        return engine, fans, floor  # the floor, its share of the target: the parts never undershoot it
+        piece = engine, fans, floor  # the floor, its share of the target: the parts never undershoot it
+        return piece, _run_part(tau, piece)
 
 
-def _advance(pool, pieces, tau, bound, enough, progress) -> float:
+def _advance(pool, pieces, tau, bound, enough, progress, statuses) -> float:
     """Run the parts through growing cost bounds until they have at most ``enough`` faces
     together, the bound is reached or no part can go on; returns the last bound.
 
     Each bound is the secant step on log faces against log bound aimed at ``enough``, kept
     between LEVEL_STEP and MAX_LEVEL_STEP times the last one (a part re-entered at a new bound
-    starts with cold caches: fewer, larger steps where the face count is far from the goal)."""
+    starts with cold caches: fewer, larger steps where the face count is far from the goal).
+    ``statuses``: the stop codes of the parts' runs to ``tau``, already done.
+    """
     previous = None
     while True:
-        statuses = list(pool.map(partial(_run_part, tau), pieces))
+        if statuses is None:
+            statuses = list(pool.map(partial(_run_part, tau), pieces))
         faces_now = sum(engine.em.n_faces for engine, _, _ in pieces)
         if progress is not None:
             progress(faces_now)
@@ -223,6 +243,7 @@ def _advance(pool, pieces, tau, bound, enough, progress) -> float:
         previous = (tau, faces_now)
         # at least to the cheapest candidate left (a bound of 0 — a flat mesh — would never grow)
         tau = min(bound, max(step * tau, min(engine.next_cost for engine, _, _ in pieces)))
+        statuses = None
 
 
 def _run_part(tau, piece) -> int:
@@ -230,9 +251,9 @@ def _run_part(tau, piece) -> int:
     return engine.run(max_cost=tau, target_faces=floor)
 
 
-def _first_level(engines) -> float:
-    """The first cost bound of the parts: the median of (a sample of) the first edge costs."""
-    sample = np.concatenate([engine.cost[::16] for engine in engines])
+def _first_level(he, quadrics, points) -> float:
+    """The first cost bound of the parts: the median QEM cost of every 16th edge of the whole mesh."""
+    sample = _sample_costs(he.he_to_vertex, quadrics, points, 16)
     sample = sample[np.isfinite(sample)]
     return float(np.median(sample)) if len(sample) else np.inf
 
@@ -292,6 +313,22 @@ def global_quadrics(he_to, he_next, he_face, face_he, points, area_weighted, bou
     none_deleted_e = np.zeros(len(he_to) // 2, np.bool_)
     vertex_quadrics(he_to, he_next, he_face, face_he, none_deleted_f, none_deleted_e, points, len(face_he),
                     len(he_to) // 2, area_weighted, boundary_planes, boundary_weight, quadrics)
+
+
+@kernel
+def _sample_costs(he_to, quadrics, points, stride):
+    """The QEM costs (optimal placement) of the edges 0, stride, 2·stride, … from the vertex quadrics."""
+    n = (len(he_to) // 2 + stride - 1) // stride
+    costs = np.empty(n)
+    merged = np.empty(10)
+    for i in range(n):
+        a = he_to[2 * i * stride + 1]
+        b = he_to[2 * i * stride]
+        for k in range(10):
+            merged[k] = quadrics[a, k] + quadrics[b, k]
+        costs[i] = qem_place(merged, points[a, 0], points[a, 1], points[a, 2], points[b, 0], points[b, 1],
+                             points[b, 2], False)[0]
+    return costs
 
 
 @kernel
