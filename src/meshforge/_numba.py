@@ -108,8 +108,8 @@ KERNELS: list = []
 """Every entry-point dispatcher made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
 
 
-def kernel(function=None, *, inner: bool = False, refcount: bool = True):
-    """Compile ``function`` as a meshforge kernel: ``@kernel``, or ``@kernel(inner=..., refcount=...)``.
+def kernel(function=None, *, inner: bool = False, refcount: bool = True, inline: bool = False):
+    """Compile ``function`` as a meshforge kernel: ``@kernel``, or ``@kernel(inner=..., refcount=..., inline=...)``.
 
     ``njit(cache=True, nogil=True, error_model="numpy")``: cached on disk, releases the GIL,
     numpy's floating point semantics (inf/NaN instead of exceptions, measured 1.3–1.5x faster).
@@ -121,12 +121,18 @@ def kernel(function=None, *, inner: bool = False, refcount: bool = True):
     for tiny kernels that never allocate and are called millions of times with many array
     arguments (the editing operators), where the increfs/decrefs cost more than the work.
     Such a kernel must not create arrays.
+    ``inline=True`` (an inner kernel) inlines it into its callers at numba's level: for a kernel
+    with many array arguments called in a hot loop, whose call (every array passed as its
+    fields) LLVM would not inline by itself (the edge cost of the decimation engine: 10 % of a
+    collapse).  It makes its callers slower to compile.
     """
     if function is None:
-        return lambda f: kernel(f, inner=inner, refcount=refcount)
+        return lambda f: kernel(f, inner=inner, refcount=refcount, inline=inline)
     options = dict(cache=cache_dir is not None, nogil=True, error_model="numpy")
     if not refcount:
         options["_nrt"] = False
+    if inline:
+        options["inline"] = "always"
     dispatcher = numba.njit(**options)(function)
     if not inner:
         KERNELS.append(dispatcher)
