@@ -1,24 +1,30 @@
-"""Decimation of large meshes in parts: cache-sized pieces in parallel threads, then one global pass.
+"""Decimation of large meshes in parts: cache-sized leaves in parallel threads, glued level by level.
 
-The greedy engine is bound by memory latency on large meshes: consecutive collapses are far
-apart on the surface, so almost every half-edge, position and quadric it touches is a cache
-miss (measured: 7.3 µs per collapse on a 1M-face mesh, 2 µs on a 60k-face one).  So a large
-mesh is cut into parts of about ``PART_FACES`` faces along a Morton (Z-order) curve of the face
-centroids; each part is decimated on its own, by the same engine, with the vertices on its
-seams locked, to ``PART_SLACK`` times its share of the target; the parts run in threads (the
-kernels release the GIL).  The parts are then glued back together at their seams (locked,
-hence unmoved) and the engine runs once more on the whole, now a few times smaller, mesh to the
-exact target, so the seams and the distribution of faces between parts are decided by the
-global greedy order.
+The greedy engine is bound by memory latency: consecutive collapses are far apart on the
+surface, so on a large mesh almost every half-edge, position and quadric it touches is a cache
+miss (measured per collapse: 7.3 µs on a 1M-face mesh, 2 µs on 60k faces, 1 µs on 8k faces).
+So the mesh is cut into leaf parts of about ``PART_FACES`` faces, consecutive runs of the
+Morton (Z-order) curve of the face centroids, whose editable states are cut straight from the
+whole mesh's half-edges.  Every part is decimated by the same engine with the vertices on its
+seams locked; the parts run in threads (the kernels release the GIL) and advance in lock-step
+through growing cost bounds (secant steps on log faces against log bound, at least
+``LEVEL_STEP`` and at most ``MAX_LEVEL_STEP`` times the last), so that no part gets ahead of the
+others in cost: the order stays close to the global greedy order.  A level stops once its parts
+have at most ``PART_SLACK`` times the target's faces plus those their seams keep; then
+``GROUP_PARTS`` consecutive parts are glued into one part of the next level (their common seams
+freed), and so on; the last level is the whole mesh, decimated to the exact target, so the last
+collapses and the distribution of faces between the parts are decided by the global order.
 
 The quadrics are exact throughout: every vertex's quadric (face planes and boundary planes of
-the whole input) is given to one of its copies only, so the sum over the copies after the
-parts is the quadric the one-piece engine would have (the parts' collapses add to it as usual).
-A vertex whose faces in a part form several fans (the Z-order cut can pinch a part at a vertex)
-gets one copy per fan, so every part is a manifold.
+the whole input) is given to one of its copies only, so the sum over the copies after gluing is
+the quadric the one-piece engine would have (the parts' collapses add to it as usual).  A
+vertex whose faces in a part form several fans (the Z-order cut can pinch a part at a vertex)
+gets one copy per fan, so every part is a manifold; a level's fans are runs of the leaves'
+fans, so every glued part is one too.
 
 The approach is that of MeshLib's ``decimateMesh`` with ``subdivideParts`` (parts decimated in
-parallel with locked borders, then the borders); the exact quadric split is ours.
+parallel with locked borders, then the borders); the exact quadric split, the levels and the
+lock-step cost bounds are ours.
 """
 
 from __future__ import annotations
@@ -52,7 +58,7 @@ from ._engine import (
     Engine,
 )
 
-PARTS_MIN_FACES = 200_000
+PARTS_MIN_FACES = 50_000
 """Meshes with fewer faces are decimated in one piece (unless ``parts`` is given)."""
 PART_FACES = 8_000
 """Faces per leaf part: the engine's working set of a leaf then stays in a core's L2 cache."""
