@@ -65,7 +65,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--progressive", metavar="OUT.pm",
                         help="also write a progressive mesh (every collapse recorded; see meshforge.progressive)")
     parser.add_argument("--parts", type=int, metavar="N",
-                        help="QEM: decimate in N cache-sized parts (in parallel), then globally; default: "
+                        help="QEM: decimate in N cache-sized leaf parts (in parallel), glued level by level up "
+                             "to the whole mesh; default: "
                              f"about one part per {PART_FACES} faces for meshes of {PARTS_MIN_FACES} faces or more, "
                              "1 (one piece) below")
     parser.add_argument("--threads", type=int, metavar="N", help="threads for the parts (default: one per CPU)")

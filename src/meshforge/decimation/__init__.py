@@ -216,10 +216,11 @@ def decimate(
     progress : callable, optional
         Called as ``progress(faces_now)`` about every 1 % of the work.
     parts : int, optional
-        Decimate in this many parts (cut along a Z-order curve, seams locked, in parallel
-        threads), then globally to the exact target; by default ``ceil(F / PART_FACES)`` parts
-        for QEM runs on meshes of at least ``PARTS_MIN_FACES`` faces, else 1 (one piece).  The
-        quadrics stay exact; see ``docs/decimation.md``.  Needs ``cost="qem"`` and no
+        Decimate in this many leaf parts (cut along a Z-order curve, seams locked, in parallel
+        threads), glued level by level up to the whole mesh, which goes to the exact target; by
+        default ``ceil(F / PART_FACES)`` leaves (8,000 faces each) for QEM runs on meshes of at
+        least ``PARTS_MIN_FACES`` (50,000) faces, else 1 (one piece).  The quadrics stay exact;
+        see ``docs/decimation.md``.  Needs ``cost="qem"`` and no
         ``record``, ``feature_angle``, ``target_vertices``, ``quadric_attributes`` or carried
         corner attributes.
     threads : int, optional
@@ -290,7 +291,7 @@ def decimate(
     carried = CarriedAttributes.prepare(work, quadric_attributes=quadric_attributes,
                                         attribute_weight=attribute_weight, corner_names=corner_names)
     n_parts = parts_for(work, cost=cost, parts=parts, record=record, feature_angle=feature_angle,
-                        target_vertices=target_vertices,
+                        target_vertices=target_vertices, target=target,
                         attributes=quadric_attributes is not None or carried.corner_mode)
     if n_parts > 1:
         out, stats, worst, source = decimate_in_parts(carried.mesh, fparams, iparams, n_parts=n_parts,

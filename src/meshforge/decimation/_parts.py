@@ -62,6 +62,8 @@ PARTS_MIN_FACES = 50_000
 """Meshes with fewer faces are decimated in one piece (unless ``parts`` is given)."""
 PART_FACES = 8_000
 """Faces per leaf part: the engine's working set of a leaf then stays in a core's L2 cache."""
+LEAF_SHARE = 200
+"""A leaf part's share of the target is at least this many faces (fewer, larger leaves for small targets)."""
 GROUP_PARTS = 8
 """Parts glued into one part of the next level up."""
 PART_SLACK = 1.5
@@ -75,8 +77,12 @@ MAX_LEVEL_STEP = 8.0
 _COUNTED = (S_COLLAPSES, S_POPPED, S_REFUSED_TOPOLOGY, S_REFUSED_NORMAL, S_REFUSED_QUALITY, S_REFUSED_VALENCE)
 
 
-def parts_for(mesh: Mesh, *, cost: str, parts, record: bool, feature_angle, target_vertices, attributes=False) -> int:
-    """How many (leaf) parts ``decimate`` uses: ``parts`` if given, else 1 below ``PARTS_MIN_FACES`` faces."""
+def parts_for(mesh: Mesh, *, cost: str, parts, record: bool, feature_angle, target_vertices, target=0,
+              attributes=False) -> int:
+    """How many (leaf) parts ``decimate`` uses: ``parts`` if given, else 1 below ``PARTS_MIN_FACES``
+    faces, else one per ``PART_FACES`` faces but at most one per ``LEAF_SHARE`` faces of a face
+    ``target`` (> 0): a leaf whose share of the target is small is mostly seam, and decimating
+    around locked seams that far costs quality (skull to 1 %: 13 leaves, RMS +14 %)."""
     eligible = cost == "qem" and not record and feature_angle is None and target_vertices is None and not attributes
     if parts is not None:
         parts = int(parts)
@@ -87,7 +93,8 @@ def parts_for(mesh: Mesh, *, cost: str, parts, record: bool, feature_angle, targ
         return min(parts, max(mesh.n_faces, 1))
     if not eligible or mesh.n_faces < PARTS_MIN_FACES:
         return 1
-    return math.ceil(mesh.n_faces / PART_FACES)
+    leaves = math.ceil(mesh.n_faces / PART_FACES)
+    return max(1, min(leaves, target // LEAF_SHARE)) if target > 0 else leaves
 
 
 def level_sizes(n_parts: int) -> list[int]:
