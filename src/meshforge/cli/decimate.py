@@ -20,7 +20,7 @@ from __future__ import annotations
 import sys
 import time
 
-from ..decimation import PART_FACES, PARTS_MIN_FACES
+from ..decimation import LEAF_SHARE, PART_FACES, PARTS_MIN_FACES
 from ..io import load, save
 from ._common import add_json_flag, print_json, progress
 
@@ -67,7 +67,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--parts", type=int, metavar="N",
                         help="QEM: decimate in N cache-sized leaf parts (in parallel), glued level by level up "
                              "to the whole mesh; default: "
-                             f"about one part per {PART_FACES} faces for meshes of {PARTS_MIN_FACES} faces or more, "
+                             f"about one part per {PART_FACES} faces (at most one per {LEAF_SHARE} target faces) for "
+                             f"meshes of {PARTS_MIN_FACES} faces or more, "
                              "1 (one piece) below")
     parser.add_argument("--threads", type=int, metavar="N", help="threads for the parts (default: one per CPU)")
     parser.add_argument("--nonmanifold", choices=("keep", "refuse"), default="keep",

@@ -57,6 +57,7 @@ from ._engine import (
     Engine,
 )
 from ._parts import (
+    LEAF_SHARE,
     PART_FACES,
     PARTS_MIN_FACES,
     decimate_in_parts,
@@ -66,7 +67,7 @@ from ._parts import (
 from ._targets import check_triangles, face_target, sharp_edges
 from ._vertex_removal import vertex_decimation
 
-__all__ = ["COST_NAMES", "FEATURE_MODES", "MAX_QUADRIC_ATTRIBUTES", "PARTS_MIN_FACES", "PART_FACES",
+__all__ = ["COST_NAMES", "FEATURE_MODES", "LEAF_SHARE", "MAX_QUADRIC_ATTRIBUTES", "PARTS_MIN_FACES", "PART_FACES",
            "DecimationResult", "decimate", "precompile_tour", "vertex_decimation"]
 
 COST_NAMES = tuple(COSTS)
@@ -218,8 +219,9 @@ def decimate(
     parts : int, optional
         Decimate in this many leaf parts (cut along a Z-order curve, seams locked, in parallel
         threads), glued level by level up to the whole mesh, which goes to the exact target; by
-        default ``ceil(F / PART_FACES)`` leaves (8,000 faces each) for QEM runs on meshes of at
-        least ``PARTS_MIN_FACES`` (50,000) faces, else 1 (one piece).  The quadrics stay exact;
+        default ``ceil(F / PART_FACES)`` leaves (8,000 faces each; at most one per ``LEAF_SHARE``
+        = 200 faces of the target) for QEM runs on meshes of at least ``PARTS_MIN_FACES``
+        (50,000) faces, else 1 (one piece).  The quadrics stay exact;
         see ``docs/decimation.md``.  Needs ``cost="qem"`` and no
         ``record``, ``feature_angle``, ``target_vertices``, ``quadric_attributes`` or carried
         corner attributes.
