@@ -55,7 +55,7 @@ from ._costs import (
     merges_seam,
     vertex_quadrics,
 )
-from ._heap import entry_of, heap_build, heap_pop, heap_remove, heap_set, item_of
+from ._heap import LOW, entry_of, heap_build, heap_pop, heap_remove, heap_set, item_of
 
 _inner = kernel(inner=True, refcount=False)
 # Entry kernels (``meshforge precompile``'s tour reaches each of them).
@@ -600,8 +600,9 @@ class Engine:
             seams = np.zeros(cap_e + cap_v, np.uint8)
             seams[:len(seam_edge)] = np.where(seam_edge, SEAM_SEGMENT, NOT_SEAM)
             seams[cap_e:cap_e + len(on_seam)] = on_seam
+        self._heap = np.zeros(max(em.edge_slots, 1), np.uint64)
         self._args = (state, self.fparams, self.iparams, self.quadrics, ring, np.zeros((cap_e, 3 + m)),
-                      np.zeros(cap_e, np.int32), self.cost, np.zeros(max(em.edge_slots, 1), np.uint64),
+                      np.zeros(cap_e, np.int32), self.cost, self._heap,
                       np.full(cap_e, -1, np.int32), f32, f32.view(np.uint32), self.stats, seams)
         init_engine(*self._args)
         self._seam = _padded(seam, cap_v)
@@ -621,7 +622,7 @@ class Engine:
         """The cost of the heap's top candidate (a lower bound if it awaits re-costing); inf when empty."""
         if self.stats[S_HEAP_SIZE] == 0:
             return np.inf
-        return float(self.cost[int(self._args[8][0]) & 0xFFFFFFFF])
+        return float(self.cost[int(self._heap[0] & LOW)])
 
     def run(self, *, target_faces=None, max_cost=None, progress=None) -> int:
         """Collapse until a stop (the given bounds replace the parameters'); returns the stop code."""
