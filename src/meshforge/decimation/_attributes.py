@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._numba import kernel
+from ..editing._editable import nearest_columns, unpack_columns
 from ..mesh import Mesh
 from ._costs import MAX_QUADRIC_ATTRIBUTES
 
@@ -86,8 +87,7 @@ class CarriedAttributes:
                 columns.append(values.reshape(mesh.n_corners, math.prod(values.shape[1:])).astype(np.float64))
                 layout.append((name, values.dtype, values.shape[1:], values.dtype.kind != "f"))
             plan.corner_values = np.ascontiguousarray(np.concatenate(columns, axis=1))
-            plan.corner_nearest = np.array([nearest for *_, tail, nearest in layout
-                                            for _ in range(math.prod(tail))], np.bool_)
+            plan.corner_nearest = nearest_columns(layout)
             plan.corner_layout = tuple(layout)
             records = np.empty((mesh.n_faces, 3, 1 + plan.corner_values.shape[1]))
             records[:, :, 0] = mesh.triangles
@@ -140,16 +140,7 @@ def _corner_attributes(records, triangles, source, layout) -> dict:
         raise AssertionError("decimation lost a corner record")  # the engine keeps one per corner
     which = match.argmax(axis=2)
     values = np.take_along_axis(records[:, :, 1:], which[:, :, None], axis=1)
-    values = values.reshape(len(triangles) * 3, records.shape[2] - 1)
-    attributes, start = {}, 0
-    for name, dtype, tail, nearest in layout:
-        width = math.prod(tail)
-        block = values[:, start:start + width]
-        start += width
-        if nearest:
-            block = np.rint(block)
-        attributes[name] = block.astype(dtype).reshape((len(values),) + tuple(tail))
-    return attributes
+    return unpack_columns(values.reshape(len(triangles) * 3, records.shape[2] - 1), layout)
 
 
 def seam_valence(he_to, seam_edge, n_vertices: int) -> np.ndarray:

@@ -137,15 +137,8 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
             step = cut.sizes[level] // cut.sizes[below]
             groups = [done[i:i + step] for i in range(0, len(done), step)]
             started = list(pool.map(partial(cut.start_group, level, tau), range(len(groups)), groups))
-    merged, merged_quadrics, fans = _glue(mesh, done, cut.labels[-1])
-    em = EditableMesh.from_mesh(merged)
-    if keep_boundary:
-        em.lock_boundary()
-    seam = None
-    if locked is not None:
-        seam = locked[cut.fan_vertex[fans]]
-        em.locked_vertex[seam] = True
-    final = Engine(em, fparams, iparams, quadrics=merged_quadrics, seam=seam)
+    em, fans, merged_quadrics = cut.glued(level, done)  # the last level: the whole mesh, no seams
+    final = cut.engine(level, em, fans, merged_quadrics)
     final.run(progress=progress)
     out, vertex_map, _ = em.compact()
     engines.append(final)
@@ -211,18 +204,26 @@ class _Cut:
 
     def start_group(self, level, tau, g, done):
         """The engine of part g of ``level`` (the finished parts ``done`` of the level below, glued), run to ``tau``."""
-        merged, merged_quadrics, fans = _glue(self.mesh, done, self.labels[level])
-        return self._start(level, tau, EditableMesh.from_mesh(merged), fans, merged_quadrics, g * self.sizes[level])
+        return self._start(level, tau, *self.glued(level, done), g * self.sizes[level])
 
-    def _start(self, level, tau, em, fans, quadrics, first_leaf):
-        """((engine, fans, floor), the stop code of its first run, to ``tau`` while its arrays are in the cache)."""
+    def glued(self, level, done):
+        """(EditableMesh, leaf fan per vertex, quadrics) of the finished parts ``done`` glued into one part of ``level``."""
+        merged, quadrics, fans = _glue(self.mesh, done, self.labels[level])
+        return EditableMesh.from_mesh(merged), fans, quadrics
+
+    def engine(self, level, em, fans, quadrics) -> Engine:
+        """The engine of a part of ``level``: the level's seam vertices and the cut copies locked."""
         if self.keep_boundary:
             em.lock_boundary()
         seam = self.seam_of_fan[level, fans]
         if self.locked is not None:
             seam = seam | self.locked[self.fan_vertex[fans]]
         em.locked_vertex[seam] = True
-        engine = Engine(em, self.fparams, self.iparams, quadrics=quadrics, seam=seam)
+        return Engine(em, self.fparams, self.iparams, quadrics=quadrics, seam=seam)
+
+    def _start(self, level, tau, em, fans, quadrics, first_leaf):
+        """((engine, fans, floor), the stop code of its first run, to ``tau`` while its arrays are in the cache)."""
+        engine = self.engine(level, em, fans, quadrics)
         starts = self.face_starts
         faces = starts[min(first_leaf + self.sizes[level], self.n_parts)] - starts[first_leaf]
         floor = math.ceil(int(self.iparams[I_TARGET_FACES]) * faces / max(self.mesh.n_faces, 1))
@@ -326,6 +327,12 @@ def global_quadrics(he_to, he_next, he_face, face_he, points, area_weighted, bou
     none_deleted_e = np.zeros(len(he_to) // 2, np.bool_)
     vertex_quadrics(he_to, he_next, he_face, face_he, none_deleted_f, none_deleted_e, points, len(face_he),
                     len(he_to) // 2, area_weighted, boundary_planes, boundary_weight, quadrics)
+
+
+@kernel(inner=True)
+def _runs_on(joined, fan_part, size, i, after):
+    """Leaf fan i runs on into the fan ``after`` (the next of its vertex) at the level of parts of ``size`` leaves."""
+    return joined[i] and fan_part[i] // size == fan_part[after] // size
 
 
 @kernel
@@ -547,8 +554,7 @@ def _level_fans(fan_vertex, fan_part, joined, sizes):
             # A fan that does not run on into the next one (cyclically) ends a run: label from after it.
             cut = -1
             for i in range(s, e):
-                after = i + 1 if i + 1 < e else s
-                if not (joined[i] and fan_part[i] // size == fan_part[after] // size):
+                if not _runs_on(joined, fan_part, size, i, i + 1 if i + 1 < e else s):
                     cut = i
                     break
             if cut < 0:  # one run all around
@@ -560,8 +566,7 @@ def _level_fans(fan_vertex, fan_part, joined, sizes):
             runs = 0
             for j in range(e - s):
                 i = s + (cut + 1 - s + j) % (e - s)
-                before = i - 1 if i > s else e - 1
-                if j == 0 or not (joined[before] and fan_part[before] // size == fan_part[i] // size):
+                if j == 0 or not _runs_on(joined, fan_part, size, i - 1 if i > s else e - 1, i):
                     n_labels += 1
                     runs += 1
                 labels[level, i] = n_labels - 1

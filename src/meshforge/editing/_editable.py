@@ -286,7 +286,7 @@ class EditableMesh:
         state.face_he[:n_f] = face_he
         state.points[:n_v] = points
         state.vertex_data[:n_v] = vertex_columns
-        state.vertex_data_nearest[:] = _nearest_columns(vertex_layout)
+        state.vertex_data_nearest[:] = nearest_columns(vertex_layout)
         state.face_data[:n_f] = face_columns
         state.counts[VERTEX_SLOTS] = state.counts[LIVE_VERTICES] = n_v
         state.counts[EDGE_SLOTS] = state.counts[LIVE_EDGES] = n_e
@@ -543,8 +543,8 @@ class EditableMesh:
         keep_v = vertex_map >= 0
         keep_f = face_map >= 0
         mesh = Mesh(self.points[keep_v], indices, face_offsets=offsets,
-                    vertex_attributes=_unpack(self.state.vertex_data[:self.vertex_slots][keep_v], self._vertex_layout),
-                    face_attributes=_unpack(self.state.face_data[:self.face_slots][keep_f], self._face_layout))
+                    vertex_attributes=unpack_columns(self.state.vertex_data[:self.vertex_slots][keep_v], self._vertex_layout),
+                    face_attributes=unpack_columns(self.state.face_data[:self.face_slots][keep_f], self._face_layout))
         return mesh, vertex_map, face_map
 
     def check_invariants(self) -> None:
@@ -615,7 +615,7 @@ def _check_capacity(cap_v: int, cap_e: int, cap_f: int) -> tuple[int, int, int]:
     return int(cap_v), int(cap_e), int(cap_f)
 
 
-def _nearest_columns(layout) -> np.ndarray:
+def nearest_columns(layout) -> np.ndarray:
     """(columns,) bool: which packed columns are copied from the nearest parent (integer, boolean)."""
     return np.array([nearest for (_, _, tail, nearest) in layout for _ in range(int(np.prod(tail, dtype=np.int64)))],
                     dtype=np.bool_)
@@ -636,7 +636,8 @@ def _pack(attributes, n: int):
     return np.ascontiguousarray(data), layout
 
 
-def _unpack(data: np.ndarray, layout) -> dict:
+def unpack_columns(data: np.ndarray, layout) -> dict:
+    """The attributes packed as float64 columns (the inverse of ``_pack``), with their names, dtypes and shapes."""
     attributes, start = {}, 0
     for name, dtype, tail, nearest in layout:
         width = int(np.prod(tail, dtype=np.int64))
