@@ -15,7 +15,7 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-from harness import Table, shared_mesh
+from harness import Table, shared_mesh, shared_triangles
 
 import meshforge as mf
 from meshforge.decimation import PARTS_MIN_FACES, decimate
@@ -112,12 +112,9 @@ def main(argv) -> None:
     decimate(mf.shapes.icosphere(3), ratio=0.5)
     decimate(mf.shapes.icosphere(3), ratio=0.5, area_weighted=True)
     for name in names:
-        path = shared_mesh(name)
-        if path is None:
-            print(f"skipping {name}: ../shared/meshes not present")
+        mesh = shared_triangles(name)
+        if mesh is None:
             continue
-        mesh = mf.load(path)
-        mesh = mf.Mesh(mesh.vertices, mesh.faces)  # positions and triangles only
         for ratio in (0.1, 0.01):
             target = round(ratio * mesh.n_faces)
             table = Table(f"decimate to {ratio:.0%} - {name} ({mesh.n_faces} -> {target} faces)", warmup=1, repeat=3)
@@ -127,8 +124,7 @@ def main(argv) -> None:
         # igea Loop-subdivided once (~1.07M faces); one timed run each, 2M samples per direction.
         from meshforge.subdivision import loop
 
-        igea = mf.load(shared_mesh("igea.ply"))
-        mesh = loop(mf.Mesh(igea.vertices, igea.faces))
+        mesh = loop(shared_triangles("igea.ply"))
         mesh = mf.Mesh(mesh.vertices, mesh.faces)
         for ratio in (0.1, 0.01):
             target = round(ratio * mesh.n_faces)

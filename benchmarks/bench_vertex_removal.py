@@ -21,7 +21,7 @@ import sys
 
 import numpy as np
 from bench_decimation import quality_of
-from harness import Table, shared_mesh
+from harness import Table, shared_triangles
 
 import meshforge as mf
 from meshforge.decimation import decimate
@@ -84,12 +84,9 @@ def main(argv) -> None:
     vertex_decimation(mf.shapes.icosphere(3), ratio=0.5)
     decimate(mf.shapes.icosphere(3), ratio=0.5)
     for name in names:
-        path = shared_mesh(name)
-        if path is None:
-            print(f"skipping {name}: ../shared/meshes not present")
+        mesh = shared_triangles(name)
+        if mesh is None:
             continue
-        mesh = mf.load(path)
-        mesh = mf.Mesh(mesh.vertices, mesh.faces)  # positions and triangles only
         for ratio in (0.1, 0.01):
             target = round(ratio * mesh.n_faces)
             table = Table(f"vertex decimation to {ratio:.0%} - {name} ({mesh.n_faces} -> {target} faces)",

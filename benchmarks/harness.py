@@ -27,6 +27,19 @@ def shared_mesh(name: str) -> Path | None:
     return path if path.exists() else None
 
 
+def shared_triangles(name: str):
+    """``../shared/meshes/<name>`` as a Mesh of positions and triangles only, or ``None`` (with a
+    note) when the shared folder is absent."""
+    import meshforge as mf
+
+    path = shared_mesh(name)
+    if path is None:
+        print(f"skipping {name}: ../shared/meshes not present")
+        return None
+    mesh = mf.load(path)
+    return mf.Mesh(mesh.vertices, mesh.faces)
+
+
 def have(module: str) -> bool:
     try:
         importlib.import_module(module)
