@@ -500,10 +500,8 @@ def test_leaf_parts_built_from_the_whole_mesh_are_valid_and_hold_its_faces(n_par
     part_of_face = _parts._morton_parts(m.vertices, m.faces, n_parts)
     fan_of_he, fan_vertex, fan_part, _, _ = _parts._fans(he.he_to_vertex, he.he_next, he.he_face, he.vertex_he,
                                                          part_of_face, n_parts)
-    fan_order, fan_starts = _parts._group(fan_part, n_parts)
-    face_order, face_starts = _parts._group(part_of_face, n_parts)
-    fan_local = _parts._rank_in_group(fan_order, fan_starts)
-    face_local = _parts._rank_in_group(face_order, face_starts)
+    fan_order, fan_starts, fan_local = _parts._group(fan_part, n_parts)
+    face_order, face_starts, face_local = _parts._group(part_of_face, n_parts)
     scratch = np.empty(len(he.he_next), np.int32)
     for p in range(n_parts):
         fans = fan_order[fan_starts[p]:fan_starts[p + 1]]

@@ -38,7 +38,7 @@ import numpy as np
 
 from .._numba import kernel
 from ..editing import EditableMesh
-from ..mesh import Mesh, _counting_sort
+from ..mesh import Mesh
 from ._costs import qem_place, vertex_quadrics
 from ._engine import (
     I_AREA_WEIGHTED,
@@ -71,8 +71,13 @@ PART_SLACK = 1.5
 target's faces (plus the faces kept by the level's locked seams); the next level does the rest."""
 LEVEL_STEP = 2.0
 """The parts advance in lock-step through cost bounds growing by at least this factor …"""
-MAX_LEVEL_STEP = 8.0
+MAX_LEVEL_STEP = 64.0
 """… and at most this one."""
+FACES_SLOPE = 0.25
+"""The slope of log faces against log cost bound assumed for a level's first step, before two
+bounds have measured it: 0.23–0.28 on igea and its 1M-face subdivision from 10 % down to 1 %
+(a smooth surface decimated evenly would give 1/3: QEM cost ∝ h⁶, faces ∝ h⁻²).  A steeper
+true slope makes the first step overshoot the level's goal a little, which the levels above absorb."""
 
 _COUNTED = (S_COLLAPSES, S_POPPED, S_REFUSED_TOPOLOGY, S_REFUSED_NORMAL, S_REFUSED_QUALITY, S_REFUSED_VALENCE)
 
@@ -172,10 +177,8 @@ class _Cut:
         self.sizes = level_sizes(n_parts)
         self.labels, self.seam_of_fan, self.seam_vertices = _level_fans(self.fan_vertex, fan_part, joined,
                                                                         np.array(self.sizes, np.int64))
-        self.fan_order, self.fan_starts = _group(fan_part, n_parts)
-        self.face_order, self.face_starts = _group(self.part_of_face, n_parts)
-        self.fan_local = _rank_in_group(self.fan_order, self.fan_starts)
-        self.face_local = _rank_in_group(self.face_order, self.face_starts)
+        self.fan_order, self.fan_starts, self.fan_local = _group(fan_part, n_parts)
+        self.face_order, self.face_starts, self.face_local = _group(self.part_of_face, n_parts)
         self.he_local = np.empty(len(he.he_next), np.int32)  # the leaves' scratch: each writes its own faces' entries
         quadrics_done.result()
 
@@ -235,9 +238,10 @@ def _advance(pool, pieces, tau, bound, enough, progress, statuses) -> float:
     """Run the parts through growing cost bounds until they have at most ``enough`` faces
     together, the bound is reached or no part can go on; returns the last bound.
 
-    Each bound is the secant step on log faces against log bound aimed at ``enough``, kept
-    between LEVEL_STEP and MAX_LEVEL_STEP times the last one (a part re-entered at a new bound
-    starts with cold caches: fewer, larger steps where the face count is far from the goal).
+    Each bound is the secant step on log faces against log bound aimed at ``enough`` (the slope
+    measured by the last two bounds, ``FACES_SLOPE`` before there are two), kept between
+    LEVEL_STEP and MAX_LEVEL_STEP times the last one: a part re-entered at a new bound starts
+    with cold caches (0.3 ms per leaf), so the bounds are few and aimed.
     ``statuses``: the stop codes of the parts' runs to ``tau``, already done.
     """
     previous = None
@@ -249,11 +253,11 @@ def _advance(pool, pieces, tau, bound, enough, progress, statuses) -> float:
             progress(faces_now)
         if faces_now <= enough or tau >= bound or all(x != STOP_MAX_ERROR for x in statuses):
             return tau
-        step = LEVEL_STEP
+        slope = FACES_SLOPE
         if previous is not None and 0.0 < previous[0] < tau and previous[1] > faces_now:
             slope = math.log(previous[1] / faces_now) / math.log(tau / previous[0])
-            wanted = math.log(faces_now / max(enough, 1.0)) / slope  # log of the step
-            step = math.exp(min(math.log(MAX_LEVEL_STEP), max(math.log(LEVEL_STEP), wanted)))
+        wanted = math.log(faces_now / max(enough, 1.0)) / slope  # log of the step
+        step = math.exp(min(math.log(MAX_LEVEL_STEP), max(math.log(LEVEL_STEP), wanted)))
         previous = (tau, faces_now)
         # at least to the cheapest candidate left (a bound of 0 — a flat mesh — would never grow)
         tau = min(bound, max(step * tau, min(engine.next_cost for engine, _, _ in pieces)))
@@ -266,8 +270,8 @@ def _run_part(tau, piece) -> int:
 
 
 def _first_level(he, quadrics, points) -> float:
-    """The first cost bound of the parts: the median QEM cost of every 16th edge of the whole mesh."""
-    sample = _sample_costs(he.he_to_vertex, quadrics, points, 16)
+    """The first cost bound of the parts: the median QEM cost of every 64th edge of the whole mesh."""
+    sample = _sample_costs(he.he_to_vertex, quadrics, points, 64)
     sample = sample[np.isfinite(sample)]
     return float(np.median(sample)) if len(sample) else np.inf
 
@@ -304,18 +308,24 @@ def _glue(mesh: Mesh, done, label_of_fan):
     return merged, quadrics, fans[first]
 
 
+@kernel
 def _group(labels, n_groups):
-    """(order, starts): the indices sorted by label (stable, a counting sort), and where each label's run starts."""
+    """(order, starts, rank): the indices sorted by label (a stable counting sort), where each
+    label's run starts, and each index's position within its label's run."""
     starts = np.zeros(n_groups + 1, np.int64)
-    starts[1:] = np.cumsum(np.bincount(labels, minlength=n_groups))
-    return _counting_sort(labels, starts), starts
-
-
-def _rank_in_group(order, starts):
-    """Each index's position within its group (the inverse of ``_group``'s order, less the group's start)."""
-    rank = np.empty(len(order), np.int32)
-    rank[order] = np.arange(len(order)) - np.repeat(starts[:-1], np.diff(starts))
-    return rank
+    for i in range(len(labels)):
+        starts[labels[i] + 1] += 1
+    for k in range(n_groups):
+        starts[k + 1] += starts[k]
+    fill = starts[:-1].copy()
+    order = np.empty(len(labels), np.int32)
+    rank = np.empty(len(labels), np.int32)
+    for i in range(len(labels)):
+        k = labels[i]
+        order[fill[k]] = i
+        rank[i] = fill[k] - starts[k]
+        fill[k] += 1
+    return order, starts, rank
 
 
 # ---------------------------------------------------------------------- kernels
@@ -446,7 +456,8 @@ def _morton_parts(points, faces, n_parts):
 
 @kernel(inner=True)
 def _morton_codes(points, faces):
-    """30-bit Z-order codes of the face centroids in the bounding box (10 bits per axis)."""
+    """30-bit Z-order codes of the face centroids in the bounding box (10 bits per axis, bit i
+    of axis k at bit 3i + k)."""
     n = len(faces)
     lo = np.full(3, np.inf)
     hi = np.full(3, -np.inf)
@@ -461,11 +472,18 @@ def _morton_codes(points, faces):
         code = np.uint64(0)
         for k in range(3):
             c = (points[faces[f, 0], k] + points[faces[f, 1], k] + points[faces[f, 2], k]) / 3.0
-            q = np.uint64(min(1023.0, max(0.0, (c - lo[k]) * scale)))
-            for bit in range(10):
-                code |= ((q >> np.uint64(bit)) & np.uint64(1)) << np.uint64(3 * bit + k)
+            code |= _spread_bits(np.uint64(min(1023.0, max(0.0, (c - lo[k]) * scale)))) << np.uint64(k)
         codes[f] = code
     return codes
+
+
+@kernel(inner=True)
+def _spread_bits(q):
+    """The 10 low bits of q moved to bits 0, 3, 6, …, 27 (two zero bits after each)."""
+    q = (q | (q << np.uint64(16))) & np.uint64(0x030000FF)
+    q = (q | (q << np.uint64(8))) & np.uint64(0x0300F00F)
+    q = (q | (q << np.uint64(4))) & np.uint64(0x030C30C3)
+    return (q | (q << np.uint64(2))) & np.uint64(0x09249249)
 
 
 @kernel
@@ -543,14 +561,20 @@ def _level_fans(fan_vertex, fan_part, joined, sizes):
     labels = np.empty((n_levels, n_fans), np.int32)
     seam = np.zeros((n_levels, n_fans), np.bool_)
     seam_vertices = np.zeros(n_levels, np.int64)
-    for level in range(n_levels):
-        size = sizes[level]
-        n_labels = 0
-        s = 0
-        while s < n_fans:
-            e = s + 1
-            while e < n_fans and fan_vertex[e] == fan_vertex[s]:
-                e += 1
+    n_labels = np.zeros(n_levels, np.int32)
+    s = 0
+    while s < n_fans:
+        e = s + 1
+        while e < n_fans and fan_vertex[e] == fan_vertex[s]:
+            e += 1
+        if e == s + 1:  # a vertex with one fan (most): one fan at every level
+            for level in range(n_levels):
+                labels[level, s] = n_labels[level]
+                n_labels[level] += 1
+            s = e
+            continue
+        for level in range(n_levels):
+            size = sizes[level]
             # A fan that does not run on into the next one (cyclically) ends a run: label from after it.
             cut = -1
             for i in range(s, e):
@@ -559,20 +583,19 @@ def _level_fans(fan_vertex, fan_part, joined, sizes):
                     break
             if cut < 0:  # one run all around
                 for i in range(s, e):
-                    labels[level, i] = n_labels
-                n_labels += 1
-                s = e
+                    labels[level, i] = n_labels[level]
+                n_labels[level] += 1
                 continue
             runs = 0
             for j in range(e - s):
                 i = s + (cut + 1 - s + j) % (e - s)
                 if j == 0 or not _runs_on(joined, fan_part, size, i - 1 if i > s else e - 1, i):
-                    n_labels += 1
+                    n_labels[level] += 1
                     runs += 1
-                labels[level, i] = n_labels - 1
+                labels[level, i] = n_labels[level] - 1
             if runs > 1:
                 seam_vertices[level] += 1
                 for i in range(s, e):
                     seam[level, i] = True
-            s = e
+        s = e
     return labels, seam, seam_vertices
