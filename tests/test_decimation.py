@@ -451,9 +451,11 @@ def test_parts_split_the_quadrics_exactly(monkeypatch):
     glue = _parts._glue
 
     def spy(*args):
-        merged, quadrics, fans = glue(*args)
-        seen["merged"], seen["quadrics"] = merged, quadrics  # the last call glues the whole mesh
-        return merged, quadrics, fans
+        em, fans, quadrics, costs = glue(*args)
+        em.check_invariants()
+        seen["merged"], vertex_map, _ = em.compact()  # the last call glues the whole mesh
+        seen["quadrics"] = quadrics[_parts.surviving_slots(vertex_map)]
+        return em, fans, quadrics, costs
 
     monkeypatch.setattr(_parts, "_first_level", lambda *args: -1.0)  # the parts do nothing
     monkeypatch.setattr(_parts, "_advance", lambda pool, pieces, tau, *rest: tau)
@@ -469,6 +471,44 @@ def test_parts_split_the_quadrics_exactly(monkeypatch):
     assert np.allclose(seen["quadrics"], expected, rtol=1e-12, atol=1e-12)
     order = np.lexsort(merged.vertices.T[::-1])  # nothing moved: the same points as the input
     assert np.array_equal(merged.vertices[order], g.vertices[np.lexsort(g.vertices.T[::-1])])
+
+
+def test_glued_parts_carry_the_costs_a_fresh_engine_computes(monkeypatch):
+    """The candidates carried over from the parts into a glued part are those costing every
+    edge anew gives (a lazily flagged one a lower bound of it), on an open surface (boundary
+    planes) through several levels."""
+    from meshforge.decimation import _parts
+
+    g = shapes.grid(60, 60)
+    v = g.vertices.copy()
+    v[:, 2] = 0.2 * np.sin(3 * v[:, 0]) * np.cos(2 * v[:, 1])
+    g = g.copy_with(vertices=v)
+    engine_class = _parts.Engine
+    checked = []
+
+    def checking_engine(em, fparams, iparams, *, quadrics, seam, costs=None):
+        if costs is not None:
+            fresh = engine_class(em, fparams, iparams, quadrics=quadrics, seam=seam)
+            carried = engine_class(em, fparams, iparams, quadrics=quadrics, seam=seam, costs=costs)
+            n = em.edge_slots
+            lazy = carried.candidates[2][:n]
+            got, want = carried.cost[:n], fresh.cost[:n]
+            assert np.array_equal(np.isinf(got[~lazy]), np.isinf(want[~lazy]))
+            finite = ~lazy & np.isfinite(want)
+            assert np.allclose(got[finite], want[finite], rtol=1e-9, atol=0)
+            assert np.allclose(carried.candidates[0][:n][finite], fresh.candidates[0][:n][finite], rtol=1e-9,
+                               atol=1e-12)
+            assert np.all(got[lazy] <= want[lazy] * (1 + 1e-9))
+            assert carried.stats[7] == fresh.stats[7]  # the same candidates in the heap
+            checked.append(int(np.count_nonzero(~costs[4][:n])))
+            return carried
+        return engine_class(em, fparams, iparams, quadrics=quadrics, seam=seam)
+
+    monkeypatch.setattr(_parts, "Engine", checking_engine)
+    monkeypatch.setattr(_parts, "GROUP_PARTS", 3)
+    out, result = decimate(g, ratio=0.05, parts=20, threads=2)
+    assert result.reached and mf.analyze(out).manifold
+    assert len(checked) >= 2 and sum(checked) > 0  # glued parts, most of their edges carried
 
 
 def test_parts_keep_the_boundary_and_carry_attributes():

@@ -120,8 +120,12 @@ def _recost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_ver
 
 # ---------------------------------------------------------------------- set-up
 @_entry
-def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats, seams):
-    """Vertex data (quadrics or 1-ring sums), every edge's first cost, and the heap."""
+def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats, seams,
+                recost):
+    """Vertex data (quadrics or 1-ring sums), every edge's first cost, and the heap.
+
+    ``recost`` non-empty (one flag per edge slot): the costs are given (``cur``, ``place``,
+    ``best_h`` carried over, e.g. from glued parts) and only the flagged edges are costed."""
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
     cost_code = iparams[I_COST]
@@ -154,11 +158,15 @@ def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, hea
                     break
     merged = np.zeros(_scratch_size(cost_code, quadrics))
     size = 0
+    carried = len(recost) > 0
     for e in range(n_e):
         if state.edge_deleted[e]:
             continue
-        c = edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, state.locked_vertex, state.locked_edge,
-                      quadrics, ring, merged, place, best_h, seams)
+        if carried and not recost[e]:
+            c = cur[e]
+        else:
+            c = edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, state.locked_vertex,
+                          state.locked_edge, quadrics, ring, merged, place, best_h, seams)
         if c < np.inf:
             cur[e] = c
             heap[size] = entry_of(c, e, f32, u32)
@@ -573,7 +581,10 @@ class Engine:
     """
 
     def __init__(self, em, fparams, iparams, *, quadrics=None, seam=None, record=False, coords=None, seam_edge=None,
-                 on_seam=None, corner_nearest=None):
+                 on_seam=None, corner_nearest=None, costs=None):
+        """``costs``: None, or (cost, place, best_h, dirty, recost) per edge slot in use — the
+        candidates carried over (QEM with given ``quadrics``), of which only the ``recost``
+        edges are costed anew (``dirty``: the lazy re-costing flags, as in :func:`run_engine`)."""
         state = em.state
         self.em = em
         code = int(iparams[I_COST])
@@ -601,14 +612,19 @@ class Engine:
             seams[:len(seam_edge)] = np.where(seam_edge, SEAM_SEGMENT, NOT_SEAM)
             seams[cap_e:cap_e + len(on_seam)] = on_seam
         self._heap = np.zeros(max(em.edge_slots, 1), np.uint64)
-        self._args = (state, self.fparams, self.iparams, self.quadrics, ring, np.zeros((cap_e, 3 + m)),
-                      np.zeros(cap_e, np.int32), self.cost, self._heap,
+        place, best_h = np.zeros((cap_e, 3 + m)), np.zeros(cap_e, np.int32)
+        self._args = (state, self.fparams, self.iparams, self.quadrics, ring, place, best_h, self.cost, self._heap,
                       np.full(cap_e, -1, np.int32), f32, f32.view(np.uint32), self.stats, seams)
-        init_engine(*self._args)
-        self._seam = _padded(seam, cap_v)
         # Lazy re-costing where an edge's cost can only grow: QEM and the 1-ring sums (sums of
         # squares), without attribute seams (whose rules change with the ring).
         self._dirty = np.zeros(cap_e if code in (COST_QEM, COST_RING) and seam_edge is None else 0, np.bool_)
+        recost = np.zeros(0, np.bool_)
+        if costs is not None:
+            cost, carried_place, carried_best, dirty, recost = costs
+            n = len(cost)
+            self.cost[:n], place[:n, :3], best_h[:n], self._dirty[:n] = cost, carried_place, carried_best, dirty
+        init_engine(*self._args, recost)
+        self._seam = _padded(seam, cap_v)
         self._corner_nearest = np.zeros(0, np.bool_) if corner_nearest is None else \
             np.ascontiguousarray(corner_nearest, np.bool_)
         self.records = _Records(em.n_faces if record else 0)
@@ -623,6 +639,11 @@ class Engine:
         if self.stats[S_HEAP_SIZE] == 0:
             return np.inf
         return float(self.cost[int(self._heap[0] & LOW)])
+
+    @property
+    def candidates(self):
+        """(place, best_h, dirty) of every edge slot: with ``cost``, what ``costs`` carries over."""
+        return self._args[5], self._args[6], self._dirty
 
     def run(self, *, target_faces=None, max_cost=None, progress=None) -> int:
         """Collapse until a stop (the given bounds replace the parameters'); returns the stop code."""

@@ -37,7 +37,7 @@ from functools import partial
 import numpy as np
 
 from .._numba import kernel
-from ..editing import EditableMesh
+from ..editing import EDGE_SLOTS, FACE_SLOTS, VERTEX_SLOTS, EditableMesh
 from ..mesh import Mesh
 from ._costs import qem_place, vertex_quadrics
 from ._engine import (
@@ -134,16 +134,15 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
             engines += [engine for engine, _, _ in pieces]
             tau = _advance(pool, pieces, tau, bound, cut.enough(level, target), progress,
                            [status for _, status in started])
-            done = list(pool.map(_finish_part, pieces))
             below = level
-            level = cut.next_level(level, target, sum(out.n_faces for out, _, _ in done))
+            level = cut.next_level(level, target, sum(engine.em.n_faces for engine, _, _ in pieces))
             if level == len(cut.sizes) - 1:  # the global pass
                 break
             step = cut.sizes[level] // cut.sizes[below]
-            groups = [done[i:i + step] for i in range(0, len(done), step)]
+            groups = [pieces[i:i + step] for i in range(0, len(pieces), step)]
             started = list(pool.map(partial(cut.start_group, level, tau), range(len(groups)), groups))
-    em, fans, merged_quadrics = cut.glued(level, done)  # the last level: the whole mesh, no seams
-    final = cut.engine(level, em, fans, merged_quadrics)
+    em, fans, merged_quadrics, costs = cut.glued(level, pieces)  # the last level: the whole mesh, no seams
+    final = cut.engine(level, em, fans, merged_quadrics, costs)
     final.run(progress=progress)
     out, vertex_map, _ = em.compact()
     engines.append(final)
@@ -180,6 +179,8 @@ class _Cut:
         self.fan_order, self.fan_starts, self.fan_local = _group(fan_part, n_parts)
         self.face_order, self.face_starts, self.face_local = _group(self.part_of_face, n_parts)
         self.he_local = np.empty(len(he.he_next), np.int32)  # the leaves' scratch: each writes its own faces' entries
+        # The glue's scratch per level (its parts' labels are apart: each part writes its own entries).
+        self._new_of_label = np.full((len(self.sizes), len(self.fan_vertex)), -1, np.int32)
         quadrics_done.result()
 
     def enough(self, level, target) -> float:
@@ -205,16 +206,18 @@ class _Cut:
                                          face_attributes={k: v[faces] for k, v in mesh.face_attributes.items()})
         return self._start(0, tau, em, fans, self.quadrics[vertices] * self.first_fan[fans, None], p)
 
-    def start_group(self, level, tau, g, done):
-        """The engine of part g of ``level`` (the finished parts ``done`` of the level below, glued), run to ``tau``."""
-        return self._start(level, tau, *self.glued(level, done), g * self.sizes[level])
+    def start_group(self, level, tau, g, pieces):
+        """The engine of part g of ``level`` (the finished ``pieces`` of the level below, glued), run to ``tau``."""
+        em, fans, quadrics, costs = self.glued(level, pieces)
+        return self._start(level, tau, em, fans, quadrics, g * self.sizes[level], costs)
 
-    def glued(self, level, done):
-        """(EditableMesh, leaf fan per vertex, quadrics) of the finished parts ``done`` glued into one part of ``level``."""
-        merged, quadrics, fans = _glue(self.mesh, done, self.labels[level])
-        return EditableMesh.from_mesh(merged), fans, quadrics
+    def glued(self, level, pieces):
+        """(EditableMesh, leaf fan per vertex, quadrics, carried candidates) of the finished
+        ``pieces`` glued into one part of ``level``: see :func:`_glue`."""
+        return _glue([engine for engine, _, _ in pieces], [fans for _, fans, _ in pieces], self.labels[level],
+                     self._new_of_label[level])
 
-    def engine(self, level, em, fans, quadrics) -> Engine:
+    def engine(self, level, em, fans, quadrics, costs=None) -> Engine:
         """The engine of a part of ``level``: the level's seam vertices and the cut copies locked."""
         if self.keep_boundary:
             em.lock_boundary()
@@ -222,11 +225,11 @@ class _Cut:
         if self.locked is not None:
             seam = seam | self.locked[self.fan_vertex[fans]]
         em.locked_vertex[seam] = True
-        return Engine(em, self.fparams, self.iparams, quadrics=quadrics, seam=seam)
+        return Engine(em, self.fparams, self.iparams, quadrics=quadrics, seam=seam, costs=costs)
 
-    def _start(self, level, tau, em, fans, quadrics, first_leaf):
+    def _start(self, level, tau, em, fans, quadrics, first_leaf, costs=None):
         """((engine, fans, floor), the stop code of its first run, to ``tau`` while its arrays are in the cache)."""
-        engine = self.engine(level, em, fans, quadrics)
+        engine = self.engine(level, em, fans, quadrics, costs)
         starts = self.face_starts
         faces = starts[min(first_leaf + self.sizes[level], self.n_parts)] - starts[first_leaf]
         floor = math.ceil(int(self.iparams[I_TARGET_FACES]) * faces / max(self.mesh.n_faces, 1))
@@ -276,36 +279,57 @@ def _first_level(he, quadrics, points) -> float:
     return float(np.median(sample)) if len(sample) else np.inf
 
 
-def _finish_part(piece):
-    """A part's mesh, and per vertex its quadric and leaf fan."""
-    engine, fans, _ = piece
-    out, vertex_map, _ = engine.em.compact()
-    kept = surviving_slots(vertex_map)
-    return out, engine.quadrics[kept], fans[kept]
-
-
 def surviving_slots(vertex_map):
     """The inverse of a compaction's old → new vertex map (−1: deleted): the old slot of each new vertex."""
     kept = np.flatnonzero(vertex_map >= 0)
     return kept[np.argsort(vertex_map[kept])]
 
 
-def _glue(mesh: Mesh, done, label_of_fan):
-    """One mesh from decimated parts: the vertices whose leaf fans have one label (the copies of a
-    vertex in one fan of the level) become one vertex again.  Returns the mesh, its vertices'
-    quadrics, and a leaf fan of each of its vertices."""
-    fans = np.concatenate([part_fans for _, _, part_fans in done])
-    offsets = np.cumsum([0] + [out.n_vertices for out, *_ in done])
-    _, first, merged_of = np.unique(label_of_fan[fans], return_index=True, return_inverse=True)
-    stacked = np.concatenate([out.vertices for out, *_ in done])
-    q = np.concatenate([part_q for _, part_q, *_ in done])
-    quadrics = _sum_rows(q, merged_of, len(first))
-    faces = np.concatenate([merged_of[out.faces + offsets[i]] for i, (out, *_) in enumerate(done)])
-    vertex_attributes = {k: np.concatenate([out.vertex_attributes[k] for out, *_ in done])[first]
-                         for k in mesh.vertex_attributes}
-    face_attributes = {k: np.concatenate([out.face_attributes[k] for out, *_ in done]) for k in mesh.face_attributes}
-    merged = Mesh(stacked[first], faces, vertex_attributes=vertex_attributes, face_attributes=face_attributes)
-    return merged, quadrics, fans[first]
+def _glue(engines, fans, label_of_fan, new_of_label):
+    """One editable part from finished parts: the vertices whose leaf fans have one label (the
+    copies of a vertex in one fan of the level) become one vertex again, and the part-boundary
+    edges of two parts between two such vertices one edge (:func:`_glued_halfedges`).
+
+    Returns the EditableMesh, a leaf fan of each of its vertices, their quadrics (the sums over
+    the copies), and the candidates to carry over (``Engine``'s ``costs``): every edge keeps its
+    cost, placement and lazy flag, except that these are costed anew: the glued seam edges, the
+    edges with an end of several copies (a merged seam vertex, whose quadric and lock change),
+    and those out of the heap (refused, maybe by a seam rule that no longer holds).
+    """
+    states = [engine.em.state for engine in engines]
+    slots = np.array([[st.counts[k] for k in (VERTEX_SLOTS, EDGE_SLOTS, FACE_SLOTS)] for st in states])
+    starts = np.zeros((len(states) + 1, 3), np.int64)
+    starts[1:] = np.cumsum(slots, axis=0)
+    n_v, n_e, n_f = slots.T
+
+    def side_by_side(arrays, counts):
+        """The first counts[i] rows of arrays[i], one part after the other (slot numbers unchanged)."""
+        return np.concatenate([x[:c] for x, c in zip(arrays, counts, strict=True)])
+
+    def state_field(name, counts):
+        return side_by_side([getattr(st, name) for st in states], counts)
+
+    leaf_fans = side_by_side(fans, n_v)
+    arrays, vertex_new, first_slot, copies, face_slot, edge_old, he_new = _glued_halfedges(
+        starts, state_field("he_to", 2 * n_e), state_field("he_next", 2 * n_e), state_field("he_prev", 2 * n_e),
+        state_field("he_face", 2 * n_e), state_field("face_he", n_f), state_field("vertex_deleted", n_v),
+        state_field("edge_deleted", n_e), state_field("face_deleted", n_f), label_of_fan[leaf_fans], new_of_label)
+    live = vertex_new >= 0
+    quadrics = _sum_rows(side_by_side([e.quadrics for e in engines], n_v)[live], vertex_new[live], len(first_slot))
+    attributes = [engine.em.attributes_of(slice(None), slice(None)) for engine in engines]
+    vertex_attributes = {k: np.concatenate([a[k] for a, _ in attributes])[first_slot] for k in attributes[0][0]}
+    face_attributes = {k: np.concatenate([a[k] for _, a in attributes])[face_slot] for k in attributes[0][1]}
+    em = EditableMesh.from_halfedges(state_field("points", n_v)[first_slot], arrays,
+                                     vertex_attributes=vertex_attributes, face_attributes=face_attributes)
+    carried = edge_old >= 0
+    old = np.where(carried, edge_old, 0)
+    place, best_h, dirty = zip(*(engine.candidates for engine in engines), strict=True)
+    best_h = side_by_side([b + 2 * o for b, o in zip(best_h, starts[:-1, 1], strict=True)], n_e)
+    cost, ends = side_by_side([e.cost for e in engines], n_e)[old], arrays[0]
+    recost = ~carried | ~np.isfinite(cost) | (copies[ends[0::2]] > 1) | (copies[ends[1::2]] > 1)
+    costs = (cost, side_by_side([p[:, :3] for p in place], n_e)[old], he_new[best_h[old]],
+             side_by_side(dirty, n_e)[old] & ~recost, recost)
+    return em, leaf_fans[first_slot], quadrics, costs
 
 
 @kernel
@@ -369,6 +393,124 @@ def _sum_rows(rows, into, n):
         for k in range(rows.shape[1]):
             out[into[i], k] += rows[i, k]
     return out
+
+
+@kernel
+def _glued_halfedges(starts, he_to, he_next, he_prev, he_face, face_he, vertex_dead, edge_dead, face_dead,
+                     vertex_label, new_of_label):
+    """The half-edge arrays (``EditableMesh.from_halfedges``' layout) of parts glued into one.
+
+    The input is the parts' editable states side by side, each numbered in its own slots
+    (``starts[p]``: where part p's vertex, edge and face slots start), deleted slots flagged,
+    and each vertex slot's label: slots with one label are one vertex.  Live vertices and faces
+    are numbered in slot order; an edge with faces on both sides keeps its two half-edges; the
+    part-boundary edges are sorted by their ends' labels, and two with the same ends (the two
+    sides of a seam between two parts) become one edge of their inner half-edges.  The boundary
+    loops left are linked by turning around each boundary vertex.  ``new_of_label`` is the
+    labels' scratch (−1 where unused; a part writes its own entries).
+
+    Returns (arrays, vertex_new (old slot → new vertex, −1 if deleted), first_slot (new vertex →
+    its first old slot), copies (new vertex → its live old slots), face_slot (new face → old
+    slot), edge_old (new edge → old edge, −1 for a glued seam edge), he_new (old half-edge →
+    new, −1 for the boundary half-edges of a glued seam)); old slots counted side by side.
+    """
+    n_parts = len(starts) - 1
+    n_vs, n_es, n_fs = len(vertex_label), len(edge_dead), len(face_dead)
+    vertex_new = np.full(n_vs, -1, np.int32)
+    first_slot = np.empty(n_vs, np.int32)
+    copies = np.zeros(n_vs, np.int32)
+    n_v = 0
+    for v in range(n_vs):
+        if not vertex_dead[v]:
+            w = new_of_label[vertex_label[v]]
+            if w < 0:
+                w = n_v
+                new_of_label[vertex_label[v]] = w
+                first_slot[w] = v
+                n_v += 1
+            vertex_new[v] = w
+            copies[w] += 1
+    face_new = np.full(n_fs, -1, np.int32)
+    face_slot = np.empty(n_fs, np.int32)
+    n_f = 0
+    for f in range(n_fs):
+        if not face_dead[f]:
+            face_new[f] = n_f
+            face_slot[n_f] = f
+            n_f += 1
+    he_new = np.full(2 * n_es, -1, np.int32)
+    edge_old = np.empty(n_es, np.int32)
+    inner = np.empty(n_es, np.int32)  # the inner half-edge of each part-boundary edge
+    keys = np.empty(n_es, np.int64)
+    n_e = 0
+    n_b = 0
+    for p in range(n_parts):
+        for e in range(starts[p, 1], starts[p + 1, 1]):
+            if edge_dead[e]:
+                continue
+            h = 2 * e
+            if he_face[h] >= 0 and he_face[h + 1] >= 0:
+                he_new[h] = 2 * n_e
+                he_new[h + 1] = 2 * n_e + 1
+                edge_old[n_e] = e
+                n_e += 1
+            else:
+                g = h if he_face[h] >= 0 else h + 1
+                a = vertex_new[starts[p, 0] + he_to[g ^ 1]]
+                b = vertex_new[starts[p, 0] + he_to[g]]
+                inner[n_b] = g
+                keys[n_b] = np.int64(min(a, b)) * n_v + max(a, b)
+                n_b += 1
+    order = np.argsort(keys[:n_b])
+    i = 0
+    while i < n_b:
+        g = inner[order[i]]
+        if i + 1 < n_b and keys[order[i + 1]] == keys[order[i]]:  # the two sides of a seam
+            he_new[g] = 2 * n_e
+            he_new[inner[order[i + 1]]] = 2 * n_e + 1
+            edge_old[n_e] = -1
+            i += 2
+        else:
+            he_new[g] = 2 * n_e + (g & 1)
+            he_new[g ^ 1] = 2 * n_e + 1 - (g & 1)
+            edge_old[n_e] = g >> 1
+            i += 1
+        n_e += 1
+    to = np.empty(2 * n_e, np.int32)
+    nxt = np.full(2 * n_e, -1, np.int32)
+    prv = np.full(2 * n_e, -1, np.int32)
+    face = np.full(2 * n_e, -1, np.int32)
+    vertex_he = np.full(n_v, -1, np.int32)
+    new_face_he = np.empty(n_f, np.int32)
+    for p in range(n_parts):
+        v0, h0, f0 = starts[p, 0], 2 * starts[p, 1], starts[p, 2]
+        for h in range(h0, 2 * starts[p + 1, 1]):
+            nh = he_new[h]
+            if nh < 0:
+                continue
+            to[nh] = vertex_new[v0 + he_to[h]]
+            if he_face[h] >= 0:
+                face[nh] = face_new[f0 + he_face[h]]
+                nxt[nh] = he_new[h0 + he_next[h]]
+                prv[nh] = he_new[h0 + he_prev[h]]
+                vertex_he[vertex_new[v0 + he_to[h ^ 1]]] = nh
+        for f in range(starts[p, 2], starts[p + 1, 2]):
+            if not face_dead[f]:
+                new_face_he[face_new[f]] = he_new[h0 + face_he[f]]
+    for b in range(2 * n_e):  # the boundary loops: b ends at u, the tail of its inner twin
+        if face[b] >= 0:
+            continue
+        k = b ^ 1
+        while True:  # turn around u through its faces to the boundary half-edge leaving u
+            q = prv[k] ^ 1
+            if face[q] < 0:
+                break
+            k = q
+        nxt[b] = q
+        prv[q] = b
+        vertex_he[to[b]] = q
+    return ((to, nxt, prv, face, vertex_he, new_face_he), vertex_new, first_slot[:n_v].copy(), copies[:n_v].copy(),
+            face_slot[:n_f].copy(), edge_old[:n_e].copy(), he_new)
 
 
 @kernel

@@ -541,11 +541,16 @@ class EditableMesh:
         """
         vertex_map, face_map, indices, offsets = export_faces(self.state)
         keep_v = vertex_map >= 0
-        keep_f = face_map >= 0
-        mesh = Mesh(self.points[keep_v], indices, face_offsets=offsets,
-                    vertex_attributes=unpack_columns(self.state.vertex_data[:self.vertex_slots][keep_v], self._vertex_layout),
-                    face_attributes=unpack_columns(self.state.face_data[:self.face_slots][keep_f], self._face_layout))
+        vertex_attributes, face_attributes = self.attributes_of(keep_v, face_map >= 0)
+        mesh = Mesh(self.points[keep_v], indices, face_offsets=offsets, vertex_attributes=vertex_attributes,
+                    face_attributes=face_attributes)
         return mesh, vertex_map, face_map
+
+    def attributes_of(self, vertices, faces) -> tuple[dict, dict]:
+        """(vertex attributes, face attributes) by name, as :meth:`compact` returns them, of the
+        vertex slots ``vertices`` and the face slots ``faces`` (index or mask arrays)."""
+        return (unpack_columns(self.state.vertex_data[:self.vertex_slots][vertices], self._vertex_layout),
+                unpack_columns(self.state.face_data[:self.face_slots][faces], self._face_layout))
 
     def check_invariants(self) -> None:
         """Check every half-edge invariant of the live elements; raise :class:`InvariantError` at the first failure."""
