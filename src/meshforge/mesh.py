@@ -498,7 +498,7 @@ class Mesh(Cached):
         (edges, half-edges …) depend on the faces only, so both carry over."""
         mesh = object.__new__(Mesh)
         mesh._cache = {k: self._cache[k] for k in self._TOPOLOGY_CACHE if k in self._cache}
-        mesh._vertices = _readonly(self._check_vertices(vertices))
+        mesh._vertices = self._vertices if vertices is self._vertices else _readonly(self._check_vertices(vertices))
         mesh._face_indices, mesh._face_offsets = self._face_indices, self._face_offsets
         mesh._vertex_attributes = (self._vertex_attributes if vertex_attributes is self._vertex_attributes
                                    else self._check_attributes(vertex_attributes, mesh.n_vertices, "vertex"))

@@ -12,8 +12,9 @@ through growing cost bounds (secant steps on log faces against log bound, at lea
 others in cost: the order stays close to the global greedy order.  A level stops once its parts
 have at most ``PART_SLACK`` times the target's faces plus those their seams keep; then
 ``GROUP_PARTS`` consecutive parts are glued into one part of the next level (their common seams
-freed), and so on; the last level is the whole mesh, decimated to the exact target, so the last
-collapses and the distribution of faces between the parts are decided by the global order.
+freed), straight from their editable states and with their candidate collapses carried over
+(:func:`_glue`), and so on; the last level is the whole mesh, decimated to the exact target, so
+the last collapses and the distribution of faces between the parts are decided by the global order.
 
 The quadrics are exact throughout: every vertex's quadric (face planes and boundary planes of
 the whole input) is given to one of its copies only, so the sum over the copies after gluing is
