@@ -123,7 +123,7 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
     he = mesh.halfedges  # raises NonManifoldError (with the `meshforge repair` hint)
     target = int(iparams[I_TARGET_FACES])
     bound = float(fparams[P_MAX_COST])
-    engines = []
+    finished = []  # (stats, max cost) of each engine once its level is done (the engines themselves can go)
     workers = max(1, min(int(threads) if threads else (os.cpu_count() or 1), n_parts))
     with ThreadPoolExecutor(max_workers=workers) as pool:
         cut = _Cut(mesh, he, fparams, iparams, n_parts, keep_boundary, locked, pool)
@@ -132,9 +132,9 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
         level = 0
         while True:
             pieces = [piece for piece, _ in started]
-            engines += [engine for engine, _, _ in pieces]
             tau = _advance(pool, pieces, tau, bound, cut.enough(level, target), progress,
                            [status for _, status in started])
+            finished += [(engine.stats, engine.max_cost) for engine, _, _ in pieces]
             below = level
             level = cut.next_level(level, target, sum(engine.em.n_faces for engine, _, _ in pieces))
             if level == len(cut.sizes) - 1:  # the global pass
@@ -146,13 +146,13 @@ def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_bounda
     final = cut.engine(level, em, fans, merged_quadrics, costs)
     final.run(progress=progress)
     out, vertex_map, _ = em.compact()
-    engines.append(final)
+    finished.append((final.stats, final.max_cost))
     total = np.zeros(N_STATS, np.int64)
     counted = list(_COUNTED)
-    for engine in engines:
-        total[counted] += engine.stats[counted]
+    for stats, _ in finished:
+        total[counted] += stats[counted]
     total[S_STATUS] = final.stats[S_STATUS]
-    return out, total, max(engine.max_cost for engine in engines), cut.fan_vertex[fans[surviving_slots(vertex_map)]]
+    return out, total, max(worst for _, worst in finished), cut.fan_vertex[fans[surviving_slots(vertex_map)]]
 
 
 class _Cut:
