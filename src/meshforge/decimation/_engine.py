@@ -612,9 +612,9 @@ class Engine:
             seams[:len(seam_edge)] = np.where(seam_edge, SEAM_SEGMENT, NOT_SEAM)
             seams[cap_e:cap_e + len(on_seam)] = on_seam
         self._heap = np.zeros(max(em.edge_slots, 1), np.uint64)
-        place, best_h = np.zeros((cap_e, 3 + m)), np.zeros(cap_e, np.int32)
-        self._args = (state, self.fparams, self.iparams, self.quadrics, ring, place, best_h, self.cost, self._heap,
-                      np.full(cap_e, -1, np.int32), f32, f32.view(np.uint32), self.stats, seams)
+        self._place, self._best_h = np.zeros((cap_e, 3 + m)), np.zeros(cap_e, np.int32)
+        self._args = (state, self.fparams, self.iparams, self.quadrics, ring, self._place, self._best_h, self.cost,
+                      self._heap, np.full(cap_e, -1, np.int32), f32, f32.view(np.uint32), self.stats, seams)
         # Lazy re-costing where an edge's cost can only grow: QEM and the 1-ring sums (sums of
         # squares), without attribute seams (whose rules change with the ring).
         self._dirty = np.zeros(cap_e if code in (COST_QEM, COST_RING) and seam_edge is None else 0, np.bool_)
@@ -622,7 +622,8 @@ class Engine:
         if costs is not None:
             cost, carried_place, carried_best, dirty, recost = costs
             n = len(cost)
-            self.cost[:n], place[:n, :3], best_h[:n], self._dirty[:n] = cost, carried_place, carried_best, dirty
+            self.cost[:n], self._place[:n, :3], self._best_h[:n] = cost, carried_place, carried_best
+            self._dirty[:n] = dirty
         init_engine(*self._args, recost)
         self._seam = _padded(seam, cap_v)
         self._corner_nearest = np.zeros(0, np.bool_) if corner_nearest is None else \
@@ -643,7 +644,7 @@ class Engine:
     @property
     def candidates(self):
         """(place, best_h, dirty) of every edge slot: with ``cost``, what ``costs`` carries over."""
-        return self._args[5], self._args[6], self._dirty
+        return self._place, self._best_h, self._dirty
 
     def run(self, *, target_faces=None, max_cost=None, progress=None) -> int:
         """Collapse until a stop (the given bounds replace the parameters'); returns the stop code."""

@@ -39,7 +39,7 @@ import numpy as np
 
 from .._numba import kernel
 from ..editing import EDGE_SLOTS, FACE_SLOTS, VERTEX_SLOTS, EditableMesh
-from ..mesh import Mesh
+from ..mesh import Mesh, _counting_sort
 from ._costs import qem_place, vertex_quadrics
 from ._engine import (
     I_AREA_WEIGHTED,
@@ -342,14 +342,10 @@ def _group(labels, n_groups):
         starts[labels[i] + 1] += 1
     for k in range(n_groups):
         starts[k + 1] += starts[k]
-    fill = starts[:-1].copy()
-    order = np.empty(len(labels), np.int32)
+    order = _counting_sort(labels, starts)
     rank = np.empty(len(labels), np.int32)
-    for i in range(len(labels)):
-        k = labels[i]
-        order[fill[k]] = i
-        rank[i] = fill[k] - starts[k]
-        fill[k] += 1
+    for j in range(len(order)):
+        rank[order[j]] = j - starts[labels[order[j]]]
     return order, starts, rank
 
 
