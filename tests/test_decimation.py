@@ -295,13 +295,9 @@ def test_shared_meshes_with_holes_and_islands():
 
 # ---------------------------------------------------------------------- command line
 def _run_decimate_cli(argv):
-    import argparse
+    from meshforge.cli import main
 
-    from meshforge.cli import decimate as command
-
-    parser = argparse.ArgumentParser()
-    command.add_arguments(parser)
-    return command.run(parser.parse_args(argv))
+    return main(["decimate", *map(str, argv)])
 
 
 def test_cli_writes_the_decimated_mesh_and_json(tmp_path, capsys):

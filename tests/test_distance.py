@@ -1,6 +1,5 @@
 """Metro-style surface distance against analytic cases (papers.md T5.4), sampling, the CLI command."""
 
-import argparse
 import json
 import math
 
@@ -8,7 +7,7 @@ import numpy as np
 import pytest
 
 from meshforge import Mesh, save, shapes
-from meshforge.cli import distance as distance_command
+from meshforge.cli import main
 from meshforge.geometry.distance import sample_surface, surface_distance
 
 
@@ -100,9 +99,7 @@ def test_report_to_dict_is_plain_json():
 
 
 def _run_cli(argv, capsys):
-    parser = argparse.ArgumentParser()
-    distance_command.add_arguments(parser)
-    assert distance_command.run(parser.parse_args(argv)) == 0
+    assert main(["distance", *map(str, argv)]) == 0
     return capsys.readouterr().out
 
 

@@ -1,6 +1,5 @@
-"""`meshforge smooth`: options per method, JSON report, errors (run through the command module)."""
+"""`meshforge smooth`: options per method, JSON report, errors (run through ``cli.main``)."""
 
-import argparse
 import json
 
 import numpy as np
@@ -8,14 +7,12 @@ import pytest
 
 import meshforge as mf
 from meshforge import shapes
-from meshforge.cli import smooth
+from meshforge.cli import main
 from meshforge.smoothing import METHODS
 
 
 def run_smooth(capsys, *argv):
-    parser = argparse.ArgumentParser(prog="meshforge smooth")
-    smooth.add_arguments(parser)
-    code = smooth.run(parser.parse_args([str(a) for a in argv]))
+    code = main(["smooth", *map(str, argv)])
     captured = capsys.readouterr()
     return code, captured.out, captured.err
 
@@ -70,5 +67,5 @@ def test_options_that_do_not_apply_and_bad_values_are_errors(capsys, tmp_path, n
 def test_cotan_on_a_polygon_mesh_is_a_typed_error(tmp_path, capsys):
     path = tmp_path / "cube.obj"
     mf.save(shapes.cube(), path)
-    with pytest.raises(mf.NotTriangleMeshError):
-        run_smooth(capsys, path, "-o", tmp_path / "c.obj", "--method", "laplacian", "--weights", "cotan")
+    code, _, err = run_smooth(capsys, path, "-o", tmp_path / "c.obj", "--method", "laplacian", "--weights", "cotan")
+    assert code == 2 and "triangle" in err and "Traceback" not in err

@@ -1,22 +1,19 @@
-"""`meshforge subdivide`: the command module on its own (its registration lives in cli/__init__)."""
+"""`meshforge subdivide`, run through the command line's one entry point (``cli.main``)."""
 
 from __future__ import annotations
 
-import argparse
 import json
 
 import numpy as np
 import pytest
 
 import meshforge as mf
-from meshforge.cli import subdivide as command
+from meshforge.cli import main
 from meshforge.subdivision import catmull_clark, loop
 
 
 def run(argv, capsys=None):
-    parser = argparse.ArgumentParser(prog="meshforge subdivide")
-    command.add_arguments(parser)
-    return command.run(parser.parse_args(argv))
+    return main(["subdivide", *map(str, argv)])
 
 
 @pytest.fixture
@@ -56,8 +53,8 @@ def test_subdivide_reads_a_crease_file_and_a_crease_angle(capsule, tmp_path, cap
 
 def test_subdivide_reports_bad_input_in_one_line(capsule, tmp_path, capsys):
     out = str(tmp_path / "x.obj")
-    with pytest.raises(mf.NotTriangleMeshError, match="triangulate"):
-        run([str(capsule), "-o", out, "--scheme", "loop"])  # the CLI main prints it as one line
+    assert run([str(capsule), "-o", out, "--scheme", "loop"]) == 2  # the CLI main prints it as one line
+    assert "triangulate" in capsys.readouterr().err
     assert run([str(capsule), "-o", out, "--scheme", "sqrt3", "--triangulate", "--levels", "2"]) == 0
     assert run([str(capsule), "-o", out, "--scheme", "butterfly", "--crease-angle", "30"]) == 2
     assert "apply to loop and catmull-clark" in capsys.readouterr().err
@@ -65,6 +62,6 @@ def test_subdivide_reports_bad_input_in_one_line(capsule, tmp_path, capsys):
     bad.write_text("0 88\n")  # not an edge
     assert run([str(capsule), "-o", out, "--scheme", "catmull-clark", "--creases", str(bad)]) == 2
     assert "not edges" in capsys.readouterr().err
-    with pytest.raises(mf.MeshIOError, match="line 1"):
-        bad.write_text("0 x\n")
-        run([str(capsule), "-o", out, "--scheme", "catmull-clark", "--creases", str(bad)])
+    bad.write_text("0 x\n")
+    assert run([str(capsule), "-o", out, "--scheme", "catmull-clark", "--creases", str(bad)]) == 2
+    assert "line 1" in capsys.readouterr().err

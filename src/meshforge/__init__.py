@@ -16,6 +16,7 @@ from .errors import (
     NonManifoldError,
     NonManifoldVertexError,
     NotTriangleMeshError,
+    ParameterError,
     SolverError,
 )
 from .mesh import Mesh
@@ -46,6 +47,7 @@ __all__ = [
     "geometry",
     "shapes",
     "MeshError",
+    "ParameterError",
     "InvalidMeshError",
     "MeshIOError",
     "NotTriangleMeshError",

@@ -11,6 +11,7 @@ import numpy as np
 
 __all__ = [
     "MeshError",
+    "ParameterError",
     "InvalidMeshError",
     "MeshIOError",
     "NotTriangleMeshError",
@@ -35,6 +36,11 @@ def _list_elements(elements: np.ndarray) -> str:
 
 class MeshError(Exception):
     """Base class of every meshforge error."""
+
+
+class ParameterError(MeshError, ValueError):
+    """A parameter of a public function (or a command-line option) is out of range, of the wrong kind, or
+    conflicts with another; the message names the parameter, the value given and what is accepted."""
 
 
 class InvalidMeshError(MeshError, ValueError):

@@ -21,6 +21,7 @@ import numpy as np
 
 from ._numba import kernel
 from .mesh import Mesh
+from .errors import ParameterError
 
 __all__ = ["ProgressiveMesh", "precompile_tour"]
 
@@ -121,7 +122,7 @@ class ProgressiveMesh:
         """Replay collapses (coarser) or vertex splits (finer) up to ``level``."""
         level = int(level)
         if not 0 <= level <= self.n_levels:
-            raise ValueError(f"level must be in 0..{self.n_levels}, got {level}")
+            raise ParameterError(f"level must be in 0..{self.n_levels}, got {level}")
         args = (self._faces, self._alive, self._points, self.collapses, self.positions, self.offsets,
                 self.faces_changed)
         if level > self._level:
@@ -139,7 +140,7 @@ class ProgressiveMesh:
     def mesh(self, *, faces: int | None = None, level: int | None = None) -> Mesh:
         """The mesh at ``level`` or with at most ``faces`` faces (default: the current level)."""
         if faces is not None and level is not None:
-            raise ValueError("give faces or level, not both")
+            raise ParameterError("give faces or level, not both")
         if faces is not None:
             self.set_level(self.level_for_faces(faces))
         elif level is not None:

@@ -17,12 +17,12 @@ Examples:
 
 from __future__ import annotations
 
-import sys
 import time
 
 from ..decimation import LEAF_SHARE, PART_FACES, PARTS_MIN_FACES
 from ..io import load, save
 from ._common import add_json_flag, print_json, progress
+from ..errors import ParameterError
 
 NAME = "decimate"
 HELP = "simplify a triangle mesh by edge collapse (qem, length, melax, ring)"
@@ -82,9 +82,7 @@ def run(args) -> int:
     from ..decimation import decimate, vertex_decimation
 
     if args.target_faces is None and args.ratio is None and args.max_error is None and args.target_vertices is None:
-        print("meshforge decimate: error: give --target-faces, --ratio, --target-vertices or --max-error",
-              file=sys.stderr)
-        return 2
+        raise ParameterError("give --target-faces, --ratio, --target-vertices or --max-error")
     mesh = load(args.input)
     start = time.perf_counter()
     label = args.cost if args.operator == "edge-collapse" else "vertex removal"
@@ -93,32 +91,24 @@ def run(args) -> int:
         def report(faces_now):
             advance(f"{faces_now} faces")
 
-        try:
-            if args.operator == "vertex-removal":
-                if args.target_vertices is not None or args.progressive is not None:
-                    raise ValueError("--operator vertex-removal takes no --target-vertices or --progressive")
-                result_mesh, result = vertex_decimation(
-                    mesh, target_faces=args.target_faces, ratio=args.ratio, max_error=args.max_error,
-                    keep_boundary=args.keep_boundary, feature_angle=args.feature_angle,
-                    max_normal_angle=args.max_normal_angle, progress=report)
-            else:
-                result_mesh, result = decimate(
-                    mesh, target_faces=args.target_faces, ratio=args.ratio, target_vertices=args.target_vertices,
-                    max_error=args.max_error, cost=args.cost,
-                    keep_boundary=args.keep_boundary, max_normal_angle=args.max_normal_angle,
-                    min_angle=args.min_angle, max_aspect=args.max_aspect, max_valence=args.max_valence,
-                    feature_angle=args.feature_angle, area_weighted=args.area_weighted, progress=report,
-                    record=args.progressive is not None, parts=args.parts, threads=args.threads,
-                    nonmanifold=args.nonmanifold, features=args.features,
-                    quadric_attributes=args.quadric_attributes, attribute_weight=args.attribute_weight,
-                    corner_attributes=_corner_choice(args.corner_attributes))
-        except ValueError as error:
-            from ..errors import MeshError
-
-            if isinstance(error, MeshError):
-                raise
-            print(f"meshforge decimate: error: {error}", file=sys.stderr)
-            return 2
+        if args.operator == "vertex-removal":
+            if args.target_vertices is not None or args.progressive is not None:
+                raise ParameterError("--operator vertex-removal takes no --target-vertices or --progressive")
+            result_mesh, result = vertex_decimation(
+                mesh, target_faces=args.target_faces, ratio=args.ratio, max_error=args.max_error,
+                keep_boundary=args.keep_boundary, feature_angle=args.feature_angle,
+                max_normal_angle=args.max_normal_angle, progress=report)
+        else:
+            result_mesh, result = decimate(
+                mesh, target_faces=args.target_faces, ratio=args.ratio, target_vertices=args.target_vertices,
+                max_error=args.max_error, cost=args.cost,
+                keep_boundary=args.keep_boundary, max_normal_angle=args.max_normal_angle,
+                min_angle=args.min_angle, max_aspect=args.max_aspect, max_valence=args.max_valence,
+                feature_angle=args.feature_angle, area_weighted=args.area_weighted, progress=report,
+                record=args.progressive is not None, parts=args.parts, threads=args.threads,
+                nonmanifold=args.nonmanifold, features=args.features,
+                quadric_attributes=args.quadric_attributes, attribute_weight=args.attribute_weight,
+                corner_attributes=_corner_choice(args.corner_attributes))
     seconds = time.perf_counter() - start
     save(result_mesh, args.output, binary=not args.ascii)
     summary = {"input": args.input, "output": args.output, **result.to_dict(), "seconds": round(seconds, 6)}

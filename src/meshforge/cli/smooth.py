@@ -15,10 +15,9 @@ Examples:
 from __future__ import annotations
 
 import inspect
-import sys
 import time
 
-from ..errors import MeshError
+from ..errors import ParameterError
 from ..geometry.laplacian import WEIGHTS
 from ..io import load, save
 from ..smoothing import BOUNDARY_MODES, METHODS
@@ -72,8 +71,7 @@ def run(args) -> int:
         if value is None:
             continue
         if keyword not in accepted:
-            print(f"meshforge smooth: error: {flag} does not apply to --method {args.method}", file=sys.stderr)
-            return 2
+            raise ParameterError(f"{flag} does not apply to --method {args.method}")
         options[keyword] = value
     mesh = load(args.input)
     iterations = options.get("iterations", accepted["iterations"].default if "iterations" in accepted else 1)
@@ -81,13 +79,7 @@ def run(args) -> int:
     with progress(f"smoothing ({args.method})", total=iterations) as advance:
         if "callback" in accepted:
             options["callback"] = lambda i: advance(f"iteration {i}")
-        try:
-            result, report = function(mesh, return_report=True, **options)
-        except MeshError:
-            raise  # typed mesh errors get the command line's standard one-line report
-        except ValueError as error:  # bad parameters (μ ≥ −λ, α outside [0, 1] …)
-            print(f"meshforge smooth: error: {error}", file=sys.stderr)
-            return 2
+        result, report = function(mesh, return_report=True, **options)
     seconds = time.perf_counter() - start
     save(result, args.output, binary=not args.ascii)
     summary = {

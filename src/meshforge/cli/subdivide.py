@@ -13,13 +13,12 @@ Examples:
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import MeshError, MeshIOError
+from ..errors import MeshIOError, ParameterError
 from ..io import load, save
 from ._common import add_json_flag, print_json
 
@@ -52,22 +51,12 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    try:
-        options = _options(args)
-    except ValueError as error:
-        print(f"meshforge subdivide: error: {error}", file=sys.stderr)
-        return 2
+    options = _options(args)
     mesh = load(args.input)
     if args.triangulate:
         mesh = mesh.triangulate()
     start = time.perf_counter()
-    try:
-        result = subdivide(mesh, args.scheme, levels=args.levels, **options)
-    except MeshError:
-        raise  # typed mesh errors get the command line's standard one-line report
-    except ValueError as error:  # bad parameters (levels, crease pairs that are not edges …)
-        print(f"meshforge subdivide: error: {error}", file=sys.stderr)
-        return 2
+    result = subdivide(mesh, args.scheme, levels=args.levels, **options)
     seconds = time.perf_counter() - start
     save(result, args.output, binary=not args.ascii)
     report = {
@@ -96,7 +85,7 @@ def subdivide(mesh, scheme: str, *, levels: int = 1, **options):
     try:
         function = SCHEMES[scheme]
     except KeyError:
-        raise ValueError(f"unknown scheme {scheme!r}; choose one of {', '.join(sorted(SCHEMES))}") from None
+        raise ParameterError(f"unknown scheme {scheme!r}; choose one of {', '.join(sorted(SCHEMES))}") from None
     return function(mesh, levels=levels, **options)
 
 
@@ -105,7 +94,7 @@ def _options(args) -> dict:
     wants_creases = args.creases or args.crease_angle is not None or args.corners or args.boundary != "crease"
     if wants_creases and args.scheme not in _CREASE_SCHEMES:
         schemes = " and ".join(_CREASE_SCHEMES)
-        raise ValueError(f"--creases, --crease-angle, --corners and --boundary apply to {schemes}")
+        raise ParameterError(f"--creases, --crease-angle, --corners and --boundary apply to {schemes}")
     if args.scheme in _CREASE_SCHEMES:
         if args.creases:
             options["creases"] = read_creases(args.creases)

@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..editing import EditableMesh
-from ..errors import DegenerateFaceError, NonManifoldError
+from ..errors import DegenerateFaceError, NonManifoldError, ParameterError
 from ..mesh import Mesh
 from ._attributes import CarriedAttributes, check_quadric_attributes, seam_valence
 from ._costs import (
@@ -261,25 +261,25 @@ def decimate(
     if not isinstance(mesh, Mesh):
         raise TypeError(f"decimate expects a meshforge Mesh, got {type(mesh).__name__}")
     if cost not in COSTS:
-        raise ValueError(f"cost must be one of {', '.join(COST_NAMES)}, got {cost!r}")
+        raise ParameterError(f"cost must be one of {', '.join(COST_NAMES)}, got {cost!r}")
     if target_faces is not None and ratio is not None:
-        raise ValueError("give target_faces or ratio, not both")
+        raise ParameterError("give target_faces or ratio, not both")
     if target_faces is None and ratio is None and max_error is None and target_vertices is None:
-        raise ValueError("give target_faces, ratio, target_vertices or max_error")
+        raise ParameterError("give target_faces, ratio, target_vertices or max_error")
     if target_vertices is not None and int(target_vertices) < 0:
-        raise ValueError(f"target_vertices must be >= 0, got {target_vertices}")
+        raise ParameterError(f"target_vertices must be >= 0, got {target_vertices}")
     check_triangles(mesh, "decimation")
     n_faces = mesh.n_faces
     target = face_target(n_faces, target_faces=target_faces, ratio=ratio, max_error=max_error,
                          max_normal_angle=max_normal_angle)
     if max_valence is not None and int(max_valence) < 3:
-        raise ValueError(f"max_valence must be >= 3, got {max_valence}")
+        raise ParameterError(f"max_valence must be >= 3, got {max_valence}")
     if features not in FEATURE_MODES:
-        raise ValueError(f"features must be one of {', '.join(FEATURE_MODES)}, got {features!r}")
+        raise ParameterError(f"features must be one of {', '.join(FEATURE_MODES)}, got {features!r}")
     corner_names = _corner_names(mesh, corner_attributes)
     if quadric_attributes is not None:
         if cost != "qem":
-            raise ValueError(f"quadric_attributes need cost='qem', got {cost!r}")
+            raise ParameterError(f"quadric_attributes need cost='qem', got {cost!r}")
         quadric_attributes = check_quadric_attributes(mesh, quadric_attributes, attribute_weight)
 
     code = COSTS[cost] if quadric_attributes is None else COST_QEM_ATTRIBUTES
@@ -288,7 +288,7 @@ def decimate(
                                    max_aspect=max_aspect, max_valence=max_valence, area_weighted=area_weighted,
                                    boundary_quadrics=boundary_quadrics, boundary_weight=boundary_weight)
     if nonmanifold not in ("keep", "refuse"):
-        raise ValueError(f"nonmanifold must be 'keep' or 'refuse', got {nonmanifold!r}")
+        raise ParameterError(f"nonmanifold must be 'keep' or 'refuse', got {nonmanifold!r}")
     work, origin, locked = _manifold_work_mesh(mesh, refuse=nonmanifold == "refuse")
     carried = CarriedAttributes.prepare(work, quadric_attributes=quadric_attributes,
                                         attribute_weight=attribute_weight, corner_names=corner_names)
@@ -384,9 +384,9 @@ def _corner_names(mesh: Mesh, corner_attributes) -> tuple:
     names = (corner_attributes,) if isinstance(corner_attributes, str) else tuple(corner_attributes)
     for name in names:
         if name not in mesh.corner_attributes:
-            raise ValueError(f"corner attribute {name!r} is not in the mesh; it has {sorted(mesh.corner_attributes)}")
+            raise ParameterError(f"corner attribute {name!r} is not in the mesh; it has {sorted(mesh.corner_attributes)}")
         if np.asarray(mesh.corner_attributes[name]).dtype.kind not in "biuf":
-            raise ValueError(f"corner attribute {name!r} is not numeric ({mesh.corner_attributes[name].dtype})")
+            raise ParameterError(f"corner attribute {name!r} is not numeric ({mesh.corner_attributes[name].dtype})")
     return names
 
 

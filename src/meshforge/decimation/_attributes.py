@@ -28,6 +28,7 @@ from .._numba import kernel
 from ..editing._editable import nearest_columns, unpack_columns
 from ..mesh import Mesh
 from ._costs import MAX_QUADRIC_ATTRIBUTES
+from ..errors import ParameterError
 
 SEAM_TOLERANCE = 1e-6
 """Two corner values differ when they are farther apart than this × the range of their column
@@ -155,24 +156,24 @@ def check_quadric_attributes(mesh: Mesh, names, attribute_weight: float) -> tupl
         names = (names,)
     names = tuple(names)
     if not (math.isfinite(float(attribute_weight)) and float(attribute_weight) > 0.0):
-        raise ValueError(f"attribute_weight must be a finite number > 0, got {attribute_weight}")
+        raise ParameterError(f"attribute_weight must be a finite number > 0, got {attribute_weight}")
     columns = 0
     for name in names:
         if name not in mesh.vertex_attributes:
             where = " (it is a corner attribute: the quadric takes vertex attributes)" \
                 if name in mesh.corner_attributes else ""
-            raise ValueError(f"quadric attribute {name!r} is not a vertex attribute of the mesh{where}; "
+            raise ParameterError(f"quadric attribute {name!r} is not a vertex attribute of the mesh{where}; "
                              f"it has {sorted(mesh.vertex_attributes)}")
         values = np.asarray(mesh.vertex_attributes[name])
         if values.dtype.kind != "f":
-            raise ValueError(f"quadric attribute {name!r} must be floating point, got {values.dtype}")
+            raise ParameterError(f"quadric attribute {name!r} must be floating point, got {values.dtype}")
         if not np.isfinite(values).all():
-            raise ValueError(f"quadric attribute {name!r} has NaN or infinite values")
+            raise ParameterError(f"quadric attribute {name!r} has NaN or infinite values")
         columns += math.prod(values.shape[1:])
     if len(set(names)) != len(names):
-        raise ValueError(f"quadric attributes repeat a name: {names}")
+        raise ParameterError(f"quadric attributes repeat a name: {names}")
     if columns > MAX_QUADRIC_ATTRIBUTES:
-        raise ValueError(f"quadric attributes have {columns} columns; at most {MAX_QUADRIC_ATTRIBUTES} are supported")
+        raise ParameterError(f"quadric attributes have {columns} columns; at most {MAX_QUADRIC_ATTRIBUTES} are supported")
     return names
 
 

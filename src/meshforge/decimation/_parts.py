@@ -58,6 +58,7 @@ from ._engine import (
     STOP_MAX_ERROR,
     Engine,
 )
+from ..errors import ParameterError
 
 PARTS_MIN_FACES = 50_000
 """Meshes with fewer faces are decimated in one piece (unless ``parts`` is given)."""
@@ -93,9 +94,9 @@ def parts_for(mesh: Mesh, *, cost: str, parts, record: bool, feature_angle, targ
     if parts is not None:
         parts = int(parts)
         if parts < 1:
-            raise ValueError(f"parts must be >= 1, got {parts}")
+            raise ParameterError(f"parts must be >= 1, got {parts}")
         if parts > 1 and not eligible:
-            raise ValueError("parts > 1 needs cost='qem' and no record, feature_angle, target_vertices or attributes")
+            raise ParameterError("parts > 1 needs cost='qem' and no record, feature_angle, target_vertices or attributes")
         return min(parts, max(mesh.n_faces, 1))
     if not eligible or mesh.n_faces < PARTS_MIN_FACES:
         return 1

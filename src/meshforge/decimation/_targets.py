@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ..errors import NotTriangleMeshError
+from ..errors import NotTriangleMeshError, ParameterError
 
 
 def check_triangles(mesh, what: str) -> None:
@@ -21,18 +21,18 @@ def face_target(n_faces: int, *, target_faces, ratio, max_error, max_normal_angl
     """The face count to stop at (``round(ratio × n_faces)``, ``target_faces`` or 0), after
     checking the stop rules and the normal-angle bound; raises ``ValueError`` for bad values."""
     if max_error is not None and not float(max_error) >= 0.0:
-        raise ValueError(f"max_error must be >= 0, got {max_error}")
+        raise ParameterError(f"max_error must be >= 0, got {max_error}")
     if not 0.0 < float(max_normal_angle) <= 180.0:
-        raise ValueError(f"max_normal_angle must be in (0, 180] degrees, got {max_normal_angle}")
+        raise ParameterError(f"max_normal_angle must be in (0, 180] degrees, got {max_normal_angle}")
     if ratio is not None:
         ratio = float(ratio)
         if not 0.0 < ratio <= 1.0:
-            raise ValueError(f"ratio must be in (0, 1], got {ratio}")
+            raise ParameterError(f"ratio must be in (0, 1], got {ratio}")
         return round(ratio * n_faces)
     if target_faces is not None:
         target = int(target_faces)
         if target < 0:
-            raise ValueError(f"target_faces must be >= 0, got {target}")
+            raise ParameterError(f"target_faces must be >= 0, got {target}")
         return target
     return 0
 

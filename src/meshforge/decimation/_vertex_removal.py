@@ -66,6 +66,7 @@ from ..mesh import Mesh
 from ._engine import STOP_CHUNK, STOP_EXHAUSTED, STOP_MAX_ERROR, STOP_TARGET
 from ._heap import entry_of, heap_build, heap_pop, heap_remove, heap_set, item_of
 from ._targets import check_triangles, face_target, sharp_edges
+from ..errors import ParameterError
 
 __all__ = ["MAX_LOOP", "VERTEX_CLASSES", "precompile_tour", "vertex_decimation"]
 
@@ -202,15 +203,15 @@ def vertex_decimation(
     if not isinstance(mesh, Mesh):
         raise TypeError(f"vertex_decimation expects a meshforge Mesh, got {type(mesh).__name__}")
     if target_faces is not None and ratio is not None:
-        raise ValueError("give target_faces or ratio, not both")
+        raise ParameterError("give target_faces or ratio, not both")
     if target_faces is None and ratio is None and max_error is None:
-        raise ValueError("give target_faces, ratio or max_error")
+        raise ParameterError("give target_faces, ratio or max_error")
     check_triangles(mesh, "vertex decimation")
     n_faces = mesh.n_faces
     target = face_target(n_faces, target_faces=target_faces, ratio=ratio, max_error=max_error,
                          max_normal_angle=max_normal_angle)
     if feature_angle is not None and not 0.0 <= float(feature_angle) <= 180.0:
-        raise ValueError(f"feature_angle must be in [0, 180] degrees, got {feature_angle}")
+        raise ParameterError(f"feature_angle must be in [0, 180] degrees, got {feature_angle}")
 
     room = int(_ROOM * max(n_faces - target, 0)) + 16
     em = EditableMesh.from_mesh(mesh, extra_faces=room, extra_edges=room)  # raises NonManifoldError

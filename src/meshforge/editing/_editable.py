@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._numba import kernel
-from ..errors import MeshError
+from ..errors import MeshError, ParameterError
 from ..mesh import Mesh
 from ._compact import INVARIANT_MESSAGES, check_state, collect_garbage, export_faces
 from ._guards import (
@@ -272,7 +272,7 @@ class EditableMesh:
         extra_vertices, extra_faces = int(extra_vertices), int(extra_faces)
         extra_edges = extra_vertices + extra_faces if extra_edges is None else int(extra_edges)
         if min(extra_vertices, extra_faces, extra_edges) < 0:
-            raise ValueError("extra capacities must be >= 0")
+            raise ParameterError("extra capacities must be >= 0")
         vertex_columns, vertex_layout = _pack(vertex_attributes or {}, n_v)
         face_columns, face_layout = _pack(face_attributes or {}, n_f)
         cap_v, cap_e, cap_f = _check_capacity(n_v + extra_vertices, n_e + extra_edges, n_f + extra_faces)
@@ -608,7 +608,7 @@ def _in_range(i, n: int, what: str) -> int:
 def _point(p) -> np.ndarray:
     p = np.ascontiguousarray(p, dtype=np.float64).reshape(-1)
     if p.shape != (3,) or not np.isfinite(p).all():
-        raise ValueError(f"a point must be 3 finite numbers, got {p!r}")
+        raise ParameterError(f"a point must be 3 finite numbers, got {p!r}")
     return p
 
 

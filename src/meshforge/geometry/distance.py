@@ -27,6 +27,7 @@ import numpy as np
 
 from ..mesh import Mesh
 from .spatial import BVH
+from ..errors import ParameterError
 
 __all__ = ["DirectedDistance", "DistanceReport", "sample_surface", "surface_distance", "METRO_SAMPLES_PER_FACE"]
 
@@ -117,7 +118,7 @@ def sample_surface(mesh: Mesh, *, count: int | None = None, density: float | Non
         count = math.ceil(density * total) if density is not None else METRO_SAMPLES_PER_FACE * len(triangles)
     count = int(count)
     if count < 0:
-        raise ValueError("count must be non-negative")
+        raise ParameterError("count must be non-negative")
     if count == 0 or not total > 0:
         return np.zeros((0, 3)), np.zeros(0, np.int32)
     rng = np.random.default_rng(seed)
@@ -169,7 +170,7 @@ def surface_distance(
     """
     if callable(b) and not isinstance(b, Mesh):
         if symmetric:
-            raise ValueError("a distance function cannot be sampled: pass symmetric=False")
+            raise ParameterError("a distance function cannot be sampled: pass symmetric=False")
         distance_to_b = b
     else:
         distance_to_b = _distance_to(b)

@@ -52,7 +52,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._numba import kernel
-from ..errors import NotTriangleMeshError
+from ..errors import NotTriangleMeshError, ParameterError
 from ..mesh import Mesh
 
 __all__ = [
@@ -98,7 +98,7 @@ def edge_weights(mesh: Mesh, weights: str = "uniform", *, sigma: float | None = 
         w = cotangent_weights(mesh, clamp=clamp)
         return np.maximum(w, 0.0) if nonnegative else w
     if weights not in WEIGHTS:
-        raise ValueError(f"unknown weights {weights!r}; choose one of {', '.join(WEIGHTS)}")
+        raise ParameterError(f"unknown weights {weights!r}; choose one of {', '.join(WEIGHTS)}")
     n_edges = len(mesh.edges)
     if weights == "uniform":
         return np.ones(n_edges)
@@ -109,7 +109,7 @@ def edge_weights(mesh: Mesh, weights: str = "uniform", *, sigma: float | None = 
     if sigma is None:
         sigma = mean
     if not sigma > 0:
-        raise ValueError(f"sigma must be positive, got {sigma}")
+        raise ParameterError(f"sigma must be positive, got {sigma}")
     return np.exp(-((lengths / sigma) ** 2))
 
 
@@ -162,7 +162,7 @@ def laplacian(mesh: Mesh, weights: str = "cotan", *, normalization: str | None =
     True
     """
     if normalization not in NORMALIZATIONS:
-        raise ValueError(f"unknown normalization {normalization!r}; choose None, 'random-walk' or 'symmetric'")
+        raise ParameterError(f"unknown normalization {normalization!r}; choose None, 'random-walk' or 'symmetric'")
     w = edge_weights(mesh, weights, sigma=sigma, clamp=clamp, nonnegative=nonnegative)
     op = EdgeOperator(mesh.n_vertices, mesh.edges)
     degree = op.row_sums(w, w)
@@ -189,7 +189,7 @@ def vertex_areas(mesh: Mesh, kind: str = "voronoi", *, clamp: bool = True) -> np
         share = np.repeat(mesh.face_areas / np.maximum(mesh.face_degrees, 1), mesh.face_degrees)
         return np.bincount(mesh.face_indices, weights=share, minlength=mesh.n_vertices)
     if kind != "voronoi":
-        raise ValueError(f"unknown mass matrix kind {kind!r}; choose 'voronoi' or 'barycentric'")
+        raise ParameterError(f"unknown mass matrix kind {kind!r}; choose 'voronoi' or 'barycentric'")
     triangles = _triangles(mesh, "the Voronoi (mixed) mass matrix")
     return _mixed_voronoi_areas(_frozen(mesh.vertices, np.float64), _frozen(triangles, np.int32), mesh.n_vertices,
                                 COT_CLAMP if clamp else np.inf)
@@ -219,7 +219,7 @@ class EdgeOperator:
         edges = np.asarray(edges)
         self.n = int(n_vertices)
         if 2 * len(edges) + self.n >= np.iinfo(np.int32).max:
-            raise ValueError("operator too large for 32-bit sparse indices")
+            raise ParameterError("operator too large for 32-bit sparse indices")
         self.lo = np.ascontiguousarray(edges[:, 0], dtype=np.int32)
         self.hi = np.ascontiguousarray(edges[:, 1], dtype=np.int32)
         self.indptr, self.indices, self.upper, self.lower, self.diagonal = _edge_slots(self.lo, self.hi, self.n)

@@ -28,6 +28,7 @@ import numpy as np
 
 from .._numba import kernel
 from ..mesh import Mesh
+from ..errors import ParameterError
 
 __all__ = ["WEIGHTINGS", "vertex_normals", "corner_normals"]
 
@@ -67,7 +68,7 @@ def corner_normals(mesh: Mesh, *, crease_angle: float = 30.0, weighting: str = "
     """
     code = _weighting_code(weighting)
     if not 0 <= crease_angle:
-        raise ValueError(f"crease_angle must be >= 0 degrees, got {crease_angle}")
+        raise ParameterError(f"crease_angle must be >= 0 degrees, got {crease_angle}")
     contributions = _corner_contributions(mesh, code)
     order = np.argsort(mesh.corner_edges, kind="stable").astype(np.int32)
     groups = _smoothing_groups(
@@ -83,7 +84,7 @@ def _weighting_code(weighting: str) -> int:
     try:
         return _CODES[weighting]
     except KeyError:
-        raise ValueError(f"unknown weighting {weighting!r}; choose one of {', '.join(WEIGHTINGS)}") from None
+        raise ParameterError(f"unknown weighting {weighting!r}; choose one of {', '.join(WEIGHTINGS)}") from None
 
 
 def _corner_contributions(mesh: Mesh, code: int) -> np.ndarray:

@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..mesh import Mesh
+from ..errors import ParameterError
 
 __all__ = [
     "QualityReport",
@@ -206,7 +207,7 @@ def mesh_quality(mesh: Mesh, *, target_edge_length: float | None = None) -> Qual
     if target_edge_length is not None:
         target = float(target_edge_length)
         if not target > 0:
-            raise ValueError("target_edge_length must be positive")
+            raise ParameterError("target_edge_length must be positive")
         report.update(
             target_edge_length=target,
             edge_length_mean_relative=report["edge_length_mean"] / target,

@@ -52,7 +52,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from .._numba import kernel
-from ..errors import MeshError
+from ..errors import MeshError, ParameterError
 from ..mesh import Mesh
 
 __all__ = ["BVH", "PARALLEL_THRESHOLD"]
@@ -87,7 +87,7 @@ class BVH:
 
     def __init__(self, mesh: Mesh, *, leaf_size: int = 4):
         if leaf_size < 1:
-            raise ValueError("leaf_size must be at least 1")
+            raise ParameterError("leaf_size must be at least 1")
         self.mesh = mesh
         triangles = mesh.triangles
         self.n_faces = len(triangles)
@@ -234,7 +234,7 @@ class BVH:
         winding = np.zeros(len(points))
         if len(points) and self.n_faces:
             if not beta > 0:
-                raise ValueError("beta must be positive")
+                raise ParameterError("beta must be positive")
             normal, center, radius, first, second = self._winding_moments()
             order = _query_order(points)
             threshold = np.inf if exact else float(beta)
@@ -315,7 +315,7 @@ class BVH:
         origins = _as_points(origins)
         directions = _as_points(directions)
         if directions.shape != origins.shape:
-            raise ValueError(f"origins {origins.shape} and directions {directions.shape} differ in shape")
+            raise ParameterError(f"origins {origins.shape} and directions {directions.shape} differ in shape")
         # A zero component becomes a tiny one of the same sign: the slab test then needs no
         # special case for 0 * inf.
         safe = np.where(directions == 0, np.copysign(1e-300, directions), directions)
@@ -341,11 +341,11 @@ def _as_points(points) -> np.ndarray:
     if points.ndim == 1 and points.shape == (3,):
         points = points.reshape(1, 3)
     if points.ndim != 2 or points.shape[1] != 3:
-        raise ValueError(f"expected (N, 3) points, got shape {points.shape}")
+        raise ParameterError(f"expected (N, 3) points, got shape {points.shape}")
     bad = ~np.isfinite(points).all(axis=1)
     if bad.any():
         first = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{int(bad.sum())} query rows are NaN or infinite (first: row {first} = "
+        raise ParameterError(f"{int(bad.sum())} query rows are NaN or infinite (first: row {first} = "
                          f"{points[first].tolist()})")
     return points
 

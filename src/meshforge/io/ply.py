@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._numba import kernel
-from ..errors import InvalidMeshError, MeshIOError
+from ..errors import InvalidMeshError, MeshIOError, ParameterError
 from ..mesh import Mesh
 from . import _common
 
@@ -762,7 +762,7 @@ def write_ply(mesh, path, *, binary: bool = True, byteorder: str = "little") -> 
     """Write ``mesh`` as PLY (binary little endian by default; ``binary=False`` for ASCII,
     ``byteorder="big"`` for big endian).  Positions are doubles; attributes become properties."""
     if byteorder not in ("little", "big"):
-        raise ValueError("byteorder must be 'little' or 'big'")
+        raise ParameterError("byteorder must be 'little' or 'big'")
     endian = "<" if byteorder == "little" else ">"
     encoding = ("binary_little_endian" if endian == "<" else "binary_big_endian") if binary else "ascii"
     n_v, n_f = mesh.n_vertices, mesh.n_faces

@@ -28,6 +28,7 @@ from ..analysis import _duplicate_faces
 from ..halfedge import _union_find
 from ..io.stl import _weld as _group_equal_rows
 from ..mesh import INDEX_DTYPE, Mesh
+from ..errors import ParameterError
 
 __all__ = ["CleanReport", "clean"]
 
@@ -100,9 +101,9 @@ def clean(mesh: Mesh, *, merge_distance: float = 0.0, remove_degenerate: bool = 
     """
     merge_distance = float(merge_distance)
     if not np.isfinite(merge_distance) or merge_distance < 0:
-        raise ValueError(f"merge_distance must be a finite distance >= 0, got {merge_distance}")
+        raise ParameterError(f"merge_distance must be a finite distance >= 0, got {merge_distance}")
     if area_tolerance is not None and not (np.isfinite(area_tolerance) and area_tolerance >= 0):
-        raise ValueError(f"area_tolerance must be a finite number >= 0 or None, got {area_tolerance}")
+        raise ParameterError(f"area_tolerance must be a finite number >= 0 or None, got {area_tolerance}")
     n_vertices, n_faces = mesh.n_vertices, mesh.n_faces
     representative = _merge_groups(mesh.vertices, merge_distance)
     merged = Mesh(mesh.vertices, representative[mesh.face_indices], face_offsets=mesh.face_offsets,

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import DegenerateFaceError
+from ..errors import DegenerateFaceError, ParameterError
 from ..halfedge import _union_find
 from ..mesh import INDEX_DTYPE, Mesh
 
@@ -145,7 +145,7 @@ def weld(mesh: Mesh, vertex_origin) -> Mesh:
     """
     origin = np.asarray(getattr(vertex_origin, "vertex_origin", vertex_origin))
     if origin.shape != (mesh.n_vertices,) or (origin.size and (origin.dtype.kind not in "iu" or origin.min() < 0)):
-        raise ValueError(f"vertex_origin must hold one non-negative integer per vertex ({mesh.n_vertices}), "
+        raise ParameterError(f"vertex_origin must hold one non-negative integer per vertex ({mesh.n_vertices}), "
                          f"got shape {origin.shape} and dtype {origin.dtype}")
     _, first, inverse = np.unique(origin, return_index=True, return_inverse=True)
     inverse = inverse.ravel().astype(INDEX_DTYPE)

@@ -28,7 +28,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
-from ..errors import SolverError
+from ..errors import ParameterError, SolverError
 from ..geometry.laplacian import WEIGHTS, EdgeOperator, edge_weights
 from ..mesh import Mesh
 
@@ -77,25 +77,25 @@ def vertex_mask(mesh: Mesh, vertices, what: str = "keep") -> np.ndarray:
     values = np.asarray(vertices)
     if values.dtype == bool:
         if values.shape != (mesh.n_vertices,):
-            raise ValueError(f"{what} mask must have one entry per vertex ({mesh.n_vertices}), got {values.shape}")
+            raise ParameterError(f"{what} mask must have one entry per vertex ({mesh.n_vertices}), got {values.shape}")
         return values.copy()
     if values.size and values.dtype.kind not in "iu":
-        raise ValueError(f"{what} must be vertex indices or a bool mask, got dtype {values.dtype}")
+        raise ParameterError(f"{what} must be vertex indices or a bool mask, got dtype {values.dtype}")
     values = values.astype(np.int64).ravel()
     if values.size and (values.min() < 0 or values.max() >= mesh.n_vertices):
-        raise ValueError(f"{what} holds vertex ids outside 0..{mesh.n_vertices - 1}")
+        raise ParameterError(f"{what} holds vertex ids outside 0..{mesh.n_vertices - 1}")
     mask[values] = True
     return mask
 
 
 def check_weights(weights: str) -> None:
     if weights not in WEIGHTS:
-        raise ValueError(f"unknown weights {weights!r}; choose one of {', '.join(WEIGHTS)}")
+        raise ParameterError(f"unknown weights {weights!r}; choose one of {', '.join(WEIGHTS)}")
 
 
 def check_iterations(iterations) -> int:
     if int(iterations) != iterations or iterations < 0:
-        raise ValueError(f"iterations must be a non-negative integer, got {iterations}")
+        raise ParameterError(f"iterations must be a non-negative integer, got {iterations}")
     return int(iterations)
 
 
@@ -113,7 +113,7 @@ class Stencil:
                  sigma: float | None = None, clamp: bool = True, nonnegative: bool = True):
         check_weights(weights)
         if boundary not in BOUNDARY_MODES:
-            raise ValueError(f"unknown boundary mode {boundary!r}; choose one of {', '.join(BOUNDARY_MODES)}")
+            raise ParameterError(f"unknown boundary mode {boundary!r}; choose one of {', '.join(BOUNDARY_MODES)}")
         self.mesh = mesh
         self.weights = weights
         self.boundary = boundary
@@ -249,7 +249,7 @@ class SPDSolver:
     def __init__(self, matrix: sp.sparray, *, solver: str = "auto", what: str = "solve", symmetric: bool = True,
                  direct_limit: int = DIRECT_LIMIT):
         if solver not in SOLVERS:
-            raise ValueError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
+            raise ParameterError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
         self.matrix = sp.csr_array(matrix)
         self.what = what
         self.symmetric = symmetric

@@ -9,6 +9,7 @@ import scipy.sparse as sp
 
 from ..mesh import Mesh
 from ._common import Stencil, check_iterations, finish
+from ..errors import ParameterError
 
 __all__ = ["bilateral_denoising"]
 
@@ -53,16 +54,16 @@ def bilateral_denoising(mesh: Mesh, *, iterations: int = 3, sigma_c: float | Non
     """
     iterations = check_iterations(iterations)
     if boundary == "along":
-        raise ValueError("bilateral denoising moves vertices along their normals: boundary must be 'fixed' or 'smooth'")
+        raise ParameterError("bilateral denoising moves vertices along their normals: boundary must be 'fixed' or 'smooth'")
     if int(rings) != rings or rings < 1:
-        raise ValueError(f"rings must be a positive integer, got {rings}")
+        raise ParameterError(f"rings must be a positive integer, got {rings}")
     started = time.perf_counter()
     stencil = Stencil(mesh, "uniform", boundary=boundary, keep=keep)
     free = stencil.free
     if sigma_c is None:
         sigma_c = float(mesh.edge_lengths.mean()) if len(mesh.edges) else 1.0
     if not sigma_c > 0:
-        raise ValueError(f"sigma_c must be positive, got {sigma_c}")
+        raise ParameterError(f"sigma_c must be positive, got {sigma_c}")
     rows, cols = _ring_pairs(stencil, int(rings))
     radius2 = (2.0 * sigma_c) ** 2
     x = np.array(mesh.vertices)

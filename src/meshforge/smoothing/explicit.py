@@ -17,6 +17,7 @@ import numpy as np
 from ..geometry.normals import vertex_normals
 from ..mesh import Mesh
 from ._common import Stencil, check_iterations, finish
+from ..errors import ParameterError
 
 __all__ = ["laplacian_smoothing", "taubin", "tangential_smoothing", "hc_laplacian", "pushback_smoothing"]
 
@@ -79,9 +80,9 @@ def taubin(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, mu: float = -0
     ``pass_band`` = k_PB.
     """
     if not lam > 0:
-        raise ValueError(f"Taubin smoothing needs lam > 0, got {lam}")
+        raise ParameterError(f"Taubin smoothing needs lam > 0, got {lam}")
     if not mu < -lam:
-        raise ValueError(f"Taubin smoothing needs mu < -lam (|mu| > lam; got lam={lam}, mu={mu}); "
+        raise ParameterError(f"Taubin smoothing needs mu < -lam (|mu| > lam; got lam={lam}, mu={mu}); "
                          "the seed's 'mu > lam' is a misprint")
     details = {"lam": lam, "mu": mu, "pass_band": 1.0 / lam + 1.0 / mu}
     return _iterate(mesh, "taubin", iterations, [lam, mu], weights=weights, boundary=boundary, keep=keep,
@@ -158,7 +159,7 @@ def hc_laplacian(mesh: Mesh, *, iterations: int = 10, alpha: float = 0.0, beta: 
     """
     for name, value in (("alpha", alpha), ("beta", beta)):
         if not 0.0 <= value <= 1.0:
-            raise ValueError(f"{name} must lie in [0, 1], got {value}")
+            raise ParameterError(f"{name} must lie in [0, 1], got {value}")
     iterations = check_iterations(iterations)
     started = time.perf_counter()
     stencil = Stencil(mesh, weights, boundary=boundary, keep=keep, sigma=sigma)
@@ -190,7 +191,7 @@ def pushback_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, al
     :func:`laplacian_smoothing`.
     """
     if not 0.0 <= alpha <= 1.0:
-        raise ValueError(f"alpha must lie in [0, 1], got {alpha}")
+        raise ParameterError(f"alpha must lie in [0, 1], got {alpha}")
     iterations = check_iterations(iterations)
     started = time.perf_counter()
     stencil = Stencil(mesh, weights, boundary=boundary, keep=keep, sigma=sigma)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import SolverError
+from ..errors import ParameterError, SolverError
 from ..geometry.laplacian import EdgeOperator, edge_weights, vertex_areas
 from ..mesh import Mesh
 from ._common import check_weights, factorize, moved, unconstrained, vertex_mask
@@ -52,7 +52,7 @@ def fair(mesh: Mesh, vertices, *, order: int = 2, weights: str = "cotan") -> Mes
     """
     check_weights(weights)
     if int(order) != order or order < 1:
-        raise ValueError(f"order must be a positive integer, got {order}")
+        raise ParameterError(f"order must be a positive integer, got {order}")
     op = EdgeOperator(mesh.n_vertices, mesh.edges)
     w = edge_weights(mesh, weights, nonnegative=True)
     degree = op.row_sums(w, w)
@@ -61,7 +61,7 @@ def fair(mesh: Mesh, vertices, *, order: int = 2, weights: str = "cotan") -> Mes
         return moved(mesh, mesh.vertices)
     fixed = ~free
     if not (fixed & (degree > 0)).any():
-        raise ValueError("fair() needs fixed vertices as boundary conditions, but every vertex is free")
+        raise ParameterError("fair() needs fixed vertices as boundary conditions, but every vertex is free")
     if unconstrained(mesh.n_vertices, mesh.edges[w > 0], free, fixed):
         raise SolverError("fair: a connected part of the free vertices touches no fixed vertex")
     laplacian = op.matrix(w, w, -degree)

@@ -8,7 +8,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..errors import SolverError
+from ..errors import ParameterError, SolverError
 from ..mesh import Mesh
 from ._common import SPDSolver, Stencil, finish, unconstrained, vertex_mask
 
@@ -64,9 +64,9 @@ def global_laplacian_smoothing(mesh: Mesh, *, beta: float = 0.1, anchors=None, a
         on some connected component (L has the constant vectors in its kernel).
     """
     if solver not in SOLVERS:
-        raise ValueError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
+        raise ParameterError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
     if beta < 0 or not alpha >= 0:
-        raise ValueError(f"beta and alpha must be non-negative, got beta={beta}, alpha={alpha}")
+        raise ParameterError(f"beta and alpha must be non-negative, got beta={beta}, alpha={alpha}")
     started = time.perf_counter()
     anchor_mask = vertex_mask(mesh, anchors, "anchors")
     hard = vertex_mask(mesh, keep)

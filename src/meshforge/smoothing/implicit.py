@@ -10,6 +10,7 @@ import scipy.sparse as sp
 from ..geometry.laplacian import vertex_areas
 from ..mesh import Mesh
 from ._common import SPDSolver, Stencil, check_iterations, finish
+from ..errors import ParameterError
 
 __all__ = ["implicit_fairing"]
 
@@ -69,7 +70,7 @@ def implicit_fairing(mesh: Mesh, *, time_step: float = 10.0, iterations: int = 1
     """
     iterations = check_iterations(iterations)
     if not time_step > 0:
-        raise ValueError(f"time_step must be positive, got {time_step}")
+        raise ParameterError(f"time_step must be positive, got {time_step}")
     started = time.perf_counter()
     # the exact cotan stiffness matrix (no clamping, as PMP's implicit smoothing): clamped
     # cotangents of obtuse slivers would make 𝓜 − tL indefinite

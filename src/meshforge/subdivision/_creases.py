@@ -23,6 +23,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from ..errors import ParameterError
+
 __all__ = ["Sharpness", "SMOOTH", "CREASE", "CORNER"]
 
 SMOOTH, CREASE, CORNER = 0, 1, 2
@@ -41,7 +43,7 @@ class Sharpness:
     def from_arguments(cls, mesh, topo, *, creases=None, crease_angle=None, corners=None,
                        boundary: str = "crease") -> "Sharpness":
         if boundary not in _BOUNDARY_MODES:
-            raise ValueError(f"boundary must be one of {', '.join(map(repr, _BOUNDARY_MODES))}, got {boundary!r}")
+            raise ParameterError(f"boundary must be one of {', '.join(map(repr, _BOUNDARY_MODES))}, got {boundary!r}")
         edge = np.zeros(topo.n_edges)
         if creases is not None:
             pairs, values = _parse_pairs(creases)
@@ -84,7 +86,7 @@ class Sharpness:
         semi_v = np.isfinite(self.vertex) & (self.vertex > 0)
         if semi.any() or semi_v.any():
             need = int(np.ceil(max(self.edge[semi].max(initial=0), self.vertex[semi_v].max(initial=0))))
-            raise ValueError(
+            raise ParameterError(
                 "semi-sharp creases have no limit mask until they have decayed: pass "
                 f"levels={levels_done + need} (at least {need} more subdivision steps before the projection)"
             )
@@ -163,16 +165,16 @@ def _parse_pairs(creases):
         if array.size == 0:
             return np.zeros((0, 2), np.int64), np.zeros(0)
         if array.ndim != 2 or array.shape[1] not in (2, 3):
-            raise ValueError(
+            raise ParameterError(
                 "creases must be a (k, 2) array of vertex pairs, a (k, 3) array of (i, j, sharpness), "
                 f"a {{(i, j): sharpness}} mapping or a (pairs, sharpness) tuple; got shape {array.shape}"
             )
         if np.any(array[:, :2] != np.round(array[:, :2])):
-            raise ValueError("crease vertex indices must be integers")
+            raise ParameterError("crease vertex indices must be integers")
         pairs = array[:, :2].astype(np.int64)
         values = array[:, 2].copy() if array.shape[1] == 3 else np.full(len(pairs), np.inf)
     if np.any(np.isnan(values)) or np.any(values < 0):
-        raise ValueError("crease sharpness must be >= 0 (inf for an infinitely sharp crease)")
+        raise ParameterError("crease sharpness must be >= 0 (inf for an infinitely sharp crease)")
     return pairs, values
 
 
@@ -187,9 +189,9 @@ def _parse_vertices(corners, n_vertices):
         ids = np.asarray(corners, dtype=np.int64).ravel()
         values = np.full(len(ids), np.inf)
     if np.any((ids < 0) | (ids >= n_vertices)):
-        raise ValueError(f"corner vertex indices must lie in [0, {n_vertices})")
+        raise ParameterError(f"corner vertex indices must lie in [0, {n_vertices})")
     if np.any(np.isnan(values)) or np.any(values < 0):
-        raise ValueError("corner sharpness must be >= 0")
+        raise ParameterError("corner sharpness must be >= 0")
     return ids, values
 
 
@@ -200,14 +202,14 @@ def edge_ids(topo, pairs: np.ndarray) -> np.ndarray:
     keys = edges[:, 0] * n + edges[:, 1]  # level-0 edges are sorted by this key
     lo, hi = np.minimum(pairs[:, 0], pairs[:, 1]), np.maximum(pairs[:, 0], pairs[:, 1])
     if len(pairs) and (lo.min() < 0 or hi.max() >= topo.n_vertices):
-        raise ValueError(f"crease vertex indices must lie in [0, {topo.n_vertices})")
+        raise ParameterError(f"crease vertex indices must lie in [0, {topo.n_vertices})")
     wanted = lo * n + hi
     pos = np.searchsorted(keys, wanted)
     pos = np.minimum(pos, len(keys) - 1)
     missing = (len(keys) == 0) | (keys[pos] != wanted) if len(keys) else np.ones(len(wanted), bool)
     if np.any(missing):
         bad = pairs[np.flatnonzero(missing)[:10]].tolist()
-        raise ValueError(f"{int(np.sum(missing))} crease pairs are not edges of the mesh (first: {bad})")
+        raise ParameterError(f"{int(np.sum(missing))} crease pairs are not edges of the mesh (first: {bad})")
     return pos
 
 

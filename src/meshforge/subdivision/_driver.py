@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import NotTriangleMeshError
+from ..errors import NotTriangleMeshError, ParameterError
 from ..mesh import Mesh
 from ._stencil import Stencil, Step, chain_matrices
 from ._topology import Topology
@@ -42,7 +42,7 @@ class Level:
 
 def check_levels(levels, *, minimum: int = 0) -> int:
     if isinstance(levels, bool) or not isinstance(levels, (int, np.integer)) or levels < minimum:
-        raise ValueError(f"levels must be an integer >= {minimum}, got {levels!r}")
+        raise ParameterError(f"levels must be an integer >= {minimum}, got {levels!r}")
     return int(levels)
 
 

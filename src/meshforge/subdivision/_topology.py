@@ -23,7 +23,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..errors import InconsistentOrientationError, NonManifoldEdgeError, NonManifoldVertexError
+from ..errors import InconsistentOrientationError, NonManifoldEdgeError, NonManifoldVertexError, ParameterError
 from ._stencil import Stencil
 
 __all__ = ["Topology", "split_triangles", "split_polygons"]
@@ -266,7 +266,7 @@ class Topology:
 
 def _check_size(*counts: int) -> None:
     if max(counts) > _LIMIT:
-        raise ValueError(f"the subdivided mesh would need {max(counts)} indices, above the int32 limit {_LIMIT}")
+        raise ParameterError(f"the subdivided mesh would need {max(counts)} indices, above the int32 limit {_LIMIT}")
 
 
 def _corner_next(face_offsets: np.ndarray, n_corners: int) -> np.ndarray:

@@ -9,6 +9,7 @@ from ._creases import Sharpness
 from ._driver import CreasedLevels, check_levels, run_levels
 from ._stencil import Stencil, Step
 from ._topology import Topology, split_polygons
+from ..errors import ParameterError
 
 __all__ = ["catmull_clark", "catmull_clark_limit"]
 
@@ -71,7 +72,7 @@ def catmull_clark_limit(mesh: Mesh, *, levels: int | None = None, creases=None, 
         levels = 0 if mesh.is_quad_mesh or mesh.n_faces == 0 else 1
     levels = check_levels(levels)
     if levels == 0 and mesh.n_faces and not mesh.is_quad_mesh:
-        raise ValueError("the Catmull-Clark limit mask needs an all-quad mesh: pass levels >= 1")
+        raise ParameterError("the Catmull-Clark limit mask needs an all-quad mesh: pass levels >= 1")
     topo = Topology.from_mesh(mesh)
     sharp = Sharpness.from_arguments(mesh, topo, creases=creases, crease_angle=crease_angle, corners=corners,
                                      boundary=boundary)
@@ -130,7 +131,7 @@ def catmull_clark_step(topo: Topology, sharp: Sharpness) -> Step:
 def limit_stencil(topo: Topology, sharp: Sharpness) -> Stencil:
     """Limit masks at the vertices of an all-quad ``topo``."""
     if topo.n_faces and topo.degree != 4:
-        raise ValueError("the Catmull-Clark limit mask needs an all-quad mesh")
+        raise ParameterError("the Catmull-Clark limit mask needs an all-quad mesh")
     V = topo.n_vertices
     n = topo.valence.astype(float)
     has = n > 0

@@ -7,6 +7,7 @@ import scipy.sparse as sp
 
 from ._driver import check_levels
 from ._stencil import Stencil, chain_matrices
+from ..errors import ParameterError
 
 __all__ = ["chaikin", "four_point", "four_point_weights"]
 
@@ -77,9 +78,9 @@ def _curve(points, closed, levels, return_matrix, step, *, minimum):
     levels = check_levels(levels)
     P = np.asarray(points, dtype=np.float64)
     if P.ndim != 2:
-        raise ValueError(f"points must have shape (n, d), got {P.shape}")
+        raise ParameterError(f"points must have shape (n, d), got {P.shape}")
     if len(P) < minimum + (1 if closed else 0):
-        raise ValueError(f"need at least {minimum + (1 if closed else 0)} points, got {len(P)}")
+        raise ParameterError(f"need at least {minimum + (1 if closed else 0)} points, got {len(P)}")
     matrices = []
     n = len(P)
     for _ in range(levels):

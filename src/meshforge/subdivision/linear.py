@@ -9,6 +9,7 @@ from ._driver import Level, check_levels, run_levels
 from ._stencil import Stencil, Step
 from ._topology import INDEX, Topology, split_polygons, split_triangles
 from .catmull_clark import face_point_stencil
+from ..errors import ParameterError
 
 __all__ = ["midpoint", "tri_to_quad", "quad_to_tri"]
 
@@ -54,7 +55,7 @@ def quad_to_tri(mesh: Mesh, *, method: str = "diagonal", return_matrix: bool = F
             return result, sp.identity(mesh.n_vertices, format="csr")
         return result
     if method != "center":
-        raise ValueError(f"method must be 'diagonal' or 'center', got {method!r}")
+        raise ParameterError(f"method must be 'diagonal' or 'center', got {method!r}")
     return run_levels(mesh, 1, _center_level, return_matrix=return_matrix)
 
 

@@ -9,6 +9,7 @@ from ._creases import Sharpness
 from ._driver import CreasedLevels, check_levels, require_triangles, run_levels
 from ._stencil import Stencil, Step
 from ._topology import Topology, split_triangles
+from ..errors import ParameterError
 
 __all__ = ["loop", "loop_limit", "loop_beta"]
 
@@ -162,4 +163,4 @@ def loop_limit_stencil(topo: Topology, sharp: Sharpness, beta: str) -> Stencil:
 
 def _check_beta(beta: str) -> None:
     if beta not in _BETAS:
-        raise ValueError(f"beta must be one of {', '.join(map(repr, _BETAS))}, got {beta!r}")
+        raise ParameterError(f"beta must be one of {', '.join(map(repr, _BETAS))}, got {beta!r}")

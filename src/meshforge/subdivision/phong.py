@@ -8,6 +8,7 @@ from ..mesh import Mesh
 from ._driver import VertexData, check_levels, float_attributes, require_triangles
 from ._stencil import Stencil
 from ._topology import INDEX, Topology
+from ..errors import ParameterError
 
 __all__ = ["phong", "vertex_normals"]
 
@@ -53,7 +54,7 @@ def phong(mesh: Mesh, *, levels: int = 1, alpha: float = 0.75, normals=None, seg
     require_triangles(mesh, "Phong tessellation", alternative="catmull_clark")
     n = int(segments) if segments is not None else 2 ** check_levels(levels)
     if n < 1:
-        raise ValueError(f"segments must be >= 1, got {segments!r}")
+        raise ParameterError(f"segments must be >= 1, got {segments!r}")
     N = _normals(mesh, normals)
     topo = Topology.from_mesh(mesh)
     linear, node_ids, bary = _tessellation(topo, n)
@@ -86,7 +87,7 @@ def phong(mesh: Mesh, *, levels: int = 1, alpha: float = 0.75, normals=None, seg
 def vertex_normals(mesh: Mesh, weighting: str = "angle") -> np.ndarray:
     """(V, 3) unit vertex normals: face normals weighted by corner angle or by face area."""
     if weighting not in ("angle", "area"):
-        raise ValueError(f"normal weighting must be 'angle' or 'area', got {weighting!r}")
+        raise ParameterError(f"normal weighting must be 'angle' or 'area', got {weighting!r}")
     tri = mesh.triangles
     p = mesh.vertices[tri]
     if weighting == "area":
@@ -115,7 +116,7 @@ def _normals(mesh: Mesh, normals) -> np.ndarray:
         return vertex_normals(mesh, normals)
     normals = np.asarray(normals, dtype=float)
     if normals.shape != (mesh.n_vertices, 3):
-        raise ValueError(f"normals must have shape ({mesh.n_vertices}, 3), got {normals.shape}")
+        raise ParameterError(f"normals must have shape ({mesh.n_vertices}, 3), got {normals.shape}")
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
 
