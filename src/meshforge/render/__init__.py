@@ -1,0 +1,22 @@
+"""Pictures of meshes without a GPU or a display: a numba software rasterizer and PNG files.
+
+>>> import meshforge as mf
+>>> from meshforge.render import render, save_png
+>>> mesh = mf.data.load("spot")
+>>> image = render(mesh, size=(640, 480), edges=True)        # (480, 640, 3) uint8
+>>> save_png(render(mesh, color="curvature", view="front"), "spot_curvature.png")
+
+``render`` draws one mesh, or several side by side under one camera (``compare=``), with a
+z-buffer, Blinn-Phong lighting, supersampling, an optional wireframe and colour maps of scalar
+fields with a colour bar.  ``figure`` lays out a before/after figure for the documentation;
+``histograms`` draws the angle, quality and valence histograms of ``meshforge info --plot``.
+"""
+
+from ._camera import PROJECTIONS, VIEWS, Camera, fit_camera
+from ._colors import COLORMAPS, FIELDS, colormap_table
+from ._png import encode_png, save_png
+from ._render import SHADINGS, render
+from ._plots import histograms
+
+__all__ = ["render", "save_png", "encode_png", "histograms", "Camera", "fit_camera", "VIEWS", "PROJECTIONS",
+           "SHADINGS", "COLORMAPS", "FIELDS", "colormap_table"]
