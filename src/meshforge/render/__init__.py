@@ -12,11 +12,12 @@ fields with a colour bar.  ``figure`` lays out a before/after figure for the doc
 ``histograms`` draws the angle, quality and valence histograms of ``meshforge info --plot``.
 """
 
-from ._camera import PROJECTIONS, VIEWS, Camera, fit_camera
-from ._colors import COLORMAPS, FIELDS, colormap_table
+from .camera import PROJECTIONS, VIEWS, Camera, fit_camera
+from .colors import COLORMAPS, FIELDS, colormap_table
 from ._png import encode_png, save_png
 from ._render import SHADINGS, render
+from .surface import LIGHTING
 from ._plots import histograms
 
 __all__ = ["render", "save_png", "encode_png", "histograms", "Camera", "fit_camera", "VIEWS", "PROJECTIONS",
-           "SHADINGS", "COLORMAPS", "FIELDS", "colormap_table"]
+           "SHADINGS", "LIGHTING", "COLORMAPS", "FIELDS", "colormap_table"]

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._numba import kernel
+from .surface import EDGE_FADE
 
 __all__ = ["to_view", "rasterize", "shade", "COLOR_CONSTANT", "COLOR_VERTEX_VALUE", "COLOR_FACE_VALUE",
            "COLOR_VERTEX_RGB", "COLOR_FACE_RGB"]
@@ -168,8 +169,7 @@ def shade(face, column, row, view_depth, triangles, width, supersample, perspect
         bl = min(bl * shade_factor + gloss, 1.0)
         mask = edge_mask[f]
         if mask != 0:
-            # side k runs from corner k to corner k + 1; E of that side is e_{k+2}.  Sides
-            # shorter than EDGE_FADE line widths fade out, so dense meshes do not turn into ink.
+            # side k runs from corner k to corner k + 1; E of that side is e_{k+2}; short sides fade (EDGE_FADE)
             ink = 0.0
             if mask & 1:
                 ink = max(ink, _edge_ink(e2, np.hypot(x1 - x0, y1 - y0), edge_half_width))
@@ -187,9 +187,6 @@ def shade(face, column, row, view_depth, triangles, width, supersample, perspect
         out[pixel, 2] += bl
         coverage[pixel] += 1.0
 
-
-EDGE_FADE = (3.0, 12.0)
-"""Sides shorter than 3 line widths get no line, longer than 12 a full one, linear between."""
 
 
 @kernel(inner=True)

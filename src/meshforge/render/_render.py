@@ -9,21 +9,15 @@ import numpy as np
 from ..errors import ParameterError
 from ..mesh import Mesh
 from . import _raster
-from ._camera import PROJECTIONS, Camera, fit_camera
-from ._colors import COLORMAPS, Coloring, check_range, colormap_table, parse_color, resolve_coloring, shared_range
+from .camera import PROJECTIONS, Camera, fit_camera
+from .colors import COLORMAPS, Coloring, check_range, colormap_table, parse_color, resolve_coloring, shared_range
 from ._text import draw_text, text_size
+from .surface import EDGE_COLOR, LIGHTING, edge_mask, shading_normals
 
-__all__ = ["render", "SHADINGS", "MAX_SIZE", "LIGHTING"]
+__all__ = ["render", "SHADINGS", "MAX_SIZE"]
 
 SHADINGS = ("smooth", "flat")
 MAX_SIZE = 16384
-LIGHTING = {"ambient": 0.28, "diffuse": 0.72, "specular": 0.22, "shininess": 40.0}
-"""Blinn-Phong material of every render: ambient and diffuse factors of the base colour, the
-specular share and exponent; the headlight sits above and left of the eye."""
-_LIGHT_OFFSET = (-0.35, 0.45)  # light direction = back towards the eye, moved by these shares of right and up
-_EDGE_COLOR = (0.12, 0.12, 0.14)
-
-
 @dataclass
 class _Panel:
     mesh: Mesh
@@ -185,14 +179,15 @@ def _render_panel(panel: _Panel, camera: Camera, width: int, height: int, supers
                       nearest, face)
 
     right, true_up, forward = camera.frame()
-    light = -forward + _LIGHT_OFFSET[0] * right + _LIGHT_OFFSET[1] * true_up
+    along = LIGHTING["light"]
+    light = along[0] * right + along[1] * true_up - along[2] * forward
     light /= np.linalg.norm(light)
     halfway = light - forward
     halfway /= np.linalg.norm(halfway)
     smooth = shading == "smooth"
-    vertex_normals = _vertex_normals(mesh) if smooth else np.zeros((1, 3))
+    vertex_normals = shading_normals(mesh) if smooth else np.zeros((1, 3))
     mode, values, rgb, base = _color_arrays(panel.coloring, low, high)
-    mask = _edge_mask(panel) if edges else np.zeros(len(triangles), dtype=np.uint8)
+    mask = edge_mask(mesh, panel.triangulated, triangles) if edges else np.zeros(len(triangles), dtype=np.uint8)
     out = np.zeros((width * height, 3), dtype=np.float32)
     coverage = np.zeros(width * height, dtype=np.float32)
     material = np.array([LIGHTING["ambient"], LIGHTING["diffuse"], LIGHTING["specular"], LIGHTING["shininess"]])
@@ -200,18 +195,9 @@ def _render_panel(panel: _Panel, camera: Camera, width: int, height: int, supers
                   camera.projection == "perspective",
                   smooth, np.ascontiguousarray(mesh.vertices), vertex_normals, light, halfway, material, np.int64(mode), values, rgb, table,
                   base, back if back is not None else base, back is not None, mask,
-                  float(edge_width) * supersample / 2.0, np.array(_EDGE_COLOR), out, coverage)
+                  float(edge_width) * supersample / 2.0, np.array(EDGE_COLOR), out, coverage)
     samples = float(supersample * supersample)
     return (out / samples).reshape(height, width, 3), (coverage / samples).reshape(height, width)
-
-
-def _vertex_normals(mesh: Mesh) -> np.ndarray:
-    normal = mesh.vertex_attributes.get("normal")
-    if normal is not None and np.shape(normal) == (mesh.n_vertices, 3):
-        return np.ascontiguousarray(normal, dtype=float)
-    from ..geometry.normals import vertex_normals
-
-    return np.ascontiguousarray(vertex_normals(mesh))
 
 
 def _color_arrays(coloring: Coloring, low: float, high: float):
@@ -227,23 +213,6 @@ def _color_arrays(coloring: Coloring, low: float, high: float):
     with np.errstate(invalid="ignore"):
         t = np.clip((coloring.values - low) / (high - low), 0.0, 1.0)
     return mode, np.ascontiguousarray(t, float), empty_rgb, np.zeros(3)
-
-
-def _edge_mask(panel: _Panel) -> np.ndarray:
-    """(T,) bits k = 0, 1, 2: side k → k+1 of triangle t is a side of its polygon (not a diagonal)."""
-    triangles = panel.triangles
-    if panel.triangulated is panel.mesh:
-        return np.full(len(triangles), 7, dtype=np.uint8)
-    n = np.int64(panel.mesh.n_vertices)
-    edges = panel.mesh.edges.astype(np.int64)
-    keys = np.sort(edges[:, 0] * n + edges[:, 1])
-    mask = np.zeros(len(triangles), dtype=np.uint8)
-    for k in range(3):
-        a, b = triangles[:, k].astype(np.int64), triangles[:, (k + 1) % 3].astype(np.int64)
-        side = np.minimum(a, b) * n + np.maximum(a, b)
-        slot = np.minimum(np.searchsorted(keys, side), len(keys) - 1)
-        mask |= np.where(keys[slot] == side, 1 << k, 0).astype(np.uint8)
-    return mask
 
 
 def _composite(target: np.ndarray, rgb: np.ndarray, coverage: np.ndarray, fill) -> None:

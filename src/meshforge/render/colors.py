@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
+from .surface import SURFACE_COLOR
 
 __all__ = ["COLORMAPS", "FIELDS", "colormap_table", "parse_color", "check_range", "Coloring", "resolve_coloring", "shared_range"]
 
@@ -42,7 +43,7 @@ FIELDS = {
     "valence": ("valence", "vertex", "coolwarm", "valence"),
     "distance": ("distance", "vertex", "viridis", "zero-max"),
 }
-ROBUST_PERCENTILE = 98.0
+ROBUST_PERCENTILE = 95.0
 """Curvature ranges cover this percentile of |value| (a few spikes would wash out the rest)."""
 
 _NAMED = {"white": (1.0, 1.0, 1.0), "black": (0.0, 0.0, 0.0), "grey": (0.5, 0.5, 0.5), "gray": (0.5, 0.5, 0.5),
@@ -96,7 +97,7 @@ class Coloring:
     range_rule: str = "min-max"
 
 
-def resolve_coloring(mesh, triangulated, color, *, other=None, base="steel") -> Coloring:
+def resolve_coloring(mesh, triangulated, color, *, other=None, base=SURFACE_COLOR) -> Coloring:
     """The :class:`Coloring` of ``mesh`` for the ``color`` argument of :func:`~meshforge.render.render`.
 
     ``triangulated`` is ``mesh.triangulate()`` (face fields live on its triangles, with the
