@@ -331,3 +331,53 @@ def test_histograms_image_has_the_requested_size_and_three_panels():
         assert np.any(np.all(part == [96, 128, 184], axis=2)), f"panel {panel} has no bars"
     with pytest.raises(ParameterError, match="size"):
         histograms(mf.shapes.icosphere(1), size=(100, 100))
+
+
+# ---------------------------------------------------------------------------------------- the command
+def _cli(capsys, *args):
+    from meshforge.cli import main
+
+    code = main([str(a) for a in args])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def _png_size(path) -> tuple[int, int, int]:
+    data = path.read_bytes()
+    width, height, _, color_type = struct.unpack(">IIBB", data[16:26])
+    return width, height, {2: 3, 6: 4}[color_type]
+
+
+def test_render_command_writes_a_png_of_the_asked_size_and_reports_json(capsys, tmp_path):
+    import json
+
+    out = tmp_path / "spot.png"
+    code, stdout, _ = _cli(capsys, "render", mf.data.path("spot"), "-o", out, "--size", "320x200", "--edges",
+                           "--color", "quality", "--view", "front", "--json")
+    assert code == 0
+    report = json.loads(stdout)
+    assert (report["width"], report["height"], report["faces"]) == (320, 200, mf.data.load("spot").n_faces)
+    assert _png_size(out) == (320, 200, 3)
+
+
+def test_render_command_compares_two_files_side_by_side_with_a_transparent_background(capsys, tmp_path):
+    out = tmp_path / "pair.png"
+    code, stdout, _ = _cli(capsys, "render", mf.data.path("spot_control"), "-o", out, "--compare",
+                           mf.data.path("spot"), "--size", "400x150", "--background", "none")
+    assert code == 0 and "beside" in stdout
+    assert _png_size(out) == (400, 150, 4)
+
+
+@pytest.mark.parametrize("option, value", [("--size", "0x100"), ("--size", "big"), ("--supersample", "9"),
+                                           ("--color", "nonsense"), ("--background", "#12"),
+                                           ("--range", "2 1")])
+def test_render_command_bad_values_are_one_line_and_exit_2(capsys, tmp_path, option, value):
+    out = tmp_path / "x.png"
+    code, _, stderr = _cli(capsys, "render", mf.data.path("chamfer_cube"), "-o", out, option, *value.split())
+    assert code == 2 and stderr.startswith("meshforge render: error:") and "Traceback" not in stderr
+    assert not out.exists()
+
+
+def test_render_command_refuses_an_output_that_is_not_png(capsys, tmp_path):
+    code, _, stderr = _cli(capsys, "render", mf.data.path("chamfer_cube"), "-o", tmp_path / "x.jpg")
+    assert code == 2 and ".png" in stderr
