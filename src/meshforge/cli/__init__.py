@@ -13,8 +13,10 @@ import sys
 
 from ..errors import MeshError
 from . import convert, decimate, demo, distance, info, lod, normals, orient, precompile, repair, smooth, subdivide
+from . import render, view
 
-COMMANDS = (info, convert, distance, normals, orient, repair, smooth, subdivide, decimate, lod, demo, precompile)
+COMMANDS = (info, convert, distance, normals, orient, repair, smooth, subdivide, decimate, lod, demo, precompile,
+            render, view)
 
 
 def build_parser() -> argparse.ArgumentParser:
