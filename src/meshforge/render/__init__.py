@@ -19,5 +19,14 @@ from ._render import SHADINGS, render
 from .surface import LIGHTING
 from ._plots import histograms
 
-__all__ = ["render", "save_png", "encode_png", "histograms", "Camera", "fit_camera", "VIEWS", "PROJECTIONS",
+__all__ = ["precompile_tour", "render", "save_png", "encode_png", "histograms", "Camera", "fit_camera", "VIEWS", "PROJECTIONS",
            "SHADINGS", "LIGHTING", "COLORMAPS", "FIELDS", "colormap_table"]
+
+
+def precompile_tour() -> None:
+    """Call every rendering kernel once (``meshforge precompile``)."""
+    from .. import shapes
+
+    sphere = shapes.icosphere(1)
+    render(sphere, size=(32, 24), edges=True, shading="flat", projection="orthographic")
+    render(sphere, size=(32, 24), color="valence", back_color="red")

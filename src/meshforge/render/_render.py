@@ -109,6 +109,8 @@ def render(mesh: Mesh, *, size=(800, 600), view="iso", shading: str = "smooth", 
     table = colormap_table(colormap or panels[0].coloring.colormap)
 
     bar_width = _bar_width(height, value_low, value_high, panels[0].coloring.title) if scalar else 0
+    if bar_width > width // 3:  # a thumbnail: the colour bar would crowd out the mesh
+        bar_width = 0
     panel_width = (width - bar_width) // len(meshes)
     if panel_width < 8:
         raise ParameterError(f"size {width}x{height} leaves panels {panel_width} pixels wide; make it wider")
@@ -127,7 +129,7 @@ def render(mesh: Mesh, *, size=(800, 600), view="iso", shading: str = "smooth", 
         if panel_labels:
             draw_text(image[:, left:left + panel_width], panel_labels[index], 8, 8, scale=_text_scale(height),
                       color=(40, 40, 40))
-    if scalar:
+    if bar_width:
         _draw_bar(image[:, width - bar_width:], table, value_low, value_high, panels[0].coloring.title)
     return image
 
