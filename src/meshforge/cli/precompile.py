@@ -34,6 +34,7 @@ def tour_steps():
         ("subdivision", _tour_subdivision),
         ("smoothing", _tour_smoothing),
         ("decimation", _tour_decimation),
+        ("rendering", _tour_render),
     ]
 
 
@@ -151,6 +152,12 @@ def _tour_decimation():
     decimation.precompile_tour()
     _vertex_removal.precompile_tour()
     progressive.precompile_tour()
+
+
+def _tour_render():
+    from .. import render
+
+    render.precompile_tour()
 
 
 def run(args) -> int:
