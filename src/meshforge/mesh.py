@@ -557,6 +557,12 @@ class Mesh(Cached):
         extra = f", attributes=[{', '.join(attrs)}]" if attrs else ""
         return f"<Mesh {self.n_vertices} vertices, {self.n_faces} {kind}{extra}>"
 
+    def _repr_html_(self) -> str:
+        """Jupyter's view of a mesh: the interactive viewer, or a render above a size limit."""
+        from .viewer import notebook_html
+
+        return notebook_html(self)
+
 
 @kernel
 def _counting_sort(keys, offsets):
