@@ -331,3 +331,7 @@ def test_view_command_bad_values_are_one_line_and_exit_2(capsys, args, match):
     code = main(["view", str(mf.data.path("chamfer_cube")), *args])
     stderr = capsys.readouterr().err
     assert code == 2 and stderr.startswith("meshforge view: error:") and match in stderr
+
+
+def test_a_mesh_shows_itself_in_a_notebook():
+    assert mf.shapes.cube()._repr_html_().startswith("<iframe srcdoc=")
