@@ -23,6 +23,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("file", help="mesh file (.obj, .off, .ply, .stl)")
     parser.add_argument("--elements", action="store_true",
                         help="also list the offending elements (non-manifold edges/vertices, inconsistent edges)")
+    parser.add_argument("--plot", metavar="OUT.png",
+                        help="also write histograms of corner angles, triangle quality and valence to a PNG file")
     add_json_flag(parser)
 
 
@@ -56,6 +58,11 @@ def advice(r: dict) -> list[str]:
 
 def run(args) -> int:
     r = report(args.file, elements=args.elements)
+    if args.plot:
+        from ..render import histograms, save_png
+
+        save_png(histograms(load_with_report(args.file)[0]), args.plot)
+        r["plot"] = args.plot
     if args.json:
         print_json(r)
         return 0
@@ -93,6 +100,8 @@ def run(args) -> int:
             if r.get(key):
                 lines.append(f"  {key.replace('_', ' ')}: {r[key][:50]}{' …' if len(r[key]) > 50 else ''}")
     lines += [f"  hint: {h}" for h in advice(r)]
+    if args.plot:
+        lines.append(f"  wrote {args.plot}: histograms of corner angles, triangle quality and valence")
     print("\n".join(lines))
     return 0
 
