@@ -381,3 +381,12 @@ def test_render_command_bad_values_are_one_line_and_exit_2(capsys, tmp_path, opt
 def test_render_command_refuses_an_output_that_is_not_png(capsys, tmp_path):
     code, _, stderr = _cli(capsys, "render", mf.data.path("chamfer_cube"), "-o", tmp_path / "x.jpg")
     assert code == 2 and ".png" in stderr
+
+
+def test_info_plot_writes_the_histograms(capsys, tmp_path):
+    import json
+
+    out = tmp_path / "hist.png"
+    code, stdout, _ = _cli(capsys, "info", mf.data.path("spot"), "--plot", out, "--json")
+    assert code == 0 and json.loads(stdout)["plot"] == str(out)
+    assert _png_size(out) == (1200, 400, 3)
