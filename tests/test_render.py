@@ -390,3 +390,19 @@ def test_info_plot_writes_the_histograms(capsys, tmp_path):
     code, stdout, _ = _cli(capsys, "info", mf.data.path("spot"), "--plot", out, "--json")
     assert code == 0 and json.loads(stdout)["plot"] == str(out)
     assert _png_size(out) == (1200, 400, 3)
+
+
+def test_gallery_page_shows_a_picture_of_every_step(tmp_path):
+    from meshforge.render.gallery import Step, write_gallery
+
+    cube = mf.shapes.cube()
+    finer = mf.subdivision.catmull_clark(cube)
+    written = write_gallery(tmp_path / "index.html", [Step("cube", cube), Step("Catmull-Clark", finer, before=cube)],
+                            summary={"faces": finer.n_faces, "nested": {"left": "out"}}, size=(400, 200))
+    page = (tmp_path / "index.html").read_text()
+    assert [p.split("/")[-1] for p in written] == ["index-1.png", "index-2.png", "index-histograms.png", "index.html"]
+    for name in ("index-1.png", "index-2.png", "index-histograms.png"):
+        assert f'src="{name}"' in page
+    assert _png_size(tmp_path / "index-1.png") == (200, 200, 3)
+    assert _png_size(tmp_path / "index-2.png") == (400, 200, 3)
+    assert "<td>faces</td><td>24</td>" in page and "nested" not in page

@@ -230,7 +230,7 @@ def _composite(target: np.ndarray, rgb: np.ndarray, coverage: np.ndarray, fill) 
 
 
 def _text_scale(height: int) -> int:
-    return max(1, height // 300)
+    return max(1, round(height / 250))
 
 
 def _format(value: float) -> str:
