@@ -86,6 +86,7 @@ def run(args) -> int:
         "steps": steps,
         "written": [s["wrote"] for s in steps if "wrote" in s] + [str(out / "info.json"), str(out / "summary.json")],
     }
+    summary["written"] += _gallery(out, args.mesh, mesh, fine, triangles, noisy, smooth, coarse, summary)
     (out / "summary.json").write_text(to_json(summary))
     if args.json:
         print_json(summary)
@@ -99,8 +100,22 @@ def run(args) -> int:
     print(f"  noise RMS {summary['noise_rms_before']:.3g} -> {summary['noise_rms_after_taubin']:.3g} after smoothing")
     print(f"  decimated to {coarse.n_faces} faces: Hausdorff {100 * summary['hausdorff_relative']:.3f}% "
           f"and RMS {100 * summary['rms_relative']:.4f}% of the bounding-box diagonal")
-    print(f"  wrote {out / 'info.json'} and {out / 'summary.json'}")
+    print(f"  wrote {out / 'info.json'} and {out / 'summary.json'}; renders of every step in {out / 'index.html'}")
     return 0
+
+
+def _gallery(out, name, mesh, fine, triangles, noisy, smooth, coarse, summary) -> list[str]:
+    """index.html: a before/after render of every step that makes a mesh, and the histograms."""
+    from ..render.gallery import Step, write_gallery
+
+    return write_gallery(out / "index.html", [
+        Step("input", mesh), Step("Catmull-Clark subdivision, 1 level", fine, before=mesh),
+        Step("triangulate", triangles, before=fine), Step("1% Gaussian noise along the normals", noisy, before=triangles),
+        Step("Taubin smoothing, 10 iterations", smooth, before=noisy),
+        Step("QEM decimation to 10% of the faces", coarse, before=smooth),
+        Step("Metro distance of the decimated mesh to the smoothed one", coarse, before=smooth,
+             options={"color": "distance"}),
+    ], title=f"meshforge demo on {name}", summary=summary)
 
 
 def _noisy(mesh):
