@@ -71,18 +71,45 @@ def rasterize(column, row, screen_depth, triangles, width, height, depth, face):
         last_row = min(int(np.floor(max(y0, y1, y2) - 0.5)), height - 1)
         for j in range(first_row, last_row + 1):
             py = j + 0.5
-            for i in range(first_column, last_column + 1):
+            start, stop = first_column, last_column
+            if stop - start > _SPAN_FROM:
+                # the row's span where all three λ_k >= 0, widened by a sample: the exact test decides
+                low, high = _span(x1, y1, x2, y2, py, inverse, first_column - 0.5, last_column + 1.5)
+                low, high = _span(x2, y2, x0, y0, py, inverse, low, high)
+                low, high = _span(x0, y0, x1, y1, py, inverse, low, high)
+                start = max(first_column, int(np.floor(low - 0.5)) - 1)
+                stop = min(last_column, int(np.ceil(high - 0.5)) + 1)
+            for i in range(start, stop + 1):
                 px = i + 0.5
                 # E_k of the side opposite corner k, divided by the area: λ_k
                 l0 = ((x1 - px) * (y2 - py) - (x2 - px) * (y1 - py)) * inverse
                 l1 = ((x2 - px) * (y0 - py) - (x0 - px) * (y2 - py)) * inverse
                 l2 = ((x0 - px) * (y1 - py) - (x1 - px) * (y0 - py)) * inverse
                 if l0 >= 0.0 and l1 >= 0.0 and l2 >= 0.0:
-                    z = (l0 * z0 + l1 * z1 + l2 * z2) / (l0 + l1 + l2)
+                    z = l0 * z0 + l1 * z1 + l2 * z2
                     k = j * width + i
                     if z < depth[k]:
                         depth[k] = z
                         face[k] = f
+
+
+_SPAN_FROM = 8
+"""Rows of a bounding box wider than this many samples are first narrowed to the triangle's span."""
+
+
+@kernel(inner=True)
+def _span(xa, ya, xb, yb, py, inverse, low, high):
+    """Narrow [low, high] to the columns px where ((xa − px)(yb − py) − (xb − px)(ya − py)) / area >= 0,
+    a linear function of px: (ya − yb)·inverse·px + offset."""
+    slope = (ya - yb) * inverse
+    offset = (xa * (yb - py) - xb * (ya - py)) * inverse
+    if slope > 0.0:
+        low = max(low, -offset / slope)
+    elif slope < 0.0:
+        high = min(high, -offset / slope)
+    elif offset < 0.0:
+        high = low - 1.0  # parallel to the row and outside it: no sample
+    return low, high
 
 
 @kernel
@@ -102,6 +129,7 @@ def shade(face, column, row, view_depth, triangles, width, supersample, perspect
     """
     n_lut = lut.shape[0]
     pixel_width = width // supersample
+    shininess = int(material[3])
     for k in range(face.shape[0]):
         f = face[k]
         if f < 0:
@@ -140,7 +168,7 @@ def shade(face, column, row, view_depth, triangles, width, supersample, perspect
         if length > 0.0:
             nx, ny, nz = nx / length, ny / length, nz / length
         diffuse = max(nx * light[0] + ny * light[1] + nz * light[2], 0.0)
-        specular = max(nx * halfway[0] + ny * halfway[1] + nz * halfway[2], 0.0) ** material[3]
+        specular = _power(max(nx * halfway[0] + ny * halfway[1] + nz * halfway[2], 0.0), shininess)
         if use_back and not front:
             r, g, bl = back[0], back[1], back[2]
         elif color_mode == COLOR_CONSTANT:
@@ -196,3 +224,15 @@ def _edge_ink(edge_function, length, half_width):
         return 0.0
     fade = (length / (2.0 * half_width) - EDGE_FADE[0]) / (EDGE_FADE[1] - EDGE_FADE[0])
     return min(max(fade, 0.0), 1.0)
+
+
+@kernel(inner=True)
+def _power(x, exponent):
+    """x ** exponent for a whole exponent >= 0, by squaring (a few multiplications instead of exp and log)."""
+    result = 1.0
+    while exponent > 0:
+        if exponent & 1:
+            result *= x
+        x *= x
+        exponent >>= 1
+    return result
