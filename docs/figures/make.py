@@ -1,0 +1,242 @@
+"""Regenerate the figures of the documentation: ``python docs/figures/make.py [NAME ...]``.
+
+Each figure is a function registered with ``@figure(name, page)`` that returns an image array,
+usually ``render(before, compare=after, ...)``; it is written to ``docs/figures/<name>.png`` and
+the page shows it with ``![caption](figures/<name>.png)``.  The meshes are the bundled ones
+(``meshforge.data``) or generated, so the script runs on a fresh clone.  The viewer's
+screenshots need headless Chromium, ChromeDriver and Selenium (they are skipped without them).
+
+Adding a figure for a new page takes a few lines::
+
+    @figure("remeshing", "remeshing.md")
+    def remeshing():
+        before = mf.data.load("spot").triangulate()
+        return render(before, compare=isotropic_remeshing(before), edges=True, size=PAIR)
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import meshforge as mf
+from meshforge.render import render, save_png
+
+HERE = Path(__file__).resolve().parent
+PAIR = (1200, 450)
+"""The size of a before/after figure."""
+FIGURES: dict = {}
+
+
+def figure(name: str, page: str):
+    """Register a function returning the image of ``docs/figures/<name>.png``, shown on ``page``."""
+
+    def register(function):
+        FIGURES[name] = (page, function)
+        return function
+
+    return register
+
+
+def first(value):
+    """The mesh of a ``(Mesh, Result)`` pair, or the mesh itself."""
+    return value[0] if isinstance(value, tuple) else value
+
+
+def beside(*images) -> np.ndarray:
+    """Images of one height next to each other."""
+    return np.concatenate(images, axis=1)
+
+
+def noisy(mesh, share=0.01, seed=0):
+    """``mesh`` with Gaussian noise of ``share`` of its bounding-box diagonal along the normals."""
+    from meshforge.geometry.normals import vertex_normals
+
+    rng = np.random.default_rng(seed)
+    offsets = rng.normal(scale=share * mesh.bbox_diagonal / np.sqrt(3), size=(mesh.n_vertices, 1))
+    return mesh.copy_with(vertices=mesh.vertices + offsets * vertex_normals(mesh))
+
+
+def spot_triangles():
+    return mf.Mesh(mf.data.load("spot").triangulate().vertices, mf.data.load("spot").triangulate().faces)
+
+
+# ---------------------------------------------------------------------------------------- the pages
+@figure("smoothing", "smoothing.md")
+def smoothing():
+    from meshforge.smoothing import taubin
+
+    rough = noisy(spot_triangles())
+    return render(rough, compare=taubin(rough, iterations=10), labels=("1% noise", "Taubin, 10 iterations"),
+                  view="iso-back", size=PAIR)
+
+
+@figure("subdivision", "subdivision.md")
+def subdivision():
+    from meshforge.subdivision import catmull_clark
+
+    control = mf.data.load("spot_control")
+    return render(control, compare=catmull_clark(control, levels=2), edges=True, view="iso-back",
+                  labels=("control mesh (tri, quad, pentagon)", "Catmull-Clark, 2 levels"), size=PAIR)
+
+
+@figure("decimation", "decimation.md")
+def decimation():
+    from meshforge.decimation import decimate
+
+    fine = spot_triangles()
+    coarse = first(decimate(fine, ratio=0.1))
+    return render(fine, compare=coarse, edges=True, view="iso-back", size=PAIR,
+                  labels=(f"{fine.n_faces} triangles", f"QEM to 10%: {coarse.n_faces}"))
+
+
+@figure("vertex_decimation", "vertex_decimation.md")
+def vertex_decimation():
+    from meshforge.decimation import vertex_decimation as remove_vertices
+
+    fine = spot_triangles()
+    coarse = first(remove_vertices(fine, target_faces=fine.n_faces // 10))
+    return render(fine, compare=coarse, edges=True, view="iso-back", size=PAIR,
+                  labels=(f"{fine.n_faces} triangles", f"vertex removal to 10%: {coarse.n_faces}"))
+
+
+@figure("orientation", "orientation.md")
+def orientation():
+    from meshforge.orientation import orient
+
+    mesh = spot_triangles()
+    flipped = np.random.default_rng(1).random(mesh.n_faces) < 0.3
+    faces = np.where(flipped[:, None], mesh.faces[:, ::-1], mesh.faces)
+    scrambled = mf.Mesh(mesh.vertices, faces)
+    return render(scrambled, compare=first(orient(scrambled)), back_color="#d8432f", view="iso-back", size=PAIR,
+                  labels=("30% of the faces flipped (back sides red)", "orient"))
+
+
+@figure("repair", "repair.md")
+def repair():
+    from meshforge.repair import repair as fix
+
+    mesh = mf.data.load("multibody")
+    return render(mesh, compare=first(fix(mesh)), back_color="#d8432f", edges=True, size=PAIR,
+                  labels=("two solids, one inside out (back sides red)", "repair"))
+
+
+@figure("curvature", "curvature.md")
+def curvature():
+    mesh = spot_triangles()
+    half = (PAIR[0] // 2, PAIR[1])
+    return beside(render(mesh, color="curvature", view="iso-back", size=half),
+                  render(mesh, color="gaussian-curvature", view="iso-back", size=half))
+
+
+@figure("normals", "normals.md")
+def normals():
+    from meshforge.subdivision import loop
+
+    mesh = loop(mf.shapes.icosahedron())
+    half = (PAIR[0] // 2, PAIR[1])
+    return beside(render(mesh, shading="flat", labels=["flat: face normals"], size=half),
+                  render(mesh, shading="smooth", labels=["smooth: angle-weighted vertex normals"], size=half))
+
+
+@figure("quality", "quality.md")
+def quality():
+    from meshforge.decimation import decimate
+
+    fine = spot_triangles()
+    return render(fine, compare=first(decimate(fine, ratio=0.05)), color="quality", edges=True, view="iso-back",
+                  labels=("Spot, triangulated", "QEM to 5%"), size=PAIR)
+
+
+@figure("spatial", "spatial.md")
+def spatial():
+    from meshforge.decimation import decimate
+
+    fine = spot_triangles()
+    return render(fine, compare=first(decimate(fine, ratio=0.02)), color="distance", view="iso-back", size=PAIR,
+                  labels=("distance to the decimated mesh", "decimated to 2%: distance to the input"))
+
+
+@figure("halfedge", "halfedge.md")
+def halfedge():
+    mesh = spot_triangles()
+    return render(mesh, compare=mf.data.load("hole_capsule"), color="valence", edges=True, size=PAIR,
+                  labels=("valence of Spot's triangles", "hole_capsule: boundary loops"))
+
+
+@figure("render", "render.md")
+def rendering():
+    mesh = spot_triangles()
+    third = (PAIR[0] // 3, PAIR[1])
+    return beside(render(mesh, view="iso-back", size=third, labels=["smooth"]),
+                  render(mesh, view="iso-back", size=third, shading="flat", edges=True, labels=["flat, edges"]),
+                  render(mesh, view="iso-back", size=third, color="quality", labels=["quality"]))
+
+
+@figure("histograms", "render.md")
+def info_histograms():
+    from meshforge.render import histograms
+
+    return histograms(spot_triangles(), size=(1200, 360))
+
+
+def viewer_screenshots() -> list[str]:
+    """docs/figures/viewer.png and viewer_side.png: the page in headless Chromium."""
+    from meshforge import viewer
+    from meshforge.subdivision import catmull_clark
+    from meshforge.viewer.browser import Browser, available
+
+    if not available():
+        print("viewer screenshots skipped: Chromium, ChromeDriver or Selenium missing")
+        return []
+    control = mf.data.load("spot_control")
+    written = []
+    with Browser(size=(1200, 700)) as browser, viewer.serve(control, catmull_clark(control, levels=2),
+                                                             labels=["spot_control_mesh.obj", "Catmull-Clark x2"],
+                                                             view="iso-back") as server:
+        browser.open(server.url)
+        browser.driver.find_element("id", "mf-edges").click()
+        browser.wait_frame()
+        _wait_info(browser)
+        written.append(_shot(browser, "viewer"))
+        browser.driver.find_element("id", "mf-side").click()
+        from selenium.webdriver.support.ui import Select
+
+        Select(browser.driver.find_element("id", "mf-field")).select_by_value("quality")
+        browser.driver.execute_async_script(
+            "const done = arguments[0]; const wait = () => window.meshforge.viewer.fields.quality ? done()"
+            " : setTimeout(wait, 50); wait();")
+        browser.wait_frame()
+        written.append(_shot(browser, "viewer_side"))
+    return written
+
+
+def _wait_info(browser) -> None:
+    browser.driver.execute_async_script(
+        "const done = arguments[0]; const wait = () => (window.meshforge.viewer.infos || []).length ? done()"
+        " : setTimeout(wait, 50); wait();")
+
+
+def _shot(browser, name: str) -> str:
+    path = HERE / f"{name}.png"
+    path.write_bytes(browser.screenshot())
+    return str(path)
+
+
+def main(names) -> None:
+    chosen = names or list(FIGURES) + ["viewer"]
+    for name in chosen:
+        if name == "viewer":
+            for path in viewer_screenshots():
+                print(f"wrote {path}")
+            continue
+        page, function = FIGURES[name]
+        path = HERE / f"{name}.png"
+        save_png(function(), path)
+        print(f"wrote {path} (shown on docs/{page})")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
