@@ -21,7 +21,7 @@ import sys
 
 import numpy as np
 from bench_decimation import quality_of
-from harness import Table, shared_triangles
+from harness import Table, shared_triangles, vtk_polydata
 
 import meshforge as mf
 from meshforge.decimation import decimate
@@ -31,21 +31,9 @@ from meshforge.decimation._vertex_removal import vertex_decimation
 def vtk_decimate_pro(vertices: np.ndarray, faces: np.ndarray, target: int, feature_angle: float):
     """vtkDecimatePro to ``target`` faces, topology preserved, no splitting; returns (vertices, faces)."""
     import vtk
-    from vtk.util.numpy_support import (
-        numpy_to_vtk,
-        numpy_to_vtkIdTypeArray,
-        vtk_to_numpy,
-    )
+    from vtk.util.numpy_support import vtk_to_numpy
 
-    points = vtk.vtkPoints()
-    points.SetData(numpy_to_vtk(vertices, deep=True))
-    offsets = numpy_to_vtkIdTypeArray(np.arange(0, 3 * len(faces) + 1, 3, dtype=np.int64), deep=True)
-    connectivity = numpy_to_vtkIdTypeArray(faces.astype(np.int64).ravel(), deep=True)
-    cells = vtk.vtkCellArray()
-    cells.SetData(offsets, connectivity)
-    polydata = vtk.vtkPolyData()
-    polydata.SetPoints(points)
-    polydata.SetPolys(cells)
+    polydata = vtk_polydata(vertices, faces)
     decimator = vtk.vtkDecimatePro()
     decimator.SetInputData(polydata)
     decimator.SetTargetReduction(1.0 - target / len(faces))

@@ -40,6 +40,24 @@ def shared_triangles(name: str):
     return mf.Mesh(mesh.vertices, mesh.faces)
 
 
+def vtk_polydata(vertices, faces):
+    """A ``vtkPolyData`` of triangles from (V, 3) positions and (F, 3) vertex ids (copies both)."""
+    import numpy as np
+    import vtk
+    from vtk.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
+
+    points = vtk.vtkPoints()
+    points.SetData(numpy_to_vtk(np.ascontiguousarray(vertices, dtype=float), deep=True))
+    offsets = numpy_to_vtkIdTypeArray(np.arange(0, 3 * len(faces) + 1, 3, dtype=np.int64), deep=True)
+    connectivity = numpy_to_vtkIdTypeArray(np.asarray(faces).astype(np.int64).ravel(), deep=True)
+    cells = vtk.vtkCellArray()
+    cells.SetData(offsets, connectivity)
+    polydata = vtk.vtkPolyData()
+    polydata.SetPoints(points)
+    polydata.SetPolys(cells)
+    return polydata
+
+
 def have(module: str) -> bool:
     try:
         importlib.import_module(module)
