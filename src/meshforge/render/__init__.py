@@ -8,8 +8,10 @@
 
 ``render`` draws one mesh, or several side by side under one camera (``compare=``), with a
 z-buffer, Blinn-Phong lighting, supersampling, an optional wireframe and colour maps of scalar
-fields with a colour bar.  ``figure`` lays out a before/after figure for the documentation;
-``histograms`` draws the angle, quality and valence histograms of ``meshforge info --plot``.
+fields with a colour bar.  ``histograms`` draws the angle, quality and valence histograms of
+``meshforge info --plot``; ``render.gallery`` writes a page of before/after renders (``meshforge
+demo``'s ``index.html``).  ``render.camera``, ``render.colors`` and ``render.surface`` hold the
+cameras, colour fields and drawing rules that the browser viewer shares.
 """
 
 from .camera import PROJECTIONS, VIEWS, Camera, fit_camera
