@@ -24,7 +24,7 @@ from meshforge.halfedge import (
     HalfEdges,
     _all_triangles,
     _connect,
-    _degenerate_face_flags,
+    degenerate_face_flags,
 )
 
 PROPERTY = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -601,6 +601,15 @@ def test_degenerate_face_flags_of_any_degree(degree):
     indices = np.concatenate(faces).astype(np.int32)
     offsets = np.arange(0, degree * 41, degree, dtype=np.int32)
     expected = [len(set(f.tolist())) < degree for f in faces]
-    assert _degenerate_face_flags(indices, offsets, 60).tolist() == expected
+    assert degenerate_face_flags(indices, offsets, 60).tolist() == expected
     if degree == 3:
-        assert _degenerate_face_flags(indices, None, 60).tolist() == expected
+        assert degenerate_face_flags(indices, None, 60).tolist() == expected
+
+
+def test_degenerate_face_flags_of_mixed_degrees_match_brute_force():
+    rng = np.random.default_rng(5)
+    faces = [rng.choice(30, rng.integers(3, 12), replace=bool(i % 3)) for i in range(200)]
+    indices = np.concatenate(faces).astype(np.int32)
+    offsets = np.cumsum([0] + [len(f) for f in faces]).astype(np.int32)
+    expected = [len(set(f.tolist())) < len(f) for f in faces]
+    assert degenerate_face_flags(indices, offsets, 30).tolist() == expected

@@ -111,6 +111,27 @@ def test_edges_count_matches_euler_characteristic():
         assert np.bincount(e, minlength=len(mesh.edges)).max() <= 2
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_edges_are_the_sorted_unique_corner_sides_by_either_sort(seed):
+    from meshforge.mesh import _number_edges
+
+    rng = np.random.default_rng(seed)
+    n_vertices = int(rng.integers(3, 40))
+    faces = [rng.integers(0, n_vertices, rng.integers(3, 7)).tolist() for _ in range(60)]
+    mesh = Mesh(rng.random((n_vertices, 3)), faces, allow_degenerate_faces=True)
+    idx = mesh.face_indices.astype(np.int64)
+    nxt = idx[mesh.corner_next]
+    pairs = np.stack([np.minimum(idx, nxt), np.maximum(idx, nxt)], axis=1)
+    unique, inverse = np.unique(pairs, axis=0, return_inverse=True)
+    assert np.array_equal(mesh.edges, unique) and np.array_equal(mesh.corner_edges, inverse.ravel())
+    offsets, corners = mesh.edge_corners
+    assert np.array_equal(corners, np.argsort(inverse.ravel(), kind="stable"))
+    assert np.array_equal(np.diff(offsets), np.bincount(inverse.ravel(), minlength=len(unique)))
+    for packed, two_sorts in zip(_number_edges(mesh.face_indices, mesh.corner_next, n_vertices),
+                                 _number_edges(mesh.face_indices, mesh.corner_next, n_vertices, pack=False)):
+        assert np.array_equal(packed, two_sorts)
+
+
 def test_copy_with_keeps_attributes_that_still_fit():
     m = Mesh(np.eye(3), [[0, 1, 2]], vertex_attributes={"color": np.ones((3, 3))},
              face_attributes={"label": [7]}, corner_attributes={"uv": np.zeros((3, 2))})

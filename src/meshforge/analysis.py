@@ -4,7 +4,7 @@ Unlike :class:`~meshforge.halfedge.HalfEdges`, which refuses what it cannot repr
 works on any valid :class:`~meshforge.Mesh` — non-manifold, inconsistently oriented, with
 degenerate or duplicate faces, in many parts — and counts what is wrong instead of raising.
 
-Definitions (those of ``shared/meshes/MANIFEST.md``):
+Definitions:
 
 - edges: the distinct vertex pairs {a, b}, a ≠ b, of consecutive face corners (a corner
   repeated in a degenerate face makes no edge); an edge's *sides* are the corners running along
@@ -30,8 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._numba import kernel
-from .halfedge import _pair_corners, _union_find
+from ._kernels import repeated_rows, union_find
 
 __all__ = ["analyze", "TopologyReport"]
 
@@ -123,16 +122,19 @@ class TopologyReport:
 def analyze(mesh) -> TopologyReport:
     """Topology counts of ``mesh``'s raw face list (see the module docstring for the definitions).
 
-    Never raises on a valid :class:`~meshforge.Mesh`; one vectorised pass plus two kernels
-    (corner pairing and union-find), about as fast as building half-edges.
+    Never raises on a valid :class:`~meshforge.Mesh`; the mesh's (cached) edge numbering, one
+    vectorised pass and union-find, about as fast as building half-edges.
     """
     n_vertices, n_faces = mesh.n_vertices, mesh.n_faces
-    idx, offsets = mesh.face_indices, mesh.face_offsets
+    idx = mesh.face_indices
     degrees = mesh.face_degrees
     corner_faces = mesh.corner_faces
     corner_next = mesh.corner_next
 
-    corner_edge, edge_lo, edge_hi, sides, corner_to = _pair_corners(idx, offsets, n_vertices)
+    corner_edge = mesh.corner_edges
+    edge_lo, edge_hi = np.ascontiguousarray(mesh.edges.T)
+    sides = np.diff(mesh.edge_corners[0])
+    corner_to = idx[corner_next]
     proper = edge_lo != edge_hi  # a vertex repeated consecutively makes a zero-length "edge": not an edge
     downhill = np.bincount(corner_edge, weights=idx > corner_to, minlength=len(sides)).astype(np.int64)
     boundary = proper & (sides == 1)
@@ -145,7 +147,7 @@ def analyze(mesh) -> TopologyReport:
     n_edges = int(np.count_nonzero(proper))
 
     # Faces and vertices in one graph: components through shared vertices.
-    vertex_count, node_labels = _union_find(n_faces + n_vertices, corner_faces.astype(_INDEX),
+    vertex_count, node_labels = union_find(n_faces + n_vertices, corner_faces.astype(_INDEX),
                                             (idx + n_faces).astype(_INDEX))
     face_labels = node_labels[:n_faces]
     n_components = int(face_labels.max()) + 1 if n_faces else 0  # a face is its component's smallest node
@@ -154,17 +156,17 @@ def analyze(mesh) -> TopologyReport:
     representative = np.empty(len(sides), _INDEX)
     representative[corner_edge] = np.arange(len(idx), dtype=_INDEX)  # any side of each edge
     other_side = representative[corner_edge]
-    edge_count, _ = _union_find(n_faces, corner_faces[on_proper].astype(_INDEX),
+    edge_count, _ = union_find(n_faces, corner_faces[on_proper].astype(_INDEX),
                                 corner_faces[other_side[on_proper]].astype(_INDEX))
 
     b_lo, b_hi = edge_lo[boundary], edge_hi[boundary]
-    _, vertex_loop = _union_find(n_vertices, b_lo, b_hi)
+    _, vertex_loop = union_find(n_vertices, b_lo, b_hi)
     loop_ids = np.unique(vertex_loop[b_lo])
 
     pinched = _pinched_vertices(idx, corner_to, corner_next, corner_edge, other_side, proper, n_vertices)
 
     degenerate = np.asarray(mesh.degenerate_faces(), dtype=_INDEX)
-    duplicate = _duplicate_faces(idx, offsets, degrees)
+    duplicate = mesh.duplicate_faces()
     manifold = not crowded.any() and len(pinched) == 0
     oriented = not inconsistent.any()
     euler = n_referenced - n_edges + n_faces
@@ -232,29 +234,16 @@ def _pinched_vertices(idx, corner_to, corner_next, corner_edge, other_side, prop
     keep = proper[corner_edge]
     a = np.concatenate([node_lo[keep], node_hi[keep]])
     b = np.concatenate([node_lo[other_side[keep]], node_hi[other_side[keep]]])
-    n_fans, fan = _union_find(n_corners, a, b)
+    n_fans, fan = union_find(n_corners, a, b)
     fan_vertex = np.empty(n_fans, _INDEX)
     fan_vertex[fan] = idx  # joins never leave a vertex: every fan has one
     return np.flatnonzero(np.bincount(fan_vertex, minlength=n_vertices) > 1).astype(_INDEX)
 
 
-def _duplicate_faces(idx, offsets, degrees) -> np.ndarray:
-    """Faces whose sorted vertex list equals that of an earlier face (the later ones are listed)."""
-    found = []
-    for degree in np.flatnonzero(np.bincount(degrees)):
-        faces = np.flatnonzero(degrees == degree)
-        if len(faces) < 2:
-            continue
-        rows = np.sort(idx[offsets[faces][:, None] + np.arange(degree)], axis=1).astype(np.int64)
-        found.append(faces[_repeats_earlier_row(rows)])
-    return np.sort(np.concatenate(found)).astype(_INDEX) if found else np.zeros(0, _INDEX)
-
-
 def _duplicate_vertex_count(vertices: np.ndarray) -> int:
     if len(vertices) < 2:
         return 0
-    bits = np.ascontiguousarray(vertices + 0.0).view(np.int64)  # + 0.0: -0.0 and 0.0 are one position
-    return int(np.count_nonzero(_repeats_earlier_row(bits)))
+    return int(np.count_nonzero(repeated_rows(vertices)))
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:
@@ -265,42 +254,3 @@ def _readonly(array: np.ndarray) -> np.ndarray:
 
 def _degree_name(k) -> str:
     return {3: "tri", 4: "quad", 5: "pent", 6: "hex"}.get(int(k), f"{k}-gon")
-
-
-@kernel
-def _repeats_earlier_row(rows):
-    """(n,) True for each row of the (n, k) int64 array equal to an earlier row: an exact hash set, O(n k)."""
-    n, k = rows.shape
-    size = 1
-    while size < 2 * n:
-        size *= 2
-    table = np.full(size, -1, np.int64)
-    flags = np.zeros(n, np.bool_)
-    mask = np.uint64(size - 1)
-    shift = np.uint64(33)
-    for i in range(n):
-        h = np.uint64(0x2545F4914F6CDD1D)
-        for j in range(k):
-            h = (h ^ np.uint64(rows[i, j])) * np.uint64(0x100000001B3)
-        # murmur3's 64-bit finaliser: the slot bits depend on every input bit (float32 values have zero low words)
-        h ^= h >> shift
-        h *= np.uint64(0xFF51AFD7ED558CCD)
-        h ^= h >> shift
-        h *= np.uint64(0xC4CEB9FE1A85EC53)
-        h ^= h >> shift
-        slot = np.int64(h & mask)
-        while True:
-            other = table[slot]
-            if other < 0:
-                table[slot] = i
-                break
-            same = True
-            for j in range(k):
-                if rows[other, j] != rows[i, j]:
-                    same = False
-                    break
-            if same:
-                flags[i] = True
-                break
-            slot = (slot + 1) & (size - 1)
-    return flags

@@ -29,6 +29,7 @@ import numpy as np
 
 from ._cache import Cached
 from ._cache import readonly as _readonly
+from ._kernels import union_find
 from ._numba import kernel
 from .errors import (
     DegenerateFaceError,
@@ -40,7 +41,7 @@ from .errors import (
     NotTriangleMeshError,
 )
 
-__all__ = ["HalfEdges", "Components"]
+__all__ = ["HalfEdges", "Components", "degenerate_face_flags"]
 
 _INDEX = np.int32
 # Half-edge ids go up to 2 * (number of corners): they must stay below the int32 limit.
@@ -71,10 +72,44 @@ def _edge_pairs(he_to, edges) -> np.ndarray:
     return np.stack([he_to[2 * edges + 1], he_to[2 * edges]], axis=1)
 
 
+def degenerate_face_flags(face_indices, face_offsets, n_vertices: int) -> np.ndarray:
+    """(F,) True for the faces that use a vertex more than once.
+
+    ``face_offsets=None`` means triangles (three corners a face).  Faces of one degree k are
+    compared as the rows of an (F, k) array (sorted unless k = 3); mixed degrees as one sorted
+    array of (face, vertex) keys, where a repeated key is a repeated vertex.
+    """
+    face_indices = np.asarray(face_indices)
+    if face_offsets is None:
+        rows = face_indices.reshape(-1, 3)
+        return (rows[:, 0] == rows[:, 1]) | (rows[:, 1] == rows[:, 2]) | (rows[:, 0] == rows[:, 2])
+    degrees = np.diff(np.asarray(face_offsets))
+    n_faces = len(degrees)
+    if n_faces == 0:
+        return np.zeros(0, bool)
+    if np.all(degrees == degrees[0]):
+        rows = face_indices.reshape(n_faces, int(degrees[0]))
+        if rows.shape[1] == 3:
+            return degenerate_face_flags(face_indices, None, n_vertices)
+        rows = np.sort(rows, axis=1)
+        return (rows[:, 1:] == rows[:, :-1]).any(axis=1)
+    n = np.int64(max(int(n_vertices), 1))
+    keys = np.repeat(np.arange(n_faces, dtype=np.int64), degrees) * n + face_indices
+    keys.sort()
+    flags = np.zeros(n_faces, bool)
+    flags[keys[1:][keys[1:] == keys[:-1]] // n] = True
+    return flags
+
+
+def _all_triangles(face_offsets) -> bool:
+    """True when every face has three corners (the build then passes ``face_offsets=None``)."""
+    return bool(np.all(np.diff(face_offsets) == 3))
+
+
 def _connect(face_indices, face_offsets, n_vertices: int) -> dict:
     """The half-edge arrays of checked CSR faces (``face_offsets=None``: all triangles), as
     keyword arguments of :class:`HalfEdges`; raises the errors of the module docstring in order."""
-    degenerate = np.flatnonzero(_degenerate_face_flags(face_indices, face_offsets, n_vertices))
+    degenerate = np.flatnonzero(degenerate_face_flags(face_indices, face_offsets, n_vertices))
     if len(degenerate):
         raise DegenerateFaceError(degenerate.astype(_INDEX))
 
@@ -397,7 +432,7 @@ class HalfEdges(Cached):
 
         def compute():
             pairs = self.edge_faces[(self.edge_faces >= 0).all(axis=1)]
-            count, face_labels = _union_find(self.n_faces, pairs[:, 0].copy(), pairs[:, 1].copy())
+            count, face_labels = union_find(self.n_faces, pairs[:, 0].copy(), pairs[:, 1].copy())
             vertex_labels = np.full(self.n_vertices, -1, _INDEX)
             used = self._vertex_he >= 0
             h = self._vertex_he[used]
@@ -484,50 +519,6 @@ def _face_span(face_offsets, f):
     return face_offsets[f], face_offsets[f + 1]
 
 
-@kernel
-def _all_triangles(face_offsets):
-    """True when every face has three corners (the build then passes ``face_offsets=None``)."""
-    for f in range(face_offsets.shape[0] - 1):
-        if face_offsets[f + 1] - face_offsets[f] != 3:
-            return False
-    return True
-
-
-@kernel(inner=True)
-def _repeats_a_vertex(face_indices, start, end):
-    """Whether corners ``start..end-1`` name a vertex twice (every pair compared: for small faces)."""
-    for i in range(start + 1, end):
-        for j in range(start, i):
-            if face_indices[i] == face_indices[j]:
-                return True
-    return False
-
-
-@kernel
-def _degenerate_face_flags(face_indices, face_offsets, n_vertices):
-    """(F,) True for faces that use a vertex twice.
-
-    Small faces compare their corners pairwise; a face of more than 16 corners uses a stamp per
-    vertex instead (O(degree), allocated at the first such face).
-    """
-    n_faces = _n_faces(face_indices, face_offsets)
-    flags = np.zeros(n_faces, np.bool_)
-    stamp = np.empty(0, np.int32)
-    for f in range(n_faces):
-        start, end = _face_span(face_offsets, f)
-        if end - start <= 16:
-            flags[f] = _repeats_a_vertex(face_indices, start, end)
-            continue
-        if stamp.shape[0] == 0:
-            stamp = np.full(n_vertices, -1, np.int32)
-        for c in range(start, end):
-            v = face_indices[c]
-            if stamp[v] == f:
-                flags[f] = True
-            stamp[v] = f
-    return flags
-
-
 @kernel(inner=True)
 def _sort_bucket(keys, start, end):
     """Sort ``keys[start:end]``: insertion sort for the usual few keys, O(k log k) for a big bucket."""
@@ -582,39 +573,6 @@ def _sorted_sides(face_indices, face_offsets, n_vertices):
         for p in range(start + 1, end):
             n_edges += (keys[p] >> 32) != (keys[p - 1] >> 32)
     return bucket_start, keys, n_edges
-
-
-@kernel
-def _pair_corners(face_indices, face_offsets, n_vertices):
-    """Group the corners (directed sides c → next(c)) by undirected edge.
-
-    Edges are numbered in (smaller, larger) vertex order, as ``np.unique`` of the edge keys would
-    (see :func:`_sorted_sides`).  Returns ``corner_edge`` (C,), ``edge_lo``, ``edge_hi``,
-    ``sides`` (E,: corners per edge) and ``corner_to`` (C,: the vertex of the next corner).
-    """
-    bucket_start, keys, n_edges = _sorted_sides(face_indices, face_offsets, n_vertices)
-    corner_edge = np.empty(face_indices.shape[0], np.int32)
-    edge_lo = np.empty(n_edges, np.int32)
-    edge_hi = np.empty(n_edges, np.int32)
-    sides = np.zeros(n_edges, np.int32)
-    e = -1
-    for v in range(n_vertices):
-        start, end = bucket_start[v], bucket_start[v + 1]
-        for p in range(start, end):
-            hi = keys[p] >> 32
-            if p == start or hi != keys[p - 1] >> 32:
-                e += 1
-                edge_lo[e] = v
-                edge_hi[e] = hi
-            corner_edge[(keys[p] & _SIDE) >> 1] = e
-            sides[e] += 1
-    corner_to = np.empty(face_indices.shape[0], np.int32)
-    for f in range(face_offsets.shape[0] - 1):
-        start, end = face_offsets[f], face_offsets[f + 1]
-        for c in range(start, end - 1):
-            corner_to[c] = face_indices[c + 1]
-        corner_to[end - 1] = face_indices[start]
-    return corner_edge, edge_lo, edge_hi, sides, corner_to
 
 
 @kernel(inner=True)
@@ -799,38 +757,3 @@ def _boundary_loop_halfedges(he_next, he_face):
         n_loops += 1
         offsets[n_loops] = p
     return offsets[:n_loops + 1].copy(), out
-
-
-@kernel
-def _union_find(n, a, b):
-    """Connected components of n nodes joined by the pairs (a[i], b[i]).
-
-    Returns ``(count, labels)``, labels numbered in the order of each component's smallest node.
-    """
-    parent = np.arange(n).astype(np.int32)
-    for i in range(a.shape[0]):
-        x, y = a[i], b[i]
-        while parent[x] != x:  # path halving
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        while parent[y] != y:
-            parent[y] = parent[parent[y]]
-            y = parent[y]
-        if x != y:
-            if x < y:
-                parent[y] = x
-            else:
-                parent[x] = y
-    labels = np.empty(n, np.int32)
-    count = 0
-    for x in range(n):
-        r = x
-        while parent[r] != r:
-            r = parent[r]
-        parent[x] = r
-        if r == x:
-            labels[x] = count
-            count += 1
-        else:
-            labels[x] = labels[r]
-    return count, labels

@@ -17,7 +17,6 @@ import numpy as np
 
 from ._cache import Cached
 from ._cache import readonly as _readonly
-from ._numba import kernel
 from .errors import InvalidMeshError, NotTriangleMeshError
 
 __all__ = ["Mesh", "INDEX_DTYPE"]
@@ -321,11 +320,29 @@ class Mesh(Cached):
 
     def degenerate_faces(self) -> np.ndarray:
         """Indices of faces that use a vertex more than once (int64; int32 for mixed degrees)."""
-        from .halfedge import _degenerate_face_flags
+        from .halfedge import degenerate_face_flags
 
-        spans = None if self.uniform_degree == 3 else self._face_offsets  # None: the kernel's triangle variant
-        faces = np.flatnonzero(_degenerate_face_flags(self._face_indices, spans, self.n_vertices))
+        spans = None if self.uniform_degree == 3 else self._face_offsets
+        faces = np.flatnonzero(degenerate_face_flags(self._face_indices, spans, self.n_vertices))
         return faces if self.uniform_degree is not None else faces.astype(INDEX_DTYPE)
+
+    def duplicate_faces(self) -> np.ndarray:
+        """Indices (int32, increasing) of the faces with the same vertices as an earlier face.
+
+        Faces are compared as vertex multisets (any rotation or orientation); the first of
+        each set of equal faces is not listed.  An exact hash of each face's sorted corners.
+        """
+        from ._kernels import repeated_rows
+
+        degrees = self.face_degrees
+        found = []
+        for degree in np.flatnonzero(np.bincount(degrees)):
+            faces = np.flatnonzero(degrees == degree)
+            if len(faces) < 2:
+                continue
+            rows = np.sort(self._face_indices[self._face_offsets[faces][:, None] + np.arange(degree)], axis=1)
+            found.append(faces[repeated_rows(rows)])
+        return np.sort(np.concatenate(found)).astype(INDEX_DTYPE) if found else np.zeros(0, INDEX_DTYPE)
 
     # ------------------------------------------------------------------ derived geometry
     @property
@@ -405,13 +422,10 @@ class Mesh(Cached):
         return self._cached("corner_edges", lambda: self._edge_data("corner_edges"))
 
     def _edge_data(self, key: str) -> np.ndarray:
-        """Fill the edge caches in one pass (the half-edge build's counting sort, which numbers
-        edges in (min, max) order as np.unique would) and return the one asked for."""
-        from .halfedge import _pair_corners
-
-        corner_edge, lo, hi, sides, _ = _pair_corners(self._face_indices, self._face_offsets, self.n_vertices)
-        self._cache.update(edges=_readonly(np.stack([lo, hi], axis=1)), corner_edges=_readonly(corner_edge),
-                           edge_sides=_readonly(sides))
+        """Fill the edge caches (edges, corner_edges, edge_corners) in one pass and return the one asked for."""
+        corner_edge, edges, offsets, corners = _number_edges(self._face_indices, self.corner_next, self.n_vertices)
+        self._cache.update(edges=_readonly(edges), corner_edges=_readonly(corner_edge),
+                           edge_corners=(_readonly(offsets), _readonly(corners)))
         return self._cache[key]
 
     @property
@@ -421,14 +435,7 @@ class Mesh(Cached):
         ``corners[offsets[e]:offsets[e+1]]`` lists them in corner order; their count is the
         number of faces at the edge (1 boundary, 2 manifold, more: non-manifold).
         """
-
-        def compute():
-            self.edges  # fills edge_sides
-            offsets = np.zeros(len(self.edges) + 1, dtype=np.int64)
-            np.cumsum(self._cache["edge_sides"], out=offsets[1:])
-            return _readonly(offsets), _readonly(_counting_sort(self.corner_edges, offsets))
-
-        return self._cached("edge_corners", compute)
+        return self._cached("edge_corners", lambda: self._edge_data("edge_corners"))
 
     @property
     def edge_lengths(self) -> np.ndarray:
@@ -490,7 +497,7 @@ class Mesh(Cached):
             allow_degenerate_faces=allow_degenerate_faces or (same_faces and len(self.degenerate_faces()) > 0),
         )
 
-    _TOPOLOGY_CACHE = ("face_degrees", "uniform_degree", "edges", "corner_edges", "edge_sides", "edge_corners",
+    _TOPOLOGY_CACHE = ("face_degrees", "uniform_degree", "edges", "corner_edges", "edge_corners",
                        "corner_faces", "corner_next", "halfedges")
 
     def _with_same_faces(self, vertices, vertex_attributes, face_attributes, corner_attributes) -> "Mesh":
@@ -558,13 +565,49 @@ class Mesh(Cached):
         return f"<Mesh {self.n_vertices} vertices, {self.n_faces} {kind}{extra}>"
 
 
-@kernel
-def _counting_sort(keys, offsets):
-    """Indices of ``keys`` grouped by key (stable), given the CSR ``offsets`` of the key counts."""
-    fill = offsets[:-1].copy()
-    order = np.empty(len(keys), dtype=np.int32)
-    for i in range(len(keys)):
-        k = keys[i]
-        order[fill[k]] = i
-        fill[k] += 1
-    return order
+def _number_edges(face_indices: np.ndarray, corner_next: np.ndarray, n_vertices: int, *, pack: bool = True):
+    """Number the undirected edges of the corners' sides (corner c → its next corner).
+
+    Each side gets the key min·V + max; the edges are the distinct keys in increasing order
+    (the (min, max) pairs sorted, as ``np.unique`` would number them).  Returns
+    ``corner_edge`` (C,) int32, ``edges`` (E, 2) int32 and the CSR ``offsets`` (E+1,) int64 and
+    ``corners`` (C,) int32 of the corners along each edge, in corner order.
+
+    The sides are sorted by (min, max, corner) with ``np.sort`` of int64 keys that carry the
+    corner id in their low bits: one sort of (min·V + max, corner) when that fits in 63 bits
+    (2·log2 V + log2 C ≤ 63, meshes up to a few million faces), else two sorts, by
+    (max, corner) and then stably by min.  That is 1.5–2x a counting-sort kernel, without
+    its compile time.  ``pack=False`` takes the two-sort path on any mesh.
+    """
+    n_corners = len(face_indices)
+    n = max(int(n_vertices), 1)
+    a = face_indices.astype(np.int64)
+    b = a[corner_next]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    shift = np.int64(max(n_corners - 1, 0).bit_length())
+    mask = np.int64((1 << int(shift)) - 1)
+    corner = np.arange(n_corners, dtype=np.int64)
+    if pack and 2 * (n - 1).bit_length() + int(shift) <= 63:
+        packed = ((lo * n + hi) << shift) | corner
+        packed.sort()
+        order = packed & mask
+        keys = packed >> shift
+    else:  # least significant key first: (max, corner), then min; the rank keeps ties in order
+        by_hi = (hi << shift) | corner
+        by_hi.sort()
+        order = by_hi & mask
+        by_lo = (lo[order] << shift) | corner
+        by_lo.sort()
+        order = order[by_lo & mask]
+        keys = lo[order] * n + hi[order]
+    first = np.empty(n_corners, dtype=bool)
+    first[:1] = True
+    np.not_equal(keys[1:], keys[:-1], out=first[1:])
+    starts = np.flatnonzero(first)
+    corners = order.astype(INDEX_DTYPE)
+    corner_edge = np.empty(n_corners, dtype=INDEX_DTYPE)
+    corner_edge[corners] = np.cumsum(first) - 1
+    unique = keys[starts]
+    edges = np.stack([unique // n, unique % n], axis=1).astype(INDEX_DTYPE)
+    offsets = np.append(starts, n_corners).astype(np.int64)
+    return corner_edge, edges, offsets, corners

@@ -28,7 +28,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ._numba import kernel
-from .mesh import INDEX_DTYPE, Mesh, _counting_sort
+from ._kernels import counting_sort
+from .mesh import INDEX_DTYPE, Mesh
 
 __all__ = ["OrientationReport", "orient", "orient_faces"]
 
@@ -168,7 +169,7 @@ def _orient_patches(mesh: Mesh, edges: _Edges):
     parity = np.concatenate([same_direction, same_direction]).astype(np.int8)
     offsets = np.zeros(mesh.n_faces + 1, dtype=np.int64)
     np.cumsum(np.bincount(src, minlength=mesh.n_faces), out=offsets[1:])
-    by_src = _counting_sort(src.astype(INDEX_DTYPE), offsets)
+    by_src = counting_sort(src.astype(INDEX_DTYPE), offsets)
     patch = np.empty(mesh.n_faces, dtype=INDEX_DTYPE)
     flip = np.empty(mesh.n_faces, dtype=np.bool_)
     non_orientable = _bfs_orient(offsets, dst[by_src].astype(INDEX_DTYPE), parity[by_src], patch, flip)

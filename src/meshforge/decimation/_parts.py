@@ -39,7 +39,8 @@ import numpy as np
 
 from .._numba import kernel
 from ..editing import EDGE_SLOTS, FACE_SLOTS, VERTEX_SLOTS, EditableMesh
-from ..mesh import Mesh, _counting_sort
+from .._kernels import counting_sort, morton_codes
+from ..mesh import Mesh
 from ._costs import qem_place, vertex_quadrics
 from ._engine import (
     I_AREA_WEIGHTED,
@@ -343,7 +344,7 @@ def _group(labels, n_groups):
         starts[labels[i] + 1] += 1
     for k in range(n_groups):
         starts[k + 1] += starts[k]
-    order = _counting_sort(labels, starts)
+    order = counting_sort(labels, starts)
     rank = np.empty(len(labels), np.int32)
     for j in range(len(order)):
         rank[order[j]] = j - starts[labels[order[j]]]
@@ -577,53 +578,17 @@ def _leaf_halfedges(he_next, he_prev, he_face, face_he, fan_of_he, fan_local, pa
     return he_to, nxt, prv, face, vertex_he, local_face_he
 
 
-@kernel
 def _morton_parts(points, faces, n_parts):
     """Part of each face: ``n_parts`` runs of about equal length along the Z-order curve of the
-    centroids (a counting sort on the codes' top 16 bits: O(F))."""
-    codes = _morton_codes(points, faces)
+    centroids (10 bits per axis in the vertices' bounding cube; a counting sort on the codes'
+    top 16 bits: O(F))."""
     n = len(faces)
-    counts = np.zeros((1 << 16) + 1, np.int64)
-    for f in range(n):
-        counts[(codes[f] >> np.uint64(14)) + np.uint64(1)] += 1
-    for b in range(1 << 16):
-        counts[b + 1] += counts[b]
-    part = np.empty(n, np.int32)
-    for f in range(n):
-        part[f] = counts[codes[f] >> np.uint64(14)] * n_parts // max(n, 1)
-    return part
-
-
-@kernel(inner=True)
-def _morton_codes(points, faces):
-    """30-bit Z-order codes of the face centroids in the bounding box (10 bits per axis, bit i
-    of axis k at bit 3i + k)."""
-    n = len(faces)
-    lo = np.full(3, np.inf)
-    hi = np.full(3, -np.inf)
-    for v in range(len(points)):
-        for k in range(3):
-            lo[k] = min(lo[k], points[v, k])
-            hi[k] = max(hi[k], points[v, k])
-    extent = max(hi[0] - lo[0], max(hi[1] - lo[1], hi[2] - lo[2]))
-    scale = 1023.0 / extent if extent > 0.0 else 0.0
-    codes = np.zeros(n, np.uint64)
-    for f in range(n):
-        code = np.uint64(0)
-        for k in range(3):
-            c = (points[faces[f, 0], k] + points[faces[f, 1], k] + points[faces[f, 2], k]) / 3.0
-            code |= _spread_bits(np.uint64(min(1023.0, max(0.0, (c - lo[k]) * scale)))) << np.uint64(k)
-        codes[f] = code
-    return codes
-
-
-@kernel(inner=True)
-def _spread_bits(q):
-    """The 10 low bits of q moved to bits 0, 3, 6, …, 27 (two zero bits after each)."""
-    q = (q | (q << np.uint64(16))) & np.uint64(0x030000FF)
-    q = (q | (q << np.uint64(8))) & np.uint64(0x0300F00F)
-    q = (q | (q << np.uint64(4))) & np.uint64(0x030C30C3)
-    return (q | (q << np.uint64(2))) & np.uint64(0x09249249)
+    centroids = (points[faces[:, 0]] + points[faces[:, 1]] + points[faces[:, 2]]) / 3.0
+    box = np.stack([points.min(axis=0), points.max(axis=0)]) if len(points) else np.zeros((2, 3))
+    bucket = morton_codes(centroids, box, bits=10, cube=True) >> np.uint64(14)
+    counts = np.bincount(bucket, minlength=1 << 16)
+    starts = np.cumsum(counts) - counts  # faces in lower buckets
+    return (starts[bucket] * n_parts // max(n, 1)).astype(np.int32)
 
 
 @kernel

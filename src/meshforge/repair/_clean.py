@@ -24,9 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..analysis import _duplicate_faces
-from ..halfedge import _union_find
-from ..io.stl import _weld as _group_equal_rows
+from .._kernels import group_equal_rows, union_find
 from ..mesh import INDEX_DTYPE, Mesh
 from ..errors import ParameterError
 
@@ -119,8 +117,9 @@ def clean(mesh: Mesh, *, merge_distance: float = 0.0, remove_degenerate: bool = 
     n_duplicate = 0
     if remove_duplicate_faces:
         survivors = np.flatnonzero(keep_face)
-        idx, offsets, degrees = _subset_faces(merged, survivors)
-        duplicate = survivors[_duplicate_faces(idx, offsets, degrees)]
+        idx, offsets, _ = _subset_faces(merged, survivors)
+        subset = Mesh(merged.vertices, idx, face_offsets=offsets, allow_degenerate_faces=True)
+        duplicate = survivors[subset.duplicate_faces()]
         keep_face[duplicate] = False
         n_duplicate = len(duplicate)
 
@@ -163,23 +162,21 @@ def clean(mesh: Mesh, *, merge_distance: float = 0.0, remove_degenerate: bool = 
 def _merge_groups(vertices: np.ndarray, distance: float) -> np.ndarray:
     """(V,) the lowest-numbered vertex of each vertex's group (itself when alone).
 
-    Equal positions first, by an exact hash of the coordinate bits (the STL reader's welding);
+    Equal positions first, by an exact hash of the coordinates (as the STL reader welds);
     for ``distance > 0`` the distinct positions within ``distance`` of each other, found by a
     k-d tree, are then joined by union–find.
     """
     n = len(vertices)
     if n == 0:
         return np.zeros(0, INDEX_DTYPE)
-    bits = np.ascontiguousarray(vertices + 0.0).view(np.uint64)  # + 0.0: -0.0 and 0.0 are one position
-    group = np.empty(n, dtype=INDEX_DTYPE)
-    first = np.empty(n, dtype=np.int64)
-    n_groups = _group_equal_rows(bits, group, first)  # numbered by first appearance
+    group, first = group_equal_rows(vertices)  # numbered by first appearance; -0.0 = 0.0
+    n_groups = len(first)
     if distance > 0 and n_groups > 1:
         from scipy.spatial import cKDTree
 
-        pairs = cKDTree(vertices[first[:n_groups]]).query_pairs(r=distance, output_type="ndarray")
+        pairs = cKDTree(vertices[first]).query_pairs(r=distance, output_type="ndarray")
         pairs = pairs.astype(INDEX_DTYPE)
-        _, label = _union_find(n_groups, pairs[:, 0].copy(), pairs[:, 1].copy())  # numbered by smallest group
+        _, label = union_find(n_groups, pairs[:, 0].copy(), pairs[:, 1].copy())  # numbered by smallest group
         group = label[group]
     lowest = np.empty(int(group.max()) + 1, dtype=INDEX_DTYPE)
     lowest[group[::-1]] = np.arange(n - 1, -1, -1, dtype=INDEX_DTYPE)  # the last write is the lowest vertex

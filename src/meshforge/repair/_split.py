@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import DegenerateFaceError, ParameterError
-from ..halfedge import _union_find
+from .._kernels import union_find
 from ..mesh import INDEX_DTYPE, Mesh
 
 __all__ = ["SplitReport", "split_nonmanifold", "weld"]
@@ -175,8 +175,7 @@ def _fans(idx, corner_next, uphill, offsets, by_edge, joined) -> np.ndarray:
     at_hi = np.where(uphill, corner_next, corners).astype(INDEX_DTYPE)
     first = offsets[:-1][joined]
     c1, c2 = by_edge[first], by_edge[first + 1]
-    _, fan = _union_find(len(idx), np.concatenate([at_lo[c1], at_hi[c1]]),
-                         np.concatenate([at_lo[c2], at_hi[c2]]))
+    _, fan = union_find(len(idx), np.concatenate([at_lo[c1], at_hi[c1]]), np.concatenate([at_lo[c2], at_hi[c2]]))
     return fan
 
 

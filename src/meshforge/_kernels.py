@@ -1,0 +1,215 @@
+"""The shared array kernels: union-find, counting sort, Morton codes and row hashing.
+
+Each lives here once, under a public name, for every package that needs it (connectivity,
+analysis, repair, orientation, normals, the spatial index, decimation; later remeshing, hole
+filling and voxelization).  They work on flat arrays: callers cast indices to int32 and pass
+the same dtypes every time, so each kernel compiles one signature.
+
+- :func:`union_find` — connected components of ``n`` nodes joined by pairs, labels numbered
+  in the order of each component's smallest node (path halving, union by smaller root);
+- :func:`counting_sort` — the indices of integer keys grouped by key, stable, in O(n + k);
+- :func:`morton_codes` (and :func:`spread_bits`) — Z-order codes of points quantised in a box
+  (Morton 1966): the bits of the three coordinates interleaved, ``x`` at bit 3i, ``y`` at
+  3i + 1, ``z`` at 3i + 2;
+- :func:`group_equal_rows`, :func:`repeated_rows` — exact equality of rows of 64-bit values
+  through an open-addressing hash table, O(n k): welding equal positions, duplicate faces.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._numba import kernel
+from .errors import ParameterError
+
+__all__ = ["union_find", "counting_sort", "spread_bits", "morton_codes", "group_equal_rows", "repeated_rows"]
+
+
+# ---------------------------------------------------------------------- union-find
+@kernel
+def union_find(n, a, b):
+    """Connected components of ``n`` nodes joined by the pairs ``(a[i], b[i])`` (int32 arrays).
+
+    Returns ``(count, labels)``: ``labels`` (n,) int32 in ``0..count-1``, numbered in the order
+    of each component's smallest node.  Path halving keeps the trees flat; the smaller root
+    becomes the parent, so every root is its component's smallest node.
+    """
+    parent = np.arange(n).astype(np.int32)
+    for i in range(a.shape[0]):
+        x, y = a[i], b[i]
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        while parent[y] != y:
+            parent[y] = parent[parent[y]]
+            y = parent[y]
+        if x != y:
+            if x < y:
+                parent[y] = x
+            else:
+                parent[x] = y
+    labels = np.empty(n, np.int32)
+    count = 0
+    for x in range(n):
+        r = x
+        while parent[r] != r:
+            r = parent[r]
+        parent[x] = r
+        if r == x:
+            labels[x] = count
+            count += 1
+        else:
+            labels[x] = labels[r]
+    return count, labels
+
+
+# ---------------------------------------------------------------------- counting sort
+@kernel
+def counting_sort(keys, offsets):
+    """Indices of ``keys`` (int32 in ``0..k-1``) grouped by key, stable within a key, as int32.
+
+    ``offsets`` (k+1,) int64 are the CSR starts of the key counts (``offsets[key]`` is where the
+    key's run begins); the caller has them anyway (``np.cumsum`` of ``np.bincount(keys)``).
+    """
+    fill = offsets[:-1].copy()
+    order = np.empty(len(keys), dtype=np.int32)
+    for i in range(len(keys)):
+        k = keys[i]
+        order[fill[k]] = i
+        fill[k] += 1
+    return order
+
+
+# ---------------------------------------------------------------------- Morton codes
+MORTON_BITS = 21
+"""Bits per axis of a 63-bit Morton code."""
+
+
+def spread_bits(x):
+    """The low 21 bits of each uint64 in ``x`` moved to bits 0, 3, 6, …, 60 (two zero bits after each)."""
+    x = np.asarray(x, dtype=np.uint64) & np.uint64(0x1FFFFF)
+    x = (x | (x << np.uint64(32))) & np.uint64(0x1F00000000FFFF)
+    x = (x | (x << np.uint64(16))) & np.uint64(0x1F0000FF0000FF)
+    x = (x | (x << np.uint64(8))) & np.uint64(0x100F00F00F00F00F)
+    x = (x | (x << np.uint64(4))) & np.uint64(0x10C30C30C30C30C3)
+    return (x | (x << np.uint64(2))) & np.uint64(0x1249249249249249)
+
+
+def morton_codes(points, box=None, *, bits: int = MORTON_BITS, cube: bool = False) -> np.ndarray:
+    """(n,) uint64 Morton codes of ``points`` (n, 3) quantised to ``bits`` bits per axis in ``box``.
+
+    Each coordinate becomes ``q = ⌊clip((p − low) · s, 0, 2^bits − 1)⌋`` with the scale
+    ``s = (2^bits − 1) / extent``, and the code interleaves the bits of ``q_x, q_y, q_z``.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like of float
+    box : (2, 3) array_like, optional
+        ``[low, high]`` of the quantisation grid; default the points' bounding box.  Points
+        outside it are clamped to its faces.
+    bits : int, default 21
+        Bits per axis, 1 to 21 (63-bit codes at 21).
+    cube : bool, default False
+        Scale every axis by the longest extent (cubic cells, as a space-filling curve for
+        partitioning wants) instead of each axis by its own (the finest grid per axis).
+        An axis of zero extent gets code bits 0.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    if box is None:
+        box = np.stack([points.min(axis=0), points.max(axis=0)]) if len(points) else np.zeros((2, 3))
+    box = np.asarray(box, dtype=np.float64)
+    bits = int(bits)
+    if not 1 <= bits <= MORTON_BITS:
+        raise ParameterError(f"bits must lie in 1..{MORTON_BITS}, got {bits}")
+    top = float((1 << bits) - 1)
+    extent = box[1] - box[0]
+    if cube:
+        longest = float(extent.max())
+        scale = np.full(3, top / longest if longest > 0 else 0.0)
+    else:
+        scale = np.where(extent > 0, top / np.where(extent > 0, extent, 1.0), 0.0)
+    q = np.clip((points - box[0]) * scale, 0.0, top).astype(np.uint64)
+    return spread_bits(q[:, 0]) | (spread_bits(q[:, 1]) << np.uint64(1)) | (spread_bits(q[:, 2]) << np.uint64(2))
+
+
+# ---------------------------------------------------------------------- row hashing
+def group_equal_rows(rows) -> tuple[np.ndarray, np.ndarray]:
+    """Groups of equal rows of a (n, k) array of 64-bit values, by an exact hash table.
+
+    Returns ``inverse`` (n,) int32, the group of each row numbered by first appearance, and
+    ``first`` (G,) int64, the first row of each group (so ``rows[first]`` are the distinct
+    rows in order of appearance and ``rows[first][inverse] == rows``).  Float rows are
+    compared by value with −0.0 equal to 0.0 (their bits otherwise); integer rows exactly.
+    """
+    rows = _row_bits(rows)
+    n = rows.shape[0]
+    inverse = np.empty(n, dtype=np.int32)
+    first = np.empty(n, dtype=np.int64)
+    groups = _group_rows(rows, inverse, first)
+    return inverse, first[:groups].copy()
+
+
+def repeated_rows(rows) -> np.ndarray:
+    """(n,) bool: the row equals an earlier row (see :func:`group_equal_rows`)."""
+    inverse, first = group_equal_rows(rows)
+    return first[inverse] != np.arange(len(inverse))
+
+
+def _row_bits(rows) -> np.ndarray:
+    """``rows`` as a C-contiguous (n, k) int64 array of their bits (one kernel signature)."""
+    rows = np.asarray(rows)
+    if rows.ndim == 1:
+        rows = rows[:, None]
+    if rows.ndim != 2 or rows.dtype.kind not in "fiub":
+        raise ParameterError(f"rows must be a 2-D array of numbers, got dtype {rows.dtype} and shape {rows.shape}")
+    if rows.dtype.kind == "f":
+        rows = rows.astype(np.float64) + 0.0  # -0.0 + 0.0 is 0.0: one position
+    elif rows.dtype not in (np.int64, np.uint64):
+        rows = rows.astype(np.int64)
+    return np.ascontiguousarray(rows).view(np.int64)
+
+
+@kernel
+def _group_rows(rows, inverse, first):
+    """Fill ``inverse`` and ``first`` (see :func:`group_equal_rows`); returns the number of groups.
+
+    Each row hashes through a multiplicative fold of its words and murmur3's 64-bit finaliser,
+    so the slot bits depend on every input bit (float32 values widened to float64 have zero low
+    words); collisions probe linearly in a table of at least 2n slots.
+    """
+    n, k = rows.shape
+    size = 1
+    while size < 2 * n:
+        size *= 2
+    table = np.full(size, -1, np.int64)
+    mask = np.uint64(size - 1)
+    shift = np.uint64(33)
+    groups = 0
+    for i in range(n):
+        h = np.uint64(0x2545F4914F6CDD1D)
+        for j in range(k):
+            h = (h ^ np.uint64(rows[i, j])) * np.uint64(0x100000001B3)
+        h ^= h >> shift
+        h *= np.uint64(0xFF51AFD7ED558CCD)
+        h ^= h >> shift
+        h *= np.uint64(0xC4CEB9FE1A85EC53)
+        h ^= h >> shift
+        slot = np.int64(h & mask)
+        while True:
+            other = table[slot]
+            if other < 0:
+                table[slot] = i
+                first[groups] = i
+                inverse[i] = groups
+                groups += 1
+                break
+            same = True
+            for j in range(k):
+                if rows[other, j] != rows[i, j]:
+                    same = False
+                    break
+            if same:
+                inverse[i] = inverse[other]
+                break
+            slot = (slot + 1) & (size - 1)
+    return groups
