@@ -14,7 +14,7 @@ import pytest
 
 import meshforge as mf
 from meshforge import Mesh, MeshIOError
-from meshforge.io import _common, load, load_with_report, save
+from meshforge.io import _numbers, load, load_with_report, save
 from meshforge.io import ply as ply_module
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "meshes"
@@ -711,13 +711,13 @@ def test_parsed_floats_equal_python_float():
         starts.append(starts[-1] + len(s) + 1)
     mismatches = []
     for s, start in zip(strings, starts):
-        value, end, status = _common.parse_float(buf, start, len(buf))
-        if status == _common.FALLBACK:
+        value, end, status = _numbers.parse_float(buf, start, len(buf))
+        if status == _numbers.FALLBACK:
             continue  # the Python layer uses float() for these
-        if status == _common.OUT_OF_RANGE:
+        if status == _numbers.OUT_OF_RANGE:
             assert math.isinf(float(s)), s
             continue
-        assert status == _common.OK and end == start + len(s), s
+        assert status == _numbers.OK and end == start + len(s), s
         if struct.pack("<d", value) != struct.pack("<d", float(s)):
             mismatches.append((s, value, float(s)))
     assert not mismatches, mismatches[:5]
@@ -732,10 +732,10 @@ def test_formatted_floats_read_back_exactly():
         [0.0, -0.0, 1.0, 255.0, 1e16, 1e17, 0.1, 5e-324, 1e300, -1e-300, 2.0**53 + 2],
     ])
     values = values[np.isfinite(values)]
-    text = _common.float_rows_bytes(b"", values[:, None])
+    text = _numbers.float_rows_bytes(b"", values[:, None])
     parsed = np.array([float(s) for s in bytes(text).split()])
     assert np.array_equal(parsed.view(np.uint64), values.view(np.uint64))
-    assert bytes(_common.float_rows_bytes(b"", np.array([[0.5, 255.0, -0.0, 1e-7]]))) == b"0.5 255 -0 1e-07\n"
+    assert bytes(_numbers.float_rows_bytes(b"", np.array([[0.5, 255.0, -0.0, 1e-7]]))) == b"0.5 255 -0 1e-07\n"
 
 
 # ----------------------------------------------------------------------------------- shared meshes

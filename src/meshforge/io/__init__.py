@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import MeshError, MeshIOError
 from ..mesh import Mesh
-from . import _common, obj, off, ply, stl
+from . import _files, obj, off, ply, stl
 
 __all__ = ["load", "load_with_report", "save", "formats", "Format", "detect_format"]
 
@@ -96,7 +96,7 @@ def detect_format(path, buf: np.ndarray | None = None) -> str:
     if by_extension is not None:
         return by_extension
     if buf is None:
-        buf = _common.read_file(path)
+        buf = _files.read_file(path)
     found = _sniff(buf)
     if found is None:
         raise MeshIOError(
@@ -116,7 +116,7 @@ def load_with_report(path, *, format: str | None = None) -> tuple[Mesh, dict]:
     no place in the mesh (e.g. colours on only some vertices).
     """
     fmt = _normalise_format(path, format)
-    buf = _common.read_file(path)
+    buf = _files.read_file(path)
     if fmt is None:
         fmt = detect_format(path, buf)
     try:

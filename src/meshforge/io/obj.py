@@ -13,8 +13,8 @@ import numpy as np
 
 from .._numba import kernel
 from ..errors import MeshIOError
-from . import _common
-from ._common import FALLBACK, OK, OUT_OF_RANGE, parse_float, parse_int
+from . import _files, _numbers
+from ._numbers import FALLBACK, OK, OUT_OF_RANGE, parse_float, parse_int
 
 __all__ = ["read_obj", "write_obj"]
 
@@ -329,7 +329,7 @@ _KIND_PLURAL = ("vertices", "texture coordinates", "normals")
 def _raise(path, buf, info):
     code, at = int(info[_ERR]), int(info[_ERR_AT])
     a, b, kind = int(info[_ERR_A]), int(info[_ERR_B]), int(info[_ERR_C])
-    token = _common.token_at(buf, at)
+    token = _files.token_at(buf, at)
     if code == _E_NUMBER:
         message = f"expected a number, found {token}"
     elif code == _E_RANGE:
@@ -357,7 +357,7 @@ def _raise(path, buf, info):
         )
     else:  # pragma: no cover
         message = f"internal error: cannot parse (kernel status {code}); please report it"
-    raise MeshIOError(path, message, line=_common.line_of(buf, at))
+    raise MeshIOError(path, message, line=_files.line_of(buf, at))
 
 
 def _keywords(buf: np.ndarray, offsets: np.ndarray) -> dict[str, int]:
@@ -395,7 +395,7 @@ def _per_vertex(indices: np.ndarray, attribute_indices: np.ndarray, values: np.n
 def read_obj(path, buf: np.ndarray | None = None):
     """Read an OBJ file: ``(Mesh, report)``."""
     if buf is None:
-        buf = _common.read_file(path)
+        buf = _files.read_file(path)
     info = np.zeros(_INFO_SIZE, dtype=np.int64)
     f8 = np.zeros((0, 3))
     f8_2 = np.zeros((0, 2))
@@ -433,7 +433,7 @@ def read_obj(path, buf: np.ndarray | None = None):
     n_fallback = int(info[_NFALLBACK])
     if n_fallback:
         targets = [vertices.reshape(-1), colors.reshape(-1), uvs.reshape(-1), normals.reshape(-1)]
-        _common.apply_fallbacks(buf, fallbacks[:n_fallback], targets, path)
+        _numbers.apply_fallbacks(buf, fallbacks[:n_fallback], targets, path)
 
     kinds = _keywords(buf, ignored)
     report = {
@@ -451,8 +451,8 @@ def read_obj(path, buf: np.ndarray | None = None):
             first = int(ignored[0])
             raise MeshIOError(
                 path,
-                f"not an OBJ file: no 'v' or 'f' statements, and it starts with {_common.token_at(buf, first)}",
-                line=_common.line_of(buf, first),
+                f"not an OBJ file: no 'v' or 'f' statements, and it starts with {_files.token_at(buf, first)}",
+                line=_files.line_of(buf, first),
             )
     vertex_attributes, corner_attributes = {}, {}
     if keep_color:
@@ -476,7 +476,7 @@ def read_obj(path, buf: np.ndarray | None = None):
         report["unused_texture_coordinates"] = nvt
     if nvn and not n_cvn:
         report["unused_normals"] = nvn
-    mesh = _common.make_mesh(
+    mesh = _files.make_mesh(
         path,
         vertices,
         fv,
@@ -543,15 +543,15 @@ def write_obj(mesh, path) -> None:
     uv_rows, uv_refs = _attribute_references(mesh, "uv", 2)
     normal_rows, normal_refs = _attribute_references(mesh, "normal", 3)
     header = f"# meshforge OBJ: {mesh.n_vertices} vertices, {mesh.n_faces} faces\n".encode()
-    with _common.atomic_write(path) as handle:
+    with _files.atomic_write(path) as handle:
         handle.write(header)
-        handle.write(_common.float_rows_bytes(b"v ", rows))
+        handle.write(_numbers.float_rows_bytes(b"v ", rows))
         if uv_rows is not None:
-            handle.write(_common.float_rows_bytes(b"vt ", uv_rows))
+            handle.write(_numbers.float_rows_bytes(b"vt ", uv_rows))
         if normal_rows is not None:
-            handle.write(_common.float_rows_bytes(b"vn ", normal_rows))
+            handle.write(_numbers.float_rows_bytes(b"vn ", normal_rows))
         handle.write(
-            _common.index_rows_bytes(
+            _numbers.index_rows_bytes(
                 b"f ",
                 mesh.face_indices,
                 mesh.face_offsets,

@@ -13,7 +13,7 @@ import re
 import numpy as np
 
 from ..errors import MeshIOError
-from . import _common
+from . import _files, _numbers
 
 __all__ = ["read_off", "write_off"]
 
@@ -77,7 +77,7 @@ def _colors(values: np.ndarray) -> np.ndarray:
 def read_off(path, buf: np.ndarray | None = None):
     """Read an OFF file: ``(Mesh, report)``."""
     if buf is None:
-        buf = _common.read_file(path)
+        buf = _files.read_file(path)
     prefix, counts, body, keyword_line = _header(path, buf)
     nv, nf = counts[0], counts[1]
     has_st, has_c, has_n = "ST" in prefix, "C" in prefix, "N" in prefix
@@ -95,14 +95,14 @@ def read_off(path, buf: np.ndarray | None = None):
     empty_i = np.zeros(0, dtype=np.int64)
     empty_fb = np.zeros((0, 2), dtype=np.int64)
     lines_wanted = np.int64(nv + nf)
-    _common.tokenize_lines(buf, np.int64(body), lines_wanted, np.int64(35), False, empty_f, empty_i, empty_i, empty_fb, info)
+    _numbers.tokenize_lines(buf, np.int64(body), lines_wanted, np.int64(35), False, empty_f, empty_i, empty_i, empty_fb, info)
     lines, count = int(info[0]), int(info[1])
     if lines < nv + nf:
         got_v, got_f = min(lines, nv), max(0, lines - nv)
         raise MeshIOError(
             path,
             f"the file ends after {got_v} vertices and {got_f} faces but the header declares {nv} and {nf}",
-            line=_common.line_of(buf, max(len(buf) - 1, 0)),
+            line=_files.line_of(buf, max(len(buf) - 1, 0)),
         )
     values = np.empty(count)
     line_first = np.empty(lines + 1, dtype=np.int64)
@@ -110,17 +110,17 @@ def read_off(path, buf: np.ndarray | None = None):
     fallbacks = np.zeros((64, 2), dtype=np.int64)
     while True:
         info[:] = 0
-        _common.tokenize_lines(buf, np.int64(body), lines_wanted, np.int64(35), True, values, line_first, line_offset, fallbacks, info)
+        _numbers.tokenize_lines(buf, np.int64(body), lines_wanted, np.int64(35), True, values, line_first, line_offset, fallbacks, info)
         if info[4]:
-            _common.raise_tokenizer_error(path, buf, info)
+            _numbers.raise_tokenizer_error(path, buf, info)
         if info[3] <= len(fallbacks):
             break
         fallbacks = np.zeros((int(info[3]), 2), dtype=np.int64)
     if info[3]:
-        _common.apply_fallbacks(buf, fallbacks[: int(info[3])], values, path)
+        _numbers.apply_fallbacks(buf, fallbacks[: int(info[3])], values, path)
 
     def line(k: int) -> int:
-        return _common.line_of(buf, int(line_offset[k]))
+        return _files.line_of(buf, int(line_offset[k]))
 
     report = {"format": "off", "binary": False, "header": prefix + "OFF", "vertices": nv, "faces": nf}
     if len(counts) > 2:
@@ -199,7 +199,7 @@ def read_off(path, buf: np.ndarray | None = None):
         tail = buf[int(info[2]) :]
         if np.any((tail != 32) & (tail != 10) & (tail != 13) & (tail != 9)):
             report["trailing_data"] = True
-    mesh = _common.make_mesh(
+    mesh = _files.make_mesh(
         path,
         vertices,
         indices.astype(np.int32),
@@ -235,7 +235,7 @@ def write_off(mesh, path) -> None:
             tail = color.astype(np.float64)
     header = f"{prefix}OFF\n{mesh.n_vertices} {mesh.n_faces} 0\n".encode("ascii")
     rows = np.hstack(columns) if len(columns) > 1 else mesh.vertices
-    with _common.atomic_write(path) as handle:
+    with _files.atomic_write(path) as handle:
         handle.write(header)
-        handle.write(_common.float_rows_bytes(b"", rows))
-        handle.write(_common.index_rows_bytes(b"", mesh.face_indices, mesh.face_offsets, count_first=True, tail=tail))
+        handle.write(_numbers.float_rows_bytes(b"", rows))
+        handle.write(_numbers.index_rows_bytes(b"", mesh.face_indices, mesh.face_offsets, count_first=True, tail=tail))

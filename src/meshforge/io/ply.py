@@ -24,7 +24,7 @@ import numpy as np
 from .._numba import kernel
 from ..errors import InvalidMeshError, MeshIOError, ParameterError
 from ..mesh import Mesh
-from . import _common
+from . import _files, _numbers
 
 __all__ = ["read_ply", "write_ply"]
 
@@ -357,7 +357,7 @@ def _read_ascii_elements(path, buf, start, elements: list[Element]):
     dummy_f = np.zeros(0)
     dummy_i = np.zeros(0, dtype=np.int64)
     dummy_fb = np.zeros((0, 2), dtype=np.int64)
-    _common.tokenize_lines(buf, np.int64(start), np.int64(total_lines), np.int64(-1), False, dummy_f, dummy_i, dummy_i, dummy_fb, info)
+    _numbers.tokenize_lines(buf, np.int64(start), np.int64(total_lines), np.int64(-1), False, dummy_f, dummy_i, dummy_i, dummy_fb, info)
     lines, count = int(info[0]), int(info[1])
     values = np.empty(count)
     line_first = np.empty(lines + 1, dtype=np.int64)
@@ -365,19 +365,19 @@ def _read_ascii_elements(path, buf, start, elements: list[Element]):
     fallbacks = np.zeros((64, 2), dtype=np.int64)
     while True:
         info[:] = 0
-        _common.tokenize_lines(
+        _numbers.tokenize_lines(
             buf, np.int64(start), np.int64(total_lines), np.int64(-1), True, values, line_first, line_offset, fallbacks, info
         )
         if info[4]:
-            _common.raise_tokenizer_error(path, buf, info)
+            _numbers.raise_tokenizer_error(path, buf, info)
         if info[3] <= len(fallbacks):
             break
         fallbacks = np.zeros((int(info[3]), 2), dtype=np.int64)
     if info[3]:
-        _common.apply_fallbacks(buf, fallbacks[: int(info[3])], values, path)
+        _numbers.apply_fallbacks(buf, fallbacks[: int(info[3])], values, path)
     if lines < total_lines:
         raise MeshIOError(
-            path, f"the file ends after {lines} records but the header declares {total_lines}", line=_common.line_of(buf, max(len(buf) - 1, 0))
+            path, f"the file ends after {lines} records but the header declares {total_lines}", line=_files.line_of(buf, max(len(buf) - 1, 0))
         )
     decoded = []
     l0 = 0
@@ -388,7 +388,7 @@ def _read_ascii_elements(path, buf, start, elements: list[Element]):
         offsets = line_offset[l0 : l0 + n]
 
         def where(r, offsets=offsets):
-            return {"line": _common.line_of(buf, int(offsets[r]))}
+            return {"line": _files.line_of(buf, int(offsets[r]))}
 
         cursor = rec_start.copy()
         columns = {}
@@ -488,7 +488,7 @@ def _other_attributes(columns: dict, used: set, n: int, report_skips: list, elem
 def read_ply(path, buf: np.ndarray | None = None):
     """Read a PLY file: ``(Mesh, report)``."""
     if buf is None:
-        buf = _common.read_file(path)
+        buf = _files.read_file(path)
     encoding, elements, comments, data_start = _parse_header(path, buf)
     endian = _ENCODINGS[encoding]
     if endian is None:
@@ -795,7 +795,7 @@ def write_ply(mesh, path, *, binary: bool = True, byteorder: str = "little") -> 
             header.append(f"property list uchar {_PLY_NAMES[dtype.str[1:]]} {name}" if is_list else f"property {_PLY_NAMES[dtype.str[1:]]} {name}")
     header.append("end_header")
     header_bytes = ("\n".join(header) + "\n").encode("ascii")
-    with _common.atomic_write(path) as handle:
+    with _files.atomic_write(path) as handle:
         handle.write(header_bytes)
         if binary:
             parts = []
@@ -828,7 +828,7 @@ def write_ply(mesh, path, *, binary: bool = True, byteorder: str = "little") -> 
                 if is_list:
                     matrix.append(np.full((n_v, 1), values.shape[1], dtype=np.float64))
                 matrix.append(values.reshape(n_v, -1).astype(np.float64))
-            handle.write(_common.float_rows_bytes(b"", np.hstack(matrix) if matrix else np.zeros((n_v, 0))))
+            handle.write(_numbers.float_rows_bytes(b"", np.hstack(matrix) if matrix else np.zeros((n_v, 0))))
             if n_f or not n_v:
                 tail = []
                 for _, dtype, values, is_list in f_columns:
@@ -837,7 +837,7 @@ def write_ply(mesh, path, *, binary: bool = True, byteorder: str = "little") -> 
                     tail.append(values.reshape(n_f, -1).astype(np.float64))
                 tail = np.hstack(tail) if tail else None
                 if not corner_lists:
-                    handle.write(_common.index_rows_bytes(b"", mesh.face_indices, mesh.face_offsets, count_first=True, tail=tail))
+                    handle.write(_numbers.index_rows_bytes(b"", mesh.face_indices, mesh.face_offsets, count_first=True, tail=tail))
                 else:
                     handle.write(_ascii_faces_with_corners(mesh, corner_lists, tail))
 

@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._kernels import group_equal_rows
 from .._numba import kernel
 from ..errors import MeshIOError
-from . import _common
-from ._common import FALLBACK, OK, OUT_OF_RANGE, parse_float
+from . import _files, _numbers
+from ._numbers import FALLBACK, OK, OUT_OF_RANGE, parse_float
 
 __all__ = ["read_stl", "write_stl", "is_binary_stl"]
 
@@ -167,54 +168,11 @@ def _stl_ascii_scan(buf, fill, corners, solid_of_face, solid_lines, fallbacks, i
     info[2] = n_fallback
 
 
-_M1 = np.uint64(0x9E3779B97F4A7C15)
-_M2 = np.uint64(0xC2B2AE3D27D4EB4F)
-_M3 = np.uint64(0x165667B19E3779F9)
-_S31 = np.uint64(31)
-
-
-@kernel
-def _weld(keys, inverse, first):
-    """Group equal rows of ``keys`` (M, 3) uint64; returns the number of distinct rows.
-
-    ``inverse[i]`` = group of row i (numbered by first appearance), ``first[g]`` = first row of g.
-    """
-    m = keys.shape[0]
-    size = 1
-    while size < 2 * m:
-        size *= 2
-    table = np.full(size, -1, dtype=np.int64)
-    mask = np.uint64(size - 1)
-    groups = 0
-    for i in range(m):
-        a = keys[i, 0]
-        b = keys[i, 1]
-        c = keys[i, 2]
-        h = a * _M1 ^ b * _M2 ^ c * _M3
-        h ^= h >> _S31
-        slot = np.int64(h & mask)
-        while True:
-            j = table[slot]
-            if j < 0:
-                table[slot] = i
-                first[groups] = i
-                inverse[i] = groups
-                groups += 1
-                break
-            if keys[j, 0] == a and keys[j, 1] == b and keys[j, 2] == c:
-                inverse[i] = inverse[j]
-                break
-            slot = (slot + 1) & (size - 1)
-    return groups
-
-
 def weld(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(vertices, triangles) from (3F, 3) corner coordinates by exact equality."""
     coords = np.ascontiguousarray(corners, dtype=np.float64) + 0.0  # -0.0 -> 0.0
-    inverse = np.empty(len(coords), dtype=np.int32)
-    first = np.empty(len(coords), dtype=np.int64)
-    groups = _weld(coords.view(np.uint64), inverse, first)
-    return coords[first[:groups]], inverse.reshape(-1, 3)
+    inverse, first = group_equal_rows(coords)
+    return coords[first], inverse.reshape(-1, 3)
 
 
 def is_binary_stl(buf: np.ndarray) -> bool | None:
@@ -288,7 +246,7 @@ def _read_ascii(path, buf):
             break
         fallbacks = np.zeros((int(info[2]), 2), dtype=np.int64)
     if info[2]:
-        _common.apply_fallbacks(buf, fallbacks[: int(info[2])], corners.reshape(-1), path)
+        _numbers.apply_fallbacks(buf, fallbacks[: int(info[2])], corners.reshape(-1), path)
     vertices, triangles = weld(corners)
     names = []
     for offset in solid_lines:
@@ -301,7 +259,7 @@ def _read_ascii(path, buf):
 
 def _raise_ascii(path, buf, info):
     code, at, value = int(info[3]), int(info[4]), int(info[5])
-    token = _common.token_at(buf, at)
+    token = _files.token_at(buf, at)
     messages = {
         _E_NUMBER: f"expected a number, found {token}",
         _E_RANGE: f"number {token} is out of the range of a double",
@@ -312,13 +270,13 @@ def _raise_ascii(path, buf, info):
         _E_COORDS: f"vertex has {value} coordinates; it needs x y z",
     }
     message = messages.get(code, f"internal error: cannot parse (status {code}); please report it")
-    raise MeshIOError(path, message, line=_common.line_of(buf, at))
+    raise MeshIOError(path, message, line=_files.line_of(buf, at))
 
 
 def read_stl(path, buf: np.ndarray | None = None):
     """Read an STL file (binary or ASCII): ``(Mesh, report)``."""
     if buf is None:
-        buf = _common.read_file(path)
+        buf = _files.read_file(path)
     binary = is_binary_stl(buf)
     if binary:
         parts = _read_binary(path, buf)
@@ -338,7 +296,7 @@ def read_stl(path, buf: np.ndarray | None = None):
     report["vertices"] = len(vertices)
     report["faces"] = len(triangles)
     report["welded_vertices"] = 3 * len(triangles) - len(vertices)
-    mesh = _common.make_mesh(path, vertices, triangles, face_attributes=face_attributes)
+    mesh = _files.make_mesh(path, vertices, triangles, face_attributes=face_attributes)
     return mesh, report
 
 
@@ -374,7 +332,7 @@ def write_stl(mesh, path, *, binary: bool = True) -> None:
             if values.size == len(records) and values.min(initial=0) >= 0 and values.max(initial=0) <= 0xFFFF:
                 records["attribute"] = values.astype(np.uint16)
         header = b"binary STL written by meshforge".ljust(80, b" ")
-        with _common.atomic_write(path) as handle:
+        with _files.atomic_write(path) as handle:
             handle.write(header)
             handle.write(np.array([len(records)], dtype="<u4").tobytes())
             handle.write(records.tobytes())
@@ -392,9 +350,9 @@ def write_stl(mesh, path, *, binary: bool = True) -> None:
     else:
         cuts = np.zeros(0, dtype=np.int64)
     bounds = [0, *cuts.tolist(), len(triangles)]
-    with _common.atomic_write(path) as handle:
+    with _files.atomic_write(path) as handle:
         for block, (a, b) in enumerate(zip(bounds[:-1], bounds[1:])):
             name = f"meshforge_{block}" if len(bounds) > 2 else "meshforge"
             handle.write(f"solid {name}\n".encode())
-            handle.write(_common.float_rows_bytes(b"", rows[4 * a : 4 * b], cycle=cycle))
+            handle.write(_numbers.float_rows_bytes(b"", rows[4 * a : 4 * b], cycle=cycle))
             handle.write(f"endsolid {name}\n".encode())

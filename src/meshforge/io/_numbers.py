@@ -1,51 +1,52 @@
-"""Helpers shared by the file formats: reading, atomic writing, error locations and the text kernels.
+"""Numbers in text: correctly rounded parsing, exact shortest formatting, the text kernels.
 
-The text kernels work on the whole file as one ``uint8`` array:
+The kernels work on the whole file as one ``uint8`` array:
 
 * :func:`parse_float` reads a decimal number correctly rounded to the nearest double (the same
   value as Python's ``float()``): up to 19 significant digits are collected as an integer and
   scaled exactly — Clinger's fast path when that is exact, else the Eisel–Lemire algorithm
   with a 128-bit table of powers of five.  The few inputs it cannot decide (more than 19
   digits right at a rounding tie) come back with status ``FALLBACK`` and the Python layer
-  parses those tokens with ``float()``.
+  parses those tokens with ``float()`` (:func:`apply_fallbacks`).
 * :func:`format_float` writes a double as the shortest of 15, 16 or 17 significant digits that
   reads back bit-identical (each candidate is checked with the exact parser), so text files
   round-trip exactly; a value it cannot prove (none in practice) makes the writer fall back to
   Python's ``repr``.
 * :func:`tokenize_lines` splits numeric text (OFF, ASCII PLY) into numbers and lines in two
-  passes (count, then fill), and the two ``write_*`` kernels format rows of numbers.
+  passes (count, then fill), and the two ``write_*`` kernels format rows of numbers
+  (:func:`float_rows_bytes`, :func:`index_rows_bytes` are their Python faces).
 
 Kernels get flat typed arrays only and are always called with the same dtypes (the Python
 side casts), so each compiles once and then loads from the cache.
+
+W. D. Clinger, "How to read floating point numbers accurately", PLDI 1990; D. Lemire, "Number
+parsing at a gigabyte per second", Software: Practice and Experience 51(8), 2021.
 """
 
 from __future__ import annotations
 
 import math
-import os
 import re
-import tempfile
-from contextlib import contextmanager
 from fractions import Fraction
-from pathlib import Path
 
 import numpy as np
 
 from .._numba import kernel
-from ..errors import InvalidMeshError, MeshIOError
-from ..mesh import Mesh
+from ..errors import MeshIOError
+from ._files import line_of, token_at
 
 __all__ = [
-    "read_file",
-    "atomic_write",
-    "line_of",
-    "make_mesh",
+    "OK", "NOT_A_NUMBER", "OUT_OF_RANGE", "FALLBACK", "INTERNAL",
     "parse_float",
+    "parse_int",
     "format_float",
     "tokenize_lines",
     "write_float_rows",
     "write_index_rows",
+    "float_rows_bytes",
+    "index_rows_bytes",
     "apply_fallbacks",
+    "raise_tokenizer_error",
     "text_bytes",
 ]
 
@@ -664,66 +665,6 @@ def index_rows_bytes(
     return memoryview(out[:end])
 
 
-# ----------------------------------------------------------------------------------- files
-
-
-def read_file(path) -> np.ndarray:
-    """The whole file as a writable, contiguous ``uint8`` array; ``MeshIOError`` if unreadable."""
-    try:
-        with open(path, "rb") as handle:
-            size = os.fstat(handle.fileno()).st_size
-            buf = np.empty(size, dtype=np.uint8)
-            view = memoryview(buf)
-            got = 0
-            while got < size:
-                n = handle.readinto(view[got:])
-                if not n:
-                    break
-                got += n
-            if got < size:
-                buf = buf[:got].copy()
-            extra = handle.read()
-            if extra:  # the file grew while we read it (or is a pipe-like file)
-                buf = np.concatenate([buf, np.frombuffer(extra, dtype=np.uint8)])
-            return buf
-    except FileNotFoundError:
-        raise MeshIOError(path, "no such file") from None
-    except IsADirectoryError:
-        raise MeshIOError(path, "is a folder, not a mesh file") from None
-    except PermissionError:
-        raise MeshIOError(path, "permission denied") from None
-    except OSError as error:
-        raise MeshIOError(path, f"cannot read the file: {error.strerror or error}") from None
-
-
-def line_of(buf: np.ndarray, offset: int) -> int:
-    """1-based line number of byte ``offset``."""
-    offset = max(0, min(int(offset), len(buf)))
-    return int(np.count_nonzero(buf[:offset] == 10)) + 1
-
-
-def token_at(buf: np.ndarray, offset: int, limit: int = 40) -> str:
-    """The whitespace-delimited text at ``offset`` (for messages)."""
-    chunk = bytes(buf[offset : offset + limit])
-    match = re.match(rb"[^\s]*", chunk)
-    text = match.group(0) if match else b""
-    if not text and offset >= len(buf):
-        return "end of file"
-    return repr(text.decode("latin-1"))
-
-
-def raise_tokenizer_error(path, buf: np.ndarray, info: np.ndarray) -> None:
-    """The MeshIOError for a failed :func:`tokenize_lines` (``info[4]`` status, ``info[5]`` offset)."""
-    status, at = int(info[4]), int(info[5])
-    if status == INTERNAL:
-        what = "internal error: the tokenizer passes disagree; please report it"
-    elif status == OUT_OF_RANGE:
-        what = f"number out of the range of a double, found {token_at(buf, at)}"
-    else:
-        what = f"expected a number, found {token_at(buf, at)}"
-    raise MeshIOError(path, what, line=line_of(buf, at))
-
-
 def apply_fallbacks(buf: np.ndarray, fallbacks: np.ndarray, targets, path) -> None:
     """Parse the tokens the kernel left undecided with ``float()``.
 
@@ -743,55 +684,13 @@ def apply_fallbacks(buf: np.ndarray, fallbacks: np.ndarray, targets, path) -> No
         target[index] = value
 
 
-def make_mesh(path, vertices, faces=None, **kwargs) -> Mesh:
-    """``Mesh(..., allow_degenerate_faces=True)``, turning ``InvalidMeshError`` into ``MeshIOError``."""
-    try:
-        return Mesh(vertices, faces, allow_degenerate_faces=True, **kwargs)
-    except InvalidMeshError as error:
-        raise MeshIOError(path, f"the file does not describe a valid mesh: {error}") from None
-
-
-def _target_mode(path: Path) -> int:
-    try:
-        return os.stat(path).st_mode & 0o7777
-    except OSError:
-        umask = os.umask(0)
-        os.umask(umask)
-        return 0o666 & ~umask
-
-
-@contextmanager
-def atomic_write(path):
-    """Yield a binary file object; on success it replaces ``path`` atomically.
-
-    The data go to a temporary file in the same folder, which is flushed, fsynced and then
-    ``os.replace``-d onto ``path``.  On any error the temporary file is removed, ``path`` is
-    untouched, and ``OSError`` becomes :class:`MeshIOError`.
-    """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    try:
-        fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    except FileNotFoundError:
-        raise MeshIOError(path, f"folder {str(folder)!r} does not exist") from None
-    except PermissionError:
-        raise MeshIOError(path, f"permission denied: cannot create a file in {str(folder)!r}") from None
-    except OSError as error:
-        raise MeshIOError(path, f"cannot write: {error.strerror or error}") from None
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.chmod(temp, _target_mode(path))
-        os.replace(temp, path)
-    except BaseException as error:
-        try:
-            os.unlink(temp)
-        except OSError:
-            pass
-        if isinstance(error, MeshIOError):
-            raise
-        if isinstance(error, OSError):
-            raise MeshIOError(path, f"cannot write: {error.strerror or error}") from None
-        raise
+def raise_tokenizer_error(path, buf: np.ndarray, info: np.ndarray) -> None:
+    """The MeshIOError for a failed :func:`tokenize_lines` (``info[4]`` status, ``info[5]`` offset)."""
+    status, at = int(info[4]), int(info[5])
+    if status == INTERNAL:
+        what = "internal error: the tokenizer passes disagree; please report it"
+    elif status == OUT_OF_RANGE:
+        what = f"number out of the range of a double, found {token_at(buf, at)}"
+    else:
+        what = f"expected a number, found {token_at(buf, at)}"
+    raise MeshIOError(path, what, line=line_of(buf, at))
