@@ -1,0 +1,29 @@
+"""Bounding-volume hierarchy over the triangles of a mesh, with batched queries.
+
+:class:`BVH` is built once per mesh (``BVH.of(mesh)``, cached) and answers arrays of queries,
+each with one numba kernel.  One module per idea:
+
+==================  ===========================================================================
+``_build``          top-down binned-SAH build (Wald 2007), node boxes, the traversal stack
+``_closest``        :meth:`BVH.closest_point`: exact point–triangle distance (Ericson 2005)
+``_rays``           :meth:`BVH.ray_first_hit`, :meth:`BVH.ray_hit_count` (Möller & Trumbore 1997)
+``_winding``        :meth:`BVH.winding_number`, :meth:`BVH.contains`: generalized winding numbers
+                    (Jacobson et al. 2013) with the far-field expansion of Barill et al. 2018
+``_overlaps``       :meth:`BVH.overlapping_pairs`: intersecting triangle pairs, one tree or two
+``_bvh``            the :class:`BVH` object that ties them together
+==================  ===========================================================================
+
+There are no exact predicates here; everything is float64.  Each module states its
+tolerances: closest points are exact up to rounding; a ray through a shared edge or vertex can
+count 0, 1 or 2 hits (prefer :meth:`BVH.contains` for inside tests); far-field winding
+numbers (β = 2) differ from exact by at most ~1e-2; overlapping pairs are triangles within
+``tolerance × bbox diagonal`` of each other, judged beyond the elements they share.
+
+Every node covers a contiguous range of the reordered triangles, which the queries and the
+winding-number moments use.  (A linear BVH, split at the highest differing Morton bit, built a
+little faster on ``skull.obj`` but answered closest-point queries ~12% slower; queries dominate.)
+"""
+
+from ._bvh import BVH, PARALLEL_THRESHOLD
+
+__all__ = ["BVH", "PARALLEL_THRESHOLD"]

@@ -1,0 +1,185 @@
+"""Building the BVH: top-down binned-SAH splits, node boxes, and the traversal stack the queries share.
+
+The triangles are split top-down with the binned surface-area heuristic (16 bins of the
+triangles' box centres per axis, Wald 2007) into leaves of at most ``leaf_size`` triangles,
+partitioning one index array in place, and the node boxes are fitted bottom-up: O(F log F).
+Every node covers a contiguous range of the reordered triangles.  Queries walk the tree with an
+explicit stack of ``STACK`` entries (``PAIR_STACK`` for pairs of nodes) and report
+``STACK_OVERFLOW`` instead of overrunning it.
+
+I. Wald, "On fast construction of SAH-based bounding volume hierarchies", IEEE Symposium on
+Interactive Ray Tracing 2007.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..._numba import kernel
+
+STACK = 1024  # traversal stack depth: a deeper tree would need an adversarial, astronomically spread mesh
+PAIR_STACK = 4096
+OK, STACK_OVERFLOW = 0, 1
+BINS = 16  # SAH bins per axis
+
+
+@kernel
+def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
+    """Top-down binned-SAH build over ``prims`` (F, 9) rows [box min, box max, box centre].
+
+    Nodes come out in depth-first order (children after their parent) and each covers a
+    contiguous range of ``order``; ``prims`` rows are swapped along with ``order`` so that every
+    pass reads memory in sequence.  Each split minimises area(left)·n_left + area(right)·n_right
+    over ``n_bins`` bins per axis of the box centres (Wald 2007); ranges whose centres coincide
+    are halved.  Returns the number of nodes, −1 on overflow.
+    """
+    n = order.shape[0]
+    stack = np.empty(STACK, np.int32)
+    bin_count = np.zeros((3, n_bins), np.int64)
+    bin_box = np.empty((3, n_bins, 6))
+    right_area = np.empty(n_bins)
+    low = np.empty(3)
+    high = np.empty(3)
+    scale = np.empty(3)
+    start[0] = 0
+    count[0] = n
+    stack[0] = 0
+    top = 1
+    n_nodes = 1
+    while top > 0:
+        top -= 1
+        node = stack[top]
+        s = start[node]
+        c = count[node]
+        if c <= leaf_size:
+            continue
+        for k in range(3):
+            low[k] = np.inf
+            high[k] = -np.inf
+        for i in range(s, s + c):
+            for k in range(3):
+                low[k] = min(low[k], prims[i, 6 + k])
+                high[k] = max(high[k], prims[i, 6 + k])
+        for k in range(3):
+            scale[k] = n_bins / (high[k] - low[k]) if high[k] > low[k] else 0.0
+            for b in range(n_bins):
+                bin_count[k, b] = 0
+                for j in range(3):
+                    bin_box[k, b, j] = np.inf
+                    bin_box[k, b, 3 + j] = -np.inf
+        for i in range(s, s + c):  # one pass bins all three axes
+            for k in range(3):
+                b = min(int((prims[i, 6 + k] - low[k]) * scale[k]), n_bins - 1)
+                bin_count[k, b] += 1
+                for j in range(3):
+                    bin_box[k, b, j] = min(bin_box[k, b, j], prims[i, j])
+                    bin_box[k, b, 3 + j] = max(bin_box[k, b, 3 + j], prims[i, 3 + j])
+        best_cost = np.inf
+        best_axis = -1
+        best_bin = -1
+        for k in range(3):
+            if scale[k] == 0.0:
+                continue
+            _suffix_areas(bin_count[k], bin_box[k], right_area)
+            n_left = 0
+            lx, ly, lz, hx, hy, hz = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
+            for b in range(n_bins - 1):
+                if bin_count[k, b] == 0:
+                    continue
+                n_left += bin_count[k, b]
+                if n_left == c:
+                    break
+                lx, ly, lz = min(lx, bin_box[k, b, 0]), min(ly, bin_box[k, b, 1]), min(lz, bin_box[k, b, 2])
+                hx, hy, hz = max(hx, bin_box[k, b, 3]), max(hy, bin_box[k, b, 4]), max(hz, bin_box[k, b, 5])
+                dx, dy, dz = hx - lx, hy - ly, hz - lz
+                cost = (dx * dy + dy * dz + dz * dx) * n_left + right_area[b + 1] * (c - n_left)
+                if cost < best_cost:
+                    best_cost = cost
+                    best_axis = k
+                    best_bin = b
+        if best_axis < 0:
+            split = s + c // 2
+        else:
+            k = best_axis
+            i = s
+            j = s + c - 1
+            while i <= j:
+                if min(int((prims[i, 6 + k] - low[k]) * scale[k]), n_bins - 1) <= best_bin:
+                    i += 1
+                else:
+                    f = order[i]
+                    order[i] = order[j]
+                    order[j] = f
+                    for m in range(9):
+                        x = prims[i, m]
+                        prims[i, m] = prims[j, m]
+                        prims[j, m] = x
+                    j -= 1
+            split = i
+        if top + 2 > STACK:
+            return -1
+        a = n_nodes
+        b = n_nodes + 1
+        n_nodes += 2
+        left[node] = a
+        right[node] = b
+        start[a] = s
+        count[a] = split - s
+        start[b] = split
+        count[b] = s + c - split
+        stack[top] = b
+        stack[top + 1] = a
+        top += 2
+    return n_nodes
+
+
+@kernel(inner=True)
+def _suffix_areas(bin_count, bin_box, area):
+    """area[b] = half the surface area of the union of the boxes of bins b, b+1, …"""
+    lx, ly, lz, hx, hy, hz = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
+    for b in range(bin_count.shape[0] - 1, -1, -1):
+        if bin_count[b]:
+            lx, ly, lz = min(lx, bin_box[b, 0]), min(ly, bin_box[b, 1]), min(lz, bin_box[b, 2])
+            hx, hy, hz = max(hx, bin_box[b, 3]), max(hy, bin_box[b, 4]), max(hz, bin_box[b, 5])
+        dx, dy, dz = hx - lx, hy - ly, hz - lz
+        area[b] = dx * dy + dy * dz + dz * dx if dx >= 0.0 else 0.0
+
+
+@kernel
+def _fit_boxes(corners, left, right, start, count, box):
+    for node in range(left.shape[0] - 1, -1, -1):
+        if left[node] < 0:
+            for k in range(3):
+                box[node, k] = np.inf
+                box[node, 3 + k] = -np.inf
+            for slot in range(start[node], start[node] + count[node]):
+                for corner in range(3):
+                    for k in range(3):
+                        x = corners[slot, 3 * corner + k]
+                        if x < box[node, k]:
+                            box[node, k] = x
+                        if x > box[node, 3 + k]:
+                            box[node, 3 + k] = x
+        else:
+            a = left[node]
+            b = right[node]
+            for k in range(3):
+                box[node, k] = min(box[a, k], box[b, k])
+                box[node, 3 + k] = max(box[a, 3 + k], box[b, 3 + k])
+
+
+@kernel(inner=True)
+def _push_nearer_last(stack, key, top, a, key_a, b, key_b, bound):
+    """Push the children whose key is below ``bound``, the farther first so that the nearer one is
+    popped (visited) first; returns the new stack top."""
+    if key_a > key_b:
+        a, key_a, b, key_b = b, key_b, a, key_a
+    if key_b < bound:
+        stack[top] = b
+        key[top] = key_b
+        top += 1
+    if key_a < bound:
+        stack[top] = a
+        key[top] = key_a
+        top += 1
+    return top

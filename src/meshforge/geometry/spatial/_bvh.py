@@ -1,0 +1,313 @@
+"""The :class:`BVH` object: a bounding-volume hierarchy over a mesh's triangles and its batched queries."""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from ..._kernels import morton_codes
+from ...errors import MeshError, ParameterError
+from ...mesh import Mesh
+from ._build import BINS, OK, _build_tree, _fit_boxes
+from ._closest import _closest_points
+from ._overlaps import _overlapping_pairs
+from ._rays import _first_hits, _hit_counts
+from ._winding import _fit_moments, _winding_numbers
+
+__all__ = ["BVH", "PARALLEL_THRESHOLD"]
+
+PARALLEL_THRESHOLD = 200_000
+"""Batches of at least this many queries are split over threads (the kernels release the GIL)."""
+
+
+class BVH:
+    """A bounding-volume hierarchy over the triangles of ``mesh``.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        A triangle mesh (``NotTriangleMeshError`` otherwise: call ``mesh.triangulate()``).
+    leaf_size : int, default 4
+        Most triangles in one leaf.
+
+    Notes
+    -----
+    Use :meth:`BVH.of` to build the hierarchy once per mesh (it is cached on the mesh).
+    Arrays (read-only): ``triangle_order`` (F,) maps sorted slots to face ids; ``node_box``
+    (N, 6) is [min xyz, max xyz]; ``node_left`` / ``node_right`` (N,) are the children (−1 in
+    leaves); ``node_start`` / ``node_count`` (N,) are the range of sorted slots of each node.
+    """
+
+    def __init__(self, mesh: Mesh, *, leaf_size: int = 4):
+        if leaf_size < 1:
+            raise ParameterError("leaf_size must be at least 1")
+        self.mesh = mesh
+        triangles = mesh.triangles
+        self.n_faces = len(triangles)
+        corners = mesh.vertices[triangles]  # (F, 3, 3)
+        self._bbox = (mesh.bounds if self.n_faces else np.zeros((2, 3))).copy()
+        a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+        low, high = np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)  # 2x faster than axis=1
+        centre = 0.5 * (low + high)
+        # Starting from Morton order keeps the rows each node scans near each other in memory.
+        order = np.argsort(morton_codes(centre, self._bbox)).astype(np.int32)
+        prims = np.concatenate([low, high, centre], axis=1)[order]
+        capacity = max(2 * self.n_faces - 1, 1)
+        left = np.full(capacity, -1, np.int32)
+        right = np.full(capacity, -1, np.int32)
+        start = np.zeros(capacity, np.int32)
+        count = np.zeros(capacity, np.int32)
+        n_nodes = 0
+        if self.n_faces:
+            n_nodes = _build_tree(prims, np.int32(leaf_size), np.int32(BINS), order, left, right, start, count)
+        if n_nodes < 0:
+            raise MeshError("BVH build: internal stack overflow (please report this mesh)")
+        self.triangle_order = order
+        self._corners = np.ascontiguousarray(corners[order].reshape(-1, 9))
+        self._indices = np.ascontiguousarray(triangles[order])
+        self.node_left, self.node_right = left[:n_nodes], right[:n_nodes]
+        self.node_start, self.node_count = start[:n_nodes], count[:n_nodes]
+        self.node_box = np.zeros((n_nodes, 6))
+        if n_nodes:
+            _fit_boxes(self._corners, self.node_left, self.node_right, self.node_start, self.node_count,
+                       self.node_box)
+        self._moments = None
+        for array in (self.triangle_order, self.node_left, self.node_right, self.node_start,
+                      self.node_count, self.node_box, self._corners, self._indices):
+            array.flags.writeable = False
+
+    @classmethod
+    def of(cls, mesh: Mesh) -> "BVH":
+        """The BVH of ``mesh`` with default settings, built once and cached on the mesh."""
+        return mesh._cached("bvh", lambda: cls(mesh))
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.node_box)
+
+    def __repr__(self) -> str:
+        leaves = int(np.count_nonzero(self.node_left < 0))
+        return f"<BVH {self.n_faces} triangles, {self.n_nodes} nodes, {leaves} leaves>"
+
+    # ------------------------------------------------------------------ closest point
+    def closest_point(self, points, *, workers: int | None = None):
+        """Closest point on the surface to each query point.
+
+        Parameters
+        ----------
+        points : (Q, 3) array_like
+        workers : int, optional
+            Threads to use; default 1 below :data:`PARALLEL_THRESHOLD` queries, else the CPU count.
+
+        Returns
+        -------
+        distances : (Q,) float64
+            Euclidean distance to the surface (``inf`` for a mesh without faces).
+        face_ids : (Q,) int32
+            The triangle holding the closest point (−1 without faces).  Ties go to any one.
+        closest_points : (Q, 3) float64
+        barycentric : (Q, 3) float64
+            Weights of the triangle's corners ``mesh.triangles[face]``; they sum to 1.
+        """
+        points = _as_points(points)
+        n = len(points)
+        dist2 = np.full(n, np.inf)
+        face = np.full(n, -1, np.int32)
+        closest = np.full((n, 3), np.nan)
+        bary = np.full((n, 3), np.nan)
+        if n and self.n_faces:
+            order = _query_order(points)
+            self._run(order, workers, lambda part: _closest_points(
+                points, part, self._corners, self.node_box, self.node_left, self.node_right,
+                self.node_start, self.node_count, dist2, face, closest, bary))
+            face = self.triangle_order[face]
+        return np.sqrt(dist2), face, closest, bary
+
+    # ------------------------------------------------------------------ rays
+    def ray_first_hit(self, origins, directions, *, workers: int | None = None):
+        """First intersection of each ray ``origin + t·direction`` (t >= 0) with the surface.
+
+        Returns
+        -------
+        t : (R,) float64
+            Ray parameter of the hit, in units of ``|direction|``; ``inf`` when there is none.
+        face_ids : (R,) int32
+            The triangle hit, −1 for none.
+        barycentric : (R, 3) float64
+            Weights of the corners of the hit triangle (NaN for none).
+        """
+        origins, directions, inverse = self._rays(origins, directions)
+        n = len(origins)
+        t = np.full(n, np.inf)
+        face = np.full(n, -1, np.int32)
+        bary = np.full((n, 3), np.nan)
+        if n and self.n_faces:
+            order = _query_order(origins)
+            self._run(order, workers, lambda part: _first_hits(
+                origins, directions, inverse, part, self._corners, self.node_box, self.node_left,
+                self.node_right, self.node_start, self.node_count, t, face, bary))
+            hit = face >= 0
+            face[hit] = self.triangle_order[face[hit]]
+        return t, face, bary
+
+    def ray_hit_count(self, origins, directions, *, workers: int | None = None) -> np.ndarray:
+        """Number of triangles each ray ``origin + t·direction`` (t >= 0) crosses, as (R,) int32.
+
+        For a closed surface an odd count means the origin is inside, for rays in general
+        position (see the module notes on tolerance).
+        """
+        origins, directions, inverse = self._rays(origins, directions)
+        counts = np.zeros(len(origins), np.int32)
+        if len(origins) and self.n_faces:
+            order = _query_order(origins)
+            self._run(order, workers, lambda part: _hit_counts(
+                origins, directions, inverse, part, self._corners, self.node_box, self.node_left,
+                self.node_right, self.node_start, self.node_count, counts))
+        return counts
+
+    # ------------------------------------------------------------------ winding numbers
+    def winding_number(self, points, *, exact: bool = False, beta: float = 2.0,
+                       workers: int | None = None) -> np.ndarray:
+        """Generalized winding number w(q) = Σ_f Ω_f(q) / 4π of each query point.
+
+        Ω_f is the signed solid angle of triangle f seen from q (Van Oosterom–Strackee):
+        tan(Ω/2) = a·(b×c) / (|a||b||c| + (a·b)|c| + (b·c)|a| + (c·a)|b|), with a, b, c the
+        corners relative to q.  w is 1 inside and 0 outside a closed outward-oriented surface,
+        and varies smoothly for open surfaces and soups (Jacobson et al. 2013).
+
+        Unless ``exact``, a node whose centre is farther than ``beta`` × its radius from q
+        contributes its far-field expansion (Barill et al. 2018) about its area-weighted
+        centroid p̃: the dipole term N·(p̃ − q)/(4π|p̃ − q|³) with N = Σ A_f n_f, plus the first-
+        and second-order corrections from the moments Σ A_f n_f ⊗ (c_f − p̃) and
+        Σ_f n_f ⊗ ∫_f (x − p̃)(x − p̃)ᵀ dA.  ``beta`` trades speed for accuracy (docs/spatial.md).
+
+        Returns (Q,) float64.
+        """
+        points = _as_points(points)
+        winding = np.zeros(len(points))
+        if len(points) and self.n_faces:
+            if not beta > 0:
+                raise ParameterError("beta must be positive")
+            normal, center, radius, first, second = self._winding_moments()
+            order = _query_order(points)
+            threshold = np.inf if exact else float(beta)
+            self._run(order, workers, lambda part: _winding_numbers(
+                points, part, self._corners, self.node_left, self.node_right, self.node_start,
+                self.node_count, normal, center, radius, first, second, threshold, winding))
+        return winding
+
+    def contains(self, points, *, exact: bool = False) -> np.ndarray:
+        """(Q,) bool: winding number > 0.5 (inside a closed, outward-oriented surface)."""
+        return self.winding_number(points, exact=exact) > 0.5
+
+    def _winding_moments(self):
+        if self._moments is None:
+            n = self.n_nodes
+            moments = (np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n), np.zeros((n, 9)), np.zeros((n, 18)))
+            origin = 0.5 * (self._bbox[0] + self._bbox[1])
+            _fit_moments(self._corners, origin, self.node_left, self.node_right, self.node_start,
+                         self.node_count, *moments)
+            for array in moments:
+                array.flags.writeable = False
+            self._moments = moments
+        return self._moments
+
+    # ------------------------------------------------------------------ triangle pairs
+    def overlapping_pairs(self, other: "BVH | None" = None, *, tolerance: float = 1e-10) -> np.ndarray:
+        """Pairs of intersecting triangles, as a (P, 2) int32 array of face ids sorted by row.
+
+        Parameters
+        ----------
+        other : BVH, optional
+            Pairs (face of this mesh, face of ``other``'s mesh).  Without it, the self-
+            intersections of this mesh, each pair once with the smaller face id first.
+        tolerance : float, default 1e-10
+            Triangles at distance <= ``tolerance`` × the bounding-box diagonal (of both meshes)
+            intersect: touching counts.
+
+        Notes
+        -----
+        Two triangles intersect when one of the six edges comes within the tolerance of the
+        other triangle (for non-coplanar triangles the segment of intersection ends on such an
+        edge; for coplanar ones an edge crosses or one triangle contains the other's edges).
+        For self-intersections, triangles that share vertices (by index) are judged beyond the
+        shared element: sharing one vertex, they intersect when the edge opposite it in one
+        triangle meets the other; sharing an edge, when they are coplanar within the tolerance
+        and lie on the same side of the edge (a fold).  Triangles that merely touch along their
+        shared element are never reported; coincident vertices with different indices are not
+        shared.
+        """
+        same = other is None
+        other = self if same else other
+        if not self.n_faces or not other.n_faces:
+            return np.zeros((0, 2), np.int32)
+        low = np.minimum(self._bbox[0], other._bbox[0])
+        high = np.maximum(self._bbox[1], other._bbox[1])
+        eps = float(tolerance) * float(np.linalg.norm(high - low))
+        capacity = 1024
+        while True:
+            pairs = np.zeros((capacity, 2), np.int32)
+            found = _overlapping_pairs(
+                self._corners, self._indices, self.node_box, self.node_left, self.node_right,
+                self.node_start, self.node_count, other._corners, other.node_box, other.node_left,
+                other.node_right, other.node_start, other.node_count, same, eps, pairs)
+            if found < 0:
+                raise MeshError("overlapping_pairs: internal stack overflow (please report this mesh)")
+            if found <= capacity:
+                break
+            capacity = found
+        pairs = pairs[:found]
+        pairs = np.stack([self.triangle_order[pairs[:, 0]], other.triangle_order[pairs[:, 1]]], axis=1)
+        if same:
+            pairs.sort(axis=1)
+        pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+        return pairs.astype(np.int32)
+
+    # ------------------------------------------------------------------ helpers
+    def _rays(self, origins, directions):
+        origins = _as_points(origins)
+        directions = _as_points(directions)
+        if directions.shape != origins.shape:
+            raise ParameterError(f"origins {origins.shape} and directions {directions.shape} differ in shape")
+        # A zero component becomes a tiny one of the same sign: the slab test then needs no
+        # special case for 0 * inf.
+        safe = np.where(directions == 0, np.copysign(1e-300, directions), directions)
+        return origins, directions, 1.0 / safe
+
+    @staticmethod
+    def _run(order: np.ndarray, workers: int | None, job) -> None:
+        if workers is None:
+            workers = (os.cpu_count() or 1) if len(order) >= PARALLEL_THRESHOLD else 1
+        workers = max(1, min(int(workers), len(order)))
+        parts = np.array_split(order, workers)
+        if workers == 1:
+            statuses = [job(parts[0])]
+        else:
+            with ThreadPoolExecutor(workers) as pool:
+                statuses = list(pool.map(job, parts))
+        if any(status != OK for status in statuses):
+            raise MeshError("BVH query: internal stack overflow (please report this mesh)")
+
+
+def _as_points(points) -> np.ndarray:
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    if points.ndim == 1 and points.shape == (3,):
+        points = points.reshape(1, 3)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ParameterError(f"expected (N, 3) points, got shape {points.shape}")
+    bad = ~np.isfinite(points).all(axis=1)
+    if bad.any():
+        first = int(np.flatnonzero(bad)[0])
+        raise ParameterError(f"{int(bad.sum())} query rows are NaN or infinite (first: row {first} = "
+                         f"{points[first].tolist()})")
+    return points
+
+
+def _query_order(points: np.ndarray) -> np.ndarray:
+    """Query indices in Morton order of the points: neighbours in the batch are neighbours in space."""
+    if len(points) < 2:
+        return np.arange(len(points), dtype=np.int32)
+    box = np.stack([points.min(axis=0), points.max(axis=0)])
+    return np.argsort(morton_codes(points, box)).astype(np.int32)
