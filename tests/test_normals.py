@@ -1,13 +1,14 @@
-"""Vertex and corner normals: Max's exactness on sphere-inscribed fans, the seed-000 RMSE table
-(Max 1999, reconstructed set-up of ../shared/papers.md §1), crease splitting, degenerate input."""
+"""Vertex and corner normals: Max's exactness on sphere-inscribed fans, the RMSE ranges quoted from Max
+(1999) on random cubic surfaces (the experiment's set-up reconstructed), crease splitting, degenerate
+input, the deprecated keyword names."""
 
 import numpy as np
 import pytest
 
 import meshforge as mf
-from meshforge.geometry.normals import WEIGHTINGS, corner_normals, vertex_normals
+from meshforge.geometry.normals import WEIGHTS, corner_normals, vertex_normals
 
-SLIDES = {  # seed 000's quoted range per weighting: n = 3 and n = 9 neighbours
+MAX_1999_RMSE = {  # RMSE range (degrees) per weighting as quoted from Max (1999): n = 3 and n = 9 neighbours
     "uniform": (7.3, 3.7), "area": (6.5, 2.8), "angle": (10.7, 3.4), "inverse-length": (7.3, 5.1), "max": (3.0, 1.5),
 }
 
@@ -42,8 +43,8 @@ def max_experiment_rings(rng, t, n, coef=0.1):
     return np.stack([x, y, z], axis=-1)
 
 
-def centre_errors_degrees(mesh, n, weighting):
-    normals = vertex_normals(mesh, weighting=weighting)[:: n + 1]
+def centre_errors_degrees(mesh, n, weights):
+    normals = vertex_normals(mesh, weights=weights)[:: n + 1]
     return np.degrees(np.arccos(np.clip(normals[:, 2], -1, 1)))
 
 
@@ -58,24 +59,24 @@ def test_max_weights_are_exact_on_fans_inscribed_in_a_sphere():
         ring = radius[..., None] * np.stack(
             [np.sin(polar) * np.cos(theta), np.sin(polar) * np.sin(theta), 1 - np.cos(polar)], axis=-1)
         mesh = fans_mesh(ring)
-        exact = vertex_normals(mesh, weighting="max")[:: n + 1]
+        exact = vertex_normals(mesh, weights="max")[:: n + 1]
         assert np.abs(exact - [0, 0, 1]).max() < 1e-12
         assert centre_errors_degrees(mesh, n, "area").max() > 1.0  # the test discriminates
 
 
 def test_max_weights_are_exact_on_the_icosahedron_and_icosphere():
     for mesh in (mf.shapes.icosahedron(), mf.shapes.icosphere(3)):
-        normals = vertex_normals(mesh, weighting="max")
+        normals = vertex_normals(mesh, weights="max")
         assert np.abs(normals - mesh.vertices).max() < 1e-12
 
 
 @pytest.mark.parametrize("n", [3, 9])
-def test_rmse_table_matches_the_slides(n):
+def test_rmse_table_matches_max_1999(n):
     rng = np.random.default_rng(12345)
     mesh = fans_mesh(max_experiment_rings(rng, 20000, n))
-    rmse = {w: float(np.sqrt(np.mean(centre_errors_degrees(mesh, n, w) ** 2))) for w in WEIGHTINGS}
-    for weighting, published in SLIDES.items():
-        assert rmse[weighting] == pytest.approx(published[0 if n == 3 else 1], rel=0.04), weighting
+    rmse = {w: float(np.sqrt(np.mean(centre_errors_degrees(mesh, n, w) ** 2))) for w in WEIGHTS}
+    for weights, published in MAX_1999_RMSE.items():
+        assert rmse[weights] == pytest.approx(published[0 if n == 3 else 1], rel=0.04), weights
 
 
 def test_max_beats_area_beats_uniform_at_every_valence():
@@ -88,25 +89,25 @@ def test_max_beats_area_beats_uniform_at_every_valence():
 
 def test_polygon_normals_use_vector_areas():
     cube = mf.shapes.cube()
-    for weighting in WEIGHTINGS:
-        normals = vertex_normals(cube, weighting=weighting)
-        assert np.allclose(normals, cube.vertices / np.sqrt(3)), weighting
+    for weights in WEIGHTS:
+        normals = vertex_normals(cube, weights=weights)
+        assert np.allclose(normals, cube.vertices / np.sqrt(3)), weights
 
 
 def test_degenerate_faces_contribute_nothing_and_isolated_vertices_get_zero():
     vertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0], [5, 5, 5]]
     mesh = mf.Mesh(vertices, [[0, 1, 2], [0, 1, 3]])  # second face has zero area
-    for weighting in WEIGHTINGS:
-        normals = vertex_normals(mesh, weighting=weighting)
+    for weights in WEIGHTS:
+        normals = vertex_normals(mesh, weights=weights)
         assert np.isfinite(normals).all()
-        assert np.allclose(normals[:3], [0, 0, 1]) and np.allclose(normals[3:], 0), weighting
+        assert np.allclose(normals[:3], [0, 0, 1]) and np.allclose(normals[3:], 0), weights
 
 
 def test_corner_normals_split_at_cube_edges_and_match_vertex_normals_without_creases():
     cube = mf.shapes.cube().triangulate()
-    split = corner_normals(cube, crease_angle=30)
+    split = corner_normals(cube, feature_angle=30)
     assert np.allclose(split, cube.face_normals[cube.corner_faces])
-    smooth = corner_normals(cube, crease_angle=180)
+    smooth = corner_normals(cube, feature_angle=180)
     assert np.allclose(smooth, vertex_normals(cube)[cube.face_indices])
 
 
@@ -114,11 +115,44 @@ def test_corner_normals_keep_smooth_regions_together_and_split_only_at_the_creas
     # a folded strip: two flat halves meeting at a 90-degree crease along x = 1
     v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [1, 0, -1], [1, 1, -1]], float)
     fold = mf.Mesh(v, [[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]])
-    normals = corner_normals(fold, crease_angle=45)
+    normals = corner_normals(fold, feature_angle=45)
     assert np.allclose(normals[:6], [0, 0, 1]) and np.allclose(normals[6:], [1, 0, 0])
-    assert np.allclose(corner_normals(fold, crease_angle=100)[[1, 6]], vertex_normals(fold)[[1, 1]])
+    assert np.allclose(corner_normals(fold, feature_angle=100)[[1, 6]], vertex_normals(fold)[[1, 1]])
 
 
-def test_unknown_weighting_is_a_clear_error():
-    with pytest.raises(ValueError, match="choose one of"):
-        vertex_normals(mf.shapes.cube(), weighting="gouraud")
+def test_unknown_weights_are_a_clear_error():
+    with pytest.raises(mf.ParameterError, match="choose one of"):
+        vertex_normals(mf.shapes.cube(), weights="gouraud")
+    with pytest.raises(mf.ParameterError, match="feature_angle"):
+        corner_normals(mf.shapes.cube(), feature_angle=-1)
+
+
+def test_corner_normals_split_exactly_at_the_sharp_edges_of_features():
+    from meshforge.geometry.features import sharp_edges
+
+    mesh = mf.data.load("spot_control").triangulate()
+    for angle in (20.0, 40.0):
+        normals = corner_normals(mesh, feature_angle=angle)
+        sharp = sharp_edges(mesh, feature_angle=angle)
+        offsets, corners = mesh.edge_corners
+        # across a smooth manifold edge the two corners at each end share their normal
+        for e in np.flatnonzero(~sharp & (np.diff(offsets) == 2))[:200]:
+            c1, c2 = corners[offsets[e]:offsets[e] + 2]
+            n1, n2 = mesh.corner_next[c1], mesh.corner_next[c2]
+            assert np.allclose(normals[c1], normals[n2]) and np.allclose(normals[n1], normals[c2])
+
+
+def test_deprecated_keyword_names_warn_and_give_the_same_normals():
+    mesh = mf.data.load("spot_control")
+    with pytest.warns(DeprecationWarning, match="'weighting' is deprecated.*'weights'"):
+        old = vertex_normals(mesh, weighting="max")
+    assert np.array_equal(old, vertex_normals(mesh, weights="max"))
+    with pytest.warns(DeprecationWarning, match="'crease_angle' is deprecated.*'feature_angle'"):
+        old = corner_normals(mesh, crease_angle=25)
+    assert np.array_equal(old, corner_normals(mesh, feature_angle=25))
+    with pytest.warns(DeprecationWarning, match="'weighting' is deprecated.*'weights'"):
+        old = corner_normals(mesh, weighting="area")
+    assert np.array_equal(old, corner_normals(mesh, weights="area"))
+    with pytest.warns(DeprecationWarning, match="WEIGHTINGS is deprecated"):
+        from meshforge.geometry.normals import WEIGHTINGS
+    assert WEIGHTINGS == WEIGHTS

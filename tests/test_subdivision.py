@@ -147,7 +147,7 @@ def test_catmull_clark_of_a_regular_grid_is_the_bicubic_bspline():
 
 
 def test_catmull_clark_refinement_masks_on_a_regular_grid():
-    """T8.8: vertex mask (1 6 1)⊗(1 6 1)/64, edge mask (1 6 1)⊗(1 1)/16, face mask ¼ each."""
+    """Vertex mask (1 6 1)⊗(1 6 1)/64, edge mask (1 6 1)⊗(1 1)/16, face mask ¼ each."""
     n = 8
     g = shapes.grid(n, n, size=(n, n), quads=True)
     rng = np.random.default_rng(5)
@@ -174,8 +174,8 @@ def test_loop_limit_is_invariant_under_subdivision_and_matches_many_levels():
     after = loop(mesh, levels=6).vertices[:4]
     assert np.abs(after - limit).max() < 1e-6 * mesh.bbox_diagonal
     ico = perturbed(shapes.icosahedron(), 0.05, seed=2)
-    assert np.abs(loop_limit(ico, levels=2, beta="warren").vertices[:12]
-                  - loop_limit(ico, beta="warren").vertices).max() < 1e-13
+    assert np.abs(loop_limit(ico, levels=2, vertex_rule="warren").vertices[:12]
+                  - loop_limit(ico, vertex_rule="warren").vertices).max() < 1e-13
 
 
 def test_catmull_clark_limit_is_invariant_and_matches_many_levels():
@@ -219,7 +219,7 @@ def test_boundaries_converge_to_the_cubic_bspline_of_the_boundary_polygon(scheme
 def test_infinitely_sharp_cube_edges_keep_the_cube():
     cube = shapes.cube()
     sharp = cube.edges
-    for mesh in (catmull_clark(cube, levels=3, creases=sharp), loop(cube.triangulate(), levels=3, crease_angle=30)):
+    for mesh in (catmull_clark(cube, levels=3, creases=sharp), loop(cube.triangulate(), levels=3, feature_angle=30)):
         assert np.abs(np.abs(mesh.vertices).max(axis=1) - 1.0).max() < 1e-14
     corners = catmull_clark(cube, levels=2, creases=sharp).vertices[:8]
     assert np.array_equal(corners, cube.vertices)
@@ -290,7 +290,7 @@ def test_affine_invariance(scheme):
     mesh = base.triangulate() if scheme == "loop" else base
     rng = np.random.default_rng(9)
     A, t = rng.normal(size=(3, 3)), rng.normal(size=3)
-    creases = (mesh.edges[::7], 1.3)  # crease_angle is not affine invariant: fixed edges instead
+    creases = (mesh.edges[::7], 1.3)  # feature_angle is not affine invariant: fixed edges instead
     run = {"loop": lambda m: loop(m, levels=2, creases=mesh.edges[::5]),
            "catmull_clark": lambda m: catmull_clark(m, levels=2, creases=creases)}[scheme]
     moved = run(mesh.copy_with(vertices=mesh.vertices @ A.T + t)).vertices
@@ -301,12 +301,12 @@ def test_loop_betas_match_independent_implementations():
     igl = pytest.importorskip("igl")
     trimesh = pytest.importorskip("trimesh")
     ico = perturbed(shapes.icosphere(1), 0.02, seed=10)
-    mine = loop(ico, levels=2, beta="warren").vertices
+    mine = loop(ico, levels=2, vertex_rule="warren").vertices
     theirs, _ = igl.loop(ico.vertices, ico.faces.astype(np.int64), 2)
     assert cKDTree(theirs).query(mine)[0].max() < 1e-14
     grid = perturbed(shapes.grid(5, 5), 0.02, seed=11)  # with a boundary
     theirs, _ = igl.loop(grid.vertices, grid.faces.astype(np.int64), 1)
-    assert cKDTree(theirs).query(loop(grid, beta="warren").vertices)[0].max() < 1e-14
+    assert cKDTree(theirs).query(loop(grid, vertex_rule="warren").vertices)[0].max() < 1e-14
     tv, _ = trimesh.remesh.subdivide_loop(ico.vertices, ico.faces, 2)  # Loop's β
     assert cKDTree(tv).query(loop(ico, levels=2).vertices)[0].max() < 1e-14
 
@@ -428,3 +428,22 @@ def test_inputs_are_not_changed_and_zero_levels_copy():
     assert result is not mesh and np.array_equal(result.vertices, before)
     catmull_clark(mesh, levels=2)
     assert np.array_equal(mesh.vertices, before)
+
+
+def test_deprecated_keyword_names_warn_and_give_the_same_subdivision():
+    cube = shapes.cube()
+    tri = cube.triangulate()
+    cases = [
+        (loop, tri, dict(crease_angle=30), dict(feature_angle=30), "crease_angle"),
+        (loop, tri, dict(beta="warren"), dict(vertex_rule="warren"), "beta"),
+        (loop_limit, tri, dict(crease_angle=30), dict(feature_angle=30), "crease_angle"),
+        (loop_limit, tri, dict(beta="warren"), dict(vertex_rule="warren"), "beta"),
+        (catmull_clark, cube, dict(crease_angle=30), dict(feature_angle=30), "crease_angle"),
+        (catmull_clark_limit, cube, dict(crease_angle=30), dict(feature_angle=30), "crease_angle"),
+    ]
+    for scheme, mesh, old, new, name in cases:
+        with pytest.warns(DeprecationWarning, match=f"'{name}' is deprecated"):
+            before = scheme(mesh, **old)
+        assert np.array_equal(before.vertices, scheme(mesh, **new).vertices), (scheme.__name__, name)
+    with pytest.raises(mf.ParameterError, match="vertex_rule"):
+        loop(tri, beta="warren", vertex_rule="loop")

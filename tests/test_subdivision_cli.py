@@ -46,7 +46,7 @@ def test_subdivide_reads_a_crease_file_and_a_crease_angle(capsule, tmp_path, cap
     assert run([str(tri), "-o", str(out), "--scheme", "loop", "--levels", "2", "--creases", str(creases),
                 "--crease-angle", "60", "--beta", "warren"]) == 0
     sharp = np.column_stack([edges, [2.5, 2.5, 2.5, np.inf, np.inf, np.inf]])
-    expected = loop(mesh, levels=2, creases=sharp, crease_angle=60, beta="warren")
+    expected = loop(mesh, levels=2, creases=sharp, feature_angle=60, vertex_rule="warren")
     assert np.abs(mf.load(out).vertices - expected.vertices).max() < 1e-6
     assert "wrote" in capsys.readouterr().out
 

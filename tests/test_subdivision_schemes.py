@@ -56,7 +56,7 @@ def test_doo_sabin_faces_keep_their_centroids_and_counts():
     F, E, V = spot.n_faces, len(spot.edges), spot.n_vertices
     assert result.n_vertices == spot.n_corners == 2 * E
     assert result.n_faces == F + E + V
-    # T8.6: an F-face (the first F new faces) has the centroid of its old face
+    # an F-face (the first F new faces) has the centroid of its old face
     old = np.add.reduceat(spot.vertices[spot.face_indices], spot.face_offsets[:-1]) / spot.face_degrees[:, None]
     new = np.add.reduceat(result.vertices[result.face_indices[:spot.n_corners]], spot.face_offsets[:-1])
     assert np.abs(new / spot.face_degrees[:, None] - old).max() < 1e-14
@@ -207,7 +207,7 @@ def test_phong_edge_points_follow_the_closed_form_on_a_sphere():
     """With n_a = a, n_b = b on the unit sphere the edge midpoint is m (1 + α (1 - a·b) / 2)."""
     ico = shapes.icosphere(1)
     for alpha in (0.75, 0.5, 1.0):
-        result = phong(ico, alpha=alpha, normals=ico.vertices)
+        result = phong(ico, shape_factor=alpha, normals=ico.vertices)
         e = ico.edges
         a, b = ico.vertices[e[:, 0]], ico.vertices[e[:, 1]]
         cos = np.einsum("ij,ij->i", a, b)
@@ -223,7 +223,25 @@ def test_phong_is_watertight_uses_the_normal_attribute_and_flattens_at_alpha_zer
     assert result.n_faces == ico.n_faces * 64 and counts["boundary_edges"] == 0 and counts["euler"] == 2
     with_attr = ico.copy_with(vertex_attributes={"normal": ico.vertices * 2.0})
     assert np.array_equal(phong(with_attr).vertices, phong(ico, normals=ico.vertices).vertices)
-    flat = phong(ico, levels=2, alpha=0.0)
+    flat = phong(ico, levels=2, shape_factor=0.0)
     assert cKDTree(midpoint(ico, levels=2).vertices).query(flat.vertices)[0].max() < 1e-15
     odd = phong(ico, segments=3)
     assert odd.n_faces == 9 * ico.n_faces
+
+
+def test_phong_alpha_is_the_deprecated_name_of_shape_factor():
+    ico = shapes.icosphere(1)
+    with pytest.warns(DeprecationWarning, match="'alpha' is deprecated.*'shape_factor'"):
+        old = phong(ico, alpha=0.5)
+    assert np.array_equal(old.vertices, phong(ico, shape_factor=0.5).vertices)
+
+
+def test_phong_normals_by_name_are_the_geometry_vertex_normals():
+    from meshforge.geometry.normals import vertex_normals
+
+    mesh = shapes.icosphere(1)
+    by_name = phong(mesh, normals="max").vertices
+    given = phong(mesh, normals=vertex_normals(mesh, weights="max")).vertices  # re-normalised: rounding
+    assert np.abs(by_name - given).max() < 1e-14
+    with pytest.raises(mf.ParameterError, match="normals must be"):
+        phong(mesh, normals="gouraud")

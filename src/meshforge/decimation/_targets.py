@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..errors import NotTriangleMeshError, ParameterError
@@ -39,14 +37,10 @@ def face_target(n_faces: int, *, target_faces, ratio, max_error, max_normal_angl
 
 def sharp_edges(em, mesh, feature_angle: float) -> np.ndarray:
     """(edge slots,) bool: the interior edges whose two faces meet at a dihedral angle above
-    ``feature_angle`` degrees (``em`` an editable copy of ``mesh``, faces in the same order)."""
-    state = em.state
-    n_e = em.edge_slots
-    f0 = state.he_face[0:2 * n_e:2]
-    f1 = state.he_face[1:2 * n_e:2]
-    interior = (f0 >= 0) & (f1 >= 0)
-    normals = mesh.face_normals
-    cos = np.einsum("ij,ij->i", normals[f0[interior]], normals[f1[interior]])
-    sharp = np.zeros(n_e, bool)
-    sharp[np.flatnonzero(interior)] = cos < math.cos(math.radians(feature_angle))
+    ``feature_angle`` degrees (``em`` an editable copy of ``mesh`` made by ``EditableMesh.from_mesh``,
+    whose edge slots are the rows of ``mesh.edges``)."""
+    from ..geometry.features import sharp_edges as mesh_sharp_edges
+
+    sharp = np.zeros(em.edge_slots, bool)
+    sharp[:len(mesh.edges)] = mesh_sharp_edges(mesh, feature_angle=feature_angle)
     return sharp

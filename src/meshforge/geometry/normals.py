@@ -1,11 +1,11 @@
-"""Vertex and corner normals with every weighting of the facet normals that seed 000 compares.
+"""Vertex and corner normals with the weightings of the facet normals that Max (1999) compares.
 
 For a vertex V0 with a corner in face f, let e1 = V_next − V0 and e2 = V_prev − V0 be the two
 face edges leaving V0 there, r = |e|, α the angle between them and n_f the unit face normal.
 The vertex normal is n0 ∝ Σ_corners w · n_f, normalised, with
 
 ========================  ===============================  ===========================================
-``weighting``             w                                 remark
+``weights``               w                                 remark
 ========================  ===============================  ===========================================
 ``"uniform"``             1                                 Gouraud 1971
 ``"area"``                A_f (face area)                   = Σ vector areas; Σ ½ e1×e2 for triangles
@@ -14,8 +14,8 @@ The vertex normal is n0 ∝ Σ_corners w · n_f, normalised, with
 ``"max"``                 sin α / (r1 r2)                   Max 1999: Σ (e1 × e2) / (r1² r2²)
 ========================  ===============================  ===========================================
 
-Max's weights are computed in the cross-product form of seed 000 (one cross product per corner,
-no trigonometry) and are exact for any vertex whose 1-ring lies on a sphere through it
+Max's weights are computed in his cross-product form (one cross product per corner, no
+trigonometry) and are exact for any vertex whose 1-ring lies on a sphere through it
 (N. Max, "Weights for computing vertex normals from facet normals", JGT 4(2), 1999).  For
 polygons, n_f is the normal of the face's vector area; Max's weight uses the corner's own cross
 product.  Degenerate corners (zero-length edges) and zero-area faces contribute nothing;
@@ -26,28 +26,42 @@ from __future__ import annotations
 
 import numpy as np
 
+import warnings
+
+from .._deprecate import renamed_keyword
 from .._numba import kernel
-from ..mesh import Mesh
 from ..errors import ParameterError
+from ..mesh import Mesh
 
-__all__ = ["WEIGHTINGS", "vertex_normals", "corner_normals"]
+__all__ = ["WEIGHTS", "vertex_normals", "corner_normals"]
 
-WEIGHTINGS = ("uniform", "area", "angle", "inverse-length", "max")
-_CODES = {name: code for code, name in enumerate(WEIGHTINGS)}
+WEIGHTS = ("uniform", "area", "angle", "inverse-length", "max")
+"""The facet-normal weightings, by the names ``weights`` takes."""
+_CODES = {name: code for code, name in enumerate(WEIGHTS)}
 
 
-def vertex_normals(mesh: Mesh, *, weighting: str = "angle") -> np.ndarray:
-    """(V, 3) unit vertex normals: the normalised sum of facet normals weighted by ``weighting``.
+def __getattr__(name):
+    if name == "WEIGHTINGS":  # the name before 0.2
+        warnings.warn("meshforge.geometry.normals.WEIGHTINGS is deprecated since meshforge 0.2, use WEIGHTS",
+                      DeprecationWarning, stacklevel=2)
+        return WEIGHTS
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+@renamed_keyword("weighting", "weights")
+def vertex_normals(mesh: Mesh, *, weights: str = "angle") -> np.ndarray:
+    """(V, 3) unit vertex normals: the normalised sum of facet normals weighted by ``weights``.
 
     Parameters
     ----------
     mesh : Mesh
         Any polygon mesh.
-    weighting : {"uniform", "area", "angle", "inverse-length", "max"}
+    weights : {"uniform", "area", "angle", "inverse-length", "max"}
         See the module docstring; ``"max"`` is the most accurate on smooth surfaces (Max 1999),
         ``"angle"`` the default because it does not depend on how faces are split.
+        (``weighting`` is its deprecated name.)
     """
-    code = _weighting_code(weighting)
+    code = _weights_code(weights)
     normals = np.zeros((mesh.n_vertices, 3))
     if mesh.is_triangle_mesh:
         _triangle_vertex_normals(mesh.vertices, mesh.triangles, code, normals)
@@ -58,33 +72,60 @@ def vertex_normals(mesh: Mesh, *, weighting: str = "angle") -> np.ndarray:
     return _normalize_rows(normals)
 
 
-def corner_normals(mesh: Mesh, *, crease_angle: float = 30.0, weighting: str = "angle") -> np.ndarray:
+@renamed_keyword("weighting", "weights")
+@renamed_keyword("crease_angle", "feature_angle")
+def corner_normals(mesh: Mesh, *, feature_angle: float = 30.0, weights: str = "angle") -> np.ndarray:
     """(C, 3) normals per face corner, split at sharp edges ("smoothing groups").
 
-    Around each vertex, the corners of faces joined by a smooth edge (two faces whose normals
-    differ by less than ``crease_angle`` degrees) share one normal: the weighted sum over that
-    fan only.  Boundary and non-manifold edges always split.  With ``crease_angle >= 180`` this
-    equals :func:`vertex_normals` gathered per corner; with 0 every corner gets its face normal.
+    Around each vertex, the corners of faces joined by a smooth edge share one normal: the
+    weighted sum over that fan only.  An edge is smooth when it has exactly two faces whose
+    normals differ by at most ``feature_angle`` degrees (not
+    :func:`~meshforge.geometry.features.sharp_edges`); boundary and non-manifold edges always
+    split.  With ``feature_angle >= 180`` this equals :func:`vertex_normals` gathered per
+    corner; with 0 every corner of a curved surface gets its face normal.  (``crease_angle``
+    and ``weighting`` are the deprecated names of ``feature_angle`` and ``weights``.)
     """
-    code = _weighting_code(weighting)
-    if not 0 <= crease_angle:
-        raise ParameterError(f"crease_angle must be >= 0 degrees, got {crease_angle}")
+    from .features import sharp_edges
+
+    code = _weights_code(weights)
+    sharp = sharp_edges(mesh, feature_angle=feature_angle)
     contributions = _corner_contributions(mesh, code)
-    order = np.argsort(mesh.corner_edges, kind="stable").astype(np.int32)
-    groups = _smoothing_groups(
-        mesh.face_indices, mesh.corner_faces, mesh.corner_next, mesh.corner_edges, order,
-        np.ascontiguousarray(mesh.face_normals), np.cos(np.radians(min(crease_angle, 180.0))),
-    )
+    groups = _smoothing_groups(mesh, ~sharp)
     sums = np.zeros((mesh.n_corners, 3))
     _accumulate_rows(groups, contributions, sums)
     return _normalize_rows(sums[groups])
 
 
-def _weighting_code(weighting: str) -> int:
+def _weights_code(weights: str) -> int:
     try:
-        return _CODES[weighting]
+        return _CODES[weights]
     except KeyError:
-        raise ParameterError(f"unknown weighting {weighting!r}; choose one of {', '.join(WEIGHTINGS)}") from None
+        raise ParameterError(f"unknown weights {weights!r}; choose one of {', '.join(WEIGHTS)}") from None
+
+
+def _smoothing_groups(mesh: Mesh, smooth: np.ndarray) -> np.ndarray:
+    """(C,) a group label per corner: the corners around a vertex joined across smooth edges.
+
+    Across an edge with exactly two face corners c₁, c₂ (of different faces), the corner of
+    each side at the same vertex joins: c₁ or its successor with c₂ or its successor,
+    whichever pairs share a vertex (both ways round for inconsistently oriented faces).
+    """
+    from .._kernels import union_find
+
+    offsets, corners = mesh.edge_corners
+    two = (np.diff(offsets) == 2) & smooth
+    c1 = corners[offsets[:-1][two]]
+    c2 = corners[offsets[:-1][two] + 1]
+    faces = mesh.corner_faces
+    keep = faces[c1] != faces[c2]
+    c1, c2 = c1[keep], c2[keep]
+    n1, n2 = mesh.corner_next[c1], mesh.corner_next[c2]
+    a = np.concatenate([c1, c1, n1, n1])
+    b = np.concatenate([c2, n2, c2, n2])
+    same = mesh.face_indices[a] == mesh.face_indices[b]
+    _, labels = union_find(mesh.n_corners, np.ascontiguousarray(a[same], dtype=np.int32),
+                           np.ascontiguousarray(b[same], dtype=np.int32))
+    return labels
 
 
 def _corner_contributions(mesh: Mesh, code: int) -> np.ndarray:
@@ -209,42 +250,3 @@ def _accumulate_faces(face_indices, face_offsets, values, out):
             out[t, 0] += values[f, 0]
             out[t, 1] += values[f, 1]
             out[t, 2] += values[f, 2]
-
-
-@kernel(inner=True)
-def _find(parent, i):
-    root = i
-    while parent[root] != root:
-        root = parent[root]
-    while parent[i] != root:  # path compression
-        parent[i], i = root, parent[i]
-    return root
-
-
-@kernel
-def _smoothing_groups(face_indices, corner_faces, corner_next, corner_edges, order, face_normals, cos_crease):
-    """Union corners around each vertex across smooth manifold edges; returns a root corner per corner."""
-    n = len(face_indices)
-    parent = np.arange(n, dtype=np.int32)
-    i = 0
-    while i < n:
-        j = i
-        while j + 1 < n and corner_edges[order[j + 1]] == corner_edges[order[i]]:
-            j += 1
-        if j == i + 1:  # a manifold edge: exactly two face corners run along it
-            c1, c2 = order[i], order[j]
-            f1, f2 = corner_faces[c1], corner_faces[c2]
-            cos_angle = (face_normals[f1, 0] * face_normals[f2, 0] + face_normals[f1, 1] * face_normals[f2, 1]
-                         + face_normals[f1, 2] * face_normals[f2, 2])
-            if f1 != f2 and cos_angle >= cos_crease:
-                # each edge corner and its successor sit at the two edge endpoints
-                for x in (c1, corner_next[c1]):
-                    for y in (c2, corner_next[c2]):
-                        if face_indices[x] == face_indices[y]:
-                            rx, ry = _find(parent, x), _find(parent, y)
-                            if rx != ry:
-                                parent[max(rx, ry)] = min(rx, ry)
-        i = j + 1
-    for c in range(n):
-        parent[c] = _find(parent, c)
-    return parent

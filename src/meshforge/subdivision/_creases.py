@@ -24,6 +24,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..errors import ParameterError
+from ..geometry.features import sharp_edges
 
 __all__ = ["Sharpness", "SMOOTH", "CREASE", "CORNER"]
 
@@ -40,7 +41,7 @@ class Sharpness:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_arguments(cls, mesh, topo, *, creases=None, crease_angle=None, corners=None,
+    def from_arguments(cls, mesh, topo, *, creases=None, feature_angle=None, corners=None,
                        boundary: str = "crease") -> "Sharpness":
         if boundary not in _BOUNDARY_MODES:
             raise ParameterError(f"boundary must be one of {', '.join(map(repr, _BOUNDARY_MODES))}, got {boundary!r}")
@@ -49,8 +50,8 @@ class Sharpness:
             pairs, values = _parse_pairs(creases)
             ids = edge_ids(topo, pairs)
             np.maximum.at(edge, ids, values)
-        if crease_angle is not None:
-            edge[dihedral_angles(mesh, topo) > float(crease_angle)] = np.inf
+        if feature_angle is not None:
+            edge[sharp_edges(mesh, feature_angle=feature_angle)] = np.inf
         edge[topo.boundary_edge] = np.inf
         vertex = np.zeros(topo.n_vertices)
         if corners is not None:
@@ -211,17 +212,6 @@ def edge_ids(topo, pairs: np.ndarray) -> np.ndarray:
         bad = pairs[np.flatnonzero(missing)[:10]].tolist()
         raise ParameterError(f"{int(np.sum(missing))} crease pairs are not edges of the mesh (first: {bad})")
     return pos
-
-
-def dihedral_angles(mesh, topo) -> np.ndarray:
-    """(E,) angle in degrees between the normals of the two faces of each edge (0 on the boundary)."""
-    normals = mesh.face_normals
-    ec = topo.edge_corners
-    interior = ec[:, 1] >= 0
-    n0 = normals[topo.corner_face[ec[:, 0]]]
-    n1 = normals[topo.corner_face[np.where(interior, ec[:, 1], ec[:, 0])]]
-    cos = np.clip(np.einsum("ij,ij->i", n0, n1), -1.0, 1.0)
-    return np.where(interior, np.degrees(np.arccos(cos)), 0.0)
 
 
 def child_edge_sharpness(decayed_edge: np.ndarray, n_new_edges: int) -> np.ndarray:

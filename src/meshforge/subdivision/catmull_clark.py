@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._deprecate import renamed_keyword
 from ..mesh import Mesh
 from ._creases import Sharpness
 from ._driver import CreasedLevels, check_levels, run_levels
@@ -14,7 +15,8 @@ from ..errors import ParameterError
 __all__ = ["catmull_clark", "catmull_clark_limit"]
 
 
-def catmull_clark(mesh: Mesh, *, levels: int = 1, creases=None, crease_angle: float | None = None, corners=None,
+@renamed_keyword("crease_angle", "feature_angle")
+def catmull_clark(mesh: Mesh, *, levels: int = 1, creases=None, feature_angle: float | None = None, corners=None,
                   boundary: str = "crease", return_matrix: bool = False):
     """Catmull-Clark subdivision: each n-gon becomes n quads; the limit is a C² bicubic B-spline
     surface away from extraordinary vertices.
@@ -41,7 +43,7 @@ def catmull_clark(mesh: Mesh, *, levels: int = 1, creases=None, crease_angle: fl
         Any polygon mesh, every edge in at most two faces.
     levels : int, default 1
         Number of steps; after the first every face is a quad (an n-gon gives n quads).
-    creases, crease_angle, corners, boundary, return_matrix
+    creases, feature_angle, corners, boundary, return_matrix
         As in :func:`~meshforge.subdivision.loop`.
 
     Returns
@@ -52,12 +54,13 @@ def catmull_clark(mesh: Mesh, *, levels: int = 1, creases=None, crease_angle: fl
     """
     levels = check_levels(levels)
     topo = Topology.from_mesh(mesh)
-    sharp = Sharpness.from_arguments(mesh, topo, creases=creases, crease_angle=crease_angle, corners=corners,
+    sharp = Sharpness.from_arguments(mesh, topo, creases=creases, feature_angle=feature_angle, corners=corners,
                                      boundary=boundary)
     return run_levels(mesh, levels, _levels(sharp).make, return_matrix=return_matrix, topology=topo)
 
 
-def catmull_clark_limit(mesh: Mesh, *, levels: int | None = None, creases=None, crease_angle: float | None = None,
+@renamed_keyword("crease_angle", "feature_angle")
+def catmull_clark_limit(mesh: Mesh, *, levels: int | None = None, creases=None, feature_angle: float | None = None,
                         corners=None, boundary: str = "crease", return_matrix: bool = False):
     """Positions on the Catmull-Clark limit surface: ``levels`` steps, then the limit masks.
 
@@ -74,7 +77,7 @@ def catmull_clark_limit(mesh: Mesh, *, levels: int | None = None, creases=None, 
     if levels == 0 and mesh.n_faces and not mesh.is_quad_mesh:
         raise ParameterError("the Catmull-Clark limit mask needs an all-quad mesh: pass levels >= 1")
     topo = Topology.from_mesh(mesh)
-    sharp = Sharpness.from_arguments(mesh, topo, creases=creases, crease_angle=crease_angle, corners=corners,
+    sharp = Sharpness.from_arguments(mesh, topo, creases=creases, feature_angle=feature_angle, corners=corners,
                                      boundary=boundary)
     levels_of = _levels(sharp)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._deprecate import renamed_keyword
 from ..mesh import Mesh
 from ._creases import Sharpness
 from ._driver import CreasedLevels, check_levels, require_triangles, run_levels
@@ -11,13 +12,16 @@ from ._stencil import Stencil, Step
 from ._topology import Topology, split_triangles
 from ..errors import ParameterError
 
-__all__ = ["loop", "loop_limit", "loop_beta"]
+__all__ = ["loop", "loop_limit", "loop_beta", "VERTEX_RULES"]
 
-_BETAS = ("loop", "warren")
+VERTEX_RULES = ("loop", "warren")
+"""The vertex weights β(n) ``vertex_rule`` chooses between: Loop's original or Warren's."""
 
 
-def loop(mesh: Mesh, *, levels: int = 1, creases=None, crease_angle: float | None = None, corners=None,
-         boundary: str = "crease", beta: str = "loop", return_matrix: bool = False):
+@renamed_keyword("beta", "vertex_rule")
+@renamed_keyword("crease_angle", "feature_angle")
+def loop(mesh: Mesh, *, levels: int = 1, creases=None, feature_angle: float | None = None, corners=None,
+         boundary: str = "crease", vertex_rule: str = "loop", return_matrix: bool = False):
     """Loop subdivision: every triangle becomes four, the surface converges to a C² box spline.
 
     Edge point of an interior edge ``(a, b)`` with opposite vertices ``c, d``:
@@ -43,15 +47,18 @@ def loop(mesh: Mesh, *, levels: int = 1, creases=None, crease_angle: float | Non
     creases : (k, 2) or (k, 3) array, mapping or (pairs, sharpness), optional
         Crease edges as vertex pairs; infinitely sharp unless a sharpness is given (third
         column, ``{(i, j): s}``, or ``(pairs, values)``).
-    crease_angle : float, optional
-        Also mark every edge whose dihedral angle exceeds this many degrees as sharp.
+    feature_angle : float, optional
+        Also mark every edge whose dihedral angle exceeds this many degrees as an infinitely
+        sharp crease (:func:`meshforge.geometry.features.sharp_edges`; ``crease_angle`` is its
+        deprecated name).
     corners : array of vertex ids, mapping or (ids, sharpness), optional
         Corner vertices (kept fixed); a finite value makes a semi-sharp vertex.
     boundary : {"crease", "corners"}, default "crease"
         Boundaries are always sharp creases (they converge to the cubic B-spline of the
         boundary polygon); ``"corners"`` also pins boundary vertices with a single face.
-    beta : {"loop", "warren"}, default "loop"
-        The vertex weight: Loop's original or Warren's simplified ``3/(8n)``.
+    vertex_rule : {"loop", "warren"}, default "loop"
+        The vertex weight β: Loop's original or Warren's simplified ``3/(8n)`` (``beta`` is its
+        deprecated name).
     return_matrix : bool, default False
         Also return the sparse subdivision matrix ``S`` (new vertices = ``S @ old``), the
         product of the per-level matrices.
@@ -70,18 +77,20 @@ def loop(mesh: Mesh, *, levels: int = 1, creases=None, crease_angle: float | Non
         For edges shared by more than two faces.
     """
     levels = check_levels(levels)
-    _check_beta(beta)
+    _check_vertex_rule(vertex_rule)
     require_triangles(mesh, "Loop subdivision")
     topo = Topology.from_mesh(mesh)
-    sharp = Sharpness.from_arguments(mesh, topo, creases=creases, crease_angle=crease_angle, corners=corners,
+    sharp = Sharpness.from_arguments(mesh, topo, creases=creases, feature_angle=feature_angle, corners=corners,
                                      boundary=boundary)
-    levels_of = _levels(sharp, beta)
+    levels_of = _levels(sharp, vertex_rule)
 
     return run_levels(mesh, levels, levels_of.make, return_matrix=return_matrix, topology=topo)
 
 
-def loop_limit(mesh: Mesh, *, levels: int = 0, creases=None, crease_angle: float | None = None, corners=None,
-               boundary: str = "crease", beta: str = "loop", return_matrix: bool = False):
+@renamed_keyword("beta", "vertex_rule")
+@renamed_keyword("crease_angle", "feature_angle")
+def loop_limit(mesh: Mesh, *, levels: int = 0, creases=None, feature_angle: float | None = None, corners=None,
+               boundary: str = "crease", vertex_rule: str = "loop", return_matrix: bool = False):
     """Positions on the Loop limit surface: ``levels`` Loop steps, then the limit masks.
 
     Interior vertex of valence n: ``(1 - nχ) v + χ Σ v_j`` with ``χ = 1 / (n + 3/(8β))``
@@ -94,22 +103,22 @@ def loop_limit(mesh: Mesh, *, levels: int = 0, creases=None, crease_angle: float
     parameters as in :func:`loop`.
     """
     levels = check_levels(levels)
-    _check_beta(beta)
+    _check_vertex_rule(vertex_rule)
     require_triangles(mesh, "the Loop limit")
     topo = Topology.from_mesh(mesh)
-    sharp = Sharpness.from_arguments(mesh, topo, creases=creases, crease_angle=crease_angle, corners=corners,
+    sharp = Sharpness.from_arguments(mesh, topo, creases=creases, feature_angle=feature_angle, corners=corners,
                                      boundary=boundary)
-    levels_of = _levels(sharp, beta)
+    levels_of = _levels(sharp, vertex_rule)
 
     def finish(topo: Topology) -> Stencil:
         levels_of.sharp.check_limit(levels)
-        return loop_limit_stencil(topo, levels_of.sharp, beta)
+        return loop_limit_stencil(topo, levels_of.sharp, vertex_rule)
 
     return run_levels(mesh, levels, levels_of.make, return_matrix=return_matrix, topology=topo, finish=finish)
 
 
-def _levels(sharp: Sharpness, beta: str) -> CreasedLevels:
-    return CreasedLevels(sharp, lambda topo, sh: loop_step(topo, sh, beta), split_triangles,
+def _levels(sharp: Sharpness, vertex_rule: str) -> CreasedLevels:
+    return CreasedLevels(sharp, lambda topo, sh: loop_step(topo, sh, vertex_rule), split_triangles,
                          lambda topo: 3 * topo.n_faces)
 
 
@@ -125,7 +134,7 @@ def loop_beta(valence: np.ndarray, rule: str = "loop") -> np.ndarray:
     return table[np.maximum(valence, 1) - 1]
 
 
-def loop_step(topo: Topology, sharp: Sharpness, beta: str) -> Step:
+def loop_step(topo: Topology, sharp: Sharpness, vertex_rule: str) -> Step:
     """The stencil of one Loop step: old vertices, then one edge point per edge."""
     V, E = topo.n_vertices, topo.n_edges
     cv, nxt, prv = topo.corner_vertex, topo.corner_next, topo.corner_prev
@@ -141,7 +150,7 @@ def loop_step(topo: Topology, sharp: Sharpness, beta: str) -> Step:
     stencil.dense(V + np.arange(E), [a, b, c, d], [w_ab, w_ab, w_cd, w_cd])
 
     n = topo.valence
-    b_n = np.where(n > 0, loop_beta(n, beta), 0.0)
+    b_n = np.where(n > 0, loop_beta(n, vertex_rule), 0.0)
     diag, nbr, _ = sharp.vertex_masks(topo, 1.0 - n * b_n, b_n)
     rows, cols, _ = topo.edge_ends
     stencil.dense(np.arange(V), np.arange(V), diag)
@@ -149,11 +158,11 @@ def loop_step(topo: Topology, sharp: Sharpness, beta: str) -> Step:
     return Step(stencil)
 
 
-def loop_limit_stencil(topo: Topology, sharp: Sharpness, beta: str) -> Stencil:
+def loop_limit_stencil(topo: Topology, sharp: Sharpness, vertex_rule: str) -> Stencil:
     """Limit masks at the vertices of ``topo`` (same vertex count)."""
     V = topo.n_vertices
     n = topo.valence
-    b_n = np.where(n > 0, loop_beta(n, beta), 1.0)
+    b_n = np.where(n > 0, loop_beta(n, vertex_rule), 1.0)
     chi = np.where(n > 0, 1.0 / (n + 3.0 / (8.0 * b_n)), 0.0)
     diag, nbr, _ = sharp.vertex_masks(topo, 1.0 - n * chi, chi, crease_diag=2.0 / 3.0, crease_nbr=1.0 / 6.0,
                                       limit=True)
@@ -161,6 +170,6 @@ def loop_limit_stencil(topo: Topology, sharp: Sharpness, beta: str) -> Stencil:
     return Stencil(V, V).dense(np.arange(V), np.arange(V), diag).scattered(rows, cols, nbr)
 
 
-def _check_beta(beta: str) -> None:
-    if beta not in _BETAS:
-        raise ParameterError(f"beta must be one of {', '.join(map(repr, _BETAS))}, got {beta!r}")
+def _check_vertex_rule(vertex_rule: str) -> None:
+    if vertex_rule not in VERTEX_RULES:
+        raise ParameterError(f"vertex_rule must be one of {', '.join(map(repr, VERTEX_RULES))}, got {vertex_rule!r}")

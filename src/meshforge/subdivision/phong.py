@@ -4,16 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._deprecate import renamed_keyword
+from ..geometry.normals import WEIGHTS, vertex_normals
 from ..mesh import Mesh
 from ._driver import VertexData, check_levels, float_attributes, require_triangles
 from ._stencil import Stencil
 from ._topology import INDEX, Topology
 from ..errors import ParameterError
 
-__all__ = ["phong", "vertex_normals"]
+__all__ = ["phong"]
 
 
-def phong(mesh: Mesh, *, levels: int = 1, alpha: float = 0.75, normals=None, segments: int | None = None) -> Mesh:
+@renamed_keyword("alpha", "shape_factor")
+def phong(mesh: Mesh, *, levels: int = 1, shape_factor: float = 0.75, normals=None,
+          segments: int | None = None) -> Mesh:
     """Phong tessellation: each triangle becomes a quadratic patch through its corners.
 
     A point with barycentric coordinates ``(u, v, w)`` of triangle ``(p_i, p_j, p_k)`` is first
@@ -36,11 +40,13 @@ def phong(mesh: Mesh, *, levels: int = 1, alpha: float = 0.75, normals=None, seg
     levels : int, default 1
         Tessellation level: every edge is cut into ``2**levels`` segments (faces × 4 per level,
         like the other schemes; the patch is evaluated once from the input, not recursively).
-    alpha : float, default 0.75
-        Shape factor α.
-    normals : None, "angle", "area" or (V, 3) array
+    shape_factor : float, default 0.75
+        The shape factor α (``alpha`` is its deprecated name).
+    normals : None, a weighting name or (V, 3) array
         Vertex normals.  ``None`` uses the vertex attribute ``"normal"`` when the mesh has one,
-        else angle-weighted face normals; ``"angle"`` / ``"area"`` force the computed ones.
+        else angle-weighted face normals; a name of
+        :data:`meshforge.geometry.normals.WEIGHTS` (``"angle"``, ``"area"``, ``"max"`` …)
+        forces :func:`~meshforge.geometry.normals.vertex_normals` with those weights.
     segments : int, optional
         Any number of segments per edge instead of ``2**levels``.
 
@@ -66,7 +72,7 @@ def phong(mesh: Mesh, *, levels: int = 1, alpha: float = 0.75, normals=None, seg
     offset = np.einsum("ij,ij->i", p[rows] - mesh.vertices[cols], N[cols]) * w
     correction = np.stack([np.bincount(rows, offset * N[cols, d], minlength=len(p)) for d in range(3)],
                           axis=1).astype(float)
-    X[:, :3] = p - float(alpha) * correction
+    X[:, :3] = p - float(shape_factor) * correction
     vertices, vertex_attributes = data.unpack(X)
 
     faces, corner_weights = node_ids, bary
@@ -84,36 +90,17 @@ def phong(mesh: Mesh, *, levels: int = 1, alpha: float = 0.75, normals=None, seg
                 corner_attributes=corner_attributes, allow_degenerate_faces=True)
 
 
-def vertex_normals(mesh: Mesh, weighting: str = "angle") -> np.ndarray:
-    """(V, 3) unit vertex normals: face normals weighted by corner angle or by face area."""
-    if weighting not in ("angle", "area"):
-        raise ParameterError(f"normal weighting must be 'angle' or 'area', got {weighting!r}")
-    tri = mesh.triangles
-    p = mesh.vertices[tri]
-    if weighting == "area":
-        per_corner = np.repeat(mesh.face_vector_areas, 3, axis=0)
-    else:
-        e1 = np.roll(p, -1, axis=1) - p
-        e2 = np.roll(p, 1, axis=1) - p
-        cos = np.einsum("fki,fki->fk", e1, e2)
-        sin = np.linalg.norm(np.cross(e1, e2), axis=2)
-        angles = np.arctan2(sin, cos)
-        per_corner = (angles[:, :, None] * mesh.face_normals[:, None, :]).reshape(-1, 3)
-    idx = tri.ravel()
-    sums = np.stack([np.bincount(idx, per_corner[:, d], minlength=mesh.n_vertices) for d in range(3)],
-                    axis=1).astype(float)
-    length = np.linalg.norm(sums, axis=1, keepdims=True)
-    return np.divide(sums, length, out=np.zeros_like(sums), where=length > 0)
-
-
 def _normals(mesh: Mesh, normals) -> np.ndarray:
     if normals is None:
         if "normal" in mesh.vertex_attributes:
             normals = np.asarray(mesh.vertex_attributes["normal"], dtype=float)
         else:
-            return vertex_normals(mesh, "angle")
+            return vertex_normals(mesh, weights="angle")
     if isinstance(normals, str):
-        return vertex_normals(mesh, normals)
+        if normals not in WEIGHTS:
+            raise ParameterError(f"normals must be None, one of {', '.join(WEIGHTS)} or a (V, 3) array, "
+                                 f"got {normals!r}")
+        return vertex_normals(mesh, weights=normals)
     normals = np.asarray(normals, dtype=float)
     if normals.shape != (mesh.n_vertices, 3):
         raise ParameterError(f"normals must have shape ({mesh.n_vertices}, 3), got {normals.shape}")
