@@ -25,15 +25,12 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import connected_components
 
-from ..errors import ParameterError, SolverError
+from ..errors import ParameterError
 from ..geometry.laplacian import WEIGHTS, EdgeOperator, edge_weights
 from ..mesh import Mesh
 
-__all__ = ["BOUNDARY_MODES", "SmoothingReport", "Stencil", "vertex_mask", "moved", "finish", "factorize",
-           "unconstrained", "SOLVERS", "SPDSolver"]
+__all__ = ["BOUNDARY_MODES", "SmoothingReport", "Stencil", "vertex_mask", "moved", "finish", "unconstrained"]
 
 BOUNDARY_MODES = ("fixed", "smooth", "along")
 _STALE_ATTRIBUTES = ("normal", "normals")
@@ -198,104 +195,11 @@ def unconstrained(n_vertices: int, edges: np.ndarray, free: np.ndarray, constrai
     has the constant vectors in its kernel; SuperLU would not always notice and return a
     meaningless solution instead of failing.
     """
+    from scipy.sparse.csgraph import connected_components
+
     graph = sp.coo_array((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n_vertices, n_vertices))
     _, labels = connected_components(graph, directed=False)
     needs = np.zeros(labels.max() + 1 if len(labels) else 0, dtype=bool)
     needs[labels[free]] = True
     needs[labels[constrained]] = False
     return bool(needs.any())
-
-
-def factorize(matrix: sp.sparray, *, symmetric: bool, what: str):
-    """A solve function for ``matrix`` (sparse LU, SuperLU), factorised once and reused.
-
-    Symmetric systems use SuperLU's symmetric mode (minimum-degree ordering of AᵀA + A,
-    diagonal pivots), which kept the factors 2x smaller than COLAMD on the systems measured in
-    docs/smoothing.md.
-    """
-    matrix = sp.csc_matrix(matrix)
-    try:
-        if symmetric:
-            lu = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                           options={"SymmetricMode": True})
-        else:
-            lu = spla.splu(matrix)
-    except RuntimeError as error:  # "Factor is exactly singular"
-        raise SolverError(f"{what}: the sparse system is singular ({error}); "
-                          "fix at least one vertex per connected component") from None
-    return lu.solve
-
-
-SOLVERS = ("auto", "direct", "cg")
-DIRECT_LIMIT = 5_000
-"""Default for ``solver="auto"``: factorise systems of at most this many unknowns, CG above."""
-CG_TOLERANCE = 1e-10
-
-
-class SPDSolver:
-    """Repeated solves with one symmetric positive definite matrix, three right-hand sides at once.
-
-    ``"direct"``: one SuperLU factorisation, reused by every :meth:`solve`.  ``"cg"``: conjugate
-    gradients with a Jacobi preconditioner on all three columns together, warm-started from
-    ``x0``, to a residual of 1e-10 relative to the right-hand side; if that fails within
-    10·√n + 100 steps it falls back to the factorisation.  ``"auto"`` picks direct up to
-    ``direct_limit`` unknowns (and for non-symmetric systems), CG above; each caller sets the
-    limit it measured (docs/smoothing.md): the global least-squares normal equations need 30–35
-    CG steps on every mesh, so CG wins from a few thousand unknowns, while the implicit cotan
-    system of an irregular scan needs 50–130 steps and the factorisation stays faster up to
-    about 80k vertices.
-    """
-
-    def __init__(self, matrix: sp.sparray, *, solver: str = "auto", what: str = "solve", symmetric: bool = True,
-                 direct_limit: int = DIRECT_LIMIT):
-        if solver not in SOLVERS:
-            raise ParameterError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
-        self.matrix = sp.csr_array(matrix)
-        self.what = what
-        self.symmetric = symmetric
-        n = self.matrix.shape[0]
-        self.method = solver if solver != "auto" else ("direct" if n <= direct_limit or not symmetric else "cg")
-        self._direct = None
-        self.iterations: list[int] = []
-        if self.method == "direct":
-            self._direct = factorize(self.matrix, symmetric=symmetric, what=what)
-        else:
-            diagonal = self.matrix.diagonal()
-            if not np.all(diagonal > 0):
-                raise SolverError(f"{what}: the matrix is not positive definite (non-positive diagonal)")
-            self._inverse_diagonal = 1.0 / diagonal
-            self._max_steps = int(10 * np.sqrt(n)) + 100
-
-    def solve(self, rhs: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray:
-        if self.method == "cg":
-            x = self._cg(rhs, x0)
-            if x is not None:
-                return x
-            self.method = "direct"   # did not converge: fall back, and stay there for later solves
-            self._direct = factorize(self.matrix, symmetric=self.symmetric, what=self.what)
-        return self._direct(rhs)
-
-    def _cg(self, b: np.ndarray, x0):
-        A, dinv = self.matrix, self._inverse_diagonal[:, None]
-        x = np.zeros_like(b) if x0 is None else np.array(x0, dtype=float)
-        r = b - A @ x
-        b_norm = np.linalg.norm(b, axis=0)
-        tolerance = CG_TOLERANCE * np.maximum(b_norm, max(b_norm.max(), np.finfo(float).tiny))
-        z = dinv * r
-        p = z.copy()
-        rz = np.einsum("ij,ij->j", r, z)
-        for step in range(self._max_steps + 1):
-            if np.all(np.linalg.norm(r, axis=0) <= tolerance):
-                self.iterations.append(step)
-                return x
-            Ap = A @ p
-            pAp = np.einsum("ij,ij->j", p, Ap)
-            alpha = np.divide(rz, pAp, out=np.zeros_like(rz), where=pAp > 0)
-            x += alpha * p
-            r -= alpha * Ap
-            z = dinv * r
-            rz_next = np.einsum("ij,ij->j", r, z)
-            beta = np.divide(rz_next, rz, out=np.zeros_like(rz), where=rz > 0)
-            rz = rz_next
-            p = z + beta * p
-        return None

@@ -8,7 +8,8 @@ import scipy.sparse as sp
 from ..errors import ParameterError, SolverError
 from ..geometry.laplacian import EdgeOperator, edge_weights, vertex_areas
 from ..mesh import Mesh
-from ._common import check_weights, factorize, moved, unconstrained, vertex_mask
+from ..linalg import factorize
+from ._common import check_weights, moved, unconstrained, vertex_mask
 
 __all__ = ["fair"]
 

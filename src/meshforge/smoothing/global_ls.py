@@ -6,11 +6,11 @@ import time
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ..errors import ParameterError, SolverError
 from ..mesh import Mesh
-from ._common import SPDSolver, Stencil, finish, unconstrained, vertex_mask
+from ..linalg import SPDSolver
+from ._common import Stencil, finish, unconstrained, vertex_mask
 
 __all__ = ["global_laplacian_smoothing", "SOLVERS"]
 
@@ -90,6 +90,8 @@ def global_laplacian_smoothing(mesh: Mesh, *, beta: float = 0.1, anchors=None, a
             if normal.iterations:
                 details["cg_iterations"] = normal.iterations
         else:
+            import scipy.sparse.linalg as spla
+
             columns, steps = [], []
             for k in range(3):
                 result = spla.lsqr(matrix, rhs[:, k], atol=1e-12, btol=1e-12, iter_lim=20 * matrix.shape[1],

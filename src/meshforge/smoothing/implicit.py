@@ -9,7 +9,8 @@ import scipy.sparse as sp
 
 from ..geometry.laplacian import vertex_areas
 from ..mesh import Mesh
-from ._common import SPDSolver, Stencil, check_iterations, finish
+from ..linalg import SPDSolver
+from ._common import Stencil, check_iterations, finish
 from ..errors import ParameterError
 
 __all__ = ["implicit_fairing"]
@@ -42,7 +43,7 @@ def implicit_fairing(mesh: Mesh, *, time_step: float = 10.0, iterations: int = 1
     linearised flow; re-assembling per step, true mean-curvature flow, is not done) and its
     solver is reused by every iteration: one sparse factorisation (SuperLU), or for large
     meshes preconditioned conjugate gradients warm-started from the previous iterate (the
-    paper's choice; ``solver``, see :class:`~meshforge.smoothing._common.SPDSolver`).
+    paper's choice; ``solver``, see :class:`meshforge.linalg.SPDSolver`).
 
     Volume: with ``preserve_volume`` on a closed mesh without fixed vertices, every iteration
     scales the vertices about their mean by (V⁰/Vⁿ)^{1/3} (the paper's rescaling).  Open meshes

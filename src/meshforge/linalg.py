@@ -1,0 +1,164 @@
+"""Sparse solvers for the symmetric positive definite systems of geometry processing.
+
+Smoothing, fairing, deformation and spectral processing all solve systems like
+(M − t L) X = b or (L M⁻¹ L) X = b with one sparse matrix and the three coordinates as
+right-hand sides, often many times with the same matrix.  Two tools:
+
+- :func:`factorize` — one sparse LU factorisation (SuperLU through scipy), returned as a solve
+  function; symmetric systems use SuperLU's symmetric mode (minimum-degree ordering of
+  AᵀA + A, diagonal pivots), which kept the factors about 2x smaller than the default COLAMD
+  ordering on the smoothing systems measured (docs/smoothing.md);
+- :class:`SPDSolver` — repeated solves with one SPD matrix: the factorisation, or conjugate
+  gradients with a Jacobi preconditioner on all right-hand-side columns at once, warm-started,
+  falling back to the factorisation when CG does not converge.
+
+A singular matrix raises :class:`~meshforge.errors.SolverError` (typically a connected part
+with no fixed vertex: a Laplacian then knows positions only up to a translation).
+
+References: Y. Saad, *Iterative Methods for Sparse Linear Systems*, 2nd ed., SIAM 2003
+(preconditioned CG, §9.2); J. W. Demmel, S. C. Eisenstat, J. R. Gilbert, X. S. Li,
+J. W. H. Liu, "A supernodal approach to sparse partial pivoting", SIAM J. Matrix Anal. Appl.
+20(3), 1999 (SuperLU).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ParameterError, SolverError
+
+__all__ = ["factorize", "SPDSolver", "SOLVERS", "DIRECT_LIMIT", "CG_TOLERANCE"]
+
+SOLVERS = ("auto", "direct", "cg")
+"""The ``solver`` choices of :class:`SPDSolver`."""
+DIRECT_LIMIT = 5_000
+"""Default for ``solver="auto"``: factorise systems of at most this many unknowns, CG above."""
+CG_TOLERANCE = 1e-10
+"""CG stops when every column's residual is at most this times its right-hand side's norm."""
+
+
+def factorize(matrix, *, symmetric: bool, what: str = "solve"):
+    """A solve function ``b ↦ A⁻¹ b`` for the sparse square ``matrix`` A, factorised once (SuperLU).
+
+    Parameters
+    ----------
+    matrix : scipy sparse matrix or array, (n, n)
+    symmetric : bool
+        A is symmetric: use SuperLU's symmetric mode (minimum-degree ordering of AᵀA + A, no
+        off-diagonal pivoting).
+    what : str
+        What is being solved, for the error message.
+
+    Returns
+    -------
+    callable
+        ``solve(b)`` for (n,) or (n, k) right-hand sides.
+
+    Raises
+    ------
+    SolverError
+        The matrix is singular.
+    """
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    matrix = sp.csc_matrix(matrix)
+    try:
+        if symmetric:
+            lu = spla.splu(matrix, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                           options={"SymmetricMode": True})
+        else:
+            lu = spla.splu(matrix)
+    except RuntimeError as error:  # "Factor is exactly singular"
+        raise SolverError(f"{what}: the sparse system is singular ({error}); "
+                          "fix at least one vertex per connected component") from None
+    return lu.solve
+
+
+class SPDSolver:
+    """Repeated solves with one symmetric positive definite matrix, all right-hand-side columns at once.
+
+    ``solver="direct"``: one SuperLU factorisation (:func:`factorize`), reused by every
+    :meth:`solve`.  ``"cg"``: conjugate gradients with a Jacobi (diagonal) preconditioner on
+    all columns together, warm-started from ``x0``, to a residual of :data:`CG_TOLERANCE`
+    relative to the right-hand side; if that fails within 10·√n + 100 steps it falls back to
+    the factorisation (and keeps it for later solves).  ``"auto"`` picks direct up to
+    ``direct_limit`` unknowns (and for non-symmetric systems), CG above: each caller sets the
+    limit it measured, since the crossover depends on how many CG steps its systems need
+    (docs/smoothing.md: 30–35 for the global least-squares normal equations, 50–130 for the
+    implicit cotan system of an irregular scan).
+
+    Parameters
+    ----------
+    matrix : scipy sparse matrix or array, (n, n)
+    solver : {"auto", "direct", "cg"}, default "auto"
+    what : str
+        What is being solved, for error messages.
+    symmetric : bool, default True
+        False for a non-symmetric matrix (always factorised then).
+    direct_limit : int, default :data:`DIRECT_LIMIT`
+
+    Attributes
+    ----------
+    method : str
+        "direct" or "cg", as chosen (becomes "direct" after a CG fallback).
+    iterations : list of int
+        CG steps of each CG solve.
+    """
+
+    def __init__(self, matrix, *, solver: str = "auto", what: str = "solve", symmetric: bool = True,
+                 direct_limit: int = DIRECT_LIMIT):
+        import scipy.sparse as sp
+
+        if solver not in SOLVERS:
+            raise ParameterError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
+        self.matrix = sp.csr_array(matrix)
+        self.what = what
+        self.symmetric = symmetric
+        n = self.matrix.shape[0]
+        self.method = solver if solver != "auto" else ("direct" if n <= direct_limit or not symmetric else "cg")
+        self._direct = None
+        self.iterations: list[int] = []
+        if self.method == "direct":
+            self._direct = factorize(self.matrix, symmetric=symmetric, what=what)
+        else:
+            diagonal = self.matrix.diagonal()
+            if not np.all(diagonal > 0):
+                raise SolverError(f"{what}: the matrix is not positive definite (non-positive diagonal)")
+            self._inverse_diagonal = 1.0 / diagonal
+            self._max_steps = int(10 * np.sqrt(n)) + 100
+
+    def solve(self, rhs: np.ndarray, x0: np.ndarray | None = None) -> np.ndarray:
+        """A⁻¹ ``rhs`` for an (n, k) right-hand side (``x0``: the CG start, e.g. the previous solution)."""
+        if self.method == "cg":
+            x = self._cg(rhs, x0)
+            if x is not None:
+                return x
+            self.method = "direct"   # did not converge: fall back, and stay there for later solves
+            self._direct = factorize(self.matrix, symmetric=self.symmetric, what=self.what)
+        return self._direct(rhs)
+
+    def _cg(self, b: np.ndarray, x0):
+        A, dinv = self.matrix, self._inverse_diagonal[:, None]
+        x = np.zeros_like(b) if x0 is None else np.array(x0, dtype=float)
+        r = b - A @ x
+        b_norm = np.linalg.norm(b, axis=0)
+        tolerance = CG_TOLERANCE * np.maximum(b_norm, max(b_norm.max(), np.finfo(float).tiny))
+        z = dinv * r
+        p = z.copy()
+        rz = np.einsum("ij,ij->j", r, z)
+        for step in range(self._max_steps + 1):
+            if np.all(np.linalg.norm(r, axis=0) <= tolerance):
+                self.iterations.append(step)
+                return x
+            Ap = A @ p
+            pAp = np.einsum("ij,ij->j", p, Ap)
+            alpha = np.divide(rz, pAp, out=np.zeros_like(rz), where=pAp > 0)
+            x += alpha * p
+            r -= alpha * Ap
+            z = dinv * r
+            rz_next = np.einsum("ij,ij->j", r, z)
+            beta = np.divide(rz_next, rz, out=np.zeros_like(rz), where=rz > 0)
+            rz = rz_next
+            p = z + beta * p
+        return None
