@@ -82,6 +82,19 @@ def test_mass_matrices_match_libigl_and_sum_to_the_area():
             assert areas.sum() == pytest.approx(m.area, rel=1e-12)
 
 
+def test_vertex_areas_sum_to_the_surface_area_by_default_even_with_slivers():
+    from test_smoothing import sliver_disc
+
+    sliver = Mesh([[0, 0, 0], [1, -np.tan(np.radians(1)), 0], [1, np.tan(np.radians(1)), 0]], [[0, 1, 2]])
+    for mesh in (sliver, sliver_disc(), jittered_grid(10, amount=0.4)[0], shapes.icosphere(2)):
+        for kind in ("voronoi", "barycentric"):
+            assert vertex_areas(mesh, kind).sum() == pytest.approx(mesh.area, rel=1e-12)
+            assert mass_matrix(mesh, kind).sum() == pytest.approx(mesh.area, rel=1e-12)
+    # PMP's clamped variant loses area exactly where a non-obtuse triangle has an angle under 3 degrees
+    assert vertex_areas(sliver, clamp=True).sum() < 0.99 * sliver.area
+    assert vertex_areas(shapes.icosphere(2), clamp=True).sum() == pytest.approx(shapes.icosphere(2).area, rel=1e-12)
+
+
 def test_voronoi_area_of_an_obtuse_triangle_gives_half_to_the_obtuse_corner():
     mesh = Mesh([[0, 0, 0], [4, 0, 0], [2, 0.5, 0]], [[0, 1, 2]])   # obtuse at vertex 2
     areas = vertex_areas(mesh, "voronoi")
@@ -100,7 +113,7 @@ def test_cotan_laplacian_over_voronoi_area_is_twice_the_mean_curvature_on_a_sphe
     for kind in ("voronoi", "barycentric"):
         curvature_normal = (laplacian(sphere, "cotan") @ sphere.vertices) / vertex_areas(sphere, kind)[:, None]
         magnitude = np.linalg.norm(curvature_normal, axis=1)
-        assert magnitude.mean() == pytest.approx(2.0, rel=0.01)   # papers.md T10.2
+        assert magnitude.mean() == pytest.approx(2.0, rel=0.01)
         inward = -np.einsum("ij,ij->i", curvature_normal, sphere.vertices)
         assert np.all(inward > 0)
 
@@ -129,7 +142,7 @@ def test_random_walk_and_symmetric_forms_share_their_spectrum(weights):
 
 
 def test_umbrella_operator_on_the_torus_grid_has_the_fourier_eigenvalues():
-    m, n = 12, 9   # shapes.torus splits quads along (i, j)-(i+1, j+1): 6 neighbours as in papers.md T3
+    m, n = 12, 9   # shapes.torus splits quads along (i, j)-(i+1, j+1): 6 neighbours a vertex
     mesh = shapes.torus(n_major=m, n_minor=n)
     P = laplacian(mesh, "uniform", normalization="random-walk") + sp.eye_array(mesh.n_vertices)
     i, j = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")

@@ -35,7 +35,8 @@ def rms_to_unit_sphere(mesh):
 
 
 def torus_mode(m=12, n=9, a=2, b=3):
-    """The torus grid of papers.md T3 and one Fourier mode x = cos(θ1 i + θ2 j) with its P-eigenvalue w."""
+    """A regular torus grid (six neighbours a vertex) and one Fourier mode x = cos(θ1 i + θ2 j) with its
+    eigenvalue w of the umbrella average P: w = (cos θ1 + cos θ2 + cos(θ1 + θ2)) / 3."""
     mesh = shapes.torus(n_major=m, n_minor=n)
     i, j = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
     t1, t2 = 2 * np.pi * a / m, 2 * np.pi * b / n
@@ -44,14 +45,14 @@ def torus_mode(m=12, n=9, a=2, b=3):
     return mesh.copy_with(vertices=np.stack([mode, 0 * mode, 0 * mode], axis=1)), mode, w
 
 
-# ---------------------------------------------------------------- exact transfer functions (papers.md)
+# ---------------------------------------------------------------- exact transfer functions
 def test_taubin_scales_a_fourier_mode_by_the_transfer_function():
     mesh, mode, w = torus_mode()
     k = 1 - w
     lam, mu = 0.6307, -0.6732
     out = taubin(mesh, iterations=10, lam=lam, mu=mu)
     expected = ((1 - lam * k) * (1 - mu * k)) ** 10 * mode
-    assert np.abs(out.vertices[:, 0] - expected).max() < 1e-14          # T4.1
+    assert np.abs(out.vertices[:, 0] - expected).max() < 1e-14
 
 
 def test_laplacian_smoothing_scales_a_fourier_mode_by_one_minus_lambda_k():
@@ -64,7 +65,7 @@ def test_laplacian_smoothing_scales_a_fourier_mode_by_one_minus_lambda_k():
 def test_hc_follows_the_papers_recursion_per_mode(alpha, beta, iterations):
     mesh, mode, w = torus_mode()
     out = hc_laplacian(mesh, iterations=iterations, alpha=alpha, beta=beta)
-    g = w - (beta + (1 - beta) * w) * (w - 1 + alpha)         # T3.1 / T3.2
+    g = w - (beta + (1 - beta) * w) * (w - 1 + alpha)         
     h = alpha * (beta + (1 - beta) * w)
     amplitude = 1.0
     for _ in range(iterations):
@@ -76,7 +77,7 @@ def test_hc_follows_the_papers_recursion_per_mode(alpha, beta, iterations):
 def test_implicit_umbrella_step_divides_a_mode_by_one_plus_t_k(time_step):
     mesh, mode, w = torus_mode(a=3, b=2)
     out = implicit_fairing(mesh, weights="uniform", time_step=time_step, preserve_volume=False)
-    assert np.abs(out.vertices[:, 0] - mode / (1 + time_step * (1 - w))).max() < 1e-12     # T10.1
+    assert np.abs(out.vertices[:, 0] - mode / (1 + time_step * (1 - w))).max() < 1e-12
 
 
 # ---------------------------------------------------------------- planes
@@ -109,7 +110,7 @@ def test_graph_weight_smoothing_moves_planar_vertices_within_their_plane(weights
 def test_bilateral_denoising_leaves_a_plane_unchanged():
     mesh, _ = jittered_grid(10)
     out = bilateral_denoising(mesh, iterations=3, boundary="smooth")
-    assert np.abs(out.vertices - mesh.vertices).max() < 1e-14        # T10.4: every h is 0
+    assert np.abs(out.vertices - mesh.vertices).max() < 1e-14  # every h is 0
 
 
 # ---------------------------------------------------------------- spheres
@@ -139,7 +140,7 @@ def test_hc_loses_far_less_volume_than_laplacian_on_a_noisy_sphere():
     noisy = noisy_sphere(level=4)
     _, hc = hc_laplacian(noisy, iterations=10, return_report=True)
     _, lap = laplacian_smoothing(noisy, iterations=10, lam=1.0, return_report=True)
-    assert (1 - hc.volume_ratio) < 0.1 * (1 - lap.volume_ratio)       # T3.3
+    assert (1 - hc.volume_ratio) < 0.1 * (1 - lap.volume_ratio)
 
 
 def test_implicit_fairing_restores_the_volume_of_a_closed_mesh():
@@ -155,7 +156,7 @@ def test_bilateral_radial_bias_on_a_sphere_is_small():
     sphere = shapes.icosphere(5)
     out = bilateral_denoising(sphere, iterations=1, sigma_c=0.05)
     change = np.linalg.norm(out.vertices, axis=1).mean() - 1.0
-    assert abs(change) < 0.005                                        # T10.6
+    assert abs(change) < 0.005
 
 
 def test_bilateral_keeps_a_ridge_that_laplacian_rounds():
@@ -172,7 +173,7 @@ def test_bilateral_keeps_a_ridge_that_laplacian_rounds():
     assert error_bilateral < 0.5 * error_laplacian
 
 
-# ---------------------------------------------------------------- global least squares (papers.md item 2)
+# ---------------------------------------------------------------- global least squares (Ji et al. 2005)
 def test_global_smoothing_keeps_barycenters_and_volume_on_a_noisy_sphere():
     noisy = noisy_sphere(level=4)
     out, report = global_laplacian_smoothing(noisy, return_report=True)
@@ -181,27 +182,27 @@ def test_global_smoothing_keeps_barycenters_and_volume_on_a_noisy_sphere():
     assert report.details["solver"] == "direct"      # "auto" on 2,562 vertices
 
 
-def test_global_smoothing_reproduces_barycenters_in_the_limit_of_large_beta():
+def test_global_smoothing_reproduces_barycenters_in_the_limit_of_a_large_barycenter_weight():
     noisy = noisy_sphere(level=3)
-    out = global_laplacian_smoothing(noisy, beta=1e5)
+    out = global_laplacian_smoothing(noisy, barycenter_weight=1e5)
     barycenters = lambda m: m.vertices[m.faces].mean(axis=1)
     assert np.abs(barycenters(out) - barycenters(noisy)).max() < 1e-8
 
 
 def test_global_smoothing_with_one_hard_anchor_and_no_barycenters_collapses_to_it():
     sphere = shapes.icosphere(2)
-    out = global_laplacian_smoothing(sphere, beta=0.0, anchors=[5], alpha=np.inf)
-    assert np.abs(out.vertices - sphere.vertices[5]).max() < 1e-10        # T2.1
+    out = global_laplacian_smoothing(sphere, barycenter_weight=0.0, anchors=[5], anchor_weight=np.inf)
+    assert np.abs(out.vertices - sphere.vertices[5]).max() < 1e-10
 
 
 def test_global_smoothing_keeps_hard_anchors_exactly_and_soft_ones_nearly():
     noisy = noisy_sphere(level=3)
     anchors = np.arange(0, noisy.n_vertices, 17)
-    hard = global_laplacian_smoothing(noisy, anchors=anchors, alpha=np.inf)
+    hard = global_laplacian_smoothing(noisy, anchors=anchors, anchor_weight=np.inf)
     assert np.array_equal(hard.vertices[anchors], noisy.vertices[anchors])
     kept = global_laplacian_smoothing(noisy, keep=anchors)
     assert np.array_equal(kept.vertices[anchors], noisy.vertices[anchors])
-    soft = global_laplacian_smoothing(noisy, anchors=anchors, alpha=5.0)
+    soft = global_laplacian_smoothing(noisy, anchors=anchors, anchor_weight=5.0)
     free = global_laplacian_smoothing(noisy)
     moved = lambda m: np.linalg.norm(m.vertices[anchors] - noisy.vertices[anchors], axis=1).mean()
     assert moved(soft) < 0.2 * moved(free)
@@ -229,10 +230,10 @@ def test_implicit_fairing_solvers_agree_and_cg_is_warm_started():
 
 def test_global_smoothing_without_any_constraint_is_singular():
     with pytest.raises(SolverError):
-        global_laplacian_smoothing(shapes.icosphere(2), beta=0.0)
+        global_laplacian_smoothing(shapes.icosphere(2), barycenter_weight=0.0)
 
 
-# ---------------------------------------------------------------- fairing (seed 004, papers.md T7.2 / T7.4)
+# ---------------------------------------------------------------- fairing (Liepa 2003)
 @pytest.mark.parametrize("order", [1, 2, 3])
 @pytest.mark.parametrize("weights", ["cotan", "uniform", "inverse-length"])
 def test_fairing_a_region_of_a_plane_returns_it_to_the_plane(order, weights):
@@ -349,7 +350,7 @@ def test_report_counts_iterations_and_calls_back_each_one():
     assert open_report.volume_ratio is None
 
 
-def test_taubin_refuses_the_seeds_sign_slip_and_hc_refuses_weights_outside_the_unit_interval():
+def test_taubin_needs_mu_below_minus_lambda_and_hc_refuses_weights_outside_the_unit_interval():
     sphere = shapes.icosphere(1)
     with pytest.raises(ValueError, match="mu < -lam"):
         taubin(sphere, lam=0.5, mu=0.6)
@@ -386,3 +387,54 @@ def test_zero_iterations_return_the_same_positions():
     noisy = noisy_sphere(level=2)
     for name in ITERATIVE:
         assert np.array_equal(METHODS[name](noisy, iterations=0).vertices, noisy.vertices)
+
+
+def test_deprecated_keyword_names_warn_and_give_the_same_smoothing():
+    noisy = noisy_sphere(level=2)
+    with pytest.warns(DeprecationWarning, match="'beta' is deprecated.*'barycenter_weight'"):
+        old = global_laplacian_smoothing(noisy, beta=0.3)
+    assert np.array_equal(old.vertices, global_laplacian_smoothing(noisy, barycenter_weight=0.3).vertices)
+    with pytest.warns(DeprecationWarning, match="'alpha' is deprecated.*'anchor_weight'"):
+        old = global_laplacian_smoothing(noisy, anchors=[0, 7], alpha=2.0)
+    assert np.array_equal(old.vertices, global_laplacian_smoothing(noisy, anchors=[0, 7], anchor_weight=2.0).vertices)
+    with pytest.warns(DeprecationWarning, match="'normal_weighting' is deprecated.*'normal_weights'"):
+        old = tangential_smoothing(noisy, normal_weighting="area", iterations=2)
+    assert np.array_equal(old.vertices, tangential_smoothing(noisy, normal_weights="area", iterations=2).vertices)
+
+
+def sliver_disc():
+    """A bumpy disc whose inner fan holds two non-obtuse slivers (about 2-degree apexes, two 89-degree
+    angles each) and whose outer rim is planar."""
+    angles = np.radians([0.0, 2.0, 60.0, 120.0, 178.0, 180.0, 240.0, 300.0])
+    ring = np.stack([np.cos(angles), np.sin(angles), np.zeros(8)], axis=1)
+    inner = ring + np.stack([0 * angles, 0 * angles, 0.02 * np.cos(3 * angles)], axis=1)
+    vertices = np.concatenate([[[0.0, 0.0, 0.2]], inner, 2 * ring])
+    k = np.arange(8)
+    inner, outer = 1 + k, 9 + k
+    nxt_inner, nxt_outer = 1 + (k + 1) % 8, 9 + (k + 1) % 8
+    faces = np.concatenate([np.stack([np.zeros(8, int), inner, nxt_inner], 1),
+                            np.stack([inner, outer, nxt_outer], 1), np.stack([inner, nxt_outer, nxt_inner], 1)])
+    return Mesh(vertices, faces)
+
+
+def test_implicit_fairing_solves_with_the_unclamped_cotan_laplacian_and_mass_matrix():
+    from meshforge.geometry.laplacian import laplacian, vertex_areas
+
+    mesh = sliver_disc()
+    free = np.zeros(mesh.n_vertices, bool)
+    free[:9] = True
+    x = mesh.vertices
+
+    def one_step(clamp, t=2.0):
+        L = laplacian(mesh, "cotan", clamp=clamp).toarray()       # W − D
+        areas = vertex_areas(mesh, "voronoi", clamp=clamp)
+        mass = areas / (areas[free].sum() / -np.trace(L[np.ix_(free, free)]))   # scale-free time step
+        system = np.diag(mass[free]) - t * L[np.ix_(free, free)]
+        rhs = mass[free, None] * x[free] + t * L[np.ix_(free, ~free)] @ x[~free]
+        out = x.copy()
+        out[free] = np.linalg.solve(system, rhs)
+        return out
+
+    faired = implicit_fairing(mesh, time_step=2.0).vertices
+    assert np.abs(faired - one_step(clamp=False)).max() < 1e-12
+    assert np.abs(faired - one_step(clamp=True)).max() > 1e-6    # the clamp would change the result here

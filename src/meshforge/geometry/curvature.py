@@ -4,7 +4,8 @@ Meyer, Desbrun, Schröder & Barr, "Discrete differential-geometry operators for 
 2-manifolds", VisMath 2002 (published 2003):
 
 - mean curvature normal  K(x_i) = −(1/A_i) (L x)_i = 2 H_i n_i,  L the cotangent Laplacian
-  (negative semi-definite, see :mod:`meshforge.geometry.laplacian`), A_i the mixed area;
+  (negative semi-definite, see :mod:`meshforge.geometry.laplacian`), A_i the mixed area, both
+  with PMP's cotangent clamp (angles treated as lying in [3°, 177°]);
   H_i = ½ |K(x_i)|, signed positive where the surface bends away from its normal (a sphere with
   outward normals has H = 1/R);
 - Gaussian curvature  K_G(x_i) = (2π − Σ_j θ_j) / A_i, the angle defect (π − Σ θ_j at boundary
@@ -34,7 +35,7 @@ __all__ = ["mean_curvature", "gaussian_curvature", "principal_curvatures", "Prin
 
 def mean_curvature(mesh: Mesh) -> np.ndarray:
     """(V,) signed mean curvature H = ½ (mean-curvature normal) · n; 0 on the boundary."""
-    area = _safe(vertex_areas(mesh, "voronoi"))
+    area = _safe(vertex_areas(mesh, "voronoi", clamp=True))  # clamped like the Laplacian, as PMP pairs them
     normal_curvature = -(laplacian(mesh, "cotan") @ mesh.vertices) / area[:, None]
     sign = np.sign(np.einsum("ij,ij->i", normal_curvature, vertex_normals(mesh, weighting="angle")))
     h = 0.5 * np.linalg.norm(normal_curvature, axis=1) * np.where(sign == 0, 1.0, sign)
@@ -48,7 +49,7 @@ def gaussian_curvature(mesh: Mesh) -> np.ndarray:
     angle_sum = np.zeros(mesh.n_vertices)
     _accumulate_angles(mesh.vertices, np.ascontiguousarray(triangles), angle_sum)
     full = np.where(_boundary_vertices(mesh), np.pi, 2 * np.pi)
-    return (full - angle_sum) / _safe(vertex_areas(mesh, "voronoi"))
+    return (full - angle_sum) / _safe(vertex_areas(mesh, "voronoi", clamp=True))
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ neighbours, so a smoothing step is ``x + λ L x``.
 - ``normalization=None``: L = W − D (symmetric, rows sum to 0).  With cotan weights this is the
   FEM stiffness matrix, and M⁻¹ L x is the mean-curvature normal −2H n (Meyer et al. 2003).
 - ``"random-walk"``: L = D⁻¹ W − I, the row-normalised umbrella operator
-  U(x_i) = Σ_j w_ij (x_j − x_i) / Σ_j w_ij of the seeds.  Spectral graph theory writes the
+  U(x_i) = Σ_j w_ij (x_j − x_i) / Σ_j w_ij (Taubin 1995; Kobbelt et al. 1998).  Spectral graph theory writes the
   positive form K = I − D⁻¹ W (Taubin's K, eigenvalues in [0, 2] for positive weights); ours is −K.
 - ``"symmetric"``: L = D^{-1/2} W D^{-1/2} − I, similar to the random-walk form (same eigenvalues).
 
@@ -43,7 +43,12 @@ has the details.
 corner 1/k of its face's area (any polygon mesh); ``"voronoi"`` is the mixed Voronoi area of
 Meyer, Desbrun, Schröder & Barr, "Discrete differential-geometry operators for triangulated
 2-manifolds" (VisMath 2002/2003): the Voronoi region of a non-obtuse triangle, and area/2 at an
-obtuse corner and area/4 at the other two corners of an obtuse triangle (triangles only).
+obtuse corner and area/4 at the other two corners of an obtuse triangle (triangles only).  Both
+partition each face's area among its corners, so they sum to the surface area.  The areas need
+no clamp (a sliver's tiny angle multiplies its short opposite edge), so ``clamp=False`` is
+their default; ``clamp=True`` gives PMP's ``voronoi_area_mixed``, which clamps the cotangents
+of the non-obtuse case and then sums to less than the area where a non-obtuse triangle has an
+angle under 3° (curvature uses it, to pair with the clamped Laplacian as PMP does).
 """
 
 from __future__ import annotations
@@ -179,11 +184,13 @@ def laplacian(mesh: Mesh, weights: str = "cotan", *, normalization: str | None =
     return op.matrix(scaled, scaled, -positive.astype(float))
 
 
-def vertex_areas(mesh: Mesh, kind: str = "voronoi", *, clamp: bool = True) -> np.ndarray:
+def vertex_areas(mesh: Mesh, kind: str = "voronoi", *, clamp: bool = False) -> np.ndarray:
     """(V,) area associated with each vertex: ``"voronoi"`` (mixed, Meyer et al.) or ``"barycentric"``.
 
-    Both sum to the surface area.  ``"voronoi"`` needs triangles; ``clamp`` limits the
-    cotangents of its non-obtuse case as PMP's ``voronoi_area_mixed`` does.
+    Both sum to the surface area (faces of zero area add nothing).  ``"voronoi"`` needs
+    triangles.  ``clamp=True`` limits the cotangents of its non-obtuse case to ±19.1 as PMP's
+    ``voronoi_area_mixed`` does; the areas then sum to less than the surface area wherever a
+    non-obtuse triangle has an angle under 3° (see the module docstring).
     """
     if kind == "barycentric":
         share = np.repeat(mesh.face_areas / np.maximum(mesh.face_degrees, 1), mesh.face_degrees)
@@ -195,7 +202,7 @@ def vertex_areas(mesh: Mesh, kind: str = "voronoi", *, clamp: bool = True) -> np
                                 COT_CLAMP if clamp else np.inf)
 
 
-def mass_matrix(mesh: Mesh, kind: str = "voronoi", *, clamp: bool = True) -> sp.csr_array:
+def mass_matrix(mesh: Mesh, kind: str = "voronoi", *, clamp: bool = False) -> sp.csr_array:
     """(V, V) diagonal lumped mass matrix diag(:func:`vertex_areas`) as CSR."""
     return sp.diags_array(vertex_areas(mesh, kind, clamp=clamp), format="csr")
 

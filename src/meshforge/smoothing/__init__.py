@@ -9,11 +9,11 @@ changed.  See docs/smoothing.md for the formulas, the defaults and measurements.
 ==========================================  =====================================================
 function                                    method
 ==========================================  =====================================================
-:func:`laplacian_smoothing`                 x ← x + λ U(x) (seed 001)
+:func:`laplacian_smoothing`                 x ← x + λ U(x) (the umbrella operator)
 :func:`taubin`                              λ|μ (Taubin 1995)
-:func:`tangential_smoothing`                x ← x + λ (I − nnᵀ) U(x) (seed 001)
+:func:`tangential_smoothing`                x ← x + λ (I − nnᵀ) U(x) (Botsch & Kobbelt 2004's relaxation)
 :func:`hc_laplacian`                        HC (Vollmer, Mencl & Müller 1999)
-:func:`pushback_smoothing`                  the seeds' simplified push-back (not HC)
+:func:`pushback_smoothing`                  Laplacian step minus its 1-ring average (HC's simpler relative)
 :func:`implicit_fairing`                    backward Euler + volume rescaling (Desbrun et al. 1999)
 :func:`global_laplacian_smoothing`          least squares with barycenter/anchor rows (Ji et al. 2005)
 :func:`bilateral_denoising`                 Fleishman, Drori & Cohen-Or 2003

@@ -1,4 +1,4 @@
-"""Explicit (iterative) smoothing: Laplacian, Taubin λ|μ, tangential, HC, and the seeds' pushback.
+"""Explicit (iterative) smoothing: Laplacian, Taubin λ|μ, tangential, HC, and push-back smoothing.
 
 Every step is computed "in parallel" (Jacobi): all new positions come from the old ones.  With
 P = D⁻¹W the row-normalised neighbour average of the chosen weights (see
@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from .._deprecate import renamed_keyword
 from ..geometry.normals import vertex_normals
 from ..mesh import Mesh
 from ._common import Stencil, check_iterations, finish
@@ -27,9 +28,10 @@ def laplacian_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, w
                         callback=None, return_report: bool = False):
     """Explicit Laplacian smoothing x ← x + λ U(x), all vertices at once.
 
-    U(x_i) = Σ_j w_ij (x_j − x_i) / Σ_j w_ij (seed 001; Taubin 1995 with μ = 0).  Each mode of
-    K = I − P with eigenvalue k is scaled by (1 − λk) per iteration; 0 < λ ≤ 1 is stable.  The
-    mesh shrinks (a closed mesh converges to a point).
+    U(x_i) = Σ_j w_ij (x_j − x_i) / Σ_j w_ij, the umbrella operator (Taubin 1995 with μ = 0;
+    G. Taubin, "A signal processing approach to fair surface design", SIGGRAPH 95).  Each mode
+    of K = I − P with eigenvalue k is scaled by (1 − λk) per iteration; 0 < λ ≤ 1 is stable.
+    The mesh shrinks (a closed mesh converges to a point).
 
     Parameters
     ----------
@@ -37,7 +39,8 @@ def laplacian_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, w
         Any polygon mesh (cotan weights need triangles).
     iterations : int, default 10
     lam : float, default 0.5
-        Step λ (seed 001's "v' = v + ½ L(v)").
+        Step λ.  The paper leaves λ and the iterations to the user; 0.5 and 10 are the defaults
+        of trimesh's ``filter_laplacian``.
     weights : {"uniform", "inverse-length", "gaussian", "cotan"}, default "uniform"
         Cotan weights are clamped as PMP does (±19.1 per cotangent, negative edge weights to 0).
     boundary : {"fixed", "smooth", "along"}, default "fixed"
@@ -66,13 +69,13 @@ def taubin(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, mu: float = -0
     G. Taubin, "A signal processing approach to fair surface design", SIGGRAPH 95.  A mode of
     K = I − P with eigenvalue k is scaled by f(k) = (1 − λk)(1 − μk) per iteration: frequencies
     below the pass-band k_PB = 1/λ + 1/μ are kept (f ≈ 1), higher ones are damped, so the mesh
-    does not shrink.  Needs λ > 0 and μ < −λ (seed 001 writes "μ > λ", a known slip: papers.md).
+    does not shrink.  Needs λ > 0 and μ < −λ (|μ| > λ; with |μ| ≤ λ there is no pass band and the mesh shrinks).
 
     Parameters
     ----------
     lam, mu : float, default 0.5, -0.53
-        MeshLab's defaults (k_PB ≈ 0.113).  Taubin's paper pair is λ = 0.6307, μ = −0.6732
-        (k_PB = 0.1).
+        MeshLab's defaults (its "Taubin Smooth" filter; k_PB ≈ 0.113), not the paper's.
+        Taubin's own example pair is λ = 0.6307, μ = −0.6732 (k_PB = 0.1).
     iterations : int, default 10
         Iterations of the (λ, μ) pair: 2 × iterations sparse products.
 
@@ -82,22 +85,24 @@ def taubin(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, mu: float = -0
     if not lam > 0:
         raise ParameterError(f"Taubin smoothing needs lam > 0, got {lam}")
     if not mu < -lam:
-        raise ParameterError(f"Taubin smoothing needs mu < -lam (|mu| > lam; got lam={lam}, mu={mu}); "
-                         "the seed's 'mu > lam' is a misprint")
+        raise ParameterError(f"Taubin smoothing needs mu < -lam (|mu| > lam), got lam={lam}, mu={mu}")
     details = {"lam": lam, "mu": mu, "pass_band": 1.0 / lam + 1.0 / mu}
     return _iterate(mesh, "taubin", iterations, [lam, mu], weights=weights, boundary=boundary, keep=keep,
                     sigma=sigma, callback=callback, return_report=return_report, details=details)
 
 
+@renamed_keyword("normal_weighting", "normal_weights")
 def tangential_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, weights: str = "uniform",
-                         normal_weighting: str = "angle", boundary: str = "fixed", keep=None,
+                         normal_weights: str = "angle", boundary: str = "fixed", keep=None,
                          sigma: float | None = None, callback=None, return_report: bool = False):
     """Tangential smoothing x ← x + λ (I − n nᵀ) U(x): the Laplacian step projected to the tangent plane.
 
-    Seed 001; the relaxation step of isotropic remeshing (Botsch & Kobbelt 2004).  It moves
-    vertices within the surface to even out the sampling, not to remove noise, so the shape
-    (and the volume, to first order) is kept.  The vertex normals n are recomputed every
-    iteration with :func:`meshforge.geometry.normals.vertex_normals` (``normal_weighting``).
+    The relaxation step of isotropic remeshing (M. Botsch, L. Kobbelt, "A remeshing approach
+    to multiresolution modeling", SGP 2004).  It moves vertices within the surface to even out
+    the sampling, not to remove noise, so the shape (and the volume, to first order) is kept.
+    The vertex normals n are recomputed every iteration with
+    :func:`meshforge.geometry.normals.vertex_normals` (``weights=normal_weights``;
+    ``normal_weighting`` is the deprecated name).
     Boundary vertices under ``boundary="along"`` move along the boundary curve unprojected.
 
     On a planar mesh the motion stays in the plane; with cotan weights a planar triangulation
@@ -114,7 +119,7 @@ def tangential_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, 
     for i in range(iterations):
         if i:
             current = mesh.copy_with(vertices=x, vertex_attributes={}, corner_attributes={})
-        n = vertex_normals(current, weighting=normal_weighting)
+        n = vertex_normals(current, weights=normal_weights)
         u = average @ x - x
         u[project] -= n[project] * np.einsum("ij,ij->i", n[project], u[project])[:, None]
         x += lam * u
@@ -122,7 +127,7 @@ def tangential_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, 
             callback(i + 1)
     return finish(mesh, x, method="tangential", iterations=iterations, stencil_free=stencil.n_free,
                   closed=stencil.closed, started=started, return_report=return_report,
-                  details={"lam": lam, "weights": weights, "normal_weighting": normal_weighting})
+                  details={"lam": lam, "weights": weights, "normal_weights": normal_weights})
 
 
 def hc_laplacian(mesh: Mesh, *, iterations: int = 10, alpha: float = 0.0, beta: float = 0.5,
@@ -141,8 +146,7 @@ def hc_laplacian(mesh: Mesh, *, iterations: int = 10, alpha: float = 0.0, beta: 
 
     i.e. p ← Pq − (βI + (1 − β)P)(Pq − αo − (1 − α)q).  Low frequencies are damped only to
     second order (1 − (1 − β)ε² for a mode with P-eigenvalue 1 − ε), so the mesh hardly shrinks.
-    This is the paper's algorithm; the "simple extension" of seeds 000/002 is
-    :func:`pushback_smoothing`.
+    This is the paper's algorithm; :func:`pushback_smoothing` is a simpler relative.
 
     Parameters
     ----------
@@ -181,14 +185,21 @@ def hc_laplacian(mesh: Mesh, *, iterations: int = 10, alpha: float = 0.0, beta: 
 def pushback_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, alpha: float = 0.5,
                        weights: str = "uniform", boundary: str = "fixed", keep=None, sigma: float | None = None,
                        callback=None, return_report: bool = False):
-    """The seeds' "simple extension to prevent shrinking" (seeds 000 and 002; *not* Vollmer's HC).
+    """Push-back smoothing: a Laplacian step minus a share of its average over the closed 1-ring.
 
     Δv_i = U(v_i); d_i = (1/(d+1)) Σ_{j∈N(i)∪{i}} Δv_j (the average over the closed 1-ring);
     v_i ← v_i + λ (α Δv_i − (1 − α) d_i).  For a smooth mode (Δ ≈ d) the step is
-    λ(2α − 1)Δ, so α = ½ keeps low frequencies to first order, like HC; α = 1 is plain
-    Laplacian smoothing.  The seeds give no values: λ = 0.5 and α = 0.5 are meshforge's.
-    For the published algorithm use :func:`hc_laplacian`.  Other parameters as
-    :func:`laplacian_smoothing`.
+    λ(2α − 1)Δ, so α = ½ keeps low frequencies to first order (they are damped only by a
+    second-order term); α = 1 is plain Laplacian smoothing.
+
+    It resembles the HC Laplacian of Vollmer, Mencl & Müller (1999, :func:`hc_laplacian`),
+    which also pushes a smoothed vertex back by a blend of its own and its neighbours'
+    differences, and differs from it in what it pushes back by: HC pushes back towards the
+    original (and previous) positions, b_i = p_i − (α o_i + (1 − α) q_i), so it remembers the
+    input surface; push-back uses the averaged Laplacian of the current positions only, a
+    fixed linear filter per step with no memory of the input, and its α weighs the two terms
+    of the step rather than the original points.  It has no paper of its own: λ = 0.5 and
+    α = 0.5 are meshforge's defaults.  Other parameters as :func:`laplacian_smoothing`.
     """
     if not 0.0 <= alpha <= 1.0:
         raise ParameterError(f"alpha must lie in [0, 1], got {alpha}")

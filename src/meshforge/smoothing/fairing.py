@@ -18,7 +18,7 @@ def fair(mesh: Mesh, vertices, *, order: int = 2, weights: str = "cotan") -> Mes
     """Move the given vertices so that the k-th power of the Laplacian vanishes there.
 
     ``order=1`` is the membrane (harmonic, least-area) surface, ``order=2`` the thin plate
-    (bi-Laplacian; Liepa's second-order umbrella U²(v) = 0, seed 004), ``order=3`` minimal
+    (bi-Laplacian; Liepa's second-order umbrella U²(v) = 0), ``order=3`` minimal
     curvature variation.  All other vertices stay where they are and act as boundary
     conditions: order k needs k rings of fixed vertices around the free region for C^{k−1}
     continuity (PMP's ``fair`` locks them the same way).  Used by hole filling (Liepa 2003).

@@ -1,4 +1,4 @@
-"""Global least-squares Laplacian smoothing with barycenter and feature constraints (seed 002)."""
+"""Global least-squares Laplacian smoothing with barycenter and feature constraints (Ji, Liu & Wang 2005)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
+from .._deprecate import renamed_keyword
 from ..errors import ParameterError, SolverError
 from ..mesh import Mesh
 from ..linalg import SPDSolver
@@ -17,19 +18,21 @@ __all__ = ["global_laplacian_smoothing", "SOLVERS"]
 SOLVERS = ("auto", "direct", "cg", "lsqr")
 
 
-def global_laplacian_smoothing(mesh: Mesh, *, beta: float = 0.1, anchors=None, alpha: float = 5.0,
-                               weights: str = "uniform", boundary: str = "fixed", keep=None,
-                               sigma: float | None = None, solver: str = "auto",
+@renamed_keyword("alpha", "anchor_weight")
+@renamed_keyword("beta", "barycenter_weight")
+def global_laplacian_smoothing(mesh: Mesh, *, barycenter_weight: float = 0.1, anchors=None,
+                               anchor_weight: float = 5.0, weights: str = "uniform", boundary: str = "fixed",
+                               keep=None, sigma: float | None = None, solver: str = "auto",
                                return_report: bool = False):
     """Non-iterative smoothing: one sparse least-squares solve for x, y and z.
 
     Z. Ji, L. Liu, G. Wang, "A global Laplacian smoothing approach with feature preservation",
-    CAD/Graphics 2005 (seed 002).  The new positions X' minimise, per coordinate,
+    CAD/Graphics 2005.  The new positions X' minimise, per coordinate,
 
         ‖L X'‖² + β² Σ_faces |Σ_{i∈f} (x'_i − x_i)|² + α² Σ_{i∈anchors} |x'_i − x_i|²
 
     with L the row-normalised Laplacian (L_ii = −1, L_ij = w_ij / Σ_j w_ij; uniform w in the
-    paper and the seed).  The Laplacian rows make the mesh smooth, the face rows keep every
+    paper), β the barycenter weight and α the anchor weight (the paper's β and α).  The Laplacian rows make the mesh smooth, the face rows keep every
     face's barycenter (so the mesh does not shrink) and the anchor rows keep feature points.
     Written as A X' = c, A = [L; β B; α C], it is solved through the normal equations
     AᵀA X' = Aᵀc for the three coordinates together: with one sparse factorisation
@@ -40,18 +43,20 @@ def global_laplacian_smoothing(mesh: Mesh, *, beta: float = 0.1, anchors=None, a
 
     Vertices fixed by ``boundary="fixed"`` (default) or ``keep`` are hard constraints
     (eliminated, kept exactly); anchors are the paper's soft constraints, exact only in the
-    limit ``alpha=np.inf``, which makes them hard constraints too.
+    limit ``anchor_weight=np.inf``, which makes them hard constraints too.
 
     Parameters
     ----------
-    beta : float, default 0.1
-        Barycenter weight in the paper's (sum) form.  meshforge's face rows are barycenters
-        (1/k per corner, seed 002's B) weighted 3β, identical for triangles and meaningful for
-        polygons.  0.1 and 0.03 are the values of the paper's Figs. 3 and 4.
+    barycenter_weight : float, default 0.1
+        β, in the paper's (sum) form.  meshforge's face rows are barycenters (1/k per corner)
+        weighted 3β, identical to the paper's sums for triangles and meaningful for polygons.
+        0.1 and 0.03 are the values of the paper's Figs. 3 and 4.  (``beta`` is its deprecated
+        name.)
     anchors : vertex indices or (V,) bool mask, optional
         Feature points (the paper's C rows).
-    alpha : float, default 5.0
-        Anchor weight (the paper's Figs. 3 and 4); ``np.inf`` fixes the anchors exactly.
+    anchor_weight : float, default 5.0
+        α (the paper's Figs. 3 and 4); ``np.inf`` fixes the anchors exactly.  (``alpha`` is its
+        deprecated name.)
     weights : {"uniform", "inverse-length", "gaussian", "cotan"}, default "uniform"
     solver : {"auto", "direct", "cg", "lsqr"}
     boundary, keep, sigma, return_report
@@ -65,8 +70,11 @@ def global_laplacian_smoothing(mesh: Mesh, *, beta: float = 0.1, anchors=None, a
     """
     if solver not in SOLVERS:
         raise ParameterError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
-    if beta < 0 or not alpha >= 0:
-        raise ParameterError(f"beta and alpha must be non-negative, got beta={beta}, alpha={alpha}")
+    beta, alpha = barycenter_weight, anchor_weight
+    if not beta >= 0:
+        raise ParameterError(f"barycenter_weight must be >= 0, got {barycenter_weight}")
+    if not alpha >= 0:
+        raise ParameterError(f"anchor_weight must be >= 0, got {anchor_weight}")
     started = time.perf_counter()
     anchor_mask = vertex_mask(mesh, anchors, "anchors")
     hard = vertex_mask(mesh, keep)
@@ -76,10 +84,11 @@ def global_laplacian_smoothing(mesh: Mesh, *, beta: float = 0.1, anchors=None, a
     stencil = Stencil(mesh, weights, boundary=boundary, keep=hard, sigma=sigma)
     free, fixed = stencil.free, ~stencil.free
     x = np.array(mesh.vertices)
-    details = {"beta": beta, "alpha": alpha, "weights": weights, "solver": solver,
+    details = {"barycenter_weight": beta, "anchor_weight": alpha, "weights": weights, "solver": solver,
                "anchors": int(anchor_mask.sum())}
     if free.any() and beta == 0 and unconstrained(mesh.n_vertices, mesh.edges, free, fixed | anchor_mask):
-        raise SolverError("global Laplacian smoothing: a connected part has no barycenter rows (beta = 0), "
+        raise SolverError("global Laplacian smoothing: a connected part has no barycenter rows "
+                          "(barycenter_weight = 0), "
                           "no anchor and no fixed vertex, so its position is undetermined")
     if free.any():
         matrix, rhs = _system(mesh, stencil, x, anchor_mask & free, beta=beta, alpha=alpha)
@@ -102,7 +111,7 @@ def global_laplacian_smoothing(mesh: Mesh, *, beta: float = 0.1, anchors=None, a
             details["lsqr_iterations"] = steps
         if not np.all(np.isfinite(x)):
             raise SolverError("global Laplacian smoothing: the least-squares system is singular; "
-                              "use beta > 0, anchors or fixed vertices")
+                              "use barycenter_weight > 0, anchors or fixed vertices")
     return finish(mesh, x, method="global", iterations=1, stencil_free=stencil.n_free, closed=stencil.closed,
                   started=started, return_report=return_report, details=details)
 

@@ -56,7 +56,10 @@ def implicit_fairing(mesh: Mesh, *, time_step: float = 10.0, iterations: int = 1
         on a sphere in one step (docs/smoothing.md).
     iterations : int, default 1
     weights : {"cotan", "uniform", "inverse-length", "gaussian"}
-        Cotan cotangents are clamped to ±19.1 (PMP) but may be negative.
+        Cotan: the exact cotangent stiffness matrix and the exact mass matrix, neither clamped
+        (as PMP's implicit smoothing, and unlike its explicit smoothing): clamped cotangents of
+        an obtuse sliver would make 𝓜 − tL indefinite, and the unclamped mixed Voronoi areas
+        sum to the surface area.  Weights may be negative.
     mass : {"voronoi", "barycentric"}
         Mass matrix for cotan weights.
     solver : {"auto", "direct", "cg"}, default "auto"
@@ -73,15 +76,15 @@ def implicit_fairing(mesh: Mesh, *, time_step: float = 10.0, iterations: int = 1
     if not time_step > 0:
         raise ParameterError(f"time_step must be positive, got {time_step}")
     started = time.perf_counter()
-    # the exact cotan stiffness matrix (no clamping, as PMP's implicit smoothing): clamped
-    # cotangents of obtuse slivers would make 𝓜 − tL indefinite
+    # the exact cotan stiffness matrix and mass matrix (no clamping, as PMP's implicit smoothing):
+    # clamped cotangents of obtuse slivers would make 𝓜 − tL indefinite
     stencil = Stencil(mesh, weights, boundary=boundary, keep=keep, sigma=sigma, clamp=False, nonnegative=False)
     laplacian = stencil.laplacian(normalized=False)
     free = stencil.free
     row_mass = stencil.row_sums.copy()
     scale = 1.0
     if weights == "cotan":
-        areas = vertex_areas(mesh, mass)
+        areas = vertex_areas(mesh, mass, clamp=False)
         surface_rows = free & ~stencil.along
         scale = float(areas[surface_rows].sum() / stencil.row_sums[surface_rows].sum()) if surface_rows.any() else 1.0
         row_mass[~stencil.along] = areas[~stencil.along] / scale
