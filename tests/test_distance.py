@@ -1,4 +1,4 @@
-"""Metro-style surface distance against analytic cases (papers.md T5.4), sampling, the CLI command."""
+"""Metro-style surface distance against analytic cases (a polyhedron inscribed in a sphere), sampling, the CLI command."""
 
 import json
 import math
@@ -47,7 +47,7 @@ def test_half_plane_one_sided_and_symmetric_figures():
 
 
 def test_icosphere_to_exact_sphere_matches_circumradius_formula_and_quadrature():
-    """T5.4: e(A, sphere) = max_f R − sqrt(R² − ρ_f²); mean = area-weighted face mean of R − |p|."""
+    """e(A, sphere) = max_f R − sqrt(R² − ρ_f²); mean = area-weighted face mean of R − |p|."""
     mesh = shapes.icosphere(2)
     report = surface_distance(mesh, unit_sphere_distance, samples=200 * mesh.n_faces, symmetric=False)
     corners = mesh.vertices[mesh.triangles]

@@ -1,4 +1,4 @@
-"""Triangle and mesh quality against analytic values (papers.md T6.3) and regular meshes."""
+"""Triangle and mesh quality against analytic values (equilateral, right isoceles, degenerate) and regular meshes."""
 
 import json
 import math
@@ -23,7 +23,7 @@ def test_equilateral_triangle_scores_one_and_roundness_one_over_sqrt3():
     assert quality.triangle_quality(m)[0] == pytest.approx(1.0, abs=1e-15)
     assert quality.radius_ratio(m)[0] == pytest.approx(1.0, abs=1e-15)
     assert quality.aspect_ratio(m)[0] == pytest.approx(1.0, abs=1e-15)
-    assert quality.roundness(m)[0] == pytest.approx(1 / math.sqrt(3), abs=1e-15)  # not 1: papers.md errata 5
+    assert quality.roundness(m)[0] == pytest.approx(1 / math.sqrt(3), abs=1e-15)  # R / l_min of the equilateral triangle is 1/√3, not 1
     np.testing.assert_allclose(quality.triangle_angles(m, degrees=True), [[60, 60, 60]], atol=1e-12)
 
 

@@ -1,6 +1,7 @@
 """Consistent and outward face orientation of raw face lists (non-manifold, multi-part, cracked).
 
-The general procedure of seeds 000/002:
+The procedure orients manifold patches, then joins them across seams and cracks (the approach of
+Borodin, Zachmann & Klein, "Consistent normal orientation for polygonal meshes", CGI 2004):
 
 1. classify edges by their number of faces: boundary (1), manifold (2), non-manifold (> 2);
 2. partition the faces into patches connected through manifold edges;

@@ -10,8 +10,8 @@ brackets:
 - :func:`aspect_ratio` the longest edge over the shortest altitude, normalised so that the
   equilateral triangle gives 1: (√3/2) · l_max / (2A / l_max) = √3 l_max² / (4A) [1], ∞ for
   degenerate triangles;
-- :func:`roundness` R / l_min as seed 001 defines it [1/√3 ≈ 0.577, *not* 1 as the seed's slide
-  says; papers.md, errata 5], ∞ for degenerate triangles;
+- :func:`roundness` R / l_min, the circumradius over the shortest edge [1/√3 ≈ 0.577, not 1:
+  the equilateral triangle's R is l/√3], ∞ for degenerate triangles;
 - :func:`triangle_angles` the corner angles, atan2(|u × v|, u · v): exact near 0° and 180°.
 
 Degenerate triangles (zero area, repeated or coincident vertices) give the limits above and no
@@ -82,7 +82,7 @@ def aspect_ratio(mesh: Mesh) -> np.ndarray:
 
 
 def roundness(mesh: Mesh) -> np.ndarray:
-    """(F,) circumradius / shortest edge (seed 001): 1/√3 for equilateral, ∞ for degenerate triangles."""
+    """(F,) circumradius / shortest edge: 1/√3 for equilateral, ∞ for degenerate triangles."""
     sides = _sides(mesh)
     circumradius = _ratio(sides.prod(axis=1), 4.0 * mesh.face_areas, where_zero=np.inf)
     return _ratio(circumradius, sides.min(axis=1), where_zero=np.inf)
