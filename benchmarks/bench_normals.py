@@ -30,8 +30,8 @@ def table_for(title, mesh, exact=None):
     v, f = mesh.vertices, np.ascontiguousarray(mesh.triangles)
     quality = (lambda n: rms_degrees(np.asarray(n), exact)) if exact is not None else None
     t = Table(title)
-    for weighting in ("area", "angle", "max"):
-        t.add(f"meshforge ({weighting})", lambda w=weighting: vertex_normals(mesh.copy_with(vertices=v), weighting=w),
+    for weights in ("area", "angle", "max"):
+        t.add(f"meshforge ({weights})", lambda w=weights: vertex_normals(mesh.copy_with(vertices=v), weights=w),
               quality=quality)
 
     def trimesh_normals():

@@ -59,9 +59,9 @@ def loop_table(name: str, levels: int = 2) -> Table | None:
         return row
 
     table = Table(f"Loop x{levels} - {name} ({mesh.n_faces} faces)", repeat=5 if mesh.n_faces < 50_000 else 3)
-    table.add("meshforge loop (beta=warren, as igl)", lambda: loop(mesh, levels=levels, beta="warren"),
+    table.add("meshforge loop (vertex_rule=warren, as igl)", lambda: loop(mesh, levels=levels, vertex_rule="warren"),
               quality=lambda m: quality(m.vertices, m.n_faces))
-    table.add("meshforge loop (beta=loop, default)", lambda: loop(mesh, levels=levels),
+    table.add("meshforge loop (vertex_rule=loop, default)", lambda: loop(mesh, levels=levels),
               quality=lambda m: quality(m.vertices, m.n_faces))
 
     def run_igl():

@@ -1,4 +1,4 @@
-"""Subdivision surfaces: every scheme of the seeds, with boundaries, creases and limit positions.
+"""Subdivision surfaces: Loop, Catmull-Clark, Doo-Sabin, √3, butterfly and more, with boundaries, creases and limit positions.
 
 >>> import meshforge as mf
 >>> from meshforge import shapes, subdivision

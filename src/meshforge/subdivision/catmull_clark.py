@@ -25,8 +25,8 @@ def catmull_clark(mesh: Mesh, *, levels: int = 1, creases=None, feature_angle: f
     * edge point: ``(a + b + f0 + f1) / 4`` (endpoints and the two new face points);
     * vertex point of valence n: ``v' = (Q + 2R + (n - 3) v) / n`` with ``Q`` the average of the
       new face points and ``R`` the average of the **old edge midpoints** — i.e.
-      ``((n - 2)/n) v + (1/n²) Σ v_j + (1/n²) Σ f_j``.  (Seeds 000 and 004 average the new edge
-      *points* instead; that is a different scheme that does not reproduce B-splines.)
+      ``((n - 2)/n) v + (1/n²) Σ v_j + (1/n²) Σ f_j``.  (Averaging the new edge *points* instead,
+      a variant often quoted, is a different scheme that does not reproduce B-splines.)
 
     On a regular quad grid this is the uniform bicubic B-spline refinement: vertex mask
     ``(1 6 1)⊗(1 6 1)/64``, edge mask ``(1 6 1)⊗(1 1)/16``.  Boundary edges and sharp creases use

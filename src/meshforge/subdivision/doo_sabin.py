@@ -20,8 +20,8 @@ def doo_sabin(mesh: Mesh, *, levels: int = 1, return_matrix: bool = False):
 
         α_ii = 1/4 + 5/(4n),    α_ij = (3 + 2 cos(2π (i - j)/n)) / (4n)   (j ≠ i),
 
-    i.e. ``9/16, 3/16, 1/16, 3/16`` for quads.  (Seed 001's "midpoint of the centroid and the
-    vertex" gives ``5/8, 1/8, 1/8, 1/8``; that is not Doo-Sabin.)  New faces: an *F-face* inside
+    i.e. ``9/16, 3/16, 1/16, 3/16`` for quads.  (The "midpoint of the centroid and the
+    vertex" rule, sometimes quoted for it, gives ``5/8, 1/8, 1/8, 1/8``; that is not Doo-Sabin.)  New faces: an *F-face* inside
     every old face (same degree), a quad *E-face* across every interior edge, and a *V-face*
     around every interior vertex (degree = valence; none below 3).  Isolated vertices vanish:
     the new vertices are the old corners.

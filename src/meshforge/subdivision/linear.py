@@ -31,8 +31,7 @@ def tri_to_quad(mesh: Mesh, *, return_matrix: bool = False):
     """One Catmull-Clark split without smoothing: each n-gon becomes n quads.
 
     New vertices are the edge midpoints (``V + e``) and face centroids (``V + E + f``); old
-    vertices stay.  Triangles give three quads each, so a triangle mesh becomes a quad mesh
-    (seed 001: "Tri to quad conversion? Catmull-Clark split.").
+    vertices stay.  Triangles give three quads each, so a triangle mesh becomes a quad mesh.
     """
     return run_levels(mesh, 1, _polygon_level, return_matrix=return_matrix)
 
