@@ -352,6 +352,10 @@ class Mesh(Cached):
         def compute():
             if self.n_faces == 0:
                 return np.zeros((0, 3))
+            if self.uniform_degree == 3:  # the same sums: the first corner's two cross products are zero
+                t = self._face_indices.reshape(-1, 3)
+                a = self._vertices[t[:, 0]]
+                return 0.5 * np.cross(self._vertices[t[:, 1]] - a, self._vertices[t[:, 2]] - a)
             p = self._vertices[self._face_indices]
             # Relative to the first corner of each face: smaller round-off for far-away meshes.
             p = p - np.repeat(p[self._face_offsets[:-1]], self.face_degrees, axis=0)
