@@ -34,7 +34,9 @@ def union_find(n, a, b):
     of each component's smallest node.  Path halving keeps the trees flat; the smaller root
     becomes the parent, so every root is its component's smallest node.
     """
-    parent = np.arange(n).astype(np.int32)
+    parent = np.empty(n, np.int32)  # np.empty and loops: np.arange().astype() doubles the compile time
+    for x in range(n):
+        parent[x] = x
     for i in range(a.shape[0]):
         x, y = a[i], b[i]
         while parent[x] != x:
@@ -181,7 +183,9 @@ def _group_rows(rows, inverse, first):
     size = 1
     while size < 2 * n:
         size *= 2
-    table = np.full(size, -1, np.int64)
+    table = np.empty(size, np.int64)
+    for slot in range(size):
+        table[slot] = -1
     mask = np.uint64(size - 1)
     shift = np.uint64(33)
     groups = 0

@@ -521,9 +521,10 @@ def _face_span(face_offsets, f):
 
 @kernel(inner=True)
 def _sort_bucket(keys, start, end):
-    """Sort ``keys[start:end]``: insertion sort for the usual few keys, O(k log k) for a big bucket."""
+    """Sort ``keys[start:end]``: insertion sort for the usual few keys, heapsort (O(k log k)) for a
+    big bucket (a vertex of high valence; ``np.sort`` here would add seconds to the compile)."""
     if end - start > 24:
-        keys[start:end] = np.sort(keys[start:end])
+        _heapsort(keys, start, end)
         return
     for i in range(start + 1, end):
         key = keys[i]
@@ -532,6 +533,36 @@ def _sort_bucket(keys, start, end):
             keys[j + 1] = keys[j]
             j -= 1
         keys[j + 1] = key
+
+
+@kernel(inner=True)
+def _heapsort(keys, start, end):
+    """Sort ``keys[start:end]`` in place (a max-heap, then repeated extraction)."""
+    n = end - start
+    for root in range(n // 2 - 1, -1, -1):
+        _sift_down(keys, start, root, n)
+    for last in range(n - 1, 0, -1):
+        top = keys[start]
+        keys[start] = keys[start + last]
+        keys[start + last] = top
+        _sift_down(keys, start, 0, last)
+
+
+@kernel(inner=True)
+def _sift_down(keys, start, root, n):
+    """Move ``keys[start + root]`` down the heap of the first ``n`` keys from ``start``."""
+    value = keys[start + root]
+    while True:
+        child = 2 * root + 1
+        if child >= n:
+            break
+        if child + 1 < n and keys[start + child + 1] > keys[start + child]:
+            child += 1
+        if keys[start + child] <= value:
+            break
+        keys[start + root] = keys[start + child]
+        root = child
+    keys[start + root] = value
 
 
 @kernel

@@ -122,7 +122,7 @@ def flip_faces(mesh: Mesh, flip: np.ndarray) -> Mesh:
     """``mesh`` with the corner order of the faces where ``flip`` is True reversed."""
     if not flip.any():
         return mesh
-    order = _reversed_corner_order(mesh.face_offsets, flip.astype(np.bool_))
+    order = _reversed_corner_order(mesh, flip.astype(np.bool_))
     return Mesh(
         mesh.vertices,
         mesh.face_indices[order],
@@ -132,6 +132,18 @@ def flip_faces(mesh: Mesh, flip: np.ndarray) -> Mesh:
         corner_attributes={k: v[order] for k, v in mesh.corner_attributes.items()},
         allow_degenerate_faces=True,
     )
+
+
+def _reversed_corner_order(mesh: Mesh, flip: np.ndarray) -> np.ndarray:
+    """Corner permutation that reverses the faces marked in ``flip`` (first corner kept first):
+    corner c of a flipped face [s, e) other than s takes corner s + e − c."""
+    corners = np.arange(mesh.n_corners, dtype=np.int64)
+    face = mesh.corner_faces
+    start = mesh.face_offsets[face].astype(np.int64)
+    moved = flip[face] & (corners != start)
+    order = corners.copy()
+    order[moved] = start[moved] + mesh.face_offsets[face[moved] + 1] - corners[moved]
+    return order
 
 
 # ---------------------------------------------------------------------------------------- steps 1–3
@@ -390,15 +402,3 @@ def _winding_votes(mesh: Mesh, flip, face_group, closed, samples_per_group: int,
     total = np.bincount(groups, weights=area[chosen], minlength=n_groups)
     decided = np.abs(votes) > 0.1 * total
     return votes, decided
-
-
-@kernel
-def _reversed_corner_order(face_offsets, flip):
-    """Corner permutation that reverses the faces marked in ``flip`` (first corner kept first)."""
-    order = np.arange(face_offsets[-1], dtype=np.int64)
-    for f in range(len(face_offsets) - 1):
-        if flip[f]:
-            start, end = face_offsets[f], face_offsets[f + 1]
-            for k in range(1, end - start):
-                order[start + k] = end - k
-    return order
