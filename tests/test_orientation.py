@@ -117,7 +117,7 @@ def test_conrod_matches_its_stored_facet_normals():
     mesh = mf.load(path)
     out, report = orient(mesh)
     assert np.mean(np.einsum("ij,ij->i", out.face_normals, stored) > 0) > 0.999
-    assert report.flipped_faces == 2170  # the facets wound against their normal (MANIFEST.md)
+    assert report.flipped_faces == 2170  # the facets wound against their stored facet normal
     assert mf.analyze(out).inconsistent_edges == 0
 
 
