@@ -15,6 +15,7 @@ folder that is renamed over the target only when complete.
 
 from __future__ import annotations
 
+import importlib
 import os
 import re
 from dataclasses import dataclass
@@ -24,7 +25,7 @@ import numpy as np
 
 from ..errors import MeshError, MeshIOError
 from ..mesh import Mesh
-from . import _files, obj, off, ply, stl
+from . import _files
 
 __all__ = ["load", "load_with_report", "save", "formats", "Format", "detect_format"]
 
@@ -50,9 +51,20 @@ _FORMATS = {
     "stl": Format("stl", (".stl",), "STL: binary and ascii triangles, vertices welded on reading", True, True),
 }
 _EXTENSIONS = {ext: f.name for f in _FORMATS.values() for ext in f.extensions}
-_READERS = {"obj": obj.read_obj, "off": off.read_off, "ply": ply.read_ply, "stl": stl.read_stl}
 _OBJ_LINE = re.compile(rb"^[ \t]*(v|vt|vn|f|o|g|s|usemtl|mtllib|l|p)[ \t]", re.MULTILINE)
 _OFF_LINE = re.compile(rb"^(?:ST|C|N|4|n)*OFF(?![A-Za-z0-9_])")
+
+
+def _format_module(name: str):
+    """The module of format ``name`` (imported on first use: a command loads only its formats'
+    kernels)."""
+    return importlib.import_module(f".{name}", __name__)
+
+
+def __getattr__(name):
+    if name in _FORMATS:
+        return _format_module(name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def formats() -> dict[str, Format]:
@@ -73,7 +85,7 @@ def _sniff(buf: np.ndarray) -> str | None:
     head = buf[:8192].tobytes()
     if head.startswith(b"ply") and head[3:4] in (b"\n", b"\r"):
         return "ply"
-    if stl.is_binary_stl(buf):
+    if _format_module("stl").is_binary_stl(buf):
         return "stl"
     stripped = head.lstrip()
     if stripped[:5].lower() == b"solid":
@@ -120,7 +132,7 @@ def load_with_report(path, *, format: str | None = None) -> tuple[Mesh, dict]:
     if fmt is None:
         fmt = detect_format(path, buf)
     try:
-        mesh, report = _READERS[fmt](path, buf)
+        mesh, report = getattr(_format_module(fmt), f"read_{fmt}")(path, buf)
     except MeshIOError:
         raise
     except MeshError as error:
@@ -155,11 +167,8 @@ def save(mesh: Mesh, path, *, format: str | None = None, binary: bool = True) ->
         )
     if os.path.isdir(path):
         raise MeshIOError(path, "is a folder")
-    if fmt == "obj":
-        obj.write_obj(mesh, path)
-    elif fmt == "off":
-        off.write_off(mesh, path)
-    elif fmt == "ply":
-        ply.write_ply(mesh, path, binary=bool(binary))
+    writer = getattr(_format_module(fmt), f"write_{fmt}")
+    if fmt in ("obj", "off"):
+        writer(mesh, path)
     else:
-        stl.write_stl(mesh, path, binary=bool(binary))
+        writer(mesh, path, binary=bool(binary))
