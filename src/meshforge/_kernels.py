@@ -165,7 +165,7 @@ def _row_bits(rows) -> np.ndarray:
     if rows.ndim != 2 or rows.dtype.kind not in "fiub":
         raise ParameterError(f"rows must be a 2-D array of numbers, got dtype {rows.dtype} and shape {rows.shape}")
     if rows.dtype.kind == "f":
-        rows = rows.astype(np.float64) + 0.0  # -0.0 + 0.0 is 0.0: one position
+        rows = np.add(rows, 0.0, dtype=np.float64)  # -0.0 + 0.0 is 0.0: one position (and one copy)
     elif rows.dtype not in (np.int64, np.uint64):
         rows = rows.astype(np.int64)
     return np.ascontiguousarray(rows).view(np.int64)

@@ -170,9 +170,8 @@ def _stl_ascii_scan(buf, fill, corners, solid_of_face, solid_lines, fallbacks, i
 
 def weld(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(vertices, triangles) from (3F, 3) corner coordinates by exact equality."""
-    coords = np.ascontiguousarray(corners, dtype=np.float64) + 0.0  # -0.0 -> 0.0
-    inverse, first = group_equal_rows(coords)
-    return coords[first], inverse.reshape(-1, 3)
+    inverse, first = group_equal_rows(corners)  # compares -0.0 as 0.0
+    return np.asarray(corners, dtype=np.float64)[first] + 0.0, inverse.reshape(-1, 3)
 
 
 def is_binary_stl(buf: np.ndarray) -> bool | None:
