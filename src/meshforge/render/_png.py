@@ -45,7 +45,7 @@ def encode_png(image, *, compression: int = 6) -> bytes:
 
 def save_png(image, path) -> None:
     """Write ``image`` ((H, W, 3|4) uint8) to ``path`` as PNG, atomically (no partial file on failure)."""
-    from ..io._common import atomic_write
+    from ..io import atomic_write
 
     data = encode_png(image)
     with atomic_write(path) as handle:

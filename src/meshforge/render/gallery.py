@@ -71,7 +71,7 @@ def write_gallery(path, steps, *, title: str = "meshforge", summary: dict | None
                        for k, v in summary.items() if not isinstance(v, (dict, list)))
         table = f"<h2>summary</h2><table>{rows}</table>"
     page = _PAGE.format(title=html.escape(title), sections="\n".join(sections), table=table)
-    from ..io._common import atomic_write
+    from ..io import atomic_write
 
     with atomic_write(path) as handle:
         handle.write(page.encode("utf-8"))

@@ -90,7 +90,7 @@ def static_html(mesh, other=None, *, labels=None, view: str = "iso", up: str = "
 
 def write_html(path, mesh, other=None, **options) -> None:
     """Write :func:`static_html` to ``path`` atomically (no partial file on failure)."""
-    from ..io._common import atomic_write
+    from ..io import atomic_write
 
     text = static_html(mesh, other, **options)
     with atomic_write(path) as handle:
