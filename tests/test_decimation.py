@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 import meshforge as mf
 from meshforge import shapes
 from meshforge.decimation import COST_NAMES, decimate
-from meshforge.decimation._costs import add_plane, quadric_optimum, quadric_value
+from meshforge.decimation._costs import add_plane, generalized_quadrics, quadric_optimum, quadric_value
 from meshforge.decimation._heap import (
     entry_of,
     heap_pop,
@@ -337,37 +337,6 @@ def test_precompile_tour_runs():
     precompile_tour()
 
 
-def test_engine_fold_test_agrees_with_the_editing_guard():
-    from meshforge._numba import kernel
-    from meshforge.decimation._engine import _ring_folds
-    from meshforge.editing import EditableMesh, collapse_flips_normals
-
-    @kernel(inner=True)
-    def compare(state, points_p, min_cos):
-        disagree = 0
-        for h in range(len(points_p)):
-            p = points_p[h]
-            v0, v1 = state.he_to[h ^ 1], state.he_to[h]
-            fh, fo = state.he_face[h], state.he_face[h ^ 1]
-            mine = (_ring_folds(state.he_to, state.he_next, state.he_face, state.vertex_he, state.points, v0, fh, fo,
-                                p[0], p[1], p[2], min_cos)
-                    or _ring_folds(state.he_to, state.he_next, state.he_face, state.vertex_he, state.points, v1, fh,
-                                   fo, p[0], p[1], p[2], min_cos))
-            if mine != collapse_flips_normals(state, h, p, min_cos):
-                disagree += 1
-        return disagree
-
-    m = bumpy_sphere(2)
-    em = EditableMesh.from_mesh(m)
-    rng = np.random.default_rng(3)
-    n_h = 2 * em.edge_slots
-    a = em.state.points[em.state.he_to[np.arange(n_h) ^ 1]]
-    b = em.state.points[em.state.he_to[np.arange(n_h)]]
-    p = 0.5 * (a + b) + rng.normal(scale=0.05, size=(n_h, 3))
-    for angle in (30.0, 60.0, 90.0):
-        assert compare(em.state, np.ascontiguousarray(p), np.cos(np.radians(angle))) == 0
-
-
 @numba.njit(cache=False)
 def _replay_heap(ops, items, keys, n_items):
     """Apply (op, item, key) to the indexed heap; return the popped items in order."""
@@ -522,37 +491,6 @@ def test_parts_keep_the_boundary_and_carry_attributes():
     assert len(labels) == out.n_faces and len(np.unique(labels)) == out.n_faces  # surviving faces keep theirs
 
 
-@pytest.mark.parametrize("n_parts", [2, 7, 40])
-def test_leaf_parts_built_from_the_whole_mesh_are_valid_and_hold_its_faces(n_parts):
-    """Each leaf's half-edges, cut from the whole mesh's, pass the editing core's invariant check
-    and hold exactly the leaf's faces (on the copies of their vertices), with holes and pinches."""
-    from meshforge.decimation import _parts
-    from meshforge.editing import EditableMesh
-
-    g = shapes.grid(40, 40)
-    keep = ~np.isin(g.faces, [300, 820, 1200]).any(axis=1)  # three holes: the 1-rings of three vertices
-    m = mf.Mesh(g.vertices, g.faces[keep])
-    he = m.halfedges
-    part_of_face = _parts._morton_parts(m.vertices, m.faces, n_parts)
-    fan_of_he, fan_vertex, fan_part, _, _ = _parts._fans(he.he_to_vertex, he.he_next, he.he_face, he.vertex_he,
-                                                         part_of_face, n_parts)
-    fan_order, fan_starts, fan_local = _parts._group(fan_part, n_parts)
-    face_order, face_starts, face_local = _parts._group(part_of_face, n_parts)
-    scratch = np.empty(len(he.he_next), np.int32)
-    for p in range(n_parts):
-        fans = fan_order[fan_starts[p]:fan_starts[p + 1]]
-        faces = face_order[face_starts[p]:face_starts[p + 1]]
-        arrays = _parts._leaf_halfedges(he.he_next, he.he_prev, he.he_face, he.face_he, fan_of_he, fan_local,
-                                        part_of_face, face_local, faces, p, len(fans), scratch)
-        em = EditableMesh.from_halfedges(m.vertices[fan_vertex[fans]], arrays)
-        em.check_invariants()
-        out, vertex_map, _ = em.compact()
-        got = fan_vertex[fans[_parts.surviving_slots(vertex_map)]][out.faces]
-        assert np.array_equal(np.sort(got, axis=1)[np.lexsort(np.sort(got, axis=1).T[::-1])],
-                              np.sort(m.faces[faces], axis=1)[np.lexsort(np.sort(m.faces[faces], axis=1).T[::-1])])
-        assert mf.analyze(out).manifold
-
-
 def test_parts_finish_on_a_mostly_flat_mesh():
     """Zero costs (flat regions) make the first cost bound 0; the bounds must still grow (this hung)."""
     g = shapes.grid(80, 80)
@@ -627,16 +565,22 @@ def _triangle_plane_distance2(points, x):
     return float(d @ d - (basis.T @ d) @ (basis.T @ d))
 
 
+@numba.njit(cache=False)
+def _generalized_quadrics(*args):
+    """The engine's kernel (called from kernels only) for a test in Python."""
+    generalized_quadrics(*args)
+
+
 def _engine_quadrics(mesh, coords, *, area_weighted=False, boundary=False):
-    from meshforge.decimation._costs import generalized_quadrics, generalized_size
+    from meshforge.decimation._costs import generalized_size
 
     he = mesh.halfedges
-    size = generalized_size(3 + coords.shape[1])
+    size = generalized_size.py_func(3 + coords.shape[1])
     q = np.zeros((mesh.n_vertices, size + coords.shape[1]))  # a row: the quadric, then the attributes
     q[:, size:] = coords
-    generalized_quadrics(he.he_to_vertex, he.he_next, he.he_face, he.face_he, np.zeros(he.n_faces, np.bool_),
-                         np.zeros(he.n_edges, np.bool_), mesh.vertices, he.n_faces, he.n_edges, area_weighted, boundary,
-                         1000.0, q)
+    _generalized_quadrics(he.he_to_vertex, he.he_next, he.he_face, he.face_he, np.zeros(he.n_faces, np.bool_),
+                          np.zeros(he.n_edges, np.bool_), mesh.vertices, he.n_faces, he.n_edges, area_weighted,
+                          boundary, 1000.0, q)
     return q[:, :size]
 
 

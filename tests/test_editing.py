@@ -22,6 +22,7 @@ from meshforge.editing import (
     EditError,
     InvariantError,
     collapse,
+    collapse_flips_triangle_normals,
     is_collapse_ok,
     split_edge,
 )
@@ -609,6 +610,71 @@ def test_fold_over_is_detected_when_the_kept_vertex_moves_past_the_ring():
     assert not em.collapse_flips_normals(h, tilted, max_angle=80.0)
 
 
+@numba.njit(cache=False)
+def _triangle_folds(state, h, p, min_cos):
+    return collapse_flips_triangle_normals(state, h, p, min_cos)
+
+
+def _folds_by_brute_force(mesh, h, p, max_angle):
+    """(folds, margin) of collapsing half-edge h (its from-vertex into its to-vertex, placed at p):
+    every face at either end but the triangles beside the edge (which vanish; a polygon there
+    loses a corner), its Newell normal before and after (numpy), degenerate after when
+    |2A| ≤ 1e−12 × its longest side², folding when the normals' angle exceeds max_angle;
+    margin: how far the closest face is from flipping the answer."""
+    he = mesh.halfedges
+    v0, v1 = he.he_to_vertex[h ^ 1], he.he_to_vertex[h]
+    beside = {he.he_face[h], he.he_face[h ^ 1]}
+    folds, margin = False, np.inf
+    for f, polygon in enumerate(mesh.polygons()):
+        polygon = list(polygon)
+        if (f in beside and len(polygon) == 3) or not (v0 in polygon or v1 in polygon):
+            continue
+        before = mesh.vertices[polygon]
+        after = before.copy()
+        after[[i for i, v in enumerate(polygon) if v in (v0, v1)]] = p
+        n = np.cross(before - before[0], np.roll(before, -1, axis=0) - before[0]).sum(axis=0)
+        m = np.cross(after - after[0], np.roll(after, -1, axis=0) - after[0]).sum(axis=0)
+        longest = (np.linalg.norm(after - np.roll(after, -1, axis=0), axis=1) ** 2).max()
+        if np.linalg.norm(n) == 0.0:
+            continue
+        if np.linalg.norm(m) <= 1e-12 * longest:
+            return True, np.inf
+        cos = n @ m / np.linalg.norm(n) / np.linalg.norm(m)
+        folds |= cos < np.cos(np.radians(max_angle))
+        margin = min(margin, abs(cos - np.cos(np.radians(max_angle))))
+    return folds, margin
+
+
+@pytest.mark.parametrize("name", ["bumpy sphere", "quad control mesh"])
+def test_collapse_flips_normals_matches_a_brute_force_angle_test(name):
+    """The fold guard (cross products of each triangle's spoke, Newell normals for polygons)
+    decides as a numpy reference of every surviving face's normal before and after, at random
+    placements around the edges and three angle bounds (cases within 1e−9 of the bound left out)."""
+    if name == "bumpy sphere":
+        s = shapes.icosphere(2)
+        mesh = s.copy_with(vertices=s.vertices * (1 + 0.2 * np.sin(5 * s.vertices[:, :1])))
+    else:
+        from meshforge import data
+
+        mesh = data.load("spot_control")  # quads
+    em = EditableMesh.from_mesh(mesh)
+    rng = np.random.default_rng(3)
+    he = mesh.halfedges
+    triangles = mesh.is_triangle_mesh
+    checked = 0
+    for h in rng.choice(2 * he.n_edges, size=min(120, 2 * he.n_edges), replace=False):
+        a, b = mesh.vertices[he.he_to_vertex[h ^ 1]], mesh.vertices[he.he_to_vertex[h]]
+        p = 0.5 * (a + b) + rng.normal(scale=0.3 * np.linalg.norm(b - a), size=3)
+        for angle in (30.0, 60.0, 90.0):
+            expected, margin = _folds_by_brute_force(mesh, int(h), p, angle)
+            if margin > 1e-9:
+                assert em.collapse_flips_normals(int(h), p, max_angle=angle) == expected, (h, angle)
+                if triangles:  # the triangle meshes' variant (the decimation engine's) decides the same
+                    assert _triangle_folds(em.state, int(h), p, np.cos(np.radians(angle))) == expected
+                checked += 1
+    assert checked > 100
+
+
 def test_quality_helpers_on_equilateral_and_right_triangles():
     s = np.sqrt(3) / 2
     em = EditableMesh.from_mesh(Mesh([[0, 0, 0], [1, 0, 0], [0.5, s, 0], [0, 1, 0]], [[0, 1, 2]]))
@@ -771,3 +837,106 @@ def test_precompile_tour_runs_every_entry_kernel():
     from meshforge.editing import precompile_tour
 
     precompile_tour()
+
+
+# ---------------------------------------------------------------------- cutting into parts and gluing back
+def _holed_lattice(n=24):
+    """An n × n grid with three holes (the 1-rings of three vertices removed)."""
+    g = shapes.grid(n, n)
+    keep = ~np.isin(g.faces, [n + 4, 7 * (n + 1) + 9, 15 * (n + 1) + 17]).any(axis=1)
+    return Mesh(g.vertices, g.faces[keep])
+
+
+def _labels(mesh, n_parts, step):
+    """Parts of cells of the lattice: (i + step · j) mod n_parts — step 1 with two parts is a
+    checkerboard, whose lattice vertices have four fans in two parts (pinches)."""
+    cells = np.floor(mesh.vertices[mesh.triangles].mean(axis=1)[:, :2] * 12).astype(int)
+    return ((cells[:, 0] + step * cells[:, 1]) % n_parts).astype(np.int32)
+
+
+def _group(labels, n):
+    """(order, starts, rank) of a stable sort by label (what MeshCut expects of its ``group``)."""
+    order = np.argsort(labels, kind="stable")
+    starts = np.searchsorted(labels[order], np.arange(n + 1)).astype(np.int64)
+    rank = np.empty(len(labels), np.int32)
+    rank[order] = np.arange(len(labels)) - starts[labels[order]]
+    return order, starts, rank
+
+
+def _face_set(faces):
+    """Faces as a set of rows, each rotated to start at its smallest vertex (winding kept)."""
+    faces = np.asarray(faces)
+    shift = faces.argmin(axis=1)
+    rolled = np.array([np.roll(f, -k) for f, k in zip(faces, shift)])
+    return {tuple(r) for r in rolled.tolist()}
+
+
+@pytest.mark.parametrize("n_parts, step", [(2, 1), (7, 3), (40, 5)])
+def test_cut_parts_pass_the_invariant_check_and_hold_exactly_their_faces(n_parts, step):
+    """Each part of a cut (holes, and pinched vertices where the labelling touches itself at a
+    corner) is a valid editable mesh whose faces, on the vertices of its fans, are the part's faces."""
+    from meshforge.editing import MeshCut, check_state
+
+    mesh = _holed_lattice()
+    cut = MeshCut(mesh, _labels(mesh, n_parts, step), n_parts, _group)
+    pinched = 0
+    for p in range(n_parts):
+        em = cut.part(p)
+        assert check_state(em.state) == (0, -1)
+        out, vertex_map, _ = em.compact()
+        fans = cut.fans_of(p)
+        pinched += len(fans) - len(np.unique(cut.fan_vertex[fans]))
+        original = cut.fan_vertex[fans[np.argsort(vertex_map)[-out.n_vertices:]]]  # slots in order: all live
+        assert _face_set(original[out.triangles]) == _face_set(mesh.triangles[cut.faces_of(p)])
+    assert sum(len(cut.faces_of(p)) for p in range(n_parts)) == mesh.n_faces
+    if n_parts == 2:
+        assert pinched > 0  # the checkerboard pinches the parts at the lattice vertices
+
+
+@pytest.mark.parametrize("n_parts, step", [(2, 1), (7, 3)])
+def test_gluing_the_parts_of_a_cut_gives_the_mesh_back(n_parts, step):
+    from meshforge.editing import MeshCut, check_state, glue
+
+    mesh = _holed_lattice()
+    cut = MeshCut(mesh, _labels(mesh, n_parts, step), n_parts, _group)
+    parts = [cut.part(p) for p in range(n_parts)]
+    glued = glue(parts, [cut.fan_vertex[cut.fans_of(p)] for p in range(n_parts)])
+    assert check_state(glued.mesh.state) == (0, -1)
+    out, _, _ = glued.mesh.compact()
+    vertex_of = np.concatenate([cut.fan_vertex[cut.fans_of(p)] for p in range(n_parts)])[glued.first_slot]
+    assert np.array_equal(np.sort(vertex_of), np.unique(mesh.triangles))  # the holes' centres are unused
+    assert np.array_equal(out.vertices, mesh.vertices[vertex_of])
+    assert _face_set(vertex_of[out.triangles]) == _face_set(mesh.triangles)
+    assert (glued.copies > 1).sum() > 0 and (glued.edge_old < 0).sum() > 0  # seams were glued
+
+
+def test_parts_edited_away_from_their_seams_glue_into_a_valid_mesh():
+    """Random guard-approved collapses in every part, with the seam vertices and their neighbours
+    locked: the glued mesh passes the invariant check and has the parts' faces and the input's
+    boundary loops and Euler characteristic."""
+    from meshforge.editing import MeshCut, check_state, glue
+
+    mesh = _holed_lattice()
+    n_parts = 5
+    cut = MeshCut(mesh, _labels(mesh, n_parts, 2), n_parts, _group)
+    fans_per_vertex = np.bincount(cut.fan_vertex, minlength=mesh.n_vertices)
+    near_seam = fans_per_vertex > 1
+    near_seam[mesh.edges[near_seam[mesh.edges].any(axis=1)].ravel()] = True
+    rng = np.random.default_rng(5)
+    parts = []
+    for p in range(n_parts):
+        em = cut.part(p)
+        em.locked_vertex[near_seam[cut.fan_vertex[cut.fans_of(p)]]] = True
+        for h in rng.permutation(2 * em.edge_slots):
+            if em.n_faces <= len(cut.faces_of(p)) // 2:
+                break
+            if em.is_collapse_ok(int(h)):
+                em.collapse(int(h))
+        assert check_state(em.state) == (0, -1)
+        parts.append(em)
+    glued = glue(parts, [cut.fan_vertex[cut.fans_of(p)] for p in range(n_parts)])
+    assert check_state(glued.mesh.state) == (0, -1)
+    assert glued.mesh.n_faces == sum(em.n_faces for em in parts) < mesh.n_faces
+    assert glued.mesh.euler_characteristic == mesh.halfedges.euler_characteristic
+    out, _, _ = glued.mesh.compact()
+    assert len(out.halfedges.boundary_loops()) == len(mesh.halfedges.boundary_loops())

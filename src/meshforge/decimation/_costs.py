@@ -36,6 +36,7 @@ import numpy as np
 from .._numba import kernel
 
 _inner = kernel(inner=True, refcount=False)
+_small = kernel(inner=True, refcount=False, inline=True)  # one-liners and single call sites: inlined
 
 COST_QEM = 0
 COST_LENGTH = 1
@@ -56,14 +57,14 @@ MAX_QUADRIC_ATTRIBUTES = 9
 vertex quadric is then 91 floats; colour + UV + normal is 3 + 2 + 3 = 8)."""
 
 
-@_inner
+@kernel  # an entry too: the engine's set-up sizes its buffers with it
 def generalized_size(n):
     """Floats of a quadric in R^n: the n(n+1)/2 upper-triangle entries of A, then b (n), then c."""
     return n * (n + 1) // 2 + n + 1
 
 
 # ---------------------------------------------------------------------- quadrics
-@_inner
+@_small
 def add_plane(q, v, a, b, c, d, w):
     """Q[v] += w · p pᵀ for the plane p = (a, b, c, d)."""
     q[v, 0] += w * a * a
@@ -111,7 +112,7 @@ def vertex_quadrics(he_to, he_next, he_face, face_he, face_deleted, edge_deleted
         add_plane(quadrics, he_to[h], nx, ny, nz, d, w)
 
 
-@_inner
+@_small
 def boundary_plane(he_to, he_next, points, h):
     """(ok, a, b, c, d, edge length²): the unit plane through the boundary half-edge h perpendicular
     to the face on its other side (ok False when degenerate)."""
@@ -139,7 +140,7 @@ def quadric_value(q, x, y, z):
             + q[7] * z * z + 2.0 * q[8] * z + q[9])
 
 
-@_inner
+@_small
 def quadric_optimum(q):
     """(ok, x, y, z): the minimiser of vᵀQv, solving A v = −b (Cramer); ok False when ill-conditioned."""
     a00, a01, a02, a11, a12, a22 = q[0], q[1], q[2], q[4], q[5], q[7]
@@ -174,7 +175,7 @@ def qem_place(q, ax, ay, az, bx, by, bz, segment_only):
     return _segment_place(q, ax, ay, az, bx, by, bz)
 
 
-@_inner
+@_small
 def _segment_place(q, ax, ay, az, bx, by, bz):
     """(cost, x, y, z): the best point of the segment a–b for the quadric q — the closed-form 1D
     minimum q(a + t d) = q(a) + 2 t g + t² h clamped to [0, 1], compared with both endpoints and
@@ -211,7 +212,7 @@ def _segment_place(q, ax, ay, az, bx, by, bz):
 # result x, two temporaries and the n × (n+1) elimination matrix (see ``generalized_scratch``).
 
 
-@_inner
+@kernel  # an entry too: the engine's set-up sizes its buffers with it
 def attribute_columns(width):
     """m for a row of ``width`` floats holding a quadric in R^(3+m) and then m attribute coordinates."""
     m = 0
@@ -220,7 +221,7 @@ def attribute_columns(width):
     return m
 
 
-@_inner
+@kernel  # an entry too: the engine's set-up sizes its buffers with it
 def generalized_scratch(n):
     """Floats of the attribute cost's scratch for R^n (the merged quadric, 5 points, the n × (n+1) system)."""
     return generalized_size(n) + 5 * n + n * (n + 1)
@@ -468,7 +469,7 @@ def _generalized_place(w, n, segment_only):
 
 
 # ---------------------------------------------------------------------- Melax
-@_inner
+@_small
 def face_cross(he_to, he_next, points, g):
     """(p_b − p_a) × (p_c − p_a) for the triangle a → b → c of half-edge g (a = its tail): twice the
     vector area."""
@@ -548,21 +549,26 @@ def merges_seam(he_next, he_face, seams, h):
 
 
 @kernel(inner=True, refcount=False, inline=True)
-def edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, ring,
-              merged, place, best_h, seams):
+def edge_cost(e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, attribute_quadrics,
+              ring, melax, merged, place, best_h, seams):
     """Cost of collapsing edge e (inf when it cannot be collapsed); writes place[e] and best_h[e].
 
-    ``merged`` is a scratch buffer for the summed quadric / ring data (10 floats, or
+    The cost is chosen by its data: ``quadrics`` (QEM), ``attribute_quadrics`` (the attribute
+    quadric), ``ring`` (the 1-ring sums) or ``melax`` (True: Melax's cost, which carries no
+    vertex data) is given and the others are None; all None: the edge length.  numba drops the
+    branches of a None argument before typing them, so an engine compiles only the cost it
+    runs.  ``merged`` is a scratch buffer for the summed quadric / ring data (10 floats, or
     ``generalized_scratch(n)`` for the attribute quadric).  The state's arrays are passed one by
     one: a call taking the whole state marshals all of its arrays, which cost more than the QEM
     solve itself in the re-costing loop.
 
-    Seams (``seams`` non-empty: the codes of the edge slots, then the flags of the vertex slots,
-    which start at ``len(best_h)``, the number of edge slots): a seam vertex is
-    removed only along a seam edge (PMP's feature rule), and not when the collapse would delete
-    another seam edge (:func:`merges_seam`); across a non-seam edge it is kept where it is, like
-    a locked vertex.  A collapse along a seam edge stays on the input seam: at the best point of
-    the segment for a ``SEAM_SEGMENT``, at the cheaper end for a ``SEAM`` (a chord).
+    Seams (``seams``: None, or the codes of the edge slots then the flags of the vertex slots,
+    which start at ``len(best_h)``, the number of edge slots; empty when there are none): a
+    seam vertex is removed only along a seam edge (PMP's feature rule), and not when the
+    collapse would delete another seam edge (:func:`merges_seam`); across a non-seam edge it is
+    kept where it is, like a locked vertex.  A collapse along a seam edge stays on the input
+    seam: at the best point of the segment for a ``SEAM_SEGMENT``, at the cheaper end for a
+    ``SEAM`` (a chord).
     """
     h = 2 * e
     a = he_to[h + 1]  # from(2e)
@@ -573,7 +579,7 @@ def edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_v
     lock_b = locked_vertex[b]
     along = False
     chord = False
-    if len(seams) > 0:
+    if seams is not None and len(seams) > 0:
         code = seams[e]
         along = code != NOT_SEAM
         if along:
@@ -585,51 +591,82 @@ def edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_v
             lock_b = lock_b or seams[len(best_h) + b] != 0
     if lock_a and lock_b:
         return np.inf
+    if quadrics is not None:
+        return _qem_cost(e, h, a, b, lock_a, lock_b, along, chord, points, quadrics, merged, place, best_h)
+    if attribute_quadrics is not None:
+        return _attribute_cost(e, h, a, b, lock_a, lock_b, along, chord, points, attribute_quadrics, merged, place,
+                               best_h)
+    if ring is not None:
+        return _ring_cost(e, h, a, b, lock_a, lock_b, along, chord, points, ring, merged, place, best_h)
+    if melax is not None:
+        return _melax_cost(e, h, a, b, lock_a, lock_b, he_to, he_next, he_face, vertex_he, points, place, best_h)
+    return _length_cost(e, h, a, b, lock_a, lock_b, chord, points, place, best_h)
+
+
+# Symmetric costs (all but Melax's): the placement does not depend on the direction; a locked end
+# is kept (and on a chord of a seam the cheaper end).
+@_inner
+def _length_cost(e, h, a, b, lock_a, lock_b, chord, points, place, best_h):
+    """The edge length, collapsed to the midpoint."""
     ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
     bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
-    if cost_code == COST_MELAX:
-        length = np.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
-        c_ab = np.inf if lock_a else length * melax_curvature(he_to, he_next, he_face, vertex_he, points, h)      # a removed, b kept
-        c_ba = np.inf if lock_b else length * melax_curvature(he_to, he_next, he_face, vertex_he, points, h + 1)  # b removed, a kept
-        if c_ab <= c_ba:
-            best_h[e] = h
-            place[e, 0], place[e, 1], place[e, 2] = bx, by, bz
-            return c_ab
-        best_h[e] = h + 1
-        place[e, 0], place[e, 1], place[e, 2] = ax, ay, az
-        return c_ba
-    # Symmetric costs: the placement does not depend on the direction; a locked end is kept (and
-    # on a chord of a seam the cheaper end).
-    if cost_code == COST_LENGTH:
-        lock_b = lock_b or chord
-        best_h[e] = h + 1 if lock_a else h
-        if lock_a:
-            x, y, z = ax, ay, az
-        elif lock_b:
-            x, y, z = bx, by, bz
-        else:
-            x, y, z = 0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)
-        place[e, 0], place[e, 1], place[e, 2] = x, y, z
-        return np.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
-    if cost_code == COST_QEM:
-        for k in range(10):
-            merged[k] = quadrics[a, k] + quadrics[b, k]
-        if chord:
-            lock_a = quadric_value(merged, ax, ay, az) <= quadric_value(merged, bx, by, bz)
-        best_h[e] = h + 1 if lock_a else h
-        if lock_a:
-            x, y, z = ax, ay, az
-            c = max(quadric_value(merged, x, y, z), 0.0)
-        elif lock_b or chord:
-            x, y, z = bx, by, bz
-            c = max(quadric_value(merged, x, y, z), 0.0)
-        else:
-            c, x, y, z = qem_place(merged, ax, ay, az, bx, by, bz, along)
-        place[e, 0], place[e, 1], place[e, 2] = x, y, z
-        return c
-    if cost_code == COST_QEM_ATTRIBUTES:
-        return _attribute_cost(e, h, a, b, lock_a, lock_b, along, chord, points, quadrics, merged, place, best_h)
-    # COST_RING: (n, Σx, Σy, Σz, Σ|v|²); d(v) = n|v|² − 2v·Σv_i + Σ|v_i|² = n|v − centroid|² + const.
+    lock_b = lock_b or chord
+    best_h[e] = h + 1 if lock_a else h
+    if lock_a:
+        x, y, z = ax, ay, az
+    elif lock_b:
+        x, y, z = bx, by, bz
+    else:
+        x, y, z = 0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)
+    place[e, 0], place[e, 1], place[e, 2] = x, y, z
+    return np.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
+
+
+@_inner
+def _melax_cost(e, h, a, b, lock_a, lock_b, he_to, he_next, he_face, vertex_he, points, place, best_h):
+    """Melax's cost in the cheaper direction: a half-edge collapse, the kept end stays where it is."""
+    ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
+    bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
+    length = np.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
+    c_ab = np.inf if lock_a else length * melax_curvature(he_to, he_next, he_face, vertex_he, points, h)      # a removed, b kept
+    c_ba = np.inf if lock_b else length * melax_curvature(he_to, he_next, he_face, vertex_he, points, h + 1)  # b removed, a kept
+    if c_ab <= c_ba:
+        best_h[e] = h
+        place[e, 0], place[e, 1], place[e, 2] = bx, by, bz
+        return c_ab
+    best_h[e] = h + 1
+    place[e, 0], place[e, 1], place[e, 2] = ax, ay, az
+    return c_ba
+
+
+@_inner
+def _qem_cost(e, h, a, b, lock_a, lock_b, along, chord, points, quadrics, merged, place, best_h):
+    """The QEM cost of the merged quadric at the optimal point (on the segment along a seam)."""
+    ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
+    bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
+    for k in range(10):
+        merged[k] = quadrics[a, k] + quadrics[b, k]
+    if chord:
+        lock_a = quadric_value(merged, ax, ay, az) <= quadric_value(merged, bx, by, bz)
+    best_h[e] = h + 1 if lock_a else h
+    if lock_a:
+        x, y, z = ax, ay, az
+        c = max(quadric_value(merged, x, y, z), 0.0)
+    elif lock_b or chord:
+        x, y, z = bx, by, bz
+        c = max(quadric_value(merged, x, y, z), 0.0)
+    else:
+        c, x, y, z = qem_place(merged, ax, ay, az, bx, by, bz, along)
+    place[e, 0], place[e, 1], place[e, 2] = x, y, z
+    return c
+
+
+@_inner
+def _ring_cost(e, h, a, b, lock_a, lock_b, along, chord, points, ring, merged, place, best_h):
+    """The 1-ring distance from the merged sums (n, Σx, Σy, Σz, Σ|v|²):
+    d(v) = n|v|² − 2v·Σv_i + Σ|v_i|² = n|v − centroid|² + const, at the merged centroid."""
+    ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
+    bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
     for k in range(5):
         merged[k] = ring[a, k] + ring[b, k]
     n = merged[0]

@@ -4,21 +4,32 @@ Every live edge has one candidate collapse (its cost ``cur[e]``, direction ``bes
 placement ``place[e]``) and at most one entry in an indexed 4-ary min-heap (``_heap``).
 
 The loop: look at the cheapest entry; stop if the face or vertex target is reached, the heap is
-empty, or the cost exceeds the error bound; pop it and check the collapse (``is_collapse_ok``:
-link condition, boundary rules and locks; the maximum valence; no face turning by more than
-the maximum angle nor becoming degenerate — ``collapse_flips_normals``' test, specialised to
-triangles; the optional minimum angle / maximum aspect ratio); collapse, write the placement,
-merge the vertex data (quadrics or 1-ring sums), drop the edges the collapse deleted from the
-heap, and re-cost the edges around the kept vertex (and, for Melax's cost, which depends on
-face normals, the edges around its neighbours), moving each entry from where it is.  A refused
-candidate leaves the heap until a collapse next to it re-costs it.
+empty, or the cost exceeds the error bound; pop it and check the collapse with the editing
+core's guards (``is_collapse_ok``: link condition, boundary rules and locks; ``valence``: the
+maximum valence; ``collapse_flips_triangle_normals``: no face turning by more than the maximum
+angle nor becoming degenerate; ``collapse_quality``: the optional minimum angle / maximum
+aspect ratio);
+collapse, write the placement, carry the vertex data (``edge_parameter`` and
+``interpolate_vertex_data``), merge the cost's data (quadrics or 1-ring sums), drop the edges
+the collapse deleted from the heap, and re-cost the edges around the kept vertex (and, for
+Melax's cost, which depends on face normals, the edges around its neighbours), moving each
+entry from where it is.  A refused candidate leaves the heap until a collapse next to it
+re-costs it.
+
+**Specialisation.**  The kernels take the cost's data as separate arguments, all None but the
+one the cost uses (``quadrics``, ``attribute_quadrics``, ``ring``, or ``melax=True``; all None:
+the edge length, see :func:`._costs.edge_cost`), and ``seams`` and ``corner_nearest`` are None
+for a run without attribute seams, corner records and quality checks (the plain engine).
+numba drops the branches of a None argument before typing them, so each (cost, plain or not)
+is its own compiled engine, and a first run compiles only what it uses (``docs/decimation.md``,
+*Start-up*).
 
 Attributes (``docs/decimation.md``, *Attributes* and *Seams*): with the attribute quadric
-(``COST_QEM_ATTRIBUTES``) the scaled vertex attributes are part of the point (they follow the
-quadric in each row of ``quadrics``), and the kept vertex takes the minimiser's; with seams
-(``seams``) a seam vertex moves only along its seam, and with corner records
-(``corner_nearest`` non-empty) each face keeps its three (vertex, corner values) records in the
-first columns of ``state.face_data``, which every collapse updates (:func:`_carry_corners`).
+the scaled vertex attributes are part of the point (they follow the quadric in each row of
+``attribute_quadrics``), and the kept vertex takes the minimiser's; with seams (``seams``) a
+seam vertex moves only along its seam, and with corner records (``corner_nearest`` non-empty)
+each face keeps its three (vertex, corner values) records in the first columns of
+``state.face_data``, which every collapse updates (:func:`_carry_corners`).
 """
 
 from __future__ import annotations
@@ -27,7 +38,6 @@ import numpy as np
 
 from .._numba import kernel
 from ..editing import (
-    DEGENERATE_AREA,
     EDGE_SLOTS,
     FACE_SLOTS,
     LIVE_FACES,
@@ -35,8 +45,12 @@ from ..editing import (
     STAMP,
     VERTEX_SLOTS,
     collapse,
+    collapse_flips_triangle_normals,
     collapse_quality,
+    edge_parameter,
+    interpolate_vertex_data,
     is_collapse_ok,
+    valence,
     vertex_quality,
 )
 from ._costs import (
@@ -106,11 +120,11 @@ N_STATS = 8
 
 
 @_inner
-def _recost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, ring,
-            merged, place, best_h, cur, heap, pos, size, f32, u32, seams):
+def _recost(e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, attribute_quadrics,
+            ring, melax, merged, place, best_h, cur, heap, pos, size, f32, u32, seams):
     """Re-cost edge e and move (or insert, or remove) its heap entry; returns the new heap size."""
-    c = edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, ring,
-                  merged, place, best_h, seams)
+    c = edge_cost(e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics,
+                  attribute_quadrics, ring, melax, merged, place, best_h, seams)
     if not c < np.inf:
         cur[e] = np.inf
         return heap_remove(heap, pos, size, e)
@@ -120,44 +134,28 @@ def _recost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_ver
 
 # ---------------------------------------------------------------------- set-up
 @_entry
-def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats, seams,
-                recost):
-    """Vertex data (quadrics or 1-ring sums), every edge's first cost, and the heap.
+def init_engine(state, fparams, iparams, quadrics, attribute_quadrics, ring, melax, merged, place, best_h, cur, heap,
+                pos, f32, u32, stats, seams, recost):
+    """The cost's vertex data (quadrics or 1-ring sums), every edge's first cost, and the heap.
 
     ``recost`` non-empty (one flag per edge slot): the costs are given (``cur``, ``place``,
     ``best_h`` carried over, e.g. from glued parts) and only the flagged edges are costed."""
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
-    cost_code = iparams[I_COST]
     n_v = state.counts[VERTEX_SLOTS]
     n_e = state.counts[EDGE_SLOTS]
     n_f = state.counts[FACE_SLOTS]
-    if cost_code == COST_QEM and iparams[I_QUADRICS_GIVEN] == 0:
+    if quadrics is not None and iparams[I_QUADRICS_GIVEN] == 0:
         vertex_quadrics(he_to, he_next, he_face, state.face_he, state.face_deleted, state.edge_deleted, points, n_f,
                         n_e, iparams[I_AREA_WEIGHTED] != 0, iparams[I_BOUNDARY_QUADRICS] != 0,
                         fparams[P_BOUNDARY_WEIGHT], quadrics)
-    elif cost_code == COST_QEM_ATTRIBUTES and iparams[I_QUADRICS_GIVEN] == 0:
+    if attribute_quadrics is not None and iparams[I_QUADRICS_GIVEN] == 0:
         generalized_quadrics(he_to, he_next, he_face, state.face_he, state.face_deleted, state.edge_deleted, points,
                              n_f, n_e, iparams[I_AREA_WEIGHTED] != 0, iparams[I_BOUNDARY_QUADRICS] != 0,
-                             fparams[P_BOUNDARY_WEIGHT], quadrics)
-    elif cost_code == COST_RING:
-        for v in range(n_v):
-            g0 = vertex_he[v]
-            if state.vertex_deleted[v] or g0 < 0:
-                continue
-            g = g0
-            while True:
-                w = he_to[g]
-                ring[v, 0] += 1.0
-                ring[v, 1] += points[w, 0]
-                ring[v, 2] += points[w, 1]
-                ring[v, 3] += points[w, 2]
-                ring[v, 4] += points[w, 0] ** 2 + points[w, 1] ** 2 + points[w, 2] ** 2
-                g = he_next[g ^ 1]
-                if g == g0:
-                    break
-    merged = np.zeros(_scratch_size(cost_code, quadrics))
-    size = 0
+                             fparams[P_BOUNDARY_WEIGHT], attribute_quadrics)
+    if ring is not None:
+        _ring_sums(he_to, he_next, vertex_he, state.vertex_deleted, points, n_v, ring)
+    size = np.int64(0)  # (not a literal: heap_build compiles for int64 only)
     carried = len(recost) > 0
     for e in range(n_e):
         if state.edge_deleted[e]:
@@ -165,8 +163,8 @@ def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, hea
         if carried and not recost[e]:
             c = cur[e]
         else:
-            c = edge_cost(cost_code, e, he_to, he_next, he_face, vertex_he, points, state.locked_vertex,
-                          state.locked_edge, quadrics, ring, merged, place, best_h, seams)
+            c = edge_cost(e, he_to, he_next, he_face, vertex_he, points, state.locked_vertex, state.locked_edge,
+                          quadrics, attribute_quadrics, ring, melax, merged, place, best_h, seams)
         if c < np.inf:
             cur[e] = c
             heap[size] = entry_of(c, e, f32, u32)
@@ -177,52 +175,35 @@ def init_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, hea
     stats[S_HEAP_SIZE] = size
 
 
-@kernel(inner=True)
-def _scratch_size(cost_code, quadrics):
-    if cost_code == COST_QEM_ATTRIBUTES:
-        return generalized_scratch(3 + attribute_columns(quadrics.shape[1]))
+@_inner
+def _ring_sums(he_to, he_next, vertex_he, vertex_deleted, points, n_v, ring):
+    """(n, Σx, Σy, Σz, Σ|v|²) over each vertex's 1-ring."""
+    for v in range(n_v):
+        g0 = vertex_he[v]
+        if vertex_deleted[v] or g0 < 0:
+            continue
+        g = g0
+        while True:
+            w = he_to[g]
+            ring[v, 0] += 1.0
+            ring[v, 1] += points[w, 0]
+            ring[v, 2] += points[w, 1]
+            ring[v, 3] += points[w, 2]
+            ring[v, 4] += points[w, 0] ** 2 + points[w, 1] ** 2 + points[w, 2] ** 2
+            g = he_next[g ^ 1]
+            if g == g0:
+                break
+
+
+def scratch_size(code: int, quadric_width: int) -> int:
+    """Floats of the engine's scratch for the merged data of an edge (``quadric_width``: the
+    floats of a row of the attribute quadric)."""
+    if code == COST_QEM_ATTRIBUTES:
+        return generalized_scratch(3 + attribute_columns(quadric_width))
     return 10
 
 
 # ---------------------------------------------------------------------- the loop
-@_inner
-def _ring_folds(he_to, he_next, he_face, vertex_he, points, centre, skip_a, skip_b, px, py, pz, min_cos):
-    """A triangle around ``centre`` (other than faces skip_a, skip_b) turns by more than acos(min_cos)
-    or becomes degenerate when ``centre`` moves to p — the test of ``collapse_flips_normals`` for
-    triangle meshes, reading only (to, next) of each spoke (the engine's hot path)."""
-    cx, cy, cz = points[centre, 0], points[centre, 1], points[centre, 2]
-    g0 = vertex_he[centre]
-    g = g0
-    while True:
-        f = he_face[g]
-        if f >= 0 and f != skip_a and f != skip_b:
-            b = he_to[g]
-            c = he_to[he_next[g]]
-            bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
-            qx, qy, qz = points[c, 0], points[c, 1], points[c, 2]
-            ex, ey, ez = qx - bx, qy - by, qz - bz  # the side opposite the centre
-            ux, uy, uz = bx - cx, by - cy, bz - cz
-            nx, ny, nz = uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex
-            ux, uy, uz = bx - px, by - py, bz - pz
-            mx, my, mz = uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex
-            before2 = nx * nx + ny * ny + nz * nz
-            if before2 > 0.0:
-                after2 = mx * mx + my * my + mz * mz
-                vx, vy, vz = qx - px, qy - py, qz - pz
-                longest = max(ex * ex + ey * ey + ez * ez, max(ux * ux + uy * uy + uz * uz, vx * vx + vy * vy + vz * vz))
-                if after2 <= (DEGENERATE_AREA * longest) ** 2:
-                    return True
-                # n·m < min_cos |n| |m|, squared
-                dot = nx * mx + ny * my + nz * mz
-                bound2 = min_cos * min_cos * before2 * after2
-                if (dot < 0.0 and (min_cos >= 0.0 or dot * dot > bound2)) or (min_cos > 0.0 and dot * dot < bound2):
-                    return True
-        g = he_next[g ^ 1]
-        if g == g0:
-            break
-    return False
-
-
 @_inner
 def _joins_seam_vertices(he_to, he_next, vertex_he, seam, stamp, mark, v0, v1):
     """Collapsing v0 into the seam vertex v1 makes a new edge from v1 to another seam vertex
@@ -239,22 +220,10 @@ def _joins_seam_vertices(he_to, he_next, vertex_he, seam, stamp, mark, v0, v1):
     return False
 
 
-@_inner
-def _valence(he_next, vertex_he, v):
-    n = 0
-    g0 = vertex_he[v]
-    g = g0
-    while True:
-        n += 1
-        g = he_next[g ^ 1]
-        if g == g0:
-            break
-    return n
-
-
 @_entry
-def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap, pos, f32, u32, stats, seams,
-               max_cost_done, chunk, rec_int, rec_float, rec_off, rec_faces, rec_count, seam, corner_nearest, dirty):
+def run_engine(state, fparams, iparams, quadrics, attribute_quadrics, ring, melax, merged, place, best_h, cur, heap,
+               pos, f32, u32, stats, seams, max_cost_done, chunk, rec_int, rec_float, rec_off, rec_faces, rec_count,
+               seam, corner_nearest, dirty):
     """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK).
 
     ``dirty`` (empty, or a flag per edge slot) switches on lazy re-costing: the edges around a
@@ -262,17 +231,17 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
 
     ``seam`` (empty, or a flag per vertex slot): the locked seam vertices of a part
     (:mod:`._parts`); a collapse may not join two of them by a new edge, which the part on the
-    other side of the seam could create too.  ``seams`` (attribute seams: a code per edge slot,
-    then a flag per vertex slot, see :func:`._costs.edge_cost`) and ``corner_nearest`` (corner
-    records: per value column, copied from the nearer end instead of interpolated) are empty
-    when not used.
+    other side of the seam could create too.  ``seams`` (None for the plain engine; else the
+    attribute seams: a code per edge slot, then a flag per vertex slot, see
+    :func:`._costs.edge_cost`, empty when there are none) and ``corner_nearest`` (None for the
+    plain engine; else, for corner records, per value column whether it is copied from the
+    nearer end instead of interpolated, empty without them).  The quality checks
+    (``P_MIN_ANGLE``, ``P_MAX_ASPECT``) are part of the engine with ``seams``.
     """
     he_to, he_next, he_prev, he_face, vertex_he, points = state.he_to, state.he_next, state.he_prev, state.he_face, \
         state.vertex_he, state.points
     edge_deleted, counts = state.edge_deleted, state.counts
     locked_vertex, locked_edge = state.locked_vertex, state.locked_edge
-    vertex_data, data_nearest, face_data = state.vertex_data, state.vertex_data_nearest, state.face_data
-    cost_code = iparams[I_COST]
     target = iparams[I_TARGET_FACES]
     target_vertices = iparams[I_TARGET_VERTICES]
     max_valence = iparams[I_MAX_VALENCE]
@@ -280,12 +249,18 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
     max_cost = fparams[P_MAX_COST]
     min_angle = fparams[P_MIN_ANGLE]
     max_aspect = fparams[P_MAX_ASPECT]
-    check_quality = min_angle > 0.0 or max_aspect < np.inf
-    merged = np.zeros(_scratch_size(cost_code, quadrics))
-    corners = len(corner_nearest) > 0
-    wedge_values = np.zeros((2, len(corner_nearest)))
-    has_seams = len(seams) > 0
+    # The engine with seams (``seams`` not None): attribute seams, corner records, quality checks.
+    check_quality = False
+    has_seams = False
+    corners = False
+    wedge_values = np.zeros((2, 0))
+    if seams is not None:
+        check_quality = min_angle > 0.0 or max_aspect < np.inf
+        has_seams = len(seams) > 0
+        corners = len(corner_nearest) > 0
+        wedge_values = np.zeros((2, len(corner_nearest)))
     n_edge_slots = len(best_h)  # where the vertex flags of ``seams`` start
+    carry_data = state.vertex_data.shape[1] > 0 or corners
     p = np.zeros(3)
     size = stats[S_HEAP_SIZE]
     done = 0
@@ -308,8 +283,9 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
         e = item_of(heap[0])
         if lazy and dirty[e]:  # its key is a lower bound of its cost: re-cost, then look again
             dirty[e] = False
-            size = _recost(cost_code, e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
-                           quadrics, ring, merged, place, best_h, cur, heap, pos, size, f32, u32, seams)
+            size = _recost(e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics,
+                           attribute_quadrics, ring, melax, merged, place, best_h, cur, heap, pos, size, f32, u32,
+                           seams)
             continue
         c = cur[e]
         stats[S_POPPED] += 1
@@ -318,7 +294,7 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
             break
         size = heap_pop(heap, pos, size)
         cur[e] = np.inf  # no entry until a collapse next to it re-costs it
-        h = best_h[e]
+        h = np.int64(best_h[e])  # (the guards and operators compile for int64 half-edges only)
         if not is_collapse_ok(state, h):
             stats[S_REFUSED_TOPOLOGY] += 1
             continue
@@ -330,20 +306,19 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
                                                                counts[STAMP], v0, v1):
             stats[S_REFUSED_TOPOLOGY] += 1
             continue
-        if has_seams and seams[e] != NOT_SEAM and merges_seam(he_next, he_face, seams, h):  # the ring changed
-            stats[S_REFUSED_TOPOLOGY] += 1                                                  # since it was costed
+        if seams is not None and has_seams and seams[e] != NOT_SEAM and merges_seam(he_next, he_face, seams, h):
+            stats[S_REFUSED_TOPOLOGY] += 1  # the ring changed since it was costed
             continue
         if max_valence > 0:
             sides = (1 if fh >= 0 else 0) + (1 if fo >= 0 else 0)
-            if _valence(he_next, vertex_he, v0) + _valence(he_next, vertex_he, v1) - 2 - sides > max_valence:
+            if valence(state, v0) + valence(state, v1) - 2 - sides > max_valence:
                 stats[S_REFUSED_VALENCE] += 1
                 continue
         p[0], p[1], p[2] = place[e, 0], place[e, 1], place[e, 2]
-        if (_ring_folds(he_to, he_next, he_face, vertex_he, points, v0, fh, fo, p[0], p[1], p[2], min_cos)
-                or _ring_folds(he_to, he_next, he_face, vertex_he, points, v1, fh, fo, p[0], p[1], p[2], min_cos)):
+        if collapse_flips_triangle_normals(state, h, p, min_cos):
             stats[S_REFUSED_NORMAL] += 1
             continue
-        if check_quality:
+        if seams is not None and check_quality:
             angle, aspect = collapse_quality(state, h, p)
             if angle < min_angle or aspect > max_aspect:
                 a0, s0 = vertex_quality(state, v0)
@@ -357,13 +332,16 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
             size = heap_set(heap, pos, size, entry_of(c, e, f32, u32))
             status = STOP_RECORD_FULL
             break
-        t = _edge_parameter(points, v0, v1, p) if vertex_data.shape[1] > 0 or corners else 1.0
+        t = edge_parameter(points, v0, v1, p) if carry_data else 1.0
         # The edges the collapse deletes besides e: the v0 side of each triangle beside h.
         side_h = he_prev[h] >> 1 if fh >= 0 else -1
         side_o = he_next[h ^ 1] >> 1 if fo >= 0 else -1
-        if corners:  # on the rings before the collapse (it cannot fail after is_collapse_ok)
-            _carry_corners(he_next, he_face, face_data, seams, corner_nearest, wedge_values, h, v0, v1, t)
-        v0_seam = _other_seam_edge(he_next, vertex_he, seams, v0, e) if has_seams and seams[e] != NOT_SEAM else -1
+        v0_seam = -1
+        if seams is not None and has_seams:
+            if corners:  # on the rings before the collapse (it cannot fail after is_collapse_ok)
+                _carry_corners(he_next, he_face, state.face_data, seams, corner_nearest, wedge_values, h, v0, v1, t)
+            if seams[e] != NOT_SEAM:
+                v0_seam = _other_seam_edge(he_next, vertex_he, seams, v0, e)
         if collapse(state, h) < 0:  # cannot happen after is_collapse_ok; be safe
             stats[S_REFUSED_TOPOLOGY] += 1
             continue
@@ -373,26 +351,27 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
                 if lazy:
                     dirty[side] = False
                 size = heap_remove(heap, pos, size, side)
-        _carry_vertex_data(vertex_data, data_nearest, v0, v1, t)
-        if has_seams and seams[n_edge_slots + v1] != 0:
+        # v1 takes the data at p: weight t of its own, 1 − t of v0's (labels: the nearer end's).
+        interpolate_vertex_data(state, v1, v1, t, v0, 1.0 - t, -1, 0.0)
+        if seams is not None and has_seams and seams[n_edge_slots + v1] != 0:
             if p[0] != points[v1, 0] or p[1] != points[v1, 1] or p[2] != points[v1, 2]:
                 _seam_chords(he_next, vertex_he, seams, v1)  # v1 moved: its seam edges are chords now
             elif v0_seam >= 0:
                 seams[v0_seam] = SEAM  # v0's other seam edge now joins v1: a chord
         points[v1, 0], points[v1, 1], points[v1, 2] = p[0], p[1], p[2]
-        if cost_code == COST_QEM:
+        if quadrics is not None:
             for k in range(10):
                 quadrics[v1, k] += quadrics[v0, k]
-        elif cost_code == COST_RING:
+        if ring is not None:
             for k in range(5):
                 ring[v1, k] += ring[v0, k]
-        elif cost_code == COST_QEM_ATTRIBUTES:
-            width = quadrics.shape[1]
+        if attribute_quadrics is not None:
+            width = attribute_quadrics.shape[1]
             m = attribute_columns(width)
             for k in range(width - m):
-                quadrics[v1, k] += quadrics[v0, k]
+                attribute_quadrics[v1, k] += attribute_quadrics[v0, k]
             for k in range(m):
-                quadrics[v1, width - m + k] = place[e, 3 + k]  # the minimiser's attributes
+                attribute_quadrics[v1, width - m + k] = place[e, 3 + k]  # the minimiser's attributes
         done += 1
         stats[S_COLLAPSES] += 1
         max_cost_done[0] = max(max_cost_done[0], c)
@@ -403,17 +382,17 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
             if lazy and pos[g >> 1] >= 0:
                 dirty[g >> 1] = True
             else:
-                size = _recost(cost_code, g >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex,
-                               locked_edge, quadrics, ring, merged, place, best_h, cur, heap, pos, size, f32, u32,
-                               seams)
-            if cost_code == COST_MELAX:
+                size = _recost(g >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
+                               quadrics, attribute_quadrics, ring, melax, merged, place, best_h, cur, heap, pos, size,
+                               f32, u32, seams)
+            if melax is not None:
                 k0 = vertex_he[he_to[g]]
                 k = k0
                 while True:
                     if he_to[k] != v1:
-                        size = _recost(cost_code, k >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex,
-                                       locked_edge, quadrics, ring, merged, place, best_h, cur, heap, pos, size, f32,
-                                       u32, seams)
+                        size = _recost(k >> 1, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge,
+                                       quadrics, attribute_quadrics, ring, melax, merged, place, best_h, cur, heap,
+                                       pos, size, f32, u32, seams)
                     k = he_next[k ^ 1]
                     if k == k0:
                         break
@@ -422,28 +401,6 @@ def run_engine(state, fparams, iparams, quadrics, ring, place, best_h, cur, heap
                 break
     stats[S_HEAP_SIZE] = size
     stats[S_STATUS] = status
-
-
-@_inner
-def _edge_parameter(points, v0, v1, p):
-    """t in [0, 1] of the projection of p onto the segment v0 → v1 (1 for a zero-length edge)."""
-    dx, dy, dz = points[v1, 0] - points[v0, 0], points[v1, 1] - points[v0, 1], points[v1, 2] - points[v0, 2]
-    length2 = dx * dx + dy * dy + dz * dz
-    if not length2 > 0.0:
-        return 1.0
-    t = ((p[0] - points[v0, 0]) * dx + (p[1] - points[v0, 1]) * dy + (p[2] - points[v0, 2]) * dz) / length2
-    return min(1.0, max(0.0, t))
-
-
-@_inner
-def _carry_vertex_data(vertex_data, data_nearest, v0, v1, t):
-    """v1's attributes after v0 → v1 at parameter t: interpolated, or (labels) from the nearer end."""
-    for k in range(vertex_data.shape[1]):
-        if data_nearest[k]:
-            if t < 0.5:
-                vertex_data[v1, k] = vertex_data[v0, k]
-        else:
-            vertex_data[v1, k] = (1.0 - t) * vertex_data[v0, k] + t * vertex_data[v1, k]
 
 
 @_inner
@@ -577,7 +534,8 @@ class Engine:
     attribute seams.  ``corner_nearest``: per corner value column, copied from the nearer end
     (labels) — given, the first columns of ``face_data`` are the faces' corner records.  After a
     run, ``stats``, ``max_cost`` (the largest cost applied), ``quadrics`` and ``coords`` (per
-    vertex slot) and ``records`` hold what was done.
+    vertex slot) and ``records`` hold what was done.  Without attribute seams, corner records
+    and quality bounds the plain engine runs (see the module docstring).
     """
 
     def __init__(self, em, fparams, iparams, *, quadrics=None, seam=None, record=False, coords=None, seam_edge=None,
@@ -601,20 +559,29 @@ class Engine:
         self.coords = self.quadrics[:, width:]
         if coords is not None:
             self.coords[:len(coords)] = coords
-        ring = np.zeros((cap_v if code == COST_RING else 0, 5))
+        # The cost's data: one given, the others None (each cost compiles its own engine).
+        data = (self.quadrics if code == COST_QEM else None, self.quadrics if code == COST_QEM_ATTRIBUTES else None,
+                np.zeros((cap_v, 5)) if code == COST_RING else None, True if code == COST_MELAX else None)
         self.cost = np.full(cap_e, np.inf)  # the current cost of each edge (inf: no heap entry)
         f32 = np.zeros(1, np.float32)
         self.stats = np.zeros(N_STATS, np.int64)
         self._max_cost = np.zeros(1)
-        seams = np.zeros(0, np.uint8)
-        if seam_edge is not None:  # every seam edge starts as a segment of the input seam
-            seams = np.zeros(cap_e + cap_v, np.uint8)
-            seams[:len(seam_edge)] = np.where(seam_edge, SEAM_SEGMENT, NOT_SEAM)
-            seams[cap_e:cap_e + len(on_seam)] = on_seam
+        quality = self.fparams[P_MIN_ANGLE] > 0.0 or self.fparams[P_MAX_ASPECT] < np.inf
+        seams = None  # the plain engine
+        if seam_edge is not None or corner_nearest is not None or quality:
+            seams = np.zeros(0, np.uint8)
+            if seam_edge is not None:  # every seam edge starts as a segment of the input seam
+                seams = np.zeros(cap_e + cap_v, np.uint8)
+                seams[:len(seam_edge)] = np.where(seam_edge, SEAM_SEGMENT, NOT_SEAM)
+                seams[cap_e:cap_e + len(on_seam)] = on_seam
+            corner_nearest = np.zeros(0, np.bool_) if corner_nearest is None else \
+                np.ascontiguousarray(corner_nearest, np.bool_)
+        self._corner_nearest = corner_nearest
         self._heap = np.zeros(max(em.edge_slots, 1), np.uint64)
         self._place, self._best_h = np.zeros((cap_e, 3 + m)), np.zeros(cap_e, np.int32)
-        self._args = (state, self.fparams, self.iparams, self.quadrics, ring, self._place, self._best_h, self.cost,
-                      self._heap, np.full(cap_e, -1, np.int32), f32, f32.view(np.uint32), self.stats, seams)
+        self._args = (state, self.fparams, self.iparams, *data, np.zeros(scratch_size(code, self.quadrics.shape[1])),
+                      self._place, self._best_h, self.cost, self._heap, np.full(cap_e, -1, np.int32), f32,
+                      f32.view(np.uint32), self.stats, seams)
         # Lazy re-costing where an edge's cost can only grow: QEM and the 1-ring sums (sums of
         # squares), without attribute seams (whose rules change with the ring).
         self._dirty = np.zeros(cap_e if code in (COST_QEM, COST_RING) and seam_edge is None else 0, np.bool_)
@@ -626,8 +593,6 @@ class Engine:
             self._dirty[:n] = dirty
         init_engine(*self._args, recost)
         self._seam = _padded(seam, cap_v)
-        self._corner_nearest = np.zeros(0, np.bool_) if corner_nearest is None else \
-            np.ascontiguousarray(corner_nearest, np.bool_)
         self.records = _Records(em.n_faces if record else 0)
 
     @property

@@ -25,19 +25,20 @@ import numpy as np
 from .._numba import kernel
 
 _inner = kernel(inner=True, refcount=False)
+_small = kernel(inner=True, refcount=False, inline=True)  # one-liners and single call sites: inlined
 
 LOW = np.uint64(0xFFFFFFFF)
 SHIFT = np.uint64(32)
 
 
-@_inner
+@_small
 def entry_of(key, item, f32, u32):
     """The entry of ``item`` with ``key`` (>= 0).  ``f32`` is a (1,) float32 scratch, ``u32`` its uint32 view."""
     f32[0] = key
     return (np.uint64(u32[0]) << SHIFT) | np.uint64(item)
 
 
-@_inner
+@_small
 def item_of(entry):
     return np.int64(entry & LOW)
 
@@ -103,7 +104,7 @@ def _replace(heap, pos, i, entry, size):
 @_inner
 def heap_set(heap, pos, size, entry):
     """Insert ``entry``, or move its item's entry to the new key; returns the new size."""
-    i = pos[entry & LOW]
+    i = np.int64(pos[entry & LOW])
     if i < 0:
         heap[size] = entry
         _sift_up(heap, pos, size)
@@ -115,7 +116,7 @@ def heap_set(heap, pos, size, entry):
 @_inner
 def heap_remove(heap, pos, size, item):
     """Remove ``item``'s entry if it has one; returns the new size."""
-    i = pos[item]
+    i = np.int64(pos[item])
     if i < 0:
         return size
     pos[item] = -1
@@ -125,7 +126,7 @@ def heap_remove(heap, pos, size, item):
     return size
 
 
-@_inner
+@_small
 def heap_pop(heap, pos, size):
     """Remove the top entry; returns the new size (read the top as ``heap[0]`` before)."""
-    return heap_remove(heap, pos, size, heap[0] & LOW)
+    return heap_remove(heap, pos, size, np.int64(heap[0] & LOW))

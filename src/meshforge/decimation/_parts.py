@@ -5,15 +5,15 @@ surface, so on a large mesh almost every half-edge, position and quadric it touc
 miss (measured per collapse: 7.3 µs on a 1M-face mesh, 2 µs on 60k faces, 1 µs on 8k faces).
 So the mesh is cut into leaf parts of about ``PART_FACES`` faces, consecutive runs of the
 Morton (Z-order) curve of the face centroids, whose editable states are cut straight from the
-whole mesh's half-edges.  Every part is decimated by the same engine with the vertices on its
+whole mesh's half-edges (the editing core's cut, :class:`meshforge.editing.MeshCut`).  Every part is decimated by the same engine with the vertices on its
 seams locked; the parts run in threads (the kernels release the GIL) and advance in lock-step
 through growing cost bounds (secant steps on log faces against log bound, at least
 ``LEVEL_STEP`` and at most ``MAX_LEVEL_STEP`` times the last), so that no part gets ahead of the
 others in cost: the order stays close to the global greedy order.  A level stops once its parts
 have at most ``PART_SLACK`` times the target's faces plus those their seams keep; then
 ``GROUP_PARTS`` consecutive parts are glued into one part of the next level (their common seams
-freed), straight from their editable states and with their candidate collapses carried over
-(:func:`_glue`), and so on; the last level is the whole mesh, decimated to the exact target, so
+freed), straight from their editable states (the editing core's :func:`meshforge.editing.glue`)
+and with their candidate collapses carried over (:func:`_glue`), and so on; the last level is the whole mesh, decimated to the exact target, so
 the last collapses and the distribution of faces between the parts are decided by the global order.
 
 The quadrics are exact throughout: every vertex's quadric (face planes and boundary planes of
@@ -38,7 +38,7 @@ from functools import partial
 import numpy as np
 
 from .._numba import kernel
-from ..editing import EDGE_SLOTS, FACE_SLOTS, VERTEX_SLOTS, EditableMesh
+from ..editing import MeshCut, glue
 from ..mesh import Mesh, _counting_sort
 from ._costs import qem_place, vertex_quadrics
 from ._engine import (
@@ -172,15 +172,11 @@ class _Cut:
         quadrics_done = pool.submit(global_quadrics, he.he_to_vertex, he.he_next, he.he_face, he.face_he, points,
                                     iparams[I_AREA_WEIGHTED] != 0, iparams[I_BOUNDARY_QUADRICS] != 0,
                                     fparams[P_BOUNDARY_WEIGHT], self.quadrics)
-        self.part_of_face = _morton_parts(points, mesh.faces, n_parts)
-        self.fan_of_he, self.fan_vertex, fan_part, self.first_fan, joined = _fans(
-            he.he_to_vertex, he.he_next, he.he_face, he.vertex_he, self.part_of_face, n_parts)
+        self.cut = MeshCut(mesh, _morton_parts(points, mesh.faces, n_parts), n_parts, _group)
+        self.fan_vertex, self.first_fan = self.cut.fan_vertex, self.cut.first_fan
         self.sizes = level_sizes(n_parts)
-        self.labels, self.seam_of_fan, self.seam_vertices = _level_fans(self.fan_vertex, fan_part, joined,
-                                                                        np.array(self.sizes, np.int64))
-        self.fan_order, self.fan_starts, self.fan_local = _group(fan_part, n_parts)
-        self.face_order, self.face_starts, self.face_local = _group(self.part_of_face, n_parts)
-        self.he_local = np.empty(len(he.he_next), np.int32)  # the leaves' scratch: each writes its own faces' entries
+        self.labels, self.seam_of_fan, self.seam_vertices = _level_fans(self.fan_vertex, self.cut.fan_part,
+                                                                        self.cut.joined, np.array(self.sizes, np.int64))
         # The glue's scratch per level (its parts' labels are apart: each part writes its own entries).
         self._new_of_label = np.full((len(self.sizes), len(self.fan_vertex)), -1, np.int32)
         quadrics_done.result()
@@ -197,16 +193,8 @@ class _Cut:
 
     def start_leaf(self, tau, p):
         """The engine of leaf part p, its state cut straight from the whole mesh's half-edges, run to ``tau``."""
-        he, mesh = self.he, self.mesh
-        fans = self.fan_order[self.fan_starts[p]:self.fan_starts[p + 1]]
-        faces = self.face_order[self.face_starts[p]:self.face_starts[p + 1]]
-        vertices = self.fan_vertex[fans]
-        arrays = _leaf_halfedges(he.he_next, he.he_prev, he.he_face, he.face_he, self.fan_of_he, self.fan_local,
-                                 self.part_of_face, self.face_local, faces, p, len(fans), self.he_local)
-        em = EditableMesh.from_halfedges(mesh.vertices[vertices], arrays,
-                                         vertex_attributes={k: v[vertices] for k, v in mesh.vertex_attributes.items()},
-                                         face_attributes={k: v[faces] for k, v in mesh.face_attributes.items()})
-        return self._start(0, tau, em, fans, self.quadrics[vertices] * self.first_fan[fans, None], p)
+        em, fans = self.cut.part(p), self.cut.fans_of(p)
+        return self._start(0, tau, em, fans, self.quadrics[self.fan_vertex[fans]] * self.first_fan[fans, None], p)
 
     def start_group(self, level, tau, g, pieces):
         """The engine of part g of ``level`` (the finished ``pieces`` of the level below, glued), run to ``tau``."""
@@ -232,7 +220,7 @@ class _Cut:
     def _start(self, level, tau, em, fans, quadrics, first_leaf, costs=None):
         """((engine, fans, floor), the stop code of its first run, to ``tau`` while its arrays are in the cache)."""
         engine = self.engine(level, em, fans, quadrics, costs)
-        starts = self.face_starts
+        starts = self.cut.face_starts
         faces = starts[min(first_leaf + self.sizes[level], self.n_parts)] - starts[first_leaf]
         floor = math.ceil(int(self.iparams[I_TARGET_FACES]) * faces / max(self.mesh.n_faces, 1))
         piece = engine, fans, floor  # the floor, its share of the target: the parts never undershoot it
@@ -288,9 +276,9 @@ def surviving_slots(vertex_map):
 
 
 def _glue(engines, fans, label_of_fan, new_of_label):
-    """One editable part from finished parts: the vertices whose leaf fans have one label (the
-    copies of a vertex in one fan of the level) become one vertex again, and the part-boundary
-    edges of two parts between two such vertices one edge (:func:`_glued_halfedges`).
+    """One editable part from finished parts (:func:`meshforge.editing.glue`): the vertices whose
+    leaf fans have one label (the copies of a vertex in one fan of the level) become one vertex
+    again, and the part-boundary edges of two parts between two such vertices one edge.
 
     Returns the EditableMesh, a leaf fan of each of its vertices, their quadrics (the sums over
     the copies), and the candidates to carry over (``Engine``'s ``costs``): every edge keeps its
@@ -298,40 +286,26 @@ def _glue(engines, fans, label_of_fan, new_of_label):
     edges with an end of several copies (a merged seam vertex, whose quadric and lock change),
     and those out of the heap (refused, maybe by a seam rule that no longer holds).
     """
-    states = [engine.em.state for engine in engines]
-    slots = np.array([[st.counts[k] for k in (VERTEX_SLOTS, EDGE_SLOTS, FACE_SLOTS)] for st in states])
-    starts = np.zeros((len(states) + 1, 3), np.int64)
-    starts[1:] = np.cumsum(slots, axis=0)
-    n_v, n_e, n_f = slots.T
+    glued = glue([engine.em for engine in engines], [label_of_fan[f] for f in fans], new_of_label)
+    starts, n_v, n_e = glued.starts, np.diff(glued.starts[:, 0]), np.diff(glued.starts[:, 1])
 
     def side_by_side(arrays, counts):
         """The first counts[i] rows of arrays[i], one part after the other (slot numbers unchanged)."""
         return np.concatenate([x[:c] for x, c in zip(arrays, counts, strict=True)])
 
-    def state_field(name, counts):
-        return side_by_side([getattr(st, name) for st in states], counts)
-
-    leaf_fans = side_by_side(fans, n_v)
-    arrays, vertex_new, first_slot, copies, face_slot, edge_old, he_new = _glued_halfedges(
-        starts, state_field("he_to", 2 * n_e), state_field("he_next", 2 * n_e), state_field("he_prev", 2 * n_e),
-        state_field("he_face", 2 * n_e), state_field("face_he", n_f), state_field("vertex_deleted", n_v),
-        state_field("edge_deleted", n_e), state_field("face_deleted", n_f), label_of_fan[leaf_fans], new_of_label)
-    live = vertex_new >= 0
-    quadrics = _sum_rows(side_by_side([e.quadrics for e in engines], n_v)[live], vertex_new[live], len(first_slot))
-    attributes = [engine.em.attributes_of(slice(None), slice(None)) for engine in engines]
-    vertex_attributes = {k: np.concatenate([a[k] for a, _ in attributes])[first_slot] for k in attributes[0][0]}
-    face_attributes = {k: np.concatenate([a[k] for _, a in attributes])[face_slot] for k in attributes[0][1]}
-    em = EditableMesh.from_halfedges(state_field("points", n_v)[first_slot], arrays,
-                                     vertex_attributes=vertex_attributes, face_attributes=face_attributes)
-    carried = edge_old >= 0
-    old = np.where(carried, edge_old, 0)
+    live = glued.vertex_new >= 0
+    quadrics = _sum_rows(side_by_side([e.quadrics for e in engines], n_v)[live], glued.vertex_new[live],
+                         len(glued.first_slot))
+    carried = glued.edge_old >= 0
+    old = np.where(carried, glued.edge_old, 0)
     place, best_h, dirty = zip(*(engine.candidates for engine in engines), strict=True)
     best_h = side_by_side([b + 2 * o for b, o in zip(best_h, starts[:-1, 1], strict=True)], n_e)
-    cost, ends = side_by_side([e.cost for e in engines], n_e)[old], arrays[0]
+    cost, ends = side_by_side([e.cost for e in engines], n_e)[old], glued.mesh.state.he_to[:2 * len(old)]
+    copies = glued.copies
     recost = ~carried | ~np.isfinite(cost) | (copies[ends[0::2]] > 1) | (copies[ends[1::2]] > 1)
-    costs = (cost, side_by_side([p[:, :3] for p in place], n_e)[old], he_new[best_h[old]],
+    costs = (cost, side_by_side([p[:, :3] for p in place], n_e)[old], glued.he_new[best_h[old]],
              side_by_side(dirty, n_e)[old] & ~recost, recost)
-    return em, leaf_fans[first_slot], quadrics, costs
+    return glued.mesh, side_by_side(fans, n_v)[glued.first_slot], quadrics, costs
 
 
 @kernel
@@ -394,190 +368,6 @@ def _sum_rows(rows, into, n):
 
 
 @kernel
-def _glued_halfedges(starts, he_to, he_next, he_prev, he_face, face_he, vertex_dead, edge_dead, face_dead,
-                     vertex_label, new_of_label):
-    """The half-edge arrays (``EditableMesh.from_halfedges``' layout) of parts glued into one.
-
-    The input is the parts' editable states side by side, each numbered in its own slots
-    (``starts[p]``: where part p's vertex, edge and face slots start), deleted slots flagged,
-    and each vertex slot's label: slots with one label are one vertex.  Live vertices and faces
-    are numbered in slot order; an edge with faces on both sides keeps its two half-edges; the
-    part-boundary edges are sorted by their ends' labels, and two with the same ends (the two
-    sides of a seam between two parts) become one edge of their inner half-edges.  The boundary
-    loops left are linked by turning around each boundary vertex.  ``new_of_label`` is the
-    labels' scratch (−1 where unused; a part writes its own entries).
-
-    Returns (arrays, vertex_new (old slot → new vertex, −1 if deleted), first_slot (new vertex →
-    its first old slot), copies (new vertex → its live old slots), face_slot (new face → old
-    slot), edge_old (new edge → old edge, −1 for a glued seam edge), he_new (old half-edge →
-    new, −1 for the boundary half-edges of a glued seam)); old slots counted side by side.
-    """
-    n_parts = len(starts) - 1
-    n_vs, n_es, n_fs = len(vertex_label), len(edge_dead), len(face_dead)
-    vertex_new = np.full(n_vs, -1, np.int32)
-    first_slot = np.empty(n_vs, np.int32)
-    copies = np.zeros(n_vs, np.int32)
-    n_v = 0
-    for v in range(n_vs):
-        if not vertex_dead[v]:
-            w = new_of_label[vertex_label[v]]
-            if w < 0:
-                w = n_v
-                new_of_label[vertex_label[v]] = w
-                first_slot[w] = v
-                n_v += 1
-            vertex_new[v] = w
-            copies[w] += 1
-    face_new = np.full(n_fs, -1, np.int32)
-    face_slot = np.empty(n_fs, np.int32)
-    n_f = 0
-    for f in range(n_fs):
-        if not face_dead[f]:
-            face_new[f] = n_f
-            face_slot[n_f] = f
-            n_f += 1
-    he_new = np.full(2 * n_es, -1, np.int32)
-    edge_old = np.empty(n_es, np.int32)
-    inner = np.empty(n_es, np.int32)  # the inner half-edge of each part-boundary edge
-    keys = np.empty(n_es, np.int64)
-    n_e = 0
-    n_b = 0
-    for p in range(n_parts):
-        for e in range(starts[p, 1], starts[p + 1, 1]):
-            if edge_dead[e]:
-                continue
-            h = 2 * e
-            if he_face[h] >= 0 and he_face[h + 1] >= 0:
-                he_new[h] = 2 * n_e
-                he_new[h + 1] = 2 * n_e + 1
-                edge_old[n_e] = e
-                n_e += 1
-            else:
-                g = h if he_face[h] >= 0 else h + 1
-                a = vertex_new[starts[p, 0] + he_to[g ^ 1]]
-                b = vertex_new[starts[p, 0] + he_to[g]]
-                inner[n_b] = g
-                keys[n_b] = np.int64(min(a, b)) * n_v + max(a, b)
-                n_b += 1
-    order = np.argsort(keys[:n_b])
-    i = 0
-    while i < n_b:
-        g = inner[order[i]]
-        if i + 1 < n_b and keys[order[i + 1]] == keys[order[i]]:  # the two sides of a seam
-            he_new[g] = 2 * n_e
-            he_new[inner[order[i + 1]]] = 2 * n_e + 1
-            edge_old[n_e] = -1
-            i += 2
-        else:
-            he_new[g] = 2 * n_e + (g & 1)
-            he_new[g ^ 1] = 2 * n_e + 1 - (g & 1)
-            edge_old[n_e] = g >> 1
-            i += 1
-        n_e += 1
-    to = np.empty(2 * n_e, np.int32)
-    nxt = np.full(2 * n_e, -1, np.int32)
-    prv = np.full(2 * n_e, -1, np.int32)
-    face = np.full(2 * n_e, -1, np.int32)
-    vertex_he = np.full(n_v, -1, np.int32)
-    new_face_he = np.empty(n_f, np.int32)
-    for p in range(n_parts):
-        v0, h0, f0 = starts[p, 0], 2 * starts[p, 1], starts[p, 2]
-        for h in range(h0, 2 * starts[p + 1, 1]):
-            nh = he_new[h]
-            if nh < 0:
-                continue
-            to[nh] = vertex_new[v0 + he_to[h]]
-            if he_face[h] >= 0:
-                face[nh] = face_new[f0 + he_face[h]]
-                nxt[nh] = he_new[h0 + he_next[h]]
-                prv[nh] = he_new[h0 + he_prev[h]]
-                vertex_he[vertex_new[v0 + he_to[h ^ 1]]] = nh
-        for f in range(starts[p, 2], starts[p + 1, 2]):
-            if not face_dead[f]:
-                new_face_he[face_new[f]] = he_new[h0 + face_he[f]]
-    for b in range(2 * n_e):  # the boundary loops: b ends at u, the tail of its inner twin
-        if face[b] >= 0:
-            continue
-        k = b ^ 1
-        while True:  # turn around u through its faces to the boundary half-edge leaving u
-            q = prv[k] ^ 1
-            if face[q] < 0:
-                break
-            k = q
-        nxt[b] = q
-        prv[q] = b
-        vertex_he[to[b]] = q
-    return ((to, nxt, prv, face, vertex_he, new_face_he), vertex_new, first_slot[:n_v].copy(), copies[:n_v].copy(),
-            face_slot[:n_f].copy(), edge_old[:n_e].copy(), he_new)
-
-
-@kernel
-def _leaf_halfedges(he_next, he_prev, he_face, face_he, fan_of_he, fan_local, part_of_face, face_local, faces, p,
-                    n_vertices, he_local):
-    """The half-edge arrays (``EditableMesh.from_halfedges``' layout) of leaf part p, straight
-    from the whole mesh's half-edges: its vertices are its fans (numbered by ``fan_local``), its
-    faces ``faces`` (in that order), its edges numbered as its faces meet them.
-
-    An edge whose other face is outside the part is a boundary edge of the part; the successor
-    of its boundary half-edge, which ends at the fan of the tail u of the inner half-edge g, is
-    found by turning around u from g, face by face within the part, to the last inner
-    half-edge k into u: the boundary half-edge leaves u along k's edge.  ``he_local`` (one per
-    half-edge of the whole mesh) is scratch: the part writes the entries of its faces' half-edges only.
-    """
-    n_f = len(faces)
-    n_e = 0
-    for lf in range(n_f):  # number the edges: an inner edge takes the number its first face gave it
-        g = face_he[faces[lf]]
-        for _ in range(3):
-            t = he_face[g ^ 1]
-            if t >= 0 and part_of_face[t] == p and face_local[t] < lf:
-                he_local[g] = he_local[g ^ 1]
-            else:
-                he_local[g] = n_e
-                n_e += 1
-            g = he_next[g]
-    he_to = np.empty(2 * n_e, np.int32)
-    nxt = np.empty(2 * n_e, np.int32)
-    prv = np.empty(2 * n_e, np.int32)
-    face = np.full(2 * n_e, -1, np.int32)
-    vertex_he = np.empty(n_vertices, np.int32)
-    local_face_he = np.empty(n_f, np.int32)
-    for lf in range(n_f):
-        g = face_he[faces[lf]]
-        local_face_he[lf] = 2 * he_local[g] + (g & 1)
-        for _ in range(3):
-            lh = 2 * he_local[g] + (g & 1)
-            n = he_next[g]
-            q = he_prev[g]
-            face[lh] = lf
-            nxt[lh] = 2 * he_local[n] + (n & 1)
-            prv[lh] = 2 * he_local[q] + (q & 1)
-            he_to[lh] = fan_local[fan_of_he[n]]
-            he_to[lh ^ 1] = fan_local[fan_of_he[g]]
-            vertex_he[fan_local[fan_of_he[g]]] = lh
-            g = n
-    for lf in range(n_f):  # the boundary loops (after the inner links: a boundary vertex_he wins)
-        g = face_he[faces[lf]]
-        for _ in range(3):
-            t = he_face[g ^ 1]
-            if t < 0 or part_of_face[t] != p:
-                b = (2 * he_local[g] + (g & 1)) ^ 1
-                k = g
-                while True:
-                    q = he_prev[k]
-                    f = he_face[q ^ 1]
-                    if f < 0 or part_of_face[f] != p:
-                        break
-                    k = q ^ 1
-                out = (2 * he_local[q] + (q & 1)) ^ 1
-                nxt[b] = out
-                prv[out] = b
-                vertex_he[fan_local[fan_of_he[g]]] = out
-            g = he_next[g]
-    return he_to, nxt, prv, face, vertex_he, local_face_he
-
-
-@kernel
 def _morton_parts(points, faces, n_parts):
     """Part of each face: ``n_parts`` runs of about equal length along the Z-order curve of the
     centroids (a counting sort on the codes' top 16 bits: O(F))."""
@@ -624,67 +414,6 @@ def _spread_bits(q):
     q = (q | (q << np.uint64(8))) & np.uint64(0x0300F00F)
     q = (q | (q << np.uint64(4))) & np.uint64(0x030C30C3)
     return (q | (q << np.uint64(2))) & np.uint64(0x09249249)
-
-
-@kernel
-def _fans(he_to, he_next, he_face, vertex_he, part_of_face, n_parts):
-    """Cut each vertex's ring of faces into fans: maximal runs of consecutive faces of one part.
-
-    Returns ``fan_of_he`` (the fan of the corner of he_face[g] at the tail of each half-edge g;
-    −1 on the boundary), and per fan its vertex, its part, whether it is its vertex's first
-    fan (the copy that carries the vertex's quadric) and whether the next fan of its vertex
-    (the first, after the last) follows it with no boundary gap between them.  The fans of a
-    vertex are numbered consecutively in ring order.
-    """
-    n_h = len(he_to)
-    fan_of_he = np.full(n_h, -1, np.int32)
-    fan_vertex = np.empty(n_h, np.int32)
-    fan_part = np.empty(n_h, np.int32)
-    first = np.zeros(n_h, np.bool_)
-    joined = np.zeros(n_h, np.bool_)
-    ring = np.empty(max(n_h, 1), np.int64)
-    n_fans = 0
-    for v in range(len(vertex_he)):
-        g0 = vertex_he[v]
-        if g0 < 0:
-            continue
-        k = 0
-        g = g0
-        while True:
-            ring[k] = g
-            k += 1
-            g = he_next[g ^ 1]
-            if g == g0:
-                break
-        # Start after a cut: the boundary gap (vertex_he is the boundary half-edge) or a part change.
-        start = 0
-        for i in range(k):
-            f_prev = he_face[ring[(i + k - 1) % k]]
-            f = he_face[ring[i]]
-            if f >= 0 and (f_prev < 0 or part_of_face[f_prev] != part_of_face[f]):
-                start = i
-                break
-        first_of_v = n_fans
-        previous = -1
-        for j in range(k):
-            g = ring[(start + j) % k]
-            f = he_face[g]
-            if f < 0:
-                previous = -1
-                continue
-            if previous < 0 or part_of_face[f] != previous:
-                if previous >= 0:
-                    joined[n_fans - 1] = True
-                fan_vertex[n_fans] = v
-                fan_part[n_fans] = part_of_face[f]
-                first[n_fans] = n_fans == first_of_v
-                n_fans += 1
-                previous = part_of_face[f]
-            fan_of_he[g] = n_fans - 1
-        if n_fans > first_of_v and he_face[ring[(start + k - 1) % k]] >= 0:
-            joined[n_fans - 1] = True  # no gap before the first fan: the ring closes
-    return (fan_of_he, fan_vertex[:n_fans].copy(), fan_part[:n_fans].copy(), first[:n_fans].copy(),
-            joined[:n_fans].copy())
 
 
 @kernel

@@ -92,7 +92,7 @@ def collect_garbage(state):
     return vertex_map, edge_map, face_map
 
 
-@kernel(inner=True)  # called from Python; see _editable._entry
+@kernel  # an entry: EditableMesh.compact calls it from Python (kernels may call it too)
 def export_faces(state):
     """The live mesh as CSR faces in new ids: (vertex_map, face_map, face_indices, face_offsets).
 
@@ -167,12 +167,12 @@ INVARIANT_MESSAGES = {
 }
 
 
-@kernel(inner=True)
+@kernel(inner=True, inline=True)
 def _live_he(state, h, nh):
     return 0 <= h < nh and not state.edge_deleted[h >> 1]
 
 
-@kernel(inner=True)  # called from Python; see _editable._entry
+@kernel  # an entry: check_invariants calls it from Python (kernels may call it too)
 def check_state(state):
     """The first broken invariant as (code, element), or (0, -1); codes in ``INVARIANT_MESSAGES``."""
     nv, ne, nf = state.counts[VERTEX_SLOTS], state.counts[EDGE_SLOTS], state.counts[FACE_SLOTS]

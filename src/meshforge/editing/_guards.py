@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._state import EDGE_SLOTS, VERTEX_SLOTS, core, find_halfedge, next_stamp
+from ._state import EDGE_SLOTS, VERTEX_SLOTS, core, find_halfedge, next_stamp, small
 
 DEGENERATE_AREA = 1e-12
 """A face counts as degenerate when |twice its vector area| ≤ this × (its longest side)²."""
@@ -21,7 +21,7 @@ _NOWHERE = (0.0, 0.0, 0.0)
 
 
 # ---------------------------------------------------------------------- topology
-@core
+@small
 def _opposite_vertex(he_to, he_next, he_face, h):
     """The third vertex of the triangle of ``h``; −1 on the boundary or when the face is a polygon."""
     if he_face[h] < 0:
@@ -32,7 +32,7 @@ def _opposite_vertex(he_to, he_next, he_face, h):
     return he_to[h1]
 
 
-@core
+@small
 def _is_ear(he_next, he_face, h):
     """The triangle of h has both other sides on the boundary (collapsing h would leave a dangling edge)."""
     h1 = he_next[h]
@@ -150,7 +150,7 @@ def is_collapse_ok(state, h):
     return True
 
 
-@core
+@small
 def _in_tetrahedron(state, v0, v1, vl, vr):
     """Edge vl–vr exists and its two faces are triangles with third vertices v0 and v1."""
     he_to, he_next, he_face = state.he_to, state.he_next, state.he_face
@@ -284,7 +284,7 @@ def is_remove_vertex_ok(state, v):
 
 
 # ---------------------------------------------------------------------- geometry
-@core
+@small
 def _position(points, w, v0, v1, p, k):
     """Coordinate k of vertex w after collapsing v0 into v1 placed at p (now, with v0 = v1 = −1)."""
     if w == v0 or w == v1:
@@ -338,14 +338,64 @@ def _face_folds(he_to, he_next, points, g, v0, v1, p, min_cos):
 
 
 @core
+def _triangle_folds(he_to, he_next, points, g, p, min_cos):
+    """The triangle of g turns by more than acos(min_cos) or becomes degenerate when its corner
+    from(g) moves to p (its other corners stay).
+
+    With b = to(g), c = the third corner and e = c − b the side opposite from(g), the normal
+    before is n = (b − from(g)) × e and after m = (b − p) × e.  Degenerate after: |m| ≤
+    ``DEGENERATE_AREA`` × (longest side)².  The turn test n·m < min_cos |n| |m| is compared
+    squared, without square roots: it reads only (to, next) of the spoke g, the hot path of
+    the decimation engine."""
+    a = he_to[g ^ 1]
+    b = he_to[g]
+    c = he_to[he_next[g]]
+    px, py, pz = p[0], p[1], p[2]
+    bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
+    qx, qy, qz = points[c, 0], points[c, 1], points[c, 2]
+    ex, ey, ez = qx - bx, qy - by, qz - bz
+    ux, uy, uz = bx - points[a, 0], by - points[a, 1], bz - points[a, 2]
+    nx, ny, nz = uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex
+    ux, uy, uz = bx - px, by - py, bz - pz
+    mx, my, mz = uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex
+    before2 = nx * nx + ny * ny + nz * nz
+    if not before2 > 0.0:
+        return False  # already degenerate: no direction to keep
+    after2 = mx * mx + my * my + mz * mz
+    vx, vy, vz = qx - px, qy - py, qz - pz
+    longest = max(ex * ex + ey * ey + ez * ez, max(ux * ux + uy * uy + uz * uz, vx * vx + vy * vy + vz * vz))
+    if after2 <= (DEGENERATE_AREA * longest) ** 2:
+        return True
+    dot = nx * mx + ny * my + nz * mz
+    bound2 = min_cos * min_cos * before2 * after2
+    return (dot < 0.0 and (min_cos >= 0.0 or dot * dot > bound2)) or (min_cos > 0.0 and dot * dot < bound2)
+
+
+@small
 def collapse_flips_normals(state, h, p, min_cos):
     """Collapsing ``h`` with the kept vertex at ``p`` folds the surface.
 
     True when a face that survives the collapse (around either endpoint; the triangles beside
     the edge vanish) turns its normal by more than acos(``min_cos``) — pass
     ``np.cos(max_angle)`` — or becomes degenerate (twice its area ≤ :data:`DEGENERATE_AREA` ×
-    longest side²).  Faces degenerate already are not judged.
+    longest side²).  Faces degenerate already are not judged.  A triangle is judged by
+    :func:`_triangle_folds` (cross products of its spoke, no square roots), a polygon by its
+    Newell normal.
     """
+    return _collapse_folds(state, h, p, min_cos, True)
+
+
+@small
+def collapse_flips_triangle_normals(state, h, p, min_cos):
+    """:func:`collapse_flips_normals` for a triangle mesh (every face around both ends a
+    triangle): the same test, compiled without the polygon case."""
+    return _collapse_folds(state, h, p, min_cos, None)
+
+
+@core
+def _collapse_folds(state, h, p, min_cos, polygons):
+    """The walk of :func:`collapse_flips_normals`; ``polygons`` None: every face is a triangle
+    (numba then compiles no polygon test)."""
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
     o = h ^ 1
@@ -371,7 +421,10 @@ def collapse_flips_normals(state, h, p, min_cos):
             if centre == v1 and (f == fh or f == fo):
                 judge = False
             if judge:
-                if _face_folds(he_to, he_next, points, g, v0, v1, p, min_cos):
+                if polygons is not None and he_next[he_next[he_next[g]]] != g:
+                    if _face_folds(he_to, he_next, points, g, v0, v1, p, min_cos):
+                        return True
+                elif _triangle_folds(he_to, he_next, points, g, p, min_cos):
                     return True
             g = he_next[g ^ 1]
             if g == g0:

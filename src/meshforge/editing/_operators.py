@@ -40,10 +40,11 @@ from ._state import (
     new_face,
     new_vertex,
     next_stamp,
+    small,
 )
 
 
-@core
+@small
 def _live_edge(state, e):
     if e < 0 or e >= state.counts[EDGE_SLOTS]:
         return False
@@ -158,8 +159,11 @@ def _remove_loop(state, h):
 
 # ---------------------------------------------------------------------- splits
 @core
-def _edge_parameter(points, a, b, p):
-    """t in [0, 1] of the projection of p on segment a → b (0 for a zero-length edge)."""
+def edge_parameter(points, a, b, p):
+    """t in [0, 1] of the projection of p on the segment a → b, clamped (0 for a zero-length edge).
+
+    The weight of b when a vertex placed at p takes data from the edge's ends: the splits
+    interpolate the new vertex's data with it, and a collapse the kept vertex's."""
     t = 0.0
     length2 = 0.0
     for k in range(3):
@@ -201,7 +205,7 @@ def split_edge(state, e, p):
         return NO_CAPACITY
     va = he_to[h0]
     vb = he_to[o0]
-    t = _edge_parameter(state.points, vb, va, p)
+    t = edge_parameter(state.points, vb, va, p)
     v = new_vertex(state, p)
     interpolate_vertex_data(state, v, vb, 1.0 - t, va, t, -1, 0.0)
     e1 = new_edge(state, v, vb)
@@ -381,7 +385,7 @@ def insert_vertex(state, e, p):
     v2 = he_to[h0]
     fh = he_face[h0]
     fo = he_face[o0]
-    t = _edge_parameter(state.points, v0, v2, p)
+    t = edge_parameter(state.points, v0, v2, p)
     v = new_vertex(state, p)
     interpolate_vertex_data(state, v, v0, 1.0 - t, v2, t, -1, 0.0)
     h1 = new_edge(state, v, v2)

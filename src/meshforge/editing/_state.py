@@ -144,49 +144,56 @@ ones into their callers).  Kernels that allocate (garbage collection, export, ch
 """
 
 
+small = kernel(inner=True, refcount=False, inline=True)
+"""The one-line queries and bookkeeping steps: :func:`core` kernels inlined into their callers
+at numba's level.  A function numba compiles on its own costs about 0.15 s of a first run (its
+own pipeline, machine code and cache entry) — more than typing its few lines again at each call
+site (measured: 20 such helpers 4 s compiled apart, 1 s inlined)."""
+
+
 # ---------------------------------------------------------------------- queries (kernel level)
-@core
+@small
 def he_twin(h):
     """The opposite half-edge, ``h ^ 1``."""
     return h ^ 1
 
 
-@core
+@small
 def he_edge(h):
     """The edge of half-edge ``h``, ``h >> 1``."""
     return h >> 1
 
 
-@core
+@small
 def he_from(state, h):
     """The vertex half-edge ``h`` starts at."""
     return state.he_to[h ^ 1]
 
 
-@core
+@small
 def rotate_ccw(state, h):
     """The next outgoing half-edge of ``from(h)`` counter-clockwise: ``twin(prev(h))``."""
     return state.he_prev[h] ^ 1
 
 
-@core
+@small
 def rotate_cw(state, h):
     """The next outgoing half-edge of ``from(h)`` clockwise: ``next(twin(h))``."""
     return state.he_next[h ^ 1]
 
 
-@core
+@small
 def is_boundary_halfedge(state, h):
     return state.he_face[h] < 0
 
 
-@core
+@small
 def is_boundary_edge(state, e):
     he_face = state.he_face
     return min(he_face[2 * e], he_face[2 * e + 1]) < 0
 
 
-@core
+@small
 def is_boundary_vertex(state, v):
     """True on the boundary (and for an isolated vertex, as in PMP): ``vertex_he`` is boundary-first."""
     h = state.vertex_he[v]
@@ -195,7 +202,7 @@ def is_boundary_vertex(state, v):
     return state.he_face[h] < 0
 
 
-@core
+@small
 def is_live_halfedge(state, h):
     """``h`` is in range and its edge is not deleted."""
     if h < 0 or h >= 2 * state.counts[EDGE_SLOTS]:
@@ -276,7 +283,7 @@ def adjust_outgoing_halfedge(state, v):
             return
 
 
-@core
+@small
 def next_stamp(state):
     """A fresh mark value for ``state.stamp`` (int64: never wraps in practice)."""
     counts = state.counts
@@ -285,7 +292,7 @@ def next_stamp(state):
 
 
 # ---------------------------------------------------------------------- allocation and deletion
-@core
+@small
 def has_room(state, n_vertices, n_edges, n_faces):
     """True when ``n_vertices`` vertices, ``n_edges`` edges and ``n_faces`` faces can be added."""
     c = state.counts
@@ -346,27 +353,27 @@ def new_face(state, parent):
     return f
 
 
-@core
+@small
 def link(state, a, b):
     """``next(a) = b`` and ``prev(b) = a``."""
     state.he_next[a] = b
     state.he_prev[b] = a
 
 
-@core
+@small
 def delete_vertex(state, v):
     state.vertex_deleted[v] = True
     state.vertex_he[v] = -1
     state.counts[LIVE_VERTICES] -= 1
 
 
-@core
+@small
 def delete_edge(state, e):
     state.edge_deleted[e] = True
     state.counts[LIVE_EDGES] -= 1
 
 
-@core
+@small
 def delete_face(state, f):
     state.face_deleted[f] = True
     state.counts[LIVE_FACES] -= 1
