@@ -605,7 +605,7 @@ def edge_cost(e, he_to, he_next, he_face, vertex_he, points, locked_vertex, lock
 
 # Symmetric costs (all but Melax's): the placement does not depend on the direction; a locked end
 # is kept (and on a chord of a seam the cheaper end).
-@_inner
+@_small
 def _length_cost(e, h, a, b, lock_a, lock_b, chord, points, place, best_h):
     """The edge length, collapsed to the midpoint."""
     ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
@@ -622,7 +622,7 @@ def _length_cost(e, h, a, b, lock_a, lock_b, chord, points, place, best_h):
     return np.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
 
 
-@_inner
+@_small
 def _melax_cost(e, h, a, b, lock_a, lock_b, he_to, he_next, he_face, vertex_he, points, place, best_h):
     """Melax's cost in the cheaper direction: a half-edge collapse, the kept end stays where it is."""
     ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
@@ -639,7 +639,7 @@ def _melax_cost(e, h, a, b, lock_a, lock_b, he_to, he_next, he_face, vertex_he, 
     return c_ba
 
 
-@_inner
+@_small
 def _qem_cost(e, h, a, b, lock_a, lock_b, along, chord, points, quadrics, merged, place, best_h):
     """The QEM cost of the merged quadric at the optimal point (on the segment along a seam)."""
     ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
@@ -661,7 +661,7 @@ def _qem_cost(e, h, a, b, lock_a, lock_b, along, chord, points, quadrics, merged
     return c
 
 
-@_inner
+@_small
 def _ring_cost(e, h, a, b, lock_a, lock_b, along, chord, points, ring, merged, place, best_h):
     """The 1-ring distance from the merged sums (n, Σx, Σy, Σz, Σ|v|²):
     d(v) = n|v|² − 2v·Σv_i + Σ|v_i|² = n|v − centroid|² + const, at the merged centroid."""
@@ -691,7 +691,7 @@ def _ring_cost(e, h, a, b, lock_a, lock_b, along, chord, points, ring, merged, p
     return max(c, 0.0)
 
 
-@_inner
+@_small
 def _attribute_cost(e, h, a, b, lock_a, lock_b, along, chord, points, quadrics, merged, place, best_h):
     """The attribute quadric's cost of edge e = (a, b) = edge of h; place[e, :n] gets the point in
     R^n (position, then the scaled attributes)."""

@@ -351,8 +351,8 @@ def run_engine(state, fparams, iparams, quadrics, attribute_quadrics, ring, mela
                 if lazy:
                     dirty[side] = False
                 size = heap_remove(heap, pos, size, side)
-        # v1 takes the data at p: weight t of its own, 1 − t of v0's (labels: the nearer end's).
-        interpolate_vertex_data(state, v1, v1, t, v0, 1.0 - t, -1, 0.0)
+        if carry_data:  # v1 takes the data at p: weight t of its own, 1 − t of v0's (labels: the nearer end's)
+            interpolate_vertex_data(state, v1, v1, t, v0, 1.0 - t, -1, 0.0)
         if seams is not None and has_seams and seams[n_edge_slots + v1] != 0:
             if p[0] != points[v1, 0] or p[1] != points[v1, 1] or p[2] != points[v1, 2]:
                 _seam_chords(he_next, vertex_he, seams, v1)  # v1 moved: its seam edges are chords now

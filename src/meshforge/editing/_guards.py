@@ -337,30 +337,22 @@ def _face_folds(he_to, he_next, points, g, v0, v1, p, min_cos):
     return nx * mx + ny * my + nz * mz < min_cos * before * after
 
 
-@core
-def _triangle_folds(he_to, he_next, points, g, p, min_cos):
-    """The triangle of g turns by more than acos(min_cos) or becomes degenerate when its corner
-    from(g) moves to p (its other corners stay).
+@small
+def _triangle_turns(ax, ay, az, bx, by, bz, qx, qy, qz, px, py, pz, min_cos):
+    """Triangle (a, b, q) turns by more than acos(min_cos) or becomes degenerate when a moves to p.
 
-    With b = to(g), c = the third corner and e = c − b the side opposite from(g), the normal
-    before is n = (b − from(g)) × e and after m = (b − p) × e.  Degenerate after: |m| ≤
-    ``DEGENERATE_AREA`` × (longest side)².  The turn test n·m < min_cos |n| |m| is compared
-    squared, without square roots: it reads only (to, next) of the spoke g, the hot path of
-    the decimation engine."""
-    a = he_to[g ^ 1]
-    b = he_to[g]
-    c = he_to[he_next[g]]
-    px, py, pz = p[0], p[1], p[2]
-    bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
-    qx, qy, qz = points[c, 0], points[c, 1], points[c, 2]
+    With e = q − b the side opposite a, the normal before is n = (b − a) × e and after
+    m = (b − p) × e.  Degenerate after: |m| ≤ ``DEGENERATE_AREA`` × (longest side)²; already
+    degenerate before: not judged.  The turn test n·m < min_cos |n| |m| is compared squared,
+    without square roots (the hot path of the decimation engine)."""
     ex, ey, ez = qx - bx, qy - by, qz - bz
-    ux, uy, uz = bx - points[a, 0], by - points[a, 1], bz - points[a, 2]
+    ux, uy, uz = bx - ax, by - ay, bz - az
     nx, ny, nz = uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex
     ux, uy, uz = bx - px, by - py, bz - pz
     mx, my, mz = uy * ez - uz * ey, uz * ex - ux * ez, ux * ey - uy * ex
     before2 = nx * nx + ny * ny + nz * nz
     if not before2 > 0.0:
-        return False  # already degenerate: no direction to keep
+        return False
     after2 = mx * mx + my * my + mz * mz
     vx, vy, vz = qx - px, qy - py, qz - pz
     longest = max(ex * ex + ey * ey + ez * ez, max(ux * ux + uy * uy + uz * uz, vx * vx + vy * vy + vz * vz))
@@ -371,7 +363,42 @@ def _triangle_folds(he_to, he_next, points, g, p, min_cos):
     return (dot < 0.0 and (min_cos >= 0.0 or dot * dot > bound2)) or (min_cos > 0.0 and dot * dot < bound2)
 
 
+@core
+def _fan_folds(he_to, he_next, he_face, vertex_he, points, centre, skip_a, skip_b, px, py, pz, min_cos):
+    """A triangle around ``centre`` (other than faces skip_a, skip_b) folds when ``centre`` moves
+    to p (:func:`_triangle_turns`); reads only (to, next) of each spoke."""
+    cx, cy, cz = points[centre, 0], points[centre, 1], points[centre, 2]
+    g0 = vertex_he[centre]
+    g = g0
+    while True:
+        f = he_face[g]
+        if f >= 0 and f != skip_a and f != skip_b:
+            b = he_to[g]
+            c = he_to[he_next[g]]
+            if _triangle_turns(cx, cy, cz, points[b, 0], points[b, 1], points[b, 2], points[c, 0], points[c, 1],
+                               points[c, 2], px, py, pz, min_cos):
+                return True
+        g = he_next[g ^ 1]
+        if g == g0:
+            break
+    return False
+
+
 @small
+def collapse_flips_triangle_normals(state, h, p, min_cos):
+    """:func:`collapse_flips_normals` for a triangle mesh (every face around both ends a
+    triangle): the same test, without the polygon case, reading only the spokes' (to, next)."""
+    he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
+        state.points
+    v0 = he_to[h ^ 1]
+    v1 = he_to[h]
+    fh = he_face[h]
+    fo = he_face[h ^ 1]
+    return (_fan_folds(he_to, he_next, he_face, vertex_he, points, v0, fh, fo, p[0], p[1], p[2], min_cos)
+            or _fan_folds(he_to, he_next, he_face, vertex_he, points, v1, fh, fo, p[0], p[1], p[2], min_cos))
+
+
+@core
 def collapse_flips_normals(state, h, p, min_cos):
     """Collapsing ``h`` with the kept vertex at ``p`` folds the surface.
 
@@ -379,23 +406,9 @@ def collapse_flips_normals(state, h, p, min_cos):
     the edge vanish) turns its normal by more than acos(``min_cos``) — pass
     ``np.cos(max_angle)`` — or becomes degenerate (twice its area ≤ :data:`DEGENERATE_AREA` ×
     longest side²).  Faces degenerate already are not judged.  A triangle is judged by
-    :func:`_triangle_folds` (cross products of its spoke, no square roots), a polygon by its
+    :func:`_triangle_turns` (cross products of its spoke, no square roots), a polygon by its
     Newell normal.
     """
-    return _collapse_folds(state, h, p, min_cos, True)
-
-
-@small
-def collapse_flips_triangle_normals(state, h, p, min_cos):
-    """:func:`collapse_flips_normals` for a triangle mesh (every face around both ends a
-    triangle): the same test, compiled without the polygon case."""
-    return _collapse_folds(state, h, p, min_cos, None)
-
-
-@core
-def _collapse_folds(state, h, p, min_cos, polygons):
-    """The walk of :func:`collapse_flips_normals`; ``polygons`` None: every face is a triangle
-    (numba then compiles no polygon test)."""
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
     o = h ^ 1
@@ -421,10 +434,14 @@ def _collapse_folds(state, h, p, min_cos, polygons):
             if centre == v1 and (f == fh or f == fo):
                 judge = False
             if judge:
-                if polygons is not None and he_next[he_next[he_next[g]]] != g:
+                b = he_to[g]
+                c = he_to[he_next[g]]
+                if he_next[he_next[he_next[g]]] != g:
                     if _face_folds(he_to, he_next, points, g, v0, v1, p, min_cos):
                         return True
-                elif _triangle_folds(he_to, he_next, points, g, p, min_cos):
+                elif _triangle_turns(points[centre, 0], points[centre, 1], points[centre, 2], points[b, 0],
+                                     points[b, 1], points[b, 2], points[c, 0], points[c, 1], points[c, 2], p[0], p[1],
+                                     p[2], min_cos):
                     return True
             g = he_next[g ^ 1]
             if g == g0:
