@@ -13,6 +13,16 @@ renames corner v0 → v1 in the other faces around v0, and moves v1.  Its invers
 split, restores all of that exactly, so the full level reproduces the input's positions and
 faces.  Going between levels replays records in numba kernels over a face array of the
 input's size (no half-edges), in O(changed faces).
+
+Any input: ``decimate`` works on a manifold copy of a non-manifold input, cut at its defects
+(:func:`meshforge.repair.split_nonmanifold`: the copies of a vertex come after the input's
+vertices, and are locked), and the records use that copy's numbering.  They then carry the cut
+(``"vertex_origin"``: the input vertex of each vertex of the copy; ``"cut_faces"``: the faces on
+the copy's vertices), the levels are replayed on the copy, and every level is welded back
+through ``vertex_origin``: the input's non-manifold spots come back as they were, and level 0
+is the input.  Every id in the records is checked against the arrays it indexes before a
+kernel runs (:class:`~meshforge.errors.ParameterError` otherwise), and the replay kernels
+check again and return the first bad record rather than write past an array's end.
 """
 
 from __future__ import annotations
@@ -20,8 +30,8 @@ from __future__ import annotations
 import numpy as np
 
 from ._numba import kernel
-from .mesh import Mesh
 from .errors import ParameterError
+from .mesh import Mesh
 
 __all__ = ["ProgressiveMesh", "precompile_tour"]
 
@@ -31,8 +41,12 @@ _entry = kernel
 
 @_entry
 def _coarsen(faces, alive, points, collapses, positions, offsets, face_list, start, stop):
+    """Apply records start .. stop − 1; returns −1, or the first record naming an id out of range (nothing of it applied)."""
+    n_v, n_f = len(points), len(faces)
     for k in range(start, stop):
         v0, v1, fa, fb = collapses[k, 0], collapses[k, 1], collapses[k, 2], collapses[k, 3]
+        if not _record_in_range(v0, v1, fa, fb, offsets[k], offsets[k + 1], face_list, n_v, n_f):
+            return k
         if fa >= 0:
             alive[fa] = False
         if fb >= 0:
@@ -44,12 +58,17 @@ def _coarsen(faces, alive, points, collapses, positions, offsets, face_list, sta
                     faces[f, c] = v1
         for j in range(3):
             points[v1, j] = positions[k, 6 + j]
+    return -1
 
 
 @_entry
 def _refine(faces, alive, points, collapses, positions, offsets, face_list, start, stop):
+    """Undo records start − 1 down to stop; returns −1, or the first record naming an id out of range."""
+    n_v, n_f = len(points), len(faces)
     for k in range(start - 1, stop - 1, -1):
         v0, v1, fa, fb = collapses[k, 0], collapses[k, 1], collapses[k, 2], collapses[k, 3]
+        if not _record_in_range(v0, v1, fa, fb, offsets[k], offsets[k + 1], face_list, n_v, n_f):
+            return k
         if fa >= 0:
             alive[fa] = True
         if fb >= 0:
@@ -62,22 +81,60 @@ def _refine(faces, alive, points, collapses, positions, offsets, face_list, star
         for j in range(3):
             points[v0, j] = positions[k, j]
             points[v1, j] = positions[k, 3 + j]
+    return -1
+
+
+@kernel(inner=True, refcount=False)
+def _record_in_range(v0, v1, fa, fb, first, last, face_list, n_vertices, n_faces):
+    if not (0 <= v0 < n_vertices and 0 <= v1 < n_vertices and -1 <= fa < n_faces and -1 <= fb < n_faces):
+        return False
+    if not 0 <= first <= last <= len(face_list):
+        return False
+    for i in range(first, last):
+        if not 0 <= face_list[i] < n_faces:
+            return False
+    return True
 
 
 class ProgressiveMesh:
     """A mesh and its recorded collapses: go to any level of detail and back, save and load.
 
-    ``level`` is the number of collapses applied (0: the input).  :meth:`mesh` returns the
-    current level as a clean :class:`~meshforge.Mesh` (unused vertices dropped).
+    ``vertices`` and ``faces`` are the input's (the mesh ``decimate`` was given) and ``records``
+    its ``result.records``.  ``level`` is the number of collapses applied (0: the input).
+    :meth:`mesh` returns the current level as a :class:`~meshforge.Mesh`: the vertices no
+    collapse removed yet, in the input's order (cut copies welded back), and the faces left —
+    level 0 is the input, and every level has the vertices and faces ``decimate`` gives at that
+    face count.
+
+    Raises
+    ------
+    ParameterError
+        When the records do not fit the mesh: an id past the end of the array it indexes, or a
+        cut whose faces are not the input's.
     """
 
     def __init__(self, vertices, faces, records: dict):
-        self._vertices0 = np.array(vertices, dtype=np.float64)
-        self._faces0 = np.array(faces, dtype=np.int32).reshape(-1, 3)
-        self.collapses = np.ascontiguousarray(records["collapses"], dtype=np.int32)
-        self.positions = np.ascontiguousarray(records["positions"], dtype=np.float64)
-        self.offsets = np.ascontiguousarray(records["offsets"], dtype=np.int64)
-        self.faces_changed = np.ascontiguousarray(records["faces"], dtype=np.int32)
+        vertices = np.array(vertices, dtype=np.float64).reshape(-1, 3)
+        faces = np.array(faces, dtype=np.int32).reshape(-1, 3)
+        self._input_vertices, self._input_faces = vertices, faces
+        origin = records.get("vertex_origin")
+        if origin is None:
+            self._origin = None
+            work_faces = faces
+        else:
+            self._origin = np.ascontiguousarray(origin, dtype=np.int32)
+            work_faces = np.ascontiguousarray(records["cut_faces"], dtype=np.int32).reshape(-1, 3)
+            _check_cut(self._origin, work_faces, vertices, faces)
+        self._vertices0 = vertices if self._origin is None else vertices[self._origin]
+        self._faces0 = work_faces
+        self.collapses = np.ascontiguousarray(records["collapses"], dtype=np.int32).reshape(-1, 4)
+        self.positions = np.ascontiguousarray(records["positions"], dtype=np.float64).reshape(-1, 9)
+        self.offsets = np.ascontiguousarray(records["offsets"], dtype=np.int64).reshape(-1)
+        self.faces_changed = np.ascontiguousarray(records["faces"], dtype=np.int32).reshape(-1)
+        _check_records(self.collapses, self.positions, self.offsets, self.faces_changed, len(self._vertices0),
+                       len(self._faces0))
+        self._removed_at = np.full(len(self._vertices0), self.n_levels + 1, np.int64)  # level a vertex goes at
+        self._removed_at[self.collapses[:, 0]] = np.arange(1, self.n_levels + 1)
         removed = (self.collapses[:, 2] >= 0).astype(np.int64) + (self.collapses[:, 3] >= 0)
         self._faces_at = len(self._faces0) - np.concatenate([[0], np.cumsum(removed)])
         self._points = self._vertices0.copy()
@@ -125,10 +182,13 @@ class ProgressiveMesh:
             raise ParameterError(f"level must be in 0..{self.n_levels}, got {level}")
         args = (self._faces, self._alive, self._points, self.collapses, self.positions, self.offsets,
                 self.faces_changed)
+        bad = -1
         if level > self._level:
-            _coarsen(*args, self._level, level)
+            bad = _coarsen(*args, self._level, level)
         elif level < self._level:
-            _refine(*args, self._level, level)
+            bad = _refine(*args, self._level, level)
+        if bad >= 0:  # cannot happen after the checks of __init__: the arrays were changed since
+            raise ParameterError(f"collapse record {bad} names a vertex or face out of range")
         self._level = level
 
     def level_for_faces(self, faces: int) -> int:
@@ -145,11 +205,15 @@ class ProgressiveMesh:
             self.set_level(self.level_for_faces(faces))
         elif level is not None:
             self.set_level(level)
+        # The vertices no collapse up to this level removed (all of them at level 0, unused ones
+        # too, as decimate keeps them), welded back through the cut's origins.
+        kept = np.flatnonzero(self._removed_at > self._level)
+        ids = kept if self._origin is None else self._origin[kept]
+        vertices, first = np.unique(ids, return_index=True)
+        remap = np.full(len(self._input_vertices), -1, np.int64)
+        remap[vertices] = np.arange(len(vertices))
         tris = self._faces[self._alive]
-        used = np.unique(tris)
-        remap = np.full(len(self._points), -1, np.int64)
-        remap[used] = np.arange(len(used))
-        return Mesh(self._points[used], remap[tris])
+        return Mesh(self._points[kept[first]], remap[tris if self._origin is None else self._origin[tris]])
 
     def lods(self, face_counts) -> list[Mesh]:
         """A chain of levels of detail, one mesh per requested face count."""
@@ -158,20 +222,57 @@ class ProgressiveMesh:
     # ------------------------------------------------------------------ files
     def save(self, path) -> None:
         """Write the input and the records to an ``.npz`` file (any extension; ``.pm`` by convention)."""
+        cut = {} if self._origin is None else {"vertex_origin": self._origin, "cut_faces": self._faces0}
         with open(path, "wb") as handle:
-            np.savez_compressed(handle, vertices=self._vertices0, faces=self._faces0, collapses=self.collapses,
-                                positions=self.positions, offsets=self.offsets, faces_changed=self.faces_changed)
+            np.savez_compressed(handle, vertices=self._input_vertices, faces=self._input_faces,
+                                collapses=self.collapses, positions=self.positions, offsets=self.offsets,
+                                faces_changed=self.faces_changed, **cut)
 
     @classmethod
     def load(cls, path) -> ProgressiveMesh:
+        """Read a file written by :meth:`save` (``ParameterError`` when its records do not fit its mesh)."""
         with np.load(path) as data:
-            return cls(data["vertices"], data["faces"], {
-                "collapses": data["collapses"], "positions": data["positions"], "offsets": data["offsets"],
-                "faces": data["faces_changed"]})
+            records = {"collapses": data["collapses"], "positions": data["positions"], "offsets": data["offsets"],
+                       "faces": data["faces_changed"]}
+            if "vertex_origin" in data:
+                records.update(vertex_origin=data["vertex_origin"], cut_faces=data["cut_faces"])
+            return cls(data["vertices"], data["faces"], records)
 
     def __repr__(self) -> str:
         return (f"<ProgressiveMesh {self.max_faces} -> {self.min_faces} faces, {self.n_levels} levels, "
                 f"at level {self.level} ({self.faces_at(self.level)} faces)>")
+
+
+def _check_cut(origin, work_faces, vertices, faces) -> None:
+    """The cut of ``decimate``'s records fits the input: origins in range, the cut faces on the
+    copy's vertices and, welded back, the input's faces."""
+    if len(origin) and not (origin.min() >= 0 and origin.max() < len(vertices)):
+        raise ParameterError(f"records: vertex_origin must lie in 0..{len(vertices) - 1}")
+    if work_faces.shape != faces.shape:
+        raise ParameterError(f"records: the cut has {len(work_faces)} faces, the mesh {len(faces)}")
+    if work_faces.size and not (work_faces.min() >= 0 and work_faces.max() < len(origin)):
+        raise ParameterError(f"records: cut_faces must name vertices 0..{len(origin) - 1}")
+    if not np.array_equal(origin[work_faces], faces):
+        raise ParameterError("records: the cut's faces, welded back, are not the mesh's faces (records of another mesh?)")
+
+
+def _check_records(collapses, positions, offsets, faces_changed, n_vertices: int, n_faces: int) -> None:
+    """Every id of the collapse records lies in the arrays it indexes (ParameterError otherwise)."""
+    k = len(collapses)
+    if positions.shape != (k, 9) or offsets.shape != (k + 1,):
+        raise ParameterError(f"records: {k} collapses need (k, 9) positions and k + 1 offsets, got "
+                             f"{positions.shape} and {offsets.shape}")
+    if k and not (collapses[:, :2].min() >= 0 and collapses[:, :2].max() < n_vertices):
+        raise ParameterError(f"records: the collapses name vertices outside 0..{n_vertices - 1} "
+                             "(records of another mesh, or of a cut copy without its vertex_origin?)")
+    if k and not (collapses[:, 2:].min() >= -1 and collapses[:, 2:].max() < n_faces):
+        raise ParameterError(f"records: the collapses name faces outside -1..{n_faces - 1}")
+    if offsets[0] != 0 or np.any(np.diff(offsets) < 0) or offsets[-1] != len(faces_changed):
+        raise ParameterError("records: offsets must rise from 0 to the number of changed-face entries")
+    if len(faces_changed) and not (faces_changed.min() >= 0 and faces_changed.max() < n_faces):
+        raise ParameterError(f"records: changed faces outside 0..{n_faces - 1}")
+    if not np.isfinite(positions).all():
+        raise ParameterError("records: positions must be finite")
 
 
 def precompile_tour() -> None:

@@ -1,14 +1,22 @@
 """Extract one level of detail from a progressive mesh written by ``meshforge decimate --progressive``.
 
 The progressive mesh (Hoppe 1996) holds the input and every recorded collapse; any face count
-between the coarsest and the full mesh is reached by replaying collapses or vertex splits.
+between the coarsest and the full mesh is reached by replaying collapses or vertex splits.  The
+level with at most N faces is the mesh ``meshforge decimate --target-faces N`` writes (also for a
+non-manifold input, whose cut copies are welded back).
+
+Examples:
+  meshforge decimate scan.ply -o scan_1k.ply --target-faces 1000 --progressive scan.pm
+  meshforge lod scan.pm -o scan_5k.ply --target-faces 5000
 """
 
 from __future__ import annotations
 
-from ..errors import MeshIOError
+import argparse
+import sys
+
+from ..errors import MeshIOError, ParameterError
 from ..io import save
-from ..progressive import ProgressiveMesh
 from ._common import add_json_flag, print_json
 
 NAME = "lod"
@@ -16,22 +24,43 @@ HELP = "extract a level of detail (a face count) from a progressive mesh (.pm)"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("input", help="progressive mesh written by `meshforge decimate --progressive OUT.pm`")
-    parser.add_argument("-o", "--output", required=True, help="mesh file to write")
-    parser.add_argument("--faces", type=int, required=True,
-                        help="face count wanted (clamped to the range the progressive mesh holds)")
+    parser.add_argument("input", metavar="IN", help="progressive mesh written by `meshforge decimate --progressive OUT.pm`")
+    parser.add_argument("-o", "--output", metavar="OUT", required=True,
+                        help="mesh file to write; its extension picks the format (.obj .off .ply .stl)")
+    parser.add_argument("--target-faces", type=int, metavar="N", dest="target_faces",
+                        help="face count wanted: the finest level with at most N faces (clamped to the range "
+                             "the progressive mesh holds)")
+    parser.add_argument("--faces", type=int, dest="target_faces", action=_DeprecatedFaces, help=argparse.SUPPRESS)
+    parser.add_argument("--ascii", action="store_true",
+                        help="write text PLY or STL instead of binary (OBJ and OFF are always text)")
     add_json_flag(parser)
 
 
+class _DeprecatedFaces(argparse.Action):
+    """``--faces`` N: the old spelling of ``--target-faces`` (a one-line notice on standard error)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"{parser.prog}: {option_string} is deprecated since meshforge 0.2, use --target-faces", file=sys.stderr)
+        setattr(namespace, self.dest, values)
+
+
 def run(args) -> int:
+    from ..progressive import ProgressiveMesh
+
+    if args.target_faces is None:
+        raise ParameterError("give --target-faces N (the face count wanted)")
+    if args.target_faces < 0:
+        raise ParameterError(f"--target-faces must be >= 0, got {args.target_faces}")
     try:
         progressive = ProgressiveMesh.load(args.input)
+    except ParameterError as error:
+        raise MeshIOError(args.input, f"its records do not fit its mesh: {error}") from None
     except (OSError, ValueError, KeyError) as error:
         raise MeshIOError(args.input, f"not a meshforge progressive mesh: {error}") from None
-    faces = min(max(args.faces, progressive.min_faces), progressive.max_faces)
+    faces = min(max(args.target_faces, progressive.min_faces), progressive.max_faces)
     mesh = progressive.mesh(faces=faces)
-    save(mesh, args.output)
-    result = {"input": args.input, "output": args.output, "faces_asked": args.faces, "faces": mesh.n_faces,
+    save(mesh, args.output, binary=not args.ascii)
+    result = {"input": args.input, "output": args.output, "faces_asked": args.target_faces, "faces": mesh.n_faces,
               "vertices": mesh.n_vertices, "min_faces": progressive.min_faces, "max_faces": progressive.max_faces}
     if args.json:
         print_json(result)

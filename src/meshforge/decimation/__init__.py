@@ -347,9 +347,18 @@ def decimate(
         seconds=time.perf_counter() - start, parts=n_parts,
         locked_cut_vertices=0 if locked is None else int(np.count_nonzero(np.bincount(origin) > 1)),
         seam_corners=seam_corners,
-        records=records.result() if record else None,
+        records=_records(records, work, origin) if record else None,
     )
     return out, result
+
+
+def _records(records, work: Mesh, origin) -> dict:
+    """The engine's collapse records, in the work mesh's numbering; for a cut input with the cut
+    (``vertex_origin``, ``cut_faces``) that :class:`meshforge.progressive.ProgressiveMesh` welds back."""
+    out = records.result()
+    if origin is not None:
+        out.update(vertex_origin=np.asarray(origin, np.int32), cut_faces=np.asarray(work.triangles, np.int32))
+    return out
 
 
 def _parameters(*, code, target, target_vertices, max_error, max_normal_angle, min_angle, max_aspect, max_valence,
