@@ -1,5 +1,6 @@
-"""Decimation: quadric algebra (T5.1), exact corners and planes (T5.2), quality against edge length (T5.3),
-manifold output, no flips, boundaries, targets, errors, every cost."""
+"""Decimation: quadric algebra, exact corners and planes, quality against edge length, hand-computed
+Melax and 1-ring costs, manifold output, no flips, boundaries, targets, the settings record, errors,
+every cost."""
 
 from __future__ import annotations
 
@@ -65,6 +66,12 @@ def bumpy_sphere(subdivisions=4):
     return s.copy_with(vertices=v * r[:, None])
 
 
+def rows(a):
+    """The rows of ``a`` sorted as whole rows (lexicographically): a vertex set, compared point by point."""
+    a = np.asarray(a)
+    return a[np.lexsort(a.T[::-1])]
+
+
 def flipped_faces(before: mf.Mesh, after: mf.Mesh) -> int:
     """Faces of ``after`` whose normal points against the nearest original surface normal (closed inputs)."""
     from meshforge.geometry.spatial import BVH
@@ -75,8 +82,8 @@ def flipped_faces(before: mf.Mesh, after: mf.Mesh) -> int:
     return int(np.sum(dots < 0))
 
 
-# ---------------------------------------------------------------------- T5.1
-def test_t5_1_quadric_is_sum_of_squared_plane_distances():
+# ---------------------------------------------------------------------- quadric algebra
+def test_quadric_is_sum_of_squared_plane_distances():
     rng = np.random.default_rng(1)
     planes = rng.normal(size=(20, 4))
     planes[:, :3] /= np.linalg.norm(planes[:, :3], axis=1)[:, None]
@@ -102,8 +109,8 @@ def test_quadric_optimum_reports_singular_systems():
     assert not quadric_optimum.py_func(q[0])[0]
 
 
-# ---------------------------------------------------------------------- T5.2
-def test_t5_2_cube_to_12_triangles_keeps_corners_exactly():
+# ---------------------------------------------------------------------- exact corners and planes
+def test_cube_to_12_triangles_keeps_corners_exactly():
     cube = cube_grid(8)
     assert cube.n_faces == 6 * 8 * 8 * 2
     out, result = decimate(cube, target_faces=12)
@@ -116,7 +123,7 @@ def test_t5_2_cube_to_12_triangles_keeps_corners_exactly():
     assert mf.analyze(out).manifold and mf.analyze(out).closed
 
 
-def test_t5_2_planar_grid_to_two_triangles_has_zero_error():
+def test_planar_grid_to_two_triangles_has_zero_error():
     grid = shapes.grid(10, 10)
     out, result = decimate(grid, target_faces=2)
     assert result.reached and out.n_faces == 2
@@ -125,8 +132,8 @@ def test_t5_2_planar_grid_to_two_triangles_has_zero_error():
     assert surface_distance(grid, out).symmetric.hausdorff < 1e-12
 
 
-# ---------------------------------------------------------------------- T5.3
-def test_t5_3_qem_beats_edge_length_on_a_bumpy_sphere():
+# ---------------------------------------------------------------------- quality against the edge length
+def test_qem_beats_edge_length_on_a_bumpy_sphere():
     m = bumpy_sphere(4)
     q, rq = decimate(m, target_faces=1000)
     e, re = decimate(m, target_faces=1000, cost="length")
@@ -137,7 +144,7 @@ def test_t5_3_qem_beats_edge_length_on_a_bumpy_sphere():
     assert dq.hausdorff_relative < 0.01
 
 
-def test_t5_3_bunny_shared():
+def test_qem_beats_edge_length_on_the_bunny():
     bunny = mf.load(shared_mesh("bunny.obj"))
     q, rq = decimate(bunny, target_faces=1000)
     e, _ = decimate(bunny, target_faces=1000, cost="length")
@@ -146,6 +153,66 @@ def test_t5_3_bunny_shared():
     assert rq.reached
     assert dq.mean < de.mean
     assert dq.hausdorff_relative < 0.01  # calibrated regression value (measured ~0.4 %)
+
+
+# ---------------------------------------------------------------------- Melax and 1-ring costs, by hand
+def folded_fan():
+    """Vertex u = 0 at the origin, interior, with the fan (u, v, a), (u, a, b), (u, b, c), (u, c, v)
+    around it: v = (1, 0, 0), a = (0, 1, 0), b = (−1, 0, 2), c = (0, −1, −1) (v, a, b, c on the
+    boundary).  Face normals (unit):
+      n1 (u, v, a) = (1, 0, 0) × (0, 1, 0)   = (0, 0, 1)
+      n2 (u, a, b) = (0, 1, 0) × (−1, 0, 2)  = (2, 0, 1)/√5
+      n3 (u, b, c) = (−1, 0, 2) × (0, −1, −1) = (2, −1, 1)/√6
+      n4 (u, c, v) = (0, −1, −1) × (1, 0, 0)  = (0, −1, 1)/√2
+    The edge u–v has the faces n1 and n4."""
+    vertices = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 2], [0, -1, -1]])
+    return mf.Mesh(vertices, [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]])
+
+
+def first_costs(mesh, cost):
+    """(cost, kept vertex, placement) of every edge's first candidate, as the engine costs it, by the edge's ends."""
+    from meshforge.decimation import COSTS, DecimationSettings, _parameters
+    from meshforge.decimation._engine import Engine
+    from meshforge.editing import EditableMesh
+
+    em = EditableMesh.from_mesh(mesh)
+    fparams, iparams = _parameters(code=COSTS[cost], target=0, target_vertices=None, max_error=None,
+                                   settings=DecimationSettings())
+    engine = Engine(em, fparams, iparams)
+    place, best_h, _ = engine.candidates
+    he = mesh.halfedges
+    out = {}
+    for e in range(he.n_edges):
+        a, b = sorted((int(he.he_to_vertex[2 * e + 1]), int(he.he_to_vertex[2 * e])))
+        out[a, b] = (float(engine.cost[e]), int(he.he_to_vertex[best_h[e]]), place[e, :3].copy())
+    return out
+
+
+def test_melax_cost_of_a_folded_fan_is_the_hand_computed_value():
+    """cost(u → v) = |u − v| × max_{f ∈ T_u} min_{g ∈ T_uv} (1 − n_f·n_g)/2, by hand on ``folded_fan``:
+
+      f = n1: min(0, (1 − 1/√2)/2) = 0                       (n1·n4 = 1/√2)
+      f = n4: min((1 − 1/√2)/2, 0) = 0
+      f = n2: n2·n1 = 1/√5, n2·n4 = 1/√10: min(0.27639, 0.34189) = 0.27639
+      f = n3: n3·n1 = 1/√6, n3·n4 = 2/√12: min(0.29588, 0.21132) = 0.21132
+    max over f: (1 − 1/√5)/2 = 0.276393, times |u − v| = 1.  The other direction removes the
+    boundary vertex v from an interior edge: factor 1, cost 1.  So the edge costs 0.276393, u
+    goes and v stays where it is.  With max and min swapped (min over f of max over g) the
+    factor would be (1 − 1/√2)/2 = 0.146447; with max of max 0.341886; with min of min 0."""
+    cost, kept, place = first_costs(folded_fan(), "melax")[0, 1]
+    assert cost == pytest.approx((1 - 1 / np.sqrt(5)) / 2, rel=1e-12)
+    assert kept == 1 and np.array_equal(place, [1.0, 0.0, 0.0])
+
+
+def test_ring_cost_of_a_folded_fan_is_the_hand_computed_value():
+    """d(x) = n|x|² − 2x·Σv_i + Σ|v_i|² over the 1-rings of both ends, at their centroid, by hand on
+    ``folded_fan`` for the edge u–v: ring(u) = v, a, b, c; ring(v) = u, a, c; n = 7,
+      Σv_i = (1,0,0) + (0,1,0) + (−1,0,2) + (0,−1,−1) + (0,0,0) + (0,1,0) + (0,−1,−1) = (0, 0, 0),
+    so the centroid is the origin and d = Σ|v_i|² = 1 + 1 + 5 + 2 + 0 + 1 + 2 = 12 (a set union of
+    the rings instead, n = 5, would give 9 − 5·0.2² = 8.8)."""
+    cost, _, place = first_costs(folded_fan(), "ring")[0, 1]
+    assert cost == pytest.approx(12.0, rel=1e-12)
+    assert np.allclose(place, 0.0, atol=1e-15)
 
 
 # ---------------------------------------------------------------------- invariants
@@ -240,7 +307,7 @@ def test_progress_callback_and_ratio():
     out, result = decimate(m, ratio=0.25, progress=seen.append)
     assert result.reached and len(seen) > 5 and seen == sorted(seen, reverse=True)
     plain, _ = decimate(m, ratio=0.25)
-    assert np.allclose(np.sort(plain.vertices, axis=0), np.sort(out.vertices, axis=0))
+    assert np.array_equal(rows(plain.vertices), rows(out.vertices))  # the progress calls change nothing
 
 
 def test_errors():
@@ -335,6 +402,86 @@ def test_precompile_tour_runs():
     from meshforge.decimation import precompile_tour
 
     precompile_tour()
+
+
+def test_precompile_tour_compiles_every_engine_a_run_can_use():
+    """After the tour, runs of every cost with every option family compile no engine anew."""
+    from meshforge.decimation import _engine, precompile_tour
+
+    precompile_tour()
+    before = (len(_engine.init_engine.signatures), len(_engine.run_engine.signatures))
+    g = shapes.grid(6, 6)
+    v = g.vertices.copy()
+    v[:, 2] = 0.1 * np.sin(5 * v[:, 0])
+    g = g.copy_with(vertices=v, vertex_attributes={"rgb": np.abs(v)},
+                    corner_attributes={"uv": v[g.triangles].reshape(-1, 3)[:, :2]})
+    for cost in COST_NAMES:
+        for options in (dict(), dict(record=True), dict(min_angle=5.0), dict(max_aspect=20.0),
+                        dict(corner_attributes=True), dict(feature_angle=20.0, features="slide"),
+                        dict(keep_boundary=True, max_valence=9)):
+            decimate(g, ratio=0.5, cost=cost, **options)
+    decimate(g, ratio=0.5, quadric_attributes=("rgb",), corner_attributes=True)
+    decimate(g, ratio=0.5, quadric_attributes=("rgb",), min_angle=1.0)
+    decimate(g, ratio=0.5, parts=3)
+    decimate(_book_of_sheets(6), ratio=0.5)
+    assert (len(_engine.init_engine.signatures), len(_engine.run_engine.signatures)) == before
+
+
+# ---------------------------------------------------------------------- the settings record
+def test_settings_record_and_keywords_give_the_same_run():
+    from meshforge.decimation import DecimationSettings
+
+    m = bumpy_sphere(2)
+    settings = DecimationSettings(min_angle=15.0, max_valence=9, area_weighted=True)
+    a, ra = decimate(m, ratio=0.2, settings=settings)
+    b, rb = decimate(m, ratio=0.2, min_angle=15.0, max_valence=9, area_weighted=True)
+    assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.triangles, b.triangles)
+    assert ra.to_dict() | {"seconds": 0} == rb.to_dict() | {"seconds": 0}
+    c, _ = decimate(m, ratio=0.2, settings=settings, min_angle=None, max_valence=None, area_weighted=False)
+    plain, _ = decimate(m, ratio=0.2)  # keywords replace the record's fields
+    assert np.array_equal(c.vertices, plain.vertices)
+    assert settings.replace(min_angle=20.0).min_angle == 20.0 and settings.min_angle == 15.0
+    with pytest.raises(AttributeError):
+        settings.min_angle = 1.0  # frozen
+
+
+@pytest.mark.parametrize("field, value", [
+    ("max_normal_angle", 0.0), ("max_normal_angle", 200.0), ("max_normal_angle", float("nan")),
+    ("min_angle", -1.0), ("min_angle", 61.0), ("max_aspect", 0.5), ("max_valence", 2), ("max_valence", 3.5),
+    ("features", "glide"), ("quadric_attributes", ("rgb", "rgb")), ("attribute_weight", 0.0),
+    ("attribute_weight", float("inf")), ("boundary_weight", -1.0), ("parts", 0), ("threads", 0),
+    ("nonmanifold", "fix"), ("corner_attributes", (1, 2))])
+def test_settings_refuse_bad_values_naming_the_field(field, value):
+    from meshforge.decimation import DecimationSettings
+    from meshforge.errors import ParameterError
+
+    with pytest.raises(ParameterError, match=field.split("_")[0]):
+        DecimationSettings(**{field: value})
+    with pytest.raises(ParameterError):
+        decimate(shapes.icosphere(1), ratio=0.5, **{field: value})
+
+
+def test_unknown_keywords_are_type_errors_and_feature_angle_is_checked():
+    from meshforge.decimation import DecimationSettings
+
+    with pytest.raises(TypeError, match="min_angel"):
+        decimate(shapes.icosphere(1), ratio=0.5, min_angel=10.0)
+    with pytest.raises(TypeError, match="min_angel"):
+        DecimationSettings().replace(min_angel=10.0)
+    with pytest.raises(ValueError, match="feature_angle"):
+        decimate(shapes.icosphere(1), ratio=0.5, feature_angle=-5.0)
+    with pytest.raises(ValueError, match="settings"):
+        decimate(shapes.icosphere(1), ratio=0.5, settings={"min_angle": 3.0})
+
+
+def test_cli_options_go_through_the_settings_record(tmp_path, capsys):
+    source = tmp_path / "sphere.ply"
+    mf.save(shapes.icosphere(2), source)
+    for option, value in (("--min-angle", "70"), ("--max-valence", "2"), ("--max-aspect", "0.5"),
+                          ("--threads", "0"), ("--attribute-weight", "-1"), ("--max-normal-angle", "0")):
+        assert _run_decimate_cli([source, "-o", tmp_path / "o.ply", "--ratio", "0.5", option, value]) == 2
+        assert option.lstrip("-").split("-")[-1] in capsys.readouterr().err.replace("_", "-")
+    assert not (tmp_path / "o.ply").exists()
 
 
 @numba.njit(cache=False)
@@ -816,7 +963,7 @@ def test_attributes_with_records_and_nonmanifold_input():
     pm = ProgressiveMesh(m.vertices, m.triangles, result.records)
     coarse = pm.mesh(level=pm.n_levels)
     assert coarse.n_faces == out.n_faces
-    assert np.allclose(np.sort(coarse.vertices, axis=0), np.sort(out.vertices, axis=0))
+    assert np.array_equal(rows(coarse.vertices), rows(out.vertices))
     book = _book_of_sheets(8)
     book = book.copy_with(corner_attributes={"uv": np.tile([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], (book.n_faces, 1))})
     out, result = decimate(book, ratio=0.5, corner_attributes=True)

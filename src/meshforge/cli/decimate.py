@@ -31,14 +31,17 @@ HELP = "simplify a triangle mesh by edge collapse (qem, length, melax, ring)"
 def add_arguments(parser) -> None:
     from ..decimation import COST_NAMES, DEFAULT_MAX_NORMAL_ANGLE
 
-    parser.add_argument("input", help="mesh file to read (.obj .off .ply .stl)")
-    parser.add_argument("-o", "--output", required=True, help="file to write; the extension picks the format")
+    parser.add_argument("input", metavar="IN", help="mesh file to read (.obj .off .ply .stl)")
+    parser.add_argument("-o", "--output", metavar="OUT", required=True,
+                        help="mesh file to write; its extension picks the format (.obj .off .ply .stl)")
     target = parser.add_mutually_exclusive_group()
     target.add_argument("--target-faces", type=int, metavar="N", help="stop at N faces or fewer")
     target.add_argument("--ratio", type=float, metavar="R", help="keep this fraction of the faces (0 < R <= 1)")
     parser.add_argument("--target-vertices", type=int, metavar="N", help="stop at N vertices or fewer")
     parser.add_argument("--max-error", type=float, metavar="E", help="stop before a collapse with a larger error")
-    parser.add_argument("--cost", choices=COST_NAMES, default="qem", help="collapse cost (default qem)")
+    parser.add_argument("--cost", choices=COST_NAMES, default="qem",
+                        help="collapse cost: qem (Garland & Heckbert 1997, default), length (edge length, midpoint), "
+                             "melax (Melax 1998), ring (1-ring distance, centroid)")
     parser.add_argument("--operator", choices=("edge-collapse", "vertex-removal"), default="edge-collapse",
                         help="edge-collapse (default; every option applies) or vertex-removal (Schroeder et al. "
                              "1992: distance-to-plane error; --target-faces/--ratio/--max-error, --keep-boundary, "
@@ -46,9 +49,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("--keep-boundary", action="store_true", help="never move or remove boundary vertices")
     parser.add_argument("--max-normal-angle", type=float, default=DEFAULT_MAX_NORMAL_ANGLE, metavar="DEG",
                         help=f"largest turn of a face normal in one collapse (default {DEFAULT_MAX_NORMAL_ANGLE:g})")
-    parser.add_argument("--min-angle", type=float, metavar="DEG", help="refuse collapses leaving smaller angles")
-    parser.add_argument("--max-aspect", type=float, metavar="A", help="refuse collapses leaving larger aspect ratios")
-    parser.add_argument("--max-valence", type=int, metavar="K", help="refuse collapses giving a vertex more neighbours")
+    parser.add_argument("--min-angle", type=float, metavar="DEG",
+                        help="refuse collapses leaving a triangle angle below DEG degrees (0..60)")
+    parser.add_argument("--max-aspect", type=float, metavar="A",
+                        help="refuse collapses leaving a triangle aspect ratio above A (>= 1; 1 is equilateral)")
+    parser.add_argument("--max-valence", type=int, metavar="K",
+                        help="refuse collapses giving the kept vertex more than K neighbours (>= 3)")
     parser.add_argument("--feature-angle", type=float, metavar="DEG",
                         help="lock edges whose dihedral angle exceeds DEG degrees")
     parser.add_argument("--features", choices=("lock", "slide"), default="lock",
@@ -74,7 +80,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--nonmanifold", choices=("keep", "refuse"), default="keep",
                         help="non-manifold or inconsistently oriented input: keep = decimate around the defects "
                              "and leave them as they are (default); refuse = stop with an error")
-    parser.add_argument("--ascii", action="store_true", help="write text PLY/STL instead of binary")
+    parser.add_argument("--ascii", action="store_true",
+                        help="write text PLY or STL instead of binary (OBJ and OFF are always text)")
     add_json_flag(parser)
 
 
@@ -83,6 +90,7 @@ def run(args) -> int:
 
     if args.target_faces is None and args.ratio is None and args.max_error is None and args.target_vertices is None:
         raise ParameterError("give --target-faces, --ratio, --target-vertices or --max-error")
+    settings = _settings(args) if args.operator == "edge-collapse" else None  # checked before the mesh is read
     mesh = load(args.input)
     start = time.perf_counter()
     label = args.cost if args.operator == "edge-collapse" else "vertex removal"
@@ -101,14 +109,8 @@ def run(args) -> int:
         else:
             result_mesh, result = decimate(
                 mesh, target_faces=args.target_faces, ratio=args.ratio, target_vertices=args.target_vertices,
-                max_error=args.max_error, cost=args.cost,
-                keep_boundary=args.keep_boundary, max_normal_angle=args.max_normal_angle,
-                min_angle=args.min_angle, max_aspect=args.max_aspect, max_valence=args.max_valence,
-                feature_angle=args.feature_angle, area_weighted=args.area_weighted, progress=report,
-                record=args.progressive is not None, parts=args.parts, threads=args.threads,
-                nonmanifold=args.nonmanifold, features=args.features,
-                quadric_attributes=args.quadric_attributes, attribute_weight=args.attribute_weight,
-                corner_attributes=_corner_choice(args.corner_attributes))
+                max_error=args.max_error, cost=args.cost, keep_boundary=args.keep_boundary,
+                feature_angle=args.feature_angle, settings=settings, progress=report)
     seconds = time.perf_counter() - start
     save(result_mesh, args.output, binary=not args.ascii)
     summary = {"input": args.input, "output": args.output, **result.to_dict(), "seconds": round(seconds, 6)}
@@ -125,6 +127,18 @@ def run(args) -> int:
               f"{result.collapses} {'collapses' if args.operator == 'edge-collapse' else 'vertices removed'} "
               f"({label}) in {seconds:.3f} s{why}")
     return 0
+
+
+def _settings(args):
+    """The command's options as a :class:`~meshforge.decimation.DecimationSettings` (checked there)."""
+    from ..decimation import DecimationSettings
+
+    return DecimationSettings(
+        max_normal_angle=args.max_normal_angle, min_angle=args.min_angle, max_aspect=args.max_aspect,
+        max_valence=args.max_valence, features=args.features, quadric_attributes=args.quadric_attributes,
+        attribute_weight=args.attribute_weight, corner_attributes=_corner_choice(args.corner_attributes),
+        area_weighted=args.area_weighted, record=args.progressive is not None, parts=args.parts,
+        threads=args.threads, nonmanifold=args.nonmanifold)
 
 
 def _corner_choice(names):

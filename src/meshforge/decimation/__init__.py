@@ -56,6 +56,14 @@ from ._engine import (
     STOP_TARGET,
     Engine,
 )
+from ._settings import (
+    DEFAULT_BOUNDARY_WEIGHT,
+    DEFAULT_MAX_NORMAL_ANGLE,
+    FEATURE_MODES,
+    NONMANIFOLD_MODES,
+    DecimationSettings,
+)
+from ._settings import FIELDS as SETTINGS_FIELDS
 from ._parts import (
     LEAF_SHARE,
     PART_FACES,
@@ -67,18 +75,12 @@ from ._parts import (
 from ._targets import check_triangles, face_target, sharp_edges
 from ._vertex_removal import vertex_decimation
 
-__all__ = ["COST_NAMES", "FEATURE_MODES", "LEAF_SHARE", "MAX_QUADRIC_ATTRIBUTES", "PARTS_MIN_FACES", "PART_FACES",
-           "DecimationResult", "decimate", "precompile_tour", "vertex_decimation"]
+__all__ = ["COST_NAMES", "FEATURE_MODES", "LEAF_SHARE", "MAX_QUADRIC_ATTRIBUTES", "NONMANIFOLD_MODES",
+           "PARTS_MIN_FACES", "PART_FACES", "DecimationResult", "DecimationSettings", "decimate", "precompile_tour",
+           "vertex_decimation"]
 
 COST_NAMES = tuple(COSTS)
 """Accepted values of ``cost``: ``"qem"``, ``"length"``, ``"melax"``, ``"ring"``."""
-
-DEFAULT_MAX_NORMAL_ANGLE = 90.0
-"""Degrees: a surviving face may not turn by more (Garland & Heckbert 1997 reject flipped normals)."""
-DEFAULT_BOUNDARY_WEIGHT = 1000.0
-"""Weight of the perpendicular boundary planes (QSlim's default penalty)."""
-FEATURE_MODES = ("lock", "slide")
-"""Accepted values of ``features``: sharp edges locked, or collapsed only along themselves."""
 
 @dataclass(frozen=True)
 class DecimationResult:
@@ -131,30 +133,23 @@ def decimate(
     max_error: float | None = None,
     cost: str = "qem",
     keep_boundary: bool = False,
-    max_normal_angle: float = DEFAULT_MAX_NORMAL_ANGLE,
-    min_angle: float | None = None,
-    max_aspect: float | None = None,
-    max_valence: int | None = None,
     feature_angle: float | None = None,
-    features: str = "lock",
-    quadric_attributes=None,
-    attribute_weight: float = 1.0,
-    corner_attributes=None,
-    area_weighted: bool = False,
-    boundary_quadrics: bool = True,
-    boundary_weight: float = DEFAULT_BOUNDARY_WEIGHT,
+    settings: DecimationSettings | None = None,
     progress=None,
-    record: bool = False,
-    parts: int | None = None,
-    threads: int | None = None,
-    nonmanifold: str = "keep",
+    **options,
 ) -> tuple[Mesh, DecimationResult]:
     """Simplify a triangle mesh by greedy edge collapses, cheapest first.
+
+    Each candidate collapse of an edge costs what the chosen ``cost`` says; the cheapest is
+    checked (link condition, boundary rules, no face turning by more than
+    ``max_normal_angle``) and applied, its neighbourhood re-costed, until a stop rule holds.
+    M. Garland, P. Heckbert, "Surface Simplification Using Quadric Error Metrics", SIGGRAPH 97;
+    S. Melax, "A Simple, Fast, and Effective Polygon Reduction Algorithm", Game Developer 1998.
 
     Parameters
     ----------
     mesh : Mesh
-        An oriented manifold triangle mesh (boundaries allowed); not changed.
+        A triangle mesh (boundaries, non-manifold spots allowed); not changed.
     target_faces : int, optional
         Stop when at most this many faces are left.
     ratio : float, optional
@@ -168,75 +163,20 @@ def decimate(
         allows; with a target, whichever comes first.
     cost : {"qem", "length", "melax", "ring"}, default "qem"
         Garland & Heckbert quadrics with optimal placement; edge length (midpoint); Melax's
-        length × curvature factor (half-edge collapse); seed 001's 1-ring distance (centroid).
+        length × curvature factor (half-edge collapse); the 1-ring distance (centroid).
     keep_boundary : bool, default False
         Lock boundary vertices and edges: the boundary stays exactly where it is.
-    max_normal_angle : float, default 90
-        Degrees a surviving face may turn in one collapse (90: no flipped faces); degenerate
-        results are refused too.
-    min_angle : float, optional
-        Degrees: refuse a collapse that leaves a triangle with a smaller angle (unless the
-        neighbourhood was already worse).
-    max_aspect : float, optional
-        Refuse a collapse that leaves a triangle with a larger aspect ratio √3 l²_max / (4A)
-        (unless the neighbourhood was already worse).
-    max_valence : int, optional
-        Refuse a collapse whose kept vertex would get more neighbours.
     feature_angle : float, optional
-        Degrees: the edges whose dihedral angle exceeds this are sharp features, treated as
-        ``features`` says.
-    features : {"lock", "slide"}, default "lock"
-        ``"lock"``: sharp edges and their vertices are never moved.  ``"slide"``: sharp edges
-        are collapsed only along themselves, like seams (below): a vertex on one sharp line
-        moves along it, a vertex where the number of sharp edges is not 2 is a locked corner.
-    quadric_attributes : sequence of str, optional
-        Float vertex attributes (at most ``MAX_QUADRIC_ATTRIBUTES`` = 9 columns in all, e.g.
-        ``("color", "uv")``) that join the position in the quadric: Garland & Heckbert's 1998
-        quadric in R^n, n = 3 + columns, and the kept vertex takes their values at the
-        minimiser.  Each attribute is scaled by ``attribute_weight`` × bounding-box diagonal /
-        its range (the largest max − min over its columns).  QEM only.  ``()``: the R^n engine
-        with no attribute (it equals the plain QEM).
-    attribute_weight : float, default 1
-        The attributes' weight in the quadric against the position (> 0).
-    corner_attributes : True or sequence of str, optional
-        Corner attributes to carry (``True``: all numeric ones; e.g. ``("uv",)`` for per-corner
-        UVs), respecting their seams: an edge whose two faces' values differ at either end, or a
-        boundary edge, is a seam; a seam vertex is removed only along a seam edge onto the next
-        vertex of its seam (PMP's feature rule), and stays on the input seam; a vertex with one
-        or three or more seam edges is locked.  The values of the merged wedges are
-        interpolated at the new position.  By default (None) corner attributes are dropped, as
-        are those not named (a field that is discontinuous everywhere, like flat per-face
-        normals stored per corner, would lock every vertex).
-    area_weighted : bool, default False
-        Weight each plane of the QEM by its triangle's area (Garland's thesis; the 1997 paper
-        used unweighted planes).  Boundary planes are then weighted by the edge length².
-    boundary_quadrics : bool, default True
-        QEM: add a plane through each boundary edge, perpendicular to its face, weighted by
-        ``boundary_weight``.
-    boundary_weight : float, default 1000
+        Degrees in [0, 180]: the edges whose dihedral angle exceeds this are sharp features,
+        treated as ``settings.features`` says (locked by default).
+    settings : DecimationSettings, optional
+        The less common options (:class:`DecimationSettings`: quality bounds, attributes,
+        seams, boundary planes, recording, parts, non-manifold input).
     progress : callable, optional
         Called as ``progress(faces_now)`` about every 1 % of the work.
-    parts : int, optional
-        Decimate in this many leaf parts (cut along a Z-order curve, seams locked, in parallel
-        threads), glued level by level up to the whole mesh, which goes to the exact target; by
-        default ``ceil(F / PART_FACES)`` leaves (8,000 faces each; at most one per ``LEAF_SHARE``
-        = 200 faces of the target) for QEM runs on meshes of at least ``PARTS_MIN_FACES``
-        (50,000) faces, else 1 (one piece).  The quadrics stay exact;
-        see ``docs/decimation.md``.  Needs ``cost="qem"`` and no
-        ``record``, ``feature_angle``, ``target_vertices``, ``quadric_attributes`` or carried
-        corner attributes.
-    threads : int, optional
-        Threads for the parts (default: the number of CPUs).
-    nonmanifold : {"keep", "refuse"}, default "keep"
-        What to do with a mesh that is not an oriented manifold (edges with three or more faces,
-        inconsistently wound neighbours, vertices with several fans of faces).  ``"keep"``: cut
-        it there into a manifold (:func:`meshforge.repair.split_nonmanifold`), lock the cut
-        vertices, decimate the rest and glue the cuts back, so the output is non-manifold exactly
-        where the input was and nowhere else (``result.locked_cut_vertices`` counts those
-        vertices).  ``"refuse"``: raise the half-edge build's ``NonManifoldError``.
-    record : bool, default False
-        Record every collapse (for :class:`meshforge.progressive.ProgressiveMesh`); the
-        records are then in ``result.records``.
+    **options
+        Fields of :class:`DecimationSettings` given one by one (``decimate(mesh, ratio=0.1,
+        min_angle=20)``): they replace those of ``settings``.
 
     Returns
     -------
@@ -254,53 +194,26 @@ def decimate(
     NonManifoldError
         (and subclasses) with ``nonmanifold="refuse"`` when the faces are not an oriented
         manifold; ``DegenerateFaceError`` for faces that repeat a vertex (run `meshforge repair`).
-    ValueError
-        For bad parameters.
+    ParameterError
+        For bad parameters (a ``ValueError``); TypeError for an unknown keyword.
     """
     start = time.perf_counter()
     if not isinstance(mesh, Mesh):
         raise TypeError(f"decimate expects a meshforge Mesh, got {type(mesh).__name__}")
-    if cost not in COSTS:
-        raise ParameterError(f"cost must be one of {', '.join(COST_NAMES)}, got {cost!r}")
-    if target_faces is not None and ratio is not None:
-        raise ParameterError("give target_faces or ratio, not both")
-    if target_faces is None and ratio is None and max_error is None and target_vertices is None:
-        raise ParameterError("give target_faces, ratio, target_vertices or max_error")
-    if target_vertices is not None and int(target_vertices) < 0:
-        raise ParameterError(f"target_vertices must be >= 0, got {target_vertices}")
-    check_triangles(mesh, "decimation")
+    plan = _plan(mesh, target_faces=target_faces, ratio=ratio, target_vertices=target_vertices, max_error=max_error,
+                 cost=cost, feature_angle=feature_angle, settings=settings, options=options)
+    s = plan.settings
     n_faces = mesh.n_faces
-    target = face_target(n_faces, target_faces=target_faces, ratio=ratio, max_error=max_error,
-                         max_normal_angle=max_normal_angle)
-    if max_valence is not None and int(max_valence) < 3:
-        raise ParameterError(f"max_valence must be >= 3, got {max_valence}")
-    if features not in FEATURE_MODES:
-        raise ParameterError(f"features must be one of {', '.join(FEATURE_MODES)}, got {features!r}")
-    corner_names = _corner_names(mesh, corner_attributes)
-    if quadric_attributes is not None:
-        if cost != "qem":
-            raise ParameterError(f"quadric_attributes need cost='qem', got {cost!r}")
-        quadric_attributes = check_quadric_attributes(mesh, quadric_attributes, attribute_weight)
-
-    code = COSTS[cost] if quadric_attributes is None else COST_QEM_ATTRIBUTES
-    fparams, iparams = _parameters(code=code, target=target, target_vertices=target_vertices,
-                                   max_error=max_error, max_normal_angle=max_normal_angle, min_angle=min_angle,
-                                   max_aspect=max_aspect, max_valence=max_valence, area_weighted=area_weighted,
-                                   boundary_quadrics=boundary_quadrics, boundary_weight=boundary_weight)
-    if nonmanifold not in ("keep", "refuse"):
-        raise ParameterError(f"nonmanifold must be 'keep' or 'refuse', got {nonmanifold!r}")
-    work, origin, locked = _manifold_work_mesh(mesh, refuse=nonmanifold == "refuse")
-    carried = CarriedAttributes.prepare(work, quadric_attributes=quadric_attributes,
-                                        attribute_weight=attribute_weight, corner_names=corner_names)
-    n_parts = parts_for(work, cost=cost, parts=parts, record=record, feature_angle=feature_angle,
-                        target_vertices=target_vertices, target=target,
-                        attributes=quadric_attributes is not None or carried.corner_mode)
+    work, origin, locked = _manifold_work_mesh(mesh, refuse=s.nonmanifold == "refuse")
+    carried = CarriedAttributes.prepare(work, quadric_attributes=plan.quadric_attributes,
+                                        attribute_weight=s.attribute_weight, corner_names=plan.corner_names)
+    n_parts = plan.parts
+    records = None
+    seam_corners = 0
     if n_parts > 1:
-        out, stats, worst, source = decimate_in_parts(carried.mesh, fparams, iparams, n_parts=n_parts,
-                                                      keep_boundary=keep_boundary, locked=locked, threads=threads,
+        out, stats, worst, source = decimate_in_parts(carried.mesh, plan.fparams, plan.iparams, n_parts=n_parts,
+                                                      keep_boundary=keep_boundary, locked=locked, threads=s.threads,
                                                       progress=progress)
-        records = None
-        seam_corners = 0
     else:
         em = EditableMesh.from_mesh(carried.mesh)
         if keep_boundary:
@@ -310,17 +223,17 @@ def decimate(
         seam_edge = carried.seam_edges() if carried.corner_mode else None
         if feature_angle is not None and n_faces:
             sharp = sharp_edges(em, work, float(feature_angle))
-            if features == "lock":
+            if s.features == "lock":
                 em.locked_edge[sharp] = True
             else:
                 seam_edge = sharp if seam_edge is None else seam_edge | sharp
-        on_seam, seam_corners = None, 0
+        on_seam = None
         if seam_edge is not None:
             valence = seam_valence(em.state.he_to, seam_edge, em.vertex_slots)
             corners = (valence != 0) & (valence != 2)
             em.locked_vertex[corners] = True
             on_seam, seam_corners = valence > 0, int(np.count_nonzero(corners))
-        engine = Engine(em, fparams, iparams, record=record, seam=locked,  # cut copies: like a part's seams
+        engine = Engine(em, plan.fparams, plan.iparams, record=s.record, seam=locked,  # cut copies: like part seams
                         coords=carried.coords, seam_edge=seam_edge, on_seam=on_seam,
                         corner_nearest=carried.corner_nearest)
         engine.run(progress=progress)
@@ -339,17 +252,81 @@ def decimate(
         cost=cost,
         faces_before=n_faces, faces_after=out.n_faces,
         vertices_before=mesh.n_vertices, vertices_after=out.n_vertices,
-        target_faces=target, reached=bool(reached), stop_reason=STOP_NAMES[status],
+        target_faces=plan.target, reached=bool(reached), stop_reason=STOP_NAMES[status],
         collapses=int(stats[S_COLLAPSES]), candidates_popped=int(stats[S_POPPED]),
         refused_topology=int(stats[S_REFUSED_TOPOLOGY]), refused_normal_flip=int(stats[S_REFUSED_NORMAL]),
         refused_quality=int(stats[S_REFUSED_QUALITY]), refused_valence=int(stats[S_REFUSED_VALENCE]),
-        max_cost=worst, max_error=math.sqrt(worst) if code in (COST_QEM, COST_QEM_ATTRIBUTES, COST_RING) else worst,
+        max_cost=worst, max_error=math.sqrt(worst) if plan.code in _SQUARED_COSTS else worst,
         seconds=time.perf_counter() - start, parts=n_parts,
         locked_cut_vertices=0 if locked is None else int(np.count_nonzero(np.bincount(origin) > 1)),
         seam_corners=seam_corners,
-        records=_records(records, work, origin) if record else None,
+        records=_records(records, work, origin) if s.record else None,
     )
     return out, result
+
+
+_SQUARED_COSTS = (COST_QEM, COST_QEM_ATTRIBUTES, COST_RING)
+"""Costs in squared length units: ``max_error`` is compared with √cost."""
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """A checked run of :func:`decimate`: its settings, face target, cost code, attribute names,
+    the engine's parameter arrays and the number of leaf parts."""
+
+    settings: DecimationSettings
+    target: int
+    code: int
+    quadric_attributes: tuple | None
+    corner_names: tuple
+    fparams: np.ndarray
+    iparams: np.ndarray
+    parts: int
+
+
+def _plan(mesh, *, target_faces, ratio, target_vertices, max_error, cost, feature_angle, settings, options) -> _Plan:
+    """Every check of :func:`decimate`'s parameters (the settings record checks its own fields)."""
+    if settings is None:
+        settings = DecimationSettings(**_known(options))
+    elif not isinstance(settings, DecimationSettings):
+        raise ParameterError(f"settings must be a DecimationSettings, got {type(settings).__name__}")
+    elif options:
+        settings = settings.replace(**options)
+    if cost not in COSTS:
+        raise ParameterError(f"cost must be one of {', '.join(COST_NAMES)}, got {cost!r}")
+    if target_faces is not None and ratio is not None:
+        raise ParameterError("give target_faces or ratio, not both")
+    if target_faces is None and ratio is None and max_error is None and target_vertices is None:
+        raise ParameterError("give target_faces, ratio, target_vertices or max_error")
+    if target_vertices is not None and int(target_vertices) < 0:
+        raise ParameterError(f"target_vertices must be >= 0, got {target_vertices}")
+    if feature_angle is not None and not 0.0 <= float(feature_angle) <= 180.0:
+        raise ParameterError(f"feature_angle must be in [0, 180] degrees, got {feature_angle}")
+    check_triangles(mesh, "decimation")
+    target = face_target(mesh.n_faces, target_faces=target_faces, ratio=ratio, max_error=max_error,
+                         max_normal_angle=settings.max_normal_angle)
+    corner_names = _corner_names(mesh, settings.corner_attributes)
+    quadric_attributes = settings.quadric_attributes
+    if quadric_attributes is not None:
+        if cost != "qem":
+            raise ParameterError(f"quadric_attributes need cost='qem', got {cost!r}")
+        check_quadric_attributes(mesh, quadric_attributes)
+    code = COSTS[cost] if quadric_attributes is None else COST_QEM_ATTRIBUTES
+    fparams, iparams = _parameters(code=code, target=target, target_vertices=target_vertices, max_error=max_error,
+                                   settings=settings)
+    parts = parts_for(mesh, cost=cost, parts=settings.parts, record=settings.record, feature_angle=feature_angle,
+                      target_vertices=target_vertices, target=target,
+                      attributes=quadric_attributes is not None or bool(corner_names and mesh.n_faces))
+    return _Plan(settings, target, code, quadric_attributes, corner_names, fparams, iparams, parts)
+
+
+def _known(options: dict) -> dict:
+    """``options`` if every name is a field of DecimationSettings (TypeError naming the others)."""
+    unknown = sorted(set(options) - SETTINGS_FIELDS)
+    if unknown:
+        raise TypeError(f"decimate() got unexpected keyword arguments {', '.join(map(repr, unknown))}; "
+                        f"DecimationSettings fields: {', '.join(sorted(SETTINGS_FIELDS))}")
+    return options
 
 
 def _records(records, work: Mesh, origin) -> dict:
@@ -361,26 +338,24 @@ def _records(records, work: Mesh, origin) -> dict:
     return out
 
 
-def _parameters(*, code, target, target_vertices, max_error, max_normal_angle, min_angle, max_aspect, max_valence,
-                area_weighted, boundary_quadrics, boundary_weight):
+def _parameters(*, code, target, target_vertices, max_error, settings):
     """The engine's float and integer parameter arrays."""
     fparams = np.zeros(N_FLOAT_PARAMS)
-    fparams[P_MIN_COS] = math.cos(math.radians(float(max_normal_angle)))
+    fparams[P_MIN_COS] = math.cos(math.radians(settings.max_normal_angle))
     if max_error is None:
         fparams[P_MAX_COST] = np.inf
     else:
-        fparams[P_MAX_COST] = float(max_error) ** 2 if code in (COST_QEM, COST_QEM_ATTRIBUTES, COST_RING) \
-            else float(max_error)
-    fparams[P_MIN_ANGLE] = math.radians(float(min_angle)) if min_angle is not None else 0.0
-    fparams[P_MAX_ASPECT] = float(max_aspect) if max_aspect is not None else np.inf
-    fparams[P_BOUNDARY_WEIGHT] = float(boundary_weight)
+        fparams[P_MAX_COST] = float(max_error) ** 2 if code in _SQUARED_COSTS else float(max_error)
+    fparams[P_MIN_ANGLE] = math.radians(settings.min_angle) if settings.min_angle is not None else 0.0
+    fparams[P_MAX_ASPECT] = settings.max_aspect if settings.max_aspect is not None else np.inf
+    fparams[P_BOUNDARY_WEIGHT] = settings.boundary_weight
     iparams = np.zeros(N_INT_PARAMS, np.int64)
     iparams[I_COST] = code
     iparams[I_TARGET_FACES] = target
     iparams[I_TARGET_VERTICES] = int(target_vertices) if target_vertices is not None else -1
-    iparams[I_MAX_VALENCE] = int(max_valence) if max_valence is not None else 0
-    iparams[I_AREA_WEIGHTED] = int(bool(area_weighted))
-    iparams[I_BOUNDARY_QUADRICS] = int(bool(boundary_quadrics))
+    iparams[I_MAX_VALENCE] = settings.max_valence if settings.max_valence is not None else 0
+    iparams[I_AREA_WEIGHTED] = int(settings.area_weighted)
+    iparams[I_BOUNDARY_QUADRICS] = int(settings.boundary_quadrics)
     return fparams, iparams
 
 
@@ -423,17 +398,23 @@ def _manifold_work_mesh(mesh: Mesh, *, refuse: bool):
 
 
 def precompile_tour() -> None:
-    """Run every cost through the engine once on a tiny mesh (for ``meshforge precompile``)."""
+    """Run every compiled variant of the engine once on a tiny mesh (for ``meshforge precompile``):
+    each cost's plain engine and its engine with seams (quality bounds, corner records, sliding
+    features), the attribute quadric's two, and the parts, cut-input and recording paths."""
     from ..shapes import grid
 
     for name in COST_NAMES:
-        decimate(grid(4, 4), ratio=0.5, cost=name, min_angle=1.0, max_valence=12)
+        decimate(grid(4, 4), ratio=0.5, cost=name, max_valence=12, record=True)  # the plain engine
+        decimate(grid(4, 4), ratio=0.5, cost=name, min_angle=1.0, max_aspect=50.0)  # the engine with seams
     decimate(grid(8, 8), ratio=0.25, parts=2)
-    # Attribute quadric, corner records with seams, sliding features.
+    from .. import data
+
+    decimate(data.load("joined_tetrahedra"), ratio=0.5)  # a cut input (non-manifold edges)
     mesh = grid(6, 6)
     corners = mesh.vertices[mesh.triangles].reshape(-1, 3)
     chart = np.repeat(mesh.vertices[mesh.triangles].mean(axis=1)[:, 0] > 0.5, 3)
     mesh = mesh.copy_with(vertex_attributes={"color": mesh.vertices.copy()},
                           corner_attributes={"uv": corners[:, :2] + chart[:, None], "chart": chart})
+    decimate(mesh, ratio=0.3, quadric_attributes=("color",))
     decimate(mesh, ratio=0.3, quadric_attributes=("color",), corner_attributes=True, feature_angle=30.0,
              features="slide")

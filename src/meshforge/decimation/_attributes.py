@@ -150,31 +150,25 @@ def seam_valence(he_to, seam_edge, n_vertices: int) -> np.ndarray:
     return np.bincount(ends.ravel(), minlength=n_vertices)
 
 
-def check_quadric_attributes(mesh: Mesh, names, attribute_weight: float) -> tuple:
-    """``names`` as a tuple of float vertex attributes of at most MAX_QUADRIC_ATTRIBUTES columns (ValueError otherwise)."""
-    if isinstance(names, str):
-        names = (names,)
-    names = tuple(names)
-    if not (math.isfinite(float(attribute_weight)) and float(attribute_weight) > 0.0):
-        raise ParameterError(f"attribute_weight must be a finite number > 0, got {attribute_weight}")
+def check_quadric_attributes(mesh: Mesh, names: tuple) -> None:
+    """``names`` (checked by ``DecimationSettings``) are float vertex attributes of ``mesh``,
+    finite, of at most MAX_QUADRIC_ATTRIBUTES columns in all (ParameterError otherwise)."""
     columns = 0
     for name in names:
         if name not in mesh.vertex_attributes:
             where = " (it is a corner attribute: the quadric takes vertex attributes)" \
                 if name in mesh.corner_attributes else ""
             raise ParameterError(f"quadric attribute {name!r} is not a vertex attribute of the mesh{where}; "
-                             f"it has {sorted(mesh.vertex_attributes)}")
+                                 f"it has {sorted(mesh.vertex_attributes)}")
         values = np.asarray(mesh.vertex_attributes[name])
         if values.dtype.kind != "f":
             raise ParameterError(f"quadric attribute {name!r} must be floating point, got {values.dtype}")
         if not np.isfinite(values).all():
             raise ParameterError(f"quadric attribute {name!r} has NaN or infinite values")
         columns += math.prod(values.shape[1:])
-    if len(set(names)) != len(names):
-        raise ParameterError(f"quadric attributes repeat a name: {names}")
     if columns > MAX_QUADRIC_ATTRIBUTES:
-        raise ParameterError(f"quadric attributes have {columns} columns; at most {MAX_QUADRIC_ATTRIBUTES} are supported")
-    return names
+        raise ParameterError(f"quadric attributes have {columns} columns; at most {MAX_QUADRIC_ATTRIBUTES} are "
+                             "supported")
 
 
 # ---------------------------------------------------------------------- kernels

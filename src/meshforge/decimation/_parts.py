@@ -91,10 +91,8 @@ def parts_for(mesh: Mesh, *, cost: str, parts, record: bool, feature_angle, targ
     ``target`` (> 0): a leaf whose share of the target is small is mostly seam, and decimating
     around locked seams that far costs quality (skull to 1 %: 13 leaves, RMS +14 %)."""
     eligible = cost == "qem" and not record and feature_angle is None and target_vertices is None and not attributes
-    if parts is not None:
+    if parts is not None:  # (>= 1: DecimationSettings checked it)
         parts = int(parts)
-        if parts < 1:
-            raise ParameterError(f"parts must be >= 1, got {parts}")
         if parts > 1 and not eligible:
             raise ParameterError("parts > 1 needs cost='qem' and no record, feature_angle, target_vertices or attributes")
         return min(parts, max(mesh.n_faces, 1))
