@@ -116,9 +116,33 @@ def test_records_grow_past_their_first_buffer():
 
 
 # ---------------------------------------------------------------------- non-manifold input
-@pytest.mark.parametrize("which", ["joined_tetrahedra", "non_manif_hole.ply", "lato000.ply"])
+def book(n=6, pages=3):
+    """``pages`` wavy n × n sheets around one spine: the spine's n edges have ``pages`` faces each."""
+    x = np.linspace(0.0, 1.0, n + 1)
+    vertices = [np.stack([x, np.zeros(n + 1), np.zeros(n + 1)], axis=1)]
+    faces = []
+    for k in range(pages):
+        angle = 2 * np.pi * k / pages
+        ids = np.empty((n + 1, n + 1), np.int64)
+        ids[:, 0] = np.arange(n + 1)  # the spine
+        start = sum(len(v) for v in vertices)
+        ids[:, 1:] = start + np.arange((n + 1) * n).reshape(n + 1, n)
+        r = np.linspace(0.0, 0.5, n + 1)[1:]
+        xx, rr = np.meshgrid(x, r, indexing="ij")
+        bend = 0.03 * np.sin(7 * xx + k)
+        page = np.stack([xx, rr * np.cos(angle) - bend * np.sin(angle), rr * np.sin(angle) + bend * np.cos(angle)],
+                        axis=2)
+        vertices.append(page.reshape(-1, 3))
+        a, b, c, d = ids[:-1, :-1], ids[1:, :-1], ids[1:, 1:], ids[:-1, 1:]
+        faces += [np.stack([a, b, c], axis=2).reshape(-1, 3), np.stack([a, c, d], axis=2).reshape(-1, 3)]
+    return mf.Mesh(np.concatenate(vertices), np.concatenate(faces))
+
+
+@pytest.mark.parametrize("which", ["book", "joined_tetrahedra", "non_manif_hole.ply", "lato000.ply"])
 def test_nonmanifold_input_coarsens_and_refines_back_to_itself_exactly(which):
-    if which == "joined_tetrahedra":
+    if which == "book":
+        m = book()
+    elif which == "joined_tetrahedra":
         m = mf.data.load("joined_tetrahedra")
     else:
         loaded = mf.load(shared_mesh(which))
