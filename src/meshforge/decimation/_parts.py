@@ -366,7 +366,6 @@ def _sum_rows(rows, into, n):
     return out
 
 
-@kernel
 def _morton_parts(points, faces, n_parts):
     """Part of each face: ``n_parts`` runs of about equal length along the Z-order curve of the
     centroids (10 bits per axis in the vertices' bounding cube; a counting sort on the codes'
