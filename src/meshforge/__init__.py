@@ -1,11 +1,19 @@
 """meshforge: polygon mesh processing in one permissively licensed ``pip install``.
 
 >>> import meshforge as mf
->>> m = mf.load("bunny.ply")
+>>> m = mf.data.load("spot")
 >>> print(mf.analyze(m))
+
+``import meshforge`` imports only the error classes; every subpackage (``mf.geometry``,
+``mf.repair``, ``mf.decimation`` …) and the common names (``mf.load``, ``mf.save``, ``mf.Mesh``,
+``mf.analyze``, ``mf.orient`` …) are imported on first use, so the import stays cheap and a
+command loads only what it runs.
 """
 
-from . import _numba  # noqa: F401  (chooses the kernel cache folder before any kernel exists)
+from __future__ import annotations
+
+import importlib
+
 from .errors import (
     DegenerateFaceError,
     InconsistentOrientationError,
@@ -19,33 +27,28 @@ from .errors import (
     ParameterError,
     SolverError,
 )
-from .mesh import Mesh
-from .io import load, save
-from .halfedge import HalfEdges
-from .analysis import analyze, TopologyReport
-from . import data, decimation, editing, geometry, orientation, shapes, smoothing, subdivision
-from .orientation import orient
-from .progressive import ProgressiveMesh
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "Mesh",
-    "HalfEdges",
-    "load",
-    "save",
-    "analyze",
-    "TopologyReport",
-    "data",
-    "decimation",
-    "editing",
-    "orientation",
-    "orient",
-    "ProgressiveMesh",
-    "smoothing",
-    "subdivision",
-    "geometry",
-    "shapes",
+SUBPACKAGES = (
+    "analysis", "cli", "data", "decimation", "editing", "errors", "geometry", "halfedge", "io", "mesh",
+    "orientation", "progressive", "repair", "shapes", "smoothing", "subdivision",
+)
+"""Public modules and subpackages, each imported on first access as ``meshforge.<name>``."""
+
+_NAMES = {  # name -> the module that defines it
+    "Mesh": "mesh",
+    "HalfEdges": "halfedge",
+    "load": "io",
+    "save": "io",
+    "analyze": "analysis",
+    "TopologyReport": "analysis",
+    "orient": "orientation",
+    "ProgressiveMesh": "progressive",
+    "compile_notice": "_numba",
+}
+
+_ERRORS = [
     "MeshError",
     "ParameterError",
     "InvalidMeshError",
@@ -58,3 +61,20 @@ __all__ = [
     "DegenerateFaceError",
     "SolverError",
 ]
+
+__all__ = [*_NAMES, *(name for name in SUBPACKAGES if name != "cli"), *_ERRORS]
+
+
+def __getattr__(name: str):
+    if name in _NAMES:
+        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
+    elif name in SUBPACKAGES:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__) | set(SUBPACKAGES))

@@ -1,4 +1,5 @@
-"""The one decorator for meshforge's numba kernels, and the choice of a writable cache folder.
+"""The one decorator for meshforge's numba kernels, the choice of a writable cache folder, and the
+first-compile notice.
 
 numba writes compiled kernels next to their source by default; in a read-only install with no
 writable HOME that fails at *import*.  Before numba is imported we therefore pick a folder:
@@ -10,6 +11,14 @@ numba invalidates a cached kernel only when *its own* source file changes, not w
 kernel it inlined from another file does.  The kernels therefore live in a sub-folder named
 after a fingerprint of all of meshforge's source files (names, sizes, modification times): an
 upgrade or an edit anywhere gives a fresh cache instead of stale machine code.
+
+numba itself (0.2-0.3 s to import) is imported by the first :func:`kernel` definition, not by
+this module: ``import meshforge`` and the command line's argument parsing stay cheap.
+
+A kernel that is not in the cache compiles on its first call, which takes seconds.  With
+:func:`compile_notice` switched on (the command line does it unless ``--json`` is given; library
+code stays silent unless asked), the first such compilation in the process prints one line on
+standard error, so a first run does not look hung.
 """
 
 from __future__ import annotations
@@ -19,7 +28,7 @@ import os
 import sys
 import tempfile
 
-__all__ = ["kernel", "KERNELS", "cache_dir"]
+__all__ = ["kernel", "KERNELS", "cache_dir", "compile_notice"]
 
 
 def _writable(folder: str) -> bool:
@@ -98,11 +107,55 @@ cache_dir = _versioned(_choose_cache_dir())
 if cache_dir is not None:
     os.environ["NUMBA_CACHE_DIR"] = cache_dir
 
-import numba  # noqa: E402  (must follow the cache choice)
+_numba = None  # the numba module, once the first kernel needed it
 
-if cache_dir is not None and "numba" in sys.modules:
-    # numba may have been imported before meshforge and read its config already.
-    numba.config.CACHE_DIR = cache_dir
+
+def _import_numba():
+    """numba, imported on first use, pointed at the cache folder and listening for compilations."""
+    global _numba
+    if _numba is None:
+        import numba
+        from numba.core import event
+
+        if cache_dir is not None:
+            # numba may have been imported before meshforge and read its config already.
+            numba.config.CACHE_DIR = cache_dir
+        event.register("numba:compile", _first_compile_listener(event.Listener))
+        _numba = numba
+    return _numba
+
+
+NOTICE = "meshforge: compiling kernels for the first run (cached afterwards) …"
+NOTICE_NO_CACHE = ("meshforge: compiling kernels (no writable cache folder: they compile again in every "
+                   "process) …")
+
+_notice = {"enabled": False, "shown": False}
+
+
+def compile_notice(enabled: bool = True) -> bool:
+    """Print one line on standard error when a kernel first compiles in this process (``enabled``);
+    returns the previous setting.
+
+    Off by default: library code stays silent.  The command line switches it on (unless ``--json``
+    is given) for the run of one command.  The line is shown at most once per process.
+    """
+    previous = _notice["enabled"]
+    _notice["enabled"] = bool(enabled)
+    return previous
+
+
+def _first_compile_listener(listener_base):
+    class FirstCompile(listener_base):
+        def on_start(self, event):
+            if _notice["enabled"] and not _notice["shown"]:
+                _notice["shown"] = True
+                print(NOTICE if cache_dir is not None else NOTICE_NO_CACHE, file=sys.stderr, flush=True)
+
+        def on_end(self, event):
+            pass
+
+    return FirstCompile()
+
 
 KERNELS: list = []
 """Every entry-point dispatcher made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
@@ -133,7 +186,7 @@ def kernel(function=None, *, inner: bool = False, refcount: bool = True, inline:
         options["_nrt"] = False
     if inline:
         options["inline"] = "always"
-    dispatcher = numba.njit(**options)(function)
+    dispatcher = _import_numba().njit(**options)(function)
     if not inner:
         KERNELS.append(dispatcher)
     return dispatcher

@@ -3,11 +3,12 @@
 Every error a user can meet is a :class:`MeshError`; each carries a message that names the
 element, file or line at fault and says what to do.  Kernels return status codes and the Python
 layer raises one of these, so no traceback from inside numpy or numba reaches the user.
+
+The module imports nothing heavy (numpy only when an error listing elements is raised), so
+``import meshforge`` can offer every error class at once.
 """
 
 from __future__ import annotations
-
-import numpy as np
 
 __all__ = [
     "MeshError",
@@ -26,8 +27,10 @@ __all__ = [
 _LIST_AT_MOST = 10
 
 
-def _list_elements(elements: np.ndarray) -> str:
+def _list_elements(elements) -> str:
     """``"3 (4, 17, 90)"`` for up to ten elements, ``"12 (4, 17, …)"`` beyond."""
+    import numpy as np
+
     elements = np.asarray(elements)
     shown = ", ".join(str(e.tolist()) for e in elements[:_LIST_AT_MOST])
     more = ", …" if len(elements) > _LIST_AT_MOST else ""
@@ -84,6 +87,8 @@ class NonManifoldError(MeshError, ValueError):
     what = "non-manifold elements"
 
     def __init__(self, elements, hint: str = "run `meshforge repair` to fix it"):
+        import numpy as np
+
         self.elements = np.asarray(elements)
         self.count = len(self.elements)
         super().__init__(f"{_list_elements(self.elements)} {self.what}; {hint}")
