@@ -12,8 +12,7 @@ command loads only what it runs.
 
 from __future__ import annotations
 
-import importlib
-
+from ._lazy import attach
 from .errors import (
     DegenerateFaceError,
     InconsistentOrientationError,
@@ -65,16 +64,4 @@ _ERRORS = [
 __all__ = [*_NAMES, *(name for name in SUBPACKAGES if name != "cli"), *_ERRORS]
 
 
-def __getattr__(name: str):
-    if name in _NAMES:
-        value = getattr(importlib.import_module(f".{_NAMES[name]}", __name__), name)
-    elif name in SUBPACKAGES:
-        value = importlib.import_module(f".{name}", __name__)
-    else:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    globals()[name] = value  # later lookups skip this function
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__) | set(SUBPACKAGES))
+__getattr__, __dir__ = attach(__name__, SUBPACKAGES, _NAMES)
