@@ -1,6 +1,7 @@
-"""The command line: info (text and JSON), convert, demo, precompile, and error reporting."""
+"""The command line: info (text and JSON), convert, demo, precompile, error reporting and start-up."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -61,11 +62,22 @@ def test_info_on_a_malformed_file_names_the_line(capsys, tmp_path):
 
 def test_convert_triangulates_and_writes_atomically(capsys, tmp_path):
     out = tmp_path / "spot.stl"
-    code, text, _ = run_cli(capsys, "convert", mf.data.path("spot"), out, "--triangulate")
+    code, text, _ = run_cli(capsys, "convert", mf.data.path("spot"), "-o", out, "--triangulate")
     assert code == 0 and out.exists()
     m = mf.load(out)
     assert m.is_triangle_mesh and m.n_faces == 2 * 2928
     assert not [p for p in tmp_path.iterdir() if p.name != "spot.stl"]  # no temporary left behind
+
+
+def test_convert_still_takes_the_positional_output_with_a_deprecation_line(capsys, tmp_path):
+    out = tmp_path / "cube.ply"
+    code, _, err = run_cli(capsys, "convert", mf.data.path("chamfer_cube"), out, "--ascii")
+    assert code == 0 and out.read_bytes().startswith(b"ply\nformat ascii")
+    assert err.splitlines() == ["meshforge convert: the positional OUT is deprecated since meshforge 0.2, use -o OUT"]
+    code, _, err = run_cli(capsys, "convert", mf.data.path("chamfer_cube"), out, "-o", tmp_path / "other.ply")
+    assert code == 2 and "give the output once" in err
+    code, _, err = run_cli(capsys, "convert", mf.data.path("chamfer_cube"))
+    assert code == 2 and "-o OUT" in err
 
 
 def test_demo_writes_its_results(capsys, tmp_path):
@@ -153,3 +165,66 @@ def test_decimate_carries_corner_uvs_and_colour_quadrics(capsys, tmp_path):
         assert code == 0 and json.loads(out)["reached"]
         result = mf.load(out_path)
         assert kept in (result.corner_attributes if kept == "uv" else result.vertex_attributes)
+
+
+def _fresh_cache_run(cache, *argv):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    return subprocess.run([sys.executable, "-m", "meshforge", *map(str, argv)], capture_output=True, text=True,
+                          env=env, timeout=600)
+
+
+def test_first_compilation_is_announced_once_on_stderr_and_never_with_json(tmp_path):
+    source, target = tmp_path / "t.off", tmp_path / "t.ply"
+    mf.save(shapes.tetrahedron(), source)
+    notice = "meshforge: compiling kernels for the first run (cached afterwards) …"
+    first = _fresh_cache_run(tmp_path / "cache", "convert", source, "-o", target)
+    assert first.returncode == 0 and first.stderr.splitlines() == [notice]
+    again = _fresh_cache_run(tmp_path / "cache", "convert", source, "-o", target)
+    assert again.returncode == 0 and again.stderr == ""  # loaded from the cache: nothing to announce
+    quiet = _fresh_cache_run(tmp_path / "cache_json", "convert", source, "-o", target, "--json")
+    assert quiet.returncode == 0 and quiet.stderr == "" and json.loads(quiet.stdout)["faces"] == 4
+
+
+def test_library_code_compiles_silently_unless_asked(tmp_path):
+    script = ("import meshforge as mf\n"
+              "from meshforge._numba import kernel\n"
+              "@kernel\n"
+              "def plus_one(x):\n"
+              "    return x + 1\n"
+              "plus_one(1)\n"
+              "mf.compile_notice(True)\n"
+              "plus_one(1.5)\n"          # a second signature: compiles, announced
+              "plus_one(2j)\n")          # once per process only
+    (tmp_path / "library_user.py").write_text(script)  # numba caches kernels of files only
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    done = subprocess.run([sys.executable, "library_user.py"], capture_output=True, text=True, env=env,
+                          timeout=600, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.splitlines() == ["meshforge: compiling kernels for the first run (cached afterwards) …"]
+
+
+def test_import_meshforge_loads_no_numerical_library_and_a_command_only_what_it_uses():
+    script = ("import sys, meshforge as mf\n"
+              "heavy = lambda: sorted({m.split('.')[0] for m in sys.modules} & {'numpy', 'scipy', 'numba', 'rich'})\n"
+              "print(heavy())\n"
+              "print(mf.repair.repair.__name__, mf.decimation.decimate.__name__, mf.load.__name__, mf.Mesh.__name__)\n"
+              "from meshforge.cli import build_parser\n"
+              "build_parser('info').parse_args(['info', 'x.obj'])\n"
+              "print(sorted(m for m in sys.modules if m.startswith('meshforge.cli.')))\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    first, names, commands = done.stdout.splitlines()
+    assert first == "[]"
+    assert names == "repair decimate load Mesh"
+    assert commands == "['meshforge.cli._common', 'meshforge.cli.info']"
+
+
+@pytest.mark.xfail(strict=True, reason="geometry/__init__.py: no lazy submodules yet "
+                                       "(__getattr__, __dir__ = meshforge._lazy.attach(__name__, (...)))")
+def test_every_public_module_is_reachable_right_after_import_meshforge():
+    script = ("import meshforge as mf\n"
+              "mf.smoothing.taubin\n"  # imports meshforge.geometry.laplacian, not through mf.geometry
+              "print(mf.geometry.distance.surface_distance.__name__, mf.geometry.spatial.BVH.__name__)\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["surface_distance", "BVH"]

@@ -69,3 +69,25 @@ def test_cotan_on_a_polygon_mesh_is_a_typed_error(tmp_path, capsys):
     mf.save(shapes.cube(), path)
     code, _, err = run_smooth(capsys, path, "-o", tmp_path / "c.obj", "--method", "laplacian", "--weights", "cotan")
     assert code == 2 and "triangle" in err and "Traceback" not in err
+
+
+def test_global_weights_have_their_own_names_and_the_old_ones_still_work(capsys, tmp_path, noisy_file):
+    """--barycenter-weight / --anchor-weight reach global_laplacian_smoothing; --beta / --alpha with
+    --method global still mean them, with a deprecation line; --alpha means nothing to taubin."""
+    from meshforge.smoothing import global_laplacian_smoothing
+
+    expected = global_laplacian_smoothing(mf.load(noisy_file), barycenter_weight=0.03, anchor_weight=2.0)
+    for flags, deprecated in ((["--barycenter-weight", "0.03", "--anchor-weight", "2"], 0),
+                              (["--beta", "0.03", "--alpha", "2"], 2)):
+        out = tmp_path / f"global_{deprecated}.ply"
+        code, _, err = run_smooth(capsys, noisy_file, "-o", out, "--method", "global", *flags)
+        assert code == 0
+        assert sum("deprecated" in line for line in err.splitlines()) == deprecated
+        assert np.abs(mf.load(out).vertices - expected.vertices).max() < 1e-9
+    code, _, err = run_smooth(capsys, noisy_file, "-o", tmp_path / "t.ply", "--method", "taubin", "--alpha", "0.5")
+    assert code == 2 and "--alpha does not apply to --method taubin" in err
+
+
+def test_json_report_is_the_only_output(capsys, tmp_path, noisy_file):
+    code, out, err = run_smooth(capsys, noisy_file, "-o", tmp_path / "j.ply", "--method", "laplacian", "--json")
+    assert code == 0 and json.loads(out)["method"] == "laplacian" and err == ""

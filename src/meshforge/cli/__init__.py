@@ -3,21 +3,41 @@
 Every command takes ``--json`` for a machine-readable report on standard output; errors are
 printed as one line naming the file and the element at fault, with exit status 2 (1 for an
 unexpected failure), never as a traceback.
+
+Only the module of the command being run is imported (and, through it, only the parts of
+meshforge that command uses): ``meshforge info`` never loads the smoothing solvers or the
+decimation engine.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 
 from ..errors import MeshError
-from . import convert, decimate, demo, distance, info, lod, normals, orient, precompile, repair, smooth, subdivide
 
-COMMANDS = (info, convert, distance, normals, orient, repair, smooth, subdivide, decimate, lod, demo, precompile)
+COMMAND_NAMES = ("info", "convert", "distance", "normals", "orient", "repair", "smooth", "subdivide", "decimate",
+                 "lod", "demo", "precompile")
+"""The commands, in the order ``meshforge --help`` lists them; each is the module ``meshforge.cli.<name>``
+with ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args)``."""
 
 
-def build_parser() -> argparse.ArgumentParser:
+def command(name: str):
+    """The module of the command ``name``."""
+    return importlib.import_module(f".{name}", __name__)
+
+
+def __getattr__(name: str):
+    if name == "COMMANDS":  # every command module, imported on request
+        return tuple(command(n) for n in COMMAND_NAMES)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of every command, or with ``only``, complete for that command alone (the
+    others are bare names: enough to dispatch, without importing their modules)."""
     parser = argparse.ArgumentParser(
         prog="meshforge",
         description="Polygon mesh processing. Run `meshforge COMMAND --help` for the options of a command.",
@@ -26,7 +46,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser.add_argument("--version", action="version", version=f"meshforge {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in COMMANDS:
+    for name in COMMAND_NAMES:
+        if only is not None and name != only:
+            commands.add_parser(name)
+            continue
+        module = command(name)
         sub = commands.add_parser(
             module.NAME, help=module.HELP, description=module.__doc__,
             formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -36,8 +60,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _command_of(argv: list[str]) -> str | None:
+    """The command named in ``argv`` (the first word not an option), if it is one of ours."""
+    word = next((a for a in argv if not a.startswith("-")), None)
+    return word if word in COMMAND_NAMES else None
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    from .. import _numba
+
+    argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
+    args = build_parser(_command_of(argv)).parse_args(argv)
+    # One line on stderr when kernels compile for the first time (not with --json: stderr stays quiet).
+    previous = _numba.compile_notice(not getattr(args, "json", False))
     try:
         return args.run(args) or 0
     except MeshError as error:
@@ -55,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"meshforge {args.command}: internal error: {type(error).__name__}: {error} "
               "(please report it; set MESHFORGE_DEBUG=1 for the traceback)", file=sys.stderr)
         return 1
+    finally:
+        _numba.compile_notice(previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,15 +1,51 @@
-"""Helpers shared by the CLI commands: JSON output, progress bars, number formatting."""
+"""Helpers shared by the CLI commands: the common options, JSON output, progress bars, number formatting."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
 from contextlib import contextmanager
 
+FORMATS = ".obj .off .ply .stl"
+
+
+def add_input(parser, help: str = f"mesh file to read ({FORMATS})") -> None:
+    parser.add_argument("input", metavar="IN", help=help)
+
+
+def add_output(parser, help: str = f"mesh file to write; its extension picks the format ({FORMATS})") -> None:
+    parser.add_argument("-o", "--output", metavar="OUT", required=True, help=help)
+
+
+def add_ascii_flag(parser) -> None:
+    parser.add_argument("--ascii", action="store_true",
+                        help="write text PLY or STL instead of binary (OBJ and OFF are always text)")
+
 
 def add_json_flag(parser) -> None:
-    parser.add_argument("--json", action="store_true", help="print a machine-readable JSON report on stdout")
+    parser.add_argument("--json", action="store_true",
+                        help="print a machine-readable JSON report on stdout (and no progress bar)")
+
+
+def add_deprecated_alias(parser, old: str, new: str, *, dest: str, **kwargs) -> None:
+    """A hidden old spelling ``old`` of the option ``new``: it sets the same ``dest`` and prints a
+    one-line deprecation notice on standard error."""
+    parser.add_argument(old, dest=dest, action=_deprecated(new), help=argparse.SUPPRESS, **kwargs)
+
+
+def deprecation_notice(prog: str, old: str, new: str) -> None:
+    print(f"{prog}: {old} is deprecated since meshforge 0.2, use {new}", file=sys.stderr)
+
+
+def _deprecated(new: str):
+    class Deprecated(argparse.Action):
+        def __call__(self, parser, namespace, values, option_string=None):
+            deprecation_notice(parser.prog, option_string, new)
+            setattr(namespace, self.dest, values)
+
+    return Deprecated
 
 
 def to_json(report: dict) -> str:

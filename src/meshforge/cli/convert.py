@@ -2,33 +2,56 @@
 
 The output is written atomically: a temporary file in the target folder, renamed at the end,
 so an interrupted or failed conversion never leaves a partial file.
+
+Examples:
+  meshforge convert scan.ply -o scan.obj
+  meshforge convert part.obj -o part.stl --triangulate --ascii
 """
 
 from __future__ import annotations
 
-from ..io import load, save
-from ._common import add_json_flag, print_json
+import argparse
+
+from ..errors import ParameterError
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, deprecation_notice, print_json
 
 NAME = "convert"
 HELP = "convert a mesh file to another format"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("input", help="mesh file to read")
-    parser.add_argument("output", help="file to write; the extension picks the format (.obj .off .ply .stl)")
-    parser.add_argument("--ascii", action="store_true", help="write text PLY/STL instead of binary")
+    add_input(parser)
+    # `convert IN OUT` (before 0.2): the positional OUT is still read, with a deprecation notice.
+    parser.add_argument("old_output", nargs="?", metavar="OUT", help=argparse.SUPPRESS)
+    parser.add_argument("-o", "--output", metavar="OUT",
+                        help="mesh file to write; its extension picks the format (.obj .off .ply .stl)")
+    add_ascii_flag(parser)
     parser.add_argument("--triangulate", action="store_true", help="split polygons into triangles first")
     add_json_flag(parser)
 
 
 def run(args) -> int:
+    from ..io import load, save
+
+    output = _output(args)
     mesh = load(args.input)
     if args.triangulate:
         mesh = mesh.triangulate()
-    save(mesh, args.output, binary=not args.ascii)
-    result = {"input": args.input, "output": args.output, "vertices": mesh.n_vertices, "faces": mesh.n_faces}
+    save(mesh, output, binary=not args.ascii)
+    result = {"input": args.input, "output": output, "vertices": mesh.n_vertices, "faces": mesh.n_faces}
     if args.json:
         print_json(result)
     else:
-        print(f"wrote {args.output}: {mesh.n_vertices} vertices, {mesh.n_faces} faces")
+        print(f"wrote {output}: {mesh.n_vertices} vertices, {mesh.n_faces} faces")
     return 0
+
+
+def _output(args) -> str:
+    if args.old_output is not None:
+        if args.output is not None:
+            raise ParameterError(f"give the output once: -o {args.output} or the positional {args.old_output}")
+        deprecation_notice("meshforge convert", "the positional OUT", "-o OUT")
+        return args.old_output
+    if args.output is None:
+        raise ParameterError("give the file to write with -o OUT")
+    return args.output

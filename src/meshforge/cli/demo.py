@@ -13,15 +13,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
-
-from .. import data, decimation, smoothing, subdivision
-from ..geometry.curvature import mean_curvature
-from ..geometry.distance import surface_distance
-from ..geometry.normals import vertex_normals
-from ..io import load, save
-from . import info
-from ._common import add_json_flag, print_json, progress, to_json
+from .. import data
+from ._common import add_ascii_flag, add_json_flag, print_json, progress, to_json
 
 NAME = "demo"
 HELP = "run the main job on a bundled sample mesh, results in ./meshforge-demo/"
@@ -30,12 +23,22 @@ _STEPS = 9
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--output", "-o", default="meshforge-demo", help="folder for the results (default: %(default)s)")
+    parser.add_argument("-o", "--output", default="meshforge-demo", metavar="FOLDER",
+                        help="folder for the results (default: %(default)s)")
     parser.add_argument("--mesh", default="spot", choices=data.names(), help="bundled mesh to use (default: %(default)s)")
+    add_ascii_flag(parser)
     add_json_flag(parser)
 
 
 def run(args) -> int:
+    import numpy as np
+
+    from .. import decimation, smoothing, subdivision
+    from ..geometry.curvature import mean_curvature
+    from ..geometry.distance import surface_distance
+    from ..io import load, save
+    from . import info
+
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     source = data.path(args.mesh)
@@ -47,7 +50,7 @@ def run(args) -> int:
             value = function()
             mesh = value[0] if isinstance(value, tuple) else value
             if path is not None:
-                save(mesh, out / path)
+                save(mesh, out / path, binary=not args.ascii)
             steps.append({"step": what, "seconds": round(time.perf_counter() - start, 4),
                           **({"wrote": str(out / path), "vertices": mesh.n_vertices, "faces": mesh.n_faces}
                              if path else {})})
@@ -104,6 +107,10 @@ def run(args) -> int:
 
 
 def _noisy(mesh):
+    import numpy as np
+
+    from ..geometry.normals import vertex_normals
+
     rng = np.random.default_rng(0)
     sigma = 0.01 * mesh.bbox_diagonal / np.sqrt(3)
     offsets = rng.normal(scale=sigma, size=(mesh.n_vertices, 1)) * vertex_normals(mesh)
@@ -111,4 +118,6 @@ def _noisy(mesh):
 
 
 def _rms_offset(mesh, reference) -> float:
+    import numpy as np
+
     return float(np.sqrt(np.mean(np.sum((mesh.vertices - reference.vertices) ** 2, axis=1))))

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import argparse
 
-from ..geometry.distance import surface_distance
-from ..io import load
 from ._common import add_json_flag, fmt, print_json
 
 NAME = "distance"
@@ -20,18 +18,21 @@ HELP = "Hausdorff, mean and RMS distance between two surfaces (Metro)"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("a", help="first mesh file (its bounding-box diagonal scales the % figures)")
-    parser.add_argument("b", help="second mesh file")
+    parser.add_argument("a", metavar="A", help="first mesh file (its bounding-box diagonal scales the %% figures)")
+    parser.add_argument("b", metavar="B", help="second mesh file")
     parser.add_argument("--samples", type=_count, default=None, metavar="N",
                         help="area-uniform samples per direction (default: 10 x the faces of the sampled mesh)")
     parser.add_argument("--one-sided", action="store_true", help="measure only from A to B")
     parser.add_argument("--no-vertices", action="store_true", help="do not add the vertices to the samples")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the random sampling (default 0)")
+    parser.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the random sampling (default 0)")
     add_json_flag(parser)
 
 
 def report(path_a, path_b, *, samples=None, symmetric=True, include_vertices=True, seed=0) -> dict:
     """The distance report as a plain dict (what ``--json`` prints)."""
+    from ..geometry.distance import surface_distance
+    from ..io import load
+
     a = load(path_a).triangulate()
     b = load(path_b).triangulate()
     result = surface_distance(a, b, samples=samples, symmetric=symmetric, include_vertices=include_vertices,

@@ -9,18 +9,14 @@ the report says what is wrong and which command fixes it.
 
 from __future__ import annotations
 
-from ..analysis import analyze
-from ..geometry import geometry_summary
-from ..geometry.quality import quality_section
-from ..io import load_with_report
-from ._common import add_json_flag, fmt, print_json
+from ._common import FORMATS, add_json_flag, fmt, print_json
 
 NAME = "info"
 HELP = "print counts, topology and geometry of a mesh file"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("file", help="mesh file (.obj, .off, .ply, .stl)")
+    parser.add_argument("file", metavar="FILE", help=f"mesh file to inspect ({FORMATS})")
     parser.add_argument("--elements", action="store_true",
                         help="also list the offending elements (non-manifold edges/vertices, inconsistent edges)")
     add_json_flag(parser)
@@ -28,6 +24,11 @@ def add_arguments(parser) -> None:
 
 def report(path, *, elements: bool = False) -> dict:
     """The info report of one file as a plain dict (what ``--json`` prints)."""
+    from ..analysis import analyze
+    from ..geometry import geometry_summary
+    from ..geometry.quality import quality_section
+    from ..io import load_with_report
+
     mesh, read = load_with_report(path)
     topology = analyze(mesh)
     geometry = geometry_summary(mesh, closed=topology.closed and topology.oriented)

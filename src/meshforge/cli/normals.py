@@ -1,44 +1,58 @@
-"""Compute vertex normals (or crease-split corner normals) and write them with the mesh.
+"""Compute vertex normals (or corner normals split at sharp edges) and write them with the mesh.
 
-Weightings of the facet normals (seed 000): ``max`` (Max 1999, exact on spheres), ``angle``
-(default), ``area``, ``uniform``, ``inverse-length``.  With ``--crease-angle`` normals are split
-per face corner at edges sharper than that angle (written as per-corner normals, e.g. OBJ ``vn``).
+Weightings of the facet normals: ``max`` (Max 1999, exact on spheres), ``angle`` (default;
+Thürmer & Wüthrich 1998), ``area``, ``uniform`` (Gouraud 1971), ``inverse-length``.  With
+``--feature-angle`` normals are split per face corner at edges whose faces meet at more than
+that dihedral angle (written as per-corner normals, e.g. OBJ ``vn``).  See docs/normals.md.
+
+Examples:
+  meshforge normals part.obj -o part_normals.obj --weights max
+  meshforge normals cad.ply -o cad_split.obj --feature-angle 30
 """
 
 from __future__ import annotations
 
-from ..geometry.normals import WEIGHTINGS, corner_normals, vertex_normals
-from ..io import load, save
-from ._common import add_json_flag, print_json
+from ._common import add_ascii_flag, add_deprecated_alias, add_input, add_json_flag, add_output, print_json
 
 NAME = "normals"
 HELP = "compute vertex or corner normals and store them in the output file"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("input", help="mesh file to read")
-    parser.add_argument("-o", "--output", required=True, help="file to write (OBJ, PLY or OFF keep normals)")
-    parser.add_argument("--weights", choices=WEIGHTINGS, default="angle", help="facet-normal weighting (default angle)")
-    parser.add_argument("--crease-angle", type=float, default=None,
-                        help="split normals at edges sharper than this many degrees (per-corner normals)")
+    from ..geometry.normals import WEIGHTINGS
+
+    add_input(parser)
+    add_output(parser, help="mesh file to write (OBJ, PLY and OFF keep the normals; STL does not)")
+    parser.add_argument("--weights", choices=WEIGHTINGS, default="angle",
+                        help="weighting of the facet normals (default angle)")
+    parser.add_argument("--feature-angle", dest="feature_angle", type=float, metavar="DEG",
+                        help="split normals at edges whose dihedral angle exceeds DEG degrees (0-180; "
+                             "writes per-corner normals)")
+    add_deprecated_alias(parser, "--crease-angle", "--feature-angle", dest="feature_angle", type=float)
+    add_ascii_flag(parser)
     add_json_flag(parser)
 
 
 def run(args) -> int:
+    from ..geometry.normals import corner_normals, vertex_normals
+    from ..io import load, save
+
     mesh = load(args.input)
-    if args.crease_angle is None:
+    if args.feature_angle is None:
         out = mesh.copy_with(vertex_attributes={**mesh.vertex_attributes,
-                                                "normal": vertex_normals(mesh, weighting=args.weights)})
+                                                "normal": vertex_normals(mesh, weights=args.weights)})
     else:
-        corners = corner_normals(mesh, crease_angle=args.crease_angle, weighting=args.weights)
+        corners = corner_normals(mesh, feature_angle=args.feature_angle, weights=args.weights)
         vertex = {k: v for k, v in mesh.vertex_attributes.items() if k != "normal"}
         out = mesh.copy_with(vertex_attributes=vertex, corner_attributes={**mesh.corner_attributes, "normal": corners})
-    save(out, args.output)
+    save(out, args.output, binary=not args.ascii)
     result = {"input": args.input, "output": args.output, "weights": args.weights,
-              "per_corner": args.crease_angle is not None, "vertices": mesh.n_vertices}
+              "per_corner": args.feature_angle is not None, "feature_angle": args.feature_angle,
+              "vertices": mesh.n_vertices}
     if args.json:
         print_json(result)
     else:
-        kind = f"corner normals (crease {args.crease_angle} deg)" if args.crease_angle is not None else "vertex normals"
+        kind = (f"corner normals (feature angle {args.feature_angle:g} deg)" if args.feature_angle is not None
+                else "vertex normals")
         print(f"wrote {args.output}: {kind}, {args.weights} weighting")
     return 0

@@ -4,32 +4,39 @@ Works on any face list, including non-manifold, multi-part and unwelded meshes: 
 patches are oriented by breadth-first search, joined across seams and single-face non-manifold
 edges, then each group is turned outward (closed: enclosed volume and nesting; open: the
 generalized winding number).  See docs/orientation.md.
+
+Examples:
+  meshforge orient scan.ply -o scan_oriented.ply
+  meshforge orient assembly.stl -o assembly.obj --consistent-only --json
 """
 
 from __future__ import annotations
 
-from ..io import load, save
-from ..orientation import orient
-from ._common import add_json_flag, print_json
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json
 
 NAME = "orient"
 HELP = "make face orientation consistent and outward"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("input", help="mesh file to read")
-    parser.add_argument("-o", "--output", required=True, help="file to write")
+    add_input(parser)
+    add_output(parser)
     parser.add_argument("--consistent-only", action="store_true",
                         help="only make neighbours agree; do not choose the outward side")
-    parser.add_argument("--gap", type=float, default=0.25,
-                        help="join boundary edges of different patches closer than GAP x edge length (default 0.25)")
+    parser.add_argument("--gap", type=float, default=0.25, metavar="G",
+                        help="join boundary edges of different patches closer than G x their edge length "
+                             "(default 0.25; 0 joins only shared edges)")
+    add_ascii_flag(parser)
     add_json_flag(parser)
 
 
 def run(args) -> int:
+    from ..io import load, save
+    from ..orientation import orient
+
     mesh = load(args.input)
     out, report = orient(mesh, outward=not args.consistent_only, gap=args.gap)
-    save(out, args.output)
+    save(out, args.output, binary=not args.ascii)
     result = {"input": args.input, "output": args.output, **report.to_dict()}
     if args.json:
         print_json(result)

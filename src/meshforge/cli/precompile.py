@@ -72,8 +72,8 @@ def _tour_normals_curvature():
     from ..geometry import curvature, normals
 
     for mesh in (shapes.icosphere(2), data.load("spot_control")):
-        for weighting in normals.WEIGHTINGS:
-            normals.vertex_normals(mesh, weighting=weighting)
+        for weights in normals.WEIGHTINGS:
+            normals.vertex_normals(mesh, weights=weights)
         normals.corner_normals(mesh)
     sphere = shapes.icosphere(2)
     curvature.principal_curvatures(sphere)
@@ -128,8 +128,8 @@ def _tour_subdivision():
         scheme(open_quads)
     subdivision.loop_limit(tri)
     subdivision.catmull_clark_limit(quads)
-    subdivision.loop(tri, crease_angle=30)
-    subdivision.catmull_clark(quads, crease_angle=30)
+    subdivision.loop(tri, feature_angle=30)
+    subdivision.catmull_clark(quads, feature_angle=30)
     square = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
     subdivision.chaikin(square, closed=True)
     subdivision.four_point(square, closed=True)

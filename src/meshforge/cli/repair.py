@@ -5,24 +5,25 @@ The result is an oriented 2-manifold (with boundary) that every meshforge comman
 nothing is moved, and only degenerate and duplicate faces are dropped.  Cut edges become
 boundary edges lying on each other, split vertices become copies at the same position.
 Hole filling and self-intersections are not repaired (yet).  See docs/repair.md.
+
+Examples:
+  meshforge repair scan.stl -o scan_fixed.ply
+  meshforge repair cad.obj -o cad_fixed.obj --merge-distance 1e-6 --json
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from ..analysis import analyze
-from ..io import load, save
-from ..repair import repair
-from ._common import add_json_flag, print_json
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json
 
 NAME = "repair"
 HELP = "clean, cut non-manifold edges/vertices and orient: a manifold mesh"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("input", help="mesh file to read")
-    parser.add_argument("-o", "--output", required=True, help="file to write")
+    add_input(parser)
+    add_output(parser)
     parser.add_argument("--merge-distance", type=float, default=0.0, metavar="D",
                         help="merge vertices within distance D, in mesh units (default 0: only exactly equal "
                              "positions; `meshforge info` shows the edge lengths to choose from)")
@@ -35,14 +36,19 @@ def add_arguments(parser) -> None:
                         help="only make neighbouring faces agree; do not choose the outward side (each part "
                              "keeps the side of its first face: for assemblies of touching or nested solids, "
                              "which the outward vote can misjudge)")
+    add_ascii_flag(parser)
     add_json_flag(parser)
 
 
 def run(args) -> int:
+    from ..analysis import analyze
+    from ..io import load, save
+    from ..repair import repair
+
     mesh = load(args.input)
     out, report = repair(mesh, merge_distance=args.merge_distance, split=not args.no_split,
                          orient=not args.no_orient, outward=not args.consistent_only)
-    save(out, args.output)
+    save(out, args.output, binary=not args.ascii)
     topology = analyze(out)
     warnings = []
     if Path(args.output).suffix.lower() == ".stl" and report.split is not None and report.split.added_vertices:

@@ -1,27 +1,25 @@
 """Smooth a mesh: Laplacian, Taubin, tangential, HC, push-back, implicit, global least squares, bilateral.
 
 Boundary vertices stay fixed unless --boundary smooth (whole 1-ring) or along (along the
-boundary curve).  Options that a method does not use are refused.  Defaults are the papers'
-(see docs/smoothing.md): laplacian λ 0.5; taubin λ 0.5, μ −0.53; hc α 0, β 0.5; implicit
-time step 10 (scale-free), cotan weights; global β 0.1; bilateral 3 iterations, σ_c the mean
-edge length.
+boundary curve).  Options that a method does not use are refused.  Defaults (see
+docs/smoothing.md): laplacian λ 0.5; taubin λ 0.5, μ −0.53 (MeshLab's pair); hc α 0, β 0.5
+(Vollmer et al. 1999); implicit time step 10 (scale-free), cotan weights; global barycenter
+weight 0.1 and anchor weight 5 (Ji et al. 2005); bilateral 3 iterations, σ_c the mean edge length.
 
 Examples:
   meshforge smooth scan.ply -o scan_taubin.ply --method taubin --iterations 20
   meshforge smooth scan.ply -o scan_hc.ply --method hc --weights inverse-length --json
   meshforge smooth part.obj -o part_fair.obj --method implicit --time-step 5 --boundary along
+  meshforge smooth part.obj -o part_ls.obj --method global --barycenter-weight 0.03
 """
 
 from __future__ import annotations
 
-import inspect
 import time
 
 from ..errors import ParameterError
-from ..geometry.laplacian import WEIGHTS
-from ..io import load, save
-from ..smoothing import BOUNDARY_MODES, METHODS
-from ._common import add_json_flag, print_json, progress
+from ._common import (add_ascii_flag, add_input, add_json_flag, add_output, deprecation_notice, print_json,
+                      progress)
 
 NAME = "smooth"
 HELP = "smooth a mesh (laplacian, taubin, tangential, hc, pushback, implicit, global, bilateral)"
@@ -32,6 +30,8 @@ _OPTIONS = {  # argparse destination -> (flag, keyword of the smoothing function
     "mu": ("--mu", "mu"),
     "alpha": ("--alpha", "alpha"),
     "beta": ("--beta", "beta"),
+    "anchor_weight": ("--anchor-weight", "anchor_weight"),
+    "barycenter_weight": ("--barycenter-weight", "barycenter_weight"),
     "time_step": ("--time-step", "time_step"),
     "weights": ("--weights", "weights"),
     "sigma": ("--sigma", "sigma"),
@@ -40,31 +40,61 @@ _OPTIONS = {  # argparse destination -> (flag, keyword of the smoothing function
     "boundary": ("--boundary", "boundary"),
 }
 
+_RENAMED = {  # method -> {old destination: new destination}: old meanings kept for one release
+    "global": {"alpha": "anchor_weight", "beta": "barycenter_weight"},
+}
+
 
 def add_arguments(parser) -> None:
-    parser.add_argument("input", help="mesh file to read (.obj .off .ply .stl)")
-    parser.add_argument("-o", "--output", required=True, help="file to write; the extension picks the format")
+    from ..geometry.laplacian import WEIGHTS
+    from ..smoothing import BOUNDARY_MODES, METHODS
+
+    add_input(parser)
+    add_output(parser)
     parser.add_argument("--method", choices=list(METHODS), default="taubin", help="smoothing method (default taubin)")
     parser.add_argument("--weights", choices=WEIGHTS,
-                        help="edge weights (default: uniform; cotan for implicit; not for bilateral)")
+                        help="edge weights of the Laplacian (default: uniform; cotan for implicit; not for bilateral)")
     parser.add_argument("--iterations", type=int, metavar="N", help="number of iterations (not for global)")
     parser.add_argument("--lambda", dest="lam", type=float, metavar="L",
                         help="step λ (laplacian, taubin, tangential, pushback)")
-    parser.add_argument("--mu", type=float, help="Taubin's second step μ < −λ (taubin)")
-    parser.add_argument("--alpha", type=float, help="hc / pushback α; global: anchor weight")
-    parser.add_argument("--beta", type=float, help="hc β; global: barycenter weight")
-    parser.add_argument("--time-step", dest="time_step", type=float, help="implicit: scale-free time step")
-    parser.add_argument("--sigma", type=float, help="width of the gaussian weights (length units)")
-    parser.add_argument("--sigma-c", dest="sigma_c", type=float, help="bilateral: closeness width (length units)")
-    parser.add_argument("--sigma-s", dest="sigma_s", type=float, help="bilateral: similarity width (length units)")
-    parser.add_argument("--boundary", choices=BOUNDARY_MODES, help="boundary vertices: fixed (default), smooth, along")
-    parser.add_argument("--ascii", action="store_true", help="write text PLY/STL instead of binary")
+    parser.add_argument("--mu", type=float, metavar="M", help="Taubin's second step μ < −λ (taubin)")
+    parser.add_argument("--alpha", type=float, metavar="A",
+                        help="hc: α, the weight of the original points in the push-back (Vollmer et al. 1999); "
+                             "pushback: the share of the Laplacian step")
+    parser.add_argument("--beta", type=float, metavar="B", help="hc: β, the weight of the point's own difference")
+    parser.add_argument("--anchor-weight", dest="anchor_weight", type=float, metavar="W",
+                        help="global: weight of the anchor rows (Ji et al. 2005's α)")
+    parser.add_argument("--barycenter-weight", dest="barycenter_weight", type=float, metavar="W",
+                        help="global: weight of the face-barycenter rows (Ji et al. 2005's β)")
+    parser.add_argument("--time-step", dest="time_step", type=float, metavar="T",
+                        help="implicit: scale-free time step (in units of h² ≈ ℓ²/4, ℓ the mean edge length)")
+    parser.add_argument("--sigma", type=float, metavar="S", help="width of the gaussian edge weights (length units)")
+    parser.add_argument("--sigma-c", dest="sigma_c", type=float, metavar="S",
+                        help="bilateral: closeness width (length units; default the mean edge length)")
+    parser.add_argument("--sigma-s", dest="sigma_s", type=float, metavar="S",
+                        help="bilateral: similarity width (length units)")
+    parser.add_argument("--boundary", choices=BOUNDARY_MODES,
+                        help="boundary vertices: fixed (default), smooth (whole 1-ring) or along (the boundary curve)")
+    add_ascii_flag(parser)
     add_json_flag(parser)
 
 
 def run(args) -> int:
+    import inspect
+
+    from ..io import load, save
+    from ..smoothing import METHODS
+
     function = METHODS[args.method]
     accepted = inspect.signature(function).parameters
+    for old, new in _RENAMED.get(args.method, {}).items():
+        if getattr(args, old) is not None and old not in accepted:
+            if getattr(args, new) is not None:
+                raise ParameterError(f"give {_OPTIONS[new][0]} only ({_OPTIONS[old][0]} is its deprecated name "
+                                     f"for --method {args.method})")
+            deprecation_notice("meshforge smooth", f"{_OPTIONS[old][0]} with --method {args.method}", _OPTIONS[new][0])
+            setattr(args, new, getattr(args, old))
+            setattr(args, old, None)
     options = {}
     for dest, (flag, keyword) in _OPTIONS.items():
         value = getattr(args, dest, None)
@@ -76,7 +106,7 @@ def run(args) -> int:
     mesh = load(args.input)
     iterations = options.get("iterations", accepted["iterations"].default if "iterations" in accepted else 1)
     start = time.perf_counter()
-    with progress(f"smoothing ({args.method})", total=iterations) as advance:
+    with progress(f"smoothing ({args.method})", total=iterations, enabled=not args.json) as advance:
         if "callback" in accepted:
             options["callback"] = lambda i: advance(f"iteration {i}")
         result, report = function(mesh, return_report=True, **options)

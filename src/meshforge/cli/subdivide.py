@@ -3,12 +3,13 @@
 Loop, √3, butterfly and Phong need triangles (add --triangulate for polygon input); Catmull-Clark,
 Doo-Sabin and midpoint take any polygons.  Creases (Loop and Catmull-Clark) come from a text
 file with one edge per line, "i j" (0-based vertex ids, infinitely sharp) or "i j sharpness"
-(semi-sharp, e.g. 1.5), and/or from --crease-angle: every edge whose faces meet at more than
-that dihedral angle (degrees) becomes sharp.  Boundaries are always creases.
+(semi-sharp, e.g. 1.5), and/or from --feature-angle: every edge whose faces meet at more than
+that dihedral angle (degrees) becomes sharp.  Boundaries are always creases.  See docs/subdivision.md.
 
 Examples:
   meshforge subdivide spot_control.obj -o spot_cc.obj --scheme catmull-clark --levels 2
-  meshforge subdivide fandisk.off -o fandisk_loop.ply --scheme loop --levels 2 --crease-angle 40
+  meshforge subdivide fandisk.off -o fandisk_loop.ply --scheme loop --levels 2 --feature-angle 40
+  meshforge subdivide part.obj -o part_phong.obj --scheme phong --shape-factor 0.5 --triangulate
 """
 
 from __future__ import annotations
@@ -16,11 +17,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import MeshIOError, ParameterError
-from ..io import load, save
-from ._common import add_json_flag, print_json
+from ._common import add_ascii_flag, add_deprecated_alias, add_input, add_json_flag, add_output, print_json
 
 NAME = "subdivide"
 HELP = "subdivide a mesh (loop, catmull-clark, doo-sabin, sqrt3, butterfly, midpoint, phong)"
@@ -31,26 +29,34 @@ _CREASE_SCHEMES = ("loop", "catmull-clark")
 def add_arguments(parser) -> None:
     from ..subdivision import SCHEMES
 
-    parser.add_argument("input", help="mesh file to read (.obj .off .ply .stl)")
-    parser.add_argument("-o", "--output", required=True, help="file to write; the extension picks the format")
+    add_input(parser)
+    add_output(parser)
     parser.add_argument("--scheme", required=True, choices=sorted(SCHEMES), help="subdivision scheme")
-    parser.add_argument("--levels", type=int, default=1, help="number of subdivision steps (default 1)")
+    parser.add_argument("--levels", type=int, default=1, metavar="N", help="number of subdivision steps (default 1)")
     creases = parser.add_argument_group("creases (loop and catmull-clark)")
     creases.add_argument("--creases", metavar="FILE",
                          help='text file of crease edges: "i j" or "i j sharpness" per line')
-    creases.add_argument("--crease-angle", type=float, metavar="DEG",
-                         help="mark edges with a dihedral angle above DEG degrees as sharp")
+    creases.add_argument("--feature-angle", dest="feature_angle", type=float, metavar="DEG",
+                         help="mark edges whose dihedral angle exceeds DEG degrees as sharp")
+    add_deprecated_alias(creases, "--crease-angle", "--feature-angle", dest="feature_angle", type=float)
     creases.add_argument("--corners", metavar="FILE", help="text file of corner vertex ids (kept fixed)")
     creases.add_argument("--boundary", choices=("crease", "corners"), default="crease",
                          help="boundary rule: crease (default) or crease with pinned one-face corners")
-    parser.add_argument("--beta", choices=("loop", "warren"), default="loop", help="Loop vertex weight (default loop)")
-    parser.add_argument("--alpha", type=float, default=0.75, help="Phong shape factor (default 0.75)")
+    parser.add_argument("--vertex-rule", dest="vertex_rule", choices=("loop", "warren"),
+                        help="loop: weight of the old vertices, Loop's β (default) or Warren's 3/(8n)")
+    add_deprecated_alias(parser, "--beta", "--vertex-rule", dest="vertex_rule", choices=("loop", "warren"))
+    parser.add_argument("--shape-factor", dest="shape_factor", type=float, metavar="A",
+                        help="phong: shape factor α, the blend towards the tangent-plane projections "
+                             "(default 0.75, Boubekeur & Alexa 2008; 0 keeps the flat triangles)")
+    add_deprecated_alias(parser, "--alpha", "--shape-factor", dest="shape_factor", type=float)
     parser.add_argument("--triangulate", action="store_true", help="split polygons into triangles first")
-    parser.add_argument("--ascii", action="store_true", help="write text PLY/STL instead of binary")
+    add_ascii_flag(parser)
     add_json_flag(parser)
 
 
 def run(args) -> int:
+    from ..io import load, save
+
     options = _options(args)
     mesh = load(args.input)
     if args.triangulate:
@@ -91,27 +97,33 @@ def subdivide(mesh, scheme: str, *, levels: int = 1, **options):
 
 def _options(args) -> dict:
     options: dict = {}
-    wants_creases = args.creases or args.crease_angle is not None or args.corners or args.boundary != "crease"
+    wants_creases = args.creases or args.feature_angle is not None or args.corners or args.boundary != "crease"
     if wants_creases and args.scheme not in _CREASE_SCHEMES:
         schemes = " and ".join(_CREASE_SCHEMES)
-        raise ParameterError(f"--creases, --crease-angle, --corners and --boundary apply to {schemes}")
+        raise ParameterError(f"--creases, --feature-angle, --corners and --boundary apply to {schemes}")
+    if args.vertex_rule is not None and args.scheme != "loop":
+        raise ParameterError(f"--vertex-rule applies to --scheme loop, not {args.scheme}")
+    if args.shape_factor is not None and args.scheme != "phong":
+        raise ParameterError(f"--shape-factor applies to --scheme phong, not {args.scheme}")
     if args.scheme in _CREASE_SCHEMES:
         if args.creases:
             options["creases"] = read_creases(args.creases)
-        if args.crease_angle is not None:
-            options["crease_angle"] = args.crease_angle
+        if args.feature_angle is not None:
+            options["feature_angle"] = args.feature_angle
         if args.corners:
             options["corners"] = read_corners(args.corners)
         options["boundary"] = args.boundary
-    if args.scheme == "loop":
-        options["beta"] = args.beta
-    if args.scheme == "phong":
-        options["alpha"] = args.alpha
+    if args.vertex_rule is not None:
+        options["vertex_rule"] = args.vertex_rule
+    if args.shape_factor is not None:
+        options["shape_factor"] = args.shape_factor
     return options
 
 
-def read_creases(path) -> np.ndarray:
+def read_creases(path):
     """(k, 3) rows ``i j sharpness`` from a text file ("i j" lines are infinitely sharp)."""
+    import numpy as np
+
     rows = []
     for number, line in enumerate(_lines(path), start=1):
         if line is None:
@@ -128,7 +140,10 @@ def read_creases(path) -> np.ndarray:
     return np.array(rows, dtype=float).reshape(-1, 3)
 
 
-def read_corners(path) -> np.ndarray:
+def read_corners(path):
+    """Vertex ids from a text file (any number per line, blank- or comma-separated)."""
+    import numpy as np
+
     ids = []
     for number, line in enumerate(_lines(path), start=1):
         if line is None:
