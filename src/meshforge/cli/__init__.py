@@ -57,7 +57,13 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         )
         module.add_arguments(sub)
         sub.set_defaults(run=module.run)
+    parser.set_defaults(subparsers=commands.choices)
     return parser
+
+
+def command_parser(name: str) -> argparse.ArgumentParser:
+    """The complete parser of the command ``name`` (``meshforge NAME ...``)."""
+    return build_parser(name).get_default("subparsers")[name]
 
 
 def _command_of(argv: list[str]) -> str | None:
@@ -77,6 +83,11 @@ def main(argv: list[str] | None = None) -> int:
         return args.run(args) or 0
     except MeshError as error:
         print(f"meshforge {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except MemoryError as error:  # not a bug: the request needs more memory than there is
+        detail = f" ({error})" if str(error) else ""
+        print(f"meshforge {args.command}: error: not enough memory{detail}; ask for less (smaller counts or "
+              "levels) or use a smaller mesh", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"meshforge {args.command}: interrupted", file=sys.stderr)

@@ -1,0 +1,227 @@
+"""Every command, run through ``cli.main``, ends in exit 0 or exit 2 with one "error:" line — never an
+internal error (exit 1), a traceback or a hang — for a bad value of each numeric option and for each
+bundled mesh as input.
+
+The numeric options are read from the parsers (every option whose type is a number), so a new option
+is tested without editing this file.  Bad values: negative, zero, NaN, ±inf and huge; an option whose
+work grows linearly with its value (``--iterations``) is not given the huge one (it would only run
+long, as asked).  An error line must name the option or the parameter it sets.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import signal
+import threading
+
+import pytest
+
+import meshforge as mf
+from meshforge import shapes
+from meshforge.cli import COMMAND_NAMES, command_parser, main
+
+SECONDS_PER_CASE = 120  # a case running longer than this counts as a hang
+
+BAD_INTS = ("-1", "0", "1000000000000")
+BAD_FLOATS = ("-1", "0", "nan", "inf", "-inf", "1e300")
+NO_HUGE_VALUE = {"--iterations"}
+
+# Options of a command that apply only with some other option: what to add so the value is used.
+CONTEXT = {
+    "smooth": {
+        "--iterations": ["--method", "laplacian"], "--lambda": ["--method", "laplacian"],
+        "--mu": ["--method", "taubin"], "--alpha": ["--method", "hc"], "--beta": ["--method", "hc"],
+        "--anchor-weight": ["--method", "global"], "--barycenter-weight": ["--method", "global"],
+        "--time-step": ["--method", "implicit"], "--sigma": ["--method", "laplacian", "--weights", "gaussian"],
+        "--sigma-c": ["--method", "bilateral"], "--sigma-s": ["--method", "bilateral"],
+    },
+    "subdivide": {"--shape-factor": ["--scheme", "phong"]},
+}
+
+# (command, option, value) cases that fail today because of code outside the command line, with the
+# owner file and what is missing there; strict: they must start passing once it is fixed.
+KNOWN_FAILURES = {
+    ("distance", "--samples", "1000000000000"): "geometry/distance.py: samples not bounded (a 7 TiB MemoryError, "
+                                                "not a ParameterError naming samples)",
+    ("distance", "--seed", "-1"): "geometry/distance.py (sample_surface): a negative seed reaches "
+                                  "numpy.random.default_rng (ValueError)",
+    **{("smooth", "--lambda", v): "smoothing/explicit.py: lam not checked finite (the NaN mesh is refused by Mesh, "
+                                  "not by a ParameterError naming lam)" for v in ("nan", "inf", "1e300")},
+    **{("smooth", flag, "1e300"): "smoothing/bilateral.py: OverflowError for a huge sigma_c / sigma_s"
+       for flag in ("--sigma-c", "--sigma-s")},
+    ("smooth", "--time-step", "inf"): "smoothing/implicit.py: time_step=inf reaches the solver (a singular system), "
+                                      "not a ParameterError naming time_step",
+    ("decimate", "--max-error", "1e300"): "decimation/__init__.py (_parameters): OverflowError for a huge max_error",
+    ("decimate", "--feature-angle", "inf"): "decimation/_targets.py (sharp_edges): math domain error for "
+                                            "feature_angle=inf",
+    **{("subdivide", "--shape-factor", v): "subdivision/phong.py: shape_factor not checked finite (the NaN mesh is "
+                                           "refused by Mesh)" for v in ("nan", "inf")},
+}
+
+# Cases not run at all: they would take the machine down rather than fail.
+NOT_RUN = {
+    ("subdivide", "--levels", "1000000000000"): "subdivision: levels not bounded; memory grows as 4^levels until "
+                                                "the out-of-memory killer stops the process",
+}
+
+
+def _numeric_options(command: str) -> list[tuple[str, str, type]]:
+    """(flag, destination, int or float) of every visible numeric option of ``command``."""
+    sub = command_parser(command)
+    found = []
+    for action in sub._actions:
+        if not action.option_strings or action.help == argparse.SUPPRESS or action.type is None:
+            continue
+        try:
+            action.type("0.5")
+            kind = float
+        except (ValueError, TypeError, argparse.ArgumentTypeError):
+            try:
+                action.type("1")
+            except (ValueError, TypeError, argparse.ArgumentTypeError):
+                continue  # not a number
+            kind = int
+        found.append((max(action.option_strings, key=len), action.dest, kind))
+    return found
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("cli_errors")
+    sphere, other = folder / "sphere.ply", folder / "torus.obj"
+    mf.save(shapes.icosphere(2), sphere)
+    mf.save(shapes.torus(n_major=12, n_minor=6), other)
+    assert main(["decimate", str(sphere), "-o", str(folder / "small.ply"), "--ratio", "0.2", "--progressive",
+                 str(folder / "sphere.pm")]) == 0
+    return {"folder": folder, "sphere": sphere, "other": other, "pm": folder / "sphere.pm"}
+
+
+def _base(command: str, flag: str, files) -> list[str]:
+    """A valid command line for ``command`` around the option ``flag`` under test."""
+    out = str(files["folder"] / "out.ply")
+    sphere, other = str(files["sphere"]), str(files["other"])
+    base = {
+        "info": [sphere], "convert": [sphere, "-o", out], "distance": [sphere, other],
+        "normals": [sphere, "-o", out], "orient": [sphere, "-o", out], "repair": [sphere, "-o", out],
+        "smooth": [sphere, "-o", out], "subdivide": [sphere, "-o", out, "--scheme", "loop"],
+        "decimate": [sphere, "-o", out] + ([] if flag in ("--target-faces", "--ratio") else ["--ratio", "0.5"]),
+        "lod": [str(files["pm"]), "-o", out],
+        "demo": ["-o", str(files["folder"] / "demo")], "precompile": [],
+    }[command]
+    return [command, *base, *CONTEXT.get(command, {}).get(flag, [])]
+
+
+def _option_cases():
+    for command in COMMAND_NAMES:
+        for flag, dest, kind in _numeric_options(command):
+            values = BAD_INTS if kind is int else BAD_FLOATS
+            for value in values:
+                if flag in NO_HUGE_VALUE and value in ("1000000000000", "1e300"):
+                    continue
+                case = (command, flag, value)
+                marks = ([pytest.mark.xfail(strict=True, reason=KNOWN_FAILURES[case])] if case in KNOWN_FAILURES
+                         else [pytest.mark.skip(reason=NOT_RUN[case])] if case in NOT_RUN else [])
+                yield pytest.param(command, flag, dest, value, id=f"{command} {flag} {value}", marks=marks)
+
+
+class _Hang(Exception):
+    pass
+
+
+def _run(argv, capsys):
+    """(exit status, stderr) of ``main(argv)``; a run longer than SECONDS_PER_CASE fails the test."""
+    alarm = threading.current_thread() is threading.main_thread() and hasattr(signal, "SIGALRM")
+    if alarm:
+        def hang(signum, frame):
+            raise _Hang()
+
+        previous = signal.signal(signal.SIGALRM, hang)
+        signal.alarm(SECONDS_PER_CASE)
+    try:
+        code = main(argv)
+    except SystemExit as exit:  # argparse's own errors
+        code = exit.code
+    except _Hang:
+        pytest.fail(f"meshforge {' '.join(argv)} ran longer than {SECONDS_PER_CASE} s")
+    finally:
+        if alarm:
+            signal.alarm(0)
+            signal.signal(signal.SIGALRM, previous)
+    return code, capsys.readouterr().err
+
+
+def _check(argv, code, err, names=()):
+    errors = [line for line in err.splitlines() if ": error: " in line]
+    assert code in (0, 2), f"meshforge {' '.join(argv)} -> exit {code}:\n{err}"
+    assert "Traceback" not in err and "internal error" not in err, err
+    if code == 2:
+        assert len(errors) == 1, f"meshforge {' '.join(argv)}: expected one error line, got:\n{err}"
+        assert errors[0].startswith(f"meshforge {argv[0]}: error: ")
+        if names:
+            assert any(name in errors[0] for name in names), \
+                f"the error line names none of {names}: {errors[0]}"
+
+
+@pytest.mark.parametrize("command, flag, dest, value", list(_option_cases()))
+def test_a_bad_numeric_value_is_an_error_line_naming_the_option(command, flag, dest, value, files, capsys):
+    argv = [*_base(command, flag, files), flag, value]
+    code, err = _run(argv, capsys)
+    _check(argv, code, err, names=(flag, flag.lstrip("-"), flag.lstrip("-").replace("-", "_"), dest))
+
+
+def _mesh_cases():
+    runs = {
+        "info": [[]], "convert": [["-o", "{out}.obj"], ["-o", "{out}.stl", "--triangulate"]],
+        "distance": [["{sphere}"]], "normals": [["-o", "{out}.obj"], ["-o", "{out}.obj", "--feature-angle", "30"]],
+        "orient": [["-o", "{out}.ply"]], "repair": [["-o", "{out}.ply"]],
+        "smooth": [["-o", "{out}.ply", "--method", method] for method in
+                   ("laplacian", "taubin", "tangential", "hc", "pushback", "implicit", "global", "bilateral")],
+        "subdivide": [["-o", "{out}.ply", "--scheme", scheme, *extra] for scheme in
+                      ("loop", "catmull-clark", "doo-sabin", "sqrt3", "butterfly", "midpoint", "phong")
+                      for extra in ([], ["--triangulate"])],
+        "decimate": [["-o", "{out}.ply", "--ratio", "0.5"], ["-o", "{out}.ply", "--ratio", "0.5", "--operator",
+                                                              "vertex-removal"]],
+        "lod": [None],
+        "demo": [None],
+    }
+    for name in mf.data.names():
+        for command, variants in runs.items():
+            reason = KNOWN_MESH_FAILURES.get((command, name))
+            marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+            for i, extra in enumerate(variants):
+                yield pytest.param(name, command, extra, id=f"{command} {name} {i}", marks=marks)
+
+
+# (command, bundled mesh) pairs that fail today because of code outside the command line.
+KNOWN_MESH_FAILURES = {
+    ("lod", name): "progressive.py: a progressive mesh recorded on a cut copy of a non-manifold or inconsistently "
+                   "oriented input is replayed on the input's arrays (IndexError)"
+    for name in ("joined_tetrahedra", "multibody")
+}
+
+
+@pytest.mark.parametrize("name, command, extra", list(_mesh_cases()))
+def test_every_command_on_every_bundled_mesh_works_or_says_why(name, command, extra, files, capsys):
+    source, folder = str(mf.data.path(name)), files["folder"]
+    out = str(folder / f"{command}_{name}")
+    if command == "lod":  # a progressive mesh of this mesh first, if it can be decimated at all
+        pm = folder / f"{name}.pm"
+        code, err = _run(["decimate", source, "-o", f"{out}.ply", "--ratio", "0.5", "--progressive", str(pm)],
+                         capsys)
+        _check(["decimate", source], code, err)
+        if code != 0:
+            return
+        argv = ["lod", str(pm), "-o", f"{out}_lod.ply", "--faces", "4"]
+    elif command == "demo":
+        argv = ["demo", "--mesh", name, "-o", str(folder / f"demo_{name}"), "--json"]
+    else:
+        argv = [command, source, *(part.format(out=out, sphere=files["sphere"]) for part in extra)]
+    code, err = _run(argv, capsys)
+    _check(argv, code, err)
+
+
+def test_the_bad_values_cover_every_kind_of_mistake():
+    assert {float(v) for v in BAD_FLOATS if not math.isnan(float(v))} >= {-1.0, 0.0, math.inf, -math.inf}
+    assert any(math.isnan(float(v)) for v in BAD_FLOATS)
+    assert len(list(_option_cases())) > 100  # every command's numeric options were found
