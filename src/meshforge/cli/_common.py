@@ -32,7 +32,8 @@ def add_json_flag(parser) -> None:
 def add_deprecated_alias(parser, old: str, new: str, *, dest: str, **kwargs) -> None:
     """A hidden old spelling ``old`` of the option ``new``: it sets the same ``dest`` and prints a
     one-line deprecation notice on standard error."""
-    parser.add_argument(old, dest=dest, action=_deprecated(new), help=argparse.SUPPRESS, **kwargs)
+    action = parser.add_argument(old, dest=dest, action=_deprecated(new), help=argparse.SUPPRESS, **kwargs)
+    action.replacement = new  # listed in docs/cli.md
 
 
 def deprecation_notice(prog: str, old: str, new: str) -> None:

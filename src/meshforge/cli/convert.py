@@ -22,7 +22,8 @@ HELP = "convert a mesh file to another format"
 def add_arguments(parser) -> None:
     add_input(parser)
     # `convert IN OUT` (before 0.2): the positional OUT is still read, with a deprecation notice.
-    parser.add_argument("old_output", nargs="?", metavar="OUT", help=argparse.SUPPRESS)
+    old = parser.add_argument("old_output", nargs="?", metavar="OUT", help=argparse.SUPPRESS)
+    old.replacement = "-o OUT"  # listed in docs/cli.md
     parser.add_argument("-o", "--output", metavar="OUT",
                         help="mesh file to write; its extension picks the format (.obj .off .ply .stl)")
     add_ascii_flag(parser)

@@ -63,9 +63,9 @@ def add_arguments(parser) -> None:
                              "pushback: the share of the Laplacian step")
     parser.add_argument("--beta", type=float, metavar="B", help="hc: β, the weight of the point's own difference")
     parser.add_argument("--anchor-weight", dest="anchor_weight", type=float, metavar="W",
-                        help="global: weight of the anchor rows (Ji et al. 2005's α)")
+                        help="global: weight of the anchor rows (Ji et al. 2005's α; before 0.2: --alpha)")
     parser.add_argument("--barycenter-weight", dest="barycenter_weight", type=float, metavar="W",
-                        help="global: weight of the face-barycenter rows (Ji et al. 2005's β)")
+                        help="global: weight of the face-barycenter rows (Ji et al. 2005's β; before 0.2: --beta)")
     parser.add_argument("--time-step", dest="time_step", type=float, metavar="T",
                         help="implicit: scale-free time step (in units of h² ≈ ℓ²/4, ℓ the mean edge length)")
     parser.add_argument("--sigma", type=float, metavar="S", help="width of the gaussian edge weights (length units)")
