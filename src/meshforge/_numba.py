@@ -12,8 +12,10 @@ kernel it inlined from another file does.  The kernels therefore live in a sub-f
 after a fingerprint of all of meshforge's source files (names, sizes, modification times): an
 upgrade or an edit anywhere gives a fresh cache instead of stale machine code.
 
-numba itself (0.2-0.3 s to import) is imported by the first :func:`kernel` definition, not by
-this module: ``import meshforge`` and the command line's argument parsing stay cheap.
+numba itself (0.2-0.3 s to import) is imported by the first kernel *call*, not by this module or
+by a kernel's definition, and each kernel's numba dispatcher (about 1-3 ms to make, with its disk
+cache) is made on its first call: importing a module costs nothing for the kernels a command does
+not run, and ``import meshforge`` and the command line's argument parsing stay cheap.
 
 A kernel that is not in the cache compiles on its first call, which takes seconds.  With
 :func:`compile_notice` switched on (the command line does it unless ``--json`` is given; library
@@ -23,12 +25,15 @@ standard error, so a first run does not look hung.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import sys
 import tempfile
+import threading
+import types
 
-__all__ = ["kernel", "KERNELS", "cache_dir", "compile_notice"]
+__all__ = ["kernel", "LazyKernel", "KERNELS", "cache_dir", "compile_notice"]
 
 
 def _writable(folder: str) -> bool:
@@ -120,7 +125,14 @@ def _import_numba():
         if cache_dir is not None:
             # numba may have been imported before meshforge and read its config already.
             numba.config.CACHE_DIR = cache_dir
+        from numba.extending import typeof_impl
+
         event.register("numba:compile", _first_compile_listener(event.Listener))
+
+        @typeof_impl.register(LazyKernel)
+        def _typeof_lazy_kernel(value, context):  # a kernel passed to or reached from another kernel
+            return typeof_impl(value.dispatcher, context)
+
         _numba = numba
     return _numba
 
@@ -158,7 +170,90 @@ def _first_compile_listener(listener_base):
 
 
 KERNELS: list = []
-"""Every entry-point dispatcher made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
+"""Every entry-point kernel made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
+
+_MAKING = threading.RLock()
+
+
+class LazyKernel:
+    """A meshforge kernel: ``function`` compiled by ``numba.njit(**options)`` when first called.
+
+    Calling it, or reading any attribute of numba's dispatcher (``signatures``, ``compile`` …),
+    makes the dispatcher.  Before that, the kernels ``function`` calls (module globals, attributes
+    of modules, closure cells) are made too and put in place of their ``LazyKernel``, so numba
+    compiles ``function`` against real dispatchers (and inlines ``inline=True`` ones).
+    """
+
+    def __init__(self, function, options: dict):
+        functools.update_wrapper(self, function)
+        self.py_func = function
+        self._options = options
+        self._dispatcher = None
+
+    @property
+    def dispatcher(self):
+        """numba's dispatcher of this kernel (made now if it was not)."""
+        if self._dispatcher is None:
+            with _MAKING:
+                if self._dispatcher is None:
+                    self._dispatcher = _make_dispatcher(self)
+        return self._dispatcher
+
+    def __call__(self, *args, **kwargs):
+        return self.dispatcher(*args, **kwargs)
+
+    def __getattr__(self, name):
+        if name.startswith("__") or name in ("_dispatcher", "_options", "py_func"):
+            raise AttributeError(name)
+        return getattr(self.dispatcher, name)
+
+    def __repr__(self) -> str:
+        state = "compiled on first call" if self._dispatcher is None else repr(self._dispatcher)
+        return f"<meshforge kernel {self.py_func.__module__}.{self.py_func.__qualname__}: {state}>"
+
+
+def _make_dispatcher(lazy: LazyKernel):
+    function = lazy.py_func
+    lazy._dispatcher = False  # being made: a recursive reference to itself is left alone
+    try:
+        _resolve_callees(function)
+        dispatcher = _import_numba().njit(**lazy._options)(function)
+    except BaseException:
+        lazy._dispatcher = None
+        raise
+    if function.__globals__.get(function.__name__) is lazy:
+        function.__globals__[function.__name__] = dispatcher  # the module's own calls skip the wrapper
+    return dispatcher
+
+
+def _resolve_callees(function) -> None:
+    """Replace the LazyKernels ``function`` refers to by their dispatchers."""
+    namespace = function.__globals__
+    names = set(_code_names(function.__code__))
+    for name in names:
+        value = namespace.get(name)
+        if isinstance(value, LazyKernel):
+            if value._dispatcher is not False:
+                namespace[name] = value.dispatcher
+        elif isinstance(value, types.ModuleType):
+            for attribute in names:
+                inner = getattr(value, attribute, None)
+                if isinstance(inner, LazyKernel) and inner._dispatcher is not False:
+                    setattr(value, attribute, inner.dispatcher)
+    for cell in function.__closure__ or ():
+        try:
+            value = cell.cell_contents
+        except ValueError:  # an empty cell
+            continue
+        if isinstance(value, LazyKernel) and value._dispatcher is not False:
+            cell.cell_contents = value.dispatcher
+
+
+def _code_names(code):
+    yield from code.co_names
+    for constant in code.co_consts:
+        if isinstance(constant, types.CodeType):
+            yield from _code_names(constant)
 
 
 def kernel(function=None, *, inner: bool = False, refcount: bool = True, inline: bool = False):
@@ -167,6 +262,7 @@ def kernel(function=None, *, inner: bool = False, refcount: bool = True, inline:
     ``njit(cache=True, nogil=True, error_model="numpy")``: cached on disk, releases the GIL,
     numpy's floating point semantics (inf/NaN instead of exceptions, measured 1.3–1.5x faster).
     Without a writable cache folder the kernel still works but compiles in every process.
+    The dispatcher is made on the first call (:class:`LazyKernel`).
 
     ``inner=True`` marks a kernel called only from other kernels: it is compiled into its
     callers, so ``meshforge precompile`` does not expect a signature of its own.
@@ -186,7 +282,7 @@ def kernel(function=None, *, inner: bool = False, refcount: bool = True, inline:
         options["_nrt"] = False
     if inline:
         options["inline"] = "always"
-    dispatcher = _import_numba().njit(**options)(function)
+    lazy = LazyKernel(function, options)
     if not inner:
-        KERNELS.append(dispatcher)
-    return dispatcher
+        KERNELS.append(lazy)
+    return lazy
