@@ -27,11 +27,13 @@ def names() -> list[str]:
 
 
 def path(name: str) -> Path:
-    """Filesystem path of the bundled mesh ``name``."""
+    """Filesystem path of the bundled mesh ``name`` (:class:`~meshforge.errors.ParameterError` for another name)."""
     try:
         filename = _FILES[name]
     except KeyError:
-        raise KeyError(f"no bundled mesh {name!r}; choose one of {', '.join(names())}") from None
+        from ..errors import ParameterError
+
+        raise ParameterError(f"name: no bundled mesh {name!r}; choose one of {', '.join(names())}") from None
     return Path(str(resources.files(__name__).joinpath(filename)))
 
 
