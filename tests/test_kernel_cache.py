@@ -61,3 +61,55 @@ def test_import_without_any_writable_folder_still_works(tmp_path):
     assert result.returncode == 0, result.stderr
     cache, euler = result.stdout.split()
     assert cache == "None" and euler == "2"
+
+
+# Kernels are made lazily (meshforge._numba.LazyKernel): numba's dispatcher on the first call.
+KERNELS_MODULE = """
+from meshforge._numba import kernel
+
+
+@kernel
+def doubled(x):
+    return 2 * x
+
+
+@kernel
+def doubled_plus_one(x):  # calls another kernel: made against its real dispatcher
+    return doubled(x) + 1
+"""
+
+
+def test_a_kernel_first_called_from_many_threads_at_once_works_in_all(tmp_path, monkeypatch):
+    import importlib
+    import threading
+
+    from meshforge._numba import LazyKernel
+
+    (tmp_path / "threaded_kernels.py").write_text(KERNELS_MODULE)  # numba caches kernels of files only
+    monkeypatch.syspath_prepend(str(tmp_path))
+    module = importlib.import_module("threaded_kernels")
+    assert isinstance(module.doubled_plus_one, LazyKernel) and module.doubled_plus_one._dispatcher is None
+    start, results = threading.Barrier(8), []
+
+    def call(i):
+        start.wait()
+        results.append(module.doubled_plus_one(i))
+
+    threads = [threading.Thread(target=call, args=(i,)) for i in range(8)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert sorted(results) == [2 * i + 1 for i in range(8)]
+    assert len(module.doubled_plus_one.signatures) == 1  # made once, compiled once
+
+
+def test_importing_a_module_of_kernels_does_not_import_numba_until_a_kernel_runs():
+    script = ("import sys\n"
+              "import meshforge.geometry.normals as n, meshforge.shapes as s\n"
+              "print('numba' in sys.modules)\n"
+              "n.vertex_normals(s.icosphere(1))\n"
+              "print('numba' in sys.modules)\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True"]

@@ -173,6 +173,7 @@ KERNELS: list = []
 """Every entry-point kernel made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
 
 _MAKING = threading.RLock()
+_BEING_MADE = object()  # LazyKernel._dispatcher while its callees are resolved (a kernel may call itself)
 
 
 class LazyKernel:
@@ -193,11 +194,13 @@ class LazyKernel:
     @property
     def dispatcher(self):
         """numba's dispatcher of this kernel (made now if it was not)."""
-        if self._dispatcher is None:
-            with _MAKING:
+        dispatcher = self._dispatcher
+        if dispatcher is None or dispatcher is _BEING_MADE:
+            with _MAKING:  # another thread making it: wait for it
                 if self._dispatcher is None:
                     self._dispatcher = _make_dispatcher(self)
-        return self._dispatcher
+                dispatcher = self._dispatcher
+        return dispatcher
 
     def __call__(self, *args, **kwargs):
         return self.dispatcher(*args, **kwargs)
@@ -214,7 +217,7 @@ class LazyKernel:
 
 def _make_dispatcher(lazy: LazyKernel):
     function = lazy.py_func
-    lazy._dispatcher = False  # being made: a recursive reference to itself is left alone
+    lazy._dispatcher = _BEING_MADE  # a recursive reference to itself is left alone
     try:
         _resolve_callees(function)
         dispatcher = _import_numba().njit(**lazy._options)(function)
@@ -233,19 +236,19 @@ def _resolve_callees(function) -> None:
     for name in names:
         value = namespace.get(name)
         if isinstance(value, LazyKernel):
-            if value._dispatcher is not False:
+            if value._dispatcher is not _BEING_MADE:
                 namespace[name] = value.dispatcher
         elif isinstance(value, types.ModuleType):
             for attribute in names:
                 inner = getattr(value, attribute, None)
-                if isinstance(inner, LazyKernel) and inner._dispatcher is not False:
+                if isinstance(inner, LazyKernel) and inner._dispatcher is not _BEING_MADE:
                     setattr(value, attribute, inner.dispatcher)
     for cell in function.__closure__ or ():
         try:
             value = cell.cell_contents
         except ValueError:  # an empty cell
             continue
-        if isinstance(value, LazyKernel) and value._dispatcher is not False:
+        if isinstance(value, LazyKernel) and value._dispatcher is not _BEING_MADE:
             cell.cell_contents = value.dispatcher
 
 
