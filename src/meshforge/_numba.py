@@ -1,4 +1,5 @@
-"""The one decorator for meshforge's numba kernels, and the choice of a writable cache folder.
+"""The one decorator for meshforge's numba kernels, the choice of a writable cache folder, and the
+first-compile notice.
 
 numba writes compiled kernels next to their source by default; in a read-only install with no
 writable HOME that fails at *import*.  Before numba is imported we therefore pick a folder:
@@ -10,16 +11,29 @@ numba invalidates a cached kernel only when *its own* source file changes, not w
 kernel it inlined from another file does.  The kernels therefore live in a sub-folder named
 after a fingerprint of all of meshforge's source files (names, sizes, modification times): an
 upgrade or an edit anywhere gives a fresh cache instead of stale machine code.
+
+numba itself (0.2-0.3 s to import) is imported by the first kernel *call*, not by this module or
+by a kernel's definition, and each kernel's numba dispatcher (about 1-3 ms to make, with its disk
+cache) is made on its first call: importing a module costs nothing for the kernels a command does
+not run, and ``import meshforge`` and the command line's argument parsing stay cheap.
+
+A kernel that is not in the cache compiles on its first call, which takes seconds.  With
+:func:`compile_notice` switched on (the command line does it unless ``--json`` is given; library
+code stays silent unless asked), the first such compilation in the process prints one line on
+standard error, so a first run does not look hung.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import sys
 import tempfile
+import threading
+import types
 
-__all__ = ["kernel", "KERNELS", "cache_dir"]
+__all__ = ["kernel", "LazyKernel", "KERNELS", "cache_dir", "compile_notice"]
 
 
 def _writable(folder: str) -> bool:
@@ -98,14 +112,151 @@ cache_dir = _versioned(_choose_cache_dir())
 if cache_dir is not None:
     os.environ["NUMBA_CACHE_DIR"] = cache_dir
 
-import numba  # noqa: E402  (must follow the cache choice)
+_numba = None  # the numba module, once the first kernel needed it
 
-if cache_dir is not None and "numba" in sys.modules:
-    # numba may have been imported before meshforge and read its config already.
-    numba.config.CACHE_DIR = cache_dir
+
+def _import_numba():
+    """numba, imported on first use, pointed at the cache folder and listening for compilations."""
+    global _numba
+    if _numba is None:
+        import numba
+        from numba.core import event
+
+        if cache_dir is not None:
+            # numba may have been imported before meshforge and read its config already.
+            numba.config.CACHE_DIR = cache_dir
+        from numba.extending import typeof_impl
+
+        event.register("numba:compile", _first_compile_listener(event.Listener))
+
+        @typeof_impl.register(LazyKernel)
+        def _typeof_lazy_kernel(value, context):  # a kernel passed to or reached from another kernel
+            return typeof_impl(value.dispatcher, context)
+
+        _numba = numba
+    return _numba
+
+
+NOTICE = "meshforge: compiling kernels for the first run (cached afterwards) …"
+NOTICE_NO_CACHE = ("meshforge: compiling kernels (no writable cache folder: they compile again in every "
+                   "process) …")
+
+_notice = {"enabled": False, "shown": False}
+
+
+def compile_notice(enabled: bool = True) -> bool:
+    """Print one line on standard error when a kernel first compiles in this process (``enabled``);
+    returns the previous setting.
+
+    Off by default: library code stays silent.  The command line switches it on (unless ``--json``
+    is given) for the run of one command.  The line is shown at most once per process.
+    """
+    previous = _notice["enabled"]
+    _notice["enabled"] = bool(enabled)
+    return previous
+
+
+def _first_compile_listener(listener_base):
+    class FirstCompile(listener_base):
+        def on_start(self, event):
+            if _notice["enabled"] and not _notice["shown"]:
+                _notice["shown"] = True
+                print(NOTICE if cache_dir is not None else NOTICE_NO_CACHE, file=sys.stderr, flush=True)
+
+        def on_end(self, event):
+            pass
+
+    return FirstCompile()
+
 
 KERNELS: list = []
-"""Every entry-point dispatcher made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
+"""Every entry-point kernel made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
+
+_MAKING = threading.RLock()
+_BEING_MADE = object()  # LazyKernel._dispatcher while its callees are resolved (a kernel may call itself)
+
+
+class LazyKernel:
+    """A meshforge kernel: ``function`` compiled by ``numba.njit(**options)`` when first called.
+
+    Calling it, or reading any attribute of numba's dispatcher (``signatures``, ``compile`` …),
+    makes the dispatcher.  Before that, the kernels ``function`` calls (module globals, attributes
+    of modules, closure cells) are made too and put in place of their ``LazyKernel``, so numba
+    compiles ``function`` against real dispatchers (and inlines ``inline=True`` ones).
+    """
+
+    def __init__(self, function, options: dict):
+        functools.update_wrapper(self, function)
+        self.py_func = function
+        self._options = options
+        self._dispatcher = None
+
+    @property
+    def dispatcher(self):
+        """numba's dispatcher of this kernel (made now if it was not)."""
+        dispatcher = self._dispatcher
+        if dispatcher is None or dispatcher is _BEING_MADE:
+            with _MAKING:  # another thread making it: wait for it
+                if self._dispatcher is None:
+                    self._dispatcher = _make_dispatcher(self)
+                dispatcher = self._dispatcher
+        return dispatcher
+
+    def __call__(self, *args, **kwargs):
+        return self.dispatcher(*args, **kwargs)
+
+    def __getattr__(self, name):
+        if name.startswith("__") or name in ("_dispatcher", "_options", "py_func"):
+            raise AttributeError(name)
+        return getattr(self.dispatcher, name)
+
+    def __repr__(self) -> str:
+        state = "compiled on first call" if self._dispatcher is None else repr(self._dispatcher)
+        return f"<meshforge kernel {self.py_func.__module__}.{self.py_func.__qualname__}: {state}>"
+
+
+def _make_dispatcher(lazy: LazyKernel):
+    function = lazy.py_func
+    lazy._dispatcher = _BEING_MADE  # a recursive reference to itself is left alone
+    try:
+        _resolve_callees(function)
+        dispatcher = _import_numba().njit(**lazy._options)(function)
+    except BaseException:
+        lazy._dispatcher = None
+        raise
+    if function.__globals__.get(function.__name__) is lazy:
+        function.__globals__[function.__name__] = dispatcher  # the module's own calls skip the wrapper
+    return dispatcher
+
+
+def _resolve_callees(function) -> None:
+    """Replace the LazyKernels ``function`` refers to by their dispatchers."""
+    namespace = function.__globals__
+    names = set(_code_names(function.__code__))
+    for name in names:
+        value = namespace.get(name)
+        if isinstance(value, LazyKernel):
+            if value._dispatcher is not _BEING_MADE:
+                namespace[name] = value.dispatcher
+        elif isinstance(value, types.ModuleType):
+            for attribute in names:
+                inner = getattr(value, attribute, None)
+                if isinstance(inner, LazyKernel) and inner._dispatcher is not _BEING_MADE:
+                    setattr(value, attribute, inner.dispatcher)
+    for cell in function.__closure__ or ():
+        try:
+            value = cell.cell_contents
+        except ValueError:  # an empty cell
+            continue
+        if isinstance(value, LazyKernel) and value._dispatcher is not _BEING_MADE:
+            cell.cell_contents = value.dispatcher
+
+
+def _code_names(code):
+    yield from code.co_names
+    for constant in code.co_consts:
+        if isinstance(constant, types.CodeType):
+            yield from _code_names(constant)
 
 
 def kernel(function=None, *, inner: bool = False, refcount: bool = True, inline: bool = False):
@@ -114,6 +265,7 @@ def kernel(function=None, *, inner: bool = False, refcount: bool = True, inline:
     ``njit(cache=True, nogil=True, error_model="numpy")``: cached on disk, releases the GIL,
     numpy's floating point semantics (inf/NaN instead of exceptions, measured 1.3–1.5x faster).
     Without a writable cache folder the kernel still works but compiles in every process.
+    The dispatcher is made on the first call (:class:`LazyKernel`).
 
     ``inner=True`` marks a kernel called only from other kernels: it is compiled into its
     callers, so ``meshforge precompile`` does not expect a signature of its own.
@@ -133,7 +285,7 @@ def kernel(function=None, *, inner: bool = False, refcount: bool = True, inline:
         options["_nrt"] = False
     if inline:
         options["inline"] = "always"
-    dispatcher = numba.njit(**options)(function)
+    lazy = LazyKernel(function, options)
     if not inner:
-        KERNELS.append(dispatcher)
-    return dispatcher
+        KERNELS.append(lazy)
+    return lazy
