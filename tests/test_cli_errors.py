@@ -41,29 +41,10 @@ CONTEXT = {
 
 # (command, option, value) cases that fail today because of code outside the command line, with the
 # owner file and what is missing there; strict: they must start passing once it is fixed.
-KNOWN_FAILURES = {
-    ("distance", "--samples", "1000000000000"): "geometry/distance.py: samples not bounded (a 7 TiB MemoryError, "
-                                                "not a ParameterError naming samples)",
-    ("distance", "--seed", "-1"): "geometry/distance.py (sample_surface): a negative seed reaches "
-                                  "numpy.random.default_rng (ValueError)",
-    **{("smooth", "--lambda", v): "smoothing/explicit.py: lam not checked finite (the NaN mesh is refused by Mesh, "
-                                  "not by a ParameterError naming lam)" for v in ("nan", "inf", "1e300")},
-    **{("smooth", flag, "1e300"): "smoothing/bilateral.py: OverflowError for a huge sigma_c / sigma_s"
-       for flag in ("--sigma-c", "--sigma-s")},
-    ("smooth", "--time-step", "inf"): "smoothing/implicit.py: time_step=inf reaches the solver (a singular system), "
-                                      "not a ParameterError naming time_step",
-    ("decimate", "--max-error", "1e300"): "decimation/__init__.py (_parameters): OverflowError for a huge max_error",
-    ("decimate", "--feature-angle", "inf"): "decimation/_targets.py (sharp_edges): math domain error for "
-                                            "feature_angle=inf",
-    **{("subdivide", "--shape-factor", v): "subdivision/phong.py: shape_factor not checked finite (the NaN mesh is "
-                                           "refused by Mesh)" for v in ("nan", "inf")},
-}
+KNOWN_FAILURES: dict[tuple[str, str, str], str] = {}
 
 # Cases not run at all: they would take the machine down rather than fail.
-NOT_RUN = {
-    ("subdivide", "--levels", "1000000000000"): "subdivision: levels not bounded; memory grows as 4^levels until "
-                                                "the out-of-memory killer stops the process",
-}
+NOT_RUN: dict[tuple[str, str, str], str] = {}
 
 
 def _numeric_options(command: str) -> list[tuple[str, str, type]]:
@@ -198,11 +179,7 @@ def _mesh_cases():
 
 
 # (command, bundled mesh) pairs that fail today because of code outside the command line.
-KNOWN_MESH_FAILURES = {
-    ("lod", name): "progressive.py: a progressive mesh recorded on a cut copy of a non-manifold or inconsistently "
-                   "oriented input is replayed on the input's arrays (IndexError)"
-    for name in ("joined_tetrahedra", "multibody")
-}
+KNOWN_MESH_FAILURES: dict[tuple[str, str], str] = {}
 
 
 @pytest.mark.parametrize("name, command, extra", list(_mesh_cases()))
@@ -216,7 +193,7 @@ def test_every_command_on_every_bundled_mesh_works_or_says_why(name, command, ex
         _check(["decimate", source], code, err)
         if code != 0:
             return
-        argv = ["lod", str(pm), "-o", f"{out}_lod.ply", "--faces", "4"]
+        argv = ["lod", str(pm), "-o", f"{out}_lod.ply", "--target-faces", "4"]
     elif command == "demo":
         argv = ["demo", "--mesh", name, "-o", str(folder / f"demo_{name}"), "--json"]
     else:

@@ -75,10 +75,7 @@ for line, code in blocks:
 """
 
 # Pages whose blocks cannot run until another helper's change lands: page -> (owner file: what).
-EXPECTED_FAILURES = {
-    "README.md": "geometry/__init__.py: mf.geometry.distance needs lazy submodules "
-                 "(meshforge._lazy.attach) when meshforge.geometry was imported by another module first",
-}
+EXPECTED_FAILURES: dict[str, str] = {}
 
 PAGES_WITH_CODE = [page for page in PAGES if python_blocks(page)]
 

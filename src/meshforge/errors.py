@@ -126,3 +126,25 @@ class DegenerateFaceError(NonManifoldError):
 
 class SolverError(MeshError, RuntimeError):
     """A numerical solve failed (singular system, no convergence)."""
+
+
+def check_real(name: str, value, *, minimum: float | None = None, exclusive: bool = False,
+               maximum: float | None = None) -> float:
+    """``value`` as a finite float, or :class:`ParameterError` naming ``name``, the value and the range.
+
+    ``minimum`` (strict with ``exclusive``) and ``maximum`` bound it; a weight that enters a
+    computation squared is given ``maximum=1e150`` so its square stays finite.
+    """
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    low_ok = minimum is None or (number > minimum if exclusive else number >= minimum)
+    if number == number and abs(number) != float("inf") and low_ok and (maximum is None or number <= maximum):
+        return number
+    bounds = []
+    if minimum is not None:
+        bounds.append(f"{'>' if exclusive else '>='} {minimum:g}")
+    if maximum is not None:
+        bounds.append(f"<= {maximum:g}")
+    raise ParameterError(f"{name} must be {' and '.join(['finite', *bounds])}, got {value!r}")

@@ -60,9 +60,10 @@ def advice(r: dict) -> list[str]:
 def run(args) -> int:
     r = report(args.file, elements=args.elements)
     if args.plot:
+        from ..io import load
         from ..render import histograms, save_png
 
-        save_png(histograms(load_with_report(args.file)[0]), args.plot)
+        save_png(histograms(load(args.file)), args.plot)
         r["plot"] = args.plot
     if args.json:
         print_json(r)

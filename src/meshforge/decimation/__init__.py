@@ -345,7 +345,8 @@ def _parameters(*, code, target, target_vertices, max_error, settings):
     if max_error is None:
         fparams[P_MAX_COST] = np.inf
     else:
-        fparams[P_MAX_COST] = float(max_error) ** 2 if code in _SQUARED_COSTS else float(max_error)
+        # A bound past 1e150 is no bound; squaring it would overflow.
+        fparams[P_MAX_COST] = min(float(max_error), 1e150) ** 2 if code in _SQUARED_COSTS else float(max_error)
     fparams[P_MIN_ANGLE] = math.radians(settings.min_angle) if settings.min_angle is not None else 0.0
     fparams[P_MAX_ASPECT] = settings.max_aspect if settings.max_aspect is not None else np.inf
     fparams[P_BOUNDARY_WEIGHT] = settings.boundary_weight

@@ -29,6 +29,9 @@ from ..mesh import Mesh
 from .spatial import BVH
 from ..errors import ParameterError
 
+MAX_SAMPLES = 1 << 28
+"""The most area-uniform samples one direction takes (points, faces, distances and the random draws: about 14 GiB)."""
+
 __all__ = ["DirectedDistance", "DistanceReport", "sample_surface", "surface_distance", "METRO_SAMPLES_PER_FACE"]
 
 METRO_SAMPLES_PER_FACE = 10
@@ -117,8 +120,11 @@ def sample_surface(mesh: Mesh, *, count: int | None = None, density: float | Non
     if count is None:
         count = math.ceil(density * total) if density is not None else METRO_SAMPLES_PER_FACE * len(triangles)
     count = int(count)
-    if count < 0:
-        raise ParameterError("count must be non-negative")
+    if not 0 <= count <= MAX_SAMPLES:
+        raise ParameterError(f"the sample count must be in 0..{MAX_SAMPLES:,} (about {MAX_SAMPLES * 56 >> 30} GiB of "
+                             f"points and distances), got {count:,}; pass fewer samples or a smaller density")
+    if int(seed) != seed or seed < 0:
+        raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
     if count == 0 or not total > 0:
         return np.zeros((0, 3)), np.zeros(0, np.int32)
     rng = np.random.default_rng(seed)

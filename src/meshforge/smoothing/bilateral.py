@@ -9,7 +9,7 @@ import scipy.sparse as sp
 
 from ..mesh import Mesh
 from ._common import Stencil, check_iterations, finish
-from ..errors import ParameterError
+from ..errors import ParameterError, check_real
 
 __all__ = ["bilateral_denoising"]
 
@@ -62,8 +62,9 @@ def bilateral_denoising(mesh: Mesh, *, iterations: int = 3, sigma_c: float | Non
     free = stencil.free
     if sigma_c is None:
         sigma_c = float(mesh.edge_lengths.mean()) if len(mesh.edges) else 1.0
-    if not sigma_c > 0:
-        raise ParameterError(f"sigma_c must be positive, got {sigma_c}")
+    sigma_c = check_real("sigma_c", sigma_c, minimum=0, exclusive=True, maximum=1e150)  # it is squared
+    if sigma_s is not None:
+        sigma_s = check_real("sigma_s", sigma_s, minimum=0, exclusive=True, maximum=1e150)
     rows, cols = _ring_pairs(stencil, int(rings))
     radius2 = (2.0 * sigma_c) ** 2
     x = np.array(mesh.vertices)

@@ -18,7 +18,11 @@ from .._deprecate import renamed_keyword
 from ..geometry.normals import vertex_normals
 from ..mesh import Mesh
 from ._common import Stencil, check_iterations, finish
-from ..errors import ParameterError
+from ..errors import ParameterError, check_real
+
+MAX_STEP = 2.0
+"""The largest step |λ| accepted: the umbrella operator's eigenvalues k lie in [0, 2], and past
+|λ| = 2 every mode is amplified by |1 − λk| at each iteration (0 < λ ≤ 1 is the stable range)."""
 
 __all__ = ["laplacian_smoothing", "taubin", "tangential_smoothing", "hc_laplacian", "pushback_smoothing"]
 
@@ -57,6 +61,7 @@ def laplacian_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, w
     -------
     Mesh, or (Mesh, SmoothingReport)
     """
+    lam = check_real("lam", lam, minimum=-MAX_STEP, maximum=MAX_STEP)
     return _iterate(mesh, "laplacian", iterations, [lam], weights=weights, boundary=boundary, keep=keep,
                     sigma=sigma, callback=callback, return_report=return_report, details={"lam": lam})
 

@@ -8,7 +8,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._deprecate import renamed_keyword
-from ..errors import ParameterError, SolverError
+from ..errors import ParameterError, SolverError, check_real
 from ..mesh import Mesh
 from ..linalg import SPDSolver
 from ._common import Stencil, finish, unconstrained, vertex_mask
@@ -71,10 +71,10 @@ def global_laplacian_smoothing(mesh: Mesh, *, barycenter_weight: float = 0.1, an
     if solver not in SOLVERS:
         raise ParameterError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
     beta, alpha = barycenter_weight, anchor_weight
-    if not beta >= 0:
-        raise ParameterError(f"barycenter_weight must be >= 0, got {barycenter_weight}")
-    if not alpha >= 0:
-        raise ParameterError(f"anchor_weight must be >= 0, got {anchor_weight}")
+    # Both weights enter the normal equations squared.
+    beta = check_real("barycenter_weight", barycenter_weight, minimum=0, maximum=1e150)
+    alpha = anchor_weight if anchor_weight == np.inf else check_real("anchor_weight", anchor_weight, minimum=0,
+                                                                        maximum=1e150)  # inf: hard anchors
     started = time.perf_counter()
     anchor_mask = vertex_mask(mesh, anchors, "anchors")
     hard = vertex_mask(mesh, keep)

@@ -11,7 +11,7 @@ from ..geometry.laplacian import vertex_areas
 from ..mesh import Mesh
 from ..linalg import SPDSolver
 from ._common import Stencil, check_iterations, finish
-from ..errors import ParameterError
+from ..errors import ParameterError, check_real
 
 __all__ = ["implicit_fairing"]
 
@@ -73,8 +73,7 @@ def implicit_fairing(mesh: Mesh, *, time_step: float = 10.0, iterations: int = 1
         symmetric (always one LU factorisation then).
     """
     iterations = check_iterations(iterations)
-    if not time_step > 0:
-        raise ParameterError(f"time_step must be positive, got {time_step}")
+    time_step = check_real("time_step", time_step, minimum=0, exclusive=True)
     started = time.perf_counter()
     # the exact cotan stiffness matrix and mass matrix (no clamping, as PMP's implicit smoothing):
     # clamped cotangents of obtuse slivers would make 𝓜 − tL indefinite

@@ -40,9 +40,14 @@ class Level:
     corners: Callable[[], Stencil] | None
 
 
+MAX_LEVELS = 12
+"""The most levels one call applies: each multiplies the faces by 3 or 4 (4¹² ≈ 17 million faces from one)."""
+
+
 def check_levels(levels, *, minimum: int = 0) -> int:
-    if isinstance(levels, bool) or not isinstance(levels, (int, np.integer)) or levels < minimum:
-        raise ParameterError(f"levels must be an integer >= {minimum}, got {levels!r}")
+    if isinstance(levels, bool) or not isinstance(levels, (int, np.integer)) or not minimum <= levels <= MAX_LEVELS:
+        raise ParameterError(f"levels must be an integer in {minimum}..{MAX_LEVELS} (each level multiplies the "
+                             f"faces by 3 or 4), got {levels!r}")
     return int(levels)
 
 

@@ -10,7 +10,7 @@ from ..mesh import Mesh
 from ._driver import VertexData, check_levels, float_attributes, require_triangles
 from ._stencil import Stencil
 from ._topology import INDEX, Topology
-from ..errors import ParameterError
+from ..errors import ParameterError, check_real
 
 __all__ = ["phong"]
 
@@ -58,6 +58,7 @@ def phong(mesh: Mesh, *, levels: int = 1, shape_factor: float = 0.75, normals=No
         and corner attributes are interpolated linearly (barycentric), face attributes copied.
     """
     require_triangles(mesh, "Phong tessellation", alternative="catmull_clark")
+    shape_factor = check_real("shape_factor", shape_factor)
     n = int(segments) if segments is not None else 2 ** check_levels(levels)
     if n < 1:
         raise ParameterError(f"segments must be >= 1, got {segments!r}")
