@@ -15,12 +15,23 @@ layout helpers the converters share (triangulation maps, split corners) are in
 
 from __future__ import annotations
 
+from ._meshio import from_meshio, load_meshio, save_meshio, to_meshio
+from ._open3d import from_open3d, to_open3d
+from ._pyvista import from_pyvista, to_pyvista
 from ._trimesh import from_trimesh, to_trimesh
 from .layout import TriangulationMap, triangulation_map
 
 __all__ = [
     "to_trimesh",
     "from_trimesh",
+    "to_open3d",
+    "from_open3d",
+    "to_pyvista",
+    "from_pyvista",
+    "to_meshio",
+    "from_meshio",
+    "load_meshio",
+    "save_meshio",
     "TriangulationMap",
     "triangulation_map",
 ]
