@@ -1,4 +1,4 @@
-"""Reading and writing mesh files: OBJ, OFF, PLY and STL.
+"""Reading and writing mesh files: OBJ, OFF, PLY, STL and glTF 2.0 (other formats through meshio).
 
 >>> import meshforge as mf
 >>> mesh = mf.io.load("bunny.ply")
@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MeshError, MeshIOError
+from ..errors import MeshError, MeshIOError, ParameterError
 from ..mesh import Mesh
-from . import _common, obj, off, ply, stl
+from . import _common, gltf, obj, off, ply, stl
 
 __all__ = ["load", "load_with_report", "save", "formats", "Format", "detect_format"]
 
@@ -48,9 +48,12 @@ _FORMATS = {
     "off": Format("off", (".off",), "Object File Format (OFF/COFF/NOFF/STOFF): polygons, colours (text)", False, True),
     "ply": Format("ply", (".ply",), "Stanford PLY: ascii and binary, any vertex/face properties, tristrips", True, True),
     "stl": Format("stl", (".stl",), "STL: binary and ascii triangles, vertices welded on reading", True, True),
+    "gltf": Format("gltf", (".gltf", ".glb"), "glTF 2.0: triangles, normals, uv, colours (.glb binary, .gltf JSON)",
+                   True, True),
 }
 _EXTENSIONS = {ext: f.name for f in _FORMATS.values() for ext in f.extensions}
-_READERS = {"obj": obj.read_obj, "off": off.read_off, "ply": ply.read_ply, "stl": stl.read_stl}
+_READERS = {"obj": obj.read_obj, "off": off.read_off, "ply": ply.read_ply, "stl": stl.read_stl,
+            "gltf": gltf.read_gltf}
 _OBJ_LINE = re.compile(rb"^[ \t]*(v|vt|vn|f|o|g|s|usemtl|mtllib|l|p)[ \t]", re.MULTILINE)
 _OFF_LINE = re.compile(rb"^(?:ST|C|N|4|n)*OFF(?![A-Za-z0-9_])")
 
@@ -73,6 +76,8 @@ def _sniff(buf: np.ndarray) -> str | None:
     head = buf[:8192].tobytes()
     if head.startswith(b"ply") and head[3:4] in (b"\n", b"\r"):
         return "ply"
+    if head.startswith(gltf.GLB_MAGIC) or (head.lstrip()[:1] == b"{" and b'"asset"' in head):
+        return "gltf"
     if stl.is_binary_stl(buf):
         return "stl"
     stripped = head.lstrip()
@@ -105,7 +110,7 @@ def detect_format(path, buf: np.ndarray | None = None) -> str:
     return found
 
 
-def load_with_report(path, *, format: str | None = None) -> tuple[Mesh, dict]:
+def load_with_report(path, *, format: str | None = None, engine: str = "meshforge") -> tuple[Mesh, dict]:
     """Read a mesh file and a dict of facts about the read.
 
     The report always has ``"format"``, ``"binary"``, ``"vertices"`` and ``"faces"``, plus
@@ -114,7 +119,17 @@ def load_with_report(path, *, format: str | None = None) -> tuple[Mesh, dict]:
     PLY ``"encoding"``, ``"elements"`` (name → count), ``"skipped_elements"``, ``"strip_triangles"``;
     STL ``"welded_vertices"``, ``"solids"``, ``"solid_names"``; ``"dropped"`` lists data that had
     no place in the mesh (e.g. colours on only some vertices).
+
+    ``engine="meshio"`` reads the file through meshio instead (VTK/VTU, Gmsh, Abaqus … — the
+    optional ``interop`` extra; ``format`` is then a meshio format name), see
+    :func:`meshforge.interop.load_meshio`.
     """
+    if _use_meshio(engine):
+        from ..interop import load_meshio
+
+        mesh, report = load_meshio(path, file_format=format)
+        report["path"] = str(path)
+        return mesh, report
     fmt = _normalise_format(path, format)
     buf = _common.read_file(path)
     if fmt is None:
@@ -134,12 +149,18 @@ def load_with_report(path, *, format: str | None = None) -> tuple[Mesh, dict]:
     return mesh, report
 
 
-def load(path, *, format: str | None = None) -> Mesh:
-    """Read a mesh file (OBJ, OFF, PLY or STL); see :func:`load_with_report`."""
-    return load_with_report(path, format=format)[0]
+def load(path, *, format: str | None = None, engine: str = "meshforge") -> Mesh:
+    """Read a mesh file (OBJ, OFF, PLY, STL, glTF; others with ``engine="meshio"``); see :func:`load_with_report`."""
+    return load_with_report(path, format=format, engine=engine)[0]
 
 
-def save(mesh: Mesh, path, *, format: str | None = None, binary: bool = True) -> None:
+def _use_meshio(engine: str) -> bool:
+    if engine not in ("meshforge", "meshio"):
+        raise ParameterError(f"engine must be 'meshforge' or 'meshio', got {engine!r}")
+    return engine == "meshio"
+
+
+def save(mesh: Mesh, path, *, format: str | None = None, binary: bool = True, engine: str = "meshforge") -> None:
     """Write ``mesh`` to ``path`` atomically; the format comes from ``format`` or the extension.
 
     ``binary`` selects binary little-endian PLY / binary STL (default) or their ASCII forms;
@@ -148,6 +169,11 @@ def save(mesh: Mesh, path, *, format: str | None = None, binary: bool = True) ->
     """
     if not isinstance(mesh, Mesh):
         raise TypeError(f"save() needs a meshforge.Mesh, got {type(mesh).__name__}")
+    if _use_meshio(engine):  # formats meshforge does not write itself; format is a meshio format name
+        from ..interop import save_meshio
+
+        save_meshio(mesh, path, file_format=format)
+        return
     fmt = _normalise_format(path, format) or _EXTENSIONS.get(Path(path).suffix.lower())
     if fmt is None:
         raise MeshIOError(
@@ -161,5 +187,7 @@ def save(mesh: Mesh, path, *, format: str | None = None, binary: bool = True) ->
         off.write_off(mesh, path)
     elif fmt == "ply":
         ply.write_ply(mesh, path, binary=bool(binary))
-    else:
+    elif fmt == "stl":
         stl.write_stl(mesh, path, binary=bool(binary))
+    else:
+        gltf.write_gltf(mesh, path, binary=bool(binary))
