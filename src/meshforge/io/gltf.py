@@ -674,6 +674,9 @@ def _encode(mesh: Mesh, source_vertex: Array | None, corner_names: list[str],
             semantic, data, normalized = encoded
             attributes[semantic] = add_accessor(data, ARRAY_BUFFER, normalized=normalized)
     primitive: Json = {"attributes": attributes, "mode": 4 if mesh.n_faces else 0}  # no faces: points
+    if "TEXCOORD_0" in attributes:  # a textured look needs a material (trimesh reads uv only then): a plain one
+        primitive["material"] = 0
+        document["materials"] = [{"pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.8}}]
     if mesh.n_faces:
         index_type = "<u2" if mesh.n_vertices <= 0xFFFF else "<u4"  # 0xFFFF itself is the restart value
         primitive["indices"] = add_accessor(mesh.faces.astype(index_type).ravel(), ELEMENT_ARRAY_BUFFER, bounds=False)
