@@ -616,8 +616,8 @@ def test_format_detected_from_content(tmp_path):
     assert load(tmp_path / "mesh_obj_True.data", format="obj").n_faces == 4
 
 
-def test_formats_lists_all_four():
-    assert set(mf.io.formats()) == {"obj", "off", "ply", "stl"}
+def test_formats_lists_every_format():
+    assert set(mf.io.formats()) == {"obj", "off", "ply", "stl", "gltf"}
     assert ".stl" in mf.io.formats()["stl"].extensions
 
 
