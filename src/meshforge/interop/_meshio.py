@@ -14,7 +14,7 @@ from ..mesh import Mesh
 from ._peers import Array, check_mesh, per_element, require, share
 
 if TYPE_CHECKING:
-    import meshio
+    import meshio  # type: ignore[import-not-found, import-untyped, unused-ignore]
 
 __all__ = ["to_meshio", "from_meshio", "load_meshio", "save_meshio"]
 

@@ -12,7 +12,7 @@ from ._peers import Array, check_mesh, face_array, per_element, require, share
 from .layout import from_peer_layout, to_peer_layout
 
 if TYPE_CHECKING:
-    import pyvista
+    import pyvista  # type: ignore[import-not-found, import-untyped, unused-ignore]
 
 __all__ = ["to_pyvista", "from_pyvista"]
 
@@ -51,7 +51,7 @@ def to_pyvista(mesh: Mesh, *, copy: bool = True) -> pyvista.PolyData:
     points = share(layout.vertices, copy)
     if layout.n_vertices == 0:
         points = np.zeros((0, 3))
-    out = pv.PolyData()  # PolyData(points) would add a vertex cell per point
+    out: pyvista.PolyData = pv.PolyData()  # PolyData(points) would add a vertex cell per point
     out.SetPoints(pv.vtk_points(points, deep=copy))
     if layout.n_faces:
         out.SetPolys(pv.CellArray.from_arrays(offsets, connectivity, deep=copy))
@@ -89,7 +89,7 @@ def from_pyvista(polydata: pyvista.PolyData) -> Mesh:
     if not isinstance(polydata, pv.PolyData):
         hint = " (call .extract_surface() first)" if isinstance(polydata, pv.DataSet) else ""
         raise ParameterError(f"from_pyvista: expected a pyvista.PolyData, got {type(polydata).__name__}{hint}")
-    from vtkmodules.util.numpy_support import vtk_to_numpy
+    vtk_to_numpy = require("vtkmodules.util.numpy_support", "meshforge.interop.from_pyvista", "vtk").vtk_to_numpy
 
     points = np.asarray(polydata.points) if polydata.n_points else np.zeros((0, 3))
     polys = polydata.GetPolys()

@@ -11,7 +11,7 @@ from ._peers import Array, check_mesh, face_array, per_element, require, share, 
 from .layout import from_peer_layout, to_peer_layout
 
 if TYPE_CHECKING:
-    import trimesh
+    import trimesh  # type: ignore[import-not-found, import-untyped, unused-ignore]
 
 __all__ = ["to_trimesh", "from_trimesh"]
 
@@ -68,7 +68,7 @@ def to_trimesh(mesh: Mesh, *, copy: bool = False) -> trimesh.Trimesh:
     elif face_color is not None and _rgba_bytes(face_color, n_faces):
         meta["color_channels"] = int(face_color.shape[1])
         kwargs["visual"] = tm.visual.ColorVisuals(face_colors=face.pop("color"))
-    return tm.Trimesh(
+    result: trimesh.Trimesh = tm.Trimesh(
         vertices=share(layout.vertices, copy),
         faces=faces,
         process=False,
@@ -78,6 +78,7 @@ def to_trimesh(mesh: Mesh, *, copy: bool = False) -> trimesh.Trimesh:
         metadata={_META: meta},
         **kwargs,
     )
+    return result
 
 
 def from_trimesh(tm: trimesh.Trimesh) -> Mesh:
@@ -112,7 +113,7 @@ def from_trimesh(tm: trimesh.Trimesh) -> Mesh:
         normals = per_element(tm.vertex_normals, n_vertices)
         if normals is not None:
             vertex["normal"] = normals
-    visual = getattr(tm, "visual", None)
+    visual: Any = getattr(tm, "visual", None)
     kind = getattr(visual, "kind", None)
     channels = int(meta.get("color_channels", 4))
     if kind == "texture" and getattr(visual, "uv", None) is not None:

@@ -424,11 +424,11 @@ class _Document:
             if len(values) != n_vertices:
                 raise MeshIOError(self.path, f"{what}: attribute {semantic} has {len(values)} elements but "
                                              f"POSITION has {n_vertices}")
-            name = _attribute_name(semantic)
-            if name is None:
+            key = _attribute_name(semantic)
+            if key is None:
                 dropped.append(f"attribute {semantic}")
                 continue
-            vertex[name] = _attribute_values(semantic, values, spec)
+            vertex[key] = _attribute_values(semantic, values, spec)
         triangles = self._triangles(primitive, n_vertices, what)
         mesh = make_mesh(self.path, vertices, triangles, vertex_attributes=vertex)
         return self._welded(mesh, primitive, what), dropped
@@ -553,10 +553,10 @@ def _join(meshes: list[Mesh], dropped: list[str], path: str | os.PathLike[str]) 
         joined = {}
         for name in sorted(names):
             arrays = [t.get(name) for t in tables]
-            if any(a is None for a in arrays) or len({(a.dtype, a.shape[1:]) for a in arrays}) != 1:  # type: ignore[union-attr]
+            if any(a is None for a in arrays) or len({(a.dtype, a.shape[1:]) for a in arrays}) != 1:
                 dropped.append(f"{kind.split('_')[0]} attribute {name!r} (not in every part alike)")
                 continue
-            joined[name] = np.concatenate(arrays)  # type: ignore[arg-type]
+            joined[name] = np.concatenate(arrays)
         return joined
 
     shift = np.cumsum([0] + [m.n_vertices for m in meshes[:-1]])
