@@ -219,8 +219,6 @@ def test_import_meshforge_loads_no_numerical_library_and_a_command_only_what_it_
     assert commands == "['meshforge.cli._common', 'meshforge.cli.info']"
 
 
-@pytest.mark.xfail(strict=True, reason="geometry/__init__.py: no lazy submodules yet "
-                                       "(__getattr__, __dir__ = meshforge._lazy.attach(__name__, (...)))")
 def test_every_public_module_is_reachable_right_after_import_meshforge():
     script = ("import meshforge as mf\n"
               "mf.smoothing.taubin\n"  # imports meshforge.geometry.laplacian, not through mf.geometry
