@@ -19,7 +19,10 @@ self-intersections and volumetric repair come later.
 """
 
 from ._clean import CleanReport, clean
+from ._holes import FillResult, Hole, fill_holes, holes
 from ._repair import RepairReport, repair
 from ._split import SplitReport, split_nonmanifold, weld
+from ._triangulation import minimum_weight_triangulation
 
-__all__ = ["CleanReport", "RepairReport", "SplitReport", "clean", "repair", "split_nonmanifold", "weld"]
+__all__ = ["CleanReport", "FillResult", "Hole", "RepairReport", "SplitReport", "clean", "fill_holes", "holes",
+           "minimum_weight_triangulation", "repair", "split_nonmanifold", "weld"]
