@@ -28,9 +28,9 @@ from ._triangulation import minimum_weight_triangulation
 
 __all__ = ["Hole", "FillResult", "holes", "fill_holes", "DP_LIMIT", "BORDER_FRACTION"]
 
-DP_LIMIT = 1000
+DP_LIMIT = 400
 """Holes with more boundary edges are first cut in two along their shortest balanced chord (and
-so on) before the O(n³)-time, O(n²)-memory programme runs on the parts: 1000 edges take ~20 MB."""
+so on) before the O(n³)-time, O(n²)-memory programme runs on the parts (400 edges: ~0.3 s, 7 MB)."""
 
 BORDER_FRACTION = 0.3
 """The largest loop of a component is its *outer border* (not a hole) when a patch over it would

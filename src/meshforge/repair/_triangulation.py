@@ -14,6 +14,15 @@ between the normal of triangle (v_i, v_m, v_k) and those of its neighbours — t
 edge — , its area), and λ(i, k) = the minimising m.  O(n³) time, O(n²) memory; the answer
 W(0, n−1) has n − 2 triangles.
 
+Liepa's DP is not exact for this weight: the angle between triangle (v_i, v_m, v_k) and its
+parent across (v_i, v_k) is decided after λ(i, k) was chosen without it, and the lexicographic
+sum is not monotone (a smaller angle may carry a larger area).  Up to :data:`EXACT_LIMIT`
+corners the programme therefore runs over triples instead — the triangulations of v_i … v_k
+whose triangle on (v_i, v_k) is (v_i, v_m, v_k) — in two passes: the least reachable largest
+angle a* (a bottleneck programme, exact), then the least area among the triangulations whose
+every angle is ≤ a*.  That is the lexicographic minimum over all Catalan(n−2)
+triangulations, in O(n⁴) time and O(n³) memory; above the limit Liepa's O(n³) programme runs.
+
 P. Liepa, "Filling Holes in Meshes", Eurographics Symposium on Geometry Processing 2003;
 G. Barequet, M. Sharir, "Filling gaps in the boundary of a polyhedron", CAGD 12(2), 1995.
 """
@@ -27,17 +36,17 @@ import numpy as np
 from .._numba import kernel
 from ..errors import ParameterError
 
-__all__ = ["minimum_weight_triangulation", "ANGLE_TIE"]
+__all__ = ["minimum_weight_triangulation", "ANGLE_TIE", "EXACT_LIMIT"]
+
+EXACT_LIMIT = 100
+"""Polygons of at most this many corners get the exact (O(n⁴)) minimum; longer ones Liepa's DP."""
 
 ANGLE_TIE = 1e-9
-"""Dihedral angles (radians) closer than this count as equal, so that the area decides: rounding
-makes the angles of a flat patch differ by ~1e-16, not by 0."""
-
-# the weight of an impossible sub-polygon (an edge that would exist twice): CGAL's sentinel
-_NO_TRIANGULATION = np.inf
+"""Dihedral angles closer than this (radians; relatively, in Liepa's programme) count as equal,
+so that the area decides: rounding makes the angles of a flat patch differ by ~1e-16, not by 0."""
 
 
-def minimum_weight_triangulation(points, *, edge_normals=None, forbidden=None):
+def minimum_weight_triangulation(points, *, edge_normals=None, forbidden=None, exact: bool | None = None):
     """Triangles (n−2, 3) of the minimum (max dihedral, area) triangulation of a closed polygon.
 
     Formula and citation in the module docstring.  Triangles (i, m, k) have i < m < k, so they
@@ -55,6 +64,9 @@ def minimum_weight_triangulation(points, *, edge_normals=None, forbidden=None):
     forbidden : (n, n) bool, optional
         Diagonals (i, k) that must not be used (edges that exist in the mesh already, which
         would become non-manifold).
+    exact : bool, optional
+        The exact minimum (O(n⁴) time, O(n³) memory) or Liepa's programme (O(n³), O(n²)).
+        Default: exact up to :data:`EXACT_LIMIT` corners.
 
     Returns
     -------
@@ -74,7 +86,8 @@ def minimum_weight_triangulation(points, *, edge_normals=None, forbidden=None):
         raise ParameterError(f"forbidden must have shape ({n}, {n}), got {blocked.shape}")
     triangles = np.empty((n - 2, 3), np.int32)
     weight = np.empty(2)
-    ok = _liepa_dp(p, normals, blocked, ANGLE_TIE, triangles, weight)
+    exact = n <= EXACT_LIMIT if exact is None else bool(exact)
+    ok = (_exact_dp if exact else _liepa_dp)(p, normals, blocked, ANGLE_TIE, triangles, weight)
     if not ok:
         return None, math.inf, math.inf
     return triangles, float(weight[0]), float(weight[1])
@@ -88,26 +101,24 @@ def _normal(p, a, b, c):
     return uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
 
 
-@kernel(inner=True)
-def _dihedral(ax, ay, az, bx, by, bz):
-    """atan2(|a × b|, a · b): the angle between the normals; π when either is zero (degenerate)."""
-    cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
-    s = math.sqrt(cx * cx + cy * cy + cz * cz)
-    d = ax * bx + ay * by + az * bz
-    if s == 0.0 and d <= 0.0:
-        return math.pi
-    return math.atan2(s, d)
-
-
 @kernel
 def _liepa_dp(p, edge_normals, forbidden, tie, triangles, weight):
-    """The DP of the module docstring; writes the triangles and (angle, area); False if impossible."""
+    """Liepa's O(n³) programme of the module docstring; writes the triangles and (angle, area);
+    False if impossible.  Angles are compared as spreads |n₁ − n₂|² of unit normals (monotone),
+    and the unit normal of the triangle chosen for each pair (i, k) is kept for its parent."""
     n = p.shape[0]
-    angle = np.full((n, n), np.inf)
+    spread = np.full((n, n), np.inf)
     area = np.full((n, n), np.inf)
     best_m = np.full((n, n), -1, np.int32)
+    chosen_normal = np.zeros((n, n, 3))
+    en = np.zeros((n, 3))
+    for j in range(n):
+        length = math.sqrt(edge_normals[j, 0] ** 2 + edge_normals[j, 1] ** 2 + edge_normals[j, 2] ** 2)
+        if length > 0.0:
+            for c in range(3):
+                en[j, c] = edge_normals[j, c] / length
     for i in range(n - 1):
-        angle[i, i + 1] = 0.0
+        spread[i, i + 1] = 0.0
         area[i, i + 1] = 0.0
     for gap in range(2, n):
         for i in range(n - gap):
@@ -115,45 +126,52 @@ def _liepa_dp(p, edge_normals, forbidden, tie, triangles, weight):
             closing = i == 0 and k == n - 1
             if forbidden[i, k] and not closing:
                 continue
-            best_a = np.inf
             best_s = np.inf
+            best_a = np.inf
             chosen = -1
+            bx = by = bz = 0.0
             for m in range(i + 1, k):
-                if angle[i, m] == np.inf or angle[m, k] == np.inf:
+                if spread[i, m] == np.inf or spread[m, k] == np.inf:
                     continue
                 nx, ny, nz = _normal(p, i, m, k)
-                s = 0.5 * math.sqrt(nx * nx + ny * ny + nz * nz)
-                a = max(angle[i, m], angle[m, k])
-                if m == i + 1:
-                    ex, ey, ez = edge_normals[i, 0], edge_normals[i, 1], edge_normals[i, 2]
+                length = math.sqrt(nx * nx + ny * ny + nz * nz)
+                a = 0.5 * length
+                if length > 0.0:
+                    nx /= length
+                    ny /= length
+                    nz /= length
+                    w = max(spread[i, m], spread[m, k])
+                    if m == i + 1:
+                        w = max(w, _unit_spread(nx, ny, nz, en[i, 0], en[i, 1], en[i, 2]))
+                    else:
+                        w = max(w, _unit_spread(nx, ny, nz, chosen_normal[i, m, 0], chosen_normal[i, m, 1],
+                                                chosen_normal[i, m, 2]))
+                    if k == m + 1:
+                        w = max(w, _unit_spread(nx, ny, nz, en[m, 0], en[m, 1], en[m, 2]))
+                    else:
+                        w = max(w, _unit_spread(nx, ny, nz, chosen_normal[m, k, 0], chosen_normal[m, k, 1],
+                                                chosen_normal[m, k, 2]))
+                    if closing:
+                        w = max(w, _unit_spread(nx, ny, nz, en[n - 1, 0], en[n - 1, 1], en[n - 1, 2]))
                 else:
-                    ex, ey, ez = _normal(p, i, best_m[i, m], m)
-                if ex != 0.0 or ey != 0.0 or ez != 0.0:
-                    a = max(a, _dihedral(nx, ny, nz, ex, ey, ez))
-                if k == m + 1:
-                    ex, ey, ez = edge_normals[m, 0], edge_normals[m, 1], edge_normals[m, 2]
-                else:
-                    ex, ey, ez = _normal(p, m, best_m[m, k], k)
-                if ex != 0.0 or ey != 0.0 or ez != 0.0:
-                    a = max(a, _dihedral(nx, ny, nz, ex, ey, ez))
-                if closing:
-                    ex, ey, ez = edge_normals[n - 1, 0], edge_normals[n - 1, 1], edge_normals[n - 1, 2]
-                    if ex != 0.0 or ey != 0.0 or ez != 0.0:
-                        a = max(a, _dihedral(nx, ny, nz, ex, ey, ez))
-                if s == 0.0:
-                    a = math.pi  # a degenerate triangle has no normal: the worst angle
-                s += area[i, m] + area[m, k]
-                if a < best_a - tie or (a <= best_a + tie and s < best_s):
+                    w = 4.0  # a degenerate triangle has no normal: the worst angle
+                a += area[i, m] + area[m, k]
+                band = tie * max(w, best_s) + tie * tie
+                if w < best_s - band or (w <= best_s + band and a < best_a):
+                    best_s = w
                     best_a = a
-                    best_s = s
                     chosen = m
+                    bx, by, bz = nx, ny, nz
             if chosen >= 0:
-                angle[i, k] = best_a
-                area[i, k] = best_s
+                spread[i, k] = best_s
+                area[i, k] = best_a
                 best_m[i, k] = chosen
+                chosen_normal[i, k, 0] = bx
+                chosen_normal[i, k, 1] = by
+                chosen_normal[i, k, 2] = bz
     if best_m[0, n - 1] < 0:
         return False
-    weight[0] = angle[0, n - 1]
+    weight[0] = 2.0 * math.asin(min(1.0, 0.5 * math.sqrt(spread[0, n - 1])))
     weight[1] = area[0, n - 1]
     stack = np.empty((n, 2), np.int32)
     stack[0, 0] = 0
@@ -176,5 +194,177 @@ def _liepa_dp(p, edge_normals, forbidden, tie, triangles, weight):
         if k - m >= 2:
             stack[top, 0] = m
             stack[top, 1] = k
+            top += 1
+    return True
+
+
+@kernel(inner=True)
+def _unit_spread(ax, ay, az, bx, by, bz):
+    """|a − b|² for a unit normal a and a unit normal or zero b (0: nothing to compare with)."""
+    if bx == 0.0 and by == 0.0 and bz == 0.0:
+        return 0.0
+    dx, dy, dz = ax - bx, ay - by, az - bz
+    return dx * dx + dy * dy + dz * dz
+
+
+@kernel(inner=True)
+def _spread(normals, s, t):
+    """|n_s − n_t|² of unit normals = 4 sin²(θ/2): monotone in their angle θ and accurate near 0;
+    4 (the largest) when either is zero (a degenerate triangle)."""
+    ax, ay, az = normals[s, 0], normals[s, 1], normals[s, 2]
+    bx, by, bz = normals[t, 0], normals[t, 1], normals[t, 2]
+    if (ax == 0.0 and ay == 0.0 and az == 0.0) or (bx == 0.0 and by == 0.0 and bz == 0.0):
+        return 4.0
+    dx, dy, dz = ax - bx, ay - by, az - bz
+    return dx * dx + dy * dy + dz * dz
+
+
+@kernel(inner=True)
+def _spread_to(normals, s, ex, ey, ez):
+    """:func:`_spread` against a given unit normal (0 when it is zero: nothing beyond the edge)."""
+    if ex == 0.0 and ey == 0.0 and ez == 0.0:
+        return 0.0
+    ax, ay, az = normals[s, 0], normals[s, 1], normals[s, 2]
+    if ax == 0.0 and ay == 0.0 and az == 0.0:
+        return 4.0
+    dx, dy, dz = ax - ex, ay - ey, az - ez
+    return dx * dx + dy * dy + dz * dz
+
+
+@kernel
+def _exact_dp(p, edge_normals, forbidden, tie, triangles, weight):
+    """The exact two-pass programme over (i, k, apex m) of the module docstring."""
+    n = p.shape[0]
+    base = np.full((n, n), -1, np.int64)
+    total = 0
+    for i in range(n):
+        for k in range(i + 2, n):
+            base[i, k] = total
+            total += k - i - 1
+    normals = np.zeros((total, 3))
+    area = np.zeros(total)
+    local = np.zeros(total)
+    en = np.zeros((n, 3))
+    for j in range(n):
+        length = math.sqrt(edge_normals[j, 0] ** 2 + edge_normals[j, 1] ** 2 + edge_normals[j, 2] ** 2)
+        if length > 0.0:
+            for c in range(3):
+                en[j, c] = edge_normals[j, c] / length
+    for i in range(n):
+        for k in range(i + 2, n):
+            for m in range(i + 1, k):
+                s = base[i, k] + m - i - 1
+                nx, ny, nz = _normal(p, i, m, k)
+                length = math.sqrt(nx * nx + ny * ny + nz * nz)
+                area[s] = 0.5 * length
+                if length > 0.0:
+                    normals[s, 0] = nx / length
+                    normals[s, 1] = ny / length
+                    normals[s, 2] = nz / length
+                worst = 0.0 if length > 0.0 else 4.0
+                if m == i + 1:
+                    worst = max(worst, _spread_to(normals, s, en[i, 0], en[i, 1], en[i, 2]))
+                if k == m + 1:
+                    worst = max(worst, _spread_to(normals, s, en[m, 0], en[m, 1], en[m, 2]))
+                if i == 0 and k == n - 1:
+                    worst = max(worst, _spread_to(normals, s, en[n - 1, 0], en[n - 1, 1], en[n - 1, 2]))
+                local[s] = worst
+    # pass 1: the least reachable largest spread (bottleneck), per (i, k, apex)
+    bottleneck = np.full(total, np.inf)
+    for gap in range(2, n):
+        for i in range(n - gap):
+            k = i + gap
+            if forbidden[i, k] and not (i == 0 and k == n - 1):
+                continue
+            for m in range(i + 1, k):
+                s = base[i, k] + m - i - 1
+                b = local[s]
+                if m > i + 1:
+                    best = np.inf
+                    for m2 in range(i + 1, m):
+                        t = base[i, m] + m2 - i - 1
+                        best = min(best, max(bottleneck[t], _spread(normals, s, t)))
+                    b = max(b, best)
+                if k > m + 1:
+                    best = np.inf
+                    for m2 in range(m + 1, k):
+                        t = base[m, k] + m2 - m - 1
+                        best = min(best, max(bottleneck[t], _spread(normals, s, t)))
+                    b = max(b, best)
+                bottleneck[s] = b
+    least = np.inf
+    for m in range(1, n - 1):
+        least = min(least, bottleneck[base[0, n - 1] + m - 1])
+    if least == np.inf:
+        return False
+    angle = 2.0 * math.asin(min(1.0, 0.5 * math.sqrt(least)))
+    # ties: spreads within the angle tolerance of the bottleneck count as equal
+    limit = 4.0 * math.sin(0.5 * min(math.pi, angle + tie)) ** 2
+    # pass 2: the least area among the triangulations within the limit
+    best_area = np.full(total, np.inf)
+    left = np.full(total, -1, np.int32)
+    right = np.full(total, -1, np.int32)
+    for gap in range(2, n):
+        for i in range(n - gap):
+            k = i + gap
+            if forbidden[i, k] and not (i == 0 and k == n - 1):
+                continue
+            for m in range(i + 1, k):
+                s = base[i, k] + m - i - 1
+                if local[s] > limit:
+                    continue
+                a_left = 0.0
+                if m > i + 1:
+                    a_left = np.inf
+                    for m2 in range(i + 1, m):
+                        t = base[i, m] + m2 - i - 1
+                        if best_area[t] < a_left and _spread(normals, s, t) <= limit:
+                            a_left = best_area[t]
+                            left[s] = m2
+                a_right = 0.0
+                if k > m + 1:
+                    a_right = np.inf
+                    for m2 in range(m + 1, k):
+                        t = base[m, k] + m2 - m - 1
+                        if best_area[t] < a_right and _spread(normals, s, t) <= limit:
+                            a_right = best_area[t]
+                            right[s] = m2
+                best_area[s] = area[s] + a_left + a_right
+    chosen = -1
+    least_area = np.inf
+    for m in range(1, n - 1):
+        s = base[0, n - 1] + m - 1
+        if best_area[s] < least_area:
+            least_area = best_area[s]
+            chosen = m
+    if chosen < 0:
+        return False
+    weight[0] = angle
+    weight[1] = least_area
+    stack = np.empty((n, 3), np.int64)
+    stack[0, 0] = 0
+    stack[0, 1] = n - 1
+    stack[0, 2] = chosen
+    top = 1
+    written = 0
+    while top > 0:
+        top -= 1
+        i = stack[top, 0]
+        k = stack[top, 1]
+        m = stack[top, 2]
+        triangles[written, 0] = i
+        triangles[written, 1] = m
+        triangles[written, 2] = k
+        written += 1
+        s = base[i, k] + m - i - 1
+        if m - i >= 2:
+            stack[top, 0] = i
+            stack[top, 1] = m
+            stack[top, 2] = left[s]
+            top += 1
+        if k - m >= 2:
+            stack[top, 0] = m
+            stack[top, 1] = k
+            stack[top, 2] = right[s]
             top += 1
     return True
