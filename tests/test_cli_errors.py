@@ -103,7 +103,7 @@ def _base(command: str, flag: str, files) -> list[str]:
     sphere, other = str(files["sphere"]), str(files["other"])
     base = {
         "info": [sphere], "convert": [sphere, "-o", out], "distance": [sphere, other],
-        "normals": [sphere, "-o", out], "orient": [sphere, "-o", out], "repair": [sphere, "-o", out],
+        "normals": [sphere, "-o", out], "orient": [sphere, "-o", out], "repair": [sphere, "-o", out], "holes": [sphere],
         "smooth": [sphere, "-o", out], "subdivide": [sphere, "-o", out, "--scheme", "loop"],
         "decimate": [sphere, "-o", out] + ([] if flag in ("--target-faces", "--ratio") else ["--ratio", "0.5"]),
         "lod": [str(files["pm"]), "-o", out],
@@ -176,7 +176,10 @@ def _mesh_cases():
     runs = {
         "info": [[]], "convert": [["-o", "{out}.obj"], ["-o", "{out}.stl", "--triangulate"]],
         "distance": [["{sphere}"]], "normals": [["-o", "{out}.obj"], ["-o", "{out}.obj", "--feature-angle", "30"]],
-        "orient": [["-o", "{out}.ply"]], "repair": [["-o", "{out}.ply"]],
+        "orient": [["-o", "{out}.ply"]], "repair": [["-o", "{out}.ply"], ["-o", "{out}.ply", "--fill-holes"],
+                                                    ["-o", "{out}.ply", "--fill-holes", "8", "--self-intersections",
+                                                     "remove"]],
+        "holes": [[], ["--json"]],
         "smooth": [["-o", "{out}.ply", "--method", method] for method in
                    ("laplacian", "taubin", "tangential", "hc", "pushback", "implicit", "global", "bilateral")],
         "subdivide": [["-o", "{out}.ply", "--scheme", scheme, *extra] for scheme in

@@ -4,11 +4,15 @@ vertices, cut non-manifold edges and split non-manifold vertices, and orient the
 The result is an oriented 2-manifold (with boundary) that every meshforge command accepts;
 nothing is moved, and only degenerate and duplicate faces are dropped.  Cut edges become
 boundary edges lying on each other, split vertices become copies at the same position.
-Hole filling and self-intersections are not repaired (yet).  See docs/repair.md.
+With --fill-holes, holes are then closed by Liepa's triangulate-refine-fair (the outer borders
+of open surfaces stay open); with --self-intersections, crossing faces are counted or cut out
+and their holes filled.  See docs/repair.md and docs/holes.md.
 
 Examples:
   meshforge repair scan.stl -o scan_fixed.ply
   meshforge repair cad.obj -o cad_fixed.obj --merge-distance 1e-6 --json
+  meshforge repair bunny.obj -o bunny_closed.ply --fill-holes
+  meshforge repair scan.ply -o scan_fixed.ply --fill-holes 100 --self-intersections remove
 """
 
 from __future__ import annotations
@@ -36,18 +40,45 @@ def add_arguments(parser) -> None:
                         help="only make neighbouring faces agree; do not choose the outward side (each part "
                              "keeps the side of its first face: for assemblies of touching or nested solids, "
                              "which the outward vote can misjudge)")
+    parser.add_argument("--fill-holes", nargs="?", type=int, const=0, default=None, metavar="MAX_EDGES",
+                        help="then fill holes (Liepa 2003: minimum-weight triangulation, refinement, C1 fairing); "
+                             "with MAX_EDGES only holes of at most that many boundary edges.  Borders of open "
+                             "surfaces stay open (`meshforge holes` lists which loops are borders)")
+    parser.add_argument("--self-intersections", choices=("report", "remove"), default=None,
+                        help="then count the pairs of faces that cross each other (report), or cut them out with "
+                             "a ring of faces around and fill the holes left (remove; up to 3 rounds)")
     add_ascii_flag(parser)
     add_json_flag(parser)
 
 
 def run(args) -> int:
     from ..analysis import analyze
+    from ..errors import ParameterError
     from ..io import load, save
-    from ..repair import repair
+    from ..repair import fill_holes, remove_self_intersections, repair, self_intersections
 
+    if args.fill_holes is not None and args.fill_holes != 0 and args.fill_holes < 3:
+        raise ParameterError(f"--fill-holes MAX_EDGES must be an integer >= 3 (a hole has at least 3 edges), or "
+                             f"omitted for every hole; got {args.fill_holes}")
     mesh = load(args.input)
     out, report = repair(mesh, merge_distance=args.merge_distance, split=not args.no_split,
                          orient=not args.no_orient, outward=not args.consistent_only)
+    extra, steps_after = {}, []
+    if args.fill_holes is not None:
+        out, filled = fill_holes(out, max_edges=args.fill_holes or None)
+        extra["fill_holes"] = filled.to_dict()
+        steps_after.append(f"filled {len(filled.filled)} holes (+{filled.faces_added} faces)"
+                           + (f", {filled.holes_left} left open" if filled.holes_left else ""))
+    if args.self_intersections == "report":
+        pairs = self_intersections(out)
+        extra["self_intersections"] = {"pairs": int(len(pairs)), "faces": int(len(set(pairs.ravel().tolist())))}
+        steps_after.append(f"{len(pairs)} pairs of faces cross each other")
+    elif args.self_intersections == "remove":
+        out, removal = remove_self_intersections(out)
+        extra["self_intersections"] = removal.to_dict()
+        steps_after.append(f"removed {removal.pairs_before - removal.pairs_after} of {removal.pairs_before} "
+                           f"self-intersecting pairs ({removal.faces_removed} faces cut, {removal.holes_filled} "
+                           f"holes filled)")
     save(out, args.output, binary=not args.ascii)
     topology = analyze(out)
     warnings = []
@@ -57,7 +88,7 @@ def run(args) -> int:
     result = {"input": args.input, "output": args.output, **report.to_dict(),
               "result": {key: topology.to_dict()[key] for key in
                          ("manifold", "oriented", "closed", "components", "boundary_loops")},
-              "warnings": warnings}
+              **extra, "warnings": warnings}
     if args.json:
         print_json(result)
         return 0
@@ -70,7 +101,7 @@ def run(args) -> int:
                      f"split {s.split_vertices} vertices (+{s.added_vertices} copies)")
     if o is not None:
         steps.append(f"flipped {o.flipped_faces} faces")
-    print(f"wrote {args.output}: " + "; ".join(steps))
+    print(f"wrote {args.output}: " + "; ".join(steps + steps_after))
     print(f"  {out.n_vertices} vertices, {out.n_faces} faces: "
           f"{'manifold' if topology.manifold else 'NOT manifold'}, "
           f"{'oriented' if topology.oriented else f'{topology.inconsistent_edges} inconsistent edges'}, "

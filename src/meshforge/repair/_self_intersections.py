@@ -114,6 +114,8 @@ def remove_self_intersections(mesh: Mesh, *, rings: int = 1, max_rounds: int = 3
     while len(pairs) and rounds < max_rounds:
         rounds += 1
         cut = _grow(current, np.unique(pairs), int(rings))
+        if not len(cut):
+            break
         keep = np.ones(current.n_faces, bool)
         keep[cut] = False
         touched = np.zeros(current.n_vertices, bool)
@@ -132,7 +134,8 @@ def remove_self_intersections(mesh: Mesh, *, rings: int = 1, max_rounds: int = 3
 
 
 def _grow(mesh: Mesh, faces: np.ndarray, rings: int) -> np.ndarray:
-    """The faces within ``rings`` vertex rings of ``faces``, grown until no vertex keeps two fans."""
+    """The faces within ``rings`` vertex rings of ``faces``, grown until no vertex keeps two fans;
+    a component that would be cut out whole is kept instead (there would be nothing to fill)."""
     selected = np.zeros(mesh.n_faces, bool)
     selected[faces] = True
     corner_face = mesh.corner_faces
@@ -140,7 +143,10 @@ def _grow(mesh: Mesh, faces: np.ndarray, rings: int) -> np.ndarray:
         hit = np.zeros(mesh.n_vertices, bool)
         hit[mesh.face_indices[selected[corner_face]]] = True
         selected |= np.logical_or.reduceat(hit[mesh.face_indices], mesh.face_offsets[:-1])
+    labels = mesh.halfedges.components().face_labels
     while True:
+        whole = np.bincount(labels[selected], minlength=labels.max() + 1) == np.bincount(labels)
+        selected &= ~whole[labels]
         rest = _subset(mesh, np.flatnonzero(~selected))
         try:
             rest.halfedges
