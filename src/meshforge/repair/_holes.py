@@ -207,14 +207,12 @@ def fill_holes(mesh: Mesh, *, max_edges: int | None = None, max_diameter: float 
     chosen, left_open = _select(inventory, holes, max_edges, max_diameter)
 
     he = mesh.halfedges
-    known = _EdgeSet(mesh)
     patches, split, angles = [], [], []
-    for hole in chosen:
-        triangles, angle, parted = _triangulate_hole(mesh, he, hole.vertices, known)
+    for hole, blocked in zip(chosen, _existing_diagonals(mesh, chosen)):
+        triangles, angle, parted = _triangulate_hole(mesh, he, hole.vertices, blocked)
         if triangles is None:
             left_open.append((hole.index, "non-manifold"))
             continue
-        known.add(triangles)
         patches.append((hole, triangles))
         angles.append(angle)
         if parted:
@@ -260,35 +258,26 @@ def _select(inventory, which, max_edges, max_diameter):
     return chosen, left
 
 
-class _EdgeSet:
-    """The edges of the mesh and of the patches so far, as sorted vertex-pair keys."""
+def _existing_diagonals(mesh: Mesh, chosen) -> list[np.ndarray]:
+    """Per hole, an (n, n) bool matrix: which pairs of its loop's vertices an edge joins already.
 
-    def __init__(self, mesh: Mesh):
-        self.n = max(mesh.n_vertices, 1)
-        self.keys = np.unique(self._key(mesh.edges))
-
-    def _key(self, pairs):
-        pairs = np.sort(np.asarray(pairs, dtype=np.int64).reshape(-1, 2), axis=1)
-        return pairs[:, 0] * self.n + pairs[:, 1]
-
-    def among(self, loop) -> np.ndarray:
-        """(n, n) bool: which pairs of the loop's vertices are joined by an edge already."""
-        position = {int(v): i for i, v in enumerate(loop)}
-        lo = self.keys // self.n
-        hi = self.keys % self.n
-        inside = np.isin(lo, loop) & np.isin(hi, loop)
-        blocked = np.zeros((len(loop), len(loop)), bool)
-        for a, b in zip(lo[inside], hi[inside]):
-            i, j = position[int(a)], position[int(b)]
-            blocked[i, j] = blocked[j, i] = True
-        return blocked
-
-    def add(self, triangles) -> None:
-        t = np.asarray(triangles, dtype=np.int64)
-        self.keys = np.union1d(self.keys, self._key(np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])))
+    Loops of a manifold never share a vertex, so a patch's new edges join vertices of its own
+    loop only and cannot collide with another hole's: the mesh's edges are all there is to check.
+    """
+    loop_of = np.full(mesh.n_vertices, -1, np.int64)
+    position = np.zeros(mesh.n_vertices, np.int64)
+    for k, hole in enumerate(chosen):
+        loop_of[hole.vertices] = k
+        position[hole.vertices] = np.arange(hole.edges)
+    a, b = mesh.edges[:, 0], mesh.edges[:, 1]
+    same = (loop_of[a] >= 0) & (loop_of[a] == loop_of[b])
+    blocked = [np.zeros((h.edges, h.edges), bool) for h in chosen]
+    for k, i, j in zip(loop_of[a[same]], position[a[same]], position[b[same]]):
+        blocked[k][i, j] = blocked[k][j, i] = True
+    return blocked
 
 
-def _triangulate_hole(mesh: Mesh, he, loop: np.ndarray, known: _EdgeSet):
+def _triangulate_hole(mesh: Mesh, he, loop: np.ndarray, blocked: np.ndarray):
     """(triangles as vertex ids or None, max dihedral in radians, whether the loop was cut first)."""
     loop = np.asarray(loop, dtype=np.int64)
     n = len(loop)
@@ -298,7 +287,6 @@ def _triangulate_hole(mesh: Mesh, he, loop: np.ndarray, known: _EdgeSet):
     outgoing = he.vertex_he[loop]
     across = he.he_face[outgoing ^ 1]
     edge_normals = np.where((across >= 0)[:, None], mesh.face_normals[np.maximum(across, 0)], 0.0)
-    blocked = known.among(loop)
     pieces = [(np.arange(n), edge_normals)]
     triangles, angle = [], 0.0
     while pieces:
