@@ -38,48 +38,56 @@ _MAX_SWEEPS = 50
 
 
 def refine_patches(mesh: Mesh, triangles: np.ndarray, label: np.ndarray, sigma: np.ndarray, density: float):
-    """Refine the patch ``triangles`` (labelled by hole) inside ``mesh``.
+    """Refine the patch ``triangles`` (labelled by hole) of holes in ``mesh``.
 
-    Returns (triangles, label, new vertex positions, numeric vertex attributes of the new
-    vertices by name, rounds).  New vertices are numbered from ``mesh.n_vertices`` on.
+    The patches alone are edited (discs whose rims are the holes' loops); an edge of the mesh
+    between two rim vertices is the one thing outside them a flip could duplicate, so those are
+    passed to the kernel as forbidden diagonals.  Returns (triangles, label, new vertex
+    positions, numeric vertex attributes of the new vertices by name, rounds).  New vertices
+    are numbered from ``mesh.n_vertices`` on.
     """
-    n_v, n_f = mesh.n_vertices, mesh.n_faces
-    numeric = {k: v for k, v in mesh.vertex_attributes.items() if np.asarray(v).dtype.kind in "biuf"}
-    faces = np.concatenate([mesh.face_indices, triangles.ravel()]).astype(INDEX_DTYPE)
-    offsets = np.concatenate([mesh.face_offsets, mesh.face_offsets[-1] + 3 * np.arange(1, len(triangles) + 1)])
-    filled = Mesh(mesh.vertices, faces, face_offsets=offsets.astype(INDEX_DTYPE), vertex_attributes=numeric,
-                  allow_degenerate_faces=True)
+    n_v = mesh.n_vertices
+    rim = np.unique(triangles)
+    local = np.full(n_v, -1, np.int64)
+    local[rim] = np.arange(len(rim))
+    numeric = {k: np.asarray(v)[rim] for k, v in mesh.vertex_attributes.items()
+               if np.asarray(v).dtype.kind in "biuf"}
+    patch_mesh = Mesh(mesh.vertices[rim], local[triangles].astype(INDEX_DTYPE), vertex_attributes=numeric,
+                      allow_degenerate_faces=True)
+    edges = mesh.edges
+    both = (local[edges[:, 0]] >= 0) & (local[edges[:, 1]] >= 0)
+    pairs = np.sort(local[edges[both]], axis=1)
+    forbidden = np.unique(pairs[:, 0] * len(rim) + pairs[:, 1])
     p = mesh.vertices
     t = triangles.astype(np.int64)
     area = 0.5 * np.linalg.norm(np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]]), axis=1).sum()
-    rim_sigma = sigma[np.unique(t)]
+    rim_sigma = sigma[rim]
     rim_sigma = float(rim_sigma[rim_sigma > 0].mean()) if (rim_sigma > 0).any() else 1.0
     estimate = int(min(4.0 * area / rim_sigma ** 2 * density ** 2, 1e7)) + 64
-    editable = EditableMesh.from_mesh(filled, extra_vertices=estimate, extra_faces=2 * estimate)
+    editable = EditableMesh.from_mesh(patch_mesh, extra_vertices=estimate, extra_faces=2 * estimate)
     rounds = np.zeros(1, np.int64)
-    face_label = np.full(len(editable.state.face_he), -1, INDEX_DTYPE)
-    face_label[n_f:n_f + len(label)] = label
-    vertex_sigma = np.zeros(len(editable.state.vertex_he))
-    vertex_sigma[:n_v] = sigma
+    face_label = _resized(np.asarray(label, INDEX_DTYPE), len(editable.state.face_he), -1)
+    vertex_sigma = _resized(sigma[rim].astype(np.float64), len(editable.state.vertex_he), 0.0)
     while _refine(editable.state, face_label, vertex_sigma, float(density), MAX_ROUNDS, _MAX_SWEEPS,
-                  rounds) == NO_CAPACITY:
+                  forbidden, len(rim), rounds) == NO_CAPACITY:
         grow = max(estimate, int(editable.state.counts[VERTEX_SLOTS]))
         editable.reserve(grow, 2 * grow)  # what was refined stays: the kernel goes on from there
         face_label = _resized(face_label, len(editable.state.face_he), -1)
         vertex_sigma = _resized(vertex_sigma, len(editable.state.vertex_he), 0.0)
     state = editable.state
     used_v, used_f = int(state.counts[VERTEX_SLOTS]), int(state.counts[FACE_SLOTS])
-    patch = np.flatnonzero(face_label[:used_f] >= 0)
-    patch = patch[~state.face_deleted[patch]]
+    patch = np.flatnonzero(~state.face_deleted[:used_f])
     h0 = state.face_he[patch]
     h1 = state.he_next[h0]
     h2 = state.he_next[h1]
     # half-edge h runs into he_to[h]: the corners from(h0) = to(h2), to(h0), to(h1) keep the winding
-    out = np.stack([state.he_to[h2], state.he_to[h0], state.he_to[h1]], axis=1).astype(INDEX_DTYPE)
+    corners = np.stack([state.he_to[h2], state.he_to[h0], state.he_to[h1]], axis=1).astype(np.int64)
+    to_global = np.concatenate([rim, n_v + np.arange(used_v - len(rim))])
     attributes = {}
-    if numeric and used_v > n_v:
-        attributes, _ = editable.attributes_of(np.arange(n_v, used_v), np.zeros(0, np.int64))
-    return out, face_label[patch], np.array(state.points[n_v:used_v]), attributes, int(rounds[0])
+    if numeric and used_v > len(rim):
+        attributes, _ = editable.attributes_of(np.arange(len(rim), used_v), np.zeros(0, np.int64))
+    return (to_global[corners].astype(INDEX_DTYPE), face_label[patch], np.array(state.points[len(rim):used_v]),
+            attributes, int(rounds[0]))
 
 
 def _resized(values: np.ndarray, n: int, fill) -> np.ndarray:
@@ -112,8 +120,18 @@ def _inside_bounded_sphere(points, a, b, c, d):
     return dx * dx + dy * dy + dz * dz < r2 * (1.0 - 1e-10)
 
 
+@kernel(inner=True)
+def _joined_outside(forbidden, n_rim, c, d):
+    """Rim vertices c and d are joined by an edge of the mesh around (sorted keys lo·n_rim + hi)."""
+    if c >= n_rim or d >= n_rim:
+        return False
+    key = min(c, d) * n_rim + max(c, d)
+    i = np.searchsorted(forbidden, key)
+    return i < forbidden.shape[0] and forbidden[i] == key
+
+
 @kernel
-def _refine(state, label, sigma, alpha, max_rounds, max_sweeps, rounds):
+def _refine(state, label, sigma, alpha, max_rounds, max_sweeps, forbidden, n_rim, rounds):
     """Split rounds and flip sweeps of the module docstring; NO_CAPACITY when room ran out (the
     caller grows the state and calls again: what was done stays done)."""
     he_to, he_next, he_face, face_he = state.he_to, state.he_next, state.he_face, state.face_he
@@ -164,7 +182,7 @@ def _refine(state, label, sigma, alpha, max_rounds, max_sweeps, rounds):
                 c = he_to[he_next[2 * e]]
                 d = he_to[he_next[2 * e + 1]]
                 if ((_inside_bounded_sphere(points, a, b, c, d) or _inside_bounded_sphere(points, b, a, d, c))
-                        and is_flip_ok(state, e)):
+                        and is_flip_ok(state, e) and not _joined_outside(forbidden, n_rim, c, d)):
                     flip(state, e)
                     flips += 1
             if flips == 0:

@@ -38,7 +38,7 @@ from ..errors import ParameterError
 
 __all__ = ["minimum_weight_triangulation", "ANGLE_TIE", "EXACT_LIMIT"]
 
-EXACT_LIMIT = 100
+EXACT_LIMIT = 50
 """Polygons of at most this many corners get the exact (O(n⁴)) minimum; longer ones Liepa's DP."""
 
 ANGLE_TIE = 1e-9
@@ -105,12 +105,14 @@ def _normal(p, a, b, c):
 def _liepa_dp(p, edge_normals, forbidden, tie, triangles, weight):
     """Liepa's O(n³) programme of the module docstring; writes the triangles and (angle, area);
     False if impossible.  Angles are compared as spreads |n₁ − n₂|² of unit normals (monotone),
-    and the unit normal of the triangle chosen for each pair (i, k) is kept for its parent."""
+    and the unit normal of the triangle chosen for each pair (i, k) is kept for its parent.  Every
+    table is kept twice, as [i, k] and as [k, i], so that the inner loop over m reads rows [i, m]
+    and [k, m]: contiguous memory (3-4x faster than reading the column [m, k])."""
     n = p.shape[0]
     spread = np.full((n, n), np.inf)
     area = np.full((n, n), np.inf)
     best_m = np.full((n, n), -1, np.int32)
-    chosen_normal = np.zeros((n, n, 3))
+    chosen_normal = np.zeros((n, n, 3))  # symmetric: [i, k] and [k, i] hold the same values
     en = np.zeros((n, 3))
     for j in range(n):
         length = math.sqrt(edge_normals[j, 0] ** 2 + edge_normals[j, 1] ** 2 + edge_normals[j, 2] ** 2)
@@ -118,8 +120,8 @@ def _liepa_dp(p, edge_normals, forbidden, tie, triangles, weight):
             for c in range(3):
                 en[j, c] = edge_normals[j, c] / length
     for i in range(n - 1):
-        spread[i, i + 1] = 0.0
-        area[i, i + 1] = 0.0
+        spread[i, i + 1] = spread[i + 1, i] = 0.0
+        area[i, i + 1] = area[i + 1, i] = 0.0
     for gap in range(2, n):
         for i in range(n - gap):
             k = i + gap
@@ -131,7 +133,7 @@ def _liepa_dp(p, edge_normals, forbidden, tie, triangles, weight):
             chosen = -1
             bx = by = bz = 0.0
             for m in range(i + 1, k):
-                if spread[i, m] == np.inf or spread[m, k] == np.inf:
+                if spread[i, m] == np.inf or spread[k, m] == np.inf:
                     continue
                 nx, ny, nz = _normal(p, i, m, k)
                 length = math.sqrt(nx * nx + ny * ny + nz * nz)
@@ -140,7 +142,7 @@ def _liepa_dp(p, edge_normals, forbidden, tie, triangles, weight):
                     nx /= length
                     ny /= length
                     nz /= length
-                    w = max(spread[i, m], spread[m, k])
+                    w = max(spread[i, m], spread[k, m])
                     if m == i + 1:
                         w = max(w, _unit_spread(nx, ny, nz, en[i, 0], en[i, 1], en[i, 2]))
                     else:
@@ -149,13 +151,13 @@ def _liepa_dp(p, edge_normals, forbidden, tie, triangles, weight):
                     if k == m + 1:
                         w = max(w, _unit_spread(nx, ny, nz, en[m, 0], en[m, 1], en[m, 2]))
                     else:
-                        w = max(w, _unit_spread(nx, ny, nz, chosen_normal[m, k, 0], chosen_normal[m, k, 1],
-                                                chosen_normal[m, k, 2]))
+                        w = max(w, _unit_spread(nx, ny, nz, chosen_normal[k, m, 0], chosen_normal[k, m, 1],
+                                                chosen_normal[k, m, 2]))
                     if closing:
                         w = max(w, _unit_spread(nx, ny, nz, en[n - 1, 0], en[n - 1, 1], en[n - 1, 2]))
                 else:
                     w = 4.0  # a degenerate triangle has no normal: the worst angle
-                a += area[i, m] + area[m, k]
+                a += area[i, m] + area[k, m]
                 band = tie * max(w, best_s) + tie * tie
                 if w < best_s - band or (w <= best_s + band and a < best_a):
                     best_s = w
@@ -163,12 +165,12 @@ def _liepa_dp(p, edge_normals, forbidden, tie, triangles, weight):
                     chosen = m
                     bx, by, bz = nx, ny, nz
             if chosen >= 0:
-                spread[i, k] = best_s
-                area[i, k] = best_a
+                spread[i, k] = spread[k, i] = best_s
+                area[i, k] = area[k, i] = best_a
                 best_m[i, k] = chosen
-                chosen_normal[i, k, 0] = bx
-                chosen_normal[i, k, 1] = by
-                chosen_normal[i, k, 2] = bz
+                chosen_normal[i, k, 0] = chosen_normal[k, i, 0] = bx
+                chosen_normal[i, k, 1] = chosen_normal[k, i, 1] = by
+                chosen_normal[i, k, 2] = chosen_normal[k, i, 2] = bz
     if best_m[0, n - 1] < 0:
         return False
     weight[0] = 2.0 * math.asin(min(1.0, 0.5 * math.sqrt(spread[0, n - 1])))
