@@ -209,6 +209,13 @@ def test_borders_of_open_surfaces_are_left_unless_asked():
     assert len(result.filled) == 1 and mf.analyze(capped).closed
 
 
+def test_a_single_triangle_island_caps_to_a_closed_pillow_when_asked():
+    triangle = mf.Mesh(np.eye(3), np.array([[0, 1, 2]]))
+    assert repair.holes(triangle)[0].border
+    out, result = repair.fill_holes(triangle, holes="all")
+    assert result.left_open == () and out.faces.tolist() == [[0, 1, 2], [1, 0, 2]] and mf.analyze(out).closed
+
+
 def test_selection_by_edge_count_diameter_index_and_predicate():
     sphere = mf.shapes.icosphere(3)
     holed = _without_faces(sphere, np.concatenate([_cap(sphere, [0, 0, 1], 6), _cap(sphere, [0, 0, -1], 40)]))

@@ -82,6 +82,23 @@ def subdivision():
                   labels=("control mesh (tri, quad, pentagon)", "Catmull-Clark, 2 levels"), size=PAIR)
 
 
+@figure("holes", "holes.md")
+def holes():
+    from meshforge.repair import fill_holes
+
+    spot = spot_triangles()
+    centre = spot.vertices[spot.faces].mean(axis=1)
+    diagonal = spot.bbox_diagonal
+    cut = np.zeros(spot.n_faces, bool)
+    for direction, r in (((1, 1, 1), 0.07), ((1, 0.1, 1), 0.05), ((0.3, 1, 1.2), 0.06), ((1.2, 0.6, 0.2), 0.05)):
+        seed = spot.vertices[np.argmax(spot.vertices @ np.array(direction, float))]
+        cut |= np.linalg.norm(centre - seed, axis=1) < r * diagonal
+    holed, _ = mf.repair.clean(mf.Mesh(spot.vertices, spot.faces[~cut]))
+    filled, result = fill_holes(holed)
+    return render(holed, compare=filled, edges=True, view="iso", size=PAIR, back_color="#d05030",
+                  labels=(f"{len(result.filled)} holes", f"filled: +{result.faces_added} faces (Liepa, C1)"))
+
+
 @figure("decimation", "decimation.md")
 def decimation():
     from meshforge.decimation import decimate

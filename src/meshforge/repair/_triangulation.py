@@ -301,7 +301,7 @@ def _exact_dp(p, edge_normals, forbidden, tie, triangles, weight):
         return False
     angle = 2.0 * math.asin(min(1.0, 0.5 * math.sqrt(least)))
     # ties: spreads within the angle tolerance of the bottleneck count as equal
-    limit = 4.0 * math.sin(0.5 * min(math.pi, angle + tie)) ** 2
+    limit = 4.0 * math.sin(0.5 * (angle + tie)) ** 2 if angle + tie < math.pi else np.inf
     # pass 2: the least area among the triangulations within the limit
     best_area = np.full(total, np.inf)
     left = np.full(total, -1, np.int32)
