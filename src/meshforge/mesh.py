@@ -519,14 +519,23 @@ class Mesh(Cached):
                                    else self._check_attributes(corner_attributes, mesh.n_corners, "corner"))
         return mesh
 
-    def triangulate(self) -> "Mesh":
+    def triangulate(self, *, method: str = "auto") -> "Mesh":
         """Split every polygon into triangles; triangle meshes are returned unchanged.
 
-        Quads are cut along their shorter diagonal; larger polygons are fanned from their first
-        corner (right for convex polygons).  Face attributes are repeated on each triangle and
-        corner attributes follow their corners; face attribute ``"source_face"`` is added to
-        map each triangle to the polygon it came from.
+        ``method="auto"``: quads are cut along their shorter diagonal and larger convex polygons
+        fanned from their first corner; polygons that are not convex (a corner turning against
+        the polygon's normal — a fan would fold them into overlapping triangles), and quads whose
+        shorter diagonal lies outside, are triangulated by the minimum (max dihedral, area)
+        weight programme of hole filling (Liepa 2003; Barequet & Sharir 1995), which for a flat
+        polygon picks a triangulation without folds.  ``"minimum-weight"`` uses that programme for
+        every polygon of more than three corners, ``"fan"`` fans every polygon.  Face attributes
+        are repeated on each triangle and corner attributes follow their corners; face attribute
+        ``"source_face"`` is added to map each triangle to the polygon it came from.
         """
+        if method not in ("auto", "fan", "minimum-weight"):
+            from .errors import ParameterError
+
+            raise ParameterError(f"method must be 'auto', 'fan' or 'minimum-weight', got {method!r}")
         if self.is_triangle_mesh or self.n_faces == 0:
             return self
         degrees = self.face_degrees.astype(np.int64)
@@ -536,7 +545,7 @@ class Mesh(Cached):
         # The i-th triangle of a face uses its corners (0, i+1, i+2): the fan.
         local = np.arange(len(source)) - np.repeat(np.cumsum(n_tris) - n_tris, n_tris)
         corners = np.stack([starts[source], starts[source] + local + 1, starts[source] + local + 2], axis=1)
-        quads = np.flatnonzero(degrees == 4)
+        quads = np.flatnonzero(degrees == 4) if method == "auto" else np.zeros(0, np.int64)
         if len(quads):
             p = self._vertices[self._face_indices[starts[quads, None] + np.arange(4)]]
             d02 = np.linalg.norm(p[:, 2] - p[:, 0], axis=1)
@@ -546,6 +555,21 @@ class Mesh(Cached):
             s = starts[flip]
             corners[first] = np.stack([s + 1, s + 2, s + 3], axis=1)
             corners[first + 1] = np.stack([s + 1, s + 3, s], axis=1)
+        if method == "minimum-weight":
+            bent = np.flatnonzero(degrees > 3)
+        elif method == "auto":
+            bent = self._folding_polygons(corners, n_tris)
+        else:
+            bent = np.zeros(0, np.int64)
+        if len(bent):
+            from .repair import minimum_weight_triangulation
+
+            first = np.cumsum(n_tris) - n_tris
+            for f in bent:
+                ring = starts[f] + np.arange(degrees[f])
+                triangles, _, _ = minimum_weight_triangulation(self._vertices[self._face_indices[ring]])
+                if triangles is not None:
+                    corners[first[f]:first[f] + n_tris[f]] = ring[triangles]
         corners = corners.astype(np.int64)
         face_attributes = {name: values[source] for name, values in self._face_attributes.items()}
         face_attributes["source_face"] = source.astype(INDEX_DTYPE)
@@ -557,6 +581,21 @@ class Mesh(Cached):
             corner_attributes={name: values[corners.ravel()] for name, values in self._corner_attributes.items()},
             allow_degenerate_faces=True,
         )
+
+    def _folding_polygons(self, corners: np.ndarray, n_tris: np.ndarray) -> np.ndarray:
+        """Polygons (of more than three corners) whose chosen triangles fold: a triangle whose
+        normal points against the polygon's vector area (Newell), i.e. a reflex corner was cut."""
+        p = self._vertices[self._face_indices]
+        big = np.repeat(self.face_degrees > 3, n_tris)
+        if not big.any():
+            return np.zeros(0, np.int64)
+        tri = p[corners]
+        normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        polygon = self.face_vector_areas
+        owner = np.repeat(np.arange(self.n_faces), n_tris)
+        scale = np.linalg.norm(polygon, axis=1)[owner] * np.linalg.norm(normal, axis=1)
+        folded = big & ((normal * polygon[owner]).sum(axis=1) <= 1e-12 * scale)
+        return np.unique(owner[folded])
 
     # ------------------------------------------------------------------ display
     def __repr__(self) -> str:

@@ -33,6 +33,7 @@ def tour_steps():
         ("editing", _tour_editing),
         ("subdivision", _tour_subdivision),
         ("smoothing", _tour_smoothing),
+        ("hole filling", _tour_holes),
         ("decimation", _tour_decimation),
         ("rendering", _tour_render),
     ]
@@ -143,6 +144,13 @@ def _tour_smoothing():
     for method in smoothing.METHODS.values():
         method(sphere)
     smoothing.fair(data.load("hole_capsule").triangulate(), [0, 1, 2])
+
+
+def _tour_holes():
+    from .. import data, repair
+
+    repair.fill_holes(data.load("hole_capsule"))  # triangulation (exact), refinement, fairing
+    repair.minimum_weight_triangulation(data.load("hole_capsule").vertices[:8], exact=False)
 
 
 def _tour_decimation():
