@@ -233,6 +233,29 @@ def _spread_to(normals, s, ex, ey, ez):
     return dx * dx + dy * dy + dz * dz
 
 
+@kernel(inner=True)
+def _least_bottleneck(bottleneck, normals, s, first, count):
+    """min over the sub-polygon's apex states t = first … first + count − 1 of
+    max(bottleneck[t], spread between triangle s and triangle t)."""
+    best = np.inf
+    for t in range(first, first + count):
+        best = min(best, max(bottleneck[t], _spread(normals, s, t)))
+    return best
+
+
+@kernel(inner=True)
+def _least_area(best_area, normals, s, first, count, limit):
+    """(least area, offset of its state) over the apex states t = first … first + count − 1 whose
+    triangle meets triangle s within the spread limit; (inf, −1) when none does."""
+    least = np.inf
+    at = -1
+    for t in range(first, first + count):
+        if best_area[t] < least and _spread(normals, s, t) <= limit:
+            least = best_area[t]
+            at = t - first
+    return least, at
+
+
 @kernel
 def _exact_dp(p, edge_normals, forbidden, tie, triangles, weight):
     """The exact two-pass programme over (i, k, apex m) of the module docstring."""
@@ -282,17 +305,9 @@ def _exact_dp(p, edge_normals, forbidden, tie, triangles, weight):
                 s = base[i, k] + m - i - 1
                 b = local[s]
                 if m > i + 1:
-                    best = np.inf
-                    for m2 in range(i + 1, m):
-                        t = base[i, m] + m2 - i - 1
-                        best = min(best, max(bottleneck[t], _spread(normals, s, t)))
-                    b = max(b, best)
+                    b = max(b, _least_bottleneck(bottleneck, normals, s, base[i, m], m - i - 1))
                 if k > m + 1:
-                    best = np.inf
-                    for m2 in range(m + 1, k):
-                        t = base[m, k] + m2 - m - 1
-                        best = min(best, max(bottleneck[t], _spread(normals, s, t)))
-                    b = max(b, best)
+                    b = max(b, _least_bottleneck(bottleneck, normals, s, base[m, k], k - m - 1))
                 bottleneck[s] = b
     least = np.inf
     for m in range(1, n - 1):
@@ -317,20 +332,12 @@ def _exact_dp(p, edge_normals, forbidden, tie, triangles, weight):
                     continue
                 a_left = 0.0
                 if m > i + 1:
-                    a_left = np.inf
-                    for m2 in range(i + 1, m):
-                        t = base[i, m] + m2 - i - 1
-                        if best_area[t] < a_left and _spread(normals, s, t) <= limit:
-                            a_left = best_area[t]
-                            left[s] = m2
+                    a_left, at = _least_area(best_area, normals, s, base[i, m], m - i - 1, limit)
+                    left[s] = i + 1 + at
                 a_right = 0.0
                 if k > m + 1:
-                    a_right = np.inf
-                    for m2 in range(m + 1, k):
-                        t = base[m, k] + m2 - m - 1
-                        if best_area[t] < a_right and _spread(normals, s, t) <= limit:
-                            a_right = best_area[t]
-                            right[s] = m2
+                    a_right, at = _least_area(best_area, normals, s, base[m, k], k - m - 1, limit)
+                    right[s] = m + 1 + at
                 best_area[s] = area[s] + a_left + a_right
     chosen = -1
     least_area = np.inf
