@@ -283,7 +283,7 @@ def test_bad_parameters_raise_parameter_error_naming_them(kwargs):
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**31 - 1), n_holes=st.integers(1, 4), shape=st.sampled_from(["sphere", "torus"]))
-def test_punched_holes_fill_back_to_a_closed_manifold_with_the_same_euler_characteristic(seed, n_holes, shape):
+def test_punched_holes_fill_back_to_a_closed_manifold_with_the_same_euler_characteristic_and_no_crossings(seed, n_holes, shape):
     rng = np.random.default_rng(seed)
     mesh = mf.shapes.icosphere(2) if shape == "sphere" else mf.shapes.torus(n_major=24, n_minor=10)
     chi = mf.analyze(mesh).euler
@@ -304,6 +304,7 @@ def test_punched_holes_fill_back_to_a_closed_manifold_with_the_same_euler_charac
     assert result.holes_left == 0
     assert topology.closed and topology.manifold and topology.oriented
     assert topology.euler == chi and topology.components == 1
+    assert len(repair.self_intersections(out)) == 0  # the patches cross nothing
 
 
 # ------------------------------------------------------------------------------------- real data
