@@ -19,7 +19,12 @@ input): ``patch RMS dev`` / ``patch max dev`` — area-weighted RMS and max of |
 centroids c of patch faces (sphere only) — and triangle quality: the median smallest angle
 (degrees) and the share of patch triangles with a smallest angle under 30°.
 
-Run: ``python benchmarks/bench_holes.py`` (from the repository root, with ``../shared/meshes``).
+A last table times self-intersection detection: meshforge ``self_intersections`` (face pairs)
+against PyMeshLab ``compute_selection_by_self_intersections_per_face`` and pymeshfix
+``select_intersecting_triangles`` (faces), on conrod.stl, lato000 and stanford-bunny (cleaned
+with ``repair.clean``, not cut); the column is the number of faces involved.
+
+Run: ``python benchmarks/bench_holes.py [holes|crossings]`` (from the repository root, with ``../shared/meshes``).
 """
 
 from __future__ import annotations
@@ -171,7 +176,45 @@ def table(label, mesh, *, sphere=False, repeat=3, borders=False):
     t.print()
 
 
-def main():
+def crossings_table(label, mesh):
+    v, f = np.array(mesh.vertices), np.array(mesh.faces, dtype=np.int32)
+
+    def faces(result):
+        return {"faces involved": int(len(np.unique(np.asarray(result))))}
+
+    def pymeshlab_run():
+        import pymeshlab
+
+        ms = pymeshlab.MeshSet()
+        ms.add_mesh(pymeshlab.Mesh(v, f))
+        ms.compute_selection_by_self_intersections_per_face()
+        return np.flatnonzero(ms.current_mesh().face_selection_array())
+
+    def pymeshfix_run():
+        import pymeshfix
+
+        tin = pymeshfix.PyTMesh()
+        tin.set_quiet(True)
+        tin.load_array(v, f)
+        return tin.select_intersecting_triangles()
+
+    t = Table(f"self-intersections - {label}")
+    t.add("meshforge self_intersections", lambda: repair.self_intersections(mesh), quality=faces)
+    t.add("pymeshlab compute_selection_by_self_intersections_per_face", pymeshlab_run, quality=faces,
+          requires="pymeshlab")
+    t.add("pymeshfix select_intersecting_triangles", pymeshfix_run, quality=faces, requires="pymeshfix")
+    t.print()
+
+
+def main(which=("holes", "crossings")):
+    if "crossings" in which:
+        for name in ("conrod.stl", "lato000.ply", "stanford-bunny.obj"):
+            mesh = shared_triangles(name)
+            if mesh is not None:
+                mesh, _ = repair.clean(mesh)
+                crossings_table(f"{name} ({mesh.n_faces} faces)", mesh)
+    if "holes" not in which:
+        return
     holed = punched_sphere()
     sizes = sorted(h.edges for h in repair.holes(holed))
     table(f"sphere with 8 holes ({holed.n_faces} faces, holes of {sizes} edges)", holed, sphere=True)
@@ -188,4 +231,6 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    main(sys.argv[1:] or ("holes", "crossings"))
