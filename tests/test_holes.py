@@ -229,6 +229,20 @@ def test_selection_by_edge_count_diameter_index_and_predicate():
         assert result.left_open[0][1] == "not selected" and mf.analyze(out).boundary_loops == 1
 
 
+def test_a_hole_with_an_island_inside_is_left_open_and_reported():
+    sphere = mf.shapes.icosphere(3)
+    island = mf.shapes.icosphere(1, radius=0.1)
+    centre = sphere.vertices[sphere.faces].mean(axis=1)
+    vertices = np.concatenate([sphere.vertices, island.vertices + [0, 0, 0.97]])  # in the hole's opening
+    faces = np.concatenate([sphere.faces[centre[:, 2] < 0.8], island.faces + sphere.n_vertices])
+    mesh, _ = repair.clean(mf.Mesh(vertices, faces))
+    out, result = repair.fill_holes(mesh)
+    assert result.left_open == ((0, "island"),) and result.holes_left == 1 and out is mesh
+    far = mesh.copy_with(vertices=np.where(np.arange(mesh.n_vertices)[:, None] >= mesh.n_vertices - island.n_vertices,
+                                           mesh.vertices + [0, 0, 3.0], mesh.vertices))
+    assert repair.fill_holes(far)[1].left_open == ()  # an island far away does not matter
+
+
 def test_hole_longer_than_the_dp_limit_is_split_and_still_closed(monkeypatch):
     from meshforge.repair import _holes
 

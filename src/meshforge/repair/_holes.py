@@ -72,7 +72,8 @@ class FillResult:
     ``holes``: boundary loops found; ``filled``: indices (into :func:`holes`) of the holes
     closed; ``left_open``: (index, reason) of the others — ``"border"`` (an open surface's
     outline), ``"not selected"`` (by ``max_edges``, ``max_diameter`` or ``holes``),
-    ``"non-manifold"`` (every triangulation would repeat an edge of the mesh); ``split``: the
+    ``"non-manifold"`` (every triangulation would repeat an edge of the mesh), ``"island"``
+    (another component lies in the hole, which a patch would cross); ``split``: the
     filled holes longer than :data:`DP_LIMIT` edges that were cut into parts first;
     ``faces_added``, ``vertices_added``; ``max_dihedral``: the largest dihedral angle (degrees)
     of the triangulations before refinement; ``refinement_rounds``; ``fairing``: what fairing
@@ -217,6 +218,12 @@ def fill_holes(mesh: Mesh, *, max_edges: int | None = None, max_diameter: float 
         angles.append(angle)
         if parted:
             split.append(hole.index)
+    crossed = _islands_crossed(mesh, he, patches)
+    if crossed:
+        keep = [k for k in range(len(patches)) if k not in crossed]
+        left_open.extend((patches[k][0].index, "island") for k in crossed)
+        split = [i for i in split if i not in {patches[k][0].index for k in crossed}]
+        patches, angles = [patches[k] for k in keep], [angles[k] for k in keep]
     left_open.sort()
     if not patches:
         return mesh, FillResult(holes=len(inventory), filled=(), left_open=tuple(left_open), split=(),
@@ -309,6 +316,32 @@ def _triangulate_hole(mesh: Mesh, he, loop: np.ndarray, blocked: np.ndarray):
         triangles.append(loop[corners[local]])
         angle = max(angle, piece_angle)
     return np.concatenate(triangles).astype(INDEX_DTYPE), angle, n > DP_LIMIT
+
+
+def _islands_crossed(mesh: Mesh, he, patches) -> set:
+    """The patches (by position) that another component comes close to: an island inside the
+    hole, which a patch would cross (Liepa's method ignores islands).  Close: within the mean
+    edge length at the rim plus a tenth of the hole's diameter of the (unrefined) patch."""
+    labels = he.components().vertex_labels
+    if len(patches) == 0 or labels.max() < 1:
+        return set()
+    from ..geometry.spatial import BVH
+
+    triangles = np.concatenate([t for _, t in patches])
+    owner = np.concatenate([np.full(len(t), k) for k, (_, t) in enumerate(patches)])
+    bvh = BVH(Mesh(mesh.vertices, triangles, allow_degenerate_faces=True))
+    sigma = _boundary_sigma(mesh)
+    reach = np.array([sigma[h.vertices].mean() + 0.1 * h.diameter for h, _ in patches])
+    component = np.array([h.component for h, _ in patches])
+    low = np.min([mesh.vertices[h.vertices].min(axis=0) - r for (h, _), r in zip(patches, reach)], axis=0)
+    high = np.max([mesh.vertices[h.vertices].max(axis=0) + r for (h, _), r in zip(patches, reach)], axis=0)
+    near = np.flatnonzero((labels >= 0) & (mesh.vertices >= low).all(axis=1) & (mesh.vertices <= high).all(axis=1))
+    if not len(near):
+        return set()
+    distance, face = bvh.closest_point(mesh.vertices[near])[:2]
+    k = owner[np.asarray(face, dtype=np.int64)]
+    hit = (labels[near] != component[k]) & (np.asarray(distance) <= reach[k])
+    return set(np.unique(k[hit]).tolist())
 
 
 def _balanced_chord(points: np.ndarray, blocked: np.ndarray) -> tuple[int, int]:
