@@ -27,8 +27,6 @@ from .errors import (
     SolverError,
 )
 
-__version__ = "0.1.0"
-
 SUBPACKAGES = (
     "analysis", "cli", "data", "decimation", "editing", "errors", "geometry", "halfedge", "io", "mesh",
     "interop", "linalg", "orientation", "progressive", "render", "repair", "shapes", "smoothing", "subdivision",
@@ -65,4 +63,31 @@ _ERRORS = [
 __all__ = [*_NAMES, *(name for name in SUBPACKAGES if name != "cli"), *_ERRORS]
 
 
-__getattr__, __dir__ = attach(__name__, SUBPACKAGES, _NAMES)
+_getattr, __dir__ = attach(__name__, SUBPACKAGES, _NAMES)
+
+
+def _version() -> str:
+    """The version in pyproject.toml: the source tree's when run from one, else the installed metadata's."""
+    import re
+    from pathlib import Path
+
+    pyproject = Path(__file__).resolve().parents[2] / "pyproject.toml"  # src/meshforge/__init__.py in a clone
+    if pyproject.is_file():
+        project = re.search(r"^\[project\]$(.*?)(?=^\[|\Z)", pyproject.read_text(encoding="utf-8"), re.M | re.S)
+        if project and re.search(r'^name\s*=\s*"meshforge"', project.group(1), re.M):
+            found = re.search(r'^version\s*=\s*"([^"]+)"', project.group(1), re.M)
+            if found:
+                return found.group(1)
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("meshforge")
+    except PackageNotFoundError:  # neither installed nor a source tree (a copied folder)
+        return "0+unknown"
+
+
+def __getattr__(name: str):
+    if name == "__version__":  # read on first use: importlib.metadata costs more than the rest of the import
+        globals()["__version__"] = value = _version()
+        return value
+    return _getattr(name)
