@@ -73,7 +73,7 @@ def _tour_normals_curvature():
     from ..geometry import curvature, normals
 
     for mesh in (shapes.icosphere(2), data.load("spot_control")):
-        for weights in normals.WEIGHTINGS:
+        for weights in normals.WEIGHTS:
             normals.vertex_normals(mesh, weights=weights)
         normals.corner_normals(mesh)
     sphere = shapes.icosphere(2)

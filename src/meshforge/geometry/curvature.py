@@ -37,7 +37,7 @@ def mean_curvature(mesh: Mesh) -> np.ndarray:
     """(V,) signed mean curvature H = ½ (mean-curvature normal) · n; 0 on the boundary."""
     area = _safe(vertex_areas(mesh, "voronoi", clamp=True))  # clamped like the Laplacian, as PMP pairs them
     normal_curvature = -(laplacian(mesh, "cotan") @ mesh.vertices) / area[:, None]
-    sign = np.sign(np.einsum("ij,ij->i", normal_curvature, vertex_normals(mesh, weighting="angle")))
+    sign = np.sign(np.einsum("ij,ij->i", normal_curvature, vertex_normals(mesh, weights="angle")))
     h = 0.5 * np.linalg.norm(normal_curvature, axis=1) * np.where(sign == 0, 1.0, sign)
     h[_boundary_vertices(mesh)] = 0.0
     return h
@@ -69,7 +69,7 @@ def principal_curvatures(mesh: Mesh) -> PrincipalCurvatures:
     k1, k2 = h + root, h - root
     boundary = _boundary_vertices(mesh)
     k1[boundary] = k2[boundary] = 0.0
-    normals = vertex_normals(mesh, weighting="angle")
+    normals = vertex_normals(mesh, weights="angle")
     edges = mesh.edges
     both = np.concatenate([edges, edges[:, ::-1]])
     order = np.argsort(both[:, 0], kind="stable")
