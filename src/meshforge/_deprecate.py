@@ -13,20 +13,29 @@ def renamed_keyword(old: str, new: str, since: str = "0.2"):
 
     A call with ``old=value`` warns ``DeprecationWarning`` ("<function>: '<old>' is deprecated
     since <since>, use '<new>'") and passes the value on as ``new``; giving both is a
-    :class:`~meshforge.errors.ParameterError`.
+    :class:`~meshforge.errors.ParameterError`.  Stacked decorators of one function make one
+    wrapper (the renames merged), so the warning always points at the caller's line: Python
+    shows a ``DeprecationWarning`` by default only when it is attributed to ``__main__``.
     """
 
     def decorate(function):
-        @functools.wraps(function)
-        def wrapper(*args, **kwargs):
-            if old in kwargs:
-                if new in kwargs:
-                    raise ParameterError(f"{function.__name__}: give '{new}' only ('{old}' is its deprecated name)")
-                warnings.warn(f"{function.__name__}: '{old}' is deprecated since meshforge {since}, use '{new}'",
-                              DeprecationWarning, stacklevel=2)
-                kwargs[new] = kwargs.pop(old)
-            return function(*args, **kwargs)
+        renames = {**getattr(function, "_renamed_keywords", {}), old: (new, since)}
+        target = getattr(function, "_renamed_target", function)
 
+        @functools.wraps(target)
+        def wrapper(*args, **kwargs):
+            for old_name, (new_name, version) in renames.items():
+                if old_name in kwargs:
+                    if new_name in kwargs:
+                        raise ParameterError(f"{target.__name__}: give '{new_name}' only ('{old_name}' is its "
+                                             f"deprecated name)")
+                    warnings.warn(f"{target.__name__}: '{old_name}' is deprecated since meshforge {version}, "
+                                  f"use '{new_name}'", DeprecationWarning, stacklevel=2)
+                    kwargs[new_name] = kwargs.pop(old_name)
+            return target(*args, **kwargs)
+
+        wrapper._renamed_keywords = renames
+        wrapper._renamed_target = target
         return wrapper
 
     return decorate
