@@ -86,7 +86,7 @@ def _version() -> str:
         return "0+unknown"
 
 
-def __getattr__(name: str):
+def __getattr__(name: str):  # no return annotation: importing typing would double the import time
     if name == "__version__":  # read on first use: importlib.metadata costs more than the rest of the import
         globals()["__version__"] = value = _version()
         return value

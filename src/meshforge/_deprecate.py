@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import functools
 import warnings
+from typing import Any, Callable, TypeVar, cast
 
 from .errors import ParameterError
 
+F = TypeVar("F", bound=Callable[..., Any])
 
-def renamed_keyword(old: str, new: str, since: str = "0.2"):
+
+def renamed_keyword(old: str, new: str, since: str = "0.2") -> Callable[[F], F]:
     """Decorator: accept the keyword ``old`` as a deprecated spelling of ``new``.
 
     A call with ``old=value`` warns ``DeprecationWarning`` ("<function>: '<old>' is deprecated
@@ -18,12 +21,12 @@ def renamed_keyword(old: str, new: str, since: str = "0.2"):
     shows a ``DeprecationWarning`` by default only when it is attributed to ``__main__``.
     """
 
-    def decorate(function):
-        renames = {**getattr(function, "_renamed_keywords", {}), old: (new, since)}
-        target = getattr(function, "_renamed_target", function)
+    def decorate(function: F) -> F:
+        renames: dict[str, tuple[str, str]] = {**getattr(function, "_renamed_keywords", {}), old: (new, since)}
+        target: Callable[..., Any] = getattr(function, "_renamed_target", function)
 
         @functools.wraps(target)
-        def wrapper(*args, **kwargs):
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
             for old_name, (new_name, version) in renames.items():
                 if old_name in kwargs:
                     if new_name in kwargs:
@@ -34,21 +37,20 @@ def renamed_keyword(old: str, new: str, since: str = "0.2"):
                     kwargs[new_name] = kwargs.pop(old_name)
             return target(*args, **kwargs)
 
-        wrapper._renamed_keywords = renames
-        wrapper._renamed_target = target
-        return wrapper
+        vars(wrapper).update(_renamed_keywords=renames, _renamed_target=target)
+        return cast(F, wrapper)
 
     return decorate
 
 
-def renamed_function(function, old_name: str, since: str = "0.2"):
+def renamed_function(function: F, old_name: str, since: str = "0.2") -> F:
     """A deprecated alias of ``function`` under its old name ``old_name``: warns, then calls it."""
 
     @functools.wraps(function)
-    def alias(*args, **kwargs):
+    def alias(*args: Any, **kwargs: Any) -> Any:
         warnings.warn(f"{old_name} is deprecated since meshforge {since}, use {function.__module__}."
                       f"{function.__qualname__}", DeprecationWarning, stacklevel=2)
         return function(*args, **kwargs)
 
     alias.__name__ = alias.__qualname__ = old_name.rsplit(".", 1)[-1]
-    return alias
+    return cast(F, alias)
