@@ -68,6 +68,11 @@ def test_import_meshforge_does_not_read_the_package_metadata():
     assert done.stdout.strip() == pyproject_version()
 
 
+def test_the_changelog_has_a_section_for_this_version():
+    changelog = (ROOT / "CHANGELOG.md").read_text(encoding="utf-8")
+    assert re.search(rf"^## \[{re.escape(pyproject_version())}\]", changelog, re.M)
+
+
 def test_the_command_line_prints_the_version():
     from meshforge.cli import main
 
