@@ -166,6 +166,17 @@ def halfedge():
                   labels=("valence of Spot's triangles", "hole_capsule: boundary loops"))
 
 
+@figure("interop", "interop.md")
+def interop():
+    from meshforge.interop.layout import triangulate_with_map
+
+    quads = mf.data.load("spot")
+    triangles, face_map = triangulate_with_map(quads)  # what trimesh, Open3D and glTF hold
+    return render(quads, compare=triangles, edges=True, view="iso-back", size=PAIR,
+                  labels=(f"{quads.n_faces} quads", f"{triangles.n_faces} triangles, mapped back to "
+                                                             f"{face_map.source_face.max() + 1} quads"))
+
+
 @figure("render", "render.md")
 def rendering():
     mesh = spot_triangles()
