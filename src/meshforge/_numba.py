@@ -280,7 +280,11 @@ def kernel(function=None, *, inner: bool = False, refcount: bool = True, inline:
     """
     if function is None:
         return lambda f: kernel(f, inner=inner, refcount=refcount, inline=inline)
-    options = dict(cache=cache_dir is not None, nogil=True, error_model="numpy")
+    # A function without a Python source file (defined by exec, as a docs example is) is not
+    # cached: numba would find its entry again in the next process but not the module to load it in.
+    source = function.__code__.co_filename
+    cacheable = cache_dir is not None and source.endswith(".py") and os.path.isfile(source)
+    options = dict(cache=cacheable, nogil=True, error_model="numpy")
     if not refcount:
         options["_nrt"] = False
     if inline:
