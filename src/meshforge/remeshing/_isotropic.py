@@ -1,0 +1,373 @@
+"""Isotropic and adaptive remeshing: the Botsch–Kobbelt loop on the editing core.
+
+Per iteration (Botsch & Kobbelt 2004, §4): split long edges, collapse short edges, flip toward
+valence 6, tangential relaxation, projection onto the input.  The four local passes are numba
+kernels over the editable state (:mod:`._passes`); projection is one batched closest-point query
+of the input's own triangles (:class:`~meshforge.geometry.spatial.BVH`), and, for vertices on
+a feature or boundary line, of the input's feature segments.  The sizing field is constant for
+:func:`isotropic` and follows the curvature for :func:`adaptive` (Dunyach et al. 2013).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..errors import MeshError, NonManifoldError, ParameterError
+from ..mesh import Mesh
+
+__all__ = ["isotropic", "adaptive", "RemeshingResult"]
+
+MAX_FACES = 100_000_000
+"""Refuse a target length that would make more faces than this (est. area / (√3/4 · L²))."""
+
+FOLD_ANGLE = 90.0
+"""A collapse is refused when a surviving face would turn by more than this (degrees) or degenerate."""
+
+
+@dataclass(frozen=True)
+class RemeshingResult:
+    """What a remeshing run did (lengths in mesh units)."""
+
+    method: str
+    iterations: int
+    target_edge_length: float
+    """The isotropic target L (for adaptive: the mean of the sizing field over the input vertices)."""
+    min_length: float
+    max_length: float
+    vertices_before: int
+    faces_before: int
+    vertices_after: int
+    faces_after: int
+    splits: int
+    collapses: int
+    flips: int
+    feature_edges: int
+    """Input edges kept as features: sharp edges and (unless kept fixed) boundary edges."""
+    corners: int
+    """Input vertices pinned as feature corners (on a number of feature edges other than 0 and 2)."""
+    nonmanifold_vertices_added: int
+    """Vertex copies made by cutting non-manifold input (0 for manifold input)."""
+    degenerate_faces_removed: int
+    seconds: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+# ---------------------------------------------------------------------- public functions
+def isotropic(mesh: Mesh, *, edge_length: float | None = None, relative_length: float | None = None,
+              diagonal_fraction: float | None = None, iterations: int = 10, feature_angle: float = 45.0,
+              features: bool = True, keep_boundary: bool = False, projection: bool = True,
+              callback=None) -> tuple[Mesh, RemeshingResult]:
+    """Isotropic remeshing toward one target edge length L (Botsch & Kobbelt's incremental loop).
+
+    Each iteration: split every edge longer than 4/3 L at its midpoint; collapse every edge
+    shorter than 4/5 L unless the link condition fails, a face would fold, or an edge longer than
+    4/3 L would appear; flip an edge when that lowers Σ (valence − target)² over its four
+    vertices (target 6, 4 on the boundary); move each vertex to the area-weighted centroid of its
+    faces projected into its tangent plane, p ← p + (I − n nᵀ)(c − p); project onto the input.
+    The bounds 4/3 and 4/5 make a split or collapse land closest to L: |4/3 L − L| = |2/3 L − L|
+    and |4/5 L − L| = |6/5 L − L|.
+
+    M. Botsch, L. Kobbelt, "A Remeshing Approach to Multiresolution Modeling", Eurographics
+    Symposium on Geometry Processing 2004; area-weighted centroids as in M. Dunyach,
+    D. Vanderhaeghe, L. Barthe, M. Botsch, "Adaptive Remeshing for Real-Time Mesh Deformation",
+    Eurographics 2013 short papers.
+
+    Features (on by default): edges sharper than ``feature_angle`` and boundary edges are
+    feature lines — never flipped, collapsed only along the line, split vertices projected onto
+    the input's feature segments; corners (vertices on ≠ 2 feature edges) never move.
+    Non-manifold input is cut into a manifold first (:func:`meshforge.repair.split_nonmanifold`);
+    polygons are triangulated; faces repeating a vertex are dropped.  Topology is kept: the
+    Euler characteristic and the boundary loops of every component.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    edge_length : float, optional
+        Target edge length L in mesh units.
+    relative_length : float, optional
+        L as a multiple of the mean input edge length.  Default (none of the three given): 1.0.
+    diagonal_fraction : float, optional
+        L as a fraction of the bounding-box diagonal (PyMeshLab's convention, e.g. 0.01).
+    iterations : int, default 10
+        Iterations of the loop (pmp-library's and gpytoolbox's default).
+    feature_angle : float, default 45.0
+        Dihedral angle in degrees above which an edge is a feature.
+    features : bool, default True
+        Detect sharp edges; ``False`` keeps only the boundary as a feature line.
+    keep_boundary : bool, default False
+        Keep the boundary exactly: boundary vertices pinned, boundary edges neither split nor
+        collapsed.  By default boundary vertices slide along the input boundary.
+    projection : bool, default True
+        Project onto the input surface after each relaxation.
+    callback : callable, optional
+        Called with the iteration number (1-based) after each iteration.
+
+    Returns
+    -------
+    (Mesh, RemeshingResult)
+    """
+    _check_iterations(iterations)
+    prepared = _prepare(mesh)
+    length = _target_length(prepared.mesh, edge_length, relative_length, diagonal_fraction)
+    sizing = np.full(prepared.mesh.n_vertices, length)
+    return _remesh(prepared, sizing, "isotropic", length, length, length, iterations, feature_angle, features,
+                   keep_boundary, projection, callback, None)
+
+
+def adaptive(mesh: Mesh, *, min_length: float | None = None, max_length: float | None = None,
+             approximation_error: float | None = None, iterations: int = 10, feature_angle: float = 45.0,
+             features: bool = True, keep_boundary: bool = False, projection: bool = True,
+             callback=None) -> tuple[Mesh, RemeshingResult]:
+    """Curvature-adaptive remeshing: the same loop with a sizing field L(x) from the curvature.
+
+    L(x) = √(6ε/κ(x) − 3ε²), clamped to [min_length, max_length], with κ the largest absolute
+    principal curvature and ε the approximation error: the edge length at which a chord of a
+    circle of radius 1/κ stays within ε of it (Dunyach et al. 2013, Eq. 1).  An edge is split
+    above 4/3 and collapsed below 4/5 of the smaller sizing of its ends; new vertices take the
+    sizing of the input at their projection.
+
+    M. Dunyach, D. Vanderhaeghe, L. Barthe, M. Botsch, "Adaptive Remeshing for Real-Time Mesh
+    Deformation", Eurographics 2013 short papers; the loop of M. Botsch, L. Kobbelt, "A
+    Remeshing Approach to Multiresolution Modeling", SGP 2004.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    min_length, max_length : float, optional
+        Bounds of the sizing field in mesh units; defaults 0.2 and 5 times the mean input edge
+        length.
+    approximation_error : float, optional
+        ε in mesh units; default 0.001 of the bounding-box diagonal.
+    iterations, feature_angle, features, keep_boundary, projection, callback
+        As in :func:`isotropic`.
+
+    Returns
+    -------
+    (Mesh, RemeshingResult)
+    """
+    from ..geometry.curvature import principal_curvatures
+
+    _check_iterations(iterations)
+    prepared = _prepare(mesh)
+    base = prepared.mesh
+    mean_edge = float(base.edge_lengths.mean()) if len(base.edges) else 0.0
+    low = 0.2 * mean_edge if min_length is None else _positive("min_length", min_length)
+    high = 5.0 * mean_edge if max_length is None else _positive("max_length", max_length)
+    if not low > 0:
+        raise ParameterError("adaptive: the mesh has no edge of positive length to derive min_length from; "
+                             "give min_length and max_length")
+    if high < low:
+        raise ParameterError(f"max_length must be at least min_length ({low:g}), got {high:g}")
+    error = 1e-3 * base.bbox_diagonal if approximation_error is None else \
+        _positive("approximation_error", approximation_error)
+    curvature = principal_curvatures(base)
+    kappa = np.maximum(np.abs(curvature.k1), np.abs(curvature.k2))
+    kappa = np.where(np.isfinite(kappa), kappa, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sizing = np.sqrt(np.maximum(6.0 * error / kappa - 3.0 * error * error, 0.0))
+    sizing = np.clip(np.where(np.isfinite(sizing), sizing, high), low, high)
+    _check_face_estimate(base, low)
+    return _remesh(prepared, sizing, "adaptive", float(sizing.mean()), low, high, iterations, feature_angle, features,
+                   keep_boundary, projection, callback, sizing)
+
+
+# ---------------------------------------------------------------------- preparation
+@dataclass
+class _Prepared:
+    mesh: Mesh
+    vertices_before: int
+    faces_before: int
+    added_vertices: int
+    removed_faces: int
+
+
+def _prepare(mesh: Mesh) -> _Prepared:
+    """A triangle mesh that builds half-edges: triangulated, without faces repeating a vertex, cut if non-manifold."""
+    if not isinstance(mesh, Mesh):
+        raise ParameterError(f"mesh must be a meshforge.Mesh, got {type(mesh).__name__}")
+    before_v, before_f = mesh.n_vertices, mesh.n_faces
+    if mesh.n_faces == 0:
+        raise MeshError("remeshing needs a mesh with faces; this one has none")
+    work = mesh if mesh.is_triangle_mesh else mesh.triangulate()
+    removed = 0
+    degenerate = work.degenerate_faces()
+    if len(degenerate):
+        keep = np.ones(work.n_faces, bool)
+        keep[degenerate] = False
+        removed = int(len(degenerate))
+        work = Mesh(work.vertices, work.triangles[keep], vertex_attributes=dict(work.vertex_attributes),
+                    face_attributes={k: v[keep] for k, v in work.face_attributes.items()})
+        if work.n_faces == 0:
+            raise MeshError("remeshing: every face repeats a vertex; nothing to remesh")
+    if not np.isfinite(work.vertices).all():
+        raise MeshError("remeshing: vertex coordinates contain NaN or infinity; fix or drop those vertices first")
+    added = 0
+    try:
+        work.halfedges
+    except NonManifoldError:
+        from ..repair import split_nonmanifold
+
+        work, report = split_nonmanifold(work)
+        added = int(report.added_vertices)
+    return _Prepared(work, before_v, before_f, added, removed)
+
+
+def _check_iterations(iterations) -> None:
+    if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 0:
+        raise ParameterError(f"iterations must be an integer >= 0, got {iterations!r}")
+
+
+def _positive(name: str, value) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a positive number, got {value!r}") from None
+    if not (value > 0 and math.isfinite(value)):
+        raise ParameterError(f"{name} must be a positive finite number, got {value!r}")
+    return value
+
+
+def _target_length(mesh: Mesh, edge_length, relative_length, diagonal_fraction) -> float:
+    given = [name for name, value in (("edge_length", edge_length), ("relative_length", relative_length),
+                                      ("diagonal_fraction", diagonal_fraction)) if value is not None]
+    if len(given) > 1:
+        raise ParameterError(f"give one of edge_length, relative_length, diagonal_fraction, not {' and '.join(given)}")
+    if edge_length is not None:
+        length = _positive("edge_length", edge_length)
+    elif diagonal_fraction is not None:
+        length = _positive("diagonal_fraction", diagonal_fraction) * mesh.bbox_diagonal
+    else:
+        factor = 1.0 if relative_length is None else _positive("relative_length", relative_length)
+        lengths = mesh.edge_lengths
+        length = factor * float(lengths.mean()) if len(lengths) else 0.0
+    if not length > 0:
+        raise ParameterError("the target edge length is 0 (every edge has zero length); give edge_length")
+    _check_face_estimate(mesh, length)
+    return length
+
+
+def _check_face_estimate(mesh: Mesh, length: float) -> None:
+    estimate = _face_estimate(mesh, length)
+    if estimate > MAX_FACES:
+        raise ParameterError(f"an edge length of {length:g} would make about {estimate:.3g} faces on this mesh "
+                             f"(area {mesh.area:g}); the limit is {MAX_FACES:.0e}: choose a larger length")
+
+
+def _face_estimate(mesh: Mesh, length: float) -> float:
+    """Faces of an equilateral tiling with side ``length``: area / (√3/4 · L²)."""
+    return mesh.area / (math.sqrt(3.0) / 4.0 * length * length)
+
+
+# ---------------------------------------------------------------------- the loop
+def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: float, low: float, high: float,
+            iterations: int, feature_angle: float, features: bool, keep_boundary: bool, projection: bool, callback,
+            adaptive_sizing) -> tuple[Mesh, RemeshingResult]:
+    from ..editing import EditableMesh
+    from ..geometry.features import sharp_edges
+    from ..geometry.spatial import BVH
+    from ._passes import collapse_short_edges, feature_degrees, flip_edges, split_long_edges, tangential_relaxation
+
+    start = time.perf_counter()
+    mesh = prepared.mesh
+    he = mesh.halfedges
+    boundary = np.asarray(he.is_boundary_edge, bool)
+    feature = sharp_edges(mesh, feature_angle=feature_angle) if features else np.zeros(len(boundary), bool)
+    if not keep_boundary:
+        feature = feature | boundary
+    count = np.bincount(mesh.edges[feature].ravel(), minlength=mesh.n_vertices)
+    corners = (count != 0) & (count != 2)
+    locked = corners.copy()
+    if keep_boundary:
+        locked[mesh.edges[boundary].ravel()] = True
+    estimate = _face_estimate(mesh, float(low))
+    extra_faces = int(min(max(0.0, 1.3 * estimate - mesh.n_faces), 4.0 * mesh.n_faces + 1e6)) + 64
+    em = EditableMesh.from_mesh(mesh, extra_vertices=extra_faces // 2 + 32, extra_faces=extra_faces)
+    state = em.state
+    n_e, n_v = len(feature), mesh.n_vertices
+    state.locked_edge[:n_e] = feature
+    state.locked_vertex[:n_v] = locked
+    sizing = np.zeros(len(state.vertex_he))
+    sizing[:n_v] = sizing_in
+
+    surface = BVH.of(mesh) if projection else None
+    curves = _curve_bvh(mesh, feature) if projection and feature.any() else None
+    adaptive_values = None if adaptive_sizing is None else np.asarray(adaptive_sizing, np.float64)
+    min_cos = math.cos(math.radians(FOLD_ANGLE))
+    splits = np.zeros(1, np.int64)
+    collapses = np.zeros(1, np.int64)
+    flips = np.zeros(1, np.int64)
+    for iteration in range(iterations):
+        resume = 0
+        while True:
+            status, resume = split_long_edges(state, sizing, bool(keep_boundary), np.int64(resume), splits)
+            if status == 0:
+                break
+            cap_v, cap_e, cap_f = em.capacity
+            em.reserve(cap_v, cap_f, cap_e)  # double, then resume where the pass stopped
+            state = em.state
+            grown = np.zeros(len(state.vertex_he))
+            grown[:len(sizing)] = sizing
+            sizing = grown
+        collapse_short_edges(state, sizing, min_cos, collapses)
+        flip_edges(state, flips)
+        n_slots = int(em.vertex_slots)
+        target = np.empty((len(state.vertex_he), 3))
+        moved = np.zeros(len(state.vertex_he), np.bool_)
+        degree = np.empty(len(state.vertex_he), np.int32)
+        feature_degrees(state, degree)
+        tangential_relaxation(state, adaptive_values is None, target, moved)
+        moving = np.flatnonzero(moved[:n_slots])
+        state.points[moving] = target[moving]
+        if projection:
+            _project(state, degree[:n_slots], surface, curves, sizing, adaptive_values, mesh)
+        if callback is not None:
+            callback(iteration + 1)
+    out, _, _ = em.compact()
+    seconds = time.perf_counter() - start
+    result = RemeshingResult(
+        method=method, iterations=int(iterations), target_edge_length=float(length), min_length=float(low),
+        max_length=float(high), vertices_before=prepared.vertices_before, faces_before=prepared.faces_before,
+        vertices_after=out.n_vertices, faces_after=out.n_faces, splits=int(splits[0]), collapses=int(collapses[0]),
+        flips=int(flips[0]), feature_edges=int(feature.sum()), corners=int(corners.sum()),
+        nonmanifold_vertices_added=prepared.added_vertices, degenerate_faces_removed=prepared.removed_faces,
+        seconds=seconds)
+    return out, result
+
+
+def _curve_bvh(mesh: Mesh, feature: np.ndarray):
+    """A BVH over the feature segments, each a degenerate triangle (a, b, b)."""
+    from ..geometry.spatial import BVH
+
+    segments = mesh.edges[feature]
+    triangles = np.column_stack([segments[:, 0], segments[:, 1], segments[:, 1]])
+    return BVH(Mesh(mesh.vertices, triangles, allow_degenerate_faces=True)), segments
+
+
+def _project(state, degree: np.ndarray, surface, curves, sizing, adaptive_values, mesh: Mesh) -> None:
+    """Closest points: vertices off the features onto the input's triangles, feature vertices onto
+    its feature segments; corners stay.  With a sizing field, a vertex takes the input's sizing
+    interpolated at its projection."""
+    n = len(degree)
+    points = state.points
+    free = ~state.locked_vertex[:n]
+    inside = np.flatnonzero(free & (degree == 0))
+    on_line = np.flatnonzero(free & (degree == 2))
+    if len(inside):
+        _, face, closest, bary = surface.closest_point(points[inside])
+        points[inside] = closest
+        if adaptive_values is not None:
+            sizing[inside] = np.einsum("ij,ij->i", adaptive_values[mesh.triangles[face]], bary)
+    if len(on_line) and curves is not None:
+        bvh, segments = curves
+        _, segment, closest, bary = bvh.closest_point(points[on_line])
+        points[on_line] = closest
+        if adaptive_values is not None:
+            ends = segments[segment]
+            sizing[on_line] = (bary[:, 0] * adaptive_values[ends[:, 0]]
+                               + (bary[:, 1] + bary[:, 2]) * adaptive_values[ends[:, 1]])

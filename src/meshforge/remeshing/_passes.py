@@ -1,0 +1,507 @@
+"""The four local passes of Botsch & Kobbelt's remeshing loop, as numba kernels over the editing state.
+
+Each pass is one loop over the edge (or vertex) slots of an :class:`~meshforge.editing.EditState`,
+calling the editing core's operators and guards directly (no Python per operation):
+
+- :func:`split_long_edges` — split every edge longer than 4/3 · L at its midpoint (re-checking
+  the halves, so an edge of any length ends below the bound);
+- :func:`collapse_short_edges` — collapse edges shorter than 4/5 · L, refused by the link
+  condition (:func:`~meshforge.editing.is_collapse_ok`), by a fold-over of a surviving face
+  (:func:`~meshforge.editing.collapse_flips_triangle_normals`) and when the kept vertex would
+  end on an edge longer than 4/3 · L;
+- :func:`flip_edges` — flip an edge when that lowers Σ (valence − target)² over its four
+  vertices (target 6 inside, 4 on the boundary), or leaves it equal and the edge is not locally
+  Delaunay (Lawson's tie-break: the flip raises the pair's smallest angle), and the two new
+  triangles keep the side of the old pair;
+- :func:`tangential_relaxation` — move each free vertex to the barycenter of its neighbours
+  (Botsch & Kobbelt) or the area-weighted centroid of its faces (Dunyach et al., for a sizing
+  field), projected into its tangent plane (a feature or boundary vertex: to the midpoint of
+  its two feature neighbours, along the feature's tangent).
+
+L is a per-vertex sizing field ``sizing`` (constant for isotropic remeshing); an edge is judged
+against the smaller sizing of its ends, as in PMP's ``Remeshing``.
+
+**Features.**  Feature edges (sharp edges and boundary edges) are the state's locked edges:
+the editing core never flips them and a split passes the lock on to both halves.  Feature
+corners (vertices on a number of feature edges other than 0 and 2) are locked vertices: never
+moved, never removed.  A vertex on two feature edges may be collapsed only along one of them:
+its two feature edges are unlocked for the link-condition test and locked again.
+
+M. Botsch, L. Kobbelt, *A Remeshing Approach to Multiresolution Modeling*, SGP 2004.
+M. Dunyach, D. Vanderhaeghe, L. Barthe, M. Botsch, *Adaptive Remeshing for Real-Time Mesh
+Deformation*, Eurographics 2013 short papers (area-weighted centroids, sizing field).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._numba import kernel
+from ..editing import (
+    EDGE_SLOTS,
+    NO_CAPACITY,
+    OK,
+    VERTEX_SLOTS,
+    collapse,
+    collapse_flips_triangle_normals,
+    edge_parameter,
+    flip,
+    interpolate_vertex_data,
+    is_collapse_ok,
+    is_flip_ok,
+    split_edge,
+)
+
+_inner = kernel(inner=True, refcount=False)
+
+SPLIT_FACTOR = 4.0 / 3.0
+"""Botsch & Kobbelt's upper bound: edges longer than 4/3 · L are split."""
+COLLAPSE_FACTOR = 4.0 / 5.0
+"""Botsch & Kobbelt's lower bound: edges shorter than 4/5 · L are collapsed."""
+
+
+# ---------------------------------------------------------------------- small helpers
+@_inner
+def _distance2(points, a, b):
+    dx = points[a, 0] - points[b, 0]
+    dy = points[a, 1] - points[b, 1]
+    dz = points[a, 2] - points[b, 2]
+    return dx * dx + dy * dy + dz * dz
+
+
+@_inner
+def _feature_degree(he_next, vertex_he, locked_edge, v):
+    """Number of feature (locked) edges at ``v``."""
+    h0 = vertex_he[v]
+    if h0 < 0:
+        return 0
+    n = 0
+    h = h0
+    while True:
+        if locked_edge[h >> 1]:
+            n += 1
+        h = he_next[h ^ 1]
+        if h == h0:
+            return n
+
+
+@_inner
+def _valence_and_boundary(he_next, he_face, vertex_he, v):
+    """(valence, on the boundary) of ``v``."""
+    h0 = vertex_he[v]
+    if h0 < 0:
+        return 0, True
+    n = 0
+    boundary = False
+    h = h0
+    while True:
+        n += 1
+        if he_face[h] < 0:
+            boundary = True
+        h = he_next[h ^ 1]
+        if h == h0:
+            return n, boundary
+
+
+# ---------------------------------------------------------------------- split
+@kernel
+def split_long_edges(state, sizing, keep_boundary, start, stats):
+    """Split edges longer than 4/3 · min(sizing of their ends) at their midpoints, from edge ``start``.
+
+    Edges added by the splits are visited too, and a split edge is checked again, so every edge
+    ends shorter than the bound.  New vertices take the mean sizing of the edge's ends.  With
+    ``keep_boundary`` boundary edges are not split.  Returns (``OK`` or ``NO_CAPACITY``, the
+    edge to resume from); ``stats[0]`` counts the splits.
+    """
+    he_to, he_face, points, edge_deleted, counts = state.he_to, state.he_face, state.points, state.edge_deleted, \
+        state.counts
+    p = np.empty(3)
+    e = start
+    while e < counts[EDGE_SLOTS]:
+        if edge_deleted[e]:
+            e += 1
+            continue
+        if keep_boundary and min(he_face[2 * e], he_face[2 * e + 1]) < 0:
+            e += 1
+            continue
+        a = he_to[2 * e + 1]
+        b = he_to[2 * e]
+        bound = SPLIT_FACTOR * min(sizing[a], sizing[b])
+        if not _distance2(points, a, b) > bound * bound:
+            e += 1
+            continue
+        for k in range(3):
+            p[k] = 0.5 * (points[a, k] + points[b, k])
+        v = split_edge(state, e, p)
+        if v == NO_CAPACITY:
+            return NO_CAPACITY, e
+        if v < 0:
+            e += 1
+            continue
+        sizing[v] = 0.5 * (sizing[a] + sizing[b])
+        stats[0] += 1
+    return OK, e
+
+
+# ---------------------------------------------------------------------- collapse
+@_inner
+def _unlock_features(he_next, vertex_he, locked_edge, v, saved):
+    """Unlock the feature edges at ``v`` (at most two: v is not a corner), their ids into ``saved``."""
+    saved[0] = -1
+    saved[1] = -1
+    n = 0
+    h0 = vertex_he[v]
+    h = h0
+    while True:
+        if locked_edge[h >> 1] and n < 2:
+            saved[n] = h >> 1
+            locked_edge[h >> 1] = False
+            n += 1
+        h = he_next[h ^ 1]
+        if h == h0:
+            return n
+
+
+@_inner
+def _collapse_allowed(state, h, p, bound2, min_cos, saved):
+    """Collapsing ``h`` (from-vertex removed) with the kept vertex at ``p`` passes every guard.
+
+    Feature rule: a vertex on feature edges goes only along one of them.  Topology: the link
+    condition with its boundary rules.  Geometry: no surviving face folds (turns by more than
+    acos(min_cos) or degenerates), no edge at the kept vertex becomes longer than √bound2.
+    """
+    he_to, he_next, he_prev, vertex_he, locked_edge = state.he_to, state.he_next, state.he_prev, state.vertex_he, \
+        state.locked_edge
+    v0 = he_to[h ^ 1]
+    v1 = he_to[h]
+    if state.locked_vertex[v0]:
+        return False
+    feature = _feature_degree(he_next, vertex_he, locked_edge, v0) > 0
+    if feature:
+        if not locked_edge[h >> 1]:
+            return False
+        # The triangles beside h vanish with one side at v0 each; if that side and the side at
+        # v1 kept in its place are both feature edges, two feature lines would merge into one.
+        o = h ^ 1
+        if state.he_face[h] >= 0 and locked_edge[he_prev[h] >> 1] and locked_edge[he_next[h] >> 1]:
+            return False
+        if state.he_face[o] >= 0 and locked_edge[he_next[o] >> 1] and locked_edge[he_prev[o] >> 1]:
+            return False
+        _unlock_features(he_next, vertex_he, locked_edge, v0, saved)
+        ok = is_collapse_ok(state, h)
+        for i in range(2):
+            if saved[i] >= 0:
+                locked_edge[saved[i]] = True
+    else:
+        ok = is_collapse_ok(state, h)
+    if not ok:
+        return False
+    points = state.points
+    for centre in (v0, v1):
+        g0 = vertex_he[centre]
+        g = g0
+        while True:
+            w = he_to[g]
+            if w != v0 and w != v1:
+                dx = points[w, 0] - p[0]
+                dy = points[w, 1] - p[1]
+                dz = points[w, 2] - p[2]
+                if dx * dx + dy * dy + dz * dz > bound2:
+                    return False
+            g = he_next[g ^ 1]
+            if g == g0:
+                break
+    return not collapse_flips_triangle_normals(state, h, p, min_cos)
+
+
+@_inner
+def _collapse_point(state, h, p):
+    """Where the kept vertex goes: the midpoint when both ends may move there, else the kept vertex itself.
+
+    Both ends may move when neither is a corner and either both are off the features or the edge
+    is a feature edge (then the midpoint lies on the feature line)."""
+    he_to, he_next, vertex_he, locked_edge, points = state.he_to, state.he_next, state.vertex_he, state.locked_edge, \
+        state.points
+    v0 = he_to[h ^ 1]
+    v1 = he_to[h]
+    t = 0.5
+    if state.locked_vertex[v1]:
+        t = 1.0
+    elif not locked_edge[h >> 1]:
+        if _feature_degree(he_next, vertex_he, locked_edge, v1) > 0:
+            t = 1.0
+    for k in range(3):
+        p[k] = (1.0 - t) * points[v0, k] + t * points[v1, k]
+
+
+@kernel
+def collapse_short_edges(state, sizing, min_cos, stats):
+    """Collapse edges shorter than 4/5 · min(sizing of their ends), one sweep over the edges.
+
+    Of the two directions the one removing the vertex of lower valence is tried first (PMP).  The
+    kept vertex moves to :func:`_collapse_point`; its carried data are interpolated there and
+    feature flags of the sides that merge are kept.  ``stats[0]`` counts the collapses.
+    """
+    he_to, he_next, he_prev, he_face, vertex_he, points = state.he_to, state.he_next, state.he_prev, state.he_face, \
+        state.vertex_he, state.points
+    edge_deleted, locked_edge, counts = state.edge_deleted, state.locked_edge, state.counts
+    p = np.empty(3)
+    q = np.empty(3)
+    saved = np.empty(2, np.int64)
+    n_edges = counts[EDGE_SLOTS]
+    for e in range(n_edges):
+        if edge_deleted[e]:
+            continue
+        a = he_to[2 * e + 1]
+        b = he_to[2 * e]
+        size = min(sizing[a], sizing[b])
+        low = COLLAPSE_FACTOR * size
+        if not _distance2(points, a, b) < low * low:
+            continue
+        high2 = (SPLIT_FACTOR * size) ** 2
+        va, _ = _valence_and_boundary(he_next, he_face, vertex_he, a)
+        vb, _ = _valence_and_boundary(he_next, he_face, vertex_he, b)
+        first = 2 * e if va <= vb else 2 * e + 1  # removes the vertex of lower valence
+        h = -1
+        for attempt in range(2):
+            g = first if attempt == 0 else first ^ 1
+            _collapse_point(state, g, q)
+            if _collapse_allowed(state, g, q, high2, min_cos, saved):
+                h = g
+                for k in range(3):
+                    p[k] = q[k]
+                break
+        if h < 0:
+            continue
+        v0 = he_to[h ^ 1]
+        v1 = he_to[h]
+        t = edge_parameter(points, v0, v1, p)
+        interpolate_vertex_data(state, v1, v0, 1.0 - t, v1, t, -1, 0.0)
+        sizing[v1] = (1.0 - t) * sizing[v0] + t * sizing[v1]
+        # The sides at v0 of the vanishing triangles merge into the sides at v1.
+        merge_a = -1
+        keep_a = -1
+        merge_b = -1
+        keep_b = -1
+        if he_face[h] >= 0:
+            merge_a = he_prev[h] >> 1
+            keep_a = he_next[h] >> 1
+        if he_face[h ^ 1] >= 0:
+            merge_b = he_next[h ^ 1] >> 1
+            keep_b = he_prev[h ^ 1] >> 1
+        collapse(state, h)
+        for k in range(3):
+            points[v1, k] = p[k]
+        if merge_a >= 0 and locked_edge[merge_a]:
+            locked_edge[keep_a] = True
+        if merge_b >= 0 and locked_edge[merge_b]:
+            locked_edge[keep_b] = True
+        stats[0] += 1
+
+
+# ---------------------------------------------------------------------- flip
+@_inner
+def _flip_keeps_side(points, a, b, c, d):
+    """Triangles (b, a, c) and (a, b, d) flipped into (a, c, d) and (c, b, d) stay on the side of
+    the old pair (positive dot with its summed normal) and are not degenerate."""
+    mx = my = mz = 0.0
+    for corner in range(2):
+        if corner == 0:
+            o, u, w = b, a, c
+        else:
+            o, u, w = a, b, d
+        ux, uy, uz = points[u, 0] - points[o, 0], points[u, 1] - points[o, 1], points[u, 2] - points[o, 2]
+        wx, wy, wz = points[w, 0] - points[o, 0], points[w, 1] - points[o, 1], points[w, 2] - points[o, 2]
+        mx += uy * wz - uz * wy
+        my += uz * wx - ux * wz
+        mz += ux * wy - uy * wx
+    for corner in range(2):
+        if corner == 0:
+            o, u, w = a, c, d
+        else:
+            o, u, w = c, b, d
+        ux, uy, uz = points[u, 0] - points[o, 0], points[u, 1] - points[o, 1], points[u, 2] - points[o, 2]
+        wx, wy, wz = points[w, 0] - points[o, 0], points[w, 1] - points[o, 1], points[w, 2] - points[o, 2]
+        nx, ny, nz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        longest = max(ux * ux + uy * uy + uz * uz, wx * wx + wy * wy + wz * wz)
+        area2 = nx * nx + ny * ny + nz * nz
+        if area2 <= (1e-12 * longest) ** 2:
+            return False
+        if nx * mx + ny * my + nz * mz <= 0.0:
+            return False
+    return True
+
+
+@_inner
+def _corner_angle(points, o, u, w):
+    ux, uy, uz = points[u, 0] - points[o, 0], points[u, 1] - points[o, 1], points[u, 2] - points[o, 2]
+    wx, wy, wz = points[w, 0] - points[o, 0], points[w, 1] - points[o, 1], points[w, 2] - points[o, 2]
+    cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+    return np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), ux * wx + uy * wy + uz * wz)
+
+
+@_inner
+def _opposite_angles_exceed_pi(points, a, b, c, d):
+    """The angles opposite edge a–b (at c and d) sum to more than π: a–b is not locally Delaunay,
+    and flipping it raises the smallest angle of the pair (Lawson's criterion)."""
+    return _corner_angle(points, c, a, b) + _corner_angle(points, d, a, b) > np.pi + 1e-9
+
+
+@kernel
+def flip_edges(state, stats):
+    """Flip edges that lower Σ (valence − target)² of their four vertices (6 inside, 4 on the boundary).
+
+    Ties are flipped when the edge is not locally Delaunay.  One sweep over the edges; the editing core's :func:`~meshforge.editing.is_flip_ok` refuses
+    feature (locked) and boundary edges and flips that would duplicate an edge.
+    ``stats[0]`` counts the flips.
+    """
+    he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
+        state.points
+    locked_edge = state.locked_edge
+    n_edges = state.counts[EDGE_SLOTS]
+    for e in range(n_edges):
+        if not is_flip_ok(state, e):
+            continue
+        h0 = 2 * e
+        h1 = h0 + 1
+        a = he_to[h0]
+        b = he_to[h1]
+        c = he_to[he_next[h0]]
+        d = he_to[he_next[h1]]
+        before = 0
+        after = 0
+        for k in range(4):
+            if k == 0:
+                v, change = a, -1
+            elif k == 1:
+                v, change = b, -1
+            elif k == 2:
+                v, change = c, 1
+            else:
+                v, change = d, 1
+            n, boundary = _valence_and_boundary(he_next, he_face, vertex_he, v)
+            target = 4 if boundary else 6
+            before += (n - target) ** 2
+            after += (n + change - target) ** 2
+        if after > before or (after == before and not _opposite_angles_exceed_pi(points, a, b, c, d)):
+            continue
+        # A new triangle between two feature sides would span the feature line at their common
+        # corner: flat once that corner slides onto the line.
+        g1 = he_next[h0]
+        g2 = he_next[h1]
+        if (locked_edge[g1 >> 1] and locked_edge[he_next[g2] >> 1]) or \
+                (locked_edge[g2 >> 1] and locked_edge[he_next[g1] >> 1]):
+            continue
+        if not _flip_keeps_side(points, a, b, c, d):
+            continue
+        flip(state, e)
+        stats[0] += 1
+
+
+# ---------------------------------------------------------------------- relaxation
+@kernel
+def tangential_relaxation(state, uniform, target, moved):
+    """Jacobi step of tangential relaxation: ``target[v]`` ← where v moves; ``moved[v]`` says whether it does.
+
+    A vertex off the features goes to c projected into its tangent plane: p + (I − n nᵀ)(c − p),
+    n the area-weighted face normal; c is the barycenter of its neighbours with ``uniform``
+    (Botsch & Kobbelt 2004), else the area-weighted centroid of its faces (Dunyach et al. 2013).  A vertex on two feature edges goes to the midpoint m of its two feature neighbours
+    along the feature's tangent t = (b − a)/|b − a|: p + t tᵀ(m − p).  Corners (locked) stay;
+    a vertex whose faces have no area (or no tangent) stays.  Positions are written by the
+    caller, after projection.
+    """
+    he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
+        state.points
+    locked_vertex, locked_edge, vertex_deleted = state.locked_vertex, state.locked_edge, state.vertex_deleted
+    n_v = state.counts[VERTEX_SLOTS]
+    for v in range(n_v):
+        moved[v] = False
+        if vertex_deleted[v] or locked_vertex[v]:
+            continue
+        h0 = vertex_he[v]
+        if h0 < 0:
+            continue
+        px, py, pz = points[v, 0], points[v, 1], points[v, 2]
+        # Feature neighbours, centroid and normal in one walk around v.
+        fa = -1
+        fb = -1
+        n_feature = 0
+        cx = cy = cz = 0.0
+        nx = ny = nz = 0.0
+        weight = 0.0
+        h = h0
+        while True:
+            if locked_edge[h >> 1]:
+                if n_feature == 0:
+                    fa = he_to[h]
+                else:
+                    fb = he_to[h]
+                n_feature += 1
+            if he_face[h] >= 0:
+                b = he_to[h]
+                c = he_to[he_next[h]]
+                ux, uy, uz = points[b, 0] - px, points[b, 1] - py, points[b, 2] - pz
+                wx, wy, wz = points[c, 0] - px, points[c, 1] - py, points[c, 2] - pz
+                sx, sy, sz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+                area = 0.5 * np.sqrt(sx * sx + sy * sy + sz * sz)
+                nx += sx
+                ny += sy
+                nz += sz
+                if not uniform:
+                    cx += area * (px + points[b, 0] + points[c, 0]) / 3.0
+                    cy += area * (py + points[b, 1] + points[c, 1]) / 3.0
+                    cz += area * (pz + points[b, 2] + points[c, 2]) / 3.0
+                    weight += area
+            if uniform:
+                w = he_to[h]
+                cx += points[w, 0]
+                cy += points[w, 1]
+                cz += points[w, 2]
+                weight += 1.0
+            h = he_next[h ^ 1]
+            if h == h0:
+                break
+        if n_feature == 2:
+            tx = points[fb, 0] - points[fa, 0]
+            ty = points[fb, 1] - points[fa, 1]
+            tz = points[fb, 2] - points[fa, 2]
+            length2 = tx * tx + ty * ty + tz * tz
+            if not length2 > 0.0:
+                continue
+            mx = 0.5 * (points[fa, 0] + points[fb, 0]) - px
+            my = 0.5 * (points[fa, 1] + points[fb, 1]) - py
+            mz = 0.5 * (points[fa, 2] + points[fb, 2]) - pz
+            s = (tx * mx + ty * my + tz * mz) / length2
+            target[v, 0] = px + s * tx
+            target[v, 1] = py + s * ty
+            target[v, 2] = pz + s * tz
+            moved[v] = True
+            continue
+        if n_feature != 0:
+            continue
+        norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if not (weight > 0.0 and norm > 0.0):
+            continue
+        nx /= norm
+        ny /= norm
+        nz /= norm
+        ux = cx / weight - px
+        uy = cy / weight - py
+        uz = cz / weight - pz
+        s = ux * nx + uy * ny + uz * nz
+        target[v, 0] = px + ux - s * nx
+        target[v, 1] = py + uy - s * ny
+        target[v, 2] = pz + uz - s * nz
+        moved[v] = True
+
+
+@kernel
+def feature_degrees(state, out):
+    """``out[v]`` ← the number of feature (locked) edges at each live vertex (−1 for deleted or isolated)."""
+    he_next, vertex_he, locked_edge, vertex_deleted = state.he_next, state.vertex_he, state.locked_edge, \
+        state.vertex_deleted
+    for v in range(state.counts[VERTEX_SLOTS]):
+        if vertex_deleted[v] or vertex_he[v] < 0:
+            out[v] = -1
+        else:
+            out[v] = _feature_degree(he_next, vertex_he, locked_edge, v)
