@@ -106,6 +106,8 @@ def _base(command: str, flag: str, files) -> list[str]:
         "normals": [sphere, "-o", out], "orient": [sphere, "-o", out], "repair": [sphere, "-o", out],
         "smooth": [sphere, "-o", out], "subdivide": [sphere, "-o", out, "--scheme", "loop"],
         "decimate": [sphere, "-o", out] + ([] if flag in ("--target-faces", "--ratio") else ["--ratio", "0.5"]),
+        "remesh": [sphere, "-o", out, "--iterations", "2"] + (["--adaptive"] if flag in (
+            "--max-error", "--min-length", "--max-length") else []),
         "lod": [str(files["pm"]), "-o", out],
         "render": [sphere, "-o", str(files["folder"] / "out.png"), "--size", "64x48"],
         "view": [sphere, "-o", str(files["folder"] / "out.html")],  # without -o it serves until stopped
@@ -184,6 +186,7 @@ def _mesh_cases():
                       for extra in ([], ["--triangulate"])],
         "decimate": [["-o", "{out}.ply", "--ratio", "0.5"], ["-o", "{out}.ply", "--ratio", "0.5", "--operator",
                                                               "vertex-removal"]],
+        "remesh": [["-o", "{out}.ply"], ["-o", "{out}.ply", "--adaptive", "--iterations", "3"]],
         "lod": [None],
         "render": [["-o", "{out}.png", "--size", "64x48"], ["-o", "{out}.png", "--size", "64x48", "--color", "curvature"]],
         "view": [["-o", "{out}.html"]],

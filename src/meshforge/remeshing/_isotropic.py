@@ -113,6 +113,7 @@ def isotropic(mesh: Mesh, *, edge_length: float | None = None, relative_length: 
     (Mesh, RemeshingResult)
     """
     _check_iterations(iterations)
+    _check_feature_angle(feature_angle)
     prepared = _prepare(mesh)
     length = _target_length(prepared.mesh, edge_length, relative_length, diagonal_fraction)
     sizing = np.full(prepared.mesh.n_vertices, length)
@@ -154,6 +155,7 @@ def adaptive(mesh: Mesh, *, min_length: float | None = None, max_length: float |
     from ..geometry.curvature import principal_curvatures
 
     _check_iterations(iterations)
+    _check_feature_angle(feature_angle)
     prepared = _prepare(mesh)
     base = prepared.mesh
     mean_edge = float(base.edge_lengths.mean()) if len(base.edges) else 0.0
@@ -216,6 +218,15 @@ def _prepare(mesh: Mesh) -> _Prepared:
         work, report = split_nonmanifold(work)
         added = int(report.added_vertices)
     return _Prepared(work, before_v, before_f, added, removed)
+
+
+def _check_feature_angle(feature_angle) -> None:
+    try:
+        value = float(feature_angle)
+    except (TypeError, ValueError):
+        raise ParameterError(f"feature_angle must be a number of degrees >= 0, got {feature_angle!r}") from None
+    if not (value >= 0 and math.isfinite(value)):
+        raise ParameterError(f"feature_angle must be a finite number of degrees >= 0, got {feature_angle!r}")
 
 
 def _check_iterations(iterations) -> None:
