@@ -25,6 +25,8 @@ MAX_FACES = 100_000_000
 """Refuse a target length that would make more faces than this (est. area / (√3/4 · L²))."""
 
 FOLD_ANGLE = 90.0
+MAX_REVERT_ROUNDS = 8
+"""Rounds of putting back the vertices of faces that relaxation and projection folded over."""
 """A collapse is refused when a surviving face would turn by more than this (degrees) or degenerate."""
 
 
@@ -282,7 +284,8 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
     from ..editing import EditableMesh
     from ..geometry.features import sharp_edges
     from ..geometry.spatial import BVH
-    from ._passes import collapse_short_edges, feature_degrees, flip_edges, split_long_edges, tangential_relaxation
+    from ._passes import (collapse_short_edges, feature_degrees, flip_edges, revert_folds, split_long_edges,
+                          tangential_relaxation)
 
     start = time.perf_counter()
     mesh = prepared.mesh
@@ -291,8 +294,7 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
     feature = sharp_edges(mesh, feature_angle=feature_angle) if features else np.zeros(len(boundary), bool)
     if not keep_boundary:
         feature = feature | boundary
-    count = np.bincount(mesh.edges[feature].ravel(), minlength=mesh.n_vertices)
-    corners = (count != 0) & (count != 2)
+    corners = _corners(mesh, feature, feature_angle)
     locked = corners.copy()
     if keep_boundary:
         locked[mesh.edges[boundary].ravel()] = True
@@ -333,13 +335,20 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         degree = np.empty(len(state.vertex_he), np.int32)
         feature_degrees(state, degree)
         tangential_relaxation(state, adaptive_values is None, target, moved)
+        old = state.points.copy()
         moving = np.flatnonzero(moved[:n_slots])
         state.points[moving] = target[moving]
         if projection:
             _project(state, degree[:n_slots], surface, curves, sizing, adaptive_values, mesh)
+        for _ in range(MAX_REVERT_ROUNDS):
+            if revert_folds(state, old) == 0:
+                break
         if callback is not None:
             callback(iteration + 1)
     out, _, _ = em.compact()
+    out = _without_unreferenced(out)
+    if projection:
+        out = _resample_attributes(out, mesh, surface)
     seconds = time.perf_counter() - start
     result = RemeshingResult(
         method=method, iterations=int(iterations), target_edge_length=float(length), min_length=float(low),
@@ -349,6 +358,34 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         nonmanifold_vertices_added=prepared.added_vertices, degenerate_faces_removed=prepared.removed_faces,
         seconds=seconds)
     return out, result
+
+
+def _corners(mesh: Mesh, feature: np.ndarray, feature_angle: float) -> np.ndarray:
+    """(V,) bool: vertices on a number of feature edges other than 0 and 2, and vertices where a
+    feature line (or the boundary) turns by more than ``feature_angle`` degrees.
+
+    The second kind keeps the corners of a boundary (a square's four corners) and the kinks of a
+    crease, which would otherwise be cut off by sliding along the line."""
+    ends = mesh.edges[feature]
+    count = np.bincount(ends.ravel(), minlength=mesh.n_vertices)
+    corners = (count != 0) & (count != 2)
+    # Each vertex on exactly two feature edges: its two neighbours along the line.
+    vertex = ends.ravel()
+    other = ends[:, ::-1].ravel()
+    on_line = count[vertex] == 2
+    vertex, other = vertex[on_line], other[on_line]
+    order = np.argsort(vertex, kind="stable")
+    vertex, other = vertex[order].reshape(-1, 2), other[order].reshape(-1, 2)
+    v = vertex[:, 0]
+    points = mesh.vertices
+    incoming = points[v] - points[other[:, 0]]
+    outgoing = points[other[:, 1]] - points[v]
+    norms = np.linalg.norm(incoming, axis=1) * np.linalg.norm(outgoing, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cosine = np.einsum("ij,ij->i", incoming, outgoing) / norms
+    turn = np.degrees(np.arccos(np.clip(np.where(norms > 0, cosine, 1.0), -1.0, 1.0)))
+    corners[v[turn > feature_angle]] = True
+    return corners
 
 
 def _curve_bvh(mesh: Mesh, feature: np.ndarray):
@@ -382,3 +419,33 @@ def _project(state, degree: np.ndarray, surface, curves, sizing, adaptive_values
             ends = segments[segment]
             sizing[on_line] = (bary[:, 0] * adaptive_values[ends[:, 0]]
                                + (bary[:, 1] + bary[:, 2]) * adaptive_values[ends[:, 1]])
+
+
+def _resample_attributes(out: Mesh, mesh: Mesh, surface) -> Mesh:
+    """Float vertex attributes of the input interpolated at each output vertex's closest point on it
+    (barycentric weights of the triangle holding it); other attributes keep what the editing
+    operators carried (copied from the nearest parent vertex)."""
+    names = [k for k, v in mesh.vertex_attributes.items() if np.issubdtype(v.dtype, np.floating)]
+    if not names or out.n_vertices == 0:
+        return out
+    _, face, _, bary = surface.closest_point(out.vertices)
+    corners = mesh.triangles[face]
+    attributes = dict(out.vertex_attributes)
+    for name in names:
+        values = mesh.vertex_attributes[name]
+        rows = values[corners]  # (V, 3, ...)
+        weights = bary.reshape(bary.shape + (1,) * (values.ndim - 1))
+        attributes[name] = (rows * weights).sum(axis=1).astype(values.dtype)
+    return out.copy_with(vertex_attributes=attributes)
+
+
+def _without_unreferenced(out: Mesh) -> Mesh:
+    """``out`` without the vertices no face uses (stray input vertices are not surface samples)."""
+    used = np.zeros(out.n_vertices, bool)
+    used[out.triangles.ravel()] = True
+    if used.all():
+        return out
+    remap = np.cumsum(used) - 1
+    return Mesh(out.vertices[used], remap[out.triangles], vertex_attributes={k: v[used] for k, v in
+                                                                              out.vertex_attributes.items()},
+                face_attributes=dict(out.face_attributes))

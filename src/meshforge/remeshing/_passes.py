@@ -505,3 +505,38 @@ def feature_degrees(state, out):
             out[v] = -1
         else:
             out[v] = _feature_degree(he_next, vertex_he, locked_edge, v)
+
+
+@kernel
+def revert_folds(state, old):
+    """Put back the old positions (``old``) of the corners of every face that the relaxation and
+    projection turned by 90° or more, or made degenerate; returns how many faces that was.
+
+    Relaxation moves each vertex toward its neighbours' centroid and projection snaps it onto the
+    input: on a coarse or noisy input the two can fold a face over.  The caller repeats until no
+    face folds (each round only restores positions, so a few rounds settle it)."""
+    he_to, he_next, face_he, face_deleted, points = state.he_to, state.he_next, state.face_he, state.face_deleted, \
+        state.points
+    folded = 0
+    for f in range(state.counts[2]):
+        if face_deleted[f]:
+            continue
+        h = face_he[f]
+        a = he_to[h]
+        b = he_to[he_next[h]]
+        c = he_to[he_next[he_next[h]]]
+        ux, uy, uz = old[b, 0] - old[a, 0], old[b, 1] - old[a, 1], old[b, 2] - old[a, 2]
+        wx, wy, wz = old[c, 0] - old[a, 0], old[c, 1] - old[a, 1], old[c, 2] - old[a, 2]
+        nx, ny, nz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        ux, uy, uz = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
+        wx, wy, wz = points[c, 0] - points[a, 0], points[c, 1] - points[a, 1], points[c, 2] - points[a, 2]
+        mx, my, mz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        if not (nx * nx + ny * ny + nz * nz > 0.0):
+            continue  # degenerate before: no side to keep
+        if nx * mx + ny * my + nz * mz > 0.0:
+            continue
+        folded += 1
+        for v in (a, b, c):
+            for k in range(3):
+                points[v, k] = old[v, k]
+    return folded
