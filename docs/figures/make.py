@@ -102,6 +102,19 @@ def vertex_decimation():
                   labels=(f"{fine.n_faces} triangles", f"vertex removal to 10%: {coarse.n_faces}"))
 
 
+@figure("remeshing", "remeshing.md")
+def remeshing():
+    from meshforge.geometry.quality import mesh_quality
+    from meshforge.remeshing import isotropic
+
+    torus = mf.shapes.torus(1.0, 0.35, n_major=100, n_minor=14)
+    remeshed, _ = isotropic(torus)
+    before, after = mesh_quality(torus), mesh_quality(remeshed)
+    return render(torus, compare=remeshed, edges=True, view="iso", size=PAIR,
+                  labels=(f"stretched torus: min angle {before.angle_min:.0f}°",
+                          f"isotropic, L = mean edge: min angle {after.angle_min:.0f}°"))
+
+
 @figure("orientation", "orientation.md")
 def orientation():
     from meshforge.orientation import orient
