@@ -90,6 +90,7 @@ def add_cases(table: Table, mesh: mf.Mesh) -> None:
             settings.targetEdgeLen = length
             settings.projectOnOriginalMesh = True
             settings.finalRelaxIters = relax
+            settings.packMesh = True
             mr.remesh(m, settings)
             return mrn.getNumpyVerts(m), mrn.getNumpyFaces(m.topology)
 

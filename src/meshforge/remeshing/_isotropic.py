@@ -24,7 +24,7 @@ __all__ = ["isotropic", "adaptive", "RemeshingResult"]
 MAX_FACES = 100_000_000
 """Refuse a target length that would make more faces than this (est. area / (√3/4 · L²))."""
 
-FOLD_ANGLE = 90.0
+FOLD_ANGLE = 60.0
 MAX_REVERT_ROUNDS = 8
 """Rounds of putting back the vertices of faces that relaxation and projection folded over."""
 """A collapse is refused when a surviving face would turn by more than this (degrees) or degenerate."""
@@ -328,7 +328,9 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
             grown[:len(sizing)] = sizing
             sizing = grown
         collapse_short_edges(state, sizing, min_cos, collapses)
-        flip_edges(state, flips)
+        valence = np.empty(len(state.vertex_he), np.int64)
+        on_boundary = np.empty(len(state.vertex_he), np.bool_)
+        flip_edges(state, valence, on_boundary, flips)
         n_slots = int(em.vertex_slots)
         target = np.empty((len(state.vertex_he), 3))
         moved = np.zeros(len(state.vertex_he), np.bool_)
@@ -338,10 +340,11 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         old = state.points.copy()
         moving = np.flatnonzero(moved[:n_slots])
         state.points[moving] = target[moving]
+        reference = np.zeros_like(state.points)
         if projection:
-            _project(state, degree[:n_slots], surface, curves, sizing, adaptive_values, mesh)
+            _project(state, degree[:n_slots], surface, curves, sizing, adaptive_values, mesh, reference)
         for _ in range(MAX_REVERT_ROUNDS):
-            if revert_folds(state, old) == 0:
+            if revert_folds(state, old, reference) == 0:
                 break
         if callback is not None:
             callback(iteration + 1)
@@ -397,9 +400,11 @@ def _curve_bvh(mesh: Mesh, feature: np.ndarray):
     return BVH(Mesh(mesh.vertices, triangles, allow_degenerate_faces=True)), segments
 
 
-def _project(state, degree: np.ndarray, surface, curves, sizing, adaptive_values, mesh: Mesh) -> None:
+def _project(state, degree: np.ndarray, surface, curves, sizing, adaptive_values, mesh: Mesh,
+             reference: np.ndarray) -> None:
     """Closest points: vertices off the features onto the input's triangles, feature vertices onto
-    its feature segments; corners stay.  With a sizing field, a vertex takes the input's sizing
+    its feature segments; corners stay.  ``reference`` ← the input's face normal at each
+    projection off the features.  With a sizing field, a vertex takes the input's sizing
     interpolated at its projection."""
     n = len(degree)
     points = state.points
@@ -409,6 +414,7 @@ def _project(state, degree: np.ndarray, surface, curves, sizing, adaptive_values
     if len(inside):
         _, face, closest, bary = surface.closest_point(points[inside])
         points[inside] = closest
+        reference[inside] = mesh.face_normals[face]
         if adaptive_values is not None:
             sizing[inside] = np.einsum("ij,ij->i", adaptive_values[mesh.triangles[face]], bary)
     if len(on_line) and curves is not None:

@@ -348,16 +348,21 @@ def _opposite_angles_exceed_pi(points, a, b, c, d):
 
 
 @kernel
-def flip_edges(state, stats):
+def flip_edges(state, valence, boundary, stats):
     """Flip edges that lower Σ (valence − target)² of their four vertices (6 inside, 4 on the boundary).
 
-    Ties are flipped when the edge is not locally Delaunay.  One sweep over the edges; the editing core's :func:`~meshforge.editing.is_flip_ok` refuses
-    feature (locked) and boundary edges and flips that would duplicate an edge.
-    ``stats[0]`` counts the flips.
+    Ties are flipped when the edge is not locally Delaunay.  One sweep over the edges; the
+    editing core's :func:`~meshforge.editing.is_flip_ok` refuses feature (locked) and boundary
+    edges and flips that would duplicate an edge.  ``valence`` and ``boundary`` are scratch
+    arrays (one per vertex slot), filled here and kept up to date by each flip.  ``stats[0]``
+    counts the flips.
     """
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
-    locked_edge = state.locked_edge
+    locked_edge, vertex_deleted = state.locked_edge, state.vertex_deleted
+    for v in range(state.counts[VERTEX_SLOTS]):
+        if not vertex_deleted[v]:
+            valence[v], boundary[v] = _valence_and_boundary(he_next, he_face, vertex_he, v)
     n_edges = state.counts[EDGE_SLOTS]
     for e in range(n_edges):
         if not is_flip_ok(state, e):
@@ -368,21 +373,13 @@ def flip_edges(state, stats):
         b = he_to[h1]
         c = he_to[he_next[h0]]
         d = he_to[he_next[h1]]
-        before = 0
-        after = 0
-        for k in range(4):
-            if k == 0:
-                v, change = a, -1
-            elif k == 1:
-                v, change = b, -1
-            elif k == 2:
-                v, change = c, 1
-            else:
-                v, change = d, 1
-            n, boundary = _valence_and_boundary(he_next, he_face, vertex_he, v)
-            target = 4 if boundary else 6
-            before += (n - target) ** 2
-            after += (n + change - target) ** 2
+        ta = 4 if boundary[a] else 6
+        tb = 4 if boundary[b] else 6
+        tc = 4 if boundary[c] else 6
+        td = 4 if boundary[d] else 6
+        before = (valence[a] - ta) ** 2 + (valence[b] - tb) ** 2 + (valence[c] - tc) ** 2 + (valence[d] - td) ** 2
+        after = (valence[a] - 1 - ta) ** 2 + (valence[b] - 1 - tb) ** 2 + (valence[c] + 1 - tc) ** 2 + \
+            (valence[d] + 1 - td) ** 2
         if after > before or (after == before and not _opposite_angles_exceed_pi(points, a, b, c, d)):
             continue
         # A new triangle between two feature sides would span the feature line at their common
@@ -395,6 +392,10 @@ def flip_edges(state, stats):
         if not _flip_keeps_side(points, a, b, c, d):
             continue
         flip(state, e)
+        valence[a] -= 1
+        valence[b] -= 1
+        valence[c] += 1
+        valence[d] += 1
         stats[0] += 1
 
 
@@ -508,9 +509,11 @@ def feature_degrees(state, out):
 
 
 @kernel
-def revert_folds(state, old):
+def revert_folds(state, old, reference):
     """Put back the old positions (``old``) of the corners of every face that the relaxation and
-    projection turned by 90° or more, or made degenerate; returns how many faces that was.
+    projection turned by 90° or more, or turned against the input: its normal has a negative dot
+    product with Σ ``reference`` over its corners (the input's normal at each corner's
+    projection; zero rows for corners without one).  Returns how many faces that was.
 
     Relaxation moves each vertex toward its neighbours' centroid and projection snaps it onto the
     input: on a coarse or noisy input the two can fold a face over.  The caller repeats until no
@@ -533,7 +536,10 @@ def revert_folds(state, old):
         mx, my, mz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
         if not (nx * nx + ny * ny + nz * nz > 0.0):
             continue  # degenerate before: no side to keep
-        if nx * mx + ny * my + nz * mz > 0.0:
+        rx = reference[a, 0] + reference[b, 0] + reference[c, 0]
+        ry = reference[a, 1] + reference[b, 1] + reference[c, 1]
+        rz = reference[a, 2] + reference[b, 2] + reference[c, 2]
+        if nx * mx + ny * my + nz * mz > 0.0 and rx * mx + ry * my + rz * mz >= 0.0:
             continue
         folded += 1
         for v in (a, b, c):
