@@ -110,8 +110,9 @@ def main(argv: list[str]) -> None:
         if mesh is not None:
             meshes.append((name, mesh))
     for name, mesh in meshes:
+        big = mesh.n_faces > 50_000  # one timed run (the peers take tens of seconds there)
         table = Table(f"isotropic remeshing, 10 iterations, L = mean edge - {name} ({mesh.n_faces} faces)",
-                      warmup=1, repeat=1 if quick else 3)
+                      warmup=0 if big else 1, repeat=1 if quick or big else 3)
         add_cases(table, mesh)
         table.print()
 

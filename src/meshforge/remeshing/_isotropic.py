@@ -114,9 +114,7 @@ def isotropic(mesh: Mesh, *, edge_length: float | None = None, relative_length: 
     -------
     (Mesh, RemeshingResult)
     """
-    _check_iterations(iterations)
-    _check_feature_angle(feature_angle)
-    prepared = _prepare(mesh)
+    prepared = _checked(mesh, iterations, feature_angle)
     length = _target_length(prepared.mesh, edge_length, relative_length, diagonal_fraction)
     sizing = np.full(prepared.mesh.n_vertices, length)
     return _remesh(prepared, sizing, "isotropic", length, length, length, iterations, feature_angle, features,
@@ -156,9 +154,7 @@ def adaptive(mesh: Mesh, *, min_length: float | None = None, max_length: float |
     """
     from ..geometry.curvature import principal_curvatures
 
-    _check_iterations(iterations)
-    _check_feature_angle(feature_angle)
-    prepared = _prepare(mesh)
+    prepared = _checked(mesh, iterations, feature_angle)
     base = prepared.mesh
     mean_edge = float(base.edge_lengths.mean()) if len(base.edges) else 0.0
     low = 0.2 * mean_edge if min_length is None else _positive("min_length", min_length)
@@ -220,6 +216,13 @@ def _prepare(mesh: Mesh) -> _Prepared:
         work, report = split_nonmanifold(work)
         added = int(report.added_vertices)
     return _Prepared(work, before_v, before_f, added, removed)
+
+
+def _checked(mesh: Mesh, iterations, feature_angle) -> _Prepared:
+    """The common parameters checked, then the mesh prepared."""
+    _check_iterations(iterations)
+    _check_feature_angle(feature_angle)
+    return _prepare(mesh)
 
 
 def _check_feature_angle(feature_angle) -> None:

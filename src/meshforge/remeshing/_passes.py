@@ -301,31 +301,27 @@ def collapse_short_edges(state, sizing, min_cos, stats):
 
 # ---------------------------------------------------------------------- flip
 @_inner
+def _normal(points, o, u, w):
+    """(u − o) × (w − o) and the larger squared length of its two sides."""
+    ux, uy, uz = points[u, 0] - points[o, 0], points[u, 1] - points[o, 1], points[u, 2] - points[o, 2]
+    wx, wy, wz = points[w, 0] - points[o, 0], points[w, 1] - points[o, 1], points[w, 2] - points[o, 2]
+    longest = max(ux * ux + uy * uy + uz * uz, wx * wx + wy * wy + wz * wz)
+    return uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx, longest
+
+
+@_inner
 def _flip_keeps_side(points, a, b, c, d):
     """Triangles (b, a, c) and (a, b, d) flipped into (a, c, d) and (c, b, d) stay on the side of
     the old pair (positive dot with its summed normal) and are not degenerate."""
-    mx = my = mz = 0.0
+    px, py, pz, _ = _normal(points, b, a, c)
+    qx, qy, qz, _ = _normal(points, a, b, d)
+    mx, my, mz = px + qx, py + qy, pz + qz
     for corner in range(2):
         if corner == 0:
-            o, u, w = b, a, c
+            nx, ny, nz, longest = _normal(points, a, c, d)
         else:
-            o, u, w = a, b, d
-        ux, uy, uz = points[u, 0] - points[o, 0], points[u, 1] - points[o, 1], points[u, 2] - points[o, 2]
-        wx, wy, wz = points[w, 0] - points[o, 0], points[w, 1] - points[o, 1], points[w, 2] - points[o, 2]
-        mx += uy * wz - uz * wy
-        my += uz * wx - ux * wz
-        mz += ux * wy - uy * wx
-    for corner in range(2):
-        if corner == 0:
-            o, u, w = a, c, d
-        else:
-            o, u, w = c, b, d
-        ux, uy, uz = points[u, 0] - points[o, 0], points[u, 1] - points[o, 1], points[u, 2] - points[o, 2]
-        wx, wy, wz = points[w, 0] - points[o, 0], points[w, 1] - points[o, 1], points[w, 2] - points[o, 2]
-        nx, ny, nz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
-        longest = max(ux * ux + uy * uy + uz * uz, wx * wx + wy * wy + wz * wz)
-        area2 = nx * nx + ny * ny + nz * nz
-        if area2 <= (1e-12 * longest) ** 2:
+            nx, ny, nz, longest = _normal(points, c, b, d)
+        if nx * nx + ny * ny + nz * nz <= (1e-12 * longest) ** 2:
             return False
         if nx * mx + ny * my + nz * mz <= 0.0:
             return False
