@@ -54,6 +54,7 @@ class RemeshingResult:
     nonmanifold_vertices_added: int
     """Vertex copies made by cutting non-manifold input (0 for manifold input)."""
     degenerate_faces_removed: int
+    """Input faces dropped: those repeating a vertex and repeated faces (same three vertices)."""
     seconds: float
 
     def to_dict(self) -> dict:
@@ -205,16 +206,27 @@ def _prepare(mesh: Mesh) -> _Prepared:
                     face_attributes={k: v[keep] for k, v in work.face_attributes.items()})
         if work.n_faces == 0:
             raise MeshError("remeshing: every face repeats a vertex; nothing to remesh")
+    duplicate = work.duplicate_faces()
+    if len(duplicate):
+        # Two faces on the same three vertices make a two-triangle pillow or a doubled sheet:
+        # keep the first (the cut below separates the rest cleanly).
+        keep = np.ones(work.n_faces, bool)
+        keep[duplicate] = False
+        removed += int(len(duplicate))
+        work = Mesh(work.vertices, work.triangles[keep], vertex_attributes=dict(work.vertex_attributes),
+                    face_attributes={k: v[keep] for k, v in work.face_attributes.items()})
     if not np.isfinite(work.vertices).all():
         raise MeshError("remeshing: vertex coordinates contain NaN or infinity; fix or drop those vertices first")
     added = 0
     try:
         work.halfedges
     except NonManifoldError:
-        from ..repair import split_nonmanifold
+        # Cut non-manifold edges and vertices, then orient the faces consistently (cutting
+        # mis-wound edges instead would shatter a mis-oriented but otherwise fine surface).
+        from ..repair import repair
 
-        work, report = split_nonmanifold(work)
-        added = int(report.added_vertices)
+        work, report = repair(work, outward=False)
+        added = int(report.split.added_vertices) if report.split is not None else 0
     return _Prepared(work, before_v, before_f, added, removed)
 
 
@@ -284,7 +296,7 @@ def _face_estimate(mesh: Mesh, length: float) -> float:
 def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: float, low: float, high: float,
             iterations: int, feature_angle: float, features: bool, keep_boundary: bool, projection: bool, callback,
             adaptive_sizing) -> tuple[Mesh, RemeshingResult]:
-    from ..editing import EditableMesh
+    from ..editing import NO_CAPACITY, EditableMesh
     from ..geometry.features import sharp_edges
     from ..geometry.spatial import BVH
     from ._passes import (collapse_short_edges, feature_degrees, flip_edges, revert_folds, split_long_edges,
@@ -302,6 +314,9 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
     if keep_boundary:
         locked[mesh.edges[boundary].ravel()] = True
     estimate = _face_estimate(mesh, float(low))
+    # Bounded work: a split pass stops at a few times the faces an equilateral tiling needs
+    # (the collapses of the same iteration then thin out what the splits of slivers made).
+    max_faces = int(min(4.0 * estimate + 2 * mesh.n_faces + 1000, 2 * MAX_FACES))
     extra_faces = int(min(max(0.0, 1.3 * estimate - mesh.n_faces), 4.0 * mesh.n_faces + 1e6)) + 64
     em = EditableMesh.from_mesh(mesh, extra_vertices=extra_faces // 2 + 32, extra_faces=extra_faces)
     state = em.state
@@ -320,9 +335,11 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
     flips = np.zeros(1, np.int64)
     for iteration in range(iterations):
         resume = 0
+        order = _longest_first(state, int(em.edge_slots))
         while True:
-            status, resume = split_long_edges(state, sizing, bool(keep_boundary), np.int64(resume), splits)
-            if status == 0:
+            status, resume = split_long_edges(state, sizing, bool(keep_boundary), order, np.int64(resume),
+                                              np.int64(max_faces), splits)
+            if status != NO_CAPACITY:
                 break
             cap_v, cap_e, cap_f = em.capacity
             em.reserve(cap_v, cap_f, cap_e)  # double, then resume where the pass stopped
@@ -364,6 +381,13 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         nonmanifold_vertices_added=prepared.added_vertices, degenerate_faces_removed=prepared.removed_faces,
         seconds=seconds)
     return out, result
+
+
+def _longest_first(state, n_edges: int) -> np.ndarray:
+    """Edge ids 0 … n_edges − 1 by decreasing length (deleted edges included: the pass skips them)."""
+    ends = state.points[state.he_to[:2 * n_edges].reshape(-1, 2)]
+    lengths = np.einsum("ij,ij->i", ends[:, 0] - ends[:, 1], ends[:, 0] - ends[:, 1])
+    return np.argsort(-lengths, kind="stable").astype(np.int64)
 
 
 def _corners(mesh: Mesh, feature: np.ndarray, feature_angle: float) -> np.ndarray:

@@ -39,8 +39,10 @@ import numpy as np
 from .._numba import kernel
 from ..editing import (
     EDGE_SLOTS,
+    LIVE_FACES,
     NO_CAPACITY,
     OK,
+    REFUSED,
     VERTEX_SLOTS,
     collapse,
     collapse_flips_triangle_normals,
@@ -105,42 +107,55 @@ def _valence_and_boundary(he_next, he_face, vertex_he, v):
 
 # ---------------------------------------------------------------------- split
 @kernel
-def split_long_edges(state, sizing, keep_boundary, start, stats):
-    """Split edges longer than 4/3 · min(sizing of their ends) at their midpoints, from edge ``start``.
+def split_long_edges(state, sizing, keep_boundary, order, start, max_faces, stats):
+    """Split edges longer than 4/3 · min(sizing of their ends) at their midpoints.
 
-    Edges added by the splits are visited too, and a split edge is checked again, so every edge
-    ends shorter than the bound.  New vertices take the mean sizing of the edge's ends.  With
-    ``keep_boundary`` boundary edges are not split.  Returns (``OK`` or ``NO_CAPACITY``, the
-    edge to resume from); ``stats[0]`` counts the splits.
+    The edges that exist when the pass begins are visited in ``order`` (longest first: a long
+    sliver is then cut into O(length / L) pieces, not O((length / L)²) as in any order, because
+    the new spokes are shorter than the edge just split); edges added by the splits are visited
+    after them, and a split edge is checked again, so every edge ends shorter than the bound.
+    ``start`` is the position to resume from (positions ≥ len(order) are edge ids).  New vertices
+    take the mean sizing of the edge's ends.  With ``keep_boundary`` boundary edges are not split.
+    The pass stops once the mesh has ``max_faces`` faces (a bound on the work for degenerate
+    input).  Returns (``OK``, ``NO_CAPACITY`` or ``REFUSED`` when the face bound stopped it, the
+    position to resume from); ``stats[0]`` counts the splits.
     """
     he_to, he_face, points, edge_deleted, counts = state.he_to, state.he_face, state.points, state.edge_deleted, \
         state.counts
     p = np.empty(3)
-    e = start
-    while e < counts[EDGE_SLOTS]:
+    n_order = order.shape[0]
+    position = start
+    while True:
+        if position < n_order:
+            e = order[position]
+        else:
+            e = position
+            if e >= counts[EDGE_SLOTS]:
+                return OK, position
         if edge_deleted[e]:
-            e += 1
+            position += 1
             continue
         if keep_boundary and min(he_face[2 * e], he_face[2 * e + 1]) < 0:
-            e += 1
+            position += 1
             continue
         a = he_to[2 * e + 1]
         b = he_to[2 * e]
         bound = SPLIT_FACTOR * min(sizing[a], sizing[b])
         if not _distance2(points, a, b) > bound * bound:
-            e += 1
+            position += 1
             continue
+        if counts[LIVE_FACES] >= max_faces:
+            return REFUSED, position
         for k in range(3):
             p[k] = 0.5 * (points[a, k] + points[b, k])
         v = split_edge(state, e, p)
         if v == NO_CAPACITY:
-            return NO_CAPACITY, e
+            return NO_CAPACITY, position
         if v < 0:
-            e += 1
+            position += 1
             continue
         sizing[v] = 0.5 * (sizing[a] + sizing[b])
         stats[0] += 1
-    return OK, e
 
 
 # ---------------------------------------------------------------------- collapse
