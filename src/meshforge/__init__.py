@@ -29,7 +29,8 @@ from .errors import (
 
 SUBPACKAGES = (
     "analysis", "cli", "data", "decimation", "editing", "errors", "geometry", "halfedge", "io", "mesh",
-    "interop", "linalg", "orientation", "progressive", "render", "repair", "shapes", "smoothing", "subdivision",
+    "interop", "linalg", "orientation", "progressive", "remeshing", "render", "repair", "shapes", "smoothing",
+    "subdivision",
     "viewer",
 )
 """Public modules and subpackages, each imported on first access as ``meshforge.<name>``."""
