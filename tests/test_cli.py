@@ -73,7 +73,8 @@ def test_convert_still_takes_the_positional_output_with_a_deprecation_line(capsy
     out = tmp_path / "cube.ply"
     code, _, err = run_cli(capsys, "convert", mf.data.path("chamfer_cube"), out, "--ascii")
     assert code == 0 and out.read_bytes().startswith(b"ply\nformat ascii")
-    assert err.splitlines() == ["meshforge convert: the positional OUT is deprecated since meshforge 0.2, use -o OUT"]
+    notices = [line for line in err.splitlines() if "compiling kernels" not in line]  # a cold kernel cache says so
+    assert notices == ["meshforge convert: the positional OUT is deprecated since meshforge 0.2, use -o OUT"]
     code, _, err = run_cli(capsys, "convert", mf.data.path("chamfer_cube"), out, "-o", tmp_path / "other.ply")
     assert code == 2 and "give the output once" in err
     code, _, err = run_cli(capsys, "convert", mf.data.path("chamfer_cube"))
