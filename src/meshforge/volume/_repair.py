@@ -19,6 +19,9 @@ __all__ = ["repair_volumetric", "VolumetricRepairResult", "isosurface", "DEFAULT
 SHELL = 0.75
 """Default shell radius (voxels) for inputs that are not closed."""
 
+SHELL_CLEARANCE = 2.0
+"""The shell is added only farther than this (voxels) from the voxelized solid."""
+
 DEFAULT_RESOLUTION = 128
 """Voxels along the longest side when neither voxel_size nor resolution is given."""
 
@@ -78,11 +81,12 @@ def repair_volumetric(mesh: Mesh, *, voxel_size: float | None = None, resolution
     close, open : float, default 1.0, 0.0
         Radii of the closing and the opening, in voxels (0 skips the step).
     shell : float, optional
-        Also fill the voxels within ``shell`` voxels of the input surface, so that open sheets
-        (single range scans) and parts thinner than a voxel become thin solids and every part
-        of the input lies within about ``shell + 1`` voxels of the result.  Default: 0.75 for an
-        input that is not closed (boundary or non-manifold edges), 0 for a closed one (the
-        shell moves the surface outwards by up to about one voxel).
+        Also fill the voxels within ``shell`` voxels of the input surface that lie more than
+        two voxels from the voxelized solid, so that open sheets (single range scans) and parts
+        thinner than a voxel become thin solids and every part of the input lies within about
+        ``shell + 1`` voxels of the result, without thickening the walls of the solid.
+        Default: 0.75 for an input that is not closed (boundary or non-manifold edges), 0 for a
+        closed one.
     filter : bool, optional
         The 3×3×3 Gaussian filter before marching cubes.  Default: on without a shell, off with
         one (the filter would erase parts of the shell only one voxel thick).
@@ -128,8 +132,8 @@ def repair_volumetric(mesh: Mesh, *, voxel_size: float | None = None, resolution
         shell = 0.0 if _is_closed(mesh) else SHELL
     if filter is None:
         filter = shell == 0
-    if shell > 0:
-        occupancy = occupancy | surface_shell(mesh, grid, shell)
+    if shell > 0:  # only where no solid is near: the shell must not thicken the solid's walls
+        occupancy = occupancy | (surface_shell(mesh, grid, shell) & ~dilate(occupancy, SHELL_CLEARANCE))
     if close > 0:
         occupancy = closing(occupancy, close)
     if open > 0:

@@ -62,7 +62,7 @@ def voxelize(mesh: Mesh, *, voxel_size: float | None = None, resolution: int | N
     Parameters
     ----------
     mesh : Mesh
-        A triangle mesh (polygons: triangulate first); any defects.
+        A mesh with any defects (polygons are triangulated).
     voxel_size : float, optional
         Edge of a voxel (length units).  Give this or ``resolution``.
     resolution : int, optional
@@ -94,6 +94,8 @@ def voxelize(mesh: Mesh, *, voxel_size: float | None = None, resolution: int | N
         raise ParameterError(f"directions must be 1, 3 or 13, got {directions!r}")
     if not (np.isfinite(band) and band > 0):
         raise ParameterError(f"band must be a positive number of voxels, got {band!r}")
+    if not mesh.is_triangle_mesh:
+        mesh = mesh.triangulate()
     triangles = mesh.triangles
     frame = mesh.bounds if bounds is None else bounds
     if bounds is None and mesh.n_faces == 0:
