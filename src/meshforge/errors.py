@@ -22,6 +22,8 @@ __all__ = [
     "InconsistentOrientationError",
     "DegenerateFaceError",
     "SolverError",
+    "NotSolidError",
+    "MissingDependencyError",
 ]
 
 _LIST_AT_MOST = 10
@@ -126,3 +128,12 @@ class DegenerateFaceError(NonManifoldError):
 
 class SolverError(MeshError, RuntimeError):
     """A numerical solve failed (singular system, no convergence)."""
+
+
+class NotSolidError(MeshError, ValueError):
+    """An operation on solids (booleans, crop) was given a surface that bounds no solid: it has
+    boundary or non-manifold edges, or its faces are not consistently oriented."""
+
+
+class MissingDependencyError(MeshError, ImportError):
+    """An optional package a function needs is not installed; the message names the pip extra."""

@@ -1,0 +1,222 @@
+"""Booleans of solids — union, difference, intersection — and crops by a box or a half-space.
+
+The arrangement is computed by manifold3d (E. Lengyel's Manifold library, Apache-2.0: exact
+topology from symbolic perturbation, guaranteed manifold output), installed with the
+``meshforge[booleans]`` extra.  Meshes cross the boundary in float64 (``Mesh64``): positions
+and the float vertex attributes (``normal``, ``uv``, ``color`` …, as extra properties that
+manifold3d interpolates on new vertices); the result's face attribute ``operand`` says which
+input each face came from (0 for ``a``, 1 for ``b``, 2 for the cutting box or plane).
+
+Inputs must be closed, manifold and consistently oriented (a closed surface facing inwards is
+turned outwards); otherwise :class:`~meshforge.errors.NotSolidError` says what is wrong and
+suggests ``meshforge repair --volumetric`` (or pass ``repair=True`` to repair them here with
+:func:`meshforge.volume.repair_volumetric`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import MissingDependencyError, NotSolidError, ParameterError
+from .mesh import Mesh
+
+__all__ = ["boolean", "union", "difference", "intersection", "crop", "OPERATIONS", "to_manifold", "from_manifold"]
+
+OPERATIONS = ("union", "difference", "intersection")
+
+
+def boolean(a: Mesh, b: Mesh, *, operation: str = "union", repair: bool = False) -> Mesh:
+    """The union A ∪ B, difference A − B or intersection A ∩ B of two solids.
+
+    Parameters
+    ----------
+    a, b : Mesh
+        Closed, manifold, consistently oriented meshes (polygons are triangulated).
+    operation : {"union", "difference", "intersection"}, default "union"
+    repair : bool, default False
+        Repair an operand that is not a solid with :func:`meshforge.volume.repair_volumetric`
+        (default settings) instead of raising :class:`NotSolidError`.
+
+    Returns
+    -------
+    Mesh
+        Closed and manifold, outward oriented; empty when the result is empty.
+    """
+    if operation not in OPERATIONS:
+        raise ParameterError(f"operation must be one of {', '.join(OPERATIONS)}, got {operation!r}")
+    left = to_manifold(a, repair=repair, name="a", operand=0)
+    right = to_manifold(b, repair=repair, name="b", operand=1)
+    if operation == "union":
+        result = left + right
+    elif operation == "difference":
+        result = left - right
+    else:
+        result = left ^ right
+    return from_manifold(result, like=a)
+
+
+def union(a: Mesh, b: Mesh, *, repair: bool = False) -> Mesh:
+    """A ∪ B (see :func:`boolean`)."""
+    return boolean(a, b, operation="union", repair=repair)
+
+
+def difference(a: Mesh, b: Mesh, *, repair: bool = False) -> Mesh:
+    """A − B (see :func:`boolean`)."""
+    return boolean(a, b, operation="difference", repair=repair)
+
+
+def intersection(a: Mesh, b: Mesh, *, repair: bool = False) -> Mesh:
+    """A ∩ B (see :func:`boolean`)."""
+    return boolean(a, b, operation="intersection", repair=repair)
+
+
+def crop(mesh: Mesh, *, box=None, plane=None, repair: bool = False) -> Mesh:
+    """The part of a solid inside an axis-aligned box, or on one side of a plane.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        A closed, manifold, consistently oriented mesh.
+    box : (2, 3) array_like, optional
+        ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]``: keep the intersection with the box.
+    plane : (point, normal), optional
+        Keep the half-space {x : normal · (x − point) ≥ 0}, the side the normal points to.
+    repair : bool, default False
+        As for :func:`boolean`.
+
+    Returns
+    -------
+    Mesh
+        Closed and manifold: the cut is capped.
+    """
+    if (box is None) == (plane is None):
+        raise ParameterError("give one of box=[[xmin, ymin, zmin], [xmax, ymax, zmax]] and plane=(point, normal)")
+    solid = to_manifold(mesh, repair=repair, name="mesh", operand=0)
+    manifold3d = _manifold3d()
+    if box is not None:
+        box = np.asarray(box, np.float64)
+        if box.shape != (2, 3) or not np.isfinite(box).all() or (box[1] <= box[0]).any():
+            raise ParameterError(f"box must be [[xmin, ymin, zmin], [xmax, ymax, zmax]] with min < max, "
+                                 f"got {np.asarray(box).tolist()}")
+        cube = manifold3d.Manifold.cube(tuple(box[1] - box[0])).translate(tuple(box[0]))
+        result = solid ^ _with_operand(cube, 2)
+    else:
+        try:
+            point, normal = (np.asarray(part, np.float64).reshape(3) for part in plane)
+        except (TypeError, ValueError):
+            raise ParameterError(f"plane must be (point, normal), two 3-vectors, got {plane!r}") from None
+        length = float(np.linalg.norm(normal))
+        if not (np.isfinite(point).all() and np.isfinite(length) and length > 0):
+            raise ParameterError(f"plane needs a finite point and a non-zero normal, got {plane!r}")
+        normal = normal / length
+        result = solid.trim_by_plane(tuple(normal), float(normal @ point))
+    return from_manifold(result, like=mesh)
+
+
+# ---------------------------------------------------------------------- conversions
+def to_manifold(mesh: Mesh, *, repair: bool = False, name: str = "mesh", operand: int = 0):
+    """A ``manifold3d.Manifold`` of a solid mesh (float64 positions, float vertex attributes as
+    properties); raises :class:`NotSolidError` for a surface that bounds no solid."""
+    manifold3d = _manifold3d()
+    if not mesh.is_triangle_mesh:
+        mesh = mesh.triangulate()
+    mesh = _solid(mesh, repair=repair, name=name)
+    names = _carried(mesh)
+    properties = [mesh.vertices] + [np.asarray(mesh.vertex_attributes[n], np.float64).reshape(mesh.n_vertices, -1)
+                                    for n in names]
+    data = manifold3d.Mesh64(vert_properties=np.ascontiguousarray(np.concatenate(properties, axis=1)),
+                             tri_verts=np.ascontiguousarray(mesh.triangles, dtype=np.uint64))
+    try:
+        solid = manifold3d.Manifold(data)
+    except Exception as error:  # manifold3d's own check (ManifoldError)
+        raise NotSolidError(f"{name}: manifold3d refuses the mesh ({error}); "
+                            f"run `meshforge repair --volumetric` on it first") from None
+    return _with_operand(solid, operand)
+
+
+def from_manifold(solid, *, like: Mesh | None = None) -> Mesh:
+    """A welded :class:`Mesh` of a ``manifold3d.Manifold``: positions merged by manifold3d's merge
+    vectors (it splits vertices whose properties differ), the carried vertex attributes of
+    ``like`` restored, the face attribute ``operand``."""
+    data = solid.to_mesh64()
+    properties = np.asarray(data.vert_properties, np.float64)
+    triangles = np.asarray(data.tri_verts, np.int64)
+    if len(triangles) == 0:
+        return Mesh(np.zeros((0, 3)), np.zeros((0, 3), np.int32))
+    target = np.arange(len(properties))
+    source, destination = np.asarray(data.merge_from_vert, np.int64), np.asarray(data.merge_to_vert, np.int64)
+    if len(source):
+        target[source] = destination
+    used, triangles = np.unique(target[triangles], return_inverse=True)
+    triangles = triangles.reshape(-1, 3).astype(np.int32)
+    properties = properties[used]
+    vertex_attributes, column = {}, 3
+    for n in _carried(like) if like is not None else ():
+        width = int(np.prod(like.vertex_attributes[n].shape[1:], dtype=np.int64))
+        values = properties[:, column:column + width]
+        vertex_attributes[n] = values.reshape((len(values),) + like.vertex_attributes[n].shape[1:])
+        column += width
+    operand = _face_operands(solid, data, len(triangles))
+    return Mesh(properties[:, :3].copy(), triangles, vertex_attributes=vertex_attributes or None,
+                face_attributes={"operand": operand})
+
+
+def _face_operands(solid, data, n_faces) -> np.ndarray:
+    operand = np.full(n_faces, -1, np.int32)
+    starts = np.asarray(data.run_index, np.int64) // 3
+    originals = np.asarray(data.run_original_id, np.int64)
+    for start, stop, original in zip(starts[:-1], starts[1:], originals):
+        operand[start:stop] = _OPERAND_OF.get(int(original), -1)
+    return operand
+
+
+_OPERAND_OF: dict = {}
+
+
+def _with_operand(solid, operand: int):
+    solid = solid.as_original()
+    _OPERAND_OF[int(solid.original_id())] = operand
+    return solid
+
+
+def _carried(mesh: Mesh) -> list:
+    return [n for n, values in mesh.vertex_attributes.items()
+            if np.issubdtype(np.asarray(values).dtype, np.floating)]
+
+
+def _solid(mesh: Mesh, *, repair: bool, name: str) -> Mesh:
+    from .analysis import analyze
+
+    topology = analyze(mesh)
+    if not (topology.closed and topology.manifold and topology.oriented) or topology.degenerate_faces:
+        if repair:
+            from .volume import repair_volumetric
+
+            mesh, _ = repair_volumetric(mesh, measure=False)
+            return mesh
+        problems = []
+        if topology.boundary_edges:
+            problems.append(f"{topology.boundary_edges} boundary edges in {topology.boundary_loops} holes")
+        if topology.nonmanifold_edges:
+            problems.append(f"{topology.nonmanifold_edges} non-manifold edges")
+        if topology.nonmanifold_vertices:
+            problems.append(f"{topology.nonmanifold_vertices} non-manifold vertices")
+        if topology.inconsistent_edges:
+            problems.append(f"{topology.inconsistent_edges} inconsistently oriented edges")
+        if topology.degenerate_faces:
+            problems.append(f"{topology.degenerate_faces} degenerate faces")
+        raise NotSolidError(f"{name} is not a closed manifold solid ({', '.join(problems)}); run "
+                            f"`meshforge repair IN -o OUT --volumetric --voxel-size S` on it first, or pass "
+                            f"repair=True (the CLI's --repair)")
+    if mesh.volume < 0:
+        mesh = mesh.copy_with(faces=mesh.triangles[:, ::-1], corner_attributes=None)
+    return mesh
+
+
+def _manifold3d():
+    try:
+        import manifold3d
+    except ImportError:
+        raise MissingDependencyError("booleans need manifold3d: pip install 'meshforge[booleans]' "
+                                     "(or pip install manifold3d)") from None
+    return manifold3d
