@@ -37,6 +37,8 @@ CONTEXT = {
         "--sigma-c": ["--method", "bilateral"], "--sigma-s": ["--method", "bilateral"],
     },
     "subdivide": {"--shape-factor": ["--scheme", "phong"]},
+    "repair": {flag: ["--volumetric"] for flag in ("--voxel-size", "--resolution", "--close", "--open",
+                                                   "--target-faces")},
 }
 
 # (command, option, value) cases that fail today because of code outside the command line, with the
@@ -110,8 +112,20 @@ def _base(command: str, flag: str, files) -> list[str]:
         "render": [sphere, "-o", str(files["folder"] / "out.png"), "--size", "64x48"],
         "view": [sphere, "-o", str(files["folder"] / "out.html")],  # without -o it serves until stopped
         "demo": ["-o", str(files["folder"] / "demo")], "precompile": [],
+        "voxelize": [sphere, "-o", str(files["folder"] / "out.npz")]
+                    + ([] if flag in ("--voxel-size", "--resolution") else ["--resolution", "12"]),
+        "isosurface": [_grid_file(files), "-o", out],
+        "boolean": [sphere, other, "-o", out, "--op", "union"],
+        "crop": [sphere, "-o", out] + ([] if flag in ("--box", "--plane") else ["--box", "-2", "-2", "-2", "2", "2", "0"]),
     }[command]
     return [command, *base, *CONTEXT.get(command, {}).get(flag, [])]
+
+
+def _grid_file(files) -> str:
+    path = files["folder"] / "grid.npz"
+    if not path.exists():
+        mf.volume.voxelize(shapes.icosphere(2), resolution=12).save(path)
+    return str(path)
 
 
 def _option_cases():
@@ -176,7 +190,8 @@ def _mesh_cases():
     runs = {
         "info": [[]], "convert": [["-o", "{out}.obj"], ["-o", "{out}.stl", "--triangulate"]],
         "distance": [["{sphere}"]], "normals": [["-o", "{out}.obj"], ["-o", "{out}.obj", "--feature-angle", "30"]],
-        "orient": [["-o", "{out}.ply"]], "repair": [["-o", "{out}.ply"]],
+        "orient": [["-o", "{out}.ply"]],
+        "repair": [["-o", "{out}.ply"], ["-o", "{out}.ply", "--volumetric", "--resolution", "24"]],
         "smooth": [["-o", "{out}.ply", "--method", method] for method in
                    ("laplacian", "taubin", "tangential", "hc", "pushback", "implicit", "global", "bilateral")],
         "subdivide": [["-o", "{out}.ply", "--scheme", scheme, *extra] for scheme in
@@ -188,6 +203,11 @@ def _mesh_cases():
         "render": [["-o", "{out}.png", "--size", "64x48"], ["-o", "{out}.png", "--size", "64x48", "--color", "curvature"]],
         "view": [["-o", "{out}.html"]],
         "demo": [None],
+        "voxelize": [["-o", "{out}.npz", "--resolution", "16"], ["-o", "{out}.npz", "--resolution", "16", "--method",
+                                                                 "parity", "--directions", "13"]],
+        "isosurface": [["-o", "{out}.ply"]],
+        "boolean": [["{sphere}", "-o", "{out}.ply", "--op", op] for op in ("union", "difference", "intersection")],
+        "crop": [["-o", "{out}.ply", "--plane", "0", "0", "0", "0", "0", "1"]],
     }
     for name in mf.data.names():
         for command, variants in runs.items():

@@ -19,7 +19,8 @@ import sys
 from ..errors import MeshError
 
 COMMAND_NAMES = ("info", "convert", "distance", "normals", "orient", "repair", "smooth", "subdivide", "decimate",
-                 "lod", "render", "view", "demo", "precompile")
+                 "lod", "render", "view", "demo", "precompile",
+                 "voxelize", "isosurface", "boolean", "crop")
 """The commands, in the order ``meshforge --help`` lists them; each is the module ``meshforge.cli.<name>``
 with ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args)``."""
 

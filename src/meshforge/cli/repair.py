@@ -36,6 +36,24 @@ def add_arguments(parser) -> None:
                         help="only make neighbouring faces agree; do not choose the outward side (each part "
                              "keeps the side of its first face: for assemblies of touching or nested solids, "
                              "which the outward vote can misjudge)")
+    # ---- volumetric repair (meshforge.volume; owned with the volume package) ----
+    volumetric = parser.add_argument_group(
+        "volumetric repair", "rebuild the mesh as the surface of its voxelized solid (Nooruddin & Turk 2003): "
+        "watertight and manifold whatever the defects; see docs/volume.md")
+    volumetric.add_argument("--volumetric", action="store_true",
+                            help="voxelize (winding numbers), close, marching cubes, Taubin smoothing and "
+                                 "decimation back to the input's face count")
+    size = volumetric.add_mutually_exclusive_group()
+    size.add_argument("--voxel-size", type=float, metavar="S", help="voxel edge in mesh units (with --volumetric)")
+    size.add_argument("--resolution", type=int, metavar="N",
+                      help="voxels along the longest side (with --volumetric; default 128)")
+    volumetric.add_argument("--close", type=float, default=1.0, metavar="R",
+                            help="closing radius in voxels: fills gaps narrower than ~2R (default 1)")
+    volumetric.add_argument("--open", type=float, default=0.0, metavar="R",
+                            help="opening radius in voxels: removes parts thinner than ~2R (default 0)")
+    volumetric.add_argument("--target-faces", type=int, metavar="N",
+                            help="faces of the result (default: the input's face count)")
+    # ---- end of volumetric repair ----
     add_ascii_flag(parser)
     add_json_flag(parser)
 
@@ -46,6 +64,41 @@ def run(args) -> int:
     from ..repair import repair
 
     mesh = load(args.input)
+    # ---- volumetric repair (meshforge.volume; owned with the volume package) ----
+    if args.volumetric:
+        from ..volume import repair_volumetric
+        from ._common import progress
+
+        with progress("volumetric repair", total=5, enabled=not args.json) as advance:
+            seen = set()
+
+            def report(step, done, total):
+                if done >= total and step not in seen:
+                    seen.add(step)
+                    advance(step)
+
+            out, result = repair_volumetric(mesh, voxel_size=args.voxel_size, resolution=args.resolution,
+                                            close=args.close, open=args.open, target_faces=args.target_faces,
+                                            progress=report)
+        save(out, args.output, binary=not args.ascii)
+        if args.json:
+            print_json({"input": args.input, "output": args.output, "volumetric": result.to_dict()})
+        else:
+            print(f"wrote {args.output}: volumetric repair at voxel size {result.voxel_size:.6g} "
+                  f"({'x'.join(map(str, result.grid_shape))} voxels), {result.faces} faces, "
+                  f"{'closed' if result.closed else 'NOT closed'}, {'manifold' if result.manifold else 'NOT manifold'}; "
+                  f"Hausdorff input->result {result.hausdorff_input_to_result:.4g} "
+                  f"({result.hausdorff_input_to_result / result.voxel_size:.2f} voxels), "
+                  f"result->input {result.hausdorff_result_to_input:.4g} in {result.seconds:.2f} s")
+        return 0
+    for flag, value, default in (("--voxel-size", args.voxel_size, None), ("--resolution", args.resolution, None),
+                                 ("--close", args.close, 1.0), ("--open", args.open, 0.0),
+                                 ("--target-faces", args.target_faces, None)):
+        if value != default:
+            from ..errors import ParameterError
+
+            raise ParameterError(f"{flag} applies only with --volumetric")
+    # ---- end of volumetric repair ----
     out, report = repair(mesh, merge_distance=args.merge_distance, split=not args.no_split,
                          orient=not args.no_orient, outward=not args.consistent_only)
     save(out, args.output, binary=not args.ascii)

@@ -78,17 +78,31 @@ class VoxelGrid:
     def load(cls, path) -> "VoxelGrid":
         """Read a grid written by :meth:`save`."""
         try:
-            with np.load(path, allow_pickle=False) as data:
+            data = np.load(path, allow_pickle=False)
+        except (ValueError, OSError, EOFError) as error:
+            raise MeshIOError(path, f"not a meshforge voxel grid (.npz): {error}") from None
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise MeshIOError(path, "not a meshforge voxel grid: a .npy array, not an .npz archive")
+        with data:
+            try:
                 shape = tuple(int(n) for n in data["shape"])
+                if len(shape) != 3 or min(shape) < 1:
+                    raise ValueError(f"bad shape {shape}")
                 bits = np.unpackbits(data["occupancy_bits"], count=int(np.prod(shape)))
                 occupancy = bits.astype(bool).reshape(shape)
                 distance = data["distance"] if "distance" in data else None
                 band = float(data["band"]) if "band" in data else None
-                return cls(occupancy, np.asarray(data["origin"], np.float64), float(data["voxel_size"]),
-                           distance, band, str(data["method"]) if "method" in data else "")
-        except (KeyError, ValueError, OSError) as error:
-            raise MeshIOError(path, f"not a meshforge voxel grid (.npz with occupancy_bits, shape, origin, "
-                                    f"voxel_size): {error}") from None
+                origin = np.asarray(data["origin"], np.float64).reshape(3)
+                voxel_size = float(data["voxel_size"])
+                method = str(data["method"]) if "method" in data else ""
+            except (KeyError, ValueError, TypeError) as error:
+                raise MeshIOError(path, f"not a meshforge voxel grid (.npz with occupancy_bits, shape, origin, "
+                                        f"voxel_size): {error}") from None
+        if not (np.isfinite(voxel_size) and voxel_size > 0 and np.isfinite(origin).all()):
+            raise MeshIOError(path, f"bad grid frame: origin {origin.tolist()}, voxel size {voxel_size}")
+        if distance is not None and distance.shape != shape:
+            raise MeshIOError(path, f"distance shape {distance.shape} differs from the grid's {shape}")
+        return cls(occupancy, origin, voxel_size, distance, band, method)
 
 
 def grid_frame(bounds, *, voxel_size=None, resolution=None, padding: int = 2):
@@ -103,8 +117,8 @@ def grid_frame(bounds, *, voxel_size=None, resolution=None, padding: int = 2):
         raise ParameterError(f"bounds must be finite [[xmin, ymin, zmin], [xmax, ymax, zmax]], got {bounds.tolist()}")
     if (voxel_size is None) == (resolution is None):
         raise ParameterError("give one of voxel_size (a length) and resolution (voxels along the longest side)")
-    if not (isinstance(padding, (int, np.integer)) and padding >= 0):
-        raise ParameterError(f"padding must be a non-negative integer, got {padding!r}")
+    if not (isinstance(padding, (int, np.integer)) and 0 <= padding <= 1024):
+        raise ParameterError(f"padding must be an integer in [0, 1024] (voxels), got {padding!r}")
     extent = bounds[1] - bounds[0]
     if resolution is not None:
         if not (isinstance(resolution, (int, np.integer)) and 1 <= resolution <= 4096):
@@ -114,6 +128,10 @@ def grid_frame(bounds, *, voxel_size=None, resolution=None, padding: int = 2):
     voxel_size = float(voxel_size)
     if not (math.isfinite(voxel_size) and voxel_size > 0):
         raise ParameterError(f"voxel_size must be a positive length, got {voxel_size}")
+    longest = float(extent.max())
+    if longest > 0 and voxel_size > 1000 * longest:
+        raise ParameterError(f"voxel_size {voxel_size:g} is more than 1000 times the longest side {longest:g} of the "
+                             f"box: choose a voxel size below {longest:g}")
     cells = np.maximum(np.ceil(extent / voxel_size - 1e-9).astype(np.int64), 1)
     shape = cells + 2 * padding
     if int(np.prod(shape)) > 4096 ** 3 or shape.max() > 8192:

@@ -22,6 +22,9 @@ SHELL = 0.75
 SHELL_CLEARANCE = 2.0
 """The shell is added only farther than this (voxels) from the voxelized solid."""
 
+MAX_RADIUS = 64
+"""Largest closing, opening or shell radius, in voxels."""
+
 DEFAULT_RESOLUTION = 128
 """Voxels along the longest side when neither voxel_size nor resolution is given."""
 
@@ -108,11 +111,9 @@ def repair_volumetric(mesh: Mesh, *, voxel_size: float | None = None, resolution
     from ..smoothing import taubin
 
     start = time.perf_counter()
-    for name, value in (("close", close), ("open", open)):
-        if not (np.isfinite(value) and value >= 0):
-            raise ParameterError(f"{name} must be a non-negative radius in voxels, got {value!r}")
-    if shell is not None and not (np.isfinite(shell) and shell >= 0):
-        raise ParameterError(f"shell must be a non-negative distance in voxels, got {shell!r}")
+    for name, value in (("close", close), ("open", open), ("shell", 0.0 if shell is None else shell)):
+        if not (np.isfinite(value) and 0 <= value <= MAX_RADIUS):
+            raise ParameterError(f"{name} must be a radius in voxels in [0, {MAX_RADIUS}], got {value!r}")
     if target_faces is not None and not (isinstance(target_faces, (int, np.integer)) and target_faces >= 4):
         raise ParameterError(f"target_faces must be an integer >= 4, got {target_faces!r}")
     if not (isinstance(smoothing_iterations, (int, np.integer)) and smoothing_iterations >= 0):
