@@ -120,17 +120,21 @@ def to_manifold(mesh: Mesh, *, repair: bool = False, name: str = "mesh", operand
     manifold3d = _manifold3d()
     if not mesh.is_triangle_mesh:
         mesh = mesh.triangulate()
-    mesh = _solid(mesh, repair=repair, name=name)
     names = _carried(mesh)
     properties = [mesh.vertices] + [np.asarray(mesh.vertex_attributes[n], np.float64).reshape(mesh.n_vertices, -1)
                                     for n in names]
-    data = manifold3d.Mesh64(vert_properties=np.ascontiguousarray(np.concatenate(properties, axis=1)),
-                             tri_verts=np.ascontiguousarray(mesh.triangles, dtype=np.uint64))
-    try:
-        solid = manifold3d.Manifold(data)
-    except Exception as error:  # manifold3d's own check (ManifoldError)
-        raise NotSolidError(f"{name}: manifold3d refuses the mesh ({error}); "
-                            f"run `meshforge repair --volumetric` on it first") from None
+    properties = np.ascontiguousarray(np.concatenate(properties, axis=1)) if names else mesh.vertices
+    triangles = np.ascontiguousarray(mesh.triangles, dtype=np.uint64)
+    try:  # manifold3d checks that the triangles form a closed oriented 2-manifold, fast
+        solid = manifold3d.Manifold(manifold3d.Mesh64(vert_properties=properties, tri_verts=triangles))
+        if solid.status() != manifold3d.Error.NoError:
+            raise ValueError(str(solid.status()))
+    except Exception:  # say what is wrong (or repair) from our own analysis
+        mesh = _solid(mesh, repair=repair, name=name)
+        return to_manifold(mesh, repair=False, name=name, operand=operand)
+    if solid.volume() < 0:  # a closed surface facing inwards
+        solid = manifold3d.Manifold(manifold3d.Mesh64(vert_properties=properties,
+                                                      tri_verts=np.ascontiguousarray(triangles[:, ::-1])))
     return _with_operand(solid, operand)
 
 
@@ -143,13 +147,16 @@ def from_manifold(solid, *, like: Mesh | None = None) -> Mesh:
     triangles = np.asarray(data.tri_verts, np.int64)
     if len(triangles) == 0:
         return Mesh(np.zeros((0, 3)), np.zeros((0, 3), np.int32))
-    target = np.arange(len(properties))
     source, destination = np.asarray(data.merge_from_vert, np.int64), np.asarray(data.merge_to_vert, np.int64)
     if len(source):
+        target = np.arange(len(properties))
         target[source] = destination
-    used, triangles = np.unique(target[triangles], return_inverse=True)
-    triangles = triangles.reshape(-1, 3).astype(np.int32)
-    properties = properties[used]
+        keep = np.ones(len(properties), bool)
+        keep[source] = False
+        renumber = np.cumsum(keep) - 1
+        triangles = renumber[target[triangles]]
+        properties = properties[keep]
+    triangles = triangles.astype(np.int32)
     vertex_attributes, column = {}, 3
     for n in _carried(like) if like is not None else ():
         width = int(np.prod(like.vertex_attributes[n].shape[1:], dtype=np.int64))
@@ -157,7 +164,7 @@ def from_manifold(solid, *, like: Mesh | None = None) -> Mesh:
         vertex_attributes[n] = values.reshape((len(values),) + like.vertex_attributes[n].shape[1:])
         column += width
     operand = _face_operands(solid, data, len(triangles))
-    return Mesh(properties[:, :3].copy(), triangles, vertex_attributes=vertex_attributes or None,
+    return Mesh(np.ascontiguousarray(properties[:, :3]), triangles, vertex_attributes=vertex_attributes or None,
                 face_attributes={"operand": operand})
 
 
@@ -208,9 +215,8 @@ def _solid(mesh: Mesh, *, repair: bool, name: str) -> Mesh:
         raise NotSolidError(f"{name} is not a closed manifold solid ({', '.join(problems)}); run "
                             f"`meshforge repair IN -o OUT --volumetric --voxel-size S` on it first, or pass "
                             f"repair=True (the CLI's --repair)")
-    if mesh.volume < 0:
-        mesh = mesh.copy_with(faces=mesh.triangles[:, ::-1], corner_attributes=None)
-    return mesh
+    raise NotSolidError(f"{name}: manifold3d refuses the mesh although it is a closed oriented manifold "
+                        f"(degenerate or coincident geometry?); run `meshforge repair IN -o OUT --volumetric` on it")
 
 
 def _manifold3d():
