@@ -13,7 +13,7 @@
   pymeshfix ``MeshFix.repair`` (a surface method, for reference).  Quality: closed, manifold,
   Hausdorff input → result in units of the voxel size.
 
-Run: ``python benchmarks/bench_volume.py`` (from the repository root; peers optional).
+Run: ``python benchmarks/bench_volume.py [mc] [voxelize] [repair]`` (peers optional).
 """
 
 from __future__ import annotations
@@ -116,8 +116,8 @@ def voxelization_table():
     def open3d_run():
         import open3d as o3d
 
-        o = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(mesh.vertices),
-                                      o3d.utility.Vector3iVector(mesh.faces))
+        o = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(np.array(mesh.vertices)),
+                                      o3d.utility.Vector3iVector(np.array(mesh.faces, np.int32)))
         grid = o3d.geometry.VoxelGrid.create_from_triangle_mesh(o, voxel_size=pitch)
         return len(grid.get_voxels()), pitch
 
@@ -167,6 +167,8 @@ def repair_table():
 
 
 if __name__ == "__main__":
-    marching_cubes_table()
-    voxelization_table()
-    repair_table()
+    import sys
+
+    tables = {"mc": marching_cubes_table, "voxelize": voxelization_table, "repair": repair_table}
+    for name in sys.argv[1:] or tables:
+        tables[name]()

@@ -225,6 +225,26 @@ def _shot(browser, name: str) -> str:
     return str(path)
 
 
+@figure("volume", "volume.md")
+def volume():
+    from meshforge.volume import repair_volumetric
+
+    before = mf.data.load("hole_capsule").triangulate()  # three holes
+    after, _ = repair_volumetric(before, resolution=48)
+    return render(before, compare=after, edges=True, view="iso-back", size=PAIR)
+
+
+@figure("booleans", "booleans.md")
+def booleans():
+    from meshforge import booleans as ops
+    from meshforge.shapes import icosphere, torus
+
+    sphere = icosphere(4)
+    ring = torus(0.9, 0.3, n_major=96, n_minor=32)
+    ring = mf.Mesh(ring.vertices[:, [0, 2, 1]] + (0.0, 0.0, 0.2), ring.faces)
+    return render(ops.difference(sphere, ring), compare=ops.union(sphere, ring), size=PAIR)
+
+
 def main(names) -> None:
     chosen = names or list(FIGURES) + ["viewer"]
     for name in chosen:

@@ -141,11 +141,13 @@ def _winding(mesh, origin, h, shape, report) -> np.ndarray:
     nx, ny, nz = shape
     blocks = tuple(-(-n // s) for n in shape)
     near = surface_voxels(mesh, origin, h, shape)
+    # a block interpolates over the closed cube [s·b, s·(b + 1)]³: it is touched when a surface
+    # voxel lies in that cube, i.e. in its own voxels or in the first plane of a next block
+    near = ndimage.maximum_filter(near.view(np.uint8), size=2, origin=-1, mode="constant").view(bool)
     padded = np.zeros(tuple(b * s for b in blocks), bool)
     padded[:nx, :ny, :nz] = near
     touched = padded.reshape(blocks[0], s, blocks[1], s, blocks[2], s).any(axis=(1, 3, 5))
     del padded, near
-    touched = ndimage.binary_dilation(touched, np.ones((3, 3, 3), bool))
     lattice = np.stack(np.meshgrid(*(np.arange(b + 1) * s for b in blocks), indexing="ij"), axis=-1)
     corners = bvh.winding_number(lattice.reshape(-1, 3) * h + origin).reshape(lattice.shape[:3])
     occupancy = np.zeros(shape, bool)
