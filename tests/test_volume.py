@@ -265,8 +265,10 @@ def test_closing_fills_a_slot_narrower_than_twice_the_radius_and_opening_removes
     assert np.array_equal(closing(slotted, 1.5), solid)
     finned = solid.copy()
     finned[25:28, 14, 14] = True  # a 1-voxel fin
-    assert np.array_equal(opening(finned, 1.0), opening(solid, 1.0))  # the fin is gone, nothing else differs
-    assert not opening(finned, 1.0)[25:, 14, 14].any()
+    opened = opening(finned, 1.0)
+    assert not opened[26:, 14, 14].any()  # the fin is gone; only its root voxel, which kept the
+    differs = np.argwhere(opened != opening(solid, 1.0))  # face voxel under it from eroding, stays
+    assert differs.tolist() in ([], [[25, 14, 14]])
 
 
 def test_gaussian_filter_puts_level_half_on_the_faces_of_a_flat_wall():

@@ -19,9 +19,11 @@ from .errors import (
     InvalidMeshError,
     MeshError,
     MeshIOError,
+    MissingDependencyError,
     NonManifoldEdgeError,
     NonManifoldError,
     NonManifoldVertexError,
+    NotSolidError,
     NotTriangleMeshError,
     ParameterError,
     SolverError,
@@ -60,6 +62,8 @@ _ERRORS = [
     "InconsistentOrientationError",
     "DegenerateFaceError",
     "SolverError",
+    "NotSolidError",
+    "MissingDependencyError",
 ]
 
 __all__ = [*_NAMES, *(name for name in SUBPACKAGES if name != "cli"), *_ERRORS]
