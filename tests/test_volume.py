@@ -330,23 +330,27 @@ def test_repair_volumetric_rejects_bad_parameters(sphere):
 
 
 OPEN_MESHES = ["lato000.ply", "stanford-bunny.obj", "plane_holes.obj", "1002_tray_bottom.STL", "multibody.stl",
-               "cycloidal.ply", "non_manif_hole.ply", "joined_tetrahedra.obj", "conrod.stl"]
+               "non_manif_hole.ply"]
+INNER_WALLS = ["cycloidal.ply", "joined_tetrahedra.obj", "conrod.stl"]  # touching parts, shared or mis-wound faces
 
 
 @pytest.mark.shared
-@pytest.mark.parametrize("name", OPEN_MESHES)
+@pytest.mark.parametrize("name", OPEN_MESHES + INNER_WALLS)
 def test_repair_volumetric_of_shared_meshes_is_watertight_manifold_within_2_voxels(name):
     mesh = load(shared_mesh(name))
     if not mesh.is_triangle_mesh:
         mesh = mesh.triangulate()
-    repaired, result = repair_volumetric(mesh, resolution=64, method="parity" if name == "cycloidal.ply" else "winding")
+    repaired, result = repair_volumetric(mesh, resolution=64)
     topology = analyze(repaired)
     assert topology.closed and topology.manifold and topology.oriented and repaired.volume > 0
-    # every point of the input that is not buried inside the repaired solid (the internal walls
-    # of touching parts are removed, as they should be) lies within 2 voxels of the result
     used = np.unique(mesh.triangles)
     points = np.concatenate([mesh.vertices[used], mesh.vertices[mesh.triangles].mean(axis=1)])
     bvh = BVH.of(repaired)
-    visible = bvh.winding_number(points) < 0.9
-    assert visible.mean() > 0.5
-    assert bvh.closest_point(points[visible])[0].max() <= 2 * result.voxel_size
+    near = bvh.closest_point(points)[0] <= 2 * result.voxel_size
+    if name in INNER_WALLS:
+        # walls between touching parts are removed, as they should be: every input point is
+        # within 2 voxels of the result or inside it
+        assert (near | (bvh.winding_number(points) > 0.5)).all()
+        assert near.mean() > 0.5
+    else:
+        assert near.all()

@@ -35,6 +35,7 @@ def tour_steps():
         ("smoothing", _tour_smoothing),
         ("decimation", _tour_decimation),
         ("rendering", _tour_render),
+        ("volumes", _tour_volume),
     ]
 
 
@@ -158,6 +159,15 @@ def _tour_render():
     from .. import render
 
     render.precompile_tour()
+
+
+def _tour_volume():
+    from .. import shapes, volume
+
+    sphere = shapes.icosphere(1)
+    for method in volume.METHODS:
+        grid = volume.voxelize(sphere, resolution=6, method=method)
+    volume.isosurface(grid)
 
 
 def run(args) -> int:

@@ -17,7 +17,7 @@ from ._voxelize import voxelize
 __all__ = ["repair_volumetric", "VolumetricRepairResult", "isosurface", "DEFAULT_RESOLUTION"]
 
 SHELL = 0.75
-"""Default shell radius (voxels) for inputs that are not closed."""
+"""Default shell radius (voxels)."""
 
 SHELL_CLEARANCE = 2.0
 """The shell is added only farther than this (voxels) from the voxelized solid."""
@@ -55,7 +55,7 @@ class VolumetricRepairResult:
 
 def repair_volumetric(mesh: Mesh, *, voxel_size: float | None = None, resolution: int | None = None,
                       method: str = "winding", close: float = 1.0, open: float = 0.0,
-                      shell: float | None = None, filter: bool | None = None, target_faces: int | None = None,
+                      shell: float | None = None, filter: bool = True, target_faces: int | None = None,
                       smoothing_iterations: int = 10, measure: bool = True,
                       progress=None) -> tuple[Mesh, VolumetricRepairResult]:
     """A watertight, manifold, outward-oriented surface of the solid a damaged mesh bounds.
@@ -88,11 +88,10 @@ def repair_volumetric(mesh: Mesh, *, voxel_size: float | None = None, resolution
         two voxels from the voxelized solid, so that open sheets (single range scans) and parts
         thinner than a voxel become thin solids and every part of the input lies within about
         ``shell + 1`` voxels of the result, without thickening the walls of the solid.
-        Default: 0.75 for an input that is not closed (boundary or non-manifold edges), 0 for a
-        closed one.
-    filter : bool, optional
-        The 3×3×3 Gaussian filter before marching cubes.  Default: on without a shell, off with
-        one (the filter would erase parts of the shell only one voxel thick).
+        Default 0.75 (it adds nothing to a solid whose parts are all thicker than a voxel).
+    filter : bool, default True
+        The 3×3×3 Gaussian filter before marching cubes (it moves the surface, never changes
+        which voxel centres are inside: see :func:`isosurface`).
     target_faces : int, optional
         Faces of the result; default the input's face count (no decimation when the marching-
         cubes surface already has fewer).
@@ -130,11 +129,12 @@ def repair_volumetric(mesh: Mesh, *, voxel_size: float | None = None, resolution
                     progress=lambda done, total: report("voxelize", done, total))
     occupancy = grid.occupancy
     if shell is None:
-        shell = 0.0 if _is_closed(mesh) else SHELL
-    if filter is None:
-        filter = shell == 0
+        shell = SHELL
     if shell > 0:  # only where no solid is near: the shell must not thicken the solid's walls
-        occupancy = occupancy | (surface_shell(mesh, grid, shell) & ~dilate(occupancy, SHELL_CLEARANCE))
+        extra = surface_shell(mesh, grid, shell) & ~dilate(occupancy, SHELL_CLEARANCE)
+        occupancy = occupancy | extra
+        del extra
+
     if close > 0:
         occupancy = closing(occupancy, close)
     if open > 0:
@@ -177,6 +177,9 @@ def isosurface(grid: VoxelGrid, *, level: float | None = None, filter: bool = Tr
     With signed distances (``grid.distance``) the surface is their zero set (``level``,
     default 0); otherwise it is the level ``level`` (default ½) of the occupancy, after the
     3×3×3 Gaussian filter unless ``filter=False`` (then a staircase through voxel-face centres).
+    The filtered values are clamped to [9/16, 1] at occupied centres and to [0, 7/16] at empty
+    ones: the filter rounds the stairs but never changes which centres are inside, so parts one
+    voxel thin survive (unclamped, a one-voxel wall peaks at ½ and vanishes).
     The grid is padded by one empty voxel so the surface is closed.
     """
     if grid.distance is not None:
@@ -184,7 +187,12 @@ def isosurface(grid: VoxelGrid, *, level: float | None = None, filter: bool = Tr
         return marching_cubes(values, level=0.0 if level is None else level, inside="below",
                               origin=grid.origin - grid.voxel_size, voxel_size=grid.voxel_size, progress=progress)
     occupancy = np.pad(grid.occupancy, 1)
-    values = gaussian_filter(occupancy) if filter else occupancy.astype(np.float32)
+    if filter:
+        values = gaussian_filter(occupancy)
+        np.maximum(values, np.float32(9 / 16), out=values, where=occupancy)
+        np.minimum(values, np.float32(7 / 16), out=values, where=~occupancy)
+    else:
+        values = occupancy.astype(np.float32)
     return marching_cubes(values, level=0.5 if level is None else level, inside="above",
                           origin=grid.origin - grid.voxel_size, voxel_size=grid.voxel_size, progress=progress)
 
@@ -207,7 +215,4 @@ def surface_shell(mesh: Mesh, grid: VoxelGrid, radius: float) -> np.ndarray:
     return shell
 
 
-def _is_closed(mesh: Mesh) -> bool:
-    from ..analysis import analyze
 
-    return analyze(mesh).closed
