@@ -5,7 +5,8 @@ topology from symbolic perturbation, guaranteed manifold output), installed with
 ``meshforge[booleans]`` extra.  Meshes cross the boundary in float64 (``Mesh64``): positions
 and the float vertex attributes (``normal``, ``uv``, ``color`` …, as extra properties that
 manifold3d interpolates on new vertices); the result's face attribute ``operand`` says which
-input each face came from (0 for ``a``, 1 for ``b``, 2 for the cutting box or plane).
+input each face came from (0 for ``a``, 1 for ``b``, 2 for the cutting box, −1 for the cap of a
+plane cut).
 
 Inputs must be closed, manifold and consistently oriented (a closed surface facing inwards is
 turned outwards); otherwise :class:`~meshforge.errors.NotSolidError` says what is wrong and
@@ -44,15 +45,15 @@ def boolean(a: Mesh, b: Mesh, *, operation: str = "union", repair: bool = False)
     """
     if operation not in OPERATIONS:
         raise ParameterError(f"operation must be one of {', '.join(OPERATIONS)}, got {operation!r}")
-    left = to_manifold(a, repair=repair, name="a", operand=0)
-    right = to_manifold(b, repair=repair, name="b", operand=1)
+    left = to_manifold(a, repair=repair, name="a")
+    right = to_manifold(b, repair=repair, name="b")
     if operation == "union":
         result = left + right
     elif operation == "difference":
         result = left - right
     else:
         result = left ^ right
-    return from_manifold(result, like=a)
+    return from_manifold(result, like=a, operands={left.original_id(): 0, right.original_id(): 1})
 
 
 def union(a: Mesh, b: Mesh, *, repair: bool = False) -> Mesh:
@@ -91,7 +92,7 @@ def crop(mesh: Mesh, *, box=None, plane=None, repair: bool = False) -> Mesh:
     """
     if (box is None) == (plane is None):
         raise ParameterError("give one of box=[[xmin, ymin, zmin], [xmax, ymax, zmax]] and plane=(point, normal)")
-    solid = to_manifold(mesh, repair=repair, name="mesh", operand=0)
+    solid = to_manifold(mesh, repair=repair, name="mesh")
     manifold3d = _manifold3d()
     if box is not None:
         box = np.asarray(box, np.float64)
@@ -99,7 +100,8 @@ def crop(mesh: Mesh, *, box=None, plane=None, repair: bool = False) -> Mesh:
             raise ParameterError(f"box must be [[xmin, ymin, zmin], [xmax, ymax, zmax]] with min < max, "
                                  f"got {np.asarray(box).tolist()}")
         cube = manifold3d.Manifold.cube(tuple(box[1] - box[0])).translate(tuple(box[0]))
-        result = solid ^ _with_operand(cube, 2)
+        cube = cube.as_original()
+        result = solid ^ cube
     else:
         try:
             point, normal = (np.asarray(part, np.float64).reshape(3) for part in plane)
@@ -110,13 +112,18 @@ def crop(mesh: Mesh, *, box=None, plane=None, repair: bool = False) -> Mesh:
             raise ParameterError(f"plane needs a finite point and a non-zero normal, got {plane!r}")
         normal = normal / length
         result = solid.trim_by_plane(tuple(normal), float(normal @ point))
-    return from_manifold(result, like=mesh)
+        cube = None
+    operands = {solid.original_id(): 0}
+    if cube is not None:
+        operands[cube.original_id()] = 2
+    return from_manifold(result, like=mesh, operands=operands)
 
 
 # ---------------------------------------------------------------------- conversions
-def to_manifold(mesh: Mesh, *, repair: bool = False, name: str = "mesh", operand: int = 0):
+def to_manifold(mesh: Mesh, *, repair: bool = False, name: str = "mesh"):
     """A ``manifold3d.Manifold`` of a solid mesh (float64 positions, float vertex attributes as
-    properties); raises :class:`NotSolidError` for a surface that bounds no solid."""
+    properties), with an original id of its own; raises :class:`NotSolidError` for a surface
+    that bounds no solid."""
     manifold3d = _manifold3d()
     if not mesh.is_triangle_mesh:
         mesh = mesh.triangulate()
@@ -131,17 +138,18 @@ def to_manifold(mesh: Mesh, *, repair: bool = False, name: str = "mesh", operand
             raise ValueError(str(solid.status()))
     except Exception:  # say what is wrong (or repair) from our own analysis
         mesh = _solid(mesh, repair=repair, name=name)
-        return to_manifold(mesh, repair=False, name=name, operand=operand)
+        return to_manifold(mesh, repair=False, name=name)
     if solid.volume() < 0:  # a closed surface facing inwards
         solid = manifold3d.Manifold(manifold3d.Mesh64(vert_properties=properties,
                                                       tri_verts=np.ascontiguousarray(triangles[:, ::-1])))
-    return _with_operand(solid, operand)
+    return solid.as_original()
 
 
-def from_manifold(solid, *, like: Mesh | None = None) -> Mesh:
+def from_manifold(solid, *, like: Mesh | None = None, operands: dict | None = None) -> Mesh:
     """A welded :class:`Mesh` of a ``manifold3d.Manifold``: positions merged by manifold3d's merge
     vectors (it splits vertices whose properties differ), the carried vertex attributes of
-    ``like`` restored, the face attribute ``operand``."""
+    ``like`` restored, and the face attribute ``operand``: ``operands[original id]`` of the
+    input each face came from (−1 for others)."""
     data = solid.to_mesh64()
     properties = np.asarray(data.vert_properties, np.float64)
     triangles = np.asarray(data.tri_verts, np.int64)
@@ -163,27 +171,18 @@ def from_manifold(solid, *, like: Mesh | None = None) -> Mesh:
         values = properties[:, column:column + width]
         vertex_attributes[n] = values.reshape((len(values),) + like.vertex_attributes[n].shape[1:])
         column += width
-    operand = _face_operands(solid, data, len(triangles))
+    operand = _face_operands(data, len(triangles), operands or {})
     return Mesh(np.ascontiguousarray(properties[:, :3]), triangles, vertex_attributes=vertex_attributes or None,
                 face_attributes={"operand": operand})
 
 
-def _face_operands(solid, data, n_faces) -> np.ndarray:
+def _face_operands(data, n_faces, operands: dict) -> np.ndarray:
     operand = np.full(n_faces, -1, np.int32)
     starts = np.asarray(data.run_index, np.int64) // 3
     originals = np.asarray(data.run_original_id, np.int64)
     for start, stop, original in zip(starts[:-1], starts[1:], originals):
-        operand[start:stop] = _OPERAND_OF.get(int(original), -1)
+        operand[start:stop] = operands.get(int(original), -1)
     return operand
-
-
-_OPERAND_OF: dict = {}
-
-
-def _with_operand(solid, operand: int):
-    solid = solid.as_original()
-    _OPERAND_OF[int(solid.original_id())] = operand
-    return solid
 
 
 def _carried(mesh: Mesh) -> list:
