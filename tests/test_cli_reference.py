@@ -28,10 +28,7 @@ def _flags(name):
 
 
 # (command, rule) pairs that another helper's file does not follow yet: owner file and what.
-NOT_YET = {
-    ("lod", "ascii"): "cli/lod.py: writes a mesh without --ascii",
-    ("lod", "target-faces"): "cli/lod.py: the face count is --faces, not --target-faces",
-}
+NOT_YET: dict[tuple[str, str], str] = {}
 
 
 def _cases(rule):
@@ -50,10 +47,16 @@ def test_every_command_has_json(name):
     assert "--json" in _flags(name)
 
 
+WRITES_NO_MESH = {"render": "a PNG image", "view": "an HTML page", "demo": "a folder of results",
+                  "voxelize": "a voxel grid (.npz)"}
+
+
 @pytest.mark.parametrize("name", _cases("ascii"))
 def test_a_command_that_writes_has_output_and_ascii(name):
     flags = _flags(name)
-    if "-o" in flags or "--output" in flags:
+    if name in WRITES_NO_MESH:
+        assert {"-o", "--output"} <= flags
+    elif "-o" in flags or "--output" in flags:
         assert {"-o", "--output", "--ascii"} <= flags
 
 
