@@ -47,7 +47,8 @@ def test_every_command_has_json(name):
     assert "--json" in _flags(name)
 
 
-WRITES_NO_MESH = {"render": "a PNG image", "view": "an HTML page", "demo": "a folder of results"}
+WRITES_NO_MESH = {"render": "a PNG image", "view": "an HTML page", "demo": "a folder of results",
+                  "voxelize": "a voxel grid (.npz)"}
 
 
 @pytest.mark.parametrize("name", _cases("ascii"))

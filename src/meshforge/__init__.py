@@ -19,9 +19,11 @@ from .errors import (
     InvalidMeshError,
     MeshError,
     MeshIOError,
+    MissingDependencyError,
     NonManifoldEdgeError,
     NonManifoldError,
     NonManifoldVertexError,
+    NotSolidError,
     NotTriangleMeshError,
     ParameterError,
     SolverError,
@@ -29,9 +31,8 @@ from .errors import (
 
 SUBPACKAGES = (
     "analysis", "cli", "data", "decimation", "editing", "errors", "geometry", "halfedge", "io", "mesh",
-    "interop", "linalg", "orientation", "progressive", "remeshing", "render", "repair", "shapes", "smoothing",
-    "subdivision",
-    "viewer",
+    "booleans", "interop", "linalg", "orientation", "progressive", "remeshing", "render", "repair", "shapes",
+    "smoothing", "subdivision", "viewer", "volume",
 )
 """Public modules and subpackages, each imported on first access as ``meshforge.<name>``."""
 
@@ -59,6 +60,8 @@ _ERRORS = [
     "InconsistentOrientationError",
     "DegenerateFaceError",
     "SolverError",
+    "NotSolidError",
+    "MissingDependencyError",
 ]
 
 __all__ = [*_NAMES, *(name for name in SUBPACKAGES if name != "cli"), *_ERRORS]
