@@ -32,6 +32,7 @@ __version__ = "0.1.0"
 SUBPACKAGES = (
     "analysis", "cli", "data", "decimation", "editing", "errors", "geometry", "halfedge", "io", "mesh",
     "linalg", "orientation", "progressive", "render", "repair", "shapes", "smoothing", "subdivision", "viewer",
+    "pipeline", "batch",
 )
 """Public modules and subpackages, each imported on first access as ``meshforge.<name>``."""
 

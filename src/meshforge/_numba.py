@@ -83,6 +83,11 @@ def _source_fingerprint() -> str:
 def _versioned(folder: str | None) -> str | None:
     if folder is None:
         return None
+    if os.path.basename(os.path.normpath(folder)).startswith("src-"):
+        # $NUMBA_CACHE_DIR set to a versioned folder by a parent meshforge process (pool and Dask
+        # workers inherit it): version its parent again, not a folder inside it (an empty cache:
+        # every kernel compiled again in every worker).
+        folder = os.path.dirname(os.path.normpath(folder))
     versioned = os.path.join(folder, f"src-{_source_fingerprint()}")
     fresh = not os.path.isdir(versioned)
     if not _writable(versioned):

@@ -19,9 +19,13 @@ import sys
 from ..errors import MeshError
 
 COMMAND_NAMES = ("info", "convert", "distance", "normals", "orient", "repair", "smooth", "subdivide", "decimate",
-                 "lod", "render", "view", "demo", "precompile")
+                 "lod", "render", "view", "demo", "precompile",
+                 "run", "batch")
 """The commands, in the order ``meshforge --help`` lists them; each is the module ``meshforge.cli.<name>``
-with ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args)``."""
+with ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args)``.  A command that reads ``IN``
+and writes a mesh to ``-o OUT`` is a pipeline step (:mod:`meshforge.pipeline`); it may define
+``prepare(args) -> operation(mesh, advance=None) -> (mesh, record)`` (its options checked, then the
+library call its ``run`` makes) so pipelines run it in memory, and ``STEP = False`` if it is not a step."""
 
 
 def command(name: str):

@@ -35,16 +35,29 @@ def run(args) -> int:
     from ..io import load, save
 
     output = _output(args)
-    mesh = load(args.input)
-    if args.triangulate:
-        mesh = mesh.triangulate()
+    mesh, record = prepare(args)(load(args.input))
     save(mesh, output, binary=not args.ascii)
-    result = {"input": args.input, "output": output, "vertices": mesh.n_vertices, "faces": mesh.n_faces}
     if args.json:
-        print_json(result)
+        print_json({"input": args.input, "output": output, **record})
     else:
-        print(f"wrote {output}: {mesh.n_vertices} vertices, {mesh.n_faces} faces")
+        print(f"wrote {output}: {record['vertices']} vertices, {record['faces']} faces")
     return 0
+
+
+def prepare(args):
+    """The options as one operation ``(mesh, advance=None) -> (mesh, record)`` (with --triangulate: the
+    triangulated mesh); the command and pipeline steps (:mod:`meshforge.pipeline`) both run it."""
+    def operation(mesh, advance=None):
+        if args.triangulate:
+            mesh = mesh.triangulate()
+        return mesh, {"vertices": mesh.n_vertices, "faces": mesh.n_faces}
+
+    return operation
+
+
+def faces(args, before: str) -> str:
+    """Pipeline order check: the kind of faces after this step."""
+    return "triangles" if args.triangulate else before
 
 
 def _output(args) -> str:

@@ -86,22 +86,38 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    operation = prepare(args)  # every option checked before the mesh is read
+    mesh = load(args.input)
+    label = args.cost if args.operator == "edge-collapse" else "vertex removal"
+    # decimate() reports about every 1/200 of the collapses (~ 1/100 of the faces to remove).
+    with progress(f"decimating ({label})", total=100, enabled=not args.json) as advance:
+        result_mesh, record = operation(mesh, advance)
+    save(result_mesh, args.output, binary=not args.ascii)
+    if args.json:
+        print_json({"input": args.input, "output": args.output, **record})
+    else:
+        why = "" if record["reached"] else f" (target not reached: {record['stop_reason']})"
+        print(f"wrote {args.output}: {record['faces_before']} -> {record['faces_after']} faces, "
+              f"{record['collapses']} {'collapses' if args.operator == 'edge-collapse' else 'vertices removed'} "
+              f"({label}) in {record['seconds']:.3f} s{why}")
+    return 0
+
+
+def prepare(args):
+    """The options as one operation ``(mesh, advance=None) -> (decimated mesh, record)``, checked here
+    (before any mesh is read); the command and pipeline steps (:mod:`meshforge.pipeline`) both run it."""
     from ..decimation import decimate, vertex_decimation
 
     if args.target_faces is None and args.ratio is None and args.max_error is None and args.target_vertices is None:
         raise ParameterError("give --target-faces, --ratio, --target-vertices or --max-error")
-    settings = _settings(args) if args.operator == "edge-collapse" else None  # checked before the mesh is read
-    mesh = load(args.input)
-    start = time.perf_counter()
-    label = args.cost if args.operator == "edge-collapse" else "vertex removal"
-    # decimate() reports about every 1/200 of the collapses (~ 1/100 of the faces to remove).
-    with progress(f"decimating ({label})", total=100, enabled=not args.json) as advance:
-        def report(faces_now):
-            advance(f"{faces_now} faces")
+    if args.operator == "vertex-removal" and (args.target_vertices is not None or args.progressive is not None):
+        raise ParameterError("--operator vertex-removal takes no --target-vertices or --progressive")
+    settings = _settings(args) if args.operator == "edge-collapse" else None
 
+    def operation(mesh, advance=None):
+        report = None if advance is None else (lambda faces_now: advance(f"{faces_now} faces"))
+        start = time.perf_counter()
         if args.operator == "vertex-removal":
-            if args.target_vertices is not None or args.progressive is not None:
-                raise ParameterError("--operator vertex-removal takes no --target-vertices or --progressive")
             result_mesh, result = vertex_decimation(
                 mesh, target_faces=args.target_faces, ratio=args.ratio, max_error=args.max_error,
                 keep_boundary=args.keep_boundary, feature_angle=args.feature_angle,
@@ -111,22 +127,23 @@ def run(args) -> int:
                 mesh, target_faces=args.target_faces, ratio=args.ratio, target_vertices=args.target_vertices,
                 max_error=args.max_error, cost=args.cost, keep_boundary=args.keep_boundary,
                 feature_angle=args.feature_angle, settings=settings, progress=report)
-    seconds = time.perf_counter() - start
-    save(result_mesh, args.output, binary=not args.ascii)
-    summary = {"input": args.input, "output": args.output, **result.to_dict(), "seconds": round(seconds, 6)}
-    if args.progressive is not None:
-        from ..progressive import ProgressiveMesh
+        record = {**result.to_dict(), "seconds": round(time.perf_counter() - start, 6)}
+        if args.progressive is not None:
+            from ..progressive import ProgressiveMesh
 
-        ProgressiveMesh(mesh.vertices, mesh.triangles, result.records).save(args.progressive)
-        summary["progressive"] = args.progressive
-    if args.json:
-        print_json(summary)
-    else:
-        why = "" if result.reached else f" (target not reached: {result.stop_reason})"
-        print(f"wrote {args.output}: {result.faces_before} -> {result.faces_after} faces, "
-              f"{result.collapses} {'collapses' if args.operator == 'edge-collapse' else 'vertices removed'} "
-              f"({label}) in {seconds:.3f} s{why}")
-    return 0
+            ProgressiveMesh(mesh.vertices, mesh.triangles, result.records).save(args.progressive)
+            record["progressive"] = args.progressive
+        return result_mesh, record
+
+    return operation
+
+
+def faces(args, before: str) -> str:
+    """Pipeline order check: the kind of faces after this step (``before`` is "triangles",
+    "polygons" or "unknown"); decimation takes triangles only."""
+    if before == "polygons":
+        raise ParameterError("decimate takes a triangle mesh; triangulate first (convert with triangulate = true)")
+    return "triangles"
 
 
 def _settings(args):

@@ -20,6 +20,7 @@ from ..io import save
 from ._common import add_json_flag, print_json
 
 NAME = "lod"
+STEP = False  # writes no mesh: not a pipeline step (meshforge.pipeline)
 HELP = "extract a level of detail (a face count) from a progressive mesh (.pm)"
 
 

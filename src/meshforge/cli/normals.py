@@ -34,25 +34,36 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..geometry.normals import corner_normals, vertex_normals
     from ..io import load, save
 
+    operation = prepare(args)
     mesh = load(args.input)
-    if args.feature_angle is None:
-        out = mesh.copy_with(vertex_attributes={**mesh.vertex_attributes,
-                                                "normal": vertex_normals(mesh, weights=args.weights)})
-    else:
-        corners = corner_normals(mesh, feature_angle=args.feature_angle, weights=args.weights)
-        vertex = {k: v for k, v in mesh.vertex_attributes.items() if k != "normal"}
-        out = mesh.copy_with(vertex_attributes=vertex, corner_attributes={**mesh.corner_attributes, "normal": corners})
+    out, record = operation(mesh)
     save(out, args.output, binary=not args.ascii)
-    result = {"input": args.input, "output": args.output, "weights": args.weights,
-              "per_corner": args.feature_angle is not None, "feature_angle": args.feature_angle,
-              "vertices": mesh.n_vertices}
     if args.json:
-        print_json(result)
+        print_json({"input": args.input, "output": args.output, **record})
     else:
         kind = (f"corner normals (feature angle {args.feature_angle:g} deg)" if args.feature_angle is not None
                 else "vertex normals")
         print(f"wrote {args.output}: {kind}, {args.weights} weighting")
     return 0
+
+
+def prepare(args):
+    """The options as one operation ``(mesh, advance=None) -> (mesh with normals, record)``; the
+    command and pipeline steps (:mod:`meshforge.pipeline`) both run it."""
+    from ..geometry.normals import corner_normals, vertex_normals
+
+    def operation(mesh, advance=None):
+        if args.feature_angle is None:
+            out = mesh.copy_with(vertex_attributes={**mesh.vertex_attributes,
+                                                    "normal": vertex_normals(mesh, weights=args.weights)})
+        else:
+            corners = corner_normals(mesh, feature_angle=args.feature_angle, weights=args.weights)
+            vertex = {k: v for k, v in mesh.vertex_attributes.items() if k != "normal"}
+            out = mesh.copy_with(vertex_attributes=vertex,
+                                 corner_attributes={**mesh.corner_attributes, "normal": corners})
+        return out, {"weights": args.weights, "per_corner": args.feature_angle is not None,
+                     "feature_angle": args.feature_angle, "vertices": mesh.n_vertices}
+
+    return operation

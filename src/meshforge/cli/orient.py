@@ -32,20 +32,32 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from ..io import load, save
+
+    operation = prepare(args)
+    mesh = load(args.input)
+    out, record = operation(mesh)
+    save(out, args.output, binary=not args.ascii)
+    if args.json:
+        print_json({"input": args.input, "output": args.output, **record})
+    else:
+        r = record
+        print(f"wrote {args.output}: flipped {r['flipped_faces']} of {r['faces']} faces "
+              f"({r['patches']} patches, {r['groups']} groups: {r['closed_groups']} closed, "
+              f"{r['open_groups']} open)")
+        if r["undecided_groups"]:
+            print(f"  {r['undecided_groups']} open groups had no clear outside and were left as they were")
+        if r["non_orientable_patches"]:
+            print(f"  {r['non_orientable_patches']} patches are non-orientable (Möbius-like): some edges stay inconsistent")
+    return 0
+
+
+def prepare(args):
+    """The options as one operation ``(mesh, advance=None) -> (oriented mesh, record)``; the command
+    and pipeline steps (:mod:`meshforge.pipeline`) both run it."""
     from ..orientation import orient
 
-    mesh = load(args.input)
-    out, report = orient(mesh, outward=not args.consistent_only, gap=args.gap)
-    save(out, args.output, binary=not args.ascii)
-    result = {"input": args.input, "output": args.output, **report.to_dict()}
-    if args.json:
-        print_json(result)
-    else:
-        print(f"wrote {args.output}: flipped {report.flipped_faces} of {report.faces} faces "
-              f"({report.patches} patches, {report.groups} groups: {report.closed_groups} closed, "
-              f"{report.open_groups} open)")
-        if report.undecided_groups:
-            print(f"  {report.undecided_groups} open groups had no clear outside and were left as they were")
-        if report.non_orientable_patches:
-            print(f"  {report.non_orientable_patches} patches are non-orientable (Möbius-like): some edges stay inconsistent")
-    return 0
+    def operation(mesh, advance=None):
+        out, report = orient(mesh, outward=not args.consistent_only, gap=args.gap)
+        return out, report.to_dict()
+
+    return operation

@@ -23,6 +23,7 @@ from ..render import COLORMAPS, FIELDS, PROJECTIONS, SHADINGS, VIEWS, render, sa
 from ._common import add_json_flag, print_json, progress
 
 NAME = "render"
+STEP = False  # writes no mesh: not a pipeline step (meshforge.pipeline)
 HELP = "render a mesh (or a before/after pair) to a PNG image"
 
 

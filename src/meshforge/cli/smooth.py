@@ -80,9 +80,29 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    from ..io import load, save
+
+    operation = prepare(args)  # every option checked before the mesh is read
+    mesh = load(args.input)
+    with progress(f"smoothing ({args.method})", total=operation.iterations, enabled=not args.json) as advance:
+        result, record = operation(mesh, advance)
+    save(result, args.output, binary=not args.ascii)
+    if args.json:
+        print_json({"input": args.input, "output": args.output, **record})
+    else:
+        volume = record.get("volume_ratio")
+        change = f", volume x{volume:.5f}" if volume is not None else ""
+        print(f"wrote {args.output}: {args.method} x{record['iterations']} on {mesh.n_vertices} vertices "
+              f"({record['moved_vertices']} moved{change}) in {record['seconds']:.3f} s")
+    return 0
+
+
+def prepare(args):
+    """The options as one operation ``(mesh, advance=None) -> (smoothed mesh, record)``, checked here
+    (before any mesh is read); the command and pipeline steps (:mod:`meshforge.pipeline`) both run it.
+    ``operation.iterations`` is the number of progress ticks it makes."""
     import inspect
 
-    from ..io import load, save
     from ..smoothing import METHODS
 
     function = METHODS[args.method]
@@ -103,29 +123,22 @@ def run(args) -> int:
         if keyword not in accepted:
             raise ParameterError(f"{flag} does not apply to --method {args.method}")
         options[keyword] = value
-    mesh = load(args.input)
-    iterations = options.get("iterations", accepted["iterations"].default if "iterations" in accepted else 1)
-    start = time.perf_counter()
-    with progress(f"smoothing ({args.method})", total=iterations, enabled=not args.json) as advance:
-        if "callback" in accepted:
-            options["callback"] = lambda i: advance(f"iteration {i}")
-        result, report = function(mesh, return_report=True, **options)
-    seconds = time.perf_counter() - start
-    save(result, args.output, binary=not args.ascii)
-    summary = {
-        "input": args.input,
-        "output": args.output,
-        "method": args.method,
-        "vertices": mesh.n_vertices,
-        "faces": mesh.n_faces,
-        "seconds": round(seconds, 6),
-        **{k: v for k, v in report.to_dict().items() if k not in ("method", "seconds")},
-    }
-    if args.json:
-        print_json(summary)
-    else:
-        volume = report.volume_ratio
-        change = f", volume x{volume:.5f}" if volume is not None else ""
-        print(f"wrote {args.output}: {args.method} x{report.iterations} on {mesh.n_vertices} vertices "
-              f"({report.moved_vertices} moved{change}) in {seconds:.3f} s")
-    return 0
+
+    def operation(mesh, advance=None):
+        call = dict(options)
+        if advance is not None and "callback" in accepted:
+            call["callback"] = lambda i: advance(f"iteration {i}")
+        start = time.perf_counter()
+        result, report = function(mesh, return_report=True, **call)
+        seconds = time.perf_counter() - start
+        return result, {
+            "method": args.method,
+            "vertices": mesh.n_vertices,
+            "faces": mesh.n_faces,
+            "seconds": round(seconds, 6),
+            **{k: v for k, v in report.to_dict().items() if k not in ("method", "seconds")},
+        }
+
+    operation.iterations = options.get("iterations",
+                                       accepted["iterations"].default if "iterations" in accepted else 1)
+    return operation

@@ -57,31 +57,51 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     from ..io import load, save
 
-    options = _options(args)
+    operation = prepare(args)  # every option checked (crease files read) before the mesh is read
     mesh = load(args.input)
-    if args.triangulate:
-        mesh = mesh.triangulate()
-    start = time.perf_counter()
-    result = subdivide(mesh, args.scheme, levels=args.levels, **options)
-    seconds = time.perf_counter() - start
+    result, record = operation(mesh)
     save(result, args.output, binary=not args.ascii)
-    report = {
-        "input": args.input,
-        "output": args.output,
-        "scheme": args.scheme,
-        "levels": args.levels,
-        "input_vertices": mesh.n_vertices,
-        "input_faces": mesh.n_faces,
-        "vertices": result.n_vertices,
-        "faces": result.n_faces,
-        "seconds": round(seconds, 6),
-    }
     if args.json:
-        print_json(report)
+        print_json({"input": args.input, "output": args.output, **record})
     else:
         print(f"wrote {args.output}: {result.n_vertices} vertices, {result.n_faces} faces "
-              f"({args.scheme} x{args.levels} of {mesh.n_faces} faces in {seconds:.3f} s)")
+              f"({args.scheme} x{args.levels} of {record['input_faces']} faces in {record['seconds']:.3f} s)")
     return 0
+
+
+def prepare(args):
+    """The options as one operation ``(mesh, advance=None) -> (subdivided mesh, record)``, checked here
+    (before any mesh is read); the command and pipeline steps (:mod:`meshforge.pipeline`) both run it."""
+    options = _options(args)
+
+    def operation(mesh, advance=None):
+        source = mesh.triangulate() if args.triangulate else mesh
+        start = time.perf_counter()
+        result = subdivide(source, args.scheme, levels=args.levels, **options)
+        seconds = time.perf_counter() - start
+        return result, {"scheme": args.scheme, "levels": args.levels, "input_vertices": source.n_vertices,
+                        "input_faces": source.n_faces, "vertices": result.n_vertices, "faces": result.n_faces,
+                        "seconds": round(seconds, 6)}
+
+    return operation
+
+
+_POLYGON_SCHEMES = ("catmull-clark", "doo-sabin", "midpoint")
+"""Schemes that take any polygons; the others need triangles."""
+
+
+def faces(args, before: str) -> str:
+    """Pipeline order check: the kind of faces after this step (``before`` is "triangles",
+    "polygons" or "unknown")."""
+    if args.triangulate:
+        before = "triangles"
+    if args.scheme not in _POLYGON_SCHEMES:
+        if before == "polygons":
+            raise ParameterError(f"--scheme {args.scheme} takes triangles; add triangulate = true")
+        return "triangles"
+    if args.scheme == "midpoint":
+        return before
+    return "polygons"  # Catmull-Clark makes quads, Doo-Sabin n-gons
 
 
 def subdivide(mesh, scheme: str, *, levels: int = 1, **options):

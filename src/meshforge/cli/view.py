@@ -27,6 +27,7 @@ from ..viewer import ViewerServer, Scene, page_html, write_html
 from ._common import add_json_flag, print_json
 
 NAME = "view"
+STEP = False  # writes no mesh: not a pipeline step (meshforge.pipeline)
 HELP = "look at a mesh (or a before/after pair) in the browser, or write a self-contained HTML page"
 
 

@@ -1,0 +1,83 @@
+"""The Dask distributed path of a batch: the same tasks on a cluster's workers."""
+
+from __future__ import annotations
+
+import logging
+import uuid
+
+from ..errors import MeshError, ParameterError
+
+EXTRA = "pip install 'meshforge[batch]'"
+
+
+def import_distributed():
+    """``distributed``, or a clear error naming the extra to install."""
+    try:
+        import distributed
+    except ImportError:
+        raise MeshError(f"--scheduler needs Dask distributed, which is not installed: {EXTRA} "
+                        "(dask[distributed] and pyarrow); without --scheduler the local pool needs neither") from None
+    return distributed
+
+
+def run_dask(tasks, scheduler: str, workers: int, spec, emit, memory_limit=None) -> str:
+    """Send ``tasks`` to the scheduler at ``scheduler`` (or a LocalCluster for ``"local"``), emit each
+    row as it arrives, close what was opened; the scheduler's address."""
+    distributed = import_distributed()
+    import dask
+
+    from . import dead_row
+    from ._task import process
+
+    cluster = client = None
+    try:
+        if scheduler == "local":
+            with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+                cluster = distributed.LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                    dashboard_address=None, memory_limit=memory_limit or "auto", silence_logs=logging.ERROR)
+            client = distributed.Client(cluster)
+        else:
+            if "://" not in scheduler:
+                raise ParameterError(f"--scheduler {scheduler!r}; give 'local' or an address such as "
+                                     "tcp://HOST:8786")
+            try:
+                client = distributed.Client(scheduler, timeout="20s")
+            except (OSError, TimeoutError) as error:
+                raise MeshError(f"cannot reach the Dask scheduler at {scheduler}: {error}") from None
+        client.register_plugin(_warm_plugin(distributed, spec), name=f"meshforge-warm-{uuid.uuid4().hex}")
+        run = uuid.uuid4().hex
+        futures = client.map(process, tasks, key=[f"meshforge-{run}-{i}" for i in range(len(tasks))], pure=False)
+        task_of = {future.key: task for future, task in zip(futures, tasks)}
+        for future in distributed.as_completed(futures):
+            task = task_of[future.key]
+            try:
+                row = future.result()
+            except distributed.KilledWorker as error:
+                row = dead_row(task, f"Dask: {error}")
+            except Exception as error:  # the task could not run at all: still one row
+                row = {"path": task.path, "output": task.output, "status": "error",
+                       "error": f"{task.path}: the task failed on the cluster: {type(error).__name__}: {error}"}
+            emit(row)
+            future.release()
+        return str(client.scheduler.address)
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _warm_plugin(distributed, spec):
+    """A worker plugin warming every worker (also those joining later) once for this pipeline."""
+
+    class Warm(distributed.WorkerPlugin):
+        def __init__(self, spec):
+            self.spec = tuple(spec)
+
+        def setup(self, worker):
+            from ._task import warm
+
+            warm(self.spec)
+
+    return Warm(spec)
