@@ -176,12 +176,15 @@ def main():
         tiny.mkdir()
         for i in range(args.tiny):
             mf.save(mf.shapes.icosphere(3), tiny / f"s{i:03d}.ply")
-        tiny_times = {}
+        tiny_times, steady = {}, {}
         for label, options in (("pool", {"workers": args.workers}),
                                ("dask", {"workers": args.workers, "scheduler": "local"})):
+            arrivals = []
             start = time.perf_counter()
-            result = mf.batch.run(str(tiny / "*.ply"), ["convert"], scratch / f"tiny-{label}", **options)
+            result = mf.batch.run(str(tiny / "*.ply"), ["convert"], scratch / f"tiny-{label}",
+                                  on_row=lambda row: arrivals.append(time.perf_counter()), **options)
             tiny_times[label] = time.perf_counter() - start
+            steady[label] = (arrivals[-1] - arrivals[0]) / (len(arrivals) - 1)  # after start-up
             assert result.counts["ok"] == args.tiny
 
     lines = [f"{args.files} tori of {faces[0]:,}–{faces[-1]:,} triangles (binary PLY), pipeline "
@@ -191,10 +194,12 @@ def main():
     for label, seconds, memory in rows:
         lines.append(f"| {label} | {seconds:.1f} | {args.files / seconds:.2f} | {serial / seconds:.2f}x | "
                      f"{memory:.0f} |")
-    lines += ["", f"Per-file overhead of the Dask path against the pool: {(cluster - pool) / args.files * 1000:+.0f} ms "
-              f"on this folder; on {args.tiny} files of 1,280 triangles through `convert` (start-up included): "
-              f"pool {tiny_times['pool']:.1f} s, Dask {tiny_times['dask']:.1f} s, "
-              f"{(tiny_times['dask'] - tiny_times['pool']) / args.tiny * 1000:+.0f} ms a file."]
+    lines += ["", f"Dask path against the pool on this folder: {(cluster - pool) / args.files * 1000:+.0f} ms a file "
+              "(start-up included).",
+              f"{args.tiny} files of 1,280 triangles through `convert` (nothing but overhead): total pool "
+              f"{tiny_times['pool']:.1f} s, Dask LocalCluster {tiny_times['dask']:.1f} s (start-up included); "
+              f"between the first and the last row: pool {steady['pool'] * 1000:.0f} ms a file, Dask "
+              f"{steady['dask'] * 1000:.0f} ms a file ({(steady['dask'] - steady['pool']) * 1000:+.0f} ms)."]
     text = "\n".join(lines) + "\n"
     if args.out:
         Path(args.out).write_text(text)

@@ -94,7 +94,10 @@ def files(tmp_path_factory):
     mf.save(shapes.torus(n_major=12, n_minor=6), other)
     assert main(["decimate", str(sphere), "-o", str(folder / "small.ply"), "--ratio", "0.2", "--progressive",
                  str(folder / "sphere.pm")]) == 0
-    return {"folder": folder, "sphere": sphere, "other": other, "pm": folder / "sphere.pm"}
+    pipeline = folder / "pipeline.toml"
+    pipeline.write_text('[[step]]\ncommand = "repair"\n\n[[step]]\ncommand = "decimate"\nratio = 0.5\n\n'
+                        '[[step]]\ncommand = "smooth"\n')
+    return {"folder": folder, "sphere": sphere, "other": other, "pm": folder / "sphere.pm", "pipeline": pipeline}
 
 
 def _base(command: str, flag: str, files) -> list[str]:
@@ -110,6 +113,8 @@ def _base(command: str, flag: str, files) -> list[str]:
         "render": [sphere, "-o", str(files["folder"] / "out.png"), "--size", "64x48"],
         "view": [sphere, "-o", str(files["folder"] / "out.html")],  # without -o it serves until stopped
         "demo": ["-o", str(files["folder"] / "demo")], "precompile": [],
+        "run": [str(files["pipeline"]), sphere, "-o", out],
+        "batch": [sphere, "--pipeline", str(files["pipeline"]), "-o", str(files["folder"] / "batch"), "--workers", "1"],
     }[command]
     return [command, *base, *CONTEXT.get(command, {}).get(flag, [])]
 
@@ -188,6 +193,7 @@ def _mesh_cases():
         "render": [["-o", "{out}.png", "--size", "64x48"], ["-o", "{out}.png", "--size", "64x48", "--color", "curvature"]],
         "view": [["-o", "{out}.html"]],
         "demo": [None],
+        "run": [None], "batch": [None],
     }
     for name in mf.data.names():
         for command, variants in runs.items():
@@ -219,6 +225,10 @@ def test_every_command_on_every_bundled_mesh_works_or_says_why(name, command, ex
         argv = ["lod", str(pm), "-o", f"{out}_lod.ply", "--faces", "4"]
     elif command == "demo":
         argv = ["demo", "--mesh", name, "-o", str(folder / f"demo_{name}"), "--json"]
+    elif command == "run":
+        argv = ["run", str(files["pipeline"]), source, "-o", f"{out}.ply"]
+    elif command == "batch":
+        argv = ["batch", source, "--pipeline", str(files["pipeline"]), "-o", f"{out}_batch", "--workers", "1"]
     else:
         argv = [command, source, *(part.format(out=out, sphere=files["sphere"]) for part in extra)]
     code, err = _run(argv, capsys)

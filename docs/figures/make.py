@@ -182,6 +182,18 @@ def info_histograms():
     return histograms(spot_triangles(), size=(1200, 360))
 
 
+@figure("batch", "batch.md")
+def batch():
+    from meshforge import pipeline
+
+    torus = mf.shapes.torus(n_major=120, n_minor=40)
+    noise = np.random.default_rng(3).normal(scale=0.004, size=torus.vertices.shape)
+    mesh = torus.copy_with(vertices=torus.vertices + noise)
+    out, _ = pipeline.run(mesh, ["repair", "decimate --ratio 0.1", "smooth --method taubin --iterations 10"])
+    return render(mesh, compare=out, edges=True, view="iso", size=PAIR,
+                  labels=(f"input: {mesh.n_faces} noisy triangles", f"repair, decimate 10%, smooth: {out.n_faces}"))
+
+
 def viewer_screenshots() -> list[str]:
     """docs/figures/viewer.png and viewer_side.png: the page in headless Chromium."""
     from meshforge import viewer

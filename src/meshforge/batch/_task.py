@@ -59,15 +59,17 @@ def pipeline_steps(spec: tuple[str, ...]):
 
 
 def warm(spec: tuple[str, ...]) -> None:
-    """Prepare a worker once: validate the pipeline and run it on a small sphere, so the numba
-    kernels are compiled (or loaded from the cache) before the first file, not during it."""
+    """Prepare a worker once: validate the pipeline and run it on a small sphere and a torus of
+    51,888 triangles (above the size where decimation works in parts), so the numba kernels are
+    compiled (or loaded from the cache) before the first file, not during it."""
     from .. import pipeline, shapes
 
     steps = pipeline_steps(tuple(spec))
-    try:
-        pipeline.run(shapes.icosphere(3), steps)
-    except Exception:  # a step may refuse a small closed sphere; the kernels it reached are warm
-        pass
+    for mesh in (shapes.icosphere(3), shapes.torus(n_major=282, n_minor=92)):
+        try:
+            pipeline.run(mesh, steps)
+        except Exception:  # a step may refuse these shapes; the kernels it reached are warm
+            pass
 
 
 def process(task: Task) -> dict:

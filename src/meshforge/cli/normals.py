@@ -19,11 +19,11 @@ HELP = "compute vertex or corner normals and store them in the output file"
 
 
 def add_arguments(parser) -> None:
-    from ..geometry.normals import WEIGHTINGS
+    from ..geometry.normals import WEIGHTS
 
     add_input(parser)
     add_output(parser, help="mesh file to write (OBJ, PLY and OFF keep the normals; STL does not)")
-    parser.add_argument("--weights", choices=WEIGHTINGS, default="angle",
+    parser.add_argument("--weights", choices=WEIGHTS, default="angle",
                         help="weighting of the facet normals (default angle)")
     parser.add_argument("--feature-angle", dest="feature_angle", type=float, metavar="DEG",
                         help="split normals at edges whose dihedral angle exceeds DEG degrees (0-180; "
