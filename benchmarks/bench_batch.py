@@ -96,12 +96,16 @@ class PeakMemory:
 
 
 def meshforge_run(pattern, out, **options):
+    """(seconds, peak MiB per worker, files/s between the first and the last row: without start-up)."""
+    arrivals = []
     with PeakMemory() as memory:
         start = time.perf_counter()
-        result = mf.batch.run(pattern, PIPELINE, out, **options)
+        result = mf.batch.run(pattern, PIPELINE, out, on_row=lambda row: arrivals.append(time.perf_counter()),
+                              **options)
         seconds = time.perf_counter() - start
     assert result.counts["error"] == 0, [r["error"] for r in result.rows if r["status"] == "error"][:3]
-    return seconds, memory.worker_peak(here=options.get("workers") == 1)
+    steady = (len(arrivals) - 1) / (arrivals[-1] - arrivals[0])
+    return seconds, memory.worker_peak(here=options.get("workers") == 1), steady
 
 
 def pymeshlab_loop(paths, out: Path):
@@ -122,7 +126,7 @@ def pymeshlab_loop(paths, out: Path):
             ms.apply_coord_taubin_smoothing(lambda_=0.5, mu=-0.53, stepsmoothnum=10)
             ms.save_current_mesh(str(out / path.name))
         seconds = time.perf_counter() - start
-    return seconds, memory.worker_peak(here=True)
+    return seconds, memory.worker_peak(here=True), None
 
 
 def trimesh_loop(paths, out: Path):
@@ -141,7 +145,7 @@ def trimesh_loop(paths, out: Path):
             trimesh.smoothing.filter_taubin(mesh, lamb=0.5, nu=0.53, iterations=10)
             mesh.export(str(out / path.name))
         seconds = time.perf_counter() - start
-    return seconds, memory.worker_peak(here=True)
+    return seconds, memory.worker_peak(here=True), None
 
 
 def main():
@@ -162,12 +166,12 @@ def main():
         for path in (paths[0], paths[-1]):  # this process's kernels loaded (the workers are warmed by the batch)
             mf.pipeline.run(mf.load(path), PIPELINE)
 
-        serial, serial_memory = meshforge_run(pattern, scratch / "serial", workers=1)
-        rows.append(("meshforge serial", serial, serial_memory))
-        pool, pool_memory = meshforge_run(pattern, scratch / "pool", workers=args.workers)
-        rows.append((f"meshforge pool, {args.workers} workers", pool, pool_memory))
-        cluster, cluster_memory = meshforge_run(pattern, scratch / "dask", workers=args.workers, scheduler="local")
-        rows.append((f"meshforge Dask LocalCluster, {args.workers} workers", cluster, cluster_memory))
+        serial, *figures = meshforge_run(pattern, scratch / "serial", workers=1)
+        rows.append(("meshforge serial", serial, *figures))
+        pool, *figures = meshforge_run(pattern, scratch / "pool", workers=args.workers)
+        rows.append((f"meshforge pool, {args.workers} workers", pool, *figures))
+        cluster, *figures = meshforge_run(pattern, scratch / "dask", workers=args.workers, scheduler="local")
+        rows.append((f"meshforge Dask LocalCluster, {args.workers} workers", cluster, *figures))
         if not args.no_peers:
             rows.append(("PyMeshLab loop (serial)", *pymeshlab_loop(paths, scratch / "pymeshlab")))
             rows.append(("trimesh loop (serial)", *trimesh_loop(paths, scratch / "trimesh")))
@@ -189,11 +193,12 @@ def main():
 
     lines = [f"{args.files} tori of {faces[0]:,}–{faces[-1]:,} triangles (binary PLY), pipeline "
              f"`{' → '.join(PIPELINE)}`, {os.cpu_count()} cores (shared with other jobs).", "",
-             "| run | seconds | files/s | speed-up vs meshforge serial | peak memory per worker (MiB) |",
-             "|---|---:|---:|---:|---:|"]
-    for label, seconds, memory in rows:
+             "| run | seconds | files/s | speed-up vs meshforge serial | files/s after start-up | "
+             "peak memory per worker (MiB) |",
+             "|---|---:|---:|---:|---:|---:|"]
+    for label, seconds, memory, steady in rows:
         lines.append(f"| {label} | {seconds:.1f} | {args.files / seconds:.2f} | {serial / seconds:.2f}x | "
-                     f"{memory:.0f} |")
+                     f"{f'{steady:.2f}' if steady else '–'} | {memory:.0f} |")
     lines += ["", f"Dask path against the pool on this folder: {(cluster - pool) / args.files * 1000:+.0f} ms a file "
               "(start-up included).",
               f"{args.tiny} files of 1,280 triangles through `convert` (nothing but overhead): total pool "

@@ -68,7 +68,7 @@ def dask_cluster():
 
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
         cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                           dashboard_address=None, silence_logs=50)
+                                           dashboard_address="127.0.0.1:0", silence_logs=50)
     try:
         yield cluster
     finally:
@@ -106,6 +106,23 @@ def test_on_a_dask_local_cluster_the_rows_and_outputs_are_the_same(folder, expec
     result = batch.run(str(folder), PIPELINE, out, scheduler=dask_cluster.scheduler_address)
     assert result.where == dask_cluster.scheduler_address
     _check(result, folder, out, expected_outputs)
+
+
+def _workers_left():
+    psutil = pytest.importorskip("psutil")
+    return [c for c in psutil.Process().children(recursive=True)
+            if c.is_running() and c.status() != psutil.STATUS_ZOMBIE and "resource_tracker" not in " ".join(c.cmdline())]
+
+
+def test_scheduler_local_starts_a_loopback_cluster_and_closes_it(folder, tmp_path):
+    before = {p.pid for p in _workers_left()}
+    result = batch.run(str(folder / "good" / "*.ply"), PIPELINE, tmp_path, workers=1, scheduler="local")
+    assert result.where.startswith("tcp://127.0.0.1:")
+    assert [r["status"] for r in result.rows] == ["ok"]
+    deadline = time.time() + 20
+    while {p.pid for p in _workers_left()} - before and time.time() < deadline:
+        time.sleep(0.2)
+    assert not {p.pid for p in _workers_left()} - before
 
 
 def test_the_results_table_has_the_documented_columns_in_parquet_and_csv(folder, tmp_path):

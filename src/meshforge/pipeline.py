@@ -1,20 +1,8 @@
 """Pipelines: a chain of meshforge commands run on one mesh in memory.
 
 A pipeline is a list of steps, each a command name and its options spelled as on the command
-line, without the dashes (TOML, one ``[[step]]`` table a step)::
-
-    [[step]]
-    command = "repair"
-
-    [[step]]
-    command = "decimate"
-    ratio = 0.1
-    keep-boundary = true
-
-    [[step]]
-    command = "smooth"
-    method = "taubin"
-    iterations = 10
+line, without the dashes: in a TOML file one ``[[step]]`` table a step (``command = "decimate"``,
+``ratio = 0.1``, ``keep-boundary = true``; see docs/batch.md), or inline:
 
 >>> import meshforge as mf
 >>> steps = mf.pipeline.steps(["repair", "decimate --ratio 0.5", {"command": "smooth", "iterations": 3}])
@@ -84,6 +72,14 @@ class Step:
 
     def to_dict(self) -> dict:
         return {"command": self.command, **self.options}
+
+    def own_files(self) -> list[str]:
+        """The options given to this step that name a file of the step's own to write (their
+        metavar starts with OUT, e.g. ``decimate --progressive OUT.pm``)."""
+        return [action.option_strings[-1] for action in _parser(self.command)._actions
+                if action.option_strings and action.dest != "output"
+                and str(action.metavar or "").upper().startswith("OUT")
+                and getattr(self.args, action.dest, None) is not None]
 
 
 @dataclass(frozen=True)
@@ -205,6 +201,7 @@ def _step(index: int, item) -> Step:
         words = shlex.split(item)
         if not words:
             raise ParameterError(f"step {index}: empty")
+        _check_command(index, words[0])
         return _from_argv(index, words[0], words[1:])
     if not isinstance(item, dict):
         raise ParameterError(f"step {index}: expected a table with command = \"NAME\" (or a command line), "
@@ -233,7 +230,6 @@ def _from_argv(index: int, command: str, argv: list[str], options: dict | None =
     from . import cli
 
     name = f"step {index} ({command})"
-    _check_command(index, command)
     parser = _parser(command)
     if options is None:  # a command line: check its words name no reserved option
         options = _options_of_argv(argv, parser, name)
@@ -286,11 +282,10 @@ def _parser(command: str) -> argparse.ArgumentParser:
 
             parser = command_parser(command)
 
-            def error(message, parser=parser):
+            def error(message):
                 raise _ParseError(message)
 
-            for sub in (parser,):
-                sub.error = error
+            parser.error = error
             _PARSERS[command] = parser
         return parser
 

@@ -210,18 +210,11 @@ def _check_collisions(outputs: dict) -> None:
 
 
 def _check_batch_steps(steps) -> None:
-    """Options naming one output file of their own (metavar OUT…) would be overwritten by every file."""
-    from ..pipeline import _parser
-
+    """Options naming one output file of their own would be overwritten by every file."""
     for step in steps:
-        parser = _parser(step.command)
-        for action in parser._actions:
-            if not action.option_strings or action.dest in ("output",):
-                continue
-            metavar = str(action.metavar or "")
-            if metavar.upper().startswith("OUT") and getattr(step.args, action.dest, None) is not None:
-                raise ParameterError(f"{step.name}: {action.option_strings[-1]} writes one file of its own, which "
-                                     "every file of a batch would overwrite; run it with `meshforge run` per file")
+        for flag in step.own_files():
+            raise ParameterError(f"{step.name}: {flag} writes one file of its own, which every file of a batch "
+                                 "would overwrite; run it with `meshforge run` per file")
 
 
 def _extension(format) -> str | None:

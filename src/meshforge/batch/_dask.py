@@ -35,12 +35,11 @@ def run_dask(tasks, scheduler: str, workers: int, spec, emit, memory_limit=None)
             with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
                 cluster = distributed.LocalCluster(
                     n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                    dashboard_address=None, memory_limit=memory_limit or "auto", silence_logs=logging.ERROR)
+                    dashboard_address="127.0.0.1:0", memory_limit=memory_limit or "auto", silence_logs=logging.ERROR)
             client = distributed.Client(cluster)
         else:
-            if "://" not in scheduler:
-                raise ParameterError(f"--scheduler {scheduler!r}; give 'local' or an address such as "
-                                     "tcp://HOST:8786")
+            if not scheduler.strip():
+                raise ParameterError("--scheduler is empty; give 'local' or an address such as tcp://HOST:8786")
             try:
                 client = distributed.Client(scheduler, timeout="20s")
             except (OSError, TimeoutError) as error:
