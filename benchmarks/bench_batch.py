@@ -196,9 +196,9 @@ def main():
              "| run | seconds | files/s | speed-up vs meshforge serial | files/s after start-up | "
              "peak memory per worker (MiB) |",
              "|---|---:|---:|---:|---:|---:|"]
-    for label, seconds, memory, steady in rows:
+    for label, seconds, memory, after_start in rows:
         lines.append(f"| {label} | {seconds:.1f} | {args.files / seconds:.2f} | {serial / seconds:.2f}x | "
-                     f"{f'{steady:.2f}' if steady else '–'} | {memory:.0f} |")
+                     f"{f'{after_start:.2f}' if after_start else '–'} | {memory:.0f} |")
     lines += ["", f"Dask path against the pool on this folder: {(cluster - pool) / args.files * 1000:+.0f} ms a file "
               "(start-up included).",
               f"{args.tiny} files of 1,280 triangles through `convert` (nothing but overhead): total pool "

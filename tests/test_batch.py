@@ -109,9 +109,16 @@ def test_on_a_dask_local_cluster_the_rows_and_outputs_are_the_same(folder, expec
 
 
 def _workers_left():
+    """Live descendant processes other than multiprocessing's resource tracker."""
     psutil = pytest.importorskip("psutil")
-    return [c for c in psutil.Process().children(recursive=True)
-            if c.is_running() and c.status() != psutil.STATUS_ZOMBIE and "resource_tracker" not in " ".join(c.cmdline())]
+    alive = []
+    for child in psutil.Process().children(recursive=True):
+        try:
+            if child.status() != psutil.STATUS_ZOMBIE and "resource_tracker" not in " ".join(child.cmdline()):
+                alive.append(child)
+        except psutil.Error:  # ended meanwhile
+            pass
+    return alive
 
 
 def test_scheduler_local_starts_a_loopback_cluster_and_closes_it(folder, tmp_path):

@@ -29,7 +29,6 @@ Where the work runs:
 from __future__ import annotations
 
 import glob
-import json
 import os
 import shutil
 import time
