@@ -32,7 +32,11 @@ def run_dask(tasks, scheduler: str, workers: int, spec, emit, memory_limit=None)
     cluster = client = None
     try:
         if scheduler == "local":
-            with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+            environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
+                       if k != "MALLOC_TRIM_THRESHOLD_"}
+            with dask.config.set({"distributed.scheduler.allowed-failures": 1,
+                                  "distributed.nanny.pre-spawn-environ": environ,
+                                  "distributed.worker.profile.enabled": False}):
                 cluster = distributed.LocalCluster(
                     n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                     dashboard_address="127.0.0.1:0", memory_limit=memory_limit or "auto", silence_logs=logging.ERROR)
@@ -77,6 +81,31 @@ def _warm_plugin(distributed, spec):
         def setup(self, worker):
             from ._task import warm
 
+            restore_malloc_thresholds()
             warm(self.spec)
 
     return Warm(spec)
+
+
+def restore_malloc_thresholds() -> None:
+    """Undo the nanny's ``MALLOC_TRIM_THRESHOLD_=65536`` in this worker (glibc).
+
+    Setting it fixes glibc's mmap threshold at 128 KiB, so every array above that is mapped and
+    unmapped afresh; measured here, a 55k-triangle file then took 3x as long in a Dask worker as
+    in a pool worker.  A LocalCluster of ours starts its workers without it; for workers started
+    by ``dask worker`` this puts the thresholds back near glibc's dynamic ones (mmap 32 MiB, trim
+    64 MiB).
+    """
+    import ctypes
+    import os
+    import sys
+
+    if not sys.platform.startswith("linux") or "MALLOC_TRIM_THRESHOLD_" not in os.environ:
+        return
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+    except OSError:
+        return
+    M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
+    libc.mallopt(M_MMAP_THRESHOLD, 32 << 20)
+    libc.mallopt(M_TRIM_THRESHOLD, 64 << 20)
