@@ -31,8 +31,8 @@ from .errors import (
 
 SUBPACKAGES = (
     "analysis", "cli", "data", "decimation", "editing", "errors", "geometry", "halfedge", "io", "mesh",
-    "booleans", "interop", "linalg", "orientation", "progressive", "remeshing", "render", "repair", "shapes",
-    "smoothing", "subdivision", "viewer", "volume",
+    "batch", "booleans", "interop", "linalg", "orientation", "pipeline", "progressive", "remeshing", "render",
+    "repair", "shapes", "smoothing", "subdivision", "viewer", "volume",
 )
 """Public modules and subpackages, each imported on first access as ``meshforge.<name>``."""
 
