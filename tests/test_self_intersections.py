@@ -215,3 +215,22 @@ def test_remove_on_a_clean_mesh_changes_nothing():
 def test_bad_parameters_raise_parameter_error(kwargs):
     with pytest.raises(ParameterError, match=next(iter(kwargs))):
         repair.remove_self_intersections(mf.shapes.icosphere(1), **kwargs)
+
+
+def test_info_counts_the_crossing_faces_and_says_when_it_skips(tmp_path, capsys, monkeypatch):
+    import json
+
+    from meshforge.cli import info, main
+
+    # Two triangles that pierce each other (an X seen from the side): one crossing pair, two faces.
+    crossing = mf.Mesh(np.array([[0, 0, 0], [2, 0, 0], [1, 2, 0], [1, 1, -1], [1, 1, 1], [1, -1, 0.5]], float),
+                       np.array([[0, 1, 2], [3, 4, 5]]))
+    path = tmp_path / "x.ply"
+    mf.save(crossing, path)
+    assert main(["info", str(path), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["self_intersections"] == {"pairs": 1, "faces": 2}
+    monkeypatch.setattr(info, "SELF_INTERSECTION_LIMIT", 1)
+    assert main(["info", str(path), "--json"]) == 0
+    assert "skipped" in json.loads(capsys.readouterr().out)["self_intersections"]
+    assert main(["info", str(path), "--no-self-intersections"]) == 0
+    assert "self-intersections  not counted" in capsys.readouterr().out

@@ -11,6 +11,9 @@ from __future__ import annotations
 
 from ._common import FORMATS, add_json_flag, fmt, print_json
 
+SELF_INTERSECTION_LIMIT = 200_000
+"""Faces above which ``info`` skips the self-intersection count (it says so): the count builds a BVH."""
+
 NAME = "info"
 HELP = "print counts, topology and geometry of a mesh file"
 
@@ -21,10 +24,13 @@ def add_arguments(parser) -> None:
                         help="also list the offending elements (non-manifold edges/vertices, inconsistent edges)")
     parser.add_argument("--plot", metavar="OUT.png",
                         help="also write histograms of corner angles, triangle quality and valence to a PNG file")
+    parser.add_argument("--no-self-intersections", action="store_true",
+                        help=f"skip counting the faces that cross each other (skipped anyway above "
+                             f"{SELF_INTERSECTION_LIMIT:,} faces)")
     add_json_flag(parser)
 
 
-def report(path, *, elements: bool = False) -> dict:
+def report(path, *, elements: bool = False, self_intersections: bool = True) -> dict:
     """The info report of one file as a plain dict (what ``--json`` prints)."""
     from ..analysis import analyze
     from ..geometry import geometry_summary
@@ -40,6 +46,7 @@ def report(path, *, elements: bool = False) -> dict:
         **topology.to_dict(elements=elements),
         "geometry": geometry.to_dict(),
         "quality": quality_section(mesh),
+        "self_intersections": _self_intersections(mesh) if self_intersections else {"skipped": "asked"},
         "attributes": {
             "vertex": sorted(mesh.vertex_attributes),
             "face": sorted(mesh.face_attributes),
@@ -48,17 +55,29 @@ def report(path, *, elements: bool = False) -> dict:
     }
 
 
+def _self_intersections(mesh) -> dict:
+    """The pairs and faces that cross each other, or why they were not counted."""
+    if mesh.n_faces > SELF_INTERSECTION_LIMIT:
+        return {"skipped": f"more than {SELF_INTERSECTION_LIMIT:,} faces"}
+    from ..repair import self_intersections
+
+    pairs = self_intersections(mesh)
+    return {"pairs": int(len(pairs)), "faces": int(len(set(pairs.ravel().tolist())))}
+
+
 def advice(r: dict) -> list[str]:
     hints = []
     if r["nonmanifold_edges"] or r["nonmanifold_vertices"] or r["degenerate_faces"] or r["duplicate_faces"]:
         hints.append("run `meshforge repair` to split non-manifold elements and drop degenerate/duplicate faces")
+    if r["self_intersections"].get("pairs"):
+        hints.append("run `meshforge repair --self-intersections remove` to cut out and refill crossing faces")
     if not r["oriented"]:
         hints.append("run `meshforge orient` to make the face orientation consistent")
     return hints
 
 
 def run(args) -> int:
-    r = report(args.file, elements=args.elements)
+    r = report(args.file, elements=args.elements, self_intersections=not args.no_self_intersections)
     if args.plot:
         from ..io import load
         from ..render import histograms, save_png
@@ -89,6 +108,7 @@ def run(args) -> int:
         f"  edge length         min {fmt(g['edge_length_min'])}  mean {fmt(g['edge_length_mean'])}  "
         f"max {fmt(g['edge_length_max'])}  std {fmt(g['edge_length_std'])}",
         f"  zero-area faces     {g['zero_area_faces']}",
+        f"  self-intersections  {_crossing_line(r['self_intersections'])}",
     ]
     lines += _quality_lines(r["quality"])
     ignored = r["read"].get("ignored_lines")
@@ -106,6 +126,12 @@ def run(args) -> int:
         lines.append(f"  wrote {args.plot}: histograms of corner angles, triangle quality and valence")
     print("\n".join(lines))
     return 0
+
+
+def _crossing_line(x: dict) -> str:
+    if "skipped" in x:
+        return f"not counted ({x['skipped']})"
+    return f"{x['faces']} faces in {x['pairs']} crossing pairs" if x["pairs"] else "none"
 
 
 def _quality_lines(q: dict) -> list[str]:
