@@ -22,7 +22,7 @@ import numpy as np
 from ._numba import kernel
 from .errors import ParameterError
 
-__all__ = ["union_find", "counting_sort", "spread_bits", "morton_codes", "group_equal_rows", "repeated_rows"]
+__all__ = ["union_find", "counting_sort", "sort_range", "spread_bits", "morton_codes", "group_equal_rows", "repeated_rows"]
 
 
 # ---------------------------------------------------------------------- union-find
@@ -217,3 +217,50 @@ def _group_rows(rows, inverse, first):
                 break
             slot = (slot + 1) & (size - 1)
     return groups
+
+
+@kernel(inner=True)
+def sort_range(keys, start, end):
+    """Sort ``keys[start:end]`` in place: insertion sort for the usual few keys (a bucket of a vertex's
+    sides, a ray's crossings), heapsort (O(k log k)) for a big range (``np.sort`` of a slice inside a
+    kernel would add seconds to its compile)."""
+    if end - start > 24:
+        _heapsort(keys, start, end)
+        return
+    for i in range(start + 1, end):
+        key = keys[i]
+        j = i - 1
+        while j >= start and keys[j] > key:
+            keys[j + 1] = keys[j]
+            j -= 1
+        keys[j + 1] = key
+
+
+@kernel(inner=True)
+def _heapsort(keys, start, end):
+    """Sort ``keys[start:end]`` in place (a max-heap, then repeated extraction)."""
+    n = end - start
+    for root in range(n // 2 - 1, -1, -1):
+        _sift_down(keys, start, root, n)
+    for last in range(n - 1, 0, -1):
+        top = keys[start]
+        keys[start] = keys[start + last]
+        keys[start + last] = top
+        _sift_down(keys, start, 0, last)
+
+
+@kernel(inner=True)
+def _sift_down(keys, start, root, n):
+    """Move ``keys[start + root]`` down the heap of the first ``n`` keys from ``start``."""
+    value = keys[start + root]
+    while True:
+        child = 2 * root + 1
+        if child >= n:
+            break
+        if child + 1 < n and keys[start + child + 1] > keys[start + child]:
+            child += 1
+        if keys[start + child] <= value:
+            break
+        keys[start + root] = keys[start + child]
+        root = child
+    keys[start + root] = value

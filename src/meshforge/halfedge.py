@@ -29,7 +29,7 @@ import numpy as np
 
 from ._cache import Cached
 from ._cache import readonly as _readonly
-from ._kernels import union_find
+from ._kernels import sort_range, union_find
 from ._numba import kernel
 from .errors import (
     DegenerateFaceError,
@@ -519,52 +519,6 @@ def _face_span(face_offsets, f):
     return face_offsets[f], face_offsets[f + 1]
 
 
-@kernel(inner=True)
-def _sort_bucket(keys, start, end):
-    """Sort ``keys[start:end]``: insertion sort for the usual few keys, heapsort (O(k log k)) for a
-    big bucket (a vertex of high valence; ``np.sort`` here would add seconds to the compile)."""
-    if end - start > 24:
-        _heapsort(keys, start, end)
-        return
-    for i in range(start + 1, end):
-        key = keys[i]
-        j = i - 1
-        while j >= start and keys[j] > key:
-            keys[j + 1] = keys[j]
-            j -= 1
-        keys[j + 1] = key
-
-
-@kernel(inner=True)
-def _heapsort(keys, start, end):
-    """Sort ``keys[start:end]`` in place (a max-heap, then repeated extraction)."""
-    n = end - start
-    for root in range(n // 2 - 1, -1, -1):
-        _sift_down(keys, start, root, n)
-    for last in range(n - 1, 0, -1):
-        top = keys[start]
-        keys[start] = keys[start + last]
-        keys[start + last] = top
-        _sift_down(keys, start, 0, last)
-
-
-@kernel(inner=True)
-def _sift_down(keys, start, root, n):
-    """Move ``keys[start + root]`` down the heap of the first ``n`` keys from ``start``."""
-    value = keys[start + root]
-    while True:
-        child = 2 * root + 1
-        if child >= n:
-            break
-        if child + 1 < n and keys[start + child + 1] > keys[start + child]:
-            child += 1
-        if keys[start + child] <= value:
-            break
-        keys[start + root] = keys[start + child]
-        root = child
-    keys[start + root] = value
-
-
 @kernel
 def _sorted_sides(face_indices, face_offsets, n_vertices):
     """The face sides (corner c → next corner) sorted by undirected edge, with the number of edges.
@@ -599,7 +553,7 @@ def _sorted_sides(face_indices, face_offsets, n_vertices):
     n_edges = 0
     for v in range(n_vertices):
         start, end = bucket_start[v], bucket_start[v + 1]
-        _sort_bucket(keys, start, end)
+        sort_range(keys, start, end)
         n_edges += end > start
         for p in range(start + 1, end):
             n_edges += (keys[p] >> 32) != (keys[p - 1] >> 32)

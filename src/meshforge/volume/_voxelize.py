@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._kernels import sort_range
 from .._numba import kernel
 from ..errors import ParameterError
 from ..mesh import Mesh
@@ -277,13 +278,7 @@ def _fill_rays(depths, offsets, axis, parity, votes):
         n = stop - start
         if n < 2 and not (parity and n == 1):
             continue
-        for p in range(start + 1, stop):  # insertion sort: a ray has few crossings
-            value = depths[p]
-            q = p - 1
-            while q >= start and depths[q] > value:
-                depths[q + 1] = depths[q]
-                q -= 1
-            depths[q + 1] = value
+        sort_range(depths, start, stop)  # a ray has few crossings
         jb, kc = ray // n_c, ray % n_c
         if parity:
             for p in range(start, stop, 2):
