@@ -816,3 +816,12 @@ def test_io_kernels_load_from_cache_in_a_new_process():
     assert n_kernels >= 6
     assert most_signatures == 1, "a kernel was compiled for more than one set of argument types"
     assert misses == 0, "the second process recompiled kernels instead of loading them from the cache"
+
+
+@pytest.mark.parametrize("ext", ["ply", "obj", "off", "stl", "glb"])
+def test_an_empty_mesh_with_attributes_is_written_and_read_back_empty(ext, tmp_path):
+    empty = mf.Mesh(np.zeros((0, 3)), np.zeros((0, 3), int), corner_attributes={"uv": np.zeros((0, 2))},
+                    vertex_attributes={"color": np.zeros((0, 3))})
+    mf.save(empty, tmp_path / f"empty.{ext}")
+    back = mf.load(tmp_path / f"empty.{ext}")
+    assert back.n_vertices == 0 and back.n_faces == 0

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import InvalidMeshError, MeshIOError
 from ..mesh import Mesh
 
-__all__ = ["read_file", "atomic_write", "line_of", "token_at", "make_mesh"]
+__all__ = ["read_file", "atomic_write", "line_of", "token_at", "make_mesh", "as_rows"]
 
 
 def read_file(path) -> np.ndarray:
@@ -74,6 +74,14 @@ def make_mesh(path, vertices, faces=None, **kwargs) -> Mesh:
         return Mesh(vertices, faces, allow_degenerate_faces=True, **kwargs)
     except InvalidMeshError as error:
         raise MeshIOError(path, f"the file does not describe a valid mesh: {error}") from None
+
+
+def as_rows(values, n: int) -> np.ndarray:
+    """``values`` (an attribute array of n elements) as an (n, k) array, also for n = 0 (where
+    ``reshape(n, -1)`` cannot infer k)."""
+    values = np.asarray(values)
+    width = int(np.prod(values.shape[1:])) if values.ndim > 1 else 1
+    return values.reshape(n, width)
 
 
 def _target_mode(path: Path) -> int:

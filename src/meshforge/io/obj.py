@@ -516,10 +516,10 @@ def _colors_as_float(colors: np.ndarray) -> np.ndarray:
 def _attribute_references(mesh, name: str, width: int):
     """(rows to write, per-corner 0-based references) for attribute ``name``, or (None, None)."""
     if name in mesh.corner_attributes:
-        values = np.asarray(mesh.corner_attributes[name], dtype=np.float64).reshape(mesh.n_corners, -1)
+        values = _files.as_rows(np.asarray(mesh.corner_attributes[name], dtype=np.float64), mesh.n_corners)
         return _dedupe_rows(values[:, :width])
     if name in mesh.vertex_attributes:
-        values = np.asarray(mesh.vertex_attributes[name], dtype=np.float64).reshape(mesh.n_vertices, -1)
+        values = _files.as_rows(np.asarray(mesh.vertex_attributes[name], dtype=np.float64), mesh.n_vertices)
         return values[:, :width], mesh.face_indices
     return None, None
 
@@ -533,12 +533,12 @@ def write_obj(mesh, path) -> None:
     """
     rows = mesh.vertices
     if "color" in mesh.vertex_attributes:
-        colors = np.asarray(mesh.vertex_attributes["color"]).reshape(mesh.n_vertices, -1)
+        colors = _files.as_rows(np.asarray(mesh.vertex_attributes["color"]), mesh.n_vertices)
         if colors.shape[1] >= 3:
             rows = np.hstack([rows, _colors_as_float(colors)])
     for name, width in (("uv", 2), ("normal", 3)):
         table = mesh.corner_attributes if name in mesh.corner_attributes else mesh.vertex_attributes
-        if name in table and np.asarray(table[name]).reshape(len(table[name]), -1).shape[1] < width:
+        if name in table and _files.as_rows(table[name], len(table[name])).shape[1] < width:
             raise MeshIOError(path, f"attribute {name!r} needs {width} columns to be written to OBJ")
     uv_rows, uv_refs = _attribute_references(mesh, "uv", 2)
     normal_rows, normal_refs = _attribute_references(mesh, "normal", 3)

@@ -217,20 +217,20 @@ def write_off(mesh, path) -> None:
     columns = [mesh.vertices]
     prefix = ""
     attrs = mesh.vertex_attributes
-    if "normal" in attrs and np.asarray(attrs["normal"]).reshape(mesh.n_vertices, -1).shape[1] == 3:
+    if "normal" in attrs and _files.as_rows(np.asarray(attrs["normal"]), mesh.n_vertices).shape[1] == 3:
         columns.append(np.asarray(attrs["normal"], dtype=np.float64).reshape(mesh.n_vertices, 3))
         prefix = "N" + prefix
     if "color" in attrs:
-        color = np.asarray(attrs["color"]).reshape(mesh.n_vertices, -1)
+        color = _files.as_rows(np.asarray(attrs["color"]), mesh.n_vertices)
         if color.shape[1] in (3, 4):
             columns.append(color.astype(np.float64))
             prefix = "C" + prefix
-    if "uv" in attrs and np.asarray(attrs["uv"]).reshape(mesh.n_vertices, -1).shape[1] == 2:
+    if "uv" in attrs and _files.as_rows(np.asarray(attrs["uv"]), mesh.n_vertices).shape[1] == 2:
         columns.append(np.asarray(attrs["uv"], dtype=np.float64).reshape(mesh.n_vertices, 2))
         prefix = "ST" + prefix
     tail = None
     if "color" in mesh.face_attributes:
-        color = np.asarray(mesh.face_attributes["color"]).reshape(mesh.n_faces, -1)
+        color = _files.as_rows(np.asarray(mesh.face_attributes["color"]), mesh.n_faces)
         if color.shape[1] in (3, 4):
             tail = color.astype(np.float64)
     header = f"{prefix}OFF\n{mesh.n_vertices} {mesh.n_faces} 0\n".encode("ascii")

@@ -777,7 +777,7 @@ def write_ply(mesh, path, *, binary: bool = True, byteorder: str = "little") -> 
     for name, values in mesh.corner_attributes.items():
         values = np.asarray(values)
         dtype = _ply_dtype(path, name, values)
-        flat = values.astype(dtype).reshape(mesh.n_corners, -1)
+        flat = _files.as_rows(values.astype(dtype), mesh.n_corners)
         prop = "texcoord" if name == "uv" and flat.shape[1] == 2 else f"corner_{name}"
         _check_name(path, prop)
         if int(flat.shape[1] * max_degree) > 255 and count_type.itemsize == 1:
