@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import MeshIOError, ParameterError
+from ..io import atomic_path
 from ..mesh import Mesh
 from ._peers import Array, check_mesh, per_element, require, share
 
@@ -142,22 +142,11 @@ def save_meshio(mesh: Mesh, path: str | os.PathLike[str], *, file_format: str | 
     target = Path(path)
     plain = mesh.copy_with(corner_attributes={})
     converted = to_meshio(plain)
-    folder = target.parent if str(target.parent) else Path(".")
-    if not folder.is_dir():
-        raise MeshIOError(path, f"folder {str(folder)!r} does not exist")
-    fd, temp = tempfile.mkstemp(prefix=f".{target.name}.", suffix="".join(target.suffixes[-1:]), dir=folder)
-    os.close(fd)
-    try:
-        mio.write(temp, converted, file_format=file_format)  # the temporary file has the target's extension
-        os.replace(temp, target)
-    except Exception as error:
+    with atomic_path(target, suffix="".join(target.suffixes[-1:])) as temp:  # meshio reads the extension
         try:
-            os.unlink(temp)
-        except OSError:
-            pass
-        if isinstance(error, MeshIOError):
-            raise
-        raise MeshIOError(path, f"meshio cannot write it: {type(error).__name__}: {error}") from None
+            mio.write(temp, converted, file_format=file_format)
+        except Exception as error:
+            raise MeshIOError(path, f"meshio cannot write it: {type(error).__name__}: {error}") from None
 
 
 # ----------------------------------------------------------------------------------- helpers

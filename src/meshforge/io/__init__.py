@@ -26,9 +26,9 @@ import numpy as np
 from ..errors import MeshError, MeshIOError, ParameterError
 from ..mesh import Mesh
 from . import _files
-from ._files import atomic_write
+from ._files import atomic_path, atomic_write
 
-__all__ = ["load", "load_with_report", "save", "formats", "Format", "detect_format", "atomic_write"]
+__all__ = ["load", "load_with_report", "save", "formats", "Format", "detect_format", "atomic_path", "atomic_write"]
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import re
 import tempfile
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -20,7 +21,7 @@ import numpy as np
 from ..errors import InvalidMeshError, MeshIOError
 from ..mesh import Mesh
 
-__all__ = ["read_file", "atomic_write", "line_of", "token_at", "make_mesh", "as_rows"]
+__all__ = ["read_file", "atomic_path", "atomic_write", "line_of", "token_at", "make_mesh", "as_rows"]
 
 
 def read_file(path) -> np.ndarray:
@@ -94,28 +95,26 @@ def _target_mode(path: Path) -> int:
 
 
 @contextmanager
-def atomic_write(path):
-    """Yield a binary file object; on success it replaces ``path`` atomically.
+def atomic_path(path: str | os.PathLike[str], *, suffix: str = ".tmp") -> Iterator[str]:
+    """Yield the path of a new temporary file beside ``path``; on success it replaces ``path`` atomically.
 
-    The data go to a temporary file in the same folder, which is flushed, fsynced and then
-    ``os.replace``-d onto ``path``.  On any error the temporary file is removed, ``path`` is
-    untouched, and ``OSError`` becomes :class:`MeshIOError`.
+    For writers that take a file name (the temporary file ends with ``suffix``, so a writer that
+    reads the format from the extension sees the target's).  On any error the temporary file is
+    removed, ``path`` is untouched, and ``OSError`` becomes :class:`MeshIOError`.
     """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     try:
-        fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+        fd, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=folder)
     except FileNotFoundError:
         raise MeshIOError(path, f"folder {str(folder)!r} does not exist") from None
     except PermissionError:
         raise MeshIOError(path, f"permission denied: cannot create a file in {str(folder)!r}") from None
     except OSError as error:
         raise MeshIOError(path, f"cannot write: {error.strerror or error}") from None
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb") as handle:
-            yield handle
-            handle.flush()
-            os.fsync(handle.fileno())
+        yield temp
         os.chmod(temp, _target_mode(path))
         os.replace(temp, path)
     except BaseException as error:
@@ -128,3 +127,16 @@ def atomic_write(path):
         if isinstance(error, OSError):
             raise MeshIOError(path, f"cannot write: {error.strerror or error}") from None
         raise
+
+
+@contextmanager
+def atomic_write(path):
+    """Yield a binary file object; on success it replaces ``path`` atomically.
+
+    The data go to a temporary file in the same folder (:func:`atomic_path`), which is flushed,
+    fsynced and then ``os.replace``-d onto ``path``.
+    """
+    with atomic_path(path) as temp, open(temp, "wb") as handle:
+        yield handle
+        handle.flush()
+        os.fsync(handle.fileno())
