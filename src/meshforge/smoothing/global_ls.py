@@ -70,7 +70,6 @@ def global_laplacian_smoothing(mesh: Mesh, *, barycenter_weight: float = 0.1, an
     """
     if solver not in SOLVERS:
         raise ParameterError(f"unknown solver {solver!r}; choose one of {', '.join(SOLVERS)}")
-    beta, alpha = barycenter_weight, anchor_weight
     # Both weights enter the normal equations squared.
     beta = check_real("barycenter_weight", barycenter_weight, minimum=0, maximum=1e150)
     alpha = anchor_weight if anchor_weight == np.inf else check_real("anchor_weight", anchor_weight, minimum=0,
