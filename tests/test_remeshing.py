@@ -194,6 +194,8 @@ def test_remeshing_keeps_manifold_topology_orientation_and_side(shape, seed, jit
     mesh = _jittered(base, seed, jitter)
     if cut and shape in ("icosphere", "torus"):
         mesh = _open(mesh, seed)
+        # Two cut patches can meet at one vertex (two fans of faces): not a manifold input.
+        assume(not mf.analyze(mesh).nonmanifold_vertices)
     # The side of a face is judged against the input's normal at its projection: ambiguous
     # across a fold of the input, so the input stays smooth (no dihedral angle of 60° or more).
     assume(np.nanmax(dihedral_angles(mesh)) < 60.0)
