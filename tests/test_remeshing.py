@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 from conftest import shared_mesh
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 import meshforge as mf
@@ -188,6 +188,12 @@ def _open(mesh: mf.Mesh, seed: int) -> mf.Mesh:
 @given(shape=st.sampled_from(["icosphere", "torus", "cylinder", "grid"]), seed=st.integers(0, 10_000),
        jitter=st.floats(0.0, 0.3), factor=st.floats(0.5, 2.0), cut=st.booleans(),
        keep_boundary=st.booleans())
+# Found by this test: a kept boundary edge longer than 8/3 L made the split pass cut the spokes
+# beside it without end (slivers, then folded collapses); and flips next to a hole folded a face
+# across the tube of the torus.
+@example(shape="icosphere", seed=0, jitter=0.0, factor=0.5, cut=True, keep_boundary=True)
+@example(shape="torus", seed=39, jitter=0.0, factor=1.0, cut=True, keep_boundary=False)
+@example(shape="torus", seed=39, jitter=0.0, factor=1.0, cut=True, keep_boundary=True)
 def test_remeshing_keeps_manifold_topology_orientation_and_side(shape, seed, jitter, factor, cut, keep_boundary):
     base = {"icosphere": lambda: shapes.icosphere(2), "torus": lambda: shapes.torus(n_major=24, n_minor=10),
             "cylinder": lambda: shapes.cylinder(n_around=16, n_along=6), "grid": lambda: shapes.grid(8, 8)}[shape]()
@@ -212,6 +218,18 @@ def test_remeshing_keeps_manifold_topology_orientation_and_side(shape, seed, jit
 
 
 # ---------------------------------------------------------------------- boundaries, messy input, attributes
+def test_kept_long_boundary_edges_do_not_make_slivers_without_end():
+    # Boundary edges of twice L cannot be split with keep_boundary: the spokes beside them stay
+    # long, and splitting those again and again drove the apexes onto the boundary.
+    mesh = _open(shapes.icosphere(2), 0)
+    length = 0.5 * mesh.edge_lengths.mean()
+    out, _ = isotropic(mesh, relative_length=0.5, iterations=1, keep_boundary=True)
+    equilateral_tiling = mesh.area / (math.sqrt(3) / 4 * length**2)
+    assert out.n_faces < 2.0 * equilateral_tiling
+    assert mesh_quality(out).angle_min > 5.0
+    assert topology(out) == topology(mesh)
+
+
 def test_keep_boundary_keeps_boundary_vertices_exactly():
     grid = shapes.grid(12, 12)
     he = grid.halfedges

@@ -25,9 +25,10 @@ MAX_FACES = 100_000_000
 """Refuse a target length that would make more faces than this (est. area / (√3/4 · L²))."""
 
 FOLD_ANGLE = 60.0
+"""A collapse is refused when a surviving face would turn by more than this (degrees) or degenerate,
+a flip when the new pair's dihedral angle would exceed both this and the old pair's."""
 MAX_REVERT_ROUNDS = 8
 """Rounds of putting back the vertices of faces that relaxation and projection folded over."""
-"""A collapse is refused when a surviving face would turn by more than this (degrees) or degenerate."""
 
 
 @dataclass(frozen=True)
@@ -350,7 +351,7 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         collapse_short_edges(state, sizing, min_cos, collapses)
         valence = np.empty(len(state.vertex_he), np.int64)
         on_boundary = np.empty(len(state.vertex_he), np.bool_)
-        flip_edges(state, valence, on_boundary, flips)
+        flip_edges(state, valence, on_boundary, min_cos, flips)
         n_slots = int(em.vertex_slots)
         target = np.empty((len(state.vertex_he), 3))
         moved = np.zeros(len(state.vertex_he), np.bool_)

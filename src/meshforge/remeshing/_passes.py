@@ -60,6 +60,10 @@ SPLIT_FACTOR = 4.0 / 3.0
 """Botsch & Kobbelt's upper bound: edges longer than 4/3 · L are split."""
 COLLAPSE_FACTOR = 4.0 / 5.0
 """Botsch & Kobbelt's lower bound: edges shorter than 4/5 · L are collapsed."""
+MIN_SPLIT_ANGLE = np.radians(10.0)
+"""With the boundary kept, a split is refused when it would make a triangle on a boundary edge
+with an angle below this: a boundary edge longer than 8/3 · L can never lose its long spokes, and
+splitting them again and again only drives the apex onto the edge (slivers without end)."""
 
 
 # ---------------------------------------------------------------------- small helpers
@@ -106,6 +110,38 @@ def _valence_and_boundary(he_next, he_face, vertex_he, v):
 
 
 # ---------------------------------------------------------------------- split
+@_inner
+def _smallest_angle(p, points, x, y):
+    """The smallest angle of the triangle (p, points[x], points[y])."""
+    smallest = np.pi
+    for corner in range(3):
+        ox, oy, oz = (p[0], p[1], p[2]) if corner == 0 else \
+            (points[x, 0], points[x, 1], points[x, 2]) if corner == 1 else (points[y, 0], points[y, 1], points[y, 2])
+        ux, uy, uz = (points[x, 0], points[x, 1], points[x, 2]) if corner != 1 else (p[0], p[1], p[2])
+        wx, wy, wz = (points[y, 0], points[y, 1], points[y, 2]) if corner != 2 else (p[0], p[1], p[2])
+        ux, uy, uz, wx, wy, wz = ux - ox, uy - oy, uz - oz, wx - ox, wy - oy, wz - oz
+        cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        smallest = min(smallest, np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), ux * wx + uy * wy + uz * wz))
+    return smallest
+
+
+@_inner
+def _split_makes_boundary_sliver(state, e, p):
+    """Splitting ``e`` at ``p`` makes a triangle on another, boundary, edge of a face beside ``e``
+    with an angle below :data:`MIN_SPLIT_ANGLE` (used when boundary edges are kept: never split)."""
+    he_to, he_next, he_face, points = state.he_to, state.he_next, state.he_face, state.points
+    for h in (2 * e, 2 * e + 1):
+        if he_face[h] < 0:
+            continue
+        g1 = he_next[h]
+        g2 = he_next[g1]
+        # The face (from(h), to(h), c) splits into (p, to(h), c) on g1 and (from(h), p, c) on g2.
+        for g in (g1, g2):
+            if he_face[g ^ 1] < 0 and _smallest_angle(p, points, he_to[g ^ 1], he_to[g]) < MIN_SPLIT_ANGLE:
+                return True
+    return False
+
+
 @kernel
 def split_long_edges(state, sizing, keep_boundary, order, start, max_faces, stats):
     """Split edges longer than 4/3 · min(sizing of their ends) at their midpoints.
@@ -115,7 +151,8 @@ def split_long_edges(state, sizing, keep_boundary, order, start, max_faces, stat
     the new spokes are shorter than the edge just split); edges added by the splits are visited
     after them, and a split edge is checked again, so every edge ends shorter than the bound.
     ``start`` is the position to resume from (positions ≥ len(order) are edge ids).  New vertices
-    take the mean sizing of the edge's ends.  With ``keep_boundary`` boundary edges are not split.
+    take the mean sizing of the edge's ends.  With ``keep_boundary`` boundary edges are not split,
+    nor edges whose split would leave a sliver on a boundary edge (:data:`MIN_SPLIT_ANGLE`).
     The pass stops once the mesh has ``max_faces`` faces (a bound on the work for degenerate
     input).  Returns (``OK``, ``NO_CAPACITY`` or ``REFUSED`` when the face bound stopped it, the
     position to resume from); ``stats[0]`` counts the splits.
@@ -148,6 +185,9 @@ def split_long_edges(state, sizing, keep_boundary, order, start, max_faces, stat
             return REFUSED, position
         for k in range(3):
             p[k] = 0.5 * (points[a, k] + points[b, k])
+        if keep_boundary and _split_makes_boundary_sliver(state, e, p):
+            position += 1
+            continue
         v = split_edge(state, e, p)
         if v == NO_CAPACITY:
             return NO_CAPACITY, position
@@ -325,22 +365,25 @@ def _normal(points, o, u, w):
 
 
 @_inner
-def _flip_keeps_side(points, a, b, c, d):
+def _flip_keeps_side(points, a, b, c, d, min_cos):
     """Triangles (b, a, c) and (a, b, d) flipped into (a, c, d) and (c, b, d) stay on the side of
-    the old pair (positive dot with its summed normal) and are not degenerate."""
+    the old pair (positive dot with its summed normal), are not degenerate, and do not fold more
+    than the old pair: the angle between their normals stays within acos(``min_cos``) or within
+    the old pair's, whichever is larger."""
     px, py, pz, _ = _normal(points, b, a, c)
     qx, qy, qz, _ = _normal(points, a, b, d)
     mx, my, mz = px + qx, py + qy, pz + qz
-    for corner in range(2):
-        if corner == 0:
-            nx, ny, nz, longest = _normal(points, a, c, d)
-        else:
-            nx, ny, nz, longest = _normal(points, c, b, d)
-        if nx * nx + ny * ny + nz * nz <= (1e-12 * longest) ** 2:
-            return False
-        if nx * mx + ny * my + nz * mz <= 0.0:
-            return False
-    return True
+    nx, ny, nz, longest = _normal(points, a, c, d)
+    if nx * nx + ny * ny + nz * nz <= (1e-12 * longest) ** 2 or nx * mx + ny * my + nz * mz <= 0.0:
+        return False
+    sx, sy, sz, longest = _normal(points, c, b, d)
+    if sx * sx + sy * sy + sz * sz <= (1e-12 * longest) ** 2 or sx * mx + sy * my + sz * mz <= 0.0:
+        return False
+    new = (nx * sx + ny * sy + nz * sz) / np.sqrt((nx * nx + ny * ny + nz * nz) * (sx * sx + sy * sy + sz * sz))
+    if new >= min_cos:
+        return True
+    scale = (px * px + py * py + pz * pz) * (qx * qx + qy * qy + qz * qz)
+    return scale > 0.0 and new >= (px * qx + py * qy + pz * qz) / np.sqrt(scale)
 
 
 @_inner
@@ -359,14 +402,15 @@ def _opposite_angles_exceed_pi(points, a, b, c, d):
 
 
 @kernel
-def flip_edges(state, valence, boundary, stats):
+def flip_edges(state, valence, boundary, min_cos, stats):
     """Flip edges that lower Σ (valence − target)² of their four vertices (6 inside, 4 on the boundary).
 
     Ties are flipped when the edge is not locally Delaunay.  One sweep over the edges; the
     editing core's :func:`~meshforge.editing.is_flip_ok` refuses feature (locked) and boundary
     edges and flips that would duplicate an edge.  ``valence`` and ``boundary`` are scratch
     arrays (one per vertex slot), filled here and kept up to date by each flip.  ``stats[0]``
-    counts the flips.
+    counts the flips.  A flip is refused when the new pair would fold more than the old one
+    beyond acos(``min_cos``) (:func:`_flip_keeps_side`).
     """
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
@@ -400,7 +444,7 @@ def flip_edges(state, valence, boundary, stats):
         if (locked_edge[g1 >> 1] and locked_edge[he_next[g2] >> 1]) or \
                 (locked_edge[g2 >> 1] and locked_edge[he_next[g1] >> 1]):
             continue
-        if not _flip_keeps_side(points, a, b, c, d):
+        if not _flip_keeps_side(points, a, b, c, d, min_cos):
             continue
         flip(state, e)
         valence[a] -= 1
@@ -522,13 +566,15 @@ def feature_degrees(state, out):
 @kernel
 def revert_folds(state, old, reference):
     """Put back the old positions (``old``) of the corners of every face that the relaxation and
-    projection turned by 90° or more, or turned against the input: its normal has a negative dot
-    product with Σ ``reference`` over its corners (the input's normal at each corner's
-    projection; zero rows for corners without one).  Returns how many faces that was.
+    projection folded: turned by 90° or more against its old normal, or turned against the input —
+    its normal n has a negative dot product with r = Σ ``reference`` over its corners (the input's
+    normal at each corner's projection; zero rows for corners without one) and a smaller cosine
+    with r than before the move.  Returns how many faces that was.
 
     Relaxation moves each vertex toward its neighbours' centroid and projection snaps it onto the
     input: on a coarse or noisy input the two can fold a face over.  The caller repeats until no
-    face folds (each round only restores positions, so a few rounds settle it)."""
+    face folds (each round only restores positions, so a few rounds settle it; a face that was
+    against the input before the move already is left to the other passes)."""
     he_to, he_next, face_he, face_deleted, points = state.he_to, state.he_next, state.face_he, state.face_deleted, \
         state.points
     folded = 0
@@ -545,13 +591,20 @@ def revert_folds(state, old, reference):
         ux, uy, uz = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
         wx, wy, wz = points[c, 0] - points[a, 0], points[c, 1] - points[a, 1], points[c, 2] - points[a, 2]
         mx, my, mz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
-        if not (nx * nx + ny * ny + nz * nz > 0.0):
+        n2 = nx * nx + ny * ny + nz * nz
+        if not (n2 > 0.0):
             continue  # degenerate before: no side to keep
         rx = reference[a, 0] + reference[b, 0] + reference[c, 0]
         ry = reference[a, 1] + reference[b, 1] + reference[c, 1]
         rz = reference[a, 2] + reference[b, 2] + reference[c, 2]
-        if nx * mx + ny * my + nz * mz > 0.0 and rx * mx + ry * my + rz * mz >= 0.0:
-            continue
+        along = rx * mx + ry * my + rz * mz
+        if nx * mx + ny * my + nz * mz > 0.0:
+            if along >= 0.0:
+                continue
+            # cos(n_new, r) ≥ cos(n_old, r): turned against the input before the move already,
+            # and not further — not this move's fold (putting it back would change nothing).
+            if along * np.sqrt(n2) >= (rx * nx + ry * ny + rz * nz) * np.sqrt(mx * mx + my * my + mz * mz):
+                continue
         folded += 1
         for v in (a, b, c):
             for k in range(3):
