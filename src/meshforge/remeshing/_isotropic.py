@@ -74,6 +74,7 @@ def isotropic(mesh: Mesh, *, edge_length: float | None = None, relative_length: 
     4/3 L would appear; flip an edge when that lowers Σ (valence − target)² over its four
     vertices (target 6, 4 on the boundary); move each vertex to the area-weighted centroid of its
     faces projected into its tangent plane, p ← p + (I − n nᵀ)(c − p); project onto the input.
+    After the last iteration one sweep flips every edge that is not locally Delaunay (Lawson).
     The bounds 4/3 and 4/5 make a split or collapse land closest to L: |4/3 L − L| = |2/3 L − L|
     and |4/5 L − L| = |6/5 L − L|.
 
@@ -351,7 +352,7 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         collapse_short_edges(state, sizing, min_cos, collapses)
         valence = np.empty(len(state.vertex_he), np.int64)
         on_boundary = np.empty(len(state.vertex_he), np.bool_)
-        flip_edges(state, valence, on_boundary, min_cos, flips)
+        flip_edges(state, valence, on_boundary, min_cos, False, flips)
         n_slots = int(em.vertex_slots)
         target = np.empty((len(state.vertex_he), 3))
         moved = np.zeros(len(state.vertex_he), np.bool_)
@@ -369,6 +370,12 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
                 break
         if callback is not None:
             callback(iteration + 1)
+    if iterations:
+        # A last Delaunay sweep: the valence flips leave edges whose opposite angles sum past π
+        # (an obtuse triangle beside a feature line, whose vertices cannot flip it themselves).
+        valence = np.empty(len(state.vertex_he), np.int64)
+        on_boundary = np.empty(len(state.vertex_he), np.bool_)
+        flip_edges(state, valence, on_boundary, min_cos, True, flips)
     out, _, _ = em.compact()
     out = _without_unreferenced(out)
     if projection:

@@ -60,10 +60,12 @@ SPLIT_FACTOR = 4.0 / 3.0
 """Botsch & Kobbelt's upper bound: edges longer than 4/3 · L are split."""
 COLLAPSE_FACTOR = 4.0 / 5.0
 """Botsch & Kobbelt's lower bound: edges shorter than 4/5 · L are collapsed."""
-MIN_SPLIT_ANGLE = np.radians(10.0)
-"""With the boundary kept, a split is refused when it would make a triangle on a boundary edge
-with an angle below this: a boundary edge longer than 8/3 · L can never lose its long spokes, and
-splitting them again and again only drives the apex onto the edge (slivers without end)."""
+UNPRODUCTIVE_SPOKE = 1.0
+"""A split is refused when a new spoke (from the edge's midpoint to an opposite vertex) would be at
+least this fraction of the edge's length: the split would not shorten that face's edges.  It
+happens where a face's other two edges are much longer than the edge and cannot be split (a kept
+boundary edge, or one refused itself): splitting again and again only drives the apex onto the
+long edge (slivers without end)."""
 
 
 # ---------------------------------------------------------------------- small helpers
@@ -111,34 +113,22 @@ def _valence_and_boundary(he_next, he_face, vertex_he, v):
 
 # ---------------------------------------------------------------------- split
 @_inner
-def _smallest_angle(p, points, x, y):
-    """The smallest angle of the triangle (p, points[x], points[y])."""
-    smallest = np.pi
-    for corner in range(3):
-        ox, oy, oz = (p[0], p[1], p[2]) if corner == 0 else \
-            (points[x, 0], points[x, 1], points[x, 2]) if corner == 1 else (points[y, 0], points[y, 1], points[y, 2])
-        ux, uy, uz = (points[x, 0], points[x, 1], points[x, 2]) if corner != 1 else (p[0], p[1], p[2])
-        wx, wy, wz = (points[y, 0], points[y, 1], points[y, 2]) if corner != 2 else (p[0], p[1], p[2])
-        ux, uy, uz, wx, wy, wz = ux - ox, uy - oy, uz - oz, wx - ox, wy - oy, wz - oz
-        cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
-        smallest = min(smallest, np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), ux * wx + uy * wy + uz * wz))
-    return smallest
+def _split_is_unproductive(state, e, length2):
+    """A face beside ``e`` (squared length ``length2``) would get a spoke from the midpoint of
+    ``e`` at least as long as ``e`` (:data:`UNPRODUCTIVE_SPOKE`).
 
-
-@_inner
-def _split_makes_boundary_sliver(state, e, p):
-    """Splitting ``e`` at ``p`` makes a triangle on another, boundary, edge of a face beside ``e``
-    with an angle below :data:`MIN_SPLIT_ANGLE` (used when boundary edges are kept: never split)."""
+    The spoke is the median: m² = (2b² + 2c² − a²) / 4 for the face's sides a = |e|, b, c, so
+    m ≥ a ⟺ b² + c² ≥ 5/2 · a² (for the factor 1)."""
     he_to, he_next, he_face, points = state.he_to, state.he_next, state.he_face, state.points
+    limit = UNPRODUCTIVE_SPOKE * UNPRODUCTIVE_SPOKE * length2
     for h in (2 * e, 2 * e + 1):
         if he_face[h] < 0:
             continue
-        g1 = he_next[h]
-        g2 = he_next[g1]
-        # The face (from(h), to(h), c) splits into (p, to(h), c) on g1 and (from(h), p, c) on g2.
-        for g in (g1, g2):
-            if he_face[g ^ 1] < 0 and _smallest_angle(p, points, he_to[g ^ 1], he_to[g]) < MIN_SPLIT_ANGLE:
-                return True
+        c = he_to[he_next[h]]
+        median2 = 0.25 * (2.0 * _distance2(points, he_to[h], c) + 2.0 * _distance2(points, he_to[h ^ 1], c)
+                          - length2)
+        if median2 >= limit:
+            return True
     return False
 
 
@@ -151,8 +141,8 @@ def split_long_edges(state, sizing, keep_boundary, order, start, max_faces, stat
     the new spokes are shorter than the edge just split); edges added by the splits are visited
     after them, and a split edge is checked again, so every edge ends shorter than the bound.
     ``start`` is the position to resume from (positions ≥ len(order) are edge ids).  New vertices
-    take the mean sizing of the edge's ends.  With ``keep_boundary`` boundary edges are not split,
-    nor edges whose split would leave a sliver on a boundary edge (:data:`MIN_SPLIT_ANGLE`).
+    take the mean sizing of the edge's ends.  With ``keep_boundary`` boundary edges are not split.
+    A split that would not shorten a face beside the edge is refused (:func:`_split_is_unproductive`).
     The pass stops once the mesh has ``max_faces`` faces (a bound on the work for degenerate
     input).  Returns (``OK``, ``NO_CAPACITY`` or ``REFUSED`` when the face bound stopped it, the
     position to resume from); ``stats[0]`` counts the splits.
@@ -178,16 +168,14 @@ def split_long_edges(state, sizing, keep_boundary, order, start, max_faces, stat
         a = he_to[2 * e + 1]
         b = he_to[2 * e]
         bound = SPLIT_FACTOR * min(sizing[a], sizing[b])
-        if not _distance2(points, a, b) > bound * bound:
+        length2 = _distance2(points, a, b)
+        if not length2 > bound * bound or _split_is_unproductive(state, e, length2):
             position += 1
             continue
         if counts[LIVE_FACES] >= max_faces:
             return REFUSED, position
         for k in range(3):
             p[k] = 0.5 * (points[a, k] + points[b, k])
-        if keep_boundary and _split_makes_boundary_sliver(state, e, p):
-            position += 1
-            continue
         v = split_edge(state, e, p)
         if v == NO_CAPACITY:
             return NO_CAPACITY, position
@@ -402,10 +390,11 @@ def _opposite_angles_exceed_pi(points, a, b, c, d):
 
 
 @kernel
-def flip_edges(state, valence, boundary, min_cos, stats):
+def flip_edges(state, valence, boundary, min_cos, delaunay, stats):
     """Flip edges that lower Σ (valence − target)² of their four vertices (6 inside, 4 on the boundary).
 
-    Ties are flipped when the edge is not locally Delaunay.  One sweep over the edges; the
+    Ties are flipped when the edge is not locally Delaunay; with ``delaunay`` every edge that is
+    not locally Delaunay is flipped, whatever the valences (the final sweep).  One sweep over the edges; the
     editing core's :func:`~meshforge.editing.is_flip_ok` refuses feature (locked) and boundary
     edges and flips that would duplicate an edge.  ``valence`` and ``boundary`` are scratch
     arrays (one per vertex slot), filled here and kept up to date by each flip.  ``stats[0]``
@@ -435,7 +424,10 @@ def flip_edges(state, valence, boundary, min_cos, stats):
         before = (valence[a] - ta) ** 2 + (valence[b] - tb) ** 2 + (valence[c] - tc) ** 2 + (valence[d] - td) ** 2
         after = (valence[a] - 1 - ta) ** 2 + (valence[b] - 1 - tb) ** 2 + (valence[c] + 1 - tc) ** 2 + \
             (valence[d] + 1 - td) ** 2
-        if after > before or (after == before and not _opposite_angles_exceed_pi(points, a, b, c, d)):
+        if delaunay:
+            if not _opposite_angles_exceed_pi(points, a, b, c, d):
+                continue
+        elif after > before or (after == before and not _opposite_angles_exceed_pi(points, a, b, c, d)):
             continue
         # A new triangle between two feature sides would span the feature line at their common
         # corner: flat once that corner slides onto the line.
