@@ -25,8 +25,11 @@ MAX_FACES = 100_000_000
 """Refuse a target length that would make more faces than this (est. area / (√3/4 · L²))."""
 
 FOLD_ANGLE = 60.0
-"""A collapse is refused when a surviving face would turn by more than this (degrees) or degenerate,
-a flip when the new pair's dihedral angle would exceed both this and the old pair's."""
+"""A collapse is refused when a surviving face would turn by more than this (degrees) or degenerate."""
+FLIP_FOLD_ANGLE = 90.0
+"""A flip is refused when the new pair's normals would differ by more than this (degrees) and by
+more than the old pair's (a limit of 60° instead cost 2.4 % of the valence-6 vertices on a torus:
+it refuses the flips that clear slivers)."""
 MAX_REVERT_ROUNDS = 8
 """Rounds of putting back the vertices of faces that relaxation and projection folded over."""
 
@@ -332,6 +335,7 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
     curves = _curve_bvh(mesh, feature) if projection and feature.any() else None
     adaptive_values = None if adaptive_sizing is None else np.asarray(adaptive_sizing, np.float64)
     min_cos = math.cos(math.radians(FOLD_ANGLE))
+    flip_cos = math.cos(math.radians(FLIP_FOLD_ANGLE))
     splits = np.zeros(1, np.int64)
     collapses = np.zeros(1, np.int64)
     flips = np.zeros(1, np.int64)
@@ -352,7 +356,7 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         collapse_short_edges(state, sizing, min_cos, collapses)
         valence = np.empty(len(state.vertex_he), np.int64)
         on_boundary = np.empty(len(state.vertex_he), np.bool_)
-        flip_edges(state, valence, on_boundary, min_cos, False, flips)
+        flip_edges(state, valence, on_boundary, flip_cos, False, flips)
         n_slots = int(em.vertex_slots)
         target = np.empty((len(state.vertex_he), 3))
         moved = np.zeros(len(state.vertex_he), np.bool_)
@@ -375,7 +379,7 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         # (an obtuse triangle beside a feature line, whose vertices cannot flip it themselves).
         valence = np.empty(len(state.vertex_he), np.int64)
         on_boundary = np.empty(len(state.vertex_he), np.bool_)
-        flip_edges(state, valence, on_boundary, min_cos, True, flips)
+        flip_edges(state, valence, on_boundary, flip_cos, True, flips)
     out, _, _ = em.compact()
     out = _without_unreferenced(out)
     if projection:
