@@ -37,6 +37,9 @@ CONTEXT = {
         "--sigma-c": ["--method", "bilateral"], "--sigma-s": ["--method", "bilateral"],
     },
     "subdivide": {"--shape-factor": ["--scheme", "phong"]},
+    "spectral": {"--band": ["--filter", "enhance"], "--gain": ["--filter", "enhance"]},
+    "sharpen": {"--mu": ["--method", "taubin"], "--alpha": ["--method", "hc"], "--beta": ["--method", "hc"],
+                "--time-step": ["--method", "implicit"]},
     "repair": {flag: ["--volumetric"] for flag in ("--voxel-size", "--resolution", "--close", "--open",
                                                    "--target-faces")},
 }
@@ -91,6 +94,7 @@ def _base(command: str, flag: str, files) -> list[str]:
         "info": [sphere], "convert": [sphere, "-o", out], "distance": [sphere, other],
         "normals": [sphere, "-o", out], "orient": [sphere, "-o", out], "repair": [sphere, "-o", out], "holes": [sphere],
         "smooth": [sphere, "-o", out], "subdivide": [sphere, "-o", out, "--scheme", "loop"],
+        "spectral": [sphere, "-o", out, "--modes", "10"], "sharpen": [sphere, "-o", out],
         "decimate": [sphere, "-o", out] + ([] if flag in ("--target-faces", "--ratio") else ["--ratio", "0.5"]),
         "remesh": [sphere, "-o", out, "--iterations", "2"] + (["--adaptive"] if flag in (
             "--max-error", "--min-length", "--max-length") else []),
@@ -188,6 +192,9 @@ def _mesh_cases():
         "subdivide": [["-o", "{out}.ply", "--scheme", scheme, *extra] for scheme in
                       ("loop", "catmull-clark", "doo-sabin", "sqrt3", "butterfly", "midpoint", "phong")
                       for extra in ([], ["--triangulate"])],
+        "spectral": [["-o", "{out}.ply", "--modes", "10"], ["-o", "{out}.ply", "--modes", "10", "--filter", "enhance"],
+                     ["-o", "{out}.ply", "--modes", "10", "--weights", "uniform"]],
+        "sharpen": [["-o", "{out}.ply"], ["-o", "{out}.ply", "--method", "taubin", "--iterations", "3"]],
         "decimate": [["-o", "{out}.ply", "--ratio", "0.5"], ["-o", "{out}.ply", "--ratio", "0.5", "--operator",
                                                               "vertex-removal"]],
         "remesh": [["-o", "{out}.ply"], ["-o", "{out}.ply", "--adaptive", "--iterations", "3"]],

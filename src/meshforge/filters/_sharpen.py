@@ -50,10 +50,11 @@ def sharpen(mesh: Mesh, *, strength: float = 1.0, method: str = "laplacian", ite
         The smoother S, a name of :data:`meshforge.smoothing.METHODS` ("laplacian", "taubin",
         "hc", "implicit", "bilateral" …).
     iterations : int, default 1
-        Iterations of the smoother (the width of the mask: more iterations, coarser detail).
+        Iterations of the smoother (the width of the mask: more iterations, coarser detail);
+        "global" is not iterative and takes only 1.
     weights, boundary, keep, callback
-        As the smoother's (``weights`` is not passed to "bilateral"; "implicit" with "uniform"
-        weights uses the umbrella operator).  Fixed boundary and kept vertices do not move.
+        As the smoother's (``weights`` is not passed to "bilateral", ``callback`` not to
+        "global"; "implicit" with "uniform" weights uses the umbrella operator).  Fixed boundary and kept vertices do not move.
     return_report : bool, default False
         Also return a :class:`~meshforge.smoothing.SmoothingReport` (``details`` hold the
         strength and the smoother's own details).
@@ -73,8 +74,11 @@ def sharpen(mesh: Mesh, *, strength: float = 1.0, method: str = "laplacian", ite
         raise ParameterError(f"unknown smoothing method {method!r} for sharpen; choose one of {', '.join(METHODS)}")
     smoother = METHODS[method]
     accepted = inspect.signature(smoother).parameters
-    options = {"iterations": iterations, "boundary": boundary, "keep": keep, "callback": callback,
-               **({"weights": weights} if "weights" in accepted else {}), **smoothing_options}
+    if "iterations" not in accepted and iterations != 1:
+        raise ParameterError(f"iterations does not apply to sharpening with method={method!r} (it is not iterative)")
+    options = {"boundary": boundary, "keep": keep, **smoothing_options}
+    options.update({name: value for name, value in (("iterations", iterations), ("weights", weights),
+                                                    ("callback", callback)) if name in accepted})
     unknown = sorted(name for name in options if name not in accepted)
     if unknown:
         raise ParameterError(f"{', '.join(unknown)} do{'es' if len(unknown) == 1 else ''} not apply to "
