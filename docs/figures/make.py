@@ -298,6 +298,22 @@ def booleans():
     return render(ops.difference(sphere, ring), compare=ops.union(sphere, ring), size=PAIR)
 
 
+
+# ---------------------------------------------------------------------------------------- spectral (i17-spectral)
+@figure("spectral", "spectral.md")
+def spectral():
+    from meshforge.filters import spectral_sharpen
+    from meshforge.spectral import low_pass, manifold_harmonics
+
+    spot = spot_triangles()
+    harmonics = manifold_harmonics(spot, modes=300)
+    panels = [low_pass(spot, modes=k, harmonics=harmonics) for k in (10, 30, 100, 300)]
+    enhanced = spectral_sharpen(spot, band=(30, 299), gain=2.0, harmonics=harmonics)
+    return render(panels[0], compare=[*panels[1:], spot, enhanced],
+                  labels=("10 modes", "30 modes", "100 modes", "300 modes", "input (2,930 vertices)",
+                          "modes 30-299 x2"), view="iso-back", size=(1800, 380))
+
+
 def main(names) -> None:
     chosen = names or list(FIGURES) + ["viewer"]
     for name in chosen:
