@@ -19,7 +19,10 @@ said otherwise, all from the same M-orthonormal problem:
 Quality: the largest relative eigenvalue difference to meshforge's (|λ − λ_mf| / λ_mf,k) and
 the M-orthonormality error max |ΦᵀMΦ − I| of each row's vectors.  Both meshes are compacted to
 the vertices that faces use (stanford-bunny.obj has 1,113 unreferenced vertices, which a peer's
-mass matrix would make singular).  Times are medians of the runs; the machine is shared, so
+mass matrix would make singular).  The cases run in alternation, round after round, after an
+untimed round that also measures the quality (``Interleaved`` of bench_smoothing.py; 3 timed
+rounds on bunny.obj, 1 on stanford-bunny.obj, where the plain run is measured at the first k
+only: it does not converge there); "converged" counts the eigenpairs a run returned.  The machine is shared, so
 quote the ratio column, and run with ``OPENBLAS_NUM_THREADS=1``: ARPACK's dense steps on a
 loaded 2-core machine were 3–10x slower (and erratic) with OpenBLAS's default threads.
 """
@@ -35,6 +38,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from bench_smoothing import Interleaved
 from harness import Table, have, shared_triangles
 
 import meshforge as mf
@@ -57,7 +61,7 @@ def orthonormality(vectors: np.ndarray, areas: np.ndarray) -> float:
     return float(np.abs(gram - np.eye(gram.shape[0])).max())
 
 
-def eigenpair_table(name: str, mesh: mf.Mesh, k: int, *, repeat: int) -> Table:
+def eigenpair_table(name: str, mesh: mf.Mesh, k: int, *, rounds: int, plain: bool = True):
     import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
@@ -66,41 +70,46 @@ def eigenpair_table(name: str, mesh: mf.Mesh, k: int, *, repeat: int) -> Table:
     A = stiffness.tocsc()
     reference = {}
 
-    def ours():
+    def ours(_):
         return manifold_harmonics(mesh, modes=k)
 
     def keep(result):
         reference["values"] = result.eigenvalues
-        return {"max rel. Δλ": 0.0, "orthonormality": orthonormality(result.basis, result.areas)}
+        return {"max rel. Δλ": 0.0, "orthonormality": orthonormality(result.basis, result.areas), "converged": k}
 
-    def against(values, vectors, mass):
-        values = np.sort(values)
-        ours = reference.get("values")
-        top = ours[-1] if ours is not None else 1.0
-        delta = float(np.abs(values - ours).max() / top) if ours is not None else None
-        return {"max rel. Δλ": delta, "orthonormality": orthonormality(vectors, mass)}
+    def against(result, mass=None):
+        values, vectors = result[0], result[1]
+        mass = areas if mass is None else mass
+        order = np.argsort(values)
+        values, vectors = values[order], vectors[:, order]
+        ours = reference["values"][:len(values)]
+        return {"max rel. Δλ": float(np.abs(values - ours).max() / reference["values"][-1]),
+                "orthonormality": orthonormality(vectors, mass), "converged": len(values)}
 
-    def plain():
-        return spla.eigsh(A, k=k, M=M, which="SM", maxiter=PLAIN_RESTARTS, tol=1e-10)
+    def plain_lanczos(_):
+        try:
+            return spla.eigsh(A, k=k, M=M, which="SM", maxiter=PLAIN_RESTARTS, tol=1e-10)
+        except spla.ArpackNoConvergence as error:   # the row shows the time spent and what converged
+            return error.eigenvalues, error.eigenvectors
 
     sigma = -0.01 * 4 * np.pi / areas.sum()
 
-    def scipy_shift_invert():
+    def scipy_shift_invert(_):
         return spla.eigsh(A, k=k, M=M, sigma=sigma, which="LM")
 
-    def robust():
+    def robust(_):
         import robust_laplacian
 
         L, mass = robust_laplacian.mesh_laplacian(np.asarray(mesh.vertices), np.asarray(mesh.faces))
         values, vectors = spla.eigsh(L, k=k, M=mass, sigma=1e-8, which="LM")
         return values, vectors, mass.diagonal()
 
-    table = Table(f"{k} eigenpairs on {name} ({mesh.n_vertices:,} vertices)", warmup=0, repeat=repeat)
+    table = Interleaved(f"{k} eigenpairs on {name} ({mesh.n_vertices:,} vertices)", rounds=rounds)
     table.add("meshforge manifold_harmonics", ours, quality=keep)
-    table.add("scipy eigsh, shift-invert (sigma)", scipy_shift_invert,
-              quality=lambda r: against(r[0], r[1], areas))
-    table.add("scipy eigsh, plain (which='SM')", plain, quality=lambda r: against(r[0], r[1], areas))
-    table.add("robust-laplacian + eigsh (sigma=1e-8)", robust, quality=lambda r: against(r[0], r[1], r[2]),
+    table.add("scipy eigsh, shift-invert (sigma)", scipy_shift_invert, quality=against)
+    if plain:
+        table.add(f"scipy eigsh, plain (which='SM', {PLAIN_RESTARTS} restarts)", plain_lanczos, quality=against)
+    table.add("robust-laplacian + eigsh (sigma=1e-8)", robust, quality=lambda r: against(r, r[2]),
               requires="robust_laplacian")
     return table
 
@@ -136,8 +145,10 @@ def main(argv=None) -> None:
             continue
         mesh = compacted(mesh)
         operator_table(name, mesh).print()
+        large = mesh.n_vertices > 10_000
         for k in modes:
-            eigenpair_table(name, mesh, k, repeat=3 if mesh.n_vertices < 10_000 else 1).print()
+            # the plain run does not converge on the large mesh even at k = 50: measured once there
+            eigenpair_table(name, mesh, k, rounds=1 if large else 3, plain=not large or k == modes[0]).print()
     print(f"\n(total {time.perf_counter() - started:.0f} s)")
 
 
