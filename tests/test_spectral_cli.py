@@ -78,3 +78,13 @@ def test_sharpen_refuses_an_option_of_another_smoother(tmp_path, capsys):
     mf.save(shapes.icosphere(1), source)
     code, _, err = _run(["sharpen", source, "-o", out, "--mu", -0.6], capsys)
     assert code == 2 and "--mu does not apply to --method laplacian" in err
+
+
+def test_sharpen_and_spectral_run_as_pipeline_steps(tmp_path, capsys):
+    mesh = shapes.icosphere(2)
+    source, out, pipeline = tmp_path / "in.ply", tmp_path / "out.ply", tmp_path / "steps.toml"
+    mf.save(mesh, source)
+    pipeline.write_text('[[step]]\ncommand = "spectral"\nmodes = 30\n\n[[step]]\ncommand = "sharpen"\nstrength = 0.5\n')
+    assert _run(["run", pipeline, source, "-o", out], capsys)[0] == 0
+    expected = sharpen(low_pass(mf.load(source), modes=30), strength=0.5).vertices
+    assert np.allclose(mf.load(out).vertices, expected, atol=1e-6)
