@@ -169,3 +169,28 @@ def test_bad_bands_and_gains_are_parameter_errors():
     for gain in (np.nan, np.inf, 1e9):
         with pytest.raises(ParameterError, match="gain"):
             spectral_sharpen(mesh, gain=gain, harmonics=h)
+
+
+# ---------------------------------------------------------------------------------------- invariants
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_SPHERE = bumpy(shapes.icosphere(2), 0.01)
+_K = umbrella_K(_SPHERE)
+_HARMONICS = manifold_harmonics(_SPHERE, modes=_SPHERE.n_vertices)
+
+
+@settings(max_examples=25, deadline=None)
+@given(strength=st.floats(0.0, 2.0), lam=st.floats(0.05, 1.0))   # sλ ≤ 2, the explicit step's range
+def test_sharpen_then_explicit_inverse_step_leaves_exactly_the_bi_laplacian_term(strength, lam):
+    back = laplacian_smoothing(sharpen(_SPHERE, strength=strength, lam=lam), iterations=1, lam=strength * lam)
+    expected = _SPHERE.vertices - (strength * lam) ** 2 * (_K @ (_K @ _SPHERE.vertices))
+    assert np.abs(back.vertices - expected).max() < 1e-12 * (1 + strength * lam) ** 2
+
+
+@settings(max_examples=25, deadline=None)
+@given(first=st.integers(0, 161), width=st.integers(0, 161), gain=st.floats(0.1, 10.0))
+def test_a_band_gain_is_undone_by_its_inverse(first, width, gain):
+    band = (first, min(first + width, 161))
+    sharp = spectral_sharpen(_SPHERE, band=band, gain=gain, harmonics=_HARMONICS)
+    back = spectral_sharpen(sharp, band=band, gain=1.0 / gain, harmonics=_HARMONICS)
+    assert np.abs(back.vertices - _SPHERE.vertices).max() < 1e-11 * _SPHERE.bbox_diagonal
