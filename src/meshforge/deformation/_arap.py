@@ -1,0 +1,247 @@
+"""As-rigid-as-possible deformation (Sorkine & Alexa 2007): local rotations, global Poisson solve.
+
+Energy with cotangent weights w (½(cot α + cot β) per edge, ½ cot per face corner):
+
+- ``"spokes"`` (Sorkine & Alexa 2007, eq. 3): E = ½ Σ_i Σ_{j∈N(i)} w_ij ‖e'_ij − R_i e_ij‖²,
+  e_ij = p_i − p_j, one rotation per vertex fitted to its spokes;
+- ``"spokes-and-rims"`` (Chao, Pinkall, Sanan & Schröder 2010, libigl's default for
+  triangle meshes): E = ⅓ Σ_f Σ_{(j,k)∈f} w^f_jk Σ_{i∈f} ‖e'_jk − R_i e_jk‖², each vertex's
+  rotation fitted to every edge of its incident triangles.
+
+(The factors ½ and ⅓ make both global steps the same Poisson system.)  Local step: R_i =
+V_i U_iᵀ from the SVD of the covariance S_i = Σ w e e'ᵀ = U_i Σ_i V_iᵀ, the sign of U's
+last column flipped when det < 0.  Global step: K p' = b, K = D − W the cotan stiffness
+matrix (libigl's −cotmatrix) and b_i = Σ_j w_ij ½(R_i + R_j) e_ij (spokes) or
+Σ_f Σ_k w^f_ik ⅓(R_a + R_b + R_c) e_ik (spokes and rims), on the unknown vertices with the
+others held; K is factorised once and reused by every iteration and every handle position.
+Each step minimises E over one of its two arguments, so E never increases.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._numba import kernel
+from ..errors import ParameterError
+from ..geometry.laplacian import EdgeOperator, edge_weights
+from ..linalg import factorize
+from ..mesh import Mesh
+
+__all__ = ["ENERGIES", "ArapSystem"]
+
+ENERGIES = ("spokes-and-rims", "spokes")
+
+
+class ArapSystem:
+    """The ARAP energy of one mesh, factorised for one set of unknown vertices.
+
+    Both energies are sums of *terms* c · w ‖e'_jk − R_i e_jk‖² with an owner vertex i (whose
+    rotation applies), an edge (j, k) and a weight w: spokes give two terms per edge (owners
+    j and k, c = ½), spokes and rims nine per triangle (each corner owns the three edges,
+    c = ⅓).  Covariances, right-hand sides and energies are one pass over the terms.
+    """
+
+    def __init__(self, mesh: Mesh, weights: str, energy: str, unknown: np.ndarray, known: np.ndarray,
+                 soft: np.ndarray, omega: float):
+        if energy not in ENERGIES:
+            raise ParameterError(f"unknown energy {energy!r}; choose one of {', '.join(ENERGIES)}")
+        if energy == "spokes-and-rims" and (weights != "cotan" or (mesh.n_faces and not mesh.is_triangle_mesh)):
+            raise ParameterError("energy 'spokes-and-rims' needs cotan weights on a triangle mesh; use "
+                                 "energy='spokes' (any weights, any polygon mesh) or mesh.triangulate() first")
+        self.energy = energy
+        self.n = mesh.n_vertices
+        rest = np.asarray(mesh.vertices, dtype=np.float64)
+        edges = np.asarray(mesh.edges, dtype=np.int32)
+        # raw cotangents (as libigl's cotmatrix): the stiffness matrix stays positive semi-definite
+        w = edge_weights(mesh, weights, clamp=False) if weights == "cotan" else edge_weights(mesh, weights)
+        if energy == "spokes":
+            self.owner = np.concatenate([edges[:, 0], edges[:, 1]])
+            self.tail = np.concatenate([edges[:, 0], edges[:, 0]])
+            self.head = np.concatenate([edges[:, 1], edges[:, 1]])
+            self.w = np.concatenate([w, w])
+            self.c = 0.5
+        else:
+            triangles = np.asarray(mesh.faces, dtype=np.int32)
+            corner_w = _half_cotangents(rest, triangles)                  # (F, 3): ½ cot at each corner
+            opposite = [(1, 2), (2, 0), (0, 1)]                          # the edge opposite each corner
+            self.owner = np.repeat(triangles, 3, axis=1).reshape(-1)      # (F, 3 owners, 3 edges)
+            self.tail = np.tile(triangles[:, [a for a, _ in opposite]], (1, 3)).reshape(-1)
+            self.head = np.tile(triangles[:, [b for _, b in opposite]], (1, 3)).reshape(-1)
+            self.w = np.tile(corner_w, (1, 3)).reshape(-1)
+            self.c = 1.0 / 3.0
+        self.owner = np.ascontiguousarray(self.owner, dtype=np.int32)
+        self.tail = np.ascontiguousarray(self.tail, dtype=np.int32)
+        self.head = np.ascontiguousarray(self.head, dtype=np.int32)
+        self.w = np.ascontiguousarray(self.w, dtype=np.float64)
+        self.rest_edges = np.ascontiguousarray(rest[self.tail] - rest[self.head])
+        op = EdgeOperator(mesh.n_vertices, mesh.edges)
+        stiffness = sp.csc_array(op.matrix(-w, -w, op.row_sums(w, w)))     # K = D − W
+        self.unknown, self.known, self.soft = unknown, known, soft
+        self.omega2 = omega * omega
+        system = stiffness[unknown][:, unknown]
+        if len(soft):
+            system = system + sp.csc_array((np.full(len(soft), self.omega2), (soft, soft)), shape=system.shape)
+        self._coupling = sp.csr_array(stiffness[unknown][:, known])
+        self._solve = factorize(system, symmetric=True, what="ARAP global step")
+
+    def rotations(self, x: np.ndarray) -> np.ndarray:
+        """(V, 3, 3) the rotations R_i minimising E for positions ``x`` (the local step)."""
+        return _local_step(self.owner, self.tail, self.head, self.w, self.rest_edges,
+                           np.ascontiguousarray(x, dtype=np.float64), self.n)
+
+    def global_step(self, rotations: np.ndarray, known_positions: np.ndarray, soft_targets: np.ndarray):
+        """(U, 3) positions of the unknown vertices minimising E for fixed rotations."""
+        b = _rotated_rhs(self.owner, self.tail, self.head, self.w, self.rest_edges,
+                         np.ascontiguousarray(rotations, dtype=np.float64), self.n, self.c)
+        rhs = b[self.unknown] - self._coupling @ known_positions
+        if len(self.soft):
+            np.add.at(rhs, self.soft, self.omega2 * soft_targets)
+        return self._solve(rhs)
+
+    def energy_of(self, x: np.ndarray, rotations: np.ndarray) -> float:
+        """E(x, R) as in the module docstring (without the soft-constraint term)."""
+        return self.c * _energy(self.owner, self.tail, self.head, self.w, self.rest_edges,
+                                np.ascontiguousarray(x, dtype=np.float64),
+                                np.ascontiguousarray(rotations, dtype=np.float64))
+
+
+def _half_cotangents(rest: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(F, 3) ½ cot of each corner's angle, raw (libigl's cotmatrix_entries)."""
+    p = rest[triangles]
+    out = np.empty((len(p), 3))
+    for corner in range(3):
+        u = p[:, (corner + 1) % 3] - p[:, corner]
+        v = p[:, (corner + 2) % 3] - p[:, corner]
+        cross = np.linalg.norm(np.cross(u, v), axis=1)
+        dot = np.einsum("ij,ij->i", u, v)
+        out[:, corner] = 0.5 * np.divide(dot, cross, out=np.zeros_like(dot), where=cross > np.finfo(float).tiny)
+    return out
+
+
+@kernel
+def _local_step(owner, tail, head, w, rest_edges, x, n):
+    """R_i = V Uᵀ of S_i = Σ_terms w e e'ᵀ = U Σ Vᵀ, with det R = +1 (the signed SVD)."""
+    covariance = np.zeros((n, 3, 3))
+    for t in range(owner.shape[0]):
+        i = owner[t]
+        for a in range(3):
+            ea = w[t] * rest_edges[t, a]
+            for b in range(3):
+                covariance[i, a, b] += ea * (x[tail[t], b] - x[head[t], b])
+    rotations = np.empty((n, 3, 3))
+    a, v, vs, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    for i in range(n):
+        _rotation_of(covariance[i], rotations[i], a, v, vs, u)
+    return rotations
+
+
+@kernel
+def _rotated_rhs(owner, tail, head, w, rest_edges, rotations, n, c):
+    """b_j = c Σ_terms ±w R_owner e (+ at the edge's tail, − at its head)."""
+    b = np.zeros((n, 3))
+    for t in range(owner.shape[0]):
+        i = owner[t]
+        for a in range(3):
+            value = c * w[t] * (rotations[i, a, 0] * rest_edges[t, 0] + rotations[i, a, 1] * rest_edges[t, 1]
+                                + rotations[i, a, 2] * rest_edges[t, 2])
+            b[tail[t], a] += value
+            b[head[t], a] -= value
+    return b
+
+
+@kernel
+def _energy(owner, tail, head, w, rest_edges, x, rotations):
+    total = 0.0
+    for t in range(owner.shape[0]):
+        i = owner[t]
+        term = 0.0
+        for a in range(3):
+            r = (x[tail[t], a] - x[head[t], a]) - (rotations[i, a, 0] * rest_edges[t, 0]
+                                                    + rotations[i, a, 1] * rest_edges[t, 1]
+                                                    + rotations[i, a, 2] * rest_edges[t, 2])
+            term += r * r
+        total += w[t] * term
+    return total
+
+
+@kernel(inner=True)
+def _rotation_of(s, out, a, v, vs, u):
+    """The rotation V Uᵀ nearest the 3×3 ``s`` = U Σ Vᵀ (signed SVD: det U = det V = +1, the sign on
+    the smallest singular value), from the cyclic Jacobi eigenvectors V of sᵀ s and U by
+    Gram–Schmidt of s V (McAdams et al. 2011's route, without its quaternion tricks).  ``a``, ``v``,
+    ``vs``, ``u``: 3×3 work buffers (no allocation per call)."""
+    for r in range(3):
+        for q in range(3):
+            a[r, q] = s[0, r] * s[0, q] + s[1, r] * s[1, q] + s[2, r] * s[2, q]
+    scale = a[0, 0] + a[1, 1] + a[2, 2]
+    if not scale > 0.0:
+        for r in range(3):
+            for q in range(3):
+                out[r, q] = 1.0 if r == q else 0.0
+        return
+    for r in range(3):
+        for q in range(3):
+            v[r, q] = 1.0 if r == q else 0.0
+    for sweep in range(12):
+        off = a[0, 1] * a[0, 1] + a[0, 2] * a[0, 2] + a[1, 2] * a[1, 2]
+        if off <= 1e-32 * scale * scale:
+            break
+        for pair in range(3):
+            p = 0 if pair < 2 else 1
+            q = 1 if pair == 0 else 2
+            if a[p, q] == 0.0:
+                continue
+            theta = (a[q, q] - a[p, p]) / (2.0 * a[p, q])
+            t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + np.sqrt(theta * theta + 1.0))
+            cos = 1.0 / np.sqrt(t * t + 1.0)
+            sin = t * cos
+            for k in range(3):          # a ← Jᵀ a J, v ← v J
+                akp, akq = a[k, p], a[k, q]
+                a[k, p], a[k, q] = cos * akp - sin * akq, sin * akp + cos * akq
+            for k in range(3):
+                apk, aqk = a[p, k], a[q, k]
+                a[p, k], a[q, k] = cos * apk - sin * aqk, sin * apk + cos * aqk
+            for k in range(3):
+                vkp, vkq = v[k, p], v[k, q]
+                v[k, p], v[k, q] = cos * vkp - sin * vkq, sin * vkp + cos * vkq
+    # order the eigenvectors by decreasing eigenvalue (the smallest singular value last)
+    first, second, third = 0, 1, 2
+    if a[first, first] < a[second, second]:
+        first, second = second, first
+    if a[second, second] < a[third, third]:
+        second, third = third, second
+    if a[first, first] < a[second, second]:
+        first, second = second, first
+    for r in range(3):
+        vs[r, 0], vs[r, 1], vs[r, 2] = v[r, first], v[r, second], v[r, third]
+    # det V = +1
+    det = (vs[0, 0] * (vs[1, 1] * vs[2, 2] - vs[1, 2] * vs[2, 1]) - vs[0, 1] * (vs[1, 0] * vs[2, 2] - vs[1, 2] * vs[2, 0])
+           + vs[0, 2] * (vs[1, 0] * vs[2, 1] - vs[1, 1] * vs[2, 0]))
+    if det < 0.0:
+        for r in range(3):
+            vs[r, 2] = -vs[r, 2]
+    for r in range(3):     # columns s v_1, s v_2
+        u[r, 0] = s[r, 0] * vs[0, 0] + s[r, 1] * vs[1, 0] + s[r, 2] * vs[2, 0]
+        u[r, 1] = s[r, 0] * vs[0, 1] + s[r, 1] * vs[1, 1] + s[r, 2] * vs[2, 1]
+    norm = np.sqrt(u[0, 0] ** 2 + u[1, 0] ** 2 + u[2, 0] ** 2)
+    for r in range(3):
+        u[r, 0] /= norm
+    dot = u[0, 0] * u[0, 1] + u[1, 0] * u[1, 1] + u[2, 0] * u[2, 1]
+    for r in range(3):
+        u[r, 1] -= dot * u[r, 0]
+    norm = np.sqrt(u[0, 1] ** 2 + u[1, 1] ** 2 + u[2, 1] ** 2)
+    if norm <= 1e-12 * np.sqrt(scale):        # rank one: any unit vector perpendicular to u_1
+        k = 0 if abs(u[0, 0]) < 0.6 else 1
+        dot = u[k, 0]
+        for r in range(3):
+            u[r, 1] = (1.0 if r == k else 0.0) - dot * u[r, 0]
+        norm = np.sqrt(u[0, 1] ** 2 + u[1, 1] ** 2 + u[2, 1] ** 2)
+    for r in range(3):
+        u[r, 1] /= norm
+    u[0, 2] = u[1, 0] * u[2, 1] - u[2, 0] * u[1, 1]
+    u[1, 2] = u[2, 0] * u[0, 1] - u[0, 0] * u[2, 1]
+    u[2, 2] = u[0, 0] * u[1, 1] - u[1, 0] * u[0, 1]
+    for r in range(3):
+        for q in range(3):
+            out[r, q] = vs[r, 0] * u[q, 0] + vs[r, 1] * u[q, 1] + vs[r, 2] * u[q, 2]

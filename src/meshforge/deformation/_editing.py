@@ -1,0 +1,279 @@
+"""Laplacian surface editing: :func:`laplacian_edit` and the reusable :class:`Deformer`."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import ParameterError, check_real
+from ..geometry.laplacian import WEIGHTS
+from ..mesh import Mesh
+from ._arap import ENERGIES, ArapSystem
+from ._constraints import Constraints, handle_arrays, handle_positions
+from ._linear import LeastSquares, delta_operator, similarity_operator
+
+__all__ = ["METHODS", "CONSTRAINTS", "DeformationReport", "Deformer", "laplacian_edit"]
+
+METHODS = ("lse", "naive", "arap")
+"""``"lse"``: Sorkine et al. 2004's implicit similarity transforms; ``"naive"``: δ kept as is;
+``"arap"``: Sorkine & Alexa 2007."""
+CONSTRAINTS = ("hard", "soft")
+_STALE_ATTRIBUTES = ("normal", "normals")
+
+
+@dataclass(frozen=True)
+class DeformationReport:
+    """What one deformation did (returned with the mesh when ``return_report=True``)."""
+
+    method: str
+    constraint: str
+    moved_vertices: int
+    """Vertices solved for (inside the region, not held by a hard constraint)."""
+    handles: int
+    anchors: int
+    iterations: int
+    """ARAP: global steps done (0 for the linear methods, which solve once)."""
+    energies: tuple = ()
+    """ARAP: the energy (plus the soft-constraint term) after each local step, non-increasing."""
+    handle_error: float = 0.0
+    """Largest distance of a handle vertex from its target (0 with hard constraints)."""
+    factorizations: int = 0
+    """Sparse factorisations the :class:`Deformer` has made so far (1 after any number of solves)."""
+    seconds: float = 0.0
+    details: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        record = asdict(self)
+        record["energies"] = list(self.energies)
+        return record
+
+
+class Deformer:
+    """A deformation problem factorised once for a set of handle and anchor vertices, solved per handle position.
+
+    Interactive editing moves the same handles again and again: the sparse system of every
+    method depends only on the mesh, the weights and which vertices are constrained, so it is
+    factorised here, once; :meth:`deform` then costs back-substitutions (ARAP: a few local /
+    global iterations, warm-started from the previous solution as Sorkine & Alexa 2007 do
+    between frames).  Parameters as :func:`laplacian_edit`, with ``handles`` the vertex ids
+    only (a mapping's positions are ignored).
+
+    Attributes
+    ----------
+    handles : (H,) int64 array
+        The handle vertices, in the order :meth:`deform` expects their positions.
+    factorizations : int
+        How many sparse factorisations this object made (1 for all its solves).
+    unknown : (U,) int64 array
+        The vertices solved for.
+    """
+
+    def __init__(self, mesh: Mesh, *, handles, anchors=None, region=None, method: str = "lse",
+                 weights: str = "cotan", constraint: str = "hard", omega: float = 1.0,
+                 energy: str | None = None, iterations: int = 10, tolerance: float = 1e-6):
+        if method not in METHODS:
+            raise ParameterError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+        if constraint not in CONSTRAINTS:
+            raise ParameterError(f"unknown constraint {constraint!r}; choose 'hard' or 'soft'")
+        if weights not in WEIGHTS:
+            raise ParameterError(f"unknown weights {weights!r}; choose one of {', '.join(WEIGHTS)}")
+        if energy is None:   # libigl's default rule: spokes and rims where they exist
+            energy = "spokes-and-rims" if weights == "cotan" and mesh.is_triangle_mesh else "spokes"
+        if energy not in ENERGIES:
+            raise ParameterError(f"unknown energy {energy!r}; choose one of {', '.join(ENERGIES)}")
+        self.iterations = _check_iterations(iterations)
+        self.tolerance = check_real("tolerance", tolerance, minimum=0.0)
+        self.omega = check_real("omega", omega, minimum=0.0, exclusive=True, maximum=1e150)
+        self.mesh, self.method, self.constraint, self.weights, self.energy = mesh, method, constraint, weights, energy
+        self.handles, _ = handle_arrays(mesh, handles)
+        if not len(self.handles):
+            raise ParameterError("handles: give at least one handle vertex")
+        laplacian, degree = delta_operator(mesh, weights)
+        c = self.constraints = Constraints(mesh, self.handles, anchors, region, constraint=constraint, degree=degree)
+        c.check_determined(mesh, similarity=method == "lse", what=f"method {method!r}")
+        self.unknown = c.unknown
+        soft = np.searchsorted(c.unknown, c.soft)        # the soft vertices among the unknowns
+        self.factorizations = 0
+        self._previous = None
+        if not len(c.unknown):
+            return
+        rest = np.asarray(mesh.vertices, dtype=np.float64)
+        what = f"Laplacian editing ({method})"
+        if method == "naive":
+            self._system = LeastSquares(laplacian, laplacian @ rest, c.unknown, c.known, soft, self.omega, what=what)
+        elif method == "lse":
+            deltas = laplacian @ rest
+            similarity, degenerate = similarity_operator(laplacian, rest, deltas)
+            matrix = sp.csr_array(sp.kron(laplacian, sp.eye_array(3), format="csr") - similarity)
+            rhs = np.where(degenerate[:, None], deltas, 0.0).reshape(-1, 1)   # a 1-ring on a line keeps its δ
+            self._system = LeastSquares(matrix, rhs, _coordinates(c.unknown), _coordinates(c.known),
+                                        _coordinates(soft), self.omega, what=what)
+        else:
+            self._system = ArapSystem(mesh, weights, energy, c.unknown, c.known, soft, self.omega)
+        self.factorizations = 1
+
+    def deform(self, positions, *, iterations: int | None = None, return_report: bool = False, callback=None):
+        """The mesh with the handles at ``positions`` ((H, 3) in the order of :attr:`handles`, or a
+        mapping {vertex: position}); ``iterations`` overrides the ARAP iteration count for this
+        solve; ``callback(i)`` is called after ARAP iteration i."""
+        started = time.perf_counter()
+        positions = handle_positions(positions, self.handles)
+        iterations = self.iterations if iterations is None else _check_iterations(iterations)
+        c = self.constraints
+        x = np.array(self.mesh.vertices, dtype=np.float64)
+        known = c.known_positions(positions)
+        soft_targets = c.soft_targets(positions)
+        x[c.known] = known
+        energies, steps = [], 0
+        if len(c.unknown) and self.method == "arap":
+            if self._previous is not None:     # the previous frame, as Sorkine & Alexa 2007
+                x[c.unknown] = self._previous
+            else:                              # identity rotations: the harmonic (Poisson) edit
+                x[c.unknown] = self._system.global_step(np.broadcast_to(np.eye(3), (len(x), 3, 3)), known,
+                                                        soft_targets)
+            x, energies, steps = self._arap(x, known, soft_targets, iterations, callback)
+        elif len(c.unknown):
+            if self.method == "naive":
+                x[c.unknown] = self._system.solve(known, soft_targets)
+            else:
+                flat = self._system.solve(known.reshape(-1, 1), soft_targets.reshape(-1, 1))
+                x[c.unknown] = flat.reshape(-1, 3)
+        self._previous = x[c.unknown].copy()
+        result = _moved(self.mesh, x)
+        if not return_report:
+            return result
+        report = DeformationReport(
+            method=self.method, constraint=self.constraint, moved_vertices=len(c.unknown),
+            handles=len(self.handles), anchors=len(c.anchors), iterations=steps, energies=tuple(energies),
+            handle_error=float(np.linalg.norm(x[self.handles] - positions, axis=1).max()),
+            factorizations=self.factorizations, seconds=time.perf_counter() - started,
+            details={"weights": self.weights, "omega": self.omega,
+                     **({"energy": self.energy, "tolerance": self.tolerance} if self.method == "arap" else {})})
+        return result, report
+
+    def _arap(self, x, known, soft_targets, iterations, callback):
+        system, c = self._system, self.constraints
+
+        def energy(rotations):
+            value = system.energy_of(x, rotations)
+            if len(c.soft):
+                value += system.omega2 * float(np.sum((x[c.soft] - soft_targets) ** 2))
+            return value
+
+        rotations = system.rotations(x)
+        energies = [energy(rotations)]
+        steps = 0
+        for steps in range(1, iterations + 1):
+            x[c.unknown] = system.global_step(rotations, known, soft_targets)
+            rotations = system.rotations(x)
+            energies.append(energy(rotations))
+            if callback is not None:
+                callback(steps)
+            if energies[-2] - energies[-1] <= self.tolerance * energies[-2]:
+                break
+        return x, energies, steps
+
+
+def laplacian_edit(mesh: Mesh, *, handles: dict, anchors=None, region=None, method: str = "lse",
+                   weights: str = "cotan", constraint: str = "hard", omega: float = 1.0,
+                   energy: str | None = None, iterations: int = 10, tolerance: float = 1e-6,
+                   return_report: bool = False, callback=None):
+    """Move handle vertices to new positions and let the surface follow, keeping its local detail.
+
+    The detail is the Laplacian (differential) coordinate δ_i = (L V)_i = Σ_j w_ij (v_j − v_i) /
+    Σ_j w_ij.  ``method``:
+
+    - ``"naive"``: min Σ_i ‖L(V')_i − δ_i‖² + ω² Σ_{c∈C} ‖v'_c − u_c‖²; invariant to translation
+      only (rotated or scaled handles leave δ unrotated, unscaled);
+    - ``"lse"``: min Σ_i ‖T_i(V') δ_i − L(V')_i‖² + ω² Σ_{c∈C} ‖v'_c − u_c‖², T_i = s I + [h]×
+      the linearised similarity that best maps vertex i's closed 1-ring from V to V' (linear in
+      V'): one sparse least-squares system in the 3n coordinates, x, y and z coupled;
+      invariant to translation, uniform scale and (to first order) rotation;
+    - ``"arap"``: min Σ_i Σ_j w_ij ‖(v'_i − v'_j) − R_i (v_i − v_j)‖² over positions and per-vertex
+      rotations, by local (SVD) and global (one factorised Poisson system) steps.
+
+    With ``constraint="hard"`` the handles land exactly on their targets and the anchors stay;
+    ``"soft"`` is the weighted term above (ω = 1 is the 2004 paper's energy).
+
+    References: O. Sorkine, D. Cohen-Or, Y. Lipman, M. Alexa, C. Rössl, H.-P. Seidel, "Laplacian
+    Surface Editing", Symposium on Geometry Processing 2004; O. Sorkine, M. Alexa,
+    "As-Rigid-As-Possible Surface Modeling", Symposium on Geometry Processing 2007; I. Chao,
+    U. Pinkall, P. Sanan, P. Schröder, "A Simple Geometric Model for Elastic Deformations",
+    SIGGRAPH 2010 (the spokes-and-rims energy).
+
+    Parameters
+    ----------
+    mesh : Mesh
+        Triangles for cotan weights; any polygon mesh with ``weights="uniform"``.
+    handles : dict {vertex: (x, y, z)}
+        The vertices to move and where to.
+    anchors : vertex indices or (V,) bool mask, optional
+        Vertices that stay where they are.
+    region : vertex indices or (V,) bool mask, optional
+        The region of interest: only these vertices (and the handles) move, all others are held
+        (see :func:`region_of_interest` for rings or a distance around the handles).  Default:
+        the whole mesh.
+    method : {"lse", "naive", "arap"}, default "lse"
+    weights : {"cotan", "uniform", "inverse-length", "gaussian"}, default "cotan"
+        Edge weights of L (cotan clamped and made non-negative for δ; raw for ARAP, as libigl).
+    constraint : {"hard", "soft"}, default "hard"
+    omega : float, default 1.0
+        ω of the soft constraints.
+    energy : {"spokes-and-rims", "spokes"}, optional
+        ARAP only: the rotation of vertex i fits its spokes (Sorkine & Alexa 2007) or also the
+        rims of its triangles (Chao et al. 2010).  Default as libigl: spokes and rims with cotan
+        weights on a triangle mesh, spokes otherwise.
+    iterations : int, default 10
+        ARAP only: at most this many local/global iterations (libigl's default).
+    tolerance : float, default 1e-6
+        ARAP only: stop when an iteration lowers the energy by less than this fraction.
+    return_report : bool, default False
+        Also return a :class:`DeformationReport`.
+    callback : callable, optional
+        ``callback(i)`` after ARAP iteration i (progress bars).
+
+    Returns
+    -------
+    Mesh, or (Mesh, DeformationReport) with ``return_report=True``
+        A new mesh with the same faces; normal attributes are dropped (they no longer fit).
+
+    Examples
+    --------
+    >>> from meshforge import shapes
+    >>> bar = shapes.cylinder(n_along=10)
+    >>> z = bar.vertices[:, 2]                                  # the tube spans z = 0 … 2
+    >>> top = {int(v): bar.vertices[v] + (0.5, 0, 0) for v in (z > 1.99).nonzero()[0]}
+    >>> bent = laplacian_edit(bar, handles=top, anchors=z < 0.01, method="arap")
+    >>> bool(abs(bent.vertices[z > 1.99, 0] - bar.vertices[z > 1.99, 0] - 0.5).max() < 1e-12)
+    True
+    """
+    handle_ids, positions = handle_arrays(mesh, handles if isinstance(handles, dict) else _no_mapping(handles))
+    deformer = Deformer(mesh, handles=handle_ids, anchors=anchors, region=region, method=method, weights=weights,
+                        constraint=constraint, omega=omega, energy=energy, iterations=iterations,
+                        tolerance=tolerance)
+    return deformer.deform(positions, return_report=return_report, callback=callback)
+
+
+def _no_mapping(handles):
+    raise ParameterError(f"handles must be a mapping {{vertex: (x, y, z)}}, got {type(handles).__name__}")
+
+
+def _check_iterations(iterations) -> int:
+    if isinstance(iterations, bool) or int(iterations) != iterations or iterations < 0:
+        raise ParameterError(f"iterations must be a non-negative integer, got {iterations!r}")
+    return int(iterations)
+
+
+def _coordinates(vertices: np.ndarray) -> np.ndarray:
+    """The interleaved coordinate indices 3v, 3v+1, 3v+2 of ``vertices``."""
+    return (3 * np.asarray(vertices, dtype=np.int64)[:, None] + np.arange(3)).ravel()
+
+
+def _moved(mesh: Mesh, positions: np.ndarray) -> Mesh:
+    vertex_attributes = {k: v for k, v in mesh.vertex_attributes.items() if k not in _STALE_ATTRIBUTES}
+    corner_attributes = {k: v for k, v in mesh.corner_attributes.items() if k not in _STALE_ATTRIBUTES}
+    return mesh.copy_with(vertices=positions, vertex_attributes=vertex_attributes,
+                          corner_attributes=corner_attributes)
