@@ -95,6 +95,9 @@ def _base(command: str, flag: str, files) -> list[str]:
         "remesh": [sphere, "-o", out, "--iterations", "2"] + (["--adaptive"] if flag in (
             "--max-error", "--min-length", "--max-length") else []),
         "lod": [str(files["pm"]), "-o", out],
+        "deform": [sphere, "-o", out, "--handles", _handles_file(files)] + (
+            ["--method", "arap"] if flag in ("--iterations", "--tolerance") else
+            ["--constraint", "soft"] if flag == "--omega" else []),
         "render": [sphere, "-o", str(files["folder"] / "out.png"), "--size", "64x48"],
         "view": [sphere, "-o", str(files["folder"] / "out.html")],  # without -o it serves until stopped
         "demo": ["-o", str(files["folder"] / "demo")], "precompile": [],
@@ -107,6 +110,14 @@ def _base(command: str, flag: str, files) -> list[str]:
         "batch": [sphere, "--pipeline", str(files["pipeline"]), "-o", str(files["folder"] / "batch"), "--workers", "1"],
     }[command]
     return [command, *base, *CONTEXT.get(command, {}).get(flag, [])]
+
+
+def _handles_file(files) -> str:
+    """A handles file valid for every test mesh: vertex 0 moves, vertices 1-3 stay."""
+    path = files["folder"] / "handles.json"
+    if not path.exists():
+        path.write_text('{"handles": {"0": [0.1, 0.2, 0.3]}, "anchors": [1, 2, 3]}')
+    return str(path)
 
 
 def _grid_file(files) -> str:
@@ -192,6 +203,8 @@ def _mesh_cases():
                                                               "vertex-removal"]],
         "remesh": [["-o", "{out}.ply"], ["-o", "{out}.ply", "--adaptive", "--iterations", "3"]],
         "lod": [None],
+        "deform": [["-o", "{out}.ply", "--handles", "{handles}", "--method", method] for method in
+                   ("lse", "naive", "arap")],
         "render": [["-o", "{out}.png", "--size", "64x48"], ["-o", "{out}.png", "--size", "64x48", "--color", "curvature"]],
         "view": [["-o", "{out}.html"]],
         "demo": [None],
@@ -233,7 +246,8 @@ def test_every_command_on_every_bundled_mesh_works_or_says_why(name, command, ex
     elif command == "batch":
         argv = ["batch", source, "--pipeline", str(files["pipeline"]), "-o", f"{out}_batch", "--workers", "1"]
     else:
-        argv = [command, source, *(part.format(out=out, sphere=files["sphere"]) for part in extra)]
+        argv = [command, source, *(part.format(out=out, sphere=files["sphere"], handles=_handles_file(files))
+                                   for part in extra)]
     code, err = _run(argv, capsys)
     _check(argv, code, err)
 

@@ -30,7 +30,7 @@ from .errors import (
 )
 
 SUBPACKAGES = (
-    "analysis", "cli", "data", "decimation", "editing", "errors", "geometry", "halfedge", "io", "mesh",
+    "analysis", "cli", "data", "decimation", "deformation", "editing", "errors", "geometry", "halfedge", "io", "mesh",
     "batch", "booleans", "interop", "linalg", "orientation", "pipeline", "progressive", "remeshing", "render",
     "repair", "shapes", "smoothing", "subdivision", "viewer", "volume",
 )

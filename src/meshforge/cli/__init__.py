@@ -19,7 +19,7 @@ import sys
 from ..errors import MeshError
 
 COMMAND_NAMES = ("info", "convert", "distance", "normals", "orient", "repair", "holes", "smooth", "subdivide",
-                 "decimate", "remesh", "lod", "voxelize", "isosurface", "boolean", "crop", "render", "view", "run",
+                 "decimate", "remesh", "deform", "lod", "voxelize", "isosurface", "boolean", "crop", "render", "view", "run",
                  "batch", "demo", "precompile")
 """The commands, in the order ``meshforge --help`` lists them; each is the module ``meshforge.cli.<name>``
 with ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args)``.  A command that reads ``IN``
