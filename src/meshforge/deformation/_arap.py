@@ -36,10 +36,11 @@ ENERGIES = ("spokes-and-rims", "spokes")
 class ArapSystem:
     """The ARAP energy of one mesh, factorised for one set of unknown vertices.
 
-    Both energies are sums of *terms* c · w ‖e'_jk − R_i e_jk‖² with an owner vertex i (whose
-    rotation applies), an edge (j, k) and a weight w: spokes give two terms per edge (owners
-    j and k, c = ½), spokes and rims nine per triangle (each corner owns the three edges,
-    c = ⅓).  Covariances, right-hand sides and energies are one pass over the terms.
+    Both energies are sums of terms c · w ‖e'_jk − R_i e_jk‖² over *groups* of edges that share
+    their owners i (the vertices whose rotations apply): spokes make every edge a group owned
+    by its two ends (c = ½), spokes and rims make every triangle a group of its three edges
+    owned by its three corners (c = ⅓).  A group's covariance Σ w e e'ᵀ is formed once and
+    added to each owner; a right-hand side term uses the sum of the owners' rotations.
     """
 
     def __init__(self, mesh: Mesh, weights: str, energy: str, unknown: np.ndarray, known: np.ndarray,
@@ -56,24 +57,19 @@ class ArapSystem:
         # raw cotangents (as libigl's cotmatrix): the stiffness matrix stays positive semi-definite
         w = edge_weights(mesh, weights, clamp=False) if weights == "cotan" else edge_weights(mesh, weights)
         if energy == "spokes":
-            self.owner = np.concatenate([edges[:, 0], edges[:, 1]])
-            self.tail = np.concatenate([edges[:, 0], edges[:, 0]])
-            self.head = np.concatenate([edges[:, 1], edges[:, 1]])
-            self.w = np.concatenate([w, w])
-            self.c = 0.5
+            self.owners, tail, head, item_w, self.c = edges, edges[:, 0], edges[:, 1], w, 0.5
         else:
             triangles = np.asarray(mesh.faces, dtype=np.int32)
-            corner_w = _half_cotangents(rest, triangles)                  # (F, 3): ½ cot at each corner
-            opposite = [(1, 2), (2, 0), (0, 1)]                          # the edge opposite each corner
-            self.owner = np.repeat(triangles, 3, axis=1).reshape(-1)      # (F, 3 owners, 3 edges)
-            self.tail = np.tile(triangles[:, [a for a, _ in opposite]], (1, 3)).reshape(-1)
-            self.head = np.tile(triangles[:, [b for _, b in opposite]], (1, 3)).reshape(-1)
-            self.w = np.tile(corner_w, (1, 3)).reshape(-1)
-            self.c = 1.0 / 3.0
-        self.owner = np.ascontiguousarray(self.owner, dtype=np.int32)
-        self.tail = np.ascontiguousarray(self.tail, dtype=np.int32)
-        self.head = np.ascontiguousarray(self.head, dtype=np.int32)
-        self.w = np.ascontiguousarray(self.w, dtype=np.float64)
+            self.owners = triangles
+            tail = triangles[:, [1, 2, 0]].reshape(-1)      # the edge opposite each corner: (b, c), (c, a), (a, b)
+            head = triangles[:, [2, 0, 1]].reshape(-1)
+            item_w, self.c = _half_cotangents(rest, triangles).reshape(-1), 1.0 / 3.0
+        per_group = 1 if energy == "spokes" else 3
+        self.owners = np.ascontiguousarray(self.owners, dtype=np.int32)
+        self.tail = np.ascontiguousarray(tail, dtype=np.int32)
+        self.head = np.ascontiguousarray(head, dtype=np.int32)
+        self.w = np.ascontiguousarray(item_w, dtype=np.float64)
+        self.per_group = per_group
         self.rest_edges = np.ascontiguousarray(rest[self.tail] - rest[self.head])
         op = EdgeOperator(mesh.n_vertices, mesh.edges)
         stiffness = sp.csc_array(op.matrix(-w, -w, op.row_sums(w, w)))     # K = D − W
@@ -85,25 +81,20 @@ class ArapSystem:
         self._coupling = sp.csr_array(stiffness[unknown][:, known])
         self._solve = factorize(system, symmetric=True, what="ARAP global step")
 
-    def rotations(self, x: np.ndarray) -> np.ndarray:
-        """(V, 3, 3) the rotations R_i minimising E for positions ``x`` (the local step)."""
-        return _local_step(self.owner, self.tail, self.head, self.w, self.rest_edges,
-                           np.ascontiguousarray(x, dtype=np.float64), self.n)
+    def local_step(self, x: np.ndarray) -> tuple[np.ndarray, float]:
+        """The rotations R_i minimising E for positions ``x`` ((V, 3, 3)), and E(x, R) (without the
+        soft-constraint term), from ‖e' − R e‖² = ‖e'‖² + ‖e‖² − 2 tr(R e e'ᵀ)."""
+        return _local_step(self.owners, self.per_group, self.tail, self.head, self.w, self.rest_edges,
+                           np.ascontiguousarray(x, dtype=np.float64), self.n, self.c)
 
     def global_step(self, rotations: np.ndarray, known_positions: np.ndarray, soft_targets: np.ndarray):
         """(U, 3) positions of the unknown vertices minimising E for fixed rotations."""
-        b = _rotated_rhs(self.owner, self.tail, self.head, self.w, self.rest_edges,
+        b = _rotated_rhs(self.owners, self.per_group, self.tail, self.head, self.w, self.rest_edges,
                          np.ascontiguousarray(rotations, dtype=np.float64), self.n, self.c)
         rhs = b[self.unknown] - self._coupling @ known_positions
         if len(self.soft):
             np.add.at(rhs, self.soft, self.omega2 * soft_targets)
         return self._solve(rhs)
-
-    def energy_of(self, x: np.ndarray, rotations: np.ndarray) -> float:
-        """E(x, R) as in the module docstring (without the soft-constraint term)."""
-        return self.c * _energy(self.owner, self.tail, self.head, self.w, self.rest_edges,
-                                np.ascontiguousarray(x, dtype=np.float64),
-                                np.ascontiguousarray(rotations, dtype=np.float64))
 
 
 def _half_cotangents(rest: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -120,49 +111,60 @@ def _half_cotangents(rest: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def _local_step(owner, tail, head, w, rest_edges, x, n):
-    """R_i = V Uᵀ of S_i = Σ_terms w e e'ᵀ = U Σ Vᵀ, with det R = +1 (the signed SVD)."""
+def _local_step(owners, per_group, tail, head, w, rest_edges, x, n, c):
+    """R_i = V Uᵀ of S_i = Σ w e e'ᵀ = U Σ Vᵀ (det R = +1), and the energy c Σ w Σ_owners ‖e' − R e‖²."""
     covariance = np.zeros((n, 3, 3))
-    for t in range(owner.shape[0]):
-        i = owner[t]
-        for a in range(3):
-            ea = w[t] * rest_edges[t, a]
-            for b in range(3):
-                covariance[i, a, b] += ea * (x[tail[t], b] - x[head[t], b])
+    group = np.empty((3, 3))
+    squares = 0.0
+    n_owners = owners.shape[1]
+    for g in range(owners.shape[0]):
+        group[:, :] = 0.0
+        for t in range(g * per_group, (g + 1) * per_group):
+            d0 = x[tail[t], 0] - x[head[t], 0]
+            d1 = x[tail[t], 1] - x[head[t], 1]
+            d2 = x[tail[t], 2] - x[head[t], 2]
+            e0, e1, e2 = rest_edges[t, 0], rest_edges[t, 1], rest_edges[t, 2]
+            squares += n_owners * w[t] * (d0 * d0 + d1 * d1 + d2 * d2 + e0 * e0 + e1 * e1 + e2 * e2)
+            for a, ea in ((0, e0), (1, e1), (2, e2)):
+                ea *= w[t]
+                group[a, 0] += ea * d0
+                group[a, 1] += ea * d1
+                group[a, 2] += ea * d2
+        for k in range(n_owners):
+            i = owners[g, k]
+            for a in range(3):
+                for b in range(3):
+                    covariance[i, a, b] += group[a, b]
     rotations = np.empty((n, 3, 3))
     a, v, vs, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    trace = 0.0
     for i in range(n):
         _rotation_of(covariance[i], rotations[i], a, v, vs, u)
-    return rotations
+        for r in range(3):
+            for q in range(3):
+                trace += rotations[i, r, q] * covariance[i, q, r]
+    return rotations, c * (squares - 2.0 * trace)
 
 
 @kernel
-def _rotated_rhs(owner, tail, head, w, rest_edges, rotations, n, c):
-    """b_j = c Σ_terms ±w R_owner e (+ at the edge's tail, − at its head)."""
+def _rotated_rhs(owners, per_group, tail, head, w, rest_edges, rotations, n, c):
+    """b_j = c Σ ±w (Σ_owners R) e over the edges (+ at the edge's tail, − at its head)."""
     b = np.zeros((n, 3))
-    for t in range(owner.shape[0]):
-        i = owner[t]
-        for a in range(3):
-            value = c * w[t] * (rotations[i, a, 0] * rest_edges[t, 0] + rotations[i, a, 1] * rest_edges[t, 1]
-                                + rotations[i, a, 2] * rest_edges[t, 2])
-            b[tail[t], a] += value
-            b[head[t], a] -= value
+    total = np.empty((3, 3))
+    for g in range(owners.shape[0]):
+        total[:, :] = 0.0
+        for k in range(owners.shape[1]):
+            i = owners[g, k]
+            for r in range(3):
+                for q in range(3):
+                    total[r, q] += rotations[i, r, q]
+        for t in range(g * per_group, (g + 1) * per_group):
+            for r in range(3):
+                value = c * w[t] * (total[r, 0] * rest_edges[t, 0] + total[r, 1] * rest_edges[t, 1]
+                                    + total[r, 2] * rest_edges[t, 2])
+                b[tail[t], r] += value
+                b[head[t], r] -= value
     return b
-
-
-@kernel
-def _energy(owner, tail, head, w, rest_edges, x, rotations):
-    total = 0.0
-    for t in range(owner.shape[0]):
-        i = owner[t]
-        term = 0.0
-        for a in range(3):
-            r = (x[tail[t], a] - x[head[t], a]) - (rotations[i, a, 0] * rest_edges[t, 0]
-                                                    + rotations[i, a, 1] * rest_edges[t, 1]
-                                                    + rotations[i, a, 2] * rest_edges[t, 2])
-            term += r * r
-        total += w[t] * term
-    return total
 
 
 @kernel(inner=True)

@@ -157,19 +157,19 @@ class Deformer:
     def _arap(self, x, known, soft_targets, iterations, callback):
         system, c = self._system, self.constraints
 
-        def energy(rotations):
-            value = system.energy_of(x, rotations)
+        def local_step():
+            rotations, value = system.local_step(x)
             if len(c.soft):
                 value += system.omega2 * float(np.sum((x[c.soft] - soft_targets) ** 2))
-            return value
+            return rotations, value
 
-        rotations = system.rotations(x)
-        energies = [energy(rotations)]
+        rotations, energy = local_step()
+        energies = [energy]
         steps = 0
         for steps in range(1, iterations + 1):
             x[c.unknown] = system.global_step(rotations, known, soft_targets)
-            rotations = system.rotations(x)
-            energies.append(energy(rotations))
+            rotations, energy = local_step()
+            energies.append(energy)
             if callback is not None:
                 callback(steps)
             if energies[-2] - energies[-1] <= self.tolerance * energies[-2]:

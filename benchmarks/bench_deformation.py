@@ -1,0 +1,123 @@
+"""Deformation: meshforge's ARAP and Laplacian editing against libigl, first solve vs reused solve.
+
+Run: ``python benchmarks/bench_deformation.py [--quick]`` (needs ../shared/meshes; ``--quick``
+skips stanford-bunny.obj; libigl rows need ``pip install libigl``).
+
+The same problem on ``bunny.obj`` (3,301 V) and ``stanford-bunny.obj`` (35,947 V): handles =
+the vertices in the top 7% of the height (y), moved by 0.1 × the bounding-box diagonal along x;
+anchors = the bottom 10%; hard constraints, cotan weights.
+
+* **ARAP, 10 iterations**, spokes-and-rims energy (libigl's default on triangles): "first" =
+  building the problem (factorisation) and solving, "reused" = one more solve with the problem
+  already factorised (meshforge's :class:`~meshforge.deformation.Deformer`, libigl's
+  ``ARAPData`` after ``arap_precomputation``).  Both start from the rest pose with the handles
+  placed (meshforge's first solve from the harmonic edit, its reused solve from the previous
+  result, as interactive tools do).  Quality: the distance to libigl's own 10-iteration result
+  and to a converged (300-iteration) meshforge result, over the diagonal.
+* **Linear editing (one solve)**: meshforge's LSE (3n coupled unknowns) and naive editor (n
+  unknowns, three right-hand sides), first and reused; libigl's ``harmonic(V, F, b, bc, 2)``
+  (biharmonic deformation, the linear variational editor libigl offers; it factorises on
+  every call) as the peer for one linear solve.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from harness import Table, shared_triangles
+
+from meshforge.deformation import Deformer
+
+
+def problem(mesh):
+    y = mesh.vertices[:, 1]
+    handles = np.flatnonzero(y > np.quantile(y, 0.93))
+    anchors = np.flatnonzero(y < np.quantile(y, 0.10))
+    targets = mesh.vertices[handles] + (0.1 * mesh.bbox_diagonal, 0.0, 0.0)
+    return handles, anchors, targets
+
+
+def arap_table(name, mesh, repeat):
+    import igl
+
+    handles, anchors, targets = problem(mesh)
+    v, f = np.array(mesh.vertices), np.array(mesh.faces, dtype=np.int64)
+    b = np.concatenate([anchors, handles]).astype(np.int32)
+    bc = np.concatenate([v[anchors], targets])
+    start = v.copy()
+    start[b] = bc
+
+    def igl_data():
+        data = igl.ARAPData()
+        data.energy = igl.ARAP_ENERGY_TYPE_SPOKES_AND_RIMS
+        data.max_iter = 10
+        igl.arap_precomputation(v, f, 3, b, data)
+        return data
+
+    def ours():
+        return Deformer(mesh, handles=handles, anchors=anchors, method="arap", iterations=10, tolerance=0)
+
+    reused_deformer, reused_data = ours(), igl_data()
+    reused_deformer.deform(targets)
+    reference = igl.arap_solve(bc, reused_data, start)
+    converged = Deformer(mesh, handles=handles, anchors=anchors, method="arap", iterations=300,
+                         tolerance=1e-12).deform(targets).vertices
+    diagonal = mesh.bbox_diagonal
+
+    def quality(result):
+        x = result.vertices if hasattr(result, "vertices") else result
+        return {"max |x − libigl| / diag": float(np.linalg.norm(x - reference, axis=1).max() / diagonal),
+                "max |x − converged| / diag": float(np.linalg.norm(x - converged, axis=1).max() / diagonal)}
+
+    table = Table(f"ARAP, 10 iterations, {name} ({mesh.n_vertices:,} V, {len(handles)} handles, "
+                  f"{len(anchors)} anchors)", repeat=repeat)
+    table.add("meshforge first (Deformer + deform)", lambda: ours().deform(targets), quality=quality)
+    table.add("meshforge reused (deform)", lambda: reused_deformer.deform(targets), quality=quality)
+    table.add("libigl first (arap_precomputation + arap_solve)", lambda: igl.arap_solve(bc, igl_data(), start),
+              quality=quality, requires="igl")
+    table.add("libigl reused (arap_solve)", lambda: igl.arap_solve(bc, reused_data, start), quality=quality,
+              requires="igl")
+    return table.print()
+
+
+def linear_table(name, mesh, repeat):
+    import igl
+
+    handles, anchors, targets = problem(mesh)
+    v, f = np.array(mesh.vertices), np.array(mesh.faces, dtype=np.int64)
+    b = np.concatenate([anchors, handles]).astype(np.int64)
+    bc = np.concatenate([v[anchors], targets])
+    deformers = {m: Deformer(mesh, handles=handles, anchors=anchors, method=m) for m in ("lse", "naive")}
+    table = Table(f"Linear editing, one solve, {name} ({mesh.n_vertices:,} V)", warmup=0 if repeat == 1 else 1,
+                  repeat=repeat)
+    for method in ("lse", "naive"):
+        table.add(f"meshforge {method} first (Deformer + deform)",
+                  lambda m=method: Deformer(mesh, handles=handles, anchors=anchors, method=m).deform(targets))
+        table.add(f"meshforge {method} reused (deform)", lambda m=method: deformers[m].deform(targets))
+    table.add("libigl harmonic k=2 (biharmonic, factorises per call)", lambda: igl.harmonic(v, f, b, bc, 2),
+              requires="igl")
+    return table.print()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="bunny.obj only")
+    args = parser.parse_args()
+    names = ["bunny.obj"] if args.quick else ["bunny.obj", "stanford-bunny.obj"]
+    for name in names:
+        mesh = shared_triangles(name)
+        if mesh is None:
+            continue
+        big = mesh.n_vertices > 10_000
+        arap_table(name, mesh, repeat=3)
+        linear_table(name, mesh, repeat=1 if big else 3)
+
+
+if __name__ == "__main__":
+    main()
