@@ -5,7 +5,8 @@ skips stanford-bunny.obj; libigl rows need ``pip install libigl``).
 
 The same problem on ``bunny.obj`` (3,301 V) and ``stanford-bunny.obj`` (35,947 V): handles =
 the vertices in the top 7% of the height (y), moved by 0.1 × the bounding-box diagonal along x;
-anchors = the bottom 10%; hard constraints, cotan weights.
+anchors = the bottom 10%; hard constraints, cotan weights.  Vertices no face uses are dropped
+first (stanford-bunny.obj has 1,113: libigl's factorisation fails on their empty rows).
 
 * **ARAP, 10 iterations**, spokes-and-rims energy (libigl's default on triangles): "first" =
   building the problem (factorisation) and solving, "reused" = one more solve with the problem
@@ -33,6 +34,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from harness import Table, shared_triangles
 
 from meshforge.deformation import Deformer
+
+
+def referenced(mesh):
+    """The mesh without vertices no face uses (stanford-bunny.obj has 1,113; libigl's ARAP
+    factorisation fails on their empty rows, meshforge holds them fixed): the same input for both."""
+    import meshforge as mf
+
+    used = np.unique(mesh.faces)
+    remap = np.full(mesh.n_vertices, -1)
+    remap[used] = np.arange(len(used))
+    return mf.Mesh(mesh.vertices[used], remap[mesh.faces])
 
 
 def problem(mesh):
@@ -114,8 +126,9 @@ def main() -> None:
         mesh = shared_triangles(name)
         if mesh is None:
             continue
+        mesh = referenced(mesh)
         big = mesh.n_vertices > 10_000
-        arap_table(name, mesh, repeat=3)
+        arap_table(name, mesh, repeat=5)
         linear_table(name, mesh, repeat=1 if big else 3)
 
 

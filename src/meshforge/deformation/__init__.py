@@ -24,6 +24,7 @@ from ..smoothing import fair
 from ._constraints import region_of_interest
 from ._editing import CONSTRAINTS, METHODS, DeformationReport, Deformer, laplacian_edit
 from ._arap import ENERGIES
+from ._transfer import blend, detail_transfer, local_frames
 
-__all__ = ["CONSTRAINTS", "ENERGIES", "METHODS", "DeformationReport", "Deformer", "fair", "laplacian_edit",
-           "region_of_interest"]
+__all__ = ["CONSTRAINTS", "ENERGIES", "METHODS", "DeformationReport", "Deformer", "blend", "detail_transfer", "fair",
+           "laplacian_edit", "local_frames", "region_of_interest"]
