@@ -298,6 +298,24 @@ def booleans():
     return render(ops.difference(sphere, ring), compare=ops.union(sphere, ring), size=PAIR)
 
 
+# ------------------------------------------------------------------------------ deformation (i17-deform)
+@figure("deformation", "deformation.md")
+def deformation():
+    from meshforge.deformation import laplacian_edit
+
+    bar = mf.shapes.cylinder(radius=0.2, height=2.0, n_around=24, n_along=40)
+    z = bar.vertices[:, 2]
+    top, bottom = z > 2.0 - 1e-9, z < 1e-9
+    angle = np.radians(90)
+    pivot = np.array([0.8, 0.0, 1.2])          # bend the top ring a quarter turn about this axis (along y)
+    turn = np.array([[np.cos(angle), 0, np.sin(angle)], [0, 1, 0], [-np.sin(angle), 0, np.cos(angle)]])
+    handles = {int(v): turn @ (bar.vertices[v] - pivot) + pivot for v in np.flatnonzero(top)}
+    edited = [laplacian_edit(bar, handles=handles, anchors=bottom, method=method, iterations=50)
+              for method in ("naive", "lse", "arap")]
+    return render(bar, compare=edited, up="z", view="front", size=(1200, 450),
+                  labels=("rest", "naive", "LSE (2004)", "ARAP (2007)"))
+
+
 def main(names) -> None:
     chosen = names or list(FIGURES) + ["viewer"]
     for name in chosen:
