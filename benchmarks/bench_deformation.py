@@ -14,7 +14,8 @@ first (stanford-bunny.obj has 1,113: libigl's factorisation fails on their empty
   ``ARAPData`` after ``arap_precomputation``).  Both start from the rest pose with the handles
   placed (meshforge's first solve from the harmonic edit, its reused solve from the previous
   result, as interactive tools do).  Quality: the distance to libigl's own 10-iteration result
-  and to a converged (300-iteration) meshforge result, over the diagonal.
+  and to a converged (300-iteration) meshforge result, over the diagonal.  On bunny.obj both
+  are then run for 500 iterations and compared (each energy).
 * **Linear editing (one solve)**: meshforge's LSE (3n coupled unknowns) and naive editor (n
   unknowns, three right-hand sides), first and reused; libigl's ``harmonic(V, F, b, bc, 2)``
   (biharmonic deformation, the linear variational editor libigl offers; it factorises on
@@ -98,6 +99,33 @@ def arap_table(name, mesh, repeat):
     return table.print()
 
 
+def converged_agreement(name, mesh, iterations=500):
+    """Both ARAP implementations run to convergence from their own starts: the largest distance
+    between their results over the diagonal, for each energy."""
+    import igl
+
+    handles, anchors, targets = problem(mesh)
+    v, f = np.array(mesh.vertices), np.array(mesh.faces, dtype=np.int64)
+    b = np.concatenate([anchors, handles]).astype(np.int32)
+    bc = np.concatenate([v[anchors], targets])
+    start = v.copy()
+    start[b] = bc
+    print(f"\n**ARAP at convergence ({iterations} iterations), {name}**\n")
+    print("| energy | max ‖meshforge − libigl‖ / diag | meshforge energy, first → last |")
+    print("|---|---|---|")
+    for energy, kind in (("spokes", igl.ARAP_ENERGY_TYPE_SPOKES),
+                         ("spokes-and-rims", igl.ARAP_ENERGY_TYPE_SPOKES_AND_RIMS)):
+        data = igl.ARAPData()
+        data.energy = kind
+        data.max_iter = iterations
+        igl.arap_precomputation(v, f, 3, b, data)
+        reference = igl.arap_solve(bc, data, start)
+        ours, report = Deformer(mesh, handles=handles, anchors=anchors, method="arap", energy=energy,
+                                iterations=iterations, tolerance=0).deform(targets, return_report=True)
+        gap = np.linalg.norm(ours.vertices - reference, axis=1).max() / mesh.bbox_diagonal
+        print(f"| {energy} | {gap:.2e} | {report.energies[0]:.5g} → {report.energies[-1]:.5g} |")
+
+
 def linear_table(name, mesh, repeat):
     import igl
 
@@ -129,6 +157,8 @@ def main() -> None:
         mesh = referenced(mesh)
         big = mesh.n_vertices > 10_000
         arap_table(name, mesh, repeat=5)
+        if not big:
+            converged_agreement(name, mesh)
         linear_table(name, mesh, repeat=1 if big else 3)
 
 

@@ -125,11 +125,16 @@ def _local_step(owners, per_group, tail, head, w, rest_edges, x, n, c):
             d2 = x[tail[t], 2] - x[head[t], 2]
             e0, e1, e2 = rest_edges[t, 0], rest_edges[t, 1], rest_edges[t, 2]
             squares += n_owners * w[t] * (d0 * d0 + d1 * d1 + d2 * d2 + e0 * e0 + e1 * e1 + e2 * e2)
-            for a, ea in ((0, e0), (1, e1), (2, e2)):
-                ea *= w[t]
-                group[a, 0] += ea * d0
-                group[a, 1] += ea * d1
-                group[a, 2] += ea * d2
+            e0, e1, e2 = w[t] * e0, w[t] * e1, w[t] * e2
+            group[0, 0] += e0 * d0
+            group[0, 1] += e0 * d1
+            group[0, 2] += e0 * d2
+            group[1, 0] += e1 * d0
+            group[1, 1] += e1 * d1
+            group[1, 2] += e1 * d2
+            group[2, 0] += e2 * d0
+            group[2, 1] += e2 * d1
+            group[2, 2] += e2 * d2
         for k in range(n_owners):
             i = owners[g, k]
             for a in range(3):
