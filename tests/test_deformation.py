@@ -8,6 +8,8 @@ mesh and handles, brute-force region growing, and counted factorisations.
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import meshforge as mf
 from meshforge import deformation, shapes
@@ -305,3 +307,16 @@ def test_arap_on_the_shared_bunny_converges_and_stays_monotone():
     _, report = laplacian_edit(bunny, handles={int(v): bunny.vertices[v] + shift for v in high}, anchors=low,
                                method="arap", iterations=20, tolerance=0, return_report=True)
     assert np.all(np.diff(report.energies) <= 1e-12 * report.energies[0])
+
+
+# -- invariants over random similarity motions ---------------------------------------------------------
+
+@settings(max_examples=15, deadline=None)
+@given(scale=st.floats(0.2, 5.0), shift=st.tuples(*[st.floats(-10, 10)] * 3), angle=st.floats(-np.pi, np.pi))
+def test_lse_reproduces_any_similarity_of_a_planar_mesh_in_its_plane(scale, shift, angle):
+    mesh, boundary = jittered_plane(6)
+    motion = scale * rotation_z(angle)
+    handles = move_all(mesh, boundary, lambda p: motion @ p + np.array(shift))
+    edited = laplacian_edit(mesh, handles=handles, method="lse")
+    expected = mesh.vertices @ motion.T + np.array(shift)
+    assert np.abs(edited.vertices - expected).max() < 1e-9 * max(1.0, scale, np.abs(shift).max())
