@@ -234,16 +234,16 @@ def test_soft_constraints_approach_the_targets_as_omega_grows():
 
 def test_region_rings_match_breadth_first_growth_and_the_rest_stays_fixed():
     mesh, _ = bumpy_disc(10)
-    seed = 60
+    tip = 60
     adjacency = np.zeros((mesh.n_vertices,) * 2, bool)
     adjacency[mesh.edges[:, 0], mesh.edges[:, 1]] = adjacency[mesh.edges[:, 1], mesh.edges[:, 0]] = True
     reached = np.zeros(mesh.n_vertices, bool)
-    reached[seed] = True
+    reached[tip] = True
     for _ in range(3):
         reached = reached | adjacency[reached].any(axis=0)
-    region = region_of_interest(mesh, [seed], rings=3)
+    region = region_of_interest(mesh, [tip], rings=3)
     np.testing.assert_array_equal(region, reached)
-    edited = laplacian_edit(mesh, handles={seed: mesh.vertices[seed] + (0, 0, 0.2)}, region=region,
+    edited = laplacian_edit(mesh, handles={tip: mesh.vertices[tip] + (0, 0, 0.2)}, region=region,
                             method="lse")
     np.testing.assert_array_equal(edited.vertices[~region], mesh.vertices[~region])
     assert np.abs(edited.vertices[region] - mesh.vertices[region]).max() > 0.05

@@ -11,19 +11,19 @@ from ..mesh import Mesh
 __all__ = ["region_of_interest", "handle_arrays", "vertex_ids", "Constraints"]
 
 
-def region_of_interest(mesh: Mesh, seeds, *, rings: int | None = None, distance: float | None = None) -> np.ndarray:
-    """(V,) bool mask of the vertices within ``rings`` edges or a ``distance`` of the ``seeds``.
+def region_of_interest(mesh: Mesh, vertices, *, rings: int | None = None, distance: float | None = None) -> np.ndarray:
+    """(V,) bool mask of the vertices within ``rings`` edges or a ``distance`` of ``vertices``.
 
     ``rings=k``: the k-ring neighbourhood (breadth-first over the edges).  ``distance=r``: the
-    vertices whose shortest path along the edges to a seed is at most r (Dijkstra over edge
-    lengths, an upper bound of the geodesic distance that converges to it as the mesh is
-    refined).  Give exactly one of the two.  The seeds are always inside.
+    vertices whose shortest path along the edges to one of them is at most r (Dijkstra over edge
+    lengths: an upper bound of the geodesic distance, a few percent above it on a regular
+    triangulation).  Give exactly one of the two.  The given vertices are always inside.
 
     Parameters
     ----------
     mesh : Mesh
-    seeds : vertex indices
-        Typically the handle vertices.
+    vertices : vertex indices
+        Where the region grows from: typically the handle vertices.
     rings : int, optional
         Number of edge rings (>= 0).
     distance : float, optional
@@ -31,7 +31,7 @@ def region_of_interest(mesh: Mesh, seeds, *, rings: int | None = None, distance:
     """
     from scipy.sparse.csgraph import dijkstra
 
-    seeds = vertex_ids(mesh, seeds, "seeds")
+    start = vertex_ids(mesh, vertices, "vertices")
     if (rings is None) == (distance is None):
         raise ParameterError("region_of_interest: give exactly one of rings= or distance=")
     if rings is not None:
@@ -44,13 +44,13 @@ def region_of_interest(mesh: Mesh, seeds, *, rings: int | None = None, distance:
         limit = check_real("distance", distance, minimum=0.0)
         lengths = np.maximum(mesh.edge_lengths, np.finfo(float).tiny)   # csgraph drops explicit zeros
     mask = np.zeros(mesh.n_vertices, dtype=bool)
-    if len(seeds) == 0:
+    if len(start) == 0:
         return mask
     edges = mesh.edges
     graph = sp.csr_array((lengths, (edges[:, 0], edges[:, 1])), shape=(mesh.n_vertices,) * 2)
-    reach = dijkstra(graph, directed=False, indices=seeds, min_only=True, limit=limit)
+    reach = dijkstra(graph, directed=False, indices=start, min_only=True, limit=limit)
     mask[np.isfinite(reach) & (reach <= limit)] = True
-    mask[seeds] = True
+    mask[start] = True
     return mask
 
 
