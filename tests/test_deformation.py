@@ -148,11 +148,12 @@ def test_twisted_bar_lse_keeps_detail_better_than_naive_regression(degrees, weig
 # -- ARAP (Sorkine & Alexa 2007) ---------------------------------------------------------------------
 
 @pytest.mark.parametrize("energy", deformation.ENERGIES)
-def test_arap_energy_never_increases(energy):
+@pytest.mark.parametrize("constraint", deformation.CONSTRAINTS)
+def test_arap_energy_never_increases(energy, constraint):
     tube, bottom, top = bar()
     handles = {int(v): tube.vertices[v] + (0.8, 0.0, -0.3) for v in top}
     _, report = laplacian_edit(tube, handles=handles, anchors=bottom, method="arap", energy=energy, iterations=40,
-                               tolerance=0, return_report=True)
+                               tolerance=0, constraint=constraint, return_report=True)
     energies = np.array(report.energies)
     assert report.iterations == 40 and len(energies) == 41
     assert np.all(np.diff(energies) <= 1e-12 * energies[0])
