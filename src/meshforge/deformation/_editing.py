@@ -262,7 +262,11 @@ def _no_mapping(handles):
 
 
 def _check_iterations(iterations) -> int:
-    if isinstance(iterations, bool) or int(iterations) != iterations or iterations < 0:
+    try:
+        whole = not isinstance(iterations, bool) and int(iterations) == iterations
+    except (TypeError, ValueError, OverflowError):
+        whole = False
+    if not whole or iterations < 0:
         raise ParameterError(f"iterations must be a non-negative integer, got {iterations!r}")
     return int(iterations)
 
