@@ -79,3 +79,12 @@ def test_deform_refuses_options_that_do_not_apply(options, message, tube, tmp_pa
     _, path, spec, _, _ = tube
     assert main(["deform", str(path), "-o", str(tmp_path / "out.ply"), "--handles", str(spec), *options]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_deform_runs_as_a_pipeline_step(tube, tmp_path, capsys):
+    mesh, path, spec, top, _ = tube
+    pipeline = tmp_path / "steps.toml"
+    pipeline.write_text(f'[[step]]\ncommand = "deform"\nhandles = "{spec.as_posix()}"\nmethod = "arap"\n')
+    out = tmp_path / "out.ply"
+    assert main(["run", str(pipeline), str(path), "-o", str(out), "--json"]) == 0
+    np.testing.assert_allclose(mf.load(out).vertices[top], mesh.vertices[top] + (0.4, 0, 0), atol=1e-6)
