@@ -56,15 +56,22 @@ def problem(mesh):
     return handles, anchors, targets
 
 
-def arap_table(name, mesh, repeat):
-    import igl
-
-    handles, anchors, targets = problem(mesh)
+def libigl_problem(mesh, handles, anchors, targets):
+    """libigl's inputs for the same problem: V, F (int64), the constrained ids b (anchors, then
+    handles), their positions bc, and the start U₀ = V with the constrained vertices placed."""
     v, f = np.array(mesh.vertices), np.array(mesh.faces, dtype=np.int64)
     b = np.concatenate([anchors, handles]).astype(np.int32)
     bc = np.concatenate([v[anchors], targets])
     start = v.copy()
     start[b] = bc
+    return v, f, b, bc, start
+
+
+def arap_table(name, mesh, repeat):
+    import igl
+
+    handles, anchors, targets = problem(mesh)
+    v, f, b, bc, start = libigl_problem(mesh, handles, anchors, targets)
 
     def igl_data():
         data = igl.ARAPData()
@@ -105,11 +112,7 @@ def converged_agreement(name, mesh, iterations=500):
     import igl
 
     handles, anchors, targets = problem(mesh)
-    v, f = np.array(mesh.vertices), np.array(mesh.faces, dtype=np.int64)
-    b = np.concatenate([anchors, handles]).astype(np.int32)
-    bc = np.concatenate([v[anchors], targets])
-    start = v.copy()
-    start[b] = bc
+    v, f, b, bc, start = libigl_problem(mesh, handles, anchors, targets)
     print(f"\n**ARAP at convergence ({iterations} iterations), {name}**\n")
     print("| energy | max ‖meshforge − libigl‖ / diag | meshforge energy, first → last |")
     print("|---|---|---|")
