@@ -298,7 +298,6 @@ def booleans():
     return render(ops.difference(sphere, ring), compare=ops.union(sphere, ring), size=PAIR)
 
 
-
 # ---------------------------------------------------------------------------------------- spectral (i17-spectral)
 @figure("spectral", "spectral.md")
 def spectral():
@@ -312,6 +311,24 @@ def spectral():
     return render(panels[0], compare=[*panels[1:], spot, enhanced],
                   labels=("10 modes", "30 modes", "100 modes", "300 modes", "input (2,930 vertices)",
                           "modes 30-299 x2"), view="iso-back", size=(1800, 380))
+
+
+# ------------------------------------------------------------------------------ deformation (i17-deform)
+@figure("deformation", "deformation.md")
+def deformation():
+    from meshforge.deformation import laplacian_edit
+
+    bar = mf.shapes.cylinder(radius=0.2, height=2.0, n_around=24, n_along=40)
+    z = bar.vertices[:, 2]
+    top, bottom = z > 2.0 - 1e-9, z < 1e-9
+    angle = np.radians(90)
+    pivot = np.array([0.8, 0.0, 1.2])          # bend the top ring a quarter turn about this axis (along y)
+    turn = np.array([[np.cos(angle), 0, np.sin(angle)], [0, 1, 0], [-np.sin(angle), 0, np.cos(angle)]])
+    handles = {int(v): turn @ (bar.vertices[v] - pivot) + pivot for v in np.flatnonzero(top)}
+    edited = [laplacian_edit(bar, handles=handles, anchors=bottom, method=method, iterations=50)
+              for method in ("naive", "lse", "arap")]
+    return render(bar, compare=edited, up="z", view="front", size=(1200, 450),
+                  labels=("rest", "naive", "LSE (2004)", "ARAP (2007)"))
 
 
 def main(names) -> None:

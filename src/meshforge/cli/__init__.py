@@ -19,8 +19,8 @@ import sys
 from ..errors import MeshError
 
 COMMAND_NAMES = ("info", "convert", "distance", "normals", "orient", "repair", "holes", "smooth", "subdivide",
-                 "spectral", "sharpen", "decimate", "remesh", "lod", "voxelize", "isosurface", "boolean", "crop", "render", "view", "run",
-                 "batch", "demo", "precompile")
+                 "sharpen", "spectral", "decimate", "remesh", "deform", "lod", "voxelize", "isosurface", "boolean",
+                 "crop", "render", "view", "run", "batch", "demo", "precompile")
 """The commands, in the order ``meshforge --help`` lists them; each is the module ``meshforge.cli.<name>``
 with ``NAME``, ``HELP``, ``add_arguments(parser)`` and ``run(args)``.  A command that reads ``IN``
 and writes a mesh to ``-o OUT`` is a pipeline step (:mod:`meshforge.pipeline`); it may define
