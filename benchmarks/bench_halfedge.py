@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import Table, have, shared_mesh  # noqa: E402
+from harness import Table, shared_mesh  # noqa: E402
 
 from meshforge import Mesh, shapes  # noqa: E402
 from meshforge.analysis import analyze  # noqa: E402

@@ -25,6 +25,8 @@ INDEX_DTYPE = np.int32
 _INDEX_LIMIT = np.iinfo(INDEX_DTYPE).max
 
 _KEEP = object()
+NORMAL_ATTRIBUTES = ("normal", "normals")
+"""Vertex and corner attributes holding normals: :meth:`Mesh.moved` drops them."""
 
 
 def _as_index_array(values, what: str) -> np.ndarray:
@@ -461,6 +463,15 @@ class Mesh(Cached):
         return self._cached("halfedges", lambda: HalfEdges.from_mesh(self))
 
     # ------------------------------------------------------------------ new meshes from this one
+    def moved(self, vertices) -> "Mesh":
+        """This mesh with new vertex positions (same faces); the normal attributes (``"normal"``,
+        ``"normals"``), which moving makes wrong, are dropped and every other attribute is kept."""
+        return self.copy_with(vertices=vertices,
+                              vertex_attributes={k: v for k, v in self.vertex_attributes.items()
+                                                 if k not in NORMAL_ATTRIBUTES},
+                              corner_attributes={k: v for k, v in self.corner_attributes.items()
+                                                 if k not in NORMAL_ATTRIBUTES})
+
     def copy_with(
         self,
         *,

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import ParameterError
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, deprecation_notice, print_json
+from ._common import add_ascii_flag, add_input, add_json_flag, deprecation_notice, print_json
 
 NAME = "convert"
 HELP = "convert a mesh file to another format"

@@ -21,7 +21,6 @@ METHODS = ("lse", "naive", "arap")
 """``"lse"``: Sorkine et al. 2004's implicit similarity transforms; ``"naive"``: δ kept as is;
 ``"arap"``: Sorkine & Alexa 2007."""
 CONSTRAINTS = ("hard", "soft")
-_STALE_ATTRIBUTES = ("normal", "normals")
 
 
 @dataclass(frozen=True)
@@ -142,7 +141,7 @@ class Deformer:
                 flat = self._system.solve(known.reshape(-1, 1), soft_targets.reshape(-1, 1))
                 x[c.unknown] = flat.reshape(-1, 3)
         self._previous = x[c.unknown].copy()
-        result = _moved(self.mesh, x)
+        result = self.mesh.moved(x)
         if not return_report:
             return result
         report = DeformationReport(
@@ -276,8 +275,3 @@ def _coordinates(vertices: np.ndarray) -> np.ndarray:
     return (3 * np.asarray(vertices, dtype=np.int64)[:, None] + np.arange(3)).ravel()
 
 
-def _moved(mesh: Mesh, positions: np.ndarray) -> Mesh:
-    vertex_attributes = {k: v for k, v in mesh.vertex_attributes.items() if k not in _STALE_ATTRIBUTES}
-    corner_attributes = {k: v for k, v in mesh.corner_attributes.items() if k not in _STALE_ATTRIBUTES}
-    return mesh.copy_with(vertices=positions, vertex_attributes=vertex_attributes,
-                          corner_attributes=corner_attributes)

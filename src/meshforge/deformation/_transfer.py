@@ -9,7 +9,7 @@ from ..errors import ParameterError, check_real
 from ..linalg import factorize
 from ..mesh import Mesh
 from ._constraints import Constraints, vertex_ids
-from ._editing import _coordinates, _moved
+from ._editing import _coordinates
 from ._linear import LeastSquares, delta_operator, similarity_operator
 
 __all__ = ["detail_transfer", "blend", "local_frames"]
@@ -66,7 +66,7 @@ def detail_transfer(mesh: Mesh, *, base: Mesh, target: Mesh, weights: str = "cot
     rhs_delta = target_l @ t + xi
     normal = sp.csc_array(target_l.T @ target_l + omega * omega * sp.eye_array(mesh.n_vertices))
     solve = factorize(normal, symmetric=True, what="detail transfer")
-    return _moved(target, solve(target_l.T @ rhs_delta + omega * omega * (t + displacement)))
+    return target.moved(solve(target_l.T @ rhs_delta + omega * omega * (t + displacement)))
 
 
 def blend(first: Mesh, second: Mesh, *, weight=0.5, region=None, method: str = "naive",
@@ -105,7 +105,7 @@ def blend(first: Mesh, second: Mesh, *, weight=0.5, region=None, method: str = "
         raise ParameterError(f"weight must be a number or one number per vertex ({first.n_vertices}), "
                              "each in [0, 1]")
     blended = (1 - t)[:, None] * first.vertices + t[:, None] * second.vertices
-    target = _moved(first, blended)
+    target = first.moved(blended)
     first_l, _ = delta_operator(first, weights)
     second_l, _ = delta_operator(second, weights)
     deltas = (1 - t)[:, None] * (first_l @ first.vertices) + t[:, None] * (second_l @ second.vertices)
@@ -128,7 +128,7 @@ def blend(first: Mesh, second: Mesh, *, weight=0.5, region=None, method: str = "
         system = LeastSquares(matrix, rhs, _coordinates(constraints.unknown), _coordinates(constraints.known), none,
                               1.0, what="blend")
         x[constraints.unknown] = system.solve(known.reshape(-1, 1), np.zeros((0, 1))).reshape(-1, 3)
-    return _moved(first, x)
+    return first.moved(x)
 
 
 def local_frames(mesh: Mesh) -> np.ndarray:

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..mesh import Mesh
-from ._peers import Array, check_mesh, face_array, per_element, require, share, without
+from ._peers import Array, check_mesh, face_array, per_element, require, share
 from .layout import from_peer_layout, to_peer_layout
 
 if TYPE_CHECKING:

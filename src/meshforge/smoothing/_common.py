@@ -30,11 +30,9 @@ from ..errors import ParameterError
 from ..geometry.laplacian import WEIGHTS, EdgeOperator, edge_weights
 from ..mesh import Mesh
 
-__all__ = ["BOUNDARY_MODES", "SmoothingReport", "Stencil", "vertex_mask", "moved", "finish", "unconstrained"]
+__all__ = ["BOUNDARY_MODES", "SmoothingReport", "Stencil", "vertex_mask", "finish", "unconstrained"]
 
 BOUNDARY_MODES = ("fixed", "smooth", "along")
-_STALE_ATTRIBUTES = ("normal", "normals")
-"""Vertex and corner attributes that moving the vertices makes wrong; they are dropped."""
 
 
 @dataclass(frozen=True)
@@ -166,18 +164,12 @@ def volume_or_none(mesh: Mesh, closed: bool) -> float | None:
     return float(mesh.volume) if closed else None
 
 
-def moved(mesh: Mesh, positions: np.ndarray) -> Mesh:
-    """``mesh`` with new vertex positions; normal attributes, which moving makes wrong, are dropped."""
-    vertex_attributes = {k: v for k, v in mesh.vertex_attributes.items() if k not in _STALE_ATTRIBUTES}
-    corner_attributes = {k: v for k, v in mesh.corner_attributes.items() if k not in _STALE_ATTRIBUTES}
-    return mesh.copy_with(vertices=positions, vertex_attributes=vertex_attributes,
-                          corner_attributes=corner_attributes)
 
 
 def finish(mesh: Mesh, positions: np.ndarray, *, method: str, iterations: int, stencil_free: int, closed: bool,
            started: float, return_report: bool, details: dict | None = None):
     """The new mesh and, if asked for, its :class:`SmoothingReport`."""
-    result = moved(mesh, positions)
+    result = mesh.moved(positions)
     if not return_report:
         return result
     report = SmoothingReport(

@@ -9,7 +9,7 @@ from ..errors import ParameterError, SolverError
 from ..geometry.laplacian import EdgeOperator, edge_weights, vertex_areas
 from ..mesh import Mesh
 from ..linalg import factorize
-from ._common import check_weights, moved, unconstrained, vertex_mask
+from ._common import check_weights, unconstrained, vertex_mask
 
 __all__ = ["fair"]
 
@@ -59,7 +59,7 @@ def fair(mesh: Mesh, vertices, *, order: int = 2, weights: str = "cotan") -> Mes
     degree = op.row_sums(w, w)
     free = vertex_mask(mesh, vertices, "vertices") & (degree > 0)
     if not free.any():
-        return moved(mesh, mesh.vertices)
+        return mesh.moved(mesh.vertices)
     fixed = ~free
     if not (fixed & (degree > 0)).any():
         raise ParameterError("fair() needs fixed vertices as boundary conditions, but every vertex is free")
@@ -75,4 +75,4 @@ def fair(mesh: Mesh, vertices, *, order: int = 2, weights: str = "cotan") -> Mes
     x = np.array(mesh.vertices)
     rhs = -(system[:, fixed] @ x[fixed])
     x[free] = factorize(system[:, free], symmetric=True, what="fair")(rhs)
-    return moved(mesh, x)
+    return mesh.moved(x)

@@ -11,7 +11,7 @@ from ..geometry.laplacian import vertex_areas
 from ..mesh import Mesh
 from ..linalg import SPDSolver
 from ._common import Stencil, check_iterations, finish
-from ..errors import ParameterError, check_real
+from ..errors import check_real
 
 __all__ = ["implicit_fairing"]
 

@@ -24,7 +24,6 @@ from ._harmonics import ManifoldHarmonics, manifold_harmonics
 __all__ = ["SpectralReport", "spectral_filter", "low_pass", "band_gains", "REMAINDERS"]
 
 REMAINDERS = ("drop", "keep")
-_STALE_ATTRIBUTES = ("normal", "normals")
 
 
 @dataclass(frozen=True)
@@ -131,7 +130,7 @@ def _filter(mesh: Mesh, gains, *, modes, remainder: str, harmonics, weights: str
         positions = np.array(x)
         active = harmonics.areas > 0  # vertices without area have no coefficients: they stay
         positions[active] = harmonics.reconstruct(g[:, None] * c)[active]
-    result = _moved(mesh, positions)
+    result = mesh.moved(positions)
     if not return_report:
         return result
     return result, _report(mesh, positions, harmonics, name, started, {"remainder": remainder})
@@ -177,11 +176,6 @@ def _gains(gains, harmonics: ManifoldHarmonics) -> np.ndarray:
     return g
 
 
-def _moved(mesh: Mesh, positions: np.ndarray) -> Mesh:
-    vertex_attributes = {k: v for k, v in mesh.vertex_attributes.items() if k not in _STALE_ATTRIBUTES}
-    corner_attributes = {k: v for k, v in mesh.corner_attributes.items() if k not in _STALE_ATTRIBUTES}
-    return mesh.copy_with(vertices=positions, vertex_attributes=vertex_attributes,
-                          corner_attributes=corner_attributes)
 
 
 def _report(mesh: Mesh, positions: np.ndarray, harmonics: ManifoldHarmonics, name: str, started: float,
