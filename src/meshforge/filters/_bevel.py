@@ -1,0 +1,249 @@
+"""Bevel: chamfer the edges of a polygon mesh (all of them, or those above a dihedral angle)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError, check_real
+from ..mesh import Mesh
+from ._polygons import Rings, build_mesh, drop_repeats, offsets_of
+
+__all__ = ["bevel", "BevelReport"]
+
+DEFAULT_WIDTH_SHARE = 0.1
+"""Default width: this share of the mean edge length (halved limit where the mesh needs less)."""
+
+
+@dataclass(frozen=True)
+class BevelReport:
+    """What :func:`bevel` did (returned with the mesh when ``return_report=True``)."""
+
+    width: float
+    """The bevel width used (length units)."""
+    max_width: float
+    """The widest bevel this mesh and edge selection accept (exclusive)."""
+    beveled_edges: int
+    """Number of edges chamfered."""
+
+    def to_dict(self) -> dict:
+        return {"width": self.width, "max_width": self.max_width, "beveled_edges": self.beveled_edges}
+
+
+def bevel(mesh: Mesh, *, width: float | None = None, feature_angle: float | None = None,
+          return_report: bool = False):
+    """Chamfer edges: each beveled edge becomes a strip face of width ``width`` between its two shrunk faces.
+
+    Every face keeps its degree, but its corners at the bevelled edges move inwards; each
+    beveled edge (v, w) becomes the quad (c_f,w, c_f,v, c_g,v, c_g,w) between its faces f and g,
+    and each vertex with at least three cut sectors becomes a polygon of its new corners in
+    ring order.  Bevelling every edge of a closed mesh is the expansion (cantellation, Conway's
+    *e* = *aa*) combinatorially: F' = F + E + V faces, the cube's 6 + 12 + 8 = 26 of the
+    rhombicuboctahedron (its regular one at width a / (2 + √2) on the cube of edge a).
+
+    Corner positions: the beveled edges at a vertex v split its ring of faces into sectors;
+    every sector gets one new corner.  Between beveled edges with directions a (the sector's
+    clockwise side, into v) and b (its counter-clockwise side, out of v) the corner lies in the
+    plane through v normal to the sector's mean face normal n, at distance w from both edge lines:
+
+        c = v + w (m_a + m_b) / (1 + m_a · m_b),   m_a = n × (−a),  m_b = n × b  (unit),
+
+    the inward edge normals (the offset construction of a constant-width chamfer; for a sector of
+    one face it is the face's own corner offset, for a straight feature line through v the
+    point w m across it).  A sector beside the boundary slides its corner along the boundary
+    edge d, to distance w from the beveled edge e: c = v + w d / sin∠(d, e).  A vertex on a
+    single beveled edge is not cut: the strip ends there in a triangle.  Faces without a vertex
+    on a beveled edge are unchanged.
+
+    Boundary: boundary edges are never beveled (they have one face); a cut boundary vertex
+    keeps its position as a corner of its vertex polygon, so the outline is kept.  Isolated
+    vertices are dropped.  Vertex attributes are copied from the vertex a corner belongs to,
+    face attributes from the face each new face borders; corner attributes are dropped.
+
+    The widest width with no corner passing another along an edge is computed exactly (all
+    corners move linearly in w): a larger ``width`` is refused.
+
+    Offset construction as in Blender's *Bevel* modifier; J. H. Conway, H. Burgiel,
+    C. Goodman-Strauss, *The Symmetries of Things*, A K Peters 2008, ch. 21 (expansion);
+    G. W. Hart, *Conway Notation for Polyhedra*, 1998.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        A manifold, consistently oriented polygon mesh.
+    width : float, optional
+        Distance of the new edges from the old ones, in the faces' planes (length units).
+        Default ``0.1`` of the mean edge length, or half the largest accepted width if smaller.
+    feature_angle : float, optional
+        Bevel only the edges whose dihedral angle exceeds this many degrees
+        (:func:`meshforge.geometry.features.sharp_edges`); default every interior edge.
+    return_report : bool, default False
+        Also return a :class:`BevelReport`.
+    """
+    he = mesh.halfedges
+    boundary_edge = np.asarray(he.is_boundary_edge)
+    if feature_angle is None:
+        beveled = ~boundary_edge
+    else:
+        from ..geometry.features import sharp_edges
+
+        beveled = sharp_edges(mesh, feature_angle=feature_angle) & ~boundary_edge
+    plan = _Plan(mesh, he, beveled, boundary_edge)
+    max_width = plan.max_width()
+    if width is None:
+        mean_edge = float(mesh.edge_lengths.mean()) if len(mesh.edges) else 0.0
+        width = min(DEFAULT_WIDTH_SHARE * mean_edge, 0.5 * max_width)
+        if beveled.any() and not width > 0:
+            raise ParameterError("bevel: no positive width fits this mesh (an edge of zero length, or an "
+                                 "unbeveled edge in line with a beveled one, at a cut vertex)")
+    else:
+        width = check_real("width", width, minimum=0.0, exclusive=True)
+        if beveled.any() and not width < max_width:
+            raise ParameterError(f"width must be > 0 and < {max_width:.6g} on this mesh (wider, corners would pass "
+                                 f"each other along an edge), got {width!r}")
+    result = plan.build(width)
+    if return_report:
+        return result, BevelReport(float(width), float(max_width), int(beveled.sum()))
+    return result
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(v, axis=1, keepdims=True)
+    return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
+
+
+class _Plan:
+    """The sectors of the cut vertices, their corner directions, and the faces of the result."""
+
+    def __init__(self, mesh: Mesh, he, beveled: np.ndarray, boundary_edge: np.ndarray):
+        self.mesh, self.he, self.beveled = mesh, he, beveled
+        rings = self.rings = Rings(he)
+        P = mesh.vertices
+        self.frm = np.asarray(he.he_from_vertex, np.int64)
+        self.to = np.asarray(he.he_to_vertex, np.int64)
+        vectors = P[self.to] - P[self.frm]
+        self.length = np.linalg.norm(vectors, axis=1)
+        self.direction = np.divide(vectors, self.length[:, None], out=np.zeros_like(vectors),
+                                   where=self.length[:, None] > 0)
+
+        edge = rings.halfedge >> 1
+        cut = beveled[edge] | boundary_edge[edge]
+        n_beveled = np.bincount(rings.owner[beveled[edge]], minlength=mesh.n_vertices)
+        self.boundary_vertex = np.asarray(he.is_boundary_vertex)
+        self.moving = (n_beveled >= 2) | (self.boundary_vertex & (n_beveled >= 1))
+        slot_moving = self.moving[rings.owner]
+        start = cut & slot_moving & (rings.face >= 0)
+        starts = np.flatnonzero(start)
+        self.sector_slot = starts
+        self.sector_owner = rings.owner[starts]
+
+        # The sector of every slot: the last start at or before it, or the vertex's last sector (cyclic wrap).
+        n_slots = len(rings.owner)
+        marker = np.maximum.accumulate(np.where(start, np.arange(n_slots), -1)) if n_slots else np.zeros(0, np.int64)
+        sector_at = np.full(n_slots, -1, np.int64)
+        sector_at[starts] = np.arange(len(starts))
+        vertex_start = rings.offsets[rings.owner]
+        last = marker[np.maximum(rings.offsets[1:] - 1, 0)][rings.owner] if n_slots else marker
+        own = np.where(marker >= vertex_start, marker, last)
+        self.slot_sector = np.where(slot_moving, sector_at[np.maximum(own, 0)], -1)
+
+        # The sector's end: the next cut slot of its vertex, cyclically.
+        cuts = np.flatnonzero(cut & slot_moving)
+        following = np.searchsorted(cuts, starts, side="right")
+        following_slot = cuts[np.minimum(following, len(cuts) - 1)] if len(cuts) else starts
+        same = (following < len(cuts)) & (rings.owner[following_slot] == self.sector_owner)
+        first_cut = cuts[np.searchsorted(cuts, rings.offsets[self.sector_owner])] if len(cuts) else starts
+        ends = np.where(same, following_slot, first_cut)
+        self.delta = self._directions(starts, ends, boundary_edge)
+
+    def _directions(self, starts, ends, boundary_edge) -> np.ndarray:
+        """(sectors, 3) corner displacement per unit width."""
+        rings, beveled = self.rings, self.beveled
+        hs, ht = rings.halfedge[starts], rings.halfedge[ends]
+        delta = np.zeros((len(starts), 3))
+
+        # Between two beveled edges: the offset corner in the sector's plane (its faces' mean normal).
+        offset = beveled[hs >> 1] & beveled[ht >> 1]
+        faces = rings.face >= 0
+        normal = np.zeros((len(starts), 3))
+        np.add.at(normal, self.slot_sector[faces & (self.slot_sector >= 0)],
+                  self.mesh.face_normals[rings.face[faces & (self.slot_sector >= 0)]])
+        normal = normal[offset]
+        m_a = _unit(np.cross(normal, -self.direction[ht[offset]]))  # the sector lies clockwise of its end edge
+        m_b = _unit(np.cross(normal, self.direction[hs[offset]]))   # and counter-clockwise of its start edge
+        denominator = 1.0 + np.einsum("ij,ij->i", m_a, m_b)
+        delta[offset] = np.divide(m_a + m_b, denominator[:, None], out=np.full_like(m_a, np.inf),
+                                  where=denominator[:, None] > 1e-12)
+
+        # Beside the boundary: slide along the boundary edge to distance 1 from the beveled edge's line.
+        slide = ~offset
+        d = np.where(boundary_edge[hs >> 1], hs, ht)[slide]
+        e = np.where(boundary_edge[hs >> 1], ht, hs)[slide]
+        sine = np.linalg.norm(np.cross(self.direction[d], self.direction[e]), axis=1)
+        sigma = np.divide(1.0, sine, out=np.full_like(sine, np.inf), where=sine > 1e-12)
+        delta[slide] = sigma[:, None] * self.direction[d]
+        return delta
+
+    def corner_delta(self, h: np.ndarray) -> np.ndarray:
+        """(n, 3) displacement per unit width of the corner whose outgoing half-edge is h (0 if not cut)."""
+        sector = self.slot_sector[self.rings.slot_of[h]]
+        out = np.zeros((len(h), 3))
+        out[sector >= 0] = self.delta[sector[sector >= 0]]
+        return out
+
+    def max_width(self) -> float:
+        """The largest width (exclusive) at which no two corners of a face side pass each other."""
+        he = self.he
+        h = np.flatnonzero(np.asarray(he.he_face) >= 0)
+        nxt = np.asarray(he.he_next, np.int64)[h]
+        u = self.direction[h]
+        along = np.einsum("ij,ij->i", self.corner_delta(h), u) - np.einsum("ij,ij->i", self.corner_delta(nxt), u)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            bad = ~np.isfinite(along)
+            along = np.where(bad, 0.0, along)
+            limits = np.where(along > 0, self.length[h] / np.where(along > 0, along, 1.0), np.inf)
+        limits[bad] = 0.0
+        return float(limits.min()) if len(limits) else np.inf
+
+    def corner_vertex(self, h: np.ndarray) -> np.ndarray:
+        """The new vertex of the corner with outgoing half-edge h: its sector's, or the old vertex."""
+        sector = self.slot_sector[self.rings.slot_of[h]]
+        return np.where(sector >= 0, self.mesh.n_vertices + sector, self.frm[h])
+
+    def build(self, width: float) -> Mesh:
+        mesh, he, rings = self.mesh, self.he, self.rings
+        P = mesh.vertices
+        vertices = np.concatenate([P, P[self.sector_owner] + width * self.delta])
+
+        corner_he = np.asarray(he.corner_halfedge, np.int64)
+        old = (self.corner_vertex(corner_he), mesh.face_degrees, np.arange(mesh.n_faces))
+
+        he_next = np.asarray(he.he_next, np.int64)
+        e = np.flatnonzero(self.beveled)
+        h, g = 2 * e, 2 * e + 1
+        strips = np.stack([self.corner_vertex(he_next[h]), self.corner_vertex(h),
+                           self.corner_vertex(he_next[g]), self.corner_vertex(g)], axis=1)
+        strip_flat, strip_degrees = drop_repeats(strips)
+        edge_faces = (strip_flat, strip_degrees, rings.face[rings.slot_of[h]])
+
+        # Vertex polygons: the sectors in ring order, closed through the vertex on the boundary.
+        cut = np.flatnonzero(self.moving)
+        n_sectors = np.bincount(self.sector_owner, minlength=mesh.n_vertices)[cut]
+        closing = self.boundary_vertex[cut].astype(np.int64)
+        counts = n_sectors + closing
+        offsets = offsets_of(counts)
+        flat = np.empty(int(counts.sum()), np.int64)
+        first_sector = np.searchsorted(self.sector_owner, cut)
+        rank = np.arange(len(self.sector_owner)) - np.repeat(first_sector, n_sectors)
+        polygon = np.repeat(np.arange(len(cut)), n_sectors)
+        flat[offsets[polygon] + rank] = mesh.n_vertices + np.arange(len(self.sector_owner))
+        flat[offsets[1:][closing > 0] - 1] = cut[closing > 0]
+        source = rings.face[self.sector_slot[np.minimum(first_sector, max(len(self.sector_slot) - 1, 0))]] \
+            if len(self.sector_slot) else np.zeros(len(cut), np.int64)
+        vertex_faces = (flat, counts, source)
+
+        vertex = {name: np.concatenate([values, values[self.sector_owner]])
+                  for name, values in mesh.vertex_attributes.items()}
+        return build_mesh(vertices, [old, edge_faces, vertex_faces], vertex_attributes=vertex,
+                          face_attributes=dict(mesh.face_attributes))

@@ -1,0 +1,62 @@
+"""Building blocks shared by the topology-changing polygon filters (truncate, bevel).
+
+Both cut a mesh around its vertices: the new faces are the old faces with new corners, plus one
+polygon around each cut vertex, whose corners come from the vertex's ordered ring of outgoing
+half-edges (:meth:`HalfEdges.vertex_ring_halfedges`, counter-clockwise seen from outside, so
+a polygon listed in ring order faces outwards).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..mesh import INDEX_DTYPE, Mesh
+
+
+class Rings:
+    """The ring slots of a half-edge mesh: slot i is outgoing half-edge ``halfedge[i]`` of vertex ``owner[i]``."""
+
+    def __init__(self, he):
+        self.offsets, self.halfedge = (np.asarray(a, dtype=np.int64) for a in he.vertex_ring_halfedges())
+        self.valence = np.diff(self.offsets)
+        self.owner = np.repeat(np.arange(he.n_vertices, dtype=np.int64), self.valence)
+        self.face = np.asarray(he.he_face, dtype=np.int64)[self.halfedge]
+        self.slot_of = np.empty(he.n_halfedges, np.int64)
+        self.slot_of[self.halfedge] = np.arange(len(self.halfedge))
+
+
+def offsets_of(counts: np.ndarray) -> np.ndarray:
+    offsets = np.zeros(len(counts) + 1, np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    return offsets
+
+
+def drop_repeats(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(flat corners, degrees) of the cyclic polygons ``rows`` (k, d) with consecutive repeats removed."""
+    keep = rows != np.roll(rows, 1, axis=1)
+    degrees = keep.sum(axis=1)
+    return rows[keep], degrees
+
+
+def build_mesh(vertices: np.ndarray, pieces, *, vertex_attributes: dict, face_attributes: dict) -> Mesh:
+    """A mesh from face pieces ``(flat corners, degrees, face attribute rows)``, polygons of fewer
+    than three corners dropped and unreferenced vertices removed (renumbered in order)."""
+    flats, degrees, sources = [], [], []
+    for flat, degree, source in pieces:
+        degree = np.asarray(degree, np.int64)
+        good = degree >= 3
+        if not good.all():
+            flat, degree, source = flat[np.repeat(good, degree)], degree[good], source[good]
+        flats.append(np.asarray(flat, np.int64))
+        degrees.append(degree)
+        sources.append(np.asarray(source, np.int64))
+    flat = np.concatenate(flats)
+    degree = np.concatenate(degrees)
+    source = np.concatenate(sources)
+    used = np.zeros(len(vertices), bool)
+    used[flat] = True
+    renumber = np.cumsum(used) - 1
+    vertex = {name: values[used] for name, values in vertex_attributes.items()}
+    face = {name: values[source] for name, values in face_attributes.items()}
+    return Mesh(vertices[used], renumber[flat].astype(INDEX_DTYPE), face_offsets=offsets_of(degree),
+                vertex_attributes=vertex, face_attributes=face)

@@ -1,0 +1,126 @@
+"""Apply a per-point map with its Jacobian to a mesh: positions, normals, tangents and face orientation.
+
+A smooth map x ↦ F(x) with Jacobian J moves a surface's tangent vectors by J and its normals
+by the inverse transpose J⁻ᵀ (Barr 1984, §2: n' = det(J) J⁻ᵀ n, the cofactor matrix, which
+differs from J⁻ᵀ n by a positive factor where det J > 0).  Where det J < 0 the map reverses
+orientation, so a map that reverses it everywhere (a mirror) also reverses the corner order of
+every face: the faces keep facing outwards and the signed volume keeps its sign.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..mesh import Mesh
+
+PointMap = Callable[[np.ndarray, bool], "tuple[np.ndarray, np.ndarray | None]"]
+"""``map(points (n, 3), jacobian: bool) -> (moved (n, 3), J (n, 3, 3) or None)``."""
+
+_NORMAL, _TANGENT = "normal", "tangent"
+
+
+def apply_point_map(mesh: Mesh, point_map: PointMap, *, reverses: bool | None = None) -> Mesh:
+    """``mesh`` with every vertex moved by ``point_map`` and its attributes carried along.
+
+    Vertex, corner and face attributes named ``"normal"`` are transformed by J⁻ᵀ (evaluated at
+    the vertex, the corner's vertex and the face's centroid) and renormalised; ``"tangent"``
+    (its first three components) by J.  Every other attribute is kept.  ``reverses`` says whether
+    the map reverses orientation everywhere (an affine map knows from its determinant); ``None``
+    decides from det J at the vertices (all negative: reverse the faces).
+    """
+    needs_jacobian = reverses is None or _has_vectors(mesh)
+    moved, jacobian = point_map(mesh.vertices, needs_jacobian)
+    if reverses is None:
+        det = np.linalg.det(jacobian) if len(jacobian) else np.ones(0)
+        reverses = bool(len(det)) and bool(np.all(det < 0))
+    vertex = _moved_vectors(mesh.vertex_attributes, lambda: jacobian)
+    corner = _moved_vectors(mesh.corner_attributes, lambda: jacobian[mesh.face_indices])
+    face = _moved_vectors(mesh.face_attributes, lambda: point_map(_face_centroids(mesh), True)[1])
+    faces, offsets = mesh.face_indices, mesh.face_offsets
+    if reverses and mesh.n_faces:
+        order = reversed_corners(mesh)
+        faces = faces[order]
+        corner = {name: values[order] for name, values in corner.items()}
+    return Mesh(moved, faces, face_offsets=offsets, vertex_attributes=vertex, face_attributes=face,
+                corner_attributes=corner, allow_degenerate_faces=len(mesh.degenerate_faces()) > 0)
+
+
+def reversed_corners(mesh: Mesh) -> np.ndarray:
+    """(C,) corner permutation that reverses every face's corner order in place, keeping its first
+    corner first ((a, b, c, d) becomes (a, d, c, b)), so the CSR offsets stay valid."""
+    starts = mesh.face_offsets[:-1].astype(np.int64)
+    owner = mesh.corner_faces
+    degrees = mesh.face_degrees.astype(np.int64)[owner]
+    local = np.arange(mesh.n_corners, dtype=np.int64) - starts[owner]
+    return starts[owner] + np.mod(-local, degrees)
+
+
+def _has_vectors(mesh: Mesh) -> bool:
+    return any(name in table for table in (mesh.vertex_attributes, mesh.corner_attributes, mesh.face_attributes)
+               for name in (_NORMAL, _TANGENT))
+
+
+def _moved_vectors(table, jacobians) -> dict:
+    """``table`` with its normal / tangent entries moved by the Jacobians (computed on demand)."""
+    out = dict(table)
+    for name in (_NORMAL, _TANGENT):
+        values = out.get(name)
+        if values is None or values.dtype.kind != "f" or values.ndim != 2 or values.shape[1] < 3:
+            continue
+        J = jacobians()
+        vectors = values[:, :3].astype(np.float64)
+        if name == _NORMAL:  # J⁻ᵀ n, as the cofactor matrix cof(J) n = det(J) J⁻ᵀ n times sign(det J)
+            moved = np.einsum("nij,nj->ni", _cofactor(J), vectors) * np.sign(np.linalg.det(J))[:, None]
+        else:
+            moved = np.einsum("nij,nj->ni", J, vectors)
+        length = np.linalg.norm(moved, axis=1, keepdims=True)
+        moved = np.divide(moved, length, out=np.zeros_like(moved), where=length > 0)
+        out[name] = np.concatenate([moved, values[:, 3:]], axis=1).astype(values.dtype)
+    return out
+
+
+def _cofactor(J: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) cofactor matrices det(J) J⁻ᵀ, without an inverse: the columns' cross products."""
+    a, b, c = J[:, :, 0], J[:, :, 1], J[:, :, 2]
+    return np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=2)
+
+
+def _face_centroids(mesh: Mesh) -> np.ndarray:
+    sums = np.add.reduceat(mesh.vertices[mesh.face_indices], mesh.face_offsets[:-1], axis=0)
+    return sums / mesh.face_degrees[:, None]
+
+
+# ---------------------------------------------------------------------- parameter helpers
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def axis_index(name: str, value) -> int:
+    """0, 1 or 2 for an axis given as "x"/"y"/"z" (any case) or 0/1/2."""
+    if isinstance(value, str) and value.lower() in AXES:
+        return AXES[value.lower()]
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and 0 <= int(value) <= 2:
+        return int(value)
+    raise ParameterError(f"{name} must be 'x', 'y' or 'z', got {value!r}")
+
+
+def check_point(name: str, value, *, limit: float = 1e100) -> np.ndarray:
+    """A finite (3,) float point (or vector) with coordinates within ±``limit``."""
+    try:
+        point = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be three numbers, got {value!r}") from None
+    if point.shape != (3,):
+        raise ParameterError(f"{name} must be three numbers, got {value!r}")
+    if not np.all(np.isfinite(point)) or np.any(np.abs(point) > limit):
+        raise ParameterError(f"{name} must be finite and within ±{limit:g}, got {point.tolist()}")
+    return point
+
+
+def center_of(mesh: Mesh, name: str, center) -> np.ndarray:
+    """``center`` checked, or the centre of the mesh's bounding box when ``None``."""
+    if center is None:
+        return mesh.bounds.mean(axis=0)
+    return check_point(name, center)
