@@ -37,6 +37,7 @@ CONTEXT = {
         "--sigma-c": ["--method", "bilateral"], "--sigma-s": ["--method", "bilateral"],
     },
     "subdivide": {"--shape-factor": ["--scheme", "phong"]},
+    "warp": {"--region": ["--bend", "30"]},
     "repair": {flag: ["--volumetric"] for flag in ("--voxel-size", "--resolution", "--close", "--open",
                                                    "--target-faces")},
 }
@@ -91,6 +92,7 @@ def _base(command: str, flag: str, files) -> list[str]:
         "info": [sphere], "convert": [sphere, "-o", out], "distance": [sphere, other],
         "normals": [sphere, "-o", out], "orient": [sphere, "-o", out], "repair": [sphere, "-o", out], "holes": [sphere],
         "smooth": [sphere, "-o", out], "subdivide": [sphere, "-o", out, "--scheme", "loop"],
+        "warp": [sphere, "-o", out, "--twist", "30"], "truncate": [sphere, "-o", out], "bevel": [sphere, "-o", out],
         "decimate": [sphere, "-o", out] + ([] if flag in ("--target-faces", "--ratio") else ["--ratio", "0.5"]),
         "remesh": [sphere, "-o", out, "--iterations", "2"] + (["--adaptive"] if flag in (
             "--max-error", "--min-length", "--max-length") else []),
@@ -188,6 +190,9 @@ def _mesh_cases():
         "subdivide": [["-o", "{out}.ply", "--scheme", scheme, *extra] for scheme in
                       ("loop", "catmull-clark", "doo-sabin", "sqrt3", "butterfly", "midpoint", "phong")
                       for extra in ([], ["--triangulate"])],
+        "warp": [["-o", "{out}.ply", "--twist", "45"], ["-o", "{out}.ply", "--mirror", "--axis", "x", "--bend", "30"]],
+        "truncate": [["-o", "{out}.ply"]],
+        "bevel": [["-o", "{out}.ply"], ["-o", "{out}.ply", "--feature-angle", "30"]],
         "decimate": [["-o", "{out}.ply", "--ratio", "0.5"], ["-o", "{out}.ply", "--ratio", "0.5", "--operator",
                                                               "vertex-removal"]],
         "remesh": [["-o", "{out}.ply"], ["-o", "{out}.ply", "--adaptive", "--iterations", "3"]],

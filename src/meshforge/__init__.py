@@ -33,6 +33,7 @@ SUBPACKAGES = (
     "analysis", "cli", "data", "decimation", "editing", "errors", "geometry", "halfedge", "io", "mesh",
     "batch", "booleans", "interop", "linalg", "orientation", "pipeline", "progressive", "remeshing", "render",
     "repair", "shapes", "smoothing", "subdivision", "viewer", "volume",
+    "warps", "filters",
 )
 """Public modules and subpackages, each imported on first access as ``meshforge.<name>``."""
 

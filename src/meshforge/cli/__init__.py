@@ -19,6 +19,7 @@ import sys
 from ..errors import MeshError
 
 COMMAND_NAMES = ("info", "convert", "distance", "normals", "orient", "repair", "holes", "smooth", "subdivide",
+                 "warp", "truncate", "bevel",
                  "decimate", "remesh", "lod", "voxelize", "isosurface", "boolean", "crop", "render", "view", "run",
                  "batch", "demo", "precompile")
 """The commands, in the order ``meshforge --help`` lists them; each is the module ``meshforge.cli.<name>``

@@ -1,0 +1,76 @@
+"""Bevel a polygon mesh: chamfer every edge, or those whose dihedral angle exceeds --feature-angle.
+
+Each beveled edge becomes a strip of faces at --width from the old edge in its two faces' planes,
+and each vertex where three or more bevels meet becomes a polygon: bevelling every edge of a
+cube gives the 26 faces of a rhombicuboctahedron.  --width is a length; the default is 0.1 of
+the mean edge length (or half the widest the mesh accepts, if that is smaller), and a width at
+which corners would pass each other along an edge is refused with the limit.  Faces away from
+beveled edges are unchanged.  The output is a polygon mesh: write OBJ, OFF or PLY.  See docs/filters.md.
+
+Examples:
+  meshforge bevel cube.obj -o cube_beveled.obj --width 0.1
+  meshforge bevel fandisk.off -o fandisk_beveled.obj --feature-angle 40 --json
+"""
+
+from __future__ import annotations
+
+import time
+
+from ..errors import check_real
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json, progress
+
+NAME = "bevel"
+HELP = "chamfer every edge, or the edges above a dihedral angle (polygon output)"
+
+
+def add_arguments(parser) -> None:
+    add_input(parser)
+    add_output(parser)
+    parser.add_argument("--width", type=float, metavar="W",
+                        help="distance of the new edges from the old ones (length units; default 0.1 x the mean "
+                             "edge length)")
+    parser.add_argument("--feature-angle", dest="feature_angle", type=float, metavar="DEG",
+                        help="bevel only edges whose dihedral angle exceeds DEG degrees (default: every edge)")
+    add_ascii_flag(parser)
+    add_json_flag(parser)
+
+
+def run(args) -> int:
+    from ..io import load, save
+
+    operation = prepare(args)
+    mesh = load(args.input)
+    with progress("bevelling", total=1, enabled=not args.json) as advance:
+        result, record = operation(mesh, advance)
+    save(result, args.output, binary=not args.ascii)
+    if args.json:
+        print_json({"input": args.input, "output": args.output, **record})
+    else:
+        print(f"wrote {args.output}: {result.n_vertices} vertices, {result.n_faces} faces ({record['beveled_edges']} "
+              f"edges beveled at width {record['width']:.6g} in {record['seconds']:.3f} s)")
+    return 0
+
+
+def prepare(args):
+    """The options as one operation ``(mesh, advance=None) -> (beveled mesh, record)``."""
+    from ..filters import bevel
+
+    width = None if args.width is None else check_real("--width", args.width, minimum=0.0, exclusive=True)
+    angle = None if args.feature_angle is None else check_real("--feature-angle", args.feature_angle, minimum=0.0)
+
+    def operation(mesh, advance=None):
+        start = time.perf_counter()
+        out, report = bevel(mesh, width=width, feature_angle=angle, return_report=True)
+        seconds = time.perf_counter() - start
+        if advance is not None:
+            advance()
+        return out, {"feature_angle": angle, "input_vertices": mesh.n_vertices, "input_faces": mesh.n_faces,
+                     "vertices": out.n_vertices, "faces": out.n_faces, **report.to_dict(),
+                     "seconds": round(seconds, 6)}
+
+    return operation
+
+
+def faces(args, before: str) -> str:
+    """Pipeline order check: bevelling makes polygons."""
+    return "polygons"
