@@ -34,18 +34,18 @@ def apply_point_map(mesh: Mesh, point_map: PointMap, *, reverses: bool | None = 
     needs_jacobian = reverses is None or _has_vectors(mesh)
     moved, jacobian = point_map(mesh.vertices, needs_jacobian)
     if reverses is None:
-        det = np.linalg.det(jacobian) if len(jacobian) else np.ones(0)
+        det = _determinants(jacobian)
         reverses = bool(len(det)) and bool(np.all(det < 0))
     vertex = _moved_vectors(mesh.vertex_attributes, lambda: jacobian)
     corner = _moved_vectors(mesh.corner_attributes, lambda: jacobian[mesh.face_indices])
     face = _moved_vectors(mesh.face_attributes, lambda: point_map(_face_centroids(mesh), True)[1])
-    faces, offsets = mesh.face_indices, mesh.face_offsets
-    if reverses and mesh.n_faces:
-        order = reversed_corners(mesh)
-        faces = faces[order]
-        corner = {name: values[order] for name, values in corner.items()}
-    return Mesh(moved, faces, face_offsets=offsets, vertex_attributes=vertex, face_attributes=face,
-                corner_attributes=corner, allow_degenerate_faces=len(mesh.degenerate_faces()) > 0)
+    if not (reverses and mesh.n_faces):  # the same faces: their checks and connectivity caches carry over
+        return mesh.copy_with(vertices=moved, vertex_attributes=vertex, face_attributes=face,
+                              corner_attributes=corner)
+    order = reversed_corners(mesh)
+    corner = {name: values[order] for name, values in corner.items()}
+    return Mesh(moved, mesh.face_indices[order], face_offsets=mesh.face_offsets, vertex_attributes=vertex,
+                face_attributes=face, corner_attributes=corner, allow_degenerate_faces=len(mesh.degenerate_faces()) > 0)
 
 
 def reversed_corners(mesh: Mesh) -> np.ndarray:
@@ -73,13 +73,18 @@ def _moved_vectors(table, jacobians) -> dict:
         J = jacobians()
         vectors = values[:, :3].astype(np.float64)
         if name == _NORMAL:  # J⁻ᵀ n, as the cofactor matrix cof(J) n = det(J) J⁻ᵀ n times sign(det J)
-            moved = np.einsum("nij,nj->ni", _cofactor(J), vectors) * np.sign(np.linalg.det(J))[:, None]
+            moved = np.einsum("nij,nj->ni", _cofactor(J), vectors) * np.sign(_determinants(J))[:, None]
         else:
             moved = np.einsum("nij,nj->ni", J, vectors)
         length = np.linalg.norm(moved, axis=1, keepdims=True)
         moved = np.divide(moved, length, out=np.zeros_like(moved), where=length > 0)
         out[name] = np.concatenate([moved, values[:, 3:]], axis=1).astype(values.dtype)
     return out
+
+
+def _determinants(J: np.ndarray) -> np.ndarray:
+    """(n,) det J = J₀ · (J₁ × J₂) of (n, 3, 3) matrices (a batched LAPACK call costs ~2 µs a matrix)."""
+    return np.einsum("ni,ni->n", J[:, :, 0], np.cross(J[:, :, 1], J[:, :, 2]))
 
 
 def _cofactor(J: np.ndarray) -> np.ndarray:

@@ -153,17 +153,34 @@ def ffd(mesh: Mesh, lattice: FFDLattice) -> Mesh:
 
 
 def _bernstein_sum(stu: np.ndarray, delta: np.ndarray, degree, jacobian: bool):
-    """Σ B_i(s) B_j(t) B_k(u) Δ_ijk (n, 3) and, with ``jacobian``, its (n, 3, 3) derivative by (s, t, u)."""
-    bases = [_bernstein(stu[:, axis], degree[axis]) for axis in range(3)]
-    total = np.einsum("ni,nj,nk,ijkd->nd", *bases, delta, optimize=True)
+    """Σ B_i(s) B_j(t) B_k(u) Δ_ijk (n, 3) and, with ``jacobian``, its (n, 3, 3) derivative by (s, t, u).
+
+    Contracted one axis at a time (u by a matrix product, then t, then s), as de Casteljau
+    would: O(n (l+1)(m+1)(n+1)) work without an (n, l+1, m+1, n+1) array.
+    """
+    (I, J, K), n = (d + 1 for d in degree), len(stu)
+    Bs, Bt, Bu = (_bernstein(stu[:, a], degree[a]) for a in range(3))
+    by_k = delta.transpose(2, 0, 1, 3).reshape(K, I * J * 3)
+
+    def over_u(B):  # (n, I, J, 3)
+        return np.einsum("nk,kx->nx", B, by_k).reshape(n, I, J, 3)  # no BLAS threads for a 3..65-wide product
+
+    def over_t(B, A):  # (n, I, 3)
+        return np.einsum("nj,nijd->nid", B, A)
+
+    def over_s(B, A):  # (n, 3)
+        return np.einsum("ni,nid->nd", B, A)
+
+    A_u = over_u(Bu)
+    A_tu = over_t(Bt, A_u)
+    total = over_s(Bs, A_tu)
     if not jacobian:
         return total, None
-    columns = []
-    for axis in range(3):
-        factors = list(bases)
-        factors[axis] = _bernstein_derivative(stu[:, axis], degree[axis])
-        columns.append(np.einsum("ni,nj,nk,ijkd->nd", *factors, delta, optimize=True))
-    return total, np.stack(columns, axis=2)
+    dBs, dBt, dBu = (_bernstein_derivative(stu[:, a], degree[a]) for a in range(3))
+    d_s = over_s(dBs, A_tu)
+    d_t = over_s(Bs, over_t(dBt, A_u))
+    d_u = over_s(Bs, over_t(Bt, over_u(dBu)))
+    return total, np.stack([d_s, d_t, d_u], axis=2)
 
 
 def _bernstein(x: np.ndarray, degree: int) -> np.ndarray:
