@@ -66,7 +66,7 @@ def affine_table(title, mesh, M):
     def open3d_transform():
         import open3d as o3d
 
-        m = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(v), o3d.utility.Vector3iVector(f))
+        m = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(np.array(v)), o3d.utility.Vector3iVector(np.array(f)))
         m.transform(M)
         return np.asarray(m.vertices), np.asarray(m.triangles)
 
@@ -80,14 +80,14 @@ def affine_table(title, mesh, M):
 
         transform = vtk.vtkTransform()
         transform.SetMatrix(M.ravel().tolist())
-        filt = vtk.vtkTransformPolyDataFilter()
+        filt = vtk.vtkTransformFilter()
         filt.SetInputData(polydata)
         filt.SetTransform(transform)
         filt.Update()
         out = filt.GetOutput()
         return vtk_to_numpy(out.GetPoints().GetData()), vtk_to_numpy(out.GetPolys().GetConnectivityArray()).reshape(-1, 3)
 
-    t.add("VTK vtkTransformPolyDataFilter", vtk_transform, quality=quality, requires="vtk")
+    t.add("VTK vtkTransformFilter", vtk_transform, quality=quality, requires="vtk")
 
     def pymeshlab_transform():
         import pymeshlab

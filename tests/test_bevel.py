@@ -132,3 +132,14 @@ def test_the_report_gives_the_width_limit_and_the_count_of_beveled_edges():
     assert report.max_width == pytest.approx(1.0)
     assert report.beveled_edges == 12
     assert report.width == pytest.approx(0.2)
+
+
+def test_bevel_of_the_cube_at_width_0_4_is_pmps_chamfer_cube():
+    # PMP's data/off/chamfer-cube.off (bundled as "chamfer_cube"): the cube [-1, 1]³ chamfered to ±0.6
+    reference = mf.data.load("chamfer_cube")
+    out = filters.bevel(shapes.cube(), width=0.4)
+    np.testing.assert_array_equal(np.bincount(out.face_degrees), np.bincount(reference.face_degrees))
+    ours = out.vertices[np.lexsort(out.vertices.T)]
+    theirs = reference.vertices[np.lexsort(reference.vertices.T)]
+    np.testing.assert_allclose(ours, theirs, atol=1e-12)
+    np.testing.assert_allclose(out.volume, reference.volume, rtol=1e-12)

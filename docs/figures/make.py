@@ -298,6 +298,37 @@ def booleans():
     return render(ops.difference(sphere, ring), compare=ops.union(sphere, ring), size=PAIR)
 
 
+# ---------------------------------------------------------------------------------------- warps and filters
+def _bar():
+    """A closed quad box 0.6 x 0.6 x 3 with 8 x 8 x 40 cells (a bar to twist and bend)."""
+    from meshforge import subdivision, warps
+
+    box = warps.scale(mf.shapes.cube(), factor=[0.3, 0.3, 1.5], center=[0, 0, 0])
+    return subdivision.midpoint(box, levels=3)
+
+
+@figure("warps", "warps.md")
+def warps_figure():
+    from meshforge import warps
+
+    bar = _bar()
+    twisted = warps.twist(bar, angle=180, axis="z")
+    bent = warps.bend(twisted, angle=120, axis="z", toward="x")
+    return render(twisted, compare=bent, labels=("twist 180° about z", "then bend 120° toward x"),
+                  edges=True, view="front", up="z", size=PAIR)
+
+
+@figure("filters", "filters.md")
+def filters_figure():
+    from meshforge import filters, subdivision
+
+    football = filters.truncate(mf.shapes.icosahedron())
+    cube = subdivision.midpoint(mf.shapes.cube(), levels=2)
+    beveled = filters.bevel(cube, width=0.15, feature_angle=45)
+    return render(football, compare=beveled, edges=True, view="iso", size=PAIR, shading="flat",
+                  labels=("truncate(icosahedron): 12 pentagons, 20 hexagons", "bevel(feature_angle=45)"))
+
+
 def main(names) -> None:
     chosen = names or list(FIGURES) + ["viewer"]
     for name in chosen:

@@ -166,10 +166,10 @@ class _Plan:
         # Between two beveled edges: the offset corner in the sector's plane (its faces' mean normal).
         offset = beveled[hs >> 1] & beveled[ht >> 1]
         faces = rings.face >= 0
-        normal = np.zeros((len(starts), 3))
-        np.add.at(normal, self.slot_sector[faces & (self.slot_sector >= 0)],
-                  self.mesh.face_normals[rings.face[faces & (self.slot_sector >= 0)]])
-        normal = normal[offset]
+        counted = faces & (self.slot_sector >= 0)
+        sector, face_normals = self.slot_sector[counted], self.mesh.face_normals[rings.face[counted]]
+        normal = np.stack([np.bincount(sector, face_normals[:, axis], minlength=len(starts)) for axis in range(3)],
+                          axis=1)[offset]
         m_a = _unit(np.cross(normal, -self.direction[ht[offset]]))  # the sector lies clockwise of its end edge
         m_b = _unit(np.cross(normal, self.direction[hs[offset]]))   # and counter-clockwise of its start edge
         denominator = 1.0 + np.einsum("ij,ij->i", m_a, m_b)
@@ -187,10 +187,8 @@ class _Plan:
 
     def corner_delta(self, h: np.ndarray) -> np.ndarray:
         """(n, 3) displacement per unit width of the corner whose outgoing half-edge is h (0 if not cut)."""
-        sector = self.slot_sector[self.rings.slot_of[h]]
-        out = np.zeros((len(h), 3))
-        out[sector >= 0] = self.delta[sector[sector >= 0]]
-        return out
+        padded = np.concatenate([self.delta, np.zeros((1, 3))])  # sector −1 (not cut) reads the zero row
+        return padded[self.slot_sector[self.rings.slot_of[h]]]
 
     def max_width(self) -> float:
         """The largest width (exclusive) at which no two corners of a face side pass each other."""

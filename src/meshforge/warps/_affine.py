@@ -44,7 +44,8 @@ def affine(mesh: Mesh, matrix, *, offset=None) -> Mesh:
         raise ParameterError(f"matrix must be invertible (det A = {det:g}); a singular map flattens the mesh")
 
     def point_map(points, jacobian):
-        moved = points @ A.T + b
+        # x A₀ + y A₁ + z A₂ + b column by column: no BLAS call (its threads stall on a busy machine)
+        moved = points[:, 0:1] * A[:, 0] + points[:, 1:2] * A[:, 1] + points[:, 2:3] * A[:, 2] + b
         return moved, (np.broadcast_to(A, (len(points), 3, 3)) if jacobian else None)
 
     return apply_point_map(mesh, point_map, reverses=det < 0)

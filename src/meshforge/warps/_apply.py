@@ -45,7 +45,8 @@ def apply_point_map(mesh: Mesh, point_map: PointMap, *, reverses: bool | None = 
     order = reversed_corners(mesh)
     corner = {name: values[order] for name, values in corner.items()}
     return Mesh(moved, mesh.face_indices[order], face_offsets=mesh.face_offsets, vertex_attributes=vertex,
-                face_attributes=face, corner_attributes=corner, allow_degenerate_faces=len(mesh.degenerate_faces()) > 0)
+                face_attributes=face, corner_attributes=corner,
+                allow_degenerate_faces=True)  # reversed faces repeat a vertex only where the input's did
 
 
 def reversed_corners(mesh: Mesh) -> np.ndarray:
