@@ -116,8 +116,9 @@ def barr_table(title, mesh):
         t.add(f"meshforge warps.ffd {degree}", lambda moved=moved: warps.ffd(mesh, moved))
     normals = mesh.copy_with(vertex_attributes={"normal": mf.geometry.normals.vertex_normals(mesh)})
     t.add("meshforge warps.twist 90° with normals", lambda: warps.twist(normals, angle=90, axis="y"))
-    t.add("no peer offers Barr warps or FFD", lambda: None)
-    return t.print()
+    rows = t.print()
+    print("\n(no peer offers Barr's warps or free-form deformation)")
+    return rows
 
 
 def filter_table(title, mesh):
@@ -137,8 +138,9 @@ def filter_table(title, mesh):
     t.add("meshforge filters.bevel (every edge)", lambda: filters.bevel(fresh()), quality=counts)
     t.add("meshforge filters.bevel --feature-angle 30", lambda: filters.bevel(fresh(), feature_angle=30),
           quality=counts)
-    t.add("no peer offers truncation or edge bevel", lambda: None)
-    return t.print()
+    rows = t.print()
+    print("\n(no peer offers truncation or an edge bevel)")
+    return rows
 
 
 def _have(module):
