@@ -85,7 +85,8 @@ def affine_table(title, mesh, M):
         filt.SetTransform(transform)
         filt.Update()
         out = filt.GetOutput()
-        return vtk_to_numpy(out.GetPoints().GetData()), vtk_to_numpy(out.GetPolys().GetConnectivityArray()).reshape(-1, 3)
+        faces = vtk_to_numpy(out.GetPolys().GetConnectivityArray()).reshape(-1, 3)
+        return vtk_to_numpy(out.GetPoints().GetData()), faces
 
     t.add("VTK vtkTransformFilter", vtk_transform, quality=quality, requires="vtk")
 

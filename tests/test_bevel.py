@@ -12,13 +12,7 @@ from hypothesis import strategies as st
 import meshforge as mf
 from meshforge import filters, shapes, subdivision, warps
 from meshforge.errors import ParameterError
-
-
-def _check_closed_oriented(mesh, chi=2):
-    he = mesh.halfedges  # raises on non-manifold or inconsistently oriented faces
-    assert he.is_closed
-    assert he.euler_characteristic == chi
-    assert mesh.volume > 0
+from test_truncate import check_closed_oriented as _check_closed_oriented
 
 
 def test_bevel_of_a_cube_gives_the_26_faces_of_the_rhombicuboctahedron():

@@ -20,7 +20,8 @@ def _octahedron():
     return mf.Mesh(v, f)
 
 
-def _check_closed_oriented(mesh, chi=2):
+def check_closed_oriented(mesh, chi=2):
+    """The mesh is a closed, consistently oriented manifold with Euler characteristic ``chi`` and outward faces."""
     he = mesh.halfedges  # raises on non-manifold or inconsistently oriented faces
     assert he.is_closed
     assert he.euler_characteristic == chi
@@ -35,7 +36,7 @@ def test_truncated_cube_has_8_triangles_and_6_regular_octagons():
     assert np.sum(out.face_degrees == 3) == 8 and np.sum(out.face_degrees == 8) == 6
     # regular: every edge has the same length, a √2 / (2 + √2) for the cube's edge a = 2
     np.testing.assert_allclose(out.edge_lengths, 2 * math.sqrt(2) / (2 + math.sqrt(2)), rtol=1e-12)
-    _check_closed_oriented(out)
+    check_closed_oriented(out)
     # the truncated cube of edge s has volume (21 + 14√2)/3 s³
     s = out.edge_lengths[0]
     assert out.volume == pytest.approx((21 + 14 * math.sqrt(2)) / 3 * s**3, rel=1e-12)
@@ -46,7 +47,7 @@ def test_truncated_tetrahedron_has_4_triangles_and_4_regular_hexagons():
     assert out.n_faces == 8 and out.n_vertices == 12
     assert np.sum(out.face_degrees == 3) == 4 and np.sum(out.face_degrees == 6) == 4
     np.testing.assert_allclose(out.edge_lengths, out.edge_lengths[0], rtol=1e-12)
-    _check_closed_oriented(out)
+    check_closed_oriented(out)
     # volume 23√2/12 s³
     assert out.volume == pytest.approx(23 * math.sqrt(2) / 12 * out.edge_lengths[0] ** 3, rel=1e-12)
 
@@ -59,7 +60,7 @@ def test_truncation_at_one_third_of_triangle_faced_solids_is_archimedean(solid, 
     out = filters.truncate(solid())
     assert {int(d): int(c) for d, c in enumerate(np.bincount(out.face_degrees)) if c} == degrees
     np.testing.assert_allclose(out.edge_lengths, out.edge_lengths[0], rtol=1e-12)
-    _check_closed_oriented(out)
+    check_closed_oriented(out)
 
 
 def test_rectification_at_one_half_gives_the_cuboctahedron():
@@ -67,7 +68,7 @@ def test_rectification_at_one_half_gives_the_cuboctahedron():
     assert out.n_vertices == 12 and out.n_faces == 14
     assert np.sum(out.face_degrees == 3) == 8 and np.sum(out.face_degrees == 4) == 6
     np.testing.assert_allclose(out.edge_lengths, math.sqrt(2), rtol=1e-12)
-    _check_closed_oriented(out)
+    check_closed_oriented(out)
 
 
 def test_the_cut_faces_lie_in_the_planes_of_the_cut():
@@ -87,7 +88,7 @@ def test_the_cut_faces_lie_in_the_planes_of_the_cut():
 def test_truncation_keeps_the_euler_characteristic_closedness_and_orientation(fraction, subdivisions):
     mesh = shapes.icosphere(subdivisions)
     out = filters.truncate(mesh, fraction=fraction)
-    _check_closed_oriented(out, chi=mesh.halfedges.euler_characteristic)
+    check_closed_oriented(out, chi=mesh.halfedges.euler_characteristic)
     E = len(mesh.edges)
     if fraction < 0.5:
         assert (out.n_vertices, len(out.edges), out.n_faces) == (2 * E, 3 * E, mesh.n_faces + mesh.n_vertices)
@@ -96,7 +97,7 @@ def test_truncation_keeps_the_euler_characteristic_closedness_and_orientation(fr
 
 def test_truncation_of_a_torus_keeps_genus_one():
     out = filters.truncate(shapes.torus())
-    _check_closed_oriented(out, chi=0)
+    check_closed_oriented(out, chi=0)
 
 
 def test_an_open_mesh_keeps_its_outline_and_boundary_count():

@@ -12,7 +12,7 @@ __all__ = ["truncate"]
 
 
 def truncate(mesh: Mesh, *, fraction: float = 1 / 3) -> Mesh:
-    """Cut every vertex off by the plane through the points at ``fraction`` of its edges: the truncation t of a polyhedron.
+    """Cut every vertex off through the points at ``fraction`` of its edges: the truncation t of a polyhedron.
 
     Each half-edge h from v to w gets a new vertex p_h = v + τ (w − v), τ = ``fraction``.  Every
     n-gon becomes a 2n-gon (p_h, p_twin(h) along each of its edges), and every vertex of valence

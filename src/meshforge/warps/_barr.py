@@ -47,10 +47,7 @@ def twist(mesh: Mesh, *, angle: float, axis="z", center=None) -> Mesh:
     center : (3,) array_like, optional
         A point of the twist axis (where θ = 0); default the centre of the bounding box.
     """
-    a = axis_index("axis", axis)
-    u, v = (a + 1) % 3, (a + 2) % 3
-    c = center_of(mesh, "center", center)
-    length = _extent(mesh, a)
+    a, u, v, c, length = _frame(mesh, axis, center)
     k = math.radians(check_real("twist angle", angle)) / length if length > 0 else 0.0
 
     def point_map(p, jacobian):
@@ -94,10 +91,7 @@ def taper(mesh: Mesh, *, factor: float, axis="z", center=None) -> Mesh:
     center : (3,) array_like, optional
         A point of the taper axis (where r = 1); default the centre of the bounding box.
     """
-    a = axis_index("axis", axis)
-    u, v = (a + 1) % 3, (a + 2) % 3
-    c = center_of(mesh, "center", center)
-    length = _extent(mesh, a)
+    a, u, v, c, length = _frame(mesh, axis, center)
     f = check_real("taper factor", factor)
     rate = f / length if length > 0 else 0.0
     if mesh.n_vertices and rate:
@@ -207,6 +201,12 @@ def _check_bend_fold(mesh, k, angle, a, b, c, y_lo, y_hi, length) -> None:
     raise ParameterError(
         f"bend angle {angle} puts the centre of curvature (radius {1 / abs(k):.6g}) inside the mesh, which would "
         f"fold; accepted for this mesh and region: {lo:.6g} < angle < {hi:.6g} degrees")
+
+
+def _frame(mesh: Mesh, axis, center):
+    """(a, u, v, centre, L): the axis, the two others in cyclic order, the checked centre and the extent."""
+    a = axis_index("axis", axis)
+    return a, (a + 1) % 3, (a + 2) % 3, center_of(mesh, "center", center), _extent(mesh, a)
 
 
 def _region(mesh: Mesh, a: int, region) -> tuple[float, float]:
