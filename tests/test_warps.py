@@ -301,3 +301,26 @@ def test_normal_attributes_follow_the_inverse_transpose_of_the_jacobian(warp):
     moved_normals = out.vertex_attributes["normal"][:30]
     triangle_normals = out.face_normals
     np.testing.assert_allclose(moved_normals, triangle_normals, atol=1e-5)
+
+
+@given(angle=st.floats(-720, 720), axis=st.sampled_from("xyz"))
+@settings(max_examples=30, deadline=None)
+def test_twisting_back_by_the_opposite_angle_restores_the_mesh(angle, axis):
+    mesh = shapes.torus(n_major=16, n_minor=8)
+    back = warps.twist(warps.twist(mesh, angle=angle, axis=axis), angle=-angle, axis=axis)
+    np.testing.assert_allclose(back.vertices, mesh.vertices, atol=1e-12 * (1 + abs(angle)))
+
+
+@given(angle=st.floats(-400, 400), lo=st.floats(0.0, 1.5), width=st.floats(0.5, 2.5))
+@settings(max_examples=30, deadline=None)
+def test_an_accepted_bend_keeps_the_bar_closed_and_outward(angle, lo, width):
+    region = (lo, lo + width)
+    try:
+        out = warps.bend(BAR, angle=angle, axis="z", toward="x", region=region)
+    except ParameterError as error:  # refused only when the centre of curvature falls inside the bar
+        k = np.radians(angle) / width
+        assert abs(k) * 0.5 >= 1 - 1e-12, error
+        return
+    assert out.halfedges.is_closed and out.volume > 0
+    # the map's Jacobian determinant 1 − k x is positive on the bar: volume stays within its bounds
+    assert out.volume == pytest.approx(BAR.volume, rel=0.05)
