@@ -125,3 +125,10 @@ def test_vertex_attributes_are_interpolated_along_the_edges():
 def test_a_fraction_outside_0_to_one_half_is_refused(fraction):
     with pytest.raises(ParameterError, match="fraction"):
         filters.truncate(shapes.cube(), fraction=fraction)
+
+
+@pytest.mark.parametrize("mesh", [mf.Mesh(np.zeros((0, 3))), mf.Mesh(np.random.default_rng(0).random((5, 3)))],
+                         ids=["empty", "points only"])
+def test_a_mesh_without_faces_truncates_and_bevels_to_an_empty_mesh(mesh):
+    assert filters.truncate(mesh).n_faces == 0
+    assert filters.bevel(mesh).n_faces == 0

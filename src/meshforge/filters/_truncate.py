@@ -80,7 +80,9 @@ def truncate(mesh: Mesh, *, fraction: float = 1 / 3) -> Mesh:
     flat[position] = point_of[rings.halfedge]
     flat[offsets[boundary + 1] - 1] = vertex_point[boundary]
     keep = (counts >= 3) & (rings.valence > 0)
-    first_face = np.where(rings.valence > 0, rings.face[np.minimum(rings.offsets[:-1], len(rings.face) - 1)], 0)
+    first_face = np.zeros(mesh.n_vertices, np.int64)  # a vertex polygon takes the first face around it
+    used = rings.valence > 0
+    first_face[used] = rings.face[rings.offsets[:-1][used]]
     vertex_faces = (flat[np.repeat(keep, counts)], counts[keep], first_face[keep])
 
     vertex = {}
