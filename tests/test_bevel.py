@@ -137,3 +137,20 @@ def test_bevel_of_the_cube_at_width_0_4_is_pmps_chamfer_cube():
     theirs = reference.vertices[np.lexsort(reference.vertices.T)]
     np.testing.assert_allclose(ours, theirs, atol=1e-12)
     np.testing.assert_allclose(out.volume, reference.volume, rtol=1e-12)
+
+
+def test_clamp_accepts_any_width_and_stops_corners_before_they_meet():
+    cube = shapes.cube()
+    out, report = filters.bevel(cube, width=5.0, clamp=True, return_report=True)
+    assert report.clamped_corners == 24
+    # every corner stops (just short of) the middle of its edges: the octahedron of the face centres
+    assert out.volume == pytest.approx(4 / 3, rel=1e-6)
+    _check_closed_oriented(out)
+    control = mf.data.load("spot_control")  # one edge of 0.0036: width 0.02 is refused without clamp
+    with pytest.raises(ParameterError, match="width must be"):
+        filters.bevel(control, width=0.02)
+    clamped, report = filters.bevel(control, width=0.02, clamp=True, return_report=True)
+    _check_closed_oriented(clamped)
+    assert 0 < report.clamped_corners < clamped.n_vertices // 4
+    unclamped = filters.bevel(cube, width=0.3, clamp=True)
+    np.testing.assert_array_equal(unclamped.vertices, filters.bevel(cube, width=0.3).vertices)

@@ -4,7 +4,7 @@ Each beveled edge becomes a strip of faces at --width from the old edge in its t
 and each vertex where three or more bevels meet becomes a polygon: bevelling every edge of a
 cube gives the 26 faces of a rhombicuboctahedron.  --width is a length; the default is 0.1 of
 the mean edge length (or half the widest the mesh accepts, if that is smaller), and a width at
-which corners would pass each other along an edge is refused with the limit.  Faces away from
+which corners would pass each other along an edge is refused with the limit, unless --clamp.  Faces away from
 beveled edges are unchanged.  The output is a polygon mesh: write OBJ, OFF or PLY.  See docs/filters.md.
 
 Examples:
@@ -31,6 +31,9 @@ def add_arguments(parser) -> None:
                              "edge length)")
     parser.add_argument("--feature-angle", dest="feature_angle", type=float, metavar="DEG",
                         help="bevel only edges whose dihedral angle exceeds DEG degrees (default: every edge)")
+    parser.add_argument("--clamp", action="store_true",
+                        help="accept any width: corners that would pass a neighbour stop just short of it "
+                             "(the bevel narrows near short edges) instead of the width being refused")
     add_ascii_flag(parser)
     add_json_flag(parser)
 
@@ -60,7 +63,7 @@ def prepare(args):
 
     def operation(mesh, advance=None):
         start = time.perf_counter()
-        out, report = bevel(mesh, width=width, feature_angle=angle, return_report=True)
+        out, report = bevel(mesh, width=width, feature_angle=angle, clamp=args.clamp, return_report=True)
         seconds = time.perf_counter() - start
         if advance is not None:
             advance()

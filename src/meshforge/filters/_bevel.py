@@ -26,12 +26,15 @@ class BevelReport:
     """The widest bevel this mesh and edge selection accept (exclusive)."""
     beveled_edges: int
     """Number of edges chamfered."""
+    clamped_corners: int = 0
+    """With ``clamp=True``: the new corners placed closer than ``width`` (to stay clear of their neighbours)."""
 
     def to_dict(self) -> dict:
-        return {"width": self.width, "max_width": self.max_width, "beveled_edges": self.beveled_edges}
+        return {"width": self.width, "max_width": self.max_width, "beveled_edges": self.beveled_edges,
+                "clamped_corners": self.clamped_corners}
 
 
-def bevel(mesh: Mesh, *, width: float | None = None, feature_angle: float | None = None,
+def bevel(mesh: Mesh, *, width: float | None = None, feature_angle: float | None = None, clamp: bool = False,
           return_report: bool = False):
     """Chamfer edges: each beveled edge becomes a strip face of width ``width`` between its two shrunk faces.
 
@@ -62,7 +65,8 @@ def bevel(mesh: Mesh, *, width: float | None = None, feature_angle: float | None
     face attributes from the face each new face borders; corner attributes are dropped.
 
     The widest width with no corner passing another along an edge is computed exactly (all
-    corners move linearly in w): a larger ``width`` is refused.
+    corners move linearly in w): a larger ``width`` is refused, unless ``clamp`` (Blender's
+    *clamp overlap*) places each corner that would pass a neighbour at its own largest width instead.
 
     Offset construction as in Blender's *Bevel* modifier; J. H. Conway, H. Burgiel,
     C. Goodman-Strauss, *The Symmetries of Things*, A K Peters 2008, ch. 21 (expansion);
@@ -78,6 +82,10 @@ def bevel(mesh: Mesh, *, width: float | None = None, feature_angle: float | None
     feature_angle : float, optional
         Bevel only the edges whose dihedral angle exceeds this many degrees
         (:func:`meshforge.geometry.features.sharp_edges`); default every interior edge.
+    clamp : bool, default False
+        Accept any width: a corner that would pass a neighbour along a face side stops just
+        short of meeting it (the width at which the forward parts of the two corners' moves
+        fill the side), so the bevel narrows locally near short edges instead of being refused.
     return_report : bool, default False
         Also return a :class:`BevelReport`.
     """
@@ -99,12 +107,15 @@ def bevel(mesh: Mesh, *, width: float | None = None, feature_angle: float | None
                                  "unbeveled edge in line with a beveled one, at a cut vertex)")
     else:
         width = check_real("width", width, minimum=0.0, exclusive=True)
-        if beveled.any() and not width < max_width:
+        if beveled.any() and not width < max_width and not clamp:
             raise ParameterError(f"width must be > 0 and < {max_width:.6g} on this mesh (wider, corners would pass "
                                  f"each other along an edge), got {width!r}")
-    result = plan.build(width)
+    if not isinstance(clamp, bool):
+        raise ParameterError(f"clamp must be True or False, got {clamp!r}")
+    widths = np.minimum(width, plan.corner_limits()) if clamp else np.full(len(plan.delta), width)
+    result = plan.build(widths)
     if return_report:
-        return result, BevelReport(float(width), float(max_width), int(beveled.sum()))
+        return result, BevelReport(float(width), float(max_width), int(beveled.sum()), int(np.sum(widths < width)))
     return result
 
 
@@ -204,15 +215,37 @@ class _Plan:
         limits[bad] = 0.0
         return float(limits.min()) if len(limits) else np.inf
 
+    def corner_limits(self) -> np.ndarray:
+        """(sectors,) the largest width of each new corner for which, on every face side it ends,
+        the positive parts of the two corners' moves along the side stay within it."""
+        he = self.he
+        h = np.flatnonzero(np.asarray(he.he_face) >= 0)
+        nxt = np.asarray(he.he_next, np.int64)[h]
+        u = self.direction[h]
+        with np.errstate(invalid="ignore"):
+            ahead = np.maximum(np.einsum("ij,ij->i", self.corner_delta(h), u), 0.0)
+            back = np.maximum(-np.einsum("ij,ij->i", self.corner_delta(nxt), u), 0.0)
+            total = ahead + back
+            side = np.where(total > 0, self.length[h] / np.where(total > 0, total, 1.0), np.inf)
+        side[~np.isfinite(total)] = 0.0
+        limits = np.full(len(self.delta), np.inf)
+        for corner in (h, nxt):
+            sector = self.slot_sector[self.rings.slot_of[corner]]
+            cut = sector >= 0
+            np.minimum.at(limits, sector[cut], side[cut])
+        return limits * (1.0 - 1e-9)
+
     def corner_vertex(self, h: np.ndarray) -> np.ndarray:
         """The new vertex of the corner with outgoing half-edge h: its sector's, or the old vertex."""
         sector = self.slot_sector[self.rings.slot_of[h]]
         return np.where(sector >= 0, self.mesh.n_vertices + sector, self.frm[h])
 
-    def build(self, width: float) -> Mesh:
+    def build(self, widths: np.ndarray) -> Mesh:
+        """The bevelled mesh with each new corner at its width (one per sector)."""
         mesh, he, rings = self.mesh, self.he, self.rings
         P = mesh.vertices
-        vertices = np.concatenate([P, P[self.sector_owner] + width * self.delta])
+        moves = np.where(widths[:, None] > 0, widths[:, None] * self.delta, 0.0)  # a corner held at 0 stays put
+        vertices = np.concatenate([P, P[self.sector_owner] + moves])
 
         corner_he = np.asarray(he.corner_halfedge, np.int64)
         old = (self.corner_vertex(corner_he), mesh.face_degrees, np.arange(mesh.n_faces))
