@@ -154,3 +154,22 @@ def test_clamp_accepts_any_width_and_stops_corners_before_they_meet():
     assert 0 < report.clamped_corners < clamped.n_vertices // 4
     unclamped = filters.bevel(cube, width=0.3, clamp=True)
     np.testing.assert_array_equal(unclamped.vertices, filters.bevel(cube, width=0.3).vertices)
+
+
+@pytest.mark.parametrize("folded", [False, True])
+def test_uvs_move_with_their_corners_inside_the_faces(folded):
+    # uv = the flat grid's (x, y); folded: the half x > 1/2 turned up 90° about the line x = 1/2, so the
+    # fold is the one sharp line and each new corner's uv is its position unfolded
+    grid = shapes.grid(6, 6, quads=True)
+    flat = grid.vertices
+    v = flat.copy()
+    if folded:
+        right = flat[:, 0] > 0.5 + 1e-9
+        v[right] = np.stack([np.full(right.sum(), 0.5), flat[right, 1], flat[right, 0] - 0.5], axis=1)
+    mesh = grid.copy_with(vertices=v, corner_attributes={"uv": flat[grid.face_indices][:, :2].copy()})
+    out = filters.bevel(mesh, width=0.04, feature_angle=30 if folded else None)
+    p = out.vertices[out.face_indices]
+    unfolded = np.where(p[:, 2:3] > 1e-12, np.stack([0.5 + p[:, 2], p[:, 1]], axis=1), p[:, :2])
+    np.testing.assert_allclose(out.corner_attributes["uv"], unfolded, atol=1e-12)
+    if folded:
+        assert out.n_faces == mesh.n_faces + 6 + 2  # a strip along each of the fold's 6 edges, a triangle at its ends

@@ -132,3 +132,12 @@ def test_a_fraction_outside_0_to_one_half_is_refused(fraction):
 def test_a_mesh_without_faces_truncates_and_bevels_to_an_empty_mesh(mesh):
     assert filters.truncate(mesh).n_faces == 0
     assert filters.bevel(mesh).n_faces == 0
+
+
+@pytest.mark.parametrize("fraction", [0.25, 0.5])
+def test_uvs_are_interpolated_inside_the_faces(fraction):
+    # a planar map u = x, v = y on a flat grid: every new corner's uv is its position
+    grid = shapes.grid(4, 3, quads=True)
+    mesh = grid.copy_with(corner_attributes={"uv": grid.vertices[grid.face_indices][:, :2].copy()})
+    out = filters.truncate(mesh, fraction=fraction)
+    np.testing.assert_allclose(out.corner_attributes["uv"], out.vertices[out.face_indices][:, :2], atol=1e-15)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import ParameterError, check_real
 from ..mesh import Mesh
-from ._polygons import Rings, build_mesh, drop_repeats, offsets_of
+from ._polygons import Rings, build_mesh, corner_of_halfedge, drop_repeats, offsets_of
 
 __all__ = ["bevel", "BevelReport"]
 
@@ -62,7 +62,9 @@ def bevel(mesh: Mesh, *, width: float | None = None, feature_angle: float | None
     Boundary: boundary edges are never beveled (they have one face); a cut boundary vertex
     keeps its position as a corner of its vertex polygon, so the outline is kept.  Isolated
     vertices are dropped.  Vertex attributes are copied from the vertex a corner belongs to,
-    face attributes from the face each new face borders; corner attributes are dropped.
+    face attributes from the face each new face borders; float corner attributes (UVs) move with
+    their corners inside each old face (the move written over the corner's two face edges), and
+    the new faces' corners take the values of the old faces' corners they came from.
 
     The widest width with no corner passing another along an edge is computed exactly (all
     corners move linearly in w): a larger ``width`` is refused, unless ``clamp`` (Blender's
@@ -248,15 +250,20 @@ class _Plan:
         vertices = np.concatenate([P, P[self.sector_owner] + moves])
 
         corner_he = np.asarray(he.corner_halfedge, np.int64)
-        old = (self.corner_vertex(corner_he), mesh.face_degrees, np.arange(mesh.n_faces))
+        corner_values = self._corner_values(vertices, corner_he)
+        old = (self.corner_vertex(corner_he), mesh.face_degrees, np.arange(mesh.n_faces), corner_values)
 
         he_next = np.asarray(he.he_next, np.int64)
         e = np.flatnonzero(self.beveled)
         h, g = 2 * e, 2 * e + 1
         strips = np.stack([self.corner_vertex(he_next[h]), self.corner_vertex(h),
                            self.corner_vertex(he_next[g]), self.corner_vertex(g)], axis=1)
-        strip_flat, strip_degrees = drop_repeats(strips)
-        edge_faces = (strip_flat, strip_degrees, rings.face[rings.slot_of[h]])
+        strip_flat, strip_degrees, kept = drop_repeats(strips)
+        corner_of = corner_of_halfedge(he, mesh.n_corners)
+        strip_corners = np.stack([corner_of[he_next[h]], corner_of[h], corner_of[he_next[g]], corner_of[g]],
+                                 axis=1)[kept]
+        edge_faces = (strip_flat, strip_degrees, rings.face[rings.slot_of[h]],
+                      {name: values[strip_corners] for name, values in corner_values.items()})
 
         # Vertex polygons: the sectors in ring order, closed through the vertex on the boundary.
         cut = np.flatnonzero(self.moving)
@@ -272,9 +279,45 @@ class _Plan:
         flat[offsets[1:][closing > 0] - 1] = cut[closing > 0]
         source = rings.face[self.sector_slot[np.minimum(first_sector, max(len(self.sector_slot) - 1, 0))]] \
             if len(self.sector_slot) else np.zeros(len(cut), np.int64)
-        vertex_faces = (flat, counts, source)
+        # a sector's corner takes its value in the sector's first face; the closing vertex its own there
+        first_corner = corner_of[rings.halfedge[self.sector_slot]]
+        closing_corner = corner_of[rings.halfedge[rings.offsets[cut[closing > 0]]]]
+        ring_values = {}
+        for name, values in corner_values.items():
+            flat_values = np.zeros((len(flat), *values.shape[1:]), values.dtype)
+            flat_values[offsets[polygon] + rank] = values[first_corner]
+            flat_values[offsets[1:][closing > 0] - 1] = mesh.corner_attributes[name][closing_corner]
+            ring_values[name] = flat_values
+        vertex_faces = (flat, counts, source, ring_values)
 
         vertex = {name: np.concatenate([values, values[self.sector_owner]])
                   for name, values in mesh.vertex_attributes.items()}
         return build_mesh(vertices, [old, edge_faces, vertex_faces], vertex_attributes=vertex,
                           face_attributes=dict(mesh.face_attributes))
+
+    def _corner_values(self, vertices: np.ndarray, corner_he: np.ndarray) -> dict:
+        """Float corner attributes (UVs) at the old faces' moved corners: the move d of corner c
+        written as α e₁ + β e₂ over its face's two edges (least squares), applied to the values."""
+        mesh = self.mesh
+        floats = {n: v for n, v in mesh.corner_attributes.items() if v.dtype.kind == "f"}
+        if not floats:
+            return {}
+        P = mesh.vertices
+        nxt = mesh.corner_next.astype(np.int64)
+        prv = np.empty_like(nxt)
+        prv[nxt] = np.arange(len(nxt))
+        idx = mesh.face_indices
+        d = vertices[self.corner_vertex(corner_he)] - P[idx]
+        e1, e2 = P[idx[nxt]] - P[idx], P[idx[prv]] - P[idx]
+        a, b, c = (np.einsum("ij,ij->i", x, y) for x, y in ((e1, e1), (e1, e2), (e2, e2)))
+        r1, r2 = np.einsum("ij,ij->i", d, e1), np.einsum("ij,ij->i", d, e2)
+        det = a * c - b * b
+        ok = det > 1e-12 * a * c
+        alpha = np.divide(c * r1 - b * r2, det, out=np.zeros_like(det), where=ok)
+        beta = np.divide(a * r2 - b * r1, det, out=np.zeros_like(det), where=ok)
+        out = {}
+        for name, values in floats.items():
+            shape = (-1,) + (1,) * (values.ndim - 1)
+            moved = values + alpha.reshape(shape) * (values[nxt] - values) + beta.reshape(shape) * (values[prv] - values)
+            out[name] = moved.astype(values.dtype)
+        return out

@@ -31,25 +31,36 @@ def offsets_of(counts: np.ndarray) -> np.ndarray:
     return offsets
 
 
-def drop_repeats(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(flat corners, degrees) of the cyclic polygons ``rows`` (k, d) with consecutive repeats removed."""
+def drop_repeats(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(flat corners, degrees, kept (k, d) mask) of the cyclic polygons ``rows`` (k, d) with
+    consecutive repeats removed."""
     keep = rows != np.roll(rows, 1, axis=1)
-    degrees = keep.sum(axis=1)
-    return rows[keep], degrees
+    return rows[keep], keep.sum(axis=1), keep
+
+
+def corner_of_halfedge(he, n_corners: int) -> np.ndarray:
+    """(H,) the corner whose side is each half-edge (the inverse of ``corner_halfedge``), −1 on the boundary."""
+    corner = np.full(he.n_halfedges, -1, np.int64)
+    corner[np.asarray(he.corner_halfedge, np.int64)] = np.arange(n_corners)
+    return corner
 
 
 def build_mesh(vertices: np.ndarray, pieces, *, vertex_attributes: dict, face_attributes: dict) -> Mesh:
-    """A mesh from face pieces ``(flat corners, degrees, face attribute rows)``, polygons of fewer
-    than three corners dropped and unreferenced vertices removed (renumbered in order)."""
-    flats, degrees, sources = [], [], []
-    for flat, degree, source in pieces:
+    """A mesh from face pieces ``(flat corners, degrees, face attribute rows, corner attributes)``,
+    polygons of fewer than three corners dropped and unreferenced vertices removed (renumbered in
+    order).  A corner attribute is kept when every piece has it."""
+    flats, degrees, sources, corners = [], [], [], []
+    for flat, degree, source, corner in pieces:
         degree = np.asarray(degree, np.int64)
         good = degree >= 3
         if not good.all():
-            flat, degree, source = flat[np.repeat(good, degree)], degree[good], source[good]
+            kept = np.repeat(good, degree)
+            flat, degree, source = flat[kept], degree[good], source[good]
+            corner = {name: values[kept] for name, values in corner.items()}
         flats.append(np.asarray(flat, np.int64))
         degrees.append(degree)
         sources.append(np.asarray(source, np.int64))
+        corners.append(corner)
     flat = np.concatenate(flats)
     degree = np.concatenate(degrees)
     source = np.concatenate(sources)
@@ -58,5 +69,8 @@ def build_mesh(vertices: np.ndarray, pieces, *, vertex_attributes: dict, face_at
     renumber = np.cumsum(used) - 1
     vertex = {name: values[used] for name, values in vertex_attributes.items()}
     face = {name: values[source] for name, values in face_attributes.items()}
+    shared = set.intersection(*(set(c) for c in corners)) if corners else set()
+    corner = {name: np.concatenate([c[name] for c in corners]) for name in corners[0] if name in shared} \
+        if corners else {}
     return Mesh(vertices[used], renumber[flat].astype(INDEX_DTYPE), face_offsets=offsets_of(degree),
-                vertex_attributes=vertex, face_attributes=face)
+                vertex_attributes=vertex, face_attributes=face, corner_attributes=corner)

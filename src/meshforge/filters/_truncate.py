@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import check_real
 from ..mesh import Mesh
-from ._polygons import Rings, build_mesh, offsets_of
+from ._polygons import Rings, build_mesh, corner_of_halfedge, offsets_of
 
 __all__ = ["truncate"]
 
@@ -29,7 +29,8 @@ def truncate(mesh: Mesh, *, fraction: float = 1 / 3) -> Mesh:
     vertex itself, so the outline of an open mesh is kept (its edges are split into three).
     Isolated vertices are dropped.  Float vertex attributes are interpolated along the edges,
     others taken from the nearer end; face attributes are copied (a vertex polygon takes those
-    of the first face around its vertex); corner attributes are dropped.
+    of the first face around its vertex); float corner attributes (UVs) are interpolated inside
+    the old face each new corner lies in (a vertex polygon's corners along their edges' faces).
 
     J. H. Conway, H. Burgiel, C. Goodman-Strauss, *The Symmetries of Things*, A K Peters 2008,
     ch. 21 (the operations t and a); G. W. Hart, *Conway Notation for Polyhedra*, 1998.
@@ -90,5 +91,35 @@ def truncate(mesh: Mesh, *, fraction: float = 1 / 3) -> Mesh:
         a, b = values[ends[0]], values[ends[1]]
         moved = (a + tau * (b - a)).astype(values.dtype) if values.dtype.kind == "f" else a
         vertex[name] = np.concatenate([moved, values[boundary]])
-    return build_mesh(vertices, [(face_flat, face_degrees, np.arange(mesh.n_faces)), vertex_faces],
+    face_corners, ring_corners = _corner_values(mesh, he, rings, tau, rectify, position, offsets, boundary,
+                                                counts, keep)
+    return build_mesh(vertices, [(face_flat, face_degrees, np.arange(mesh.n_faces), face_corners),
+                                 (*vertex_faces, ring_corners)],
                       vertex_attributes=vertex, face_attributes=dict(mesh.face_attributes))
+
+
+def _corner_values(mesh, he, rings, tau, rectify, position, offsets, boundary, counts, keep):
+    """Float corner attributes (UVs) of the old faces' and the vertex polygons' corners, each
+    interpolated inside one old face: the point of half-edge h takes τ of the way along h in the
+    face left of h (its twin's face for a boundary half-edge)."""
+    corner_of = corner_of_halfedge(he, mesh.n_corners)
+    nxt = mesh.corner_next.astype(np.int64)
+    own, twin = corner_of[rings.halfedge], corner_of[rings.halfedge ^ 1]
+    inside = own >= 0
+    start, toward = np.where(inside, own, nxt[twin]), np.where(inside, nxt[own], twin)
+    c = np.arange(mesh.n_corners)
+    faces, rings_out = {}, {}
+    for name, values in mesh.corner_attributes.items():
+        if values.dtype.kind != "f":
+            continue
+
+        def along(a, b, values=values):
+            return (values[a] + tau * (values[b] - values[a])).astype(values.dtype)
+
+        faces[name] = along(c, nxt) if rectify else \
+            np.stack([along(c, nxt), along(nxt, c)], axis=1).reshape(-1, *values.shape[1:])
+        flat = np.zeros((int(counts.sum()), *values.shape[1:]), values.dtype)
+        flat[position] = along(start, toward)
+        flat[offsets[boundary + 1] - 1] = values[corner_of[rings.halfedge[rings.offsets[boundary]]]]
+        rings_out[name] = flat[np.repeat(keep, counts)]
+    return faces, rings_out
