@@ -318,6 +318,7 @@ class _Plan:
         out = {}
         for name, values in floats.items():
             shape = (-1,) + (1,) * (values.ndim - 1)
-            moved = values + alpha.reshape(shape) * (values[nxt] - values) + beta.reshape(shape) * (values[prv] - values)
+            moved = (values + alpha.reshape(shape) * (values[nxt] - values)
+                     + beta.reshape(shape) * (values[prv] - values))
             out[name] = moved.astype(values.dtype)
         return out
