@@ -40,6 +40,7 @@ CONTEXT = {
     "spectral": {"--band": ["--filter", "enhance"], "--gain": ["--filter", "enhance"]},
     "sharpen": {"--mu": ["--method", "taubin"], "--alpha": ["--method", "hc"], "--beta": ["--method", "hc"],
                 "--time-step": ["--method", "implicit"]},
+    "warp": {"--region": ["--bend", "30"]},
     "repair": {flag: ["--volumetric"] for flag in ("--voxel-size", "--resolution", "--close", "--open",
                                                    "--target-faces")},
 }
@@ -95,6 +96,7 @@ def _base(command: str, flag: str, files) -> list[str]:
         "normals": [sphere, "-o", out], "orient": [sphere, "-o", out], "repair": [sphere, "-o", out], "holes": [sphere],
         "smooth": [sphere, "-o", out], "subdivide": [sphere, "-o", out, "--scheme", "loop"],
         "spectral": [sphere, "-o", out, "--modes", "10"], "sharpen": [sphere, "-o", out],
+        "warp": [sphere, "-o", out, "--twist", "30"], "truncate": [sphere, "-o", out], "bevel": [sphere, "-o", out],
         "decimate": [sphere, "-o", out] + ([] if flag in ("--target-faces", "--ratio") else ["--ratio", "0.5"]),
         "remesh": [sphere, "-o", out, "--iterations", "2"] + (["--adaptive"] if flag in (
             "--max-error", "--min-length", "--max-length") else []),
@@ -206,6 +208,9 @@ def _mesh_cases():
         "spectral": [["-o", "{out}.ply", "--modes", "10"], ["-o", "{out}.ply", "--modes", "10", "--filter", "enhance"],
                      ["-o", "{out}.ply", "--modes", "10", "--weights", "uniform"]],
         "sharpen": [["-o", "{out}.ply"], ["-o", "{out}.ply", "--method", "taubin", "--iterations", "3"]],
+        "warp": [["-o", "{out}.ply", "--twist", "45"], ["-o", "{out}.ply", "--mirror", "--axis", "x", "--bend", "30"]],
+        "truncate": [["-o", "{out}.ply"]],
+        "bevel": [["-o", "{out}.ply"], ["-o", "{out}.ply", "--feature-angle", "30"]],
         "decimate": [["-o", "{out}.ply", "--ratio", "0.5"], ["-o", "{out}.ply", "--ratio", "0.5", "--operator",
                                                               "vertex-removal"]],
         "remesh": [["-o", "{out}.ply"], ["-o", "{out}.ply", "--adaptive", "--iterations", "3"]],
