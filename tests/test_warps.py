@@ -21,7 +21,7 @@ from meshforge.errors import ParameterError
 
 
 def _closed_bar():
-    """A closed quad box [−0.5, 0.5]² × [0, 4] with 16 slices along z (a bar to twist and bend)."""
+    """A closed quad box [−0.5, 0.5]² × [0, 4] with 8 slices along z (a bar to twist and bend)."""
     from meshforge import subdivision
 
     box = warps.scale(shapes.cube(), factor=[0.5, 0.5, 2.0], center=[0, 0, 0])
@@ -29,6 +29,8 @@ def _closed_bar():
 
 
 BAR = _closed_bar()
+SLICE = 0.5
+"""Length of the bar's slices along z."""
 
 
 # ---------------------------------------------------------------------- identity at zero
@@ -322,5 +324,9 @@ def test_an_accepted_bend_keeps_the_bar_closed_and_outward(angle, lo, width):
         assert abs(k) * 0.5 >= 1 - 1e-12, error
         return
     assert out.halfedges.is_closed and out.volume > 0
-    # the map's Jacobian determinant 1 − k x is positive on the bar: volume stays within its bounds
-    assert out.volume == pytest.approx(BAR.volume, rel=0.05)
+    # Barr's bend keeps the volume of the solid (its Jacobian determinant 1 − k x averages to 1
+    # across the bar); the polygon bar loses what its chords cut off: each slice of length h
+    # turns by φ = |k| h, and a chord-polygon keeps sin(φ)/φ of an annular sector.
+    k = np.radians(angle) / width
+    kept = np.sinc(abs(k) * SLICE / np.pi)
+    assert BAR.volume * kept * (1 - 1e-3) <= out.volume <= BAR.volume * (1 + 1e-3)
