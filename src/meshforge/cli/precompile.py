@@ -35,6 +35,8 @@ def tour_steps():
         ("smoothing", _tour_smoothing),
         ("hole filling", _tour_holes),
         ("decimation", _tour_decimation),
+        ("remeshing", _tour_remeshing),
+        ("deformation", _tour_deformation),
         ("rendering", _tour_render),
         ("volumes", _tour_volume),
     ]
@@ -161,6 +163,28 @@ def _tour_decimation():
     decimation.precompile_tour()
     _vertex_removal.precompile_tour()
     progressive.precompile_tour()
+
+
+def _tour_remeshing():
+    from .. import data, remeshing
+
+    cube = data.load("chamfer_cube")  # feature lines and corners: every pass, both projections
+    remeshing.isotropic(cube, relative_length=0.8, iterations=1)
+    remeshing.adaptive(cube, iterations=1)
+
+
+def _tour_deformation():
+    import numpy as np
+
+    from .. import deformation, shapes
+
+    bar = shapes.cylinder(n_around=8, n_along=4)
+    top = np.flatnonzero(bar.vertices[:, 2] > bar.vertices[:, 2].max() - 1e-9)
+    bottom = np.flatnonzero(bar.vertices[:, 2] < bar.vertices[:, 2].min() + 1e-9)
+    handles = {int(v): bar.vertices[v] + (0.1, 0.0, 0.0) for v in top}
+    for method in ("naive", "lse", "arap"):
+        deformation.laplacian_edit(bar, handles=handles, anchors=bottom, method=method, iterations=2)
+    deformation.laplacian_edit(bar, handles=handles, anchors=bottom, method="arap", energy="spokes", iterations=2)
 
 
 def _tour_render():
