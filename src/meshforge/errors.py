@@ -10,6 +10,8 @@ The module imports nothing heavy (numpy only when an error listing elements is r
 
 from __future__ import annotations
 
+import math
+
 __all__ = [
     "MeshError",
     "ParameterError",
@@ -137,6 +139,19 @@ class NotSolidError(MeshError, ValueError):
 
 class MissingDependencyError(MeshError, ImportError):
     """An optional package a function needs is not installed; the message names the pip extra."""
+
+
+def check_interval(name: str, value, *, names: str = "low, high") -> tuple[float, float]:
+    """``value`` as two finite floats ``(low, high)`` with low < high, or :class:`ParameterError`
+    naming ``name``, the value and what is accepted (``names`` names the two ends)."""
+    try:
+        low, high = (float(x) for x in value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be two numbers ({names}), got {value!r}") from None
+    if not (math.isfinite(low) and math.isfinite(high) and low < high):
+        first, second = (part.strip() for part in names.split(","))
+        raise ParameterError(f"{name} must be two finite numbers {first} < {second}, got {value!r}")
+    return low, high
 
 
 def check_real(name: str, value, *, minimum: float | None = None, exclusive: bool = False,

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, check_interval
 from .surface import SURFACE_COLOR
 
 __all__ = ["COLORMAPS", "FIELDS", "colormap_table", "parse_color", "check_range", "Coloring", "resolve_coloring", "shared_range"]
@@ -186,13 +186,7 @@ def _array(mesh, triangulated, values, title) -> Coloring:
 
 def check_range(value_range) -> tuple[float, float]:
     """``(low, high)`` as floats, or a ParameterError."""
-    try:
-        low, high = (float(v) for v in value_range)
-    except (TypeError, ValueError):
-        raise ParameterError(f"value_range must be two numbers (low, high), got {value_range!r}") from None
-    if not (np.isfinite(low) and np.isfinite(high) and low < high):
-        raise ParameterError(f"value_range must be two finite numbers with low < high, got {value_range!r}")
-    return low, high
+    return check_interval("value_range", value_range)
 
 
 def shared_range(colorings: list[Coloring], value_range=None) -> tuple[float, float]:

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ..errors import ParameterError, check_real
+from ..errors import ParameterError, check_interval, check_real
 from ..mesh import Mesh
 from ._apply import apply_point_map, axis_index, center_of
 
@@ -214,13 +214,7 @@ def _region(mesh: Mesh, a: int, region) -> tuple[float, float]:
         if not mesh.n_vertices:
             return 0.0, 0.0
         return float(mesh.bounds[0, a]), float(mesh.bounds[1, a])
-    try:
-        lo, hi = (float(x) for x in region)
-    except (TypeError, ValueError):
-        raise ParameterError(f"region must be two numbers (y_min, y_max), got {region!r}") from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ParameterError(f"region must be two finite numbers y_min < y_max, got {region!r}")
-    return lo, hi
+    return check_interval("region", region, names="y_min, y_max")
 
 
 def _extent(mesh: Mesh, a: int) -> float:
