@@ -127,3 +127,13 @@ def test_group_equal_rows_of_many_float32_positions_matches_numpy_unique():
     assert len(first) == len(unique)
     assert np.array_equal(np.sort(first), np.sort(numpy_first))
     assert np.array_equal(rows[first][inverse], rows)
+
+
+def test_morton_codes_of_a_subnormally_thin_box_give_that_axis_no_bits():
+    # top / extent overflows for a subnormal extent: found by the remeshing invariant test.
+    points = np.array([[0.0, 0.0, 0.0], [1.0, 1e-310, 0.0], [0.5, 0.0, 1.0]])
+    with np.errstate(all="raise"):
+        codes = morton_codes(points, bits=4)
+    flat = points.copy()
+    flat[:, 1] = 0.0
+    assert codes.tolist() == morton_codes(flat, bits=4).tolist()

@@ -114,7 +114,7 @@ def morton_codes(points, box=None, *, bits: int = MORTON_BITS, cube: bool = Fals
     cube : bool, default False
         Scale every axis by the longest extent (cubic cells, as a space-filling curve for
         partitioning wants) instead of each axis by its own (the finest grid per axis).
-        An axis of zero extent gets code bits 0.
+        An axis of zero (or subnormal) extent gets code bits 0.
     """
     points = np.asarray(points, dtype=np.float64)
     if box is None:
@@ -126,10 +126,11 @@ def morton_codes(points, box=None, *, bits: int = MORTON_BITS, cube: bool = Fals
     top = float((1 << bits) - 1)
     extent = box[1] - box[0]
     if cube:
-        longest = float(extent.max())
-        scale = np.full(3, top / longest if longest > 0 else 0.0)
-    else:
-        scale = np.where(extent > 0, top / np.where(extent > 0, extent, 1.0), 0.0)
+        extent = np.full(3, extent.max())
+    with np.errstate(divide="ignore", over="ignore"):
+        scale = top / extent
+    # An axis of zero extent, or one so thin (subnormal) that top / extent overflows, gets bits 0.
+    scale[~(extent > 0) | ~np.isfinite(scale)] = 0.0
     q = np.clip((points - box[0]) * scale, 0.0, top).astype(np.uint64)
     return spread_bits(q[:, 0]) | (spread_bits(q[:, 1]) << np.uint64(1)) | (spread_bits(q[:, 2]) << np.uint64(2))
 
