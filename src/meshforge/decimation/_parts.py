@@ -38,7 +38,7 @@ from functools import partial
 import numpy as np
 
 from .._numba import kernel
-from .._kernels import counting_sort, morton_codes
+from .._kernels import counting_sort
 from ..editing import MeshCut, glue
 from ..mesh import Mesh
 from ._costs import qem_place, vertex_quadrics
@@ -368,15 +368,53 @@ def _sum_rows(rows, into, n):
 
 def _morton_parts(points, faces, n_parts):
     """Part of each face: ``n_parts`` runs of about equal length along the Z-order curve of the
-    centroids (10 bits per axis in the vertices' bounding cube; a counting sort on the codes'
-    top 16 bits: O(F))."""
+    centroids (10 bits per axis in the vertices' bounding cube, as ``morton_codes(bits=10,
+    cube=True)``; a counting sort on the codes' top 16 bits: O(F), one kernel — the numpy
+    version's temporaries took 0.3 s of serial set-up on 1M faces)."""
+    return _face_parts(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(faces, np.int32), n_parts)
+
+
+@kernel(inner=True)
+def _spread10(x):
+    """The low 10 bits of x moved to bits 0, 3, 6, …, 27."""
+    x = (x | (x << 16)) & 0x030000FF
+    x = (x | (x << 8)) & 0x0300F00F
+    x = (x | (x << 4)) & 0x030C30C3
+    return (x | (x << 2)) & 0x09249249
+
+
+@kernel
+def _face_parts(points, faces, n_parts):
+    """The kernel of :func:`_morton_parts`."""
     n = len(faces)
-    centroids = (points[faces[:, 0]] + points[faces[:, 1]] + points[faces[:, 2]]) / 3.0
-    box = np.stack([points.min(axis=0), points.max(axis=0)]) if len(points) else np.zeros((2, 3))
-    bucket = morton_codes(centroids, box, bits=10, cube=True) >> np.uint64(14)
-    counts = np.bincount(bucket, minlength=1 << 16)
-    starts = np.cumsum(counts) - counts  # faces in lower buckets
-    return (starts[bucket] * n_parts // max(n, 1)).astype(np.int32)
+    low = np.zeros(3)
+    high = np.zeros(3)
+    for k in range(3):
+        low[k] = np.inf
+        high[k] = -np.inf
+    for v in range(len(points)):
+        for k in range(3):
+            low[k] = min(low[k], points[v, k])
+            high[k] = max(high[k], points[v, k])
+    longest = max(high[0] - low[0], max(high[1] - low[1], high[2] - low[2]))
+    scale = 1023.0 / longest if longest > 0 else 0.0
+    bucket = np.empty(n, np.int32)
+    starts = np.zeros((1 << 16) + 1, np.int64)
+    for i in range(n):
+        a, b, c = faces[i, 0], faces[i, 1], faces[i, 2]
+        code = 0
+        for k in range(3):
+            centroid = (points[a, k] + points[b, k] + points[c, k]) / 3.0
+            q = min(max((centroid - low[k]) * scale, 0.0), 1023.0)
+            code |= _spread10(np.int64(q)) << k
+        bucket[i] = code >> 14
+        starts[(code >> 14) + 1] += 1
+    for k in range(1 << 16):
+        starts[k + 1] += starts[k]  # faces in lower buckets
+    parts = np.empty(n, np.int32)
+    for i in range(n):
+        parts[i] = starts[bucket[i]] * n_parts // max(n, 1)
+    return parts
 
 
 @kernel
