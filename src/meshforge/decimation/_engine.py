@@ -69,7 +69,7 @@ from ._costs import (
     merges_seam,
     vertex_quadrics,
 )
-from ._heap import LOW, entry_of, heap_build, heap_pop, heap_remove, heap_set, item_of
+from ._heap import LOW, entry_of, heap_pop, heap_remove, heap_set, item_of
 
 _inner = kernel(inner=True, refcount=False)
 # Entry kernels (``meshforge precompile``'s tour reaches each of them).
@@ -155,23 +155,22 @@ def init_engine(state, fparams, iparams, quadrics, attribute_quadrics, ring, mel
                              fparams[P_BOUNDARY_WEIGHT], attribute_quadrics)
     if ring is not None:
         _ring_sums(he_to, he_next, vertex_he, state.vertex_deleted, points, n_v, ring)
-    size = np.int64(0)  # (not a literal: heap_build compiles for int64 only)
+    # Every edge is costed by the loop's own _recost (inserted one by one: a sift-up of random keys
+    # moves about one level, as fast as Floyd's build here), so the cost functions are inlined
+    # into one kernel only and compile once for both entries.
+    size = np.int64(0)
     carried = len(recost) > 0
     for e in range(n_e):
         if state.edge_deleted[e]:
             continue
         if carried and not recost[e]:
             c = cur[e]
+            if c < np.inf:
+                size = heap_set(heap, pos, size, entry_of(c, e, f32, u32))
         else:
-            c = edge_cost(e, he_to, he_next, he_face, vertex_he, points, state.locked_vertex, state.locked_edge,
-                          quadrics, attribute_quadrics, ring, melax, merged, place, best_h, seams)
-        if c < np.inf:
-            cur[e] = c
-            heap[size] = entry_of(c, e, f32, u32)
-            size += 1
-        else:
-            cur[e] = np.inf
-    heap_build(heap, pos, size)
+            size = _recost(e, he_to, he_next, he_face, vertex_he, points, state.locked_vertex, state.locked_edge,
+                           quadrics, attribute_quadrics, ring, melax, merged, place, best_h, cur, heap, pos, size,
+                           f32, u32, seams)
     stats[S_HEAP_SIZE] = size
 
 
