@@ -987,3 +987,23 @@ def test_attribute_option_errors():
     wide = m.copy_with(vertex_attributes={"big": np.zeros((m.n_vertices, 10))})
     with pytest.raises(ValueError, match="at most 9"):
         decimate(wide, ratio=0.5, quadric_attributes=("big",))
+
+
+def test_the_parts_are_equal_runs_of_the_morton_order_of_the_face_centroids():
+    """The parts' cut (one kernel) against the shared Morton codes: the faces sorted by the
+    10-bit codes of their centroids in the bounding cube (the top 16 bits) fall into runs of
+    ⌊rank · parts / F⌋, the rank counting the faces of lower codes; a flat mesh too."""
+    from meshforge._kernels import morton_codes
+    from meshforge.decimation._parts import _morton_parts
+
+    rng = np.random.default_rng(7)
+    for points in (rng.normal(size=(500, 3)) * [3.0, 1.0, 0.2], np.c_[rng.random((200, 2)), np.zeros(200)]):
+        faces = rng.integers(0, len(points), size=(997, 3)).astype(np.int32)
+        centroids = (points[faces[:, 0]] + points[faces[:, 1]] + points[faces[:, 2]]) / 3.0
+        box = np.stack([points.min(axis=0), points.max(axis=0)])
+        top = (morton_codes(centroids, box, bits=10, cube=True) >> np.uint64(14)).astype(np.int64)
+        lower = np.searchsorted(np.sort(top), top)  # faces with a lower code
+        for n_parts in (1, 7, 64):
+            parts = _morton_parts(points, faces, n_parts)
+            assert parts.dtype == np.int32
+            assert np.array_equal(parts, lower * n_parts // len(faces))
