@@ -64,7 +64,7 @@ def generalized_size(n):
 
 
 # ---------------------------------------------------------------------- quadrics
-@_small
+@_inner
 def add_plane(q, v, a, b, c, d, w):
     """Q[v] += w · p pᵀ for the plane p = (a, b, c, d)."""
     q[v, 0] += w * a * a
