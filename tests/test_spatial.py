@@ -273,3 +273,85 @@ def test_overlapping_pairs_of_random_soups_match_brute_force():
     own = BVH(a).overlapping_pairs()
     expected = {(i, j) for i, j in brute_crossing_pairs(a, a) if i < j}
     assert {tuple(p) for p in own.tolist()} == expected
+
+
+# ---------------------------------------------------------------------- watertight rays, exact containment
+def lattice_cube(n=4, offset=(0.0, 0.0, 0.0)):
+    """The closed surface of the cube [0, n]³ (+ offset), each side an n × n grid of unit squares split
+    into two triangles, outward oriented: every vertex and edge sits on integer coordinates."""
+    rows, faces = [], []
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    cells = np.stack([np.stack([i, j], 1), np.stack([i + 1, j], 1), np.stack([i + 1, j + 1], 1),
+                      np.stack([i, j + 1], 1)], 1)  # (n², 4, 2) counter-clockwise in (u, v)
+    for k in range(3):
+        for level in (0, n):
+            quad = np.zeros(cells.shape[:2] + (3,))
+            quad[..., (k + 1) % 3], quad[..., (k + 2) % 3], quad[..., k] = cells[..., 0], cells[..., 1], level
+            tris = np.concatenate([quad[:, [0, 1, 2]], quad[:, [0, 2, 3]]])
+            if level == 0:
+                tris = tris[:, ::-1]
+            base = sum(len(r) for r in rows)
+            rows.append(tris.reshape(-1, 3))
+            faces.append(base + np.arange(3 * len(tris)).reshape(-1, 3))
+    vertices, inverse = np.unique(np.concatenate(rows), axis=0, return_inverse=True)
+    return Mesh(vertices + offset, inverse.reshape(-1)[np.concatenate(faces)])
+
+
+def test_lattice_cube_is_closed_and_outward():
+    cube = lattice_cube()
+    assert BVH(cube).is_closed and abs(cube.volume - 64.0) < 1e-12
+    assert not BVH(_hemisphere()).is_closed
+
+
+def test_rays_through_vertices_and_edges_cross_a_closed_surface_exactly_once_or_evenly():
+    cube = lattice_cube()
+    bvh = BVH(cube)
+    targets = np.concatenate([cube.vertices, cube.vertices[cube.edges].mean(axis=1)])  # vertices, edge midpoints
+    inner = RNG.uniform(0.5, 3.5, (len(targets), 3))
+    inner[::3] = 2.0  # the centre: rays along lattice lines and diagonals
+    counts = bvh.ray_hit_count(inner, targets - inner)
+    np.testing.assert_array_equal(counts, 1)
+    np.testing.assert_array_equal(bvh.ray_hit_count(inner, targets - inner, signed=True), 1)
+    # from outside, through a vertex or an edge: in and out again, or not at all; grazing along a side too
+    outer = targets + RNG.choice([-1.0, 1.0], targets.shape) * RNG.uniform(5, 6, targets.shape)
+    assert np.all(bvh.ray_hit_count(outer, targets - outer) % 2 == 0)
+    assert np.all(bvh.ray_hit_count(outer, targets - outer, signed=True) == 0)
+    along = np.array([[2.0, -1.0, 0.0], [-1.0, 1.0, 4.0], [1.0, 2.0, -3.0], [-1.0, -1.0, 0.0]])
+    direction = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 0.0]])
+    assert np.all(bvh.ray_hit_count(along, direction) % 2 == 0)
+
+
+def test_first_hit_through_a_vertex_or_edge_is_that_point():
+    cube = lattice_cube()
+    targets = np.concatenate([cube.vertices, cube.vertices[cube.edges].mean(axis=1)])
+    origin = np.full_like(targets, 2.0)
+    t, face, bary = BVH(cube).ray_first_hit(origin, targets - origin)
+    assert np.all(face >= 0)
+    np.testing.assert_allclose(t, 1.0, rtol=1e-12)
+    hit = np.einsum("pk,pkd->pd", bary, cube.vertices[cube.triangles[face]])
+    np.testing.assert_allclose(hit, targets, atol=1e-12)
+
+
+def test_contains_matches_exact_winding_numbers_on_lattice_points_and_overlapping_closed_surfaces():
+    a, b = lattice_cube(), lattice_cube(offset=(2.0, 1.0, 1.0))
+    overlapping = Mesh(np.concatenate([a.vertices, b.vertices]),
+                       np.concatenate([a.triangles, b.triangles + a.n_vertices]))  # winding 2 where they overlap
+    inverted = Mesh(a.vertices, a.triangles[:, ::-1])  # winding −1 inside: not contained
+    grid = np.stack(np.meshgrid(*[np.arange(-0.5, 7.0, 0.5)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    for mesh in (a, overlapping, inverted):
+        bvh = BVH(mesh)
+        assert bvh.is_closed
+        on_surface = np.abs(bvh.closest_point(grid)[0]) < 1e-9
+        points = np.concatenate([grid[~on_surface], RNG.uniform(-1, 7, (2000, 3))])
+        exact = bvh.winding_number(points, exact=True)
+        np.testing.assert_array_equal(bvh.contains(points), exact > 0.5)
+        np.testing.assert_array_equal(bvh.contains(points, workers=2), exact > 0.5)
+    assert np.any(BVH(overlapping).winding_number(grid, exact=True) > 1.5)
+
+
+def test_contains_of_an_open_surface_is_the_winding_number_above_one_half():
+    mesh = _hemisphere()
+    points = RNG.uniform(-1.2, 1.2, (2000, 3))
+    bvh = BVH(mesh)
+    np.testing.assert_array_equal(bvh.contains(points), bvh.winding_number(points) > 0.5)

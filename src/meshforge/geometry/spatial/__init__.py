@@ -24,6 +24,6 @@ winding-number moments use.  (A linear BVH, split at the highest differing Morto
 little faster on ``skull.obj`` but answered closest-point queries ~12% slower; queries dominate.)
 """
 
-from ._bvh import BVH, PARALLEL_THRESHOLD
+from ._bvh import BVH, PARALLEL_THRESHOLD, RAY_PARALLEL_THRESHOLD
 
-__all__ = ["BVH", "PARALLEL_THRESHOLD"]
+__all__ = ["BVH", "PARALLEL_THRESHOLD", "RAY_PARALLEL_THRESHOLD"]

@@ -10,16 +10,23 @@ import numpy as np
 from ..._kernels import morton_codes
 from ...errors import MeshError, ParameterError
 from ...mesh import Mesh
-from ._build import BINS, OK, _build_tree, _fit_boxes
+from ._build import BINS, OK, _build_tree, _fit_boxes, _pack_nodes
 from ._closest import _closest_points
 from ._overlaps import _overlapping_pairs
-from ._rays import _first_hits, _hit_counts
+from ._rays import _axis_windings, _crossings, _first_hits
 from ._winding import _fit_moments, _winding_numbers
 
-__all__ = ["BVH", "PARALLEL_THRESHOLD"]
+__all__ = ["BVH", "PARALLEL_THRESHOLD", "RAY_PARALLEL_THRESHOLD"]
 
 PARALLEL_THRESHOLD = 200_000
 """Batches of at least this many queries are split over threads (the kernels release the GIL)."""
+
+RAY_PARALLEL_THRESHOLD = 10_000
+"""The same for rays and ``contains`` (cheaper per query than a closest point, so threads pay sooner)."""
+
+BOX_PAD = 1e-7
+"""Ray-layout boxes are widened by this fraction of the mesh's bounding-box diagonal before they are
+rounded outwards to float32: the sheared ray frame moves vertices by rounding, never by that much."""
 
 
 class BVH:
@@ -73,9 +80,13 @@ class BVH:
         if n_nodes:
             _fit_boxes(self._corners, self.node_left, self.node_right, self.node_start, self.node_count,
                        self.node_box)
+        self._child_ref, self._child_box = _packed_layout(self.node_left, self.node_right, self.node_start,
+                                                          self.node_count, self.node_box)
         self._moments = None
+        self._closed = None
         for array in (self.triangle_order, self.node_left, self.node_right, self.node_start,
-                      self.node_count, self.node_box, self._corners, self._indices):
+                      self.node_count, self.node_box, self._corners, self._indices, self._child_ref,
+                      self._child_box):
             array.flags.writeable = False
 
     @classmethod
@@ -129,42 +140,52 @@ class BVH:
     def ray_first_hit(self, origins, directions, *, workers: int | None = None):
         """First intersection of each ray ``origin + t·direction`` (t >= 0) with the surface.
 
+        The ray–triangle test is watertight (Woop et al. 2013, with exact edge signs): a ray
+        through an edge or a vertex shared by triangles hits one of them, it never slips
+        between them.
+
         Returns
         -------
         t : (R,) float64
-            Ray parameter of the hit, in units of ``|direction|``; ``inf`` when there is none.
+            Ray parameter of the hit, in units of ``|direction|``; ``inf`` when there is none
+            (and for a zero direction).
         face_ids : (R,) int32
             The triangle hit, −1 for none.
         barycentric : (R, 3) float64
             Weights of the corners of the hit triangle (NaN for none).
         """
-        origins, directions, inverse = self._rays(origins, directions)
+        origins, directions = self._rays(origins, directions)
         n = len(origins)
         t = np.full(n, np.inf)
         face = np.full(n, -1, np.int32)
         bary = np.full((n, 3), np.nan)
         if n and self.n_faces:
-            order = _query_order(origins)
+            order = np.arange(n, dtype=np.int32)  # (Morton order did not pay for incoherent rays)
             self._run(order, workers, lambda part: _first_hits(
-                origins, directions, inverse, part, self._corners, self.node_box, self.node_left,
-                self.node_right, self.node_start, self.node_count, t, face, bary))
+                origins, directions, part, self._corners, self._child_ref, self._child_box, t, face, bary),
+                threshold=RAY_PARALLEL_THRESHOLD)
             hit = face >= 0
             face[hit] = self.triangle_order[face[hit]]
         return t, face, bary
 
-    def ray_hit_count(self, origins, directions, *, workers: int | None = None) -> np.ndarray:
+    def ray_hit_count(self, origins, directions, *, signed: bool = False,
+                      workers: int | None = None) -> np.ndarray:
         """Number of triangles each ray ``origin + t·direction`` (t >= 0) crosses, as (R,) int32.
 
-        For a closed surface an odd count means the origin is inside, for rays in general
-        position (see the module notes on tolerance).
+        With ``signed``, each crossing counts +1 where the ray leaves through the side the
+        triangle's normal points to and −1 where it enters: on a closed surface that is the
+        winding number of the origin.  Crossings are counted by the watertight test with exact
+        edge signs (module notes of ``_rays``): a ray through a shared edge or vertex counts the
+        surface there exactly once, so the parity of the count tells inside from outside for
+        any ray, up to origins within rounding distance of the surface.
         """
-        origins, directions, inverse = self._rays(origins, directions)
+        origins, directions = self._rays(origins, directions)
         counts = np.zeros(len(origins), np.int32)
         if len(origins) and self.n_faces:
-            order = _query_order(origins)
-            self._run(order, workers, lambda part: _hit_counts(
-                origins, directions, inverse, part, self._corners, self.node_box, self.node_left,
-                self.node_right, self.node_start, self.node_count, counts))
+            order = np.arange(len(origins), dtype=np.int32)
+            self._run(order, workers, lambda part: _crossings(
+                origins, directions, part, self._corners, self._child_ref, self._child_box, bool(signed),
+                counts), threshold=RAY_PARALLEL_THRESHOLD)
         return counts
 
     # ------------------------------------------------------------------ winding numbers
@@ -198,9 +219,48 @@ class BVH:
                 self.node_count, normal, center, radius, first, second, threshold, winding))
         return winding
 
-    def contains(self, points, *, exact: bool = False) -> np.ndarray:
-        """(Q,) bool: winding number > 0.5 (inside a closed, outward-oriented surface)."""
-        return self.winding_number(points, exact=exact) > 0.5
+    def contains(self, points, *, exact: bool = False, workers: int | None = None) -> np.ndarray:
+        """(Q,) bool: the winding number of each point is above 0.5 (inside a closed, outward-oriented surface).
+
+        On a closed surface (every edge used as often in one direction as in the other: a
+        watertight, consistently oriented mesh, self-intersecting or not) the winding number is
+        the signed count of crossings along one ray, here the axis-parallel ray towards the
+        nearest side of the bounding box, counted with the watertight test and exact edge signs
+        (``ray_hit_count(signed=True)``): exact for points not within rounding distance of the
+        surface.  On any other mesh (holes, soups) it is the generalized winding number
+        (:meth:`winding_number`, fast far-field unless ``exact``).
+        """
+        points = _as_points(points)
+        if not len(points) or not self.n_faces:
+            return np.zeros(len(points), bool)
+        if exact or not self.is_closed:
+            return self.winding_number(points, exact=exact, workers=workers) > 0.5
+        low, high = self._bbox
+        inside = np.all((points >= low) & (points <= high), axis=1)
+        candidates = np.flatnonzero(inside).astype(np.int32)
+        result = np.zeros(len(points), bool)
+        if len(candidates):
+            query = np.ascontiguousarray(points[candidates])
+            gaps = np.concatenate([high - query, query - low], axis=1)  # +x, +y, +z, −x, −y, −z
+            side = np.argmin(gaps, axis=1)
+            axes = (2 * (side % 3) + side // 3).astype(np.int32)
+            winding = np.zeros(len(query), np.int32)
+            self._run(np.arange(len(query), dtype=np.int32), workers, lambda part: _axis_windings(
+                query, axes, part, self._corners, self._child_ref, self._child_box, winding),
+                threshold=RAY_PARALLEL_THRESHOLD)
+            result[candidates] = winding > 0
+        return result
+
+    @property
+    def is_closed(self) -> bool:
+        """Every edge is used as often from a to b as from b to a: the faces form a closed, oriented surface."""
+        if self._closed is None:
+            mesh = self.mesh
+            forward = mesh.face_indices < mesh.face_indices[mesh.corner_next]
+            balance = np.bincount(mesh.corner_edges, weights=np.where(forward, 1.0, -1.0),
+                                  minlength=len(mesh.edges))
+            self._closed = bool(self.n_faces) and not np.any(balance)
+        return self._closed
 
     def _winding_moments(self):
         if self._moments is None:
@@ -271,15 +331,12 @@ class BVH:
         directions = _as_points(directions)
         if directions.shape != origins.shape:
             raise ParameterError(f"origins {origins.shape} and directions {directions.shape} differ in shape")
-        # A zero component becomes a tiny one of the same sign: the slab test then needs no
-        # special case for 0 * inf.
-        safe = np.where(directions == 0, np.copysign(1e-300, directions), directions)
-        return origins, directions, 1.0 / safe
+        return origins, directions
 
     @staticmethod
-    def _run(order: np.ndarray, workers: int | None, job) -> None:
+    def _run(order: np.ndarray, workers: int | None, job, *, threshold: int = PARALLEL_THRESHOLD) -> None:
         if workers is None:
-            workers = (os.cpu_count() or 1) if len(order) >= PARALLEL_THRESHOLD else 1
+            workers = (os.cpu_count() or 1) if len(order) >= threshold else 1
         workers = max(1, min(int(workers), len(order)))
         parts = np.array_split(order, workers)
         if workers == 1:
@@ -289,6 +346,21 @@ class BVH:
                 statuses = list(pool.map(job, parts))
         if any(status != OK for status in statuses):
             raise MeshError("BVH query: internal stack overflow (please report this mesh)")
+
+
+def _packed_layout(left, right, start, count, box):
+    """The rows the ray kernels read (``_build._pack_nodes``): child references (int32) and both
+    child boxes per row, widened by ``BOX_PAD`` and rounded outwards to float32."""
+    n = len(left)
+    child_ref = np.zeros((max(n // 2, 1), 4), np.int32)
+    child_box = np.zeros((max(n // 2, 1), 12), np.float32)
+    rows = 0
+    if n:
+        pad = BOX_PAD * float(np.linalg.norm(box[0, 3:] - box[0, :3]))
+        rows = _pack_nodes(left, right, start, count, box, pad, child_ref, child_box)
+    if rows < 0:
+        raise MeshError("BVH build: internal stack overflow (please report this mesh)")
+    return child_ref[:rows], child_box[:rows]
 
 
 def _as_points(points) -> np.ndarray:

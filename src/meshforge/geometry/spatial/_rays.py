@@ -1,150 +1,332 @@
-"""Ray queries: the first hit and the number of hits, Möller–Trumbore tests under slab-tested boxes.
+"""Ray queries: first hits, hit counts and signed crossings, by a watertight ray–triangle test.
 
-A hit needs barycentric coordinates in [0, 1] and ``t >= 0`` computed in float64 without
-slack, and rays parallel to a triangle (|det| <= 1e-300) miss it.  A ray through a shared edge
-or vertex can therefore count 0, 1 or 2 hits: parity from a hit count is reliable only for
-rays in general position (winding numbers decide inside/outside robustly).
+Each ray is put in its own frame (Woop, Benthin & Wald 2013): the axis of the largest
+direction component becomes z′, the other two are sheared so that the ray is the z′ axis
+through the origin.  Every vertex is transformed once per ray by the same floating-point
+expression, so a vertex shared by several triangles lands at the same 2-D point in all of
+them.  A triangle is hit when the origin lies inside its 2-D image: the three edge functions
+E(P, Q) = P_x Q_y − P_y Q_x have one sign.  Those signs are computed *exactly* (a floating-point
+filter, then Dekker's error-free products and Shewchuk's expansion arithmetic), and a zero is
+resolved by moving the query infinitesimally to (ε, ε²) (symbolic perturbation): an edge shared
+by two triangles then gets opposite signs in the two, so a ray through an edge or a vertex hits
+exactly one of the triangles around it, never none or two.  On a closed surface the signed
+count of crossings (+1 where the ray leaves through the outward side) is then the exact winding
+number of the (per-ray rounded) vertices, which :meth:`BVH.contains` uses.  The depth t >= 0 is
+decided in floating point: only a query within rounding distance of the surface can go either way.
 
-T. Möller, B. Trumbore, "Fast, minimum storage ray-triangle intersection", Journal of Graphics
-Tools 2(1), 1997.
+S. Woop, C. Benthin, I. Wald, "Watertight ray/triangle intersection", Journal of Computer
+Graphics Techniques 2(1), 2013; J. R. Shewchuk, "Adaptive precision floating-point arithmetic
+and fast robust geometric predicates", Discrete & Computational Geometry 18, 1997;
+H. Edelsbrunner, E. P. Mücke, "Simulation of simplicity", ACM Transactions on Graphics 9(1), 1990.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..._numba import kernel
-from ._build import OK, STACK, STACK_OVERFLOW, _push_nearer_last
+from ._build import OK, STACK, STACK_OVERFLOW
+
+SLAB_SLACK = 1.0 + 1e-15
+"""The exit parameter of a box is scaled by this before the entry is compared with it: the slab
+test's own rounding (about 7e-16 relative, Ize 2013) never culls a box the ray touches."""
+
+
+# ------------------------------------------------------------------ exact 2-D orientation
+@kernel(inner=True)
+def _two_product(a, b):
+    """(x, y) with x + y = a·b exactly (Dekker's split, no fused multiply-add needed)."""
+    x = a * b
+    c = 134217729.0 * a
+    a_hi = c - (c - a)
+    a_lo = a - a_hi
+    c = 134217729.0 * b
+    b_hi = c - (c - b)
+    b_lo = b - b_hi
+    return x, a_lo * b_lo - (((x - a_hi * b_hi) - a_lo * b_hi) - a_hi * b_lo)
 
 
 @kernel(inner=True)
-def _ray_triangle(ox, oy, oz, dx, dy, dz, t, slot, out):
-    """Möller–Trumbore: ray parameter of the hit (inf for none); writes (u, v) into ``out``."""
-    ax, ay, az = t[slot, 0], t[slot, 1], t[slot, 2]
-    e1x, e1y, e1z = t[slot, 3] - ax, t[slot, 4] - ay, t[slot, 5] - az
-    e2x, e2y, e2z = t[slot, 6] - ax, t[slot, 7] - ay, t[slot, 8] - az
-    px = dy * e2z - dz * e2y
-    py = dz * e2x - dx * e2z
-    pz = dx * e2y - dy * e2x
-    det = e1x * px + e1y * py + e1z * pz
-    if abs(det) <= 1e-300:
-        return np.inf
+def _two_sum(a, b):
+    x = a + b
+    b_virtual = x - a
+    return x, (a - (x - b_virtual)) + (b - b_virtual)
+
+
+@kernel(inner=True)
+def _exact_sign(px, py, qx, qy):
+    """Sign of px·qy − py·qx in exact arithmetic (Shewchuk's Two_Two_Diff of the two products)."""
+    l1, l0 = _two_product(px, qy)
+    r1, r0 = _two_product(py, qx)
+    i, x0 = _two_sum(l0, -r0)
+    j, s0 = _two_sum(l1, i)
+    i, x1 = _two_sum(s0, -r1)
+    x3, x2 = _two_sum(j, i)
+    for x in (x3, x2, x1, x0):  # non-overlapping, largest first: the first non-zero gives the sign
+        if x > 0.0:
+            return 1.0
+        if x < 0.0:
+            return -1.0
+    return 0.0
+
+
+@kernel(inner=True)
+def _edge_sign(px, py, qx, qy):
+    """Sign of E(P, Q) = px·qy − py·qx at the origin moved to (ε, ε²): ±1, 0 only when P = Q.
+
+    The float result decides unless it is within Shewchuk's error bound (3u + 16u²)(|l| + |r|);
+    then the exact sign; an exact zero takes the sign of ∂E/∂x = py − qy, else of ∂E/∂y = qx − px.
+    """
+    left = px * qy
+    right = py * qx
+    d = left - right
+    bound = 3.3306690738754716e-16 * (abs(left) + abs(right))
+    if d > bound:
+        return 1.0
+    if d < -bound:
+        return -1.0
+    s = _exact_sign(px, py, qx, qy)
+    if s != 0.0:
+        return s
+    if py != qy:
+        return 1.0 if py > qy else -1.0
+    if qx != px:
+        return 1.0 if qx > px else -1.0
+    return 0.0
+
+
+# ------------------------------------------------------------------ the ray frame and the triangle test
+@kernel(inner=True)
+def _ray_frame(dx, dy, dz):
+    """(kx, ky, kz, sx, sy, sz): the axes of the ray frame (right-handed) and the shear."""
+    kz = 0
+    if abs(dy) > abs(dx):
+        kz = 1
+    if abs(dz) > max(abs(dx), abs(dy)):
+        kz = 2
+    kx = (kz + 1) % 3
+    ky = (kx + 1) % 3
+    d_kz = dx if kz == 0 else (dy if kz == 1 else dz)
+    if d_kz < 0.0:
+        kx, ky = ky, kx
+    d_kx = dx if kx == 0 else (dy if kx == 1 else dz)
+    d_ky = dx if ky == 0 else (dy if ky == 1 else dz)
+    return kx, ky, kz, d_kx / d_kz, d_ky / d_kz, 1.0 / d_kz
+
+
+@kernel(inner=True)
+def _watertight(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
+    """Woop et al.'s test with exact, perturbed edge signs: (σ, t, u, v, w).
+
+    σ = +1 when the ray leaves through the side the triangle's normal points to, −1 when it
+    enters, 0 for a miss (then t = inf); (u, v, w) are the weights of the three corners.
+    """
+    az = t[slot, kz] - okz
+    ax = t[slot, kx] - okx - sx * az
+    ay = t[slot, ky] - oky - sy * az
+    bz = t[slot, 3 + kz] - okz
+    bx = t[slot, 3 + kx] - okx - sx * bz
+    by = t[slot, 3 + ky] - oky - sy * bz
+    cz = t[slot, 6 + kz] - okz
+    cx = t[slot, 6 + kx] - okx - sx * cz
+    cy = t[slot, 6 + ky] - oky - sy * cz
+    su = _edge_sign(bx, by, cx, cy)
+    sv = _edge_sign(cx, cy, ax, ay)
+    if su != sv or su == 0.0:
+        return 0.0, np.inf, 0.0, 0.0, 0.0
+    if _edge_sign(ax, ay, bx, by) != su:
+        return 0.0, np.inf, 0.0, 0.0, 0.0
+    u = bx * cy - by * cx
+    v = cx * ay - cy * ax
+    w = ax * by - ay * bx
+    det = u + v + w
+    if det == 0.0:
+        return 0.0, np.inf, 0.0, 0.0, 0.0
     inv = 1.0 / det
-    sx, sy, sz = ox - ax, oy - ay, oz - az
-    u = (sx * px + sy * py + sz * pz) * inv
-    if u < 0.0 or u > 1.0:
-        return np.inf
-    qx = sy * e1z - sz * e1y
-    qy = sz * e1x - sx * e1z
-    qz = sx * e1y - sy * e1x
-    v = (dx * qx + dy * qy + dz * qz) * inv
-    if v < 0.0 or u + v > 1.0:
-        return np.inf
-    hit = (e2x * qx + e2y * qy + e2z * qz) * inv
-    if hit < 0.0:
-        return np.inf
-    out[0] = u
-    out[1] = v
-    return hit
+    depth = (u * az + v * bz + w * cz) * (sz * inv)
+    if not depth >= 0.0:
+        return 0.0, np.inf, 0.0, 0.0, 0.0
+    return su, depth, u * inv, v * inv, w * inv
 
 
 @kernel(inner=True)
-def _ray_box(box, node, ox, oy, oz, ix, iy, iz, t_max):
-    """Entry parameter of the ray into the node box (slab test), inf when it misses before t_max."""
-    t0 = 0.0
-    t1 = t_max
-    for k, o, inv in ((0, ox, ix), (1, oy, iy), (2, oz, iz)):
-        a = (box[node, k] - o) * inv
-        b = (box[node, 3 + k] - o) * inv
-        if a > b:
-            a, b = b, a
-        if a > t0:
-            t0 = a
-        if b < t1:
-            t1 = b
-        if t0 > t1:
-            return np.inf
+def _slab(child_box, row, off, ox, oy, oz, ix, iy, iz, t_max):
+    """Entry parameter of the ray into a child box of a packed row (inf when it misses before t_max)."""
+    a = (child_box[row, off] - ox) * ix
+    b = (child_box[row, off + 3] - ox) * ix
+    t0 = min(a, b)
+    t1 = min(max(a, b), t_max)
+    a = (child_box[row, off + 1] - oy) * iy
+    b = (child_box[row, off + 4] - oy) * iy
+    t0 = max(t0, min(a, b))
+    t1 = min(t1, max(a, b))
+    a = (child_box[row, off + 2] - oz) * iz
+    b = (child_box[row, off + 5] - oz) * iz
+    t0 = max(t0, min(a, b), 0.0)
+    t1 = min(t1, max(a, b))
+    if t0 > t1 * SLAB_SLACK:
+        return np.inf
     return t0
 
 
+@kernel(inner=True)
+def _inverse(d):
+    return 1.0 / d if d != 0.0 else math.copysign(1e300, d)
+
+
+# ------------------------------------------------------------------ traversals
 @kernel
-def _first_hits(origins, directions, inverse, order, corners, box, left, right, start, count, t, face, bary):
+def _first_hits(origins, directions, order, corners, child_ref, child_box, t, face, bary):
+    """Nearest hit per ray: nearer child first, the farther pushed with its entry, pruned by the best t."""
     stack = np.empty(STACK, np.int32)
     stack_t = np.empty(STACK)
-    uv = np.empty(2)
     for i in range(order.shape[0]):
         r = order[i]
         ox, oy, oz = origins[r, 0], origins[r, 1], origins[r, 2]
         dx, dy, dz = directions[r, 0], directions[r, 1], directions[r, 2]
-        ix, iy, iz = inverse[r, 0], inverse[r, 1], inverse[r, 2]
+        if dx == 0.0 and dy == 0.0 and dz == 0.0:
+            continue
+        ix, iy, iz = _inverse(dx), _inverse(dy), _inverse(dz)
+        kx, ky, kz, sx, sy, sz = _ray_frame(dx, dy, dz)
+        okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
         best = np.inf
         best_slot = -1
-        bu = 0.0
-        bv = 0.0
-        t_root = _ray_box(box, 0, ox, oy, oz, ix, iy, iz, np.inf)
+        bu = bv = bw = 0.0
+        row = 0
         top = 0
-        if t_root < np.inf:
-            stack[0] = 0
-            stack_t[0] = t_root
-            top = 1
-        while top > 0:
-            top -= 1
-            node = stack[top]
-            if stack_t[top] > best:
-                continue
-            a = left[node]
-            if a < 0:
-                for slot in range(start[node], start[node] + count[node]):
-                    hit = _ray_triangle(ox, oy, oz, dx, dy, dz, corners, slot, uv)
+        while True:
+            ta = _slab(child_box, row, 0, ox, oy, oz, ix, iy, iz, best)
+            tb = _slab(child_box, row, 6, ox, oy, oz, ix, iy, iz, best)
+            ra = child_ref[row, 0]
+            rb = child_ref[row, 2]
+            for side in range(2):
+                ref = ra if side == 0 else rb
+                if ref >= 0 or (ta if side == 0 else tb) == np.inf:
+                    continue
+                first = -1 - ref
+                for slot in range(first, first + child_ref[row, 2 * side + 1]):
+                    s, hit, u, v, w = _watertight(corners, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)
                     if hit < best:
                         best = hit
                         best_slot = slot
-                        bu = uv[0]
-                        bv = uv[1]
+                        bu, bv, bw = u, v, w
+            go_a = ra >= 0 and ta <= best and ta < np.inf
+            go_b = rb >= 0 and tb <= best and tb < np.inf
+            if go_a and go_b:
+                if top + 1 > STACK:
+                    return STACK_OVERFLOW
+                if ta <= tb:
+                    row = ra
+                    stack[top] = rb
+                    stack_t[top] = tb
+                else:
+                    row = rb
+                    stack[top] = ra
+                    stack_t[top] = ta
+                top += 1
                 continue
-            b = right[node]
-            ta = _ray_box(box, a, ox, oy, oz, ix, iy, iz, best)
-            tb = _ray_box(box, b, ox, oy, oz, ix, iy, iz, best)
-            if top + 2 > STACK:
-                return STACK_OVERFLOW
-            top = _push_nearer_last(stack, stack_t, top, a, ta, b, tb, np.inf)
+            if go_a:
+                row = ra
+                continue
+            if go_b:
+                row = rb
+                continue
+            row = -1
+            while top > 0:
+                top -= 1
+                if stack_t[top] <= best:  # (pushed entries are finite)
+                    row = stack[top]
+                    break
+            if row < 0:
+                break
         if best_slot >= 0:
             t[r] = best
             face[r] = best_slot
-            bary[r, 0] = 1.0 - bu - bv
-            bary[r, 1] = bu
-            bary[r, 2] = bv
+            bary[r, 0] = bu
+            bary[r, 1] = bv
+            bary[r, 2] = bw
     return OK
 
 
 @kernel
-def _hit_counts(origins, directions, inverse, order, corners, box, left, right, start, count, counts):
+def _crossings(origins, directions, order, corners, child_ref, child_box, signed, counts):
+    """Per ray, the number of triangles crossed at t >= 0, or with ``signed`` their sum of σ."""
     stack = np.empty(STACK, np.int32)
-    uv = np.empty(2)
     for i in range(order.shape[0]):
         r = order[i]
         ox, oy, oz = origins[r, 0], origins[r, 1], origins[r, 2]
         dx, dy, dz = directions[r, 0], directions[r, 1], directions[r, 2]
-        ix, iy, iz = inverse[r, 0], inverse[r, 1], inverse[r, 2]
-        hits = 0
-        top = 0
-        if _ray_box(box, 0, ox, oy, oz, ix, iy, iz, np.inf) < np.inf:
-            stack[0] = 0
-            top = 1
+        if dx == 0.0 and dy == 0.0 and dz == 0.0:
+            continue
+        ix, iy, iz = _inverse(dx), _inverse(dy), _inverse(dz)
+        kx, ky, kz, sx, sy, sz = _ray_frame(dx, dy, dz)
+        okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
+        total = 0.0
+        stack[0] = 0
+        top = 1
         while top > 0:
             top -= 1
-            node = stack[top]
-            a = left[node]
-            if a < 0:
-                for slot in range(start[node], start[node] + count[node]):
-                    if _ray_triangle(ox, oy, oz, dx, dy, dz, corners, slot, uv) < np.inf:
-                        hits += 1
-                continue
-            if top + 2 > STACK:
-                return STACK_OVERFLOW
-            for child in (a, right[node]):
-                if _ray_box(box, child, ox, oy, oz, ix, iy, iz, np.inf) < np.inf:
-                    stack[top] = child
+            row = stack[top]
+            for side in range(2):
+                if _slab(child_box, row, 6 * side, ox, oy, oz, ix, iy, iz, np.inf) == np.inf:
+                    continue
+                ref = child_ref[row, 2 * side]
+                if ref >= 0:
+                    if top + 1 > STACK:
+                        return STACK_OVERFLOW
+                    stack[top] = ref
                     top += 1
-        counts[r] = hits
+                    continue
+                first = -1 - ref
+                for slot in range(first, first + child_ref[row, 2 * side + 1]):
+                    s = _watertight(corners, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)[0]
+                    total += s if signed else abs(s)
+        counts[r] = np.int32(total)
+    return OK
+
+
+@kernel
+def _axis_windings(points, axes, order, corners, child_ref, child_box, winding):
+    """Signed crossings of axis-parallel rays: ``axes[q]`` is 2k for +e_k, 2k + 1 for −e_k.
+
+    The box test needs no arithmetic: the ray's two fixed coordinates inside the box's range
+    and the box reaching beyond the point along the ray.
+    """
+    stack = np.empty(STACK, np.int32)
+    for i in range(order.shape[0]):
+        q = order[i]
+        kz = axes[q] // 2
+        forward = axes[q] % 2 == 0
+        kx = (kz + 1) % 3
+        ky = (kx + 1) % 3
+        if not forward:
+            kx, ky = ky, kx
+        sz = 1.0 if forward else -1.0
+        okx, oky, okz = points[q, kx], points[q, ky], points[q, kz]
+        total = 0.0
+        stack[0] = 0
+        top = 1
+        while top > 0:
+            top -= 1
+            row = stack[top]
+            for side in range(2):
+                off = 6 * side
+                if not (child_box[row, off + kx] <= okx <= child_box[row, off + 3 + kx]
+                        and child_box[row, off + ky] <= oky <= child_box[row, off + 3 + ky]):
+                    continue
+                if (child_box[row, off + 3 + kz] < okz) if forward else (child_box[row, off + kz] > okz):
+                    continue
+                ref = child_ref[row, 2 * side]
+                if ref >= 0:
+                    if top + 1 > STACK:
+                        return STACK_OVERFLOW
+                    stack[top] = ref
+                    top += 1
+                    continue
+                first = -1 - ref
+                for slot in range(first, first + child_ref[row, 2 * side + 1]):
+                    total += _watertight(corners, slot, okx, oky, okz, kx, ky, kz, 0.0, 0.0, sz)[0]
+        winding[q] = np.int32(total)
     return OK
