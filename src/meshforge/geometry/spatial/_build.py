@@ -53,6 +53,7 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
         c = count[node]
         if c <= leaf_size:
             continue
+        nb = min(n_bins, c)  # small ranges: as many bins as triangles (clearing 16 bins cost more)
         for k in range(3):
             low[k] = np.inf
             high[k] = -np.inf
@@ -61,15 +62,15 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
                 low[k] = min(low[k], prims[i, 6 + k])
                 high[k] = max(high[k], prims[i, 6 + k])
         for k in range(3):
-            scale[k] = n_bins / (high[k] - low[k]) if high[k] > low[k] else 0.0
-            for b in range(n_bins):
+            scale[k] = nb / (high[k] - low[k]) if high[k] > low[k] else 0.0
+            for b in range(nb):
                 bin_count[k, b] = 0
                 for j in range(3):
                     bin_box[k, b, j] = np.inf
                     bin_box[k, b, 3 + j] = -np.inf
         for i in range(s, s + c):  # one pass bins all three axes
             for k in range(3):
-                b = min(int((prims[i, 6 + k] - low[k]) * scale[k]), n_bins - 1)
+                b = min(int((prims[i, 6 + k] - low[k]) * scale[k]), nb - 1)
                 bin_count[k, b] += 1
                 for j in range(3):
                     bin_box[k, b, j] = min(bin_box[k, b, j], prims[i, j])
@@ -80,10 +81,10 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
         for k in range(3):
             if scale[k] == 0.0:
                 continue
-            _suffix_areas(bin_count[k], bin_box[k], right_area)
+            _suffix_areas(bin_count[k], bin_box[k], nb, right_area)
             n_left = 0
             lx, ly, lz, hx, hy, hz = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
-            for b in range(n_bins - 1):
+            for b in range(nb - 1):
                 if bin_count[k, b] == 0:
                     continue
                 n_left += bin_count[k, b]
@@ -104,7 +105,7 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
             i = s
             j = s + c - 1
             while i <= j:
-                if min(int((prims[i, 6 + k] - low[k]) * scale[k]), n_bins - 1) <= best_bin:
+                if min(int((prims[i, 6 + k] - low[k]) * scale[k]), nb - 1) <= best_bin:
                     i += 1
                 else:
                     f = order[i]
@@ -134,10 +135,10 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
 
 
 @kernel(inner=True)
-def _suffix_areas(bin_count, bin_box, area):
-    """area[b] = half the surface area of the union of the boxes of bins b, b+1, …"""
+def _suffix_areas(bin_count, bin_box, n_bins, area):
+    """area[b] = half the surface area of the union of the boxes of bins b, b+1, … < n_bins"""
     lx, ly, lz, hx, hy, hz = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
-    for b in range(bin_count.shape[0] - 1, -1, -1):
+    for b in range(n_bins - 1, -1, -1):
         if bin_count[b]:
             lx, ly, lz = min(lx, bin_box[b, 0]), min(ly, bin_box[b, 1]), min(lz, bin_box[b, 2])
             hx, hy, hz = max(hx, bin_box[b, 3]), max(hy, bin_box[b, 4]), max(hz, bin_box[b, 5])
