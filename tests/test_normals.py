@@ -156,3 +156,19 @@ def test_deprecated_keyword_names_warn_and_give_the_same_normals():
     with pytest.warns(DeprecationWarning, match="WEIGHTINGS is deprecated"):
         from meshforge.geometry.normals import WEIGHTINGS
     assert WEIGHTINGS == WEIGHTS
+
+
+def test_angle_weights_match_a_numpy_arccos_oracle_on_an_irregular_mesh():
+    rng = np.random.default_rng(7)
+    sphere = mf.shapes.icosphere(3)
+    mesh = sphere.copy_with(vertices=sphere.vertices * rng.uniform(0.6, 1.4, (sphere.n_vertices, 1)))
+    p = mesh.vertices[mesh.triangles]  # (F, 3 corners, 3)
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    expected = np.zeros_like(mesh.vertices)
+    for k in range(3):
+        a, b = p[:, (k + 1) % 3] - p[:, k], p[:, (k + 2) % 3] - p[:, k]
+        cos = np.einsum("fd,fd->f", a, b) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
+        np.add.at(expected, mesh.triangles[:, k], np.arccos(np.clip(cos, -1, 1))[:, None] * n)
+    expected /= np.linalg.norm(expected, axis=1, keepdims=True)
+    assert np.abs(vertex_normals(mesh, weights="angle") - expected).max() < 1e-12

@@ -209,7 +209,11 @@ def _corner_weight(code, area2, ax, ay, az, bx, by, bz):
 
 @kernel
 def _triangle_vertex_normals(points, triangles, code, out):
-    """One pass over triangles: face cross product c = (p1−p0)×(p2−p0) once, then w·c/|c| per corner."""
+    """One pass over triangles: face cross product c = (p1−p0)×(p2−p0) once, then w·c/|c| per corner.
+
+    Angle weights take two atan2 per triangle, not three: the angle opposite the longest side
+    (the largest, so the subtraction loses nothing relative to it) is π minus the other two.
+    """
     for f in range(len(triangles)):
         i, j, k = triangles[f, 0], triangles[f, 1], triangles[f, 2]
         ux, uy, uz = points[j, 0] - points[i, 0], points[j, 1] - points[i, 1], points[j, 2] - points[i, 2]
@@ -219,18 +223,42 @@ def _triangle_vertex_normals(points, triangles, code, out):
         if area2 == 0.0:
             continue
         wx, wy, wz = points[k, 0] - points[j, 0], points[k, 1] - points[j, 1], points[k, 2] - points[j, 2]
-        s = _corner_weight(code, area2, ux, uy, uz, vx, vy, vz)
-        out[i, 0] += s * cx
-        out[i, 1] += s * cy
-        out[i, 2] += s * cz
-        s = _corner_weight(code, area2, wx, wy, wz, -ux, -uy, -uz)
-        out[j, 0] += s * cx
-        out[j, 1] += s * cy
-        out[j, 2] += s * cz
-        s = _corner_weight(code, area2, -vx, -vy, -vz, -wx, -wy, -wz)
-        out[k, 0] += s * cx
-        out[k, 1] += s * cy
-        out[k, 2] += s * cz
+        if code == 2:
+            sa, sb, sc = _triangle_angles(area2, ux, uy, uz, vx, vy, vz, wx, wy, wz)
+            sa /= area2
+            sb /= area2
+            sc /= area2
+        else:
+            sa = _corner_weight(code, area2, ux, uy, uz, vx, vy, vz)
+            sb = _corner_weight(code, area2, wx, wy, wz, -ux, -uy, -uz)
+            sc = _corner_weight(code, area2, -vx, -vy, -vz, -wx, -wy, -wz)
+        out[i, 0] += sa * cx
+        out[i, 1] += sa * cy
+        out[i, 2] += sa * cz
+        out[j, 0] += sb * cx
+        out[j, 1] += sb * cy
+        out[j, 2] += sb * cz
+        out[k, 0] += sc * cx
+        out[k, 1] += sc * cy
+        out[k, 2] += sc * cz
+
+
+@kernel(inner=True)
+def _triangle_angles(area2, ux, uy, uz, vx, vy, vz, wx, wy, wz):
+    """The corner angles at p0, p1, p2 of a triangle with u = p1 − p0, v = p2 − p0, w = p2 − p1."""
+    lu = ux * ux + uy * uy + uz * uz  # side opposite p2
+    lv = vx * vx + vy * vy + vz * vz  # opposite p1
+    lw = wx * wx + wy * wy + wz * wz  # opposite p0
+    if lw >= lu and lw >= lv:
+        b = np.arctan2(area2, -(wx * ux + wy * uy + wz * uz))
+        c = np.arctan2(area2, vx * wx + vy * wy + vz * wz)
+        return np.pi - b - c, b, c
+    a = np.arctan2(area2, ux * vx + uy * vy + uz * vz)
+    if lv >= lu:
+        c = np.arctan2(area2, vx * wx + vy * wy + vz * wz)
+        return a, np.pi - a - c, c
+    b = np.arctan2(area2, -(wx * ux + wy * uy + wz * uz))
+    return a, b, np.pi - a - b
 
 
 @kernel
