@@ -5,11 +5,17 @@ Each ``bench_<topic>.py`` builds :class:`Table` objects, adds one :class:`Case` 
 or fails shows up as a row with its error instead of stopping the run.  Times are the median
 of ``repeat`` runs after ``warmup`` runs, in-process with ``time.perf_counter``; the machines are
 shared and noisy, so quote the ratio column, not absolute times.
+
+Two environment variables serve ``run_all.py`` (no bench script needs to know about them):
+``MESHFORGE_BENCH_JSONL`` names a file to which every printed table appends one JSON line
+(script, title, rows with their times, quality figures and errors), and
+``MESHFORGE_BENCH_QUICK=1`` times each case once after at most one warm-up run.
 """
 
 from __future__ import annotations
 
 import importlib
+import json
 import os
 import statistics
 import sys
@@ -86,6 +92,8 @@ class Table:
         return self
 
     def measure(self) -> list[dict]:
+        if os.environ.get("MESHFORGE_BENCH_QUICK") == "1":
+            self.warmup, self.repeat = min(self.warmup, 1), 1
         rows = []
         for case in self.cases:
             row = {"name": case.name}
@@ -128,7 +136,26 @@ class Table:
             cells.append(r.get("error", ""))
             print("| " + " | ".join(cells) + " |", file=file)
         file.flush()
+        _record(self.title, rows)
         return rows
+
+
+def _record(title: str, rows: list[dict]) -> None:
+    """Append the table to ``$MESHFORGE_BENCH_JSONL`` (one JSON line), when it is set."""
+    path = os.environ.get("MESHFORGE_BENCH_JSONL")
+    if not path:
+        return
+    line = {"script": Path(sys.argv[0]).name, "title": title, "rows": rows}
+    with open(path, "a", encoding="utf-8") as out:
+        out.write(json.dumps(line, default=_plain) + "\n")
+
+
+def _plain(value):
+    """JSON for numpy scalars and anything else a quality function returns."""
+    try:
+        return value.item()
+    except (AttributeError, ValueError):
+        return str(value)
 
 
 def _fmt_time(t):
