@@ -355,3 +355,18 @@ def test_contains_of_an_open_surface_is_the_winding_number_above_one_half():
     points = RNG.uniform(-1.2, 1.2, (2000, 3))
     bvh = BVH(mesh)
     np.testing.assert_array_equal(bvh.contains(points), bvh.winding_number(points) > 0.5)
+
+
+def test_two_thread_build_gives_the_same_tree_as_one_thread(monkeypatch):
+    from meshforge.geometry.spatial import _bvh
+
+    mesh = shapes.torus(n_major=48, n_minor=24)
+    monkeypatch.setattr(_bvh, "PARALLEL_BUILD", 10**9)
+    serial = BVH(mesh)
+    monkeypatch.setattr(_bvh, "PARALLEL_BUILD", 100)
+    monkeypatch.setattr(_bvh.os, "cpu_count", lambda: 2)
+    threaded = BVH(mesh)
+    for name in ("triangle_order", "node_left", "node_right", "node_start", "node_count", "node_box"):
+        np.testing.assert_array_equal(getattr(threaded, name), getattr(serial, name))
+    points, directions = RNG.uniform(-1.5, 1.5, (500, 3)), RNG.normal(size=(500, 3))
+    np.testing.assert_array_equal(threaded.ray_hit_count(points, directions), serial.ray_hit_count(points, directions))

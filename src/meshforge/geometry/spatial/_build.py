@@ -24,16 +24,19 @@ BINS = 16  # SAH bins per axis
 
 
 @kernel
-def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
-    """Top-down binned-SAH build over ``prims`` (F, 9) rows [box min, box max, box centre].
+def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count, root, first_free, max_splits):
+    """Top-down binned-SAH build of the subtree at ``root`` over ``prims`` (F, 9) rows [box min,
+    box max, box centre], its range ``start[root]``, ``count[root]`` set by the caller.
 
-    Nodes come out in depth-first order (children after their parent) and each covers a
-    contiguous range of ``order``; ``prims`` rows are swapped along with ``order`` so that every
-    pass reads memory in sequence.  Each split minimises area(left)·n_left + area(right)·n_right
-    over ``n_bins`` bins per axis of the box centres (Wald 2007); ranges whose centres coincide
-    are halved.  Returns the number of nodes, −1 on overflow.
+    New nodes are numbered from ``first_free`` in depth-first order (children after their
+    parent) and each covers a contiguous range of ``order``; ``prims`` rows are swapped along
+    with ``order`` so that every pass reads memory in sequence.  Each split minimises
+    area(left)·n_left + area(right)·n_right over ``n_bins`` bins per axis of the box centres
+    (Wald 2007); ranges whose centres coincide are halved.  At most ``max_splits`` nodes are
+    split (−1: no limit).  A subtree over c triangles takes at most 2c − 2 new nodes and touches
+    only its own rows, so two subtrees can be built at once.  Returns the next free node
+    number, −1 on overflow.
     """
-    n = order.shape[0]
     stack = np.empty(STACK, np.int32)
     bin_count = np.zeros((3, n_bins), np.int64)
     bin_box = np.empty((3, n_bins, 6))
@@ -41,12 +44,12 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
     low = np.empty(3)
     high = np.empty(3)
     scale = np.empty(3)
-    start[0] = 0
-    count[0] = n
-    stack[0] = 0
+    stack[0] = root
     top = 1
-    n_nodes = 1
-    while top > 0:
+    n_nodes = first_free
+    splits = 0
+    while top > 0 and splits != max_splits:
+        splits += 1
         top -= 1
         node = stack[top]
         s = start[node]

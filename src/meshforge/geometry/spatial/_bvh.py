@@ -21,6 +21,9 @@ __all__ = ["BVH", "PARALLEL_THRESHOLD", "RAY_PARALLEL_THRESHOLD"]
 PARALLEL_THRESHOLD = 200_000
 """Batches of at least this many queries are split over threads (the kernels release the GIL)."""
 
+PARALLEL_BUILD = 50_000
+"""Meshes of at least this many triangles build their two top subtrees on two threads."""
+
 RAY_PARALLEL_THRESHOLD = 10_000
 """The same for rays and ``contains`` (cheaper per query than a closest point, so threads pay sooner)."""
 
@@ -61,16 +64,8 @@ class BVH:
         # Starting from Morton order keeps the rows each node scans near each other in memory.
         order = np.argsort(morton_codes(centre, self._bbox)).astype(np.int32)
         prims = np.concatenate([low, high, centre], axis=1)[order]
-        capacity = max(2 * self.n_faces - 1, 1)
-        left = np.full(capacity, -1, np.int32)
-        right = np.full(capacity, -1, np.int32)
-        start = np.zeros(capacity, np.int32)
-        count = np.zeros(capacity, np.int32)
-        n_nodes = 0
-        if self.n_faces:
-            n_nodes = _build_tree(prims, np.int32(leaf_size), np.int32(BINS), order, left, right, start, count)
-        if n_nodes < 0:
-            raise MeshError("BVH build: internal stack overflow (please report this mesh)")
+        left, right, start, count = _build(prims, order, leaf_size)
+        n_nodes = len(left)
         self.triangle_order = order
         self._corners = np.ascontiguousarray(corners[order].reshape(-1, 9))
         self._indices = np.ascontiguousarray(triangles[order])
@@ -348,12 +343,54 @@ class BVH:
             raise MeshError("BVH query: internal stack overflow (please report this mesh)")
 
 
+def _build(prims, order, leaf_size):
+    """The node arrays (left, right, start, count) of the binned-SAH tree over ``prims``.
+
+    From ``PARALLEL_BUILD`` triangles on, with two or more CPUs, the root is split first and its
+    two subtrees are built on two threads into separate blocks of node numbers; the gap between
+    the blocks is then closed (the numbers of the second block shift down, which keeps every
+    child after its parent)."""
+    n = len(order)
+    capacity = max(2 * n - 1, 1)
+    left = np.full(capacity, -1, np.int32)
+    right = np.full(capacity, -1, np.int32)
+    start = np.zeros(capacity, np.int32)
+    count = np.zeros(capacity, np.int32)
+    if not n:
+        return left[:0], right[:0], start[:0], count[:0]
+    count[0] = n
+    args = (prims, np.int32(leaf_size), np.int32(BINS), order, left, right, start, count)
+    two = n >= PARALLEL_BUILD and (os.cpu_count() or 1) > 1
+    end = _build_tree(*args, np.int32(0), np.int32(1), np.int32(1 if two else -1))
+    if two and end == 3:  # the root was split: one subtree per thread
+        base_b = 3 + max(2 * int(count[1]) - 2, 0)
+        with ThreadPoolExecutor(2) as pool:
+            end_a, end_b = pool.map(lambda job: _build_tree(*args, np.int32(job[0]), np.int32(job[1]), np.int32(-1)),
+                                    [(1, 3), (2, base_b)])
+        if min(end_a, end_b) < 0:
+            raise MeshError("BVH build: internal stack overflow (please report this mesh)")
+        keep = np.concatenate([np.arange(end_a), np.arange(base_b, end_b)])
+        gap = np.int32(base_b - end_a)
+        left, right, start, count = left[keep], right[keep], start[keep], count[keep]
+        for child in (left, right):
+            child[child >= base_b] -= gap
+        return left, right, start, count
+    if end < 0:
+        raise MeshError("BVH build: internal stack overflow (please report this mesh)")
+    return left[:end], right[:end], start[:end], count[:end]
+
+
 def _packed_layout(left, right, start, count, box):
-    """The rows the ray kernels read (``_build._pack_nodes``): child references (int32) and both
-    child boxes per row, widened by ``BOX_PAD`` and rounded outwards to float32."""
+    """The rows the ray kernels read (``_build._pack_nodes``): both child boxes (float32, widened
+    by ``BOX_PAD`` and rounded outwards) and the two child references (int32) of a node share one
+    64-byte row, aligned to a cache line; returns the two views of it."""
     n = len(left)
-    child_ref = np.zeros((max(n // 2, 1), 4), np.int32)
-    child_box = np.zeros((max(n // 2, 1), 12), np.float32)
+    capacity = max(n // 2, 1)
+    raw = np.zeros(capacity * 16 + 16, np.float32)
+    skip = (-raw.ctypes.data % 64) // 4
+    rows_buffer = raw[skip:skip + capacity * 16].reshape(capacity, 16)
+    child_box = rows_buffer[:, :12]
+    child_ref = rows_buffer.view(np.int32)[:, 12:]
     rows = 0
     if n:
         pad = BOX_PAD * float(np.linalg.norm(box[0, 3:] - box[0, :3]))
