@@ -12,7 +12,9 @@ the same dtypes every time, so each kernel compiles one signature.
   (Morton 1966): the bits of the three coordinates interleaved, ``x`` at bit 3i, ``y`` at
   3i + 1, ``z`` at 3i + 2;
 - :func:`group_equal_rows`, :func:`repeated_rows` — exact equality of rows of 64-bit values
-  through an open-addressing hash table, O(n k): welding equal positions, duplicate faces.
+  through an open-addressing hash table, O(n k): welding equal positions, duplicate faces;
+- :func:`two_product` — a·b as an exact sum of two floats (Dekker 1971), for exact predicates
+  and correctly rounded number parsing.
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ import numpy as np
 from ._numba import kernel
 from .errors import ParameterError
 
-__all__ = ["union_find", "counting_sort", "sort_range", "spread_bits", "morton_codes", "group_equal_rows", "repeated_rows"]
+__all__ = ["union_find", "counting_sort", "sort_range", "spread_bits", "morton_codes", "group_equal_rows", "repeated_rows",
+           "two_product"]
 
 
 # ---------------------------------------------------------------------- union-find
@@ -264,3 +267,20 @@ def _sift_down(keys, start, root, n):
         keys[start + root] = keys[start + child]
         root = child
     keys[start + root] = value
+
+
+# ---------------------------------------------------------------------- exact products
+@kernel(inner=True)
+def two_product(a, b):
+    """(p, e) with p = fl(a·b) and p + e = a·b exactly: Veltkamp's split into 26-bit halves and
+    Dekker's product, so no fused multiply-add is needed (T. J. Dekker, "A floating-point
+    technique for extending the available precision", Numerische Mathematik 18, 1971)."""
+    p = a * b
+    c = 134217729.0 * a
+    ah = c - (c - a)
+    al = a - ah
+    c = 134217729.0 * b
+    bh = c - (c - b)
+    bl = b - bh
+    err = ((ah * bh - p) + ah * bl + al * bh) + al * bl
+    return p, err

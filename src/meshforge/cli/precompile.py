@@ -94,6 +94,7 @@ def _tour_spatial():
     bvh.closest_point(points)
     bvh.ray_first_hit(points, -points)
     bvh.ray_hit_count(points, -points)
+    bvh.contains(points)
     bvh.winding_number(points)
     bvh.winding_number(points, exact=True)
     bvh.overlapping_pairs()

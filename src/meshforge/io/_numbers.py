@@ -31,6 +31,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from .._kernels import two_product
 from .._numba import kernel
 from ..errors import MeshIOError
 from ._files import line_of, token_at
@@ -274,19 +275,6 @@ def parse_int(buf, i, n):
 
 
 @kernel(inner=True)
-def _two_product(a, b):
-    p = a * b
-    c = 134217729.0 * a
-    ah = c - (c - a)
-    al = a - ah
-    c = 134217729.0 * b
-    bh = c - (c - b)
-    bl = b - bh
-    err = ((ah * bh - p) + ah * bl + al * bh) + al * bl
-    return p, err
-
-
-@kernel(inner=True)
 def _write_uint(out, pos, value):
     """Decimal digits of ``value >= 0`` at ``out[pos:]``; returns the new position."""
     if value == 0:
@@ -333,7 +321,7 @@ def format_float(out, pos, x):
     digits17 = np.int64(0)
     for _attempt in range(4):
         k = 16 - e10
-        ph, pl = _two_product(a, _P10_HI[k - _DD_MIN])
+        ph, pl = two_product(a, _P10_HI[k - _DD_MIN])
         pl += a * _P10_LO[k - _DD_MIN]
         if ph >= 1e18:
             e10 += 1

@@ -6,21 +6,24 @@ each with one numba kernel.  One module per idea:
 ==================  ===========================================================================
 ``_build``          top-down binned-SAH build (Wald 2007), node boxes, the traversal stack
 ``_closest``        :meth:`BVH.closest_point`: exact point–triangle distance (Ericson 2005)
-``_rays``           :meth:`BVH.ray_first_hit`, :meth:`BVH.ray_hit_count` (Möller & Trumbore 1997)
+``_rays``           :meth:`BVH.ray_first_hit`, :meth:`BVH.ray_hit_count`, the crossings behind
+                    :meth:`BVH.contains`: watertight tests with exact edge signs (Woop et al. 2013)
 ``_winding``        :meth:`BVH.winding_number`, :meth:`BVH.contains`: generalized winding numbers
                     (Jacobson et al. 2013) with the far-field expansion of Barill et al. 2018
 ``_overlaps``       :meth:`BVH.overlapping_pairs`: intersecting triangle pairs, one tree or two
 ``_bvh``            the :class:`BVH` object that ties them together
 ==================  ===========================================================================
 
-There are no exact predicates here; everything is float64.  Each module states its
-tolerances: closest points are exact up to rounding; a ray through a shared edge or vertex can
-count 0, 1 or 2 hits (prefer :meth:`BVH.contains` for inside tests); far-field winding
+Everything is float64; the one exact predicate is the sign of the ray tests' 2-D edge
+functions.  Each module states its tolerances: closest points are exact up to rounding; a ray
+through a shared edge or vertex crosses the surface there exactly once, so ray parity and
+:meth:`BVH.contains` on closed meshes are exact away from the surface; far-field winding
 numbers (β = 2) differ from exact by at most ~1e-2; overlapping pairs are triangles within
 ``tolerance × bbox diagonal`` of each other, judged beyond the elements they share.
 
 Every node covers a contiguous range of the reordered triangles, which the queries and the
-winding-number moments use.  (A linear BVH, split at the highest differing Morton bit, built a
+winding-number moments use.  The ray kernels read a packed copy: one 64-byte row per internal
+node with both children's float32 boxes (rounded outwards) and references, in pre-order.  (A linear BVH, split at the highest differing Morton bit, built a
 little faster on ``skull.obj`` but answered closest-point queries ~12% slower; queries dominate.)
 """
 

@@ -256,3 +256,39 @@ def _outward(x, pad, lower):
     x += pad
     y = np.float32(x)
     return np.nextafter(y, np.float32(np.inf)) if y < x else y
+
+
+@kernel
+def _box_centres(vertices, triangles, centre):
+    """centre[f] = the centre of triangle f's bounding box (one pass, no (F, 3, 3) temporary)."""
+    for f in range(triangles.shape[0]):
+        a, b, c = triangles[f, 0], triangles[f, 1], triangles[f, 2]
+        for k in range(3):
+            x, y, z = vertices[a, k], vertices[b, k], vertices[c, k]
+            centre[f, k] = 0.5 * (min(x, y, z) + max(x, y, z))
+
+
+@kernel
+def _gather_prims(vertices, triangles, order, prims):
+    """Row i of ``prims`` = [box min, box max, box centre] of triangle ``order[i]``."""
+    for i in range(order.shape[0]):
+        a, b, c = triangles[order[i], 0], triangles[order[i], 1], triangles[order[i], 2]
+        for k in range(3):
+            x, y, z = vertices[a, k], vertices[b, k], vertices[c, k]
+            low = min(x, y, z)
+            high = max(x, y, z)
+            prims[i, k] = low
+            prims[i, 3 + k] = high
+            prims[i, 6 + k] = 0.5 * (low + high)
+
+
+@kernel
+def _gather_corners(vertices, triangles, order, corners, indices):
+    """Row i of ``corners`` = the three corners (9 coordinates) and of ``indices`` the vertex ids
+    of triangle ``order[i]``."""
+    for i in range(order.shape[0]):
+        for j in range(3):
+            v = triangles[order[i], j]
+            indices[i, j] = v
+            for k in range(3):
+                corners[i, 3 * j + k] = vertices[v, k]

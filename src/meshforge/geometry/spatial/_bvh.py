@@ -10,7 +10,7 @@ import numpy as np
 from ..._kernels import morton_codes
 from ...errors import MeshError, ParameterError
 from ...mesh import Mesh
-from ._build import BINS, OK, _build_tree, _fit_boxes, _pack_nodes
+from ._build import BINS, OK, _box_centres, _build_tree, _fit_boxes, _gather_corners, _gather_prims, _pack_nodes
 from ._closest import _closest_points
 from ._overlaps import _overlapping_pairs
 from ._rays import _axis_windings, _crossings, _first_hits
@@ -56,19 +56,21 @@ class BVH:
         self.mesh = mesh
         triangles = mesh.triangles
         self.n_faces = len(triangles)
-        corners = mesh.vertices[triangles]  # (F, 3, 3)
         self._bbox = (mesh.bounds if self.n_faces else np.zeros((2, 3))).copy()
-        a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
-        low, high = np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)  # 2x faster than axis=1
-        centre = 0.5 * (low + high)
+        vertices = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
+        triangles = np.ascontiguousarray(triangles, dtype=np.int32)
+        centre = np.empty((self.n_faces, 3))
+        _box_centres(vertices, triangles, centre)
         # Starting from Morton order keeps the rows each node scans near each other in memory.
         order = np.argsort(morton_codes(centre, self._bbox)).astype(np.int32)
-        prims = np.concatenate([low, high, centre], axis=1)[order]
+        prims = np.empty((self.n_faces, 9))
+        _gather_prims(vertices, triangles, order, prims)
         left, right, start, count = _build(prims, order, leaf_size)
         n_nodes = len(left)
         self.triangle_order = order
-        self._corners = np.ascontiguousarray(corners[order].reshape(-1, 9))
-        self._indices = np.ascontiguousarray(triangles[order])
+        self._corners = np.empty((self.n_faces, 9))
+        self._indices = np.empty((self.n_faces, 3), np.int32)
+        _gather_corners(vertices, triangles, order, self._corners, self._indices)
         self.node_left, self.node_right = left[:n_nodes], right[:n_nodes]
         self.node_start, self.node_count = start[:n_nodes], count[:n_nodes]
         self.node_box = np.zeros((n_nodes, 6))

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from ..._kernels import two_product
 from ..._numba import kernel
 from ._build import OK, STACK, STACK_OVERFLOW
 
@@ -36,19 +37,6 @@ test's own rounding (about 7e-16 relative, Ize 2013) never culls a box the ray t
 
 # ------------------------------------------------------------------ exact 2-D orientation
 @kernel(inner=True)
-def _two_product(a, b):
-    """(x, y) with x + y = a·b exactly (Dekker's split, no fused multiply-add needed)."""
-    x = a * b
-    c = 134217729.0 * a
-    a_hi = c - (c - a)
-    a_lo = a - a_hi
-    c = 134217729.0 * b
-    b_hi = c - (c - b)
-    b_lo = b - b_hi
-    return x, a_lo * b_lo - (((x - a_hi * b_hi) - a_lo * b_hi) - a_hi * b_lo)
-
-
-@kernel(inner=True)
 def _two_sum(a, b):
     x = a + b
     b_virtual = x - a
@@ -58,8 +46,8 @@ def _two_sum(a, b):
 @kernel(inner=True)
 def _exact_sign(px, py, qx, qy):
     """Sign of px·qy − py·qx in exact arithmetic (Shewchuk's Two_Two_Diff of the two products)."""
-    l1, l0 = _two_product(px, qy)
-    r1, r0 = _two_product(py, qx)
+    l1, l0 = two_product(px, qy)
+    r1, r0 = two_product(py, qx)
     i, x0 = _two_sum(l0, -r0)
     j, s0 = _two_sum(l1, i)
     i, x1 = _two_sum(s0, -r1)
@@ -172,6 +160,16 @@ def _slab(child_box, row, off, ox, oy, oz, ix, iy, iz, t_max):
 
 
 @kernel(inner=True)
+def _leaf_crossings(corners, first, n, okx, oky, okz, kx, ky, kz, sx, sy, sz, signed):
+    """Σσ (``signed``) or the number of crossings of the ray with the triangles of one leaf."""
+    total = 0.0
+    for slot in range(first, first + n):
+        s = _watertight(corners, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)[0]
+        total += s if signed else abs(s)
+    return total
+
+
+@kernel(inner=True)
 def _inverse(d):
     return 1.0 / d if d != 0.0 else math.copysign(1e300, d)
 
@@ -279,10 +277,8 @@ def _crossings(origins, directions, order, corners, child_ref, child_box, signed
                     stack[top] = ref
                     top += 1
                     continue
-                first = -1 - ref
-                for slot in range(first, first + child_ref[row, 2 * side + 1]):
-                    s = _watertight(corners, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)[0]
-                    total += s if signed else abs(s)
+                total += _leaf_crossings(corners, -1 - ref, child_ref[row, 2 * side + 1], okx, oky, okz,
+                                         kx, ky, kz, sx, sy, sz, signed)
         counts[r] = np.int32(total)
     return OK
 
@@ -325,8 +321,7 @@ def _axis_windings(points, axes, order, corners, child_ref, child_box, winding):
                     stack[top] = ref
                     top += 1
                     continue
-                first = -1 - ref
-                for slot in range(first, first + child_ref[row, 2 * side + 1]):
-                    total += _watertight(corners, slot, okx, oky, okz, kx, ky, kz, 0.0, 0.0, sz)[0]
+                total += _leaf_crossings(corners, -1 - ref, child_ref[row, 2 * side + 1], okx, oky, okz,
+                                         kx, ky, kz, 0.0, 0.0, sz, True)
         winding[q] = np.int32(total)
     return OK
