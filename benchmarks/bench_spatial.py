@@ -10,13 +10,16 @@ each side; rays start there with random directions.
   a table of its own (meshforge on the same 10k points); its rtree ray test (no Embree installed)
   collects all candidate boxes at once (100k rays ran out of 23 GB), so its rays and ``contains``
   run on 500;
-- build, first ray hit (100k rays), inside/outside (100k points), self-intersections.
+- build, first ray hit (100k rays), inside/outside (100k points), self-intersections;
+- before the timings, exactness: first hits and hit counts against an all-pairs numpy ray test
+  on 300 rays, and ``contains`` against the exact winding number on the first 1000 points.
 
     python benchmarks/bench_spatial.py
 """
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -29,7 +32,8 @@ import meshforge  # noqa: E402
 from meshforge import Mesh, shapes  # noqa: E402
 from meshforge.geometry.spatial import BVH  # noqa: E402
 
-N_POINTS = 1_000_000
+QUICK = os.environ.get("MESHFORGE_BENCH_QUICK") == "1"  # run_all.py --quick: a fifth of the closest points
+N_POINTS = 200_000 if QUICK else 1_000_000
 N_TRIMESH = 10_000
 N_TRIMESH_RAYS = 500  # trimesh's rtree ray test gathers every candidate box at once: 1000 rays peaked at 5.4 GB
 N_RAYS = 100_000
@@ -66,6 +70,25 @@ def brute_force_distances(points: np.ndarray, mesh) -> np.ndarray:
     return out
 
 
+def brute_force_rays(origins, directions, mesh):
+    """(R, F) ray parameters of every ray–triangle hit by Cramer's rule (inf for a miss), per ray."""
+    a, b, c = (mesh.vertices[mesh.triangles[:, k]] for k in range(3))
+    e1, e2 = b - a, c - a
+    out = np.full((len(origins), len(a)), np.inf)
+    for i, (o, d) in enumerate(zip(origins, directions)):
+        p = np.cross(d, e2)
+        det = np.einsum("tk,tk->t", e1, p)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = o - a
+            u = np.einsum("tk,tk->t", s, p) / det
+            q = np.cross(s, e1)
+            v = (q @ d) / det
+            t = np.einsum("tk,tk->t", e2, q) / det
+        hit = (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (np.abs(det) > 1e-300)
+        out[i, hit] = t[hit]
+    return out
+
+
 def main() -> None:
     name, mesh = load_input()
     v, f = mesh.vertices, mesh.triangles
@@ -79,7 +102,9 @@ def main() -> None:
     bvh = BVH(mesh)
     bvh.closest_point(points[:10])  # compile (or load the cached kernels) outside the timings
     bvh.ray_first_hit(points[:10], directions[:10])
+    bvh.ray_hit_count(points[:10], directions[:10])
     bvh.winding_number(points[:10])
+    bvh.contains(points[:10])  # also finds, once per BVH, whether the mesh is closed (it is)
 
     reference = bvh.closest_point(points)[0]
     check = brute_force_distances(points[:N_CHECK], mesh)
@@ -132,13 +157,22 @@ def main() -> None:
 
     origins = points[:N_RAYS]
     hits = bvh.ray_first_hit(origins, directions)
+    brute_t = brute_force_rays(origins[:300], directions[:300], mesh)
+    print(f"first hits vs brute force on 300 rays: max |t - t_brute| = "
+          f"{np.abs(np.where(np.isfinite(hits[0][:300]), hits[0][:300], 0) - np.where(np.isfinite(brute_t.min(axis=1)), brute_t.min(axis=1), 0)).max():.3g}, "
+          f"same hit/miss: {np.mean(np.isfinite(hits[0][:300]) == np.isfinite(brute_t.min(axis=1))):.4f}, "
+          f"same hit counts: {np.mean(bvh.ray_hit_count(origins[:300], directions[:300]) == np.isfinite(brute_t).sum(axis=1)):.4f}")
 
     def ray_agreement(face):
         face = np.asarray(face)
         return {"same first face": float(np.mean(face == hits[1]))}
 
     Table(f"first ray hit, {N_RAYS:,} rays, {name}", warmup=0, repeat=1).add(
-        "meshforge ray_first_hit", lambda: bvh.ray_first_hit(origins, directions)[1], quality=ray_agreement,
+        "meshforge ray_first_hit (watertight, 2 threads)", lambda: bvh.ray_first_hit(origins, directions)[1],
+        quality=ray_agreement,
+    ).add(
+        "meshforge ray_first_hit, workers=1", lambda: bvh.ray_first_hit(origins, directions, workers=1)[1],
+        quality=ray_agreement,
     ).add(
         "igl AABB.intersect_ray_first (prebuilt)",
         lambda: tree.intersect_ray_first(v, f64, origins, directions)[0], quality=ray_agreement, requires="igl",
@@ -156,7 +190,12 @@ def main() -> None:
         return {"same inside/outside": float(np.mean(answer == inside[: len(answer)]))}
 
     Table(f"inside/outside, {N_INSIDE:,} points, {name}", warmup=0, repeat=1).add(
-        "meshforge contains (fast winding number, beta 2)", lambda: bvh.contains(inside_points),
+        "meshforge contains (exact signed crossings, closed mesh)", lambda: bvh.contains(inside_points),
+        quality=inside_agreement,
+    ).add(
+        "meshforge contains, workers=1", lambda: bvh.contains(inside_points, workers=1), quality=inside_agreement,
+    ).add(
+        "meshforge winding_number > 0.5 (fast, beta 2)", lambda: bvh.winding_number(inside_points) > 0.5,
         quality=inside_agreement,
     ).add(
         "meshforge ray_hit_count parity (1 ray)",

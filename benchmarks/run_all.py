@@ -9,10 +9,13 @@ listed with what happened; the others still run.
 For every table (an operation on one mesh) the row gives meshforge's time (the table's first
 row, the one the table's ratios are relative to), the fastest peer and the peer with the best
 quality figure, each with its time ratio **meshforge ÷ peer** (≤ 1.00: meshforge is as fast or
-faster), and the quality figures of meshforge and that peer.
+faster), and the quality figures of meshforge and that peer.  Times are the *fastest* of each
+case's timed runs (the tables' ``min`` column): on a shared, loaded machine the median of a
+few millisecond-long runs mostly measures the scheduler.
 
     python benchmarks/run_all.py                    # everything (takes long)
     python benchmarks/run_all.py --only spatial normals --quick
+    python benchmarks/run_all.py --skip startup batch --timeout 300
     python benchmarks/run_all.py --render           # RESULTS.md from the stored results only
 """
 
@@ -53,6 +56,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="+", metavar="NAME",
                         help="run only the scripts whose name contains one of these (e.g. spatial normals)")
+    parser.add_argument("--skip", nargs="+", metavar="NAME", default=(),
+                        help="leave out the scripts whose name contains one of these (their stored results stay)")
     parser.add_argument("--quick", action="store_true",
                         help="time each case once after at most one warm-up run (MESHFORGE_BENCH_QUICK=1)")
     parser.add_argument("--timeout", type=float, default=1200.0, metavar="SECONDS",
@@ -64,8 +69,9 @@ def main(argv=None) -> int:
     scripts = sorted(HERE.glob("bench_*.py"))
     if args.only:
         scripts = [s for s in scripts if any(word in s.stem for word in args.only)]
-        if not scripts:
-            parser.error(f"no bench_*.py script matches {' '.join(args.only)}")
+    scripts = [s for s in scripts if not any(word in s.stem for word in args.skip)]
+    if not scripts:
+        parser.error("no bench_*.py script left to run")
     STORE.mkdir(exist_ok=True)
     if not args.render:
         for script in scripts:
@@ -118,8 +124,9 @@ def render() -> str:
         "(each docs page keeps its detailed table).  One row per table: an operation on one mesh.  "
         "**mf ÷ peer** is meshforge's time over the peer's: at most 1.00 means meshforge is as fast or "
         "faster.  *fastest* is the quickest peer, *best quality* the peer with the best first quality "
-        "figure of the table (where the figure says which way is better).  Times are medians of "
-        "in-process runs on a shared machine: read the ratios, not the absolute times.", ""]
+        "figure of the table (where the figure says which way is better).  Times are the fastest of "
+        "each case's in-process runs (the tables' `min` column; the medians of short runs on a loaded "
+        "machine mostly measure the scheduler): read the ratios, not the absolute times.", ""]
     runs = {p.stem[: -len(".run")]: json.loads(p.read_text()) for p in sorted(STORE.glob("*.run.json"))}
     header = ("| operation, mesh | meshforge | fastest peer | mf ÷ fastest | best-quality peer | mf ÷ best | "
               "quality: meshforge / best peer | note |")
@@ -174,7 +181,7 @@ def _tables(path: Path) -> list[dict]:
 
 
 def _row(table: dict) -> str:
-    rows = [r for r in table["rows"]]
+    rows = [dict(r, time=r.get("min", r.get("time"))) for r in table["rows"]]
     base = rows[0] if rows else {}
     mf_time = base.get("time")
     peers = [r for r in rows[1:] if not r["name"].lower().startswith("meshforge") and r.get("time") is not None]
