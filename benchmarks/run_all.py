@@ -101,8 +101,11 @@ def _run(script: Path, *, timeout: float, quick: bool) -> None:
         output = stopped.stdout.decode() if isinstance(stopped.stdout, bytes) else (stopped.stdout or "")
         errors = stopped.stderr.decode() if isinstance(stopped.stderr, bytes) else (stopped.stderr or "")
     skipped = [line.strip() for line in output.splitlines() if line.lower().startswith("skipping")]
+    said = [line.strip() for line in output.splitlines()
+            if line.strip() and not line.lstrip().startswith(("|", "**")) and line.strip() not in skipped]
     run = {"script": script.name, "status": status, "started": started.strftime("%Y-%m-%d %H:%M UTC"),
            "seconds": round(time.perf_counter() - clock, 1), "load": load, "quick": quick, "skipped": skipped,
+           "said": said[:12],
            "tail": "" if status == "ok" else "\n".join(errors.strip().splitlines()[-3:])}
     (STORE / f"{script.stem}.run.json").write_text(json.dumps(run, indent=1), encoding="utf-8")
     print(f"  {status} in {run['seconds']} s", flush=True)
@@ -138,6 +141,8 @@ def render() -> str:
             lines += [f"*{run['status']}*" + (f": `{run['tail'].splitlines()[-1]}`" if run["tail"] else ""), ""]
         for note in run.get("skipped", []):
             lines += [f"*{note}*", ""]
+        if run.get("said"):
+            lines += [f"- {line}" for line in run["said"]] + [""]
         if not tables:
             lines += ["(no harness tables: the script prints its own report)" if run["status"] == "ok" else "", ""]
             continue

@@ -33,6 +33,10 @@ BOUNDS_CHECKED_TESTS = {
         "tests/test_progressive.py::test_nonmanifold_input_coarsens_and_refines_back_to_itself_exactly[book]",
         "tests/test_progressive.py::test_replay_kernels_return_the_bad_record_instead_of_writing_past_the_arrays",
     ],
+    "spatial": [
+        "tests/test_spatial.py::test_rays_through_vertices_and_edges_cross_a_closed_surface_exactly_once_or_evenly",
+        "tests/test_spatial.py::test_first_hit_through_a_vertex_or_edge_is_that_point",
+    ],
 }
 """The tests run with bounds checking, by area: a few small ones that reach the area's kernels.
 Another area adds its own list here: small tests only, reaching few kernels outside the area
