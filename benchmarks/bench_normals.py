@@ -29,7 +29,7 @@ def rms_degrees(normals, exact):
 def table_for(title, mesh, exact=None):
     v, f = mesh.vertices, np.ascontiguousarray(mesh.triangles)
     quality = (lambda n: rms_degrees(np.asarray(n), exact)) if exact is not None else None
-    t = Table(title)
+    t = Table(title, warmup=2, repeat=15)  # millisecond-long runs: the fastest of 15 is what a loaded machine can show
     for weights in ("area", "angle", "max"):
         t.add(f"meshforge ({weights})", lambda w=weights: vertex_normals(mesh.copy_with(vertices=v), weights=w),
               quality=quality)

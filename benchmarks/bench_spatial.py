@@ -167,7 +167,7 @@ def main() -> None:
         face = np.asarray(face)
         return {"same first face": float(np.mean(face == hits[1]))}
 
-    Table(f"first ray hit, {N_RAYS:,} rays, {name}", warmup=0, repeat=1).add(
+    Table(f"first ray hit, {N_RAYS:,} rays, {name}", warmup=1, repeat=5).add(
         "meshforge ray_first_hit (watertight, 2 threads)", lambda: bvh.ray_first_hit(origins, directions)[1],
         quality=ray_agreement,
     ).add(
@@ -189,7 +189,7 @@ def main() -> None:
         answer = np.asarray(answer)[:N_CHECK]
         return {"same inside/outside": float(np.mean(answer == inside[: len(answer)]))}
 
-    Table(f"inside/outside, {N_INSIDE:,} points, {name}", warmup=0, repeat=1).add(
+    Table(f"inside/outside, {N_INSIDE:,} points, {name}", warmup=1, repeat=5).add(
         "meshforge contains (exact signed crossings, closed mesh)", lambda: bvh.contains(inside_points),
         quality=inside_agreement,
     ).add(

@@ -9,7 +9,7 @@ shared and noisy, so quote the ratio column, not absolute times.
 Two environment variables serve ``run_all.py`` (no bench script needs to know about them):
 ``MESHFORGE_BENCH_JSONL`` names a file to which every printed table appends one JSON line
 (script, title, rows with their times, quality figures and errors), and
-``MESHFORGE_BENCH_QUICK=1`` times each case once after at most one warm-up run.
+``MESHFORGE_BENCH_QUICK=1`` times each case at most three times after at most one warm-up run.
 """
 
 from __future__ import annotations
@@ -93,7 +93,7 @@ class Table:
 
     def measure(self) -> list[dict]:
         if os.environ.get("MESHFORGE_BENCH_QUICK") == "1":
-            self.warmup, self.repeat = min(self.warmup, 1), 1
+            self.warmup, self.repeat = min(self.warmup, 1), min(self.repeat, 3)
         rows = []
         for case in self.cases:
             row = {"name": case.name}

@@ -43,12 +43,18 @@ LOWER_IS_BETTER = ("err", "rms", "hausdorff", "max |", "dist", "dev", "loss", "n
 NOTES = {
     # title fragment -> what was tried where a row is behind its target peer (docs pages have the detail)
     "first ray hit, 100,000 rays": (
-        "tried: watertight test with exact signs, packed float32 child boxes, nearer-first loop with "
-        "leaves tested in place, two threads from 10k rays; per ray ~16 nodes and ~4 triangles are "
-        "visited, so the time is memory latency per node, where Embree's 4/8-wide SIMD nodes win"),
+        "tried: watertight test with exact edge signs, 64-byte rows of float32 child boxes in pre-order, "
+        "nearer-first loop testing leaves in place, two threads from 10k rays (1.4-1.9x over one). "
+        "Profile: 15.3 rows and 3.7 triangles per ray, ~1 us per ray on one core, ~30 ns per row "
+        "visited: memory latency, not arithmetic (one cache line per row changed nothing); Embree "
+        "fetches fewer, wider (4/8) SIMD nodes and tests triangles in float32"),
+    "inside/outside, 100,000 points": (
+        "one axis ray per point with exact signed crossings (closed mesh), 4-6x faster than the fast "
+        "winding number it replaced; within noise of Embree on this loaded machine"),
     "BVH build": (
-        "binned SAH in one thread (~60% of the time in the binning/partition passes); Embree builds "
-        "with both cores"),
+        "set-up in two gather kernels (52 -> ~18 ms CPU), the root's two subtrees on two threads; "
+        "~70 ms CPU remain in the binning and partition passes of the top levels, which Embree "
+        "runs SIMD-wide on all cores"),
 }
 
 
@@ -59,7 +65,8 @@ def main(argv=None) -> int:
     parser.add_argument("--skip", nargs="+", metavar="NAME", default=(),
                         help="leave out the scripts whose name contains one of these (their stored results stay)")
     parser.add_argument("--quick", action="store_true",
-                        help="time each case once after at most one warm-up run (MESHFORGE_BENCH_QUICK=1)")
+                        help="time each case at most 3 times after at most one warm-up run (MESHFORGE_BENCH_QUICK=1; "
+                             "some scripts also take smaller inputs)")
     parser.add_argument("--timeout", type=float, default=1200.0, metavar="SECONDS",
                         help="stop a script after this long (default 1200)")
     parser.add_argument("--render", action="store_true", help="only write RESULTS.md from the stored results")
