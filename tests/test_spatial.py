@@ -370,3 +370,11 @@ def test_two_thread_build_gives_the_same_tree_as_one_thread(monkeypatch):
         np.testing.assert_array_equal(getattr(threaded, name), getattr(serial, name))
     points, directions = RNG.uniform(-1.5, 1.5, (500, 3)), RNG.normal(size=(500, 3))
     np.testing.assert_array_equal(threaded.ray_hit_count(points, directions), serial.ray_hit_count(points, directions))
+
+
+def test_a_zero_direction_hits_nothing():
+    bvh = BVH(lattice_cube())
+    origins, directions = np.full((2, 3), 2.0), np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    t, face, _ = bvh.ray_first_hit(origins, directions)
+    assert np.isinf(t[0]) and face[0] == -1 and t[1] == 2.0
+    np.testing.assert_array_equal(bvh.ray_hit_count(origins, directions), [0, 1])

@@ -174,6 +174,17 @@ def _inverse(d):
     return 1.0 / d if d != 0.0 else math.copysign(1e300, d)
 
 
+@kernel(inner=True)
+def _ray_setup(directions, r):
+    """(1/dx, 1/dy, 1/dz, kx, ky, kz, sx, sy, sz) of ray r: the slab test's inverses (a zero
+    component becomes ±1e300, so no 0·inf arises) and the frame; kz = −1 for a zero direction."""
+    dx, dy, dz = directions[r, 0], directions[r, 1], directions[r, 2]
+    if dx == 0.0 and dy == 0.0 and dz == 0.0:
+        return 0.0, 0.0, 0.0, -1, -1, -1, 0.0, 0.0, 0.0
+    kx, ky, kz, sx, sy, sz = _ray_frame(dx, dy, dz)
+    return _inverse(dx), _inverse(dy), _inverse(dz), kx, ky, kz, sx, sy, sz
+
+
 # ------------------------------------------------------------------ traversals
 @kernel
 def _first_hits(origins, directions, order, corners, child_ref, child_box, t, face, bary):
@@ -183,11 +194,9 @@ def _first_hits(origins, directions, order, corners, child_ref, child_box, t, fa
     for i in range(order.shape[0]):
         r = order[i]
         ox, oy, oz = origins[r, 0], origins[r, 1], origins[r, 2]
-        dx, dy, dz = directions[r, 0], directions[r, 1], directions[r, 2]
-        if dx == 0.0 and dy == 0.0 and dz == 0.0:
+        ix, iy, iz, kx, ky, kz, sx, sy, sz = _ray_setup(directions, r)
+        if kz < 0:
             continue
-        ix, iy, iz = _inverse(dx), _inverse(dy), _inverse(dz)
-        kx, ky, kz, sx, sy, sz = _ray_frame(dx, dy, dz)
         okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
         best = np.inf
         best_slot = -1
@@ -249,17 +258,32 @@ def _first_hits(origins, directions, order, corners, child_ref, child_box, t, fa
 
 
 @kernel
-def _crossings(origins, directions, order, corners, child_ref, child_box, signed, counts):
-    """Per ray, the number of triangles crossed at t >= 0, or with ``signed`` their sum of σ."""
+def _crossings(origins, directions, axes, order, corners, child_ref, child_box, signed, counts):
+    """Per ray, the number of triangles crossed at t >= 0, or with ``signed`` their sum of σ.
+
+    With ``axes`` (non-empty; ``directions`` is then ignored) ray q is axis-parallel: ``axes[q]``
+    is 2k for +e_k, 2k + 1 for −e_k.  Its frame needs no shear and its box test no arithmetic:
+    the ray's two fixed coordinates inside the box's range and the box reaching beyond the origin.
+    """
     stack = np.empty(STACK, np.int32)
+    aligned = axes.shape[0] > 0
     for i in range(order.shape[0]):
         r = order[i]
         ox, oy, oz = origins[r, 0], origins[r, 1], origins[r, 2]
-        dx, dy, dz = directions[r, 0], directions[r, 1], directions[r, 2]
-        if dx == 0.0 and dy == 0.0 and dz == 0.0:
-            continue
-        ix, iy, iz = _inverse(dx), _inverse(dy), _inverse(dz)
-        kx, ky, kz, sx, sy, sz = _ray_frame(dx, dy, dz)
+        forward = True
+        ix = iy = iz = 0.0
+        if aligned:
+            kz = axes[r] // 2
+            forward = axes[r] % 2 == 0
+            kx = (kz + 1) % 3
+            ky = (kx + 1) % 3
+            if not forward:
+                kx, ky = ky, kx
+            sx, sy, sz = 0.0, 0.0, (1.0 if forward else -1.0)
+        else:
+            ix, iy, iz, kx, ky, kz, sx, sy, sz = _ray_setup(directions, r)
+            if kz < 0:
+                continue
         okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
         total = 0.0
         stack[0] = 0
@@ -268,7 +292,14 @@ def _crossings(origins, directions, order, corners, child_ref, child_box, signed
             top -= 1
             row = stack[top]
             for side in range(2):
-                if _slab(child_box, row, 6 * side, ox, oy, oz, ix, iy, iz, np.inf) == np.inf:
+                off = 6 * side
+                if aligned:
+                    if not (child_box[row, off + kx] <= okx <= child_box[row, off + 3 + kx]
+                            and child_box[row, off + ky] <= oky <= child_box[row, off + 3 + ky]):
+                        continue
+                    if (child_box[row, off + 3 + kz] < okz) if forward else (child_box[row, off + kz] > okz):
+                        continue
+                elif _slab(child_box, row, off, ox, oy, oz, ix, iy, iz, np.inf) == np.inf:
                     continue
                 ref = child_ref[row, 2 * side]
                 if ref >= 0:
@@ -280,48 +311,4 @@ def _crossings(origins, directions, order, corners, child_ref, child_box, signed
                 total += _leaf_crossings(corners, -1 - ref, child_ref[row, 2 * side + 1], okx, oky, okz,
                                          kx, ky, kz, sx, sy, sz, signed)
         counts[r] = np.int32(total)
-    return OK
-
-
-@kernel
-def _axis_windings(points, axes, order, corners, child_ref, child_box, winding):
-    """Signed crossings of axis-parallel rays: ``axes[q]`` is 2k for +e_k, 2k + 1 for −e_k.
-
-    The box test needs no arithmetic: the ray's two fixed coordinates inside the box's range
-    and the box reaching beyond the point along the ray.
-    """
-    stack = np.empty(STACK, np.int32)
-    for i in range(order.shape[0]):
-        q = order[i]
-        kz = axes[q] // 2
-        forward = axes[q] % 2 == 0
-        kx = (kz + 1) % 3
-        ky = (kx + 1) % 3
-        if not forward:
-            kx, ky = ky, kx
-        sz = 1.0 if forward else -1.0
-        okx, oky, okz = points[q, kx], points[q, ky], points[q, kz]
-        total = 0.0
-        stack[0] = 0
-        top = 1
-        while top > 0:
-            top -= 1
-            row = stack[top]
-            for side in range(2):
-                off = 6 * side
-                if not (child_box[row, off + kx] <= okx <= child_box[row, off + 3 + kx]
-                        and child_box[row, off + ky] <= oky <= child_box[row, off + 3 + ky]):
-                    continue
-                if (child_box[row, off + 3 + kz] < okz) if forward else (child_box[row, off + kz] > okz):
-                    continue
-                ref = child_ref[row, 2 * side]
-                if ref >= 0:
-                    if top + 1 > STACK:
-                        return STACK_OVERFLOW
-                    stack[top] = ref
-                    top += 1
-                    continue
-                total += _leaf_crossings(corners, -1 - ref, child_ref[row, 2 * side + 1], okx, oky, okz,
-                                         kx, ky, kz, 0.0, 0.0, sz, True)
-        winding[q] = np.int32(total)
     return OK
