@@ -24,16 +24,19 @@ BINS = 16  # SAH bins per axis
 
 
 @kernel
-def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
-    """Top-down binned-SAH build over ``prims`` (F, 9) rows [box min, box max, box centre].
+def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count, root, first_free, max_splits):
+    """Top-down binned-SAH build of the subtree at ``root`` over ``prims`` (F, 9) rows [box min,
+    box max, box centre], its range ``start[root]``, ``count[root]`` set by the caller.
 
-    Nodes come out in depth-first order (children after their parent) and each covers a
-    contiguous range of ``order``; ``prims`` rows are swapped along with ``order`` so that every
-    pass reads memory in sequence.  Each split minimises area(left)·n_left + area(right)·n_right
-    over ``n_bins`` bins per axis of the box centres (Wald 2007); ranges whose centres coincide
-    are halved.  Returns the number of nodes, −1 on overflow.
+    New nodes are numbered from ``first_free`` in depth-first order (children after their
+    parent) and each covers a contiguous range of ``order``; ``prims`` rows are swapped along
+    with ``order`` so that every pass reads memory in sequence.  Each split minimises
+    area(left)·n_left + area(right)·n_right over ``n_bins`` bins per axis of the box centres
+    (Wald 2007); ranges whose centres coincide are halved.  At most ``max_splits`` nodes are
+    split (−1: no limit).  A subtree over c triangles takes at most 2c − 2 new nodes and touches
+    only its own rows, so two subtrees can be built at once.  Returns the next free node
+    number, −1 on overflow.
     """
-    n = order.shape[0]
     stack = np.empty(STACK, np.int32)
     bin_count = np.zeros((3, n_bins), np.int64)
     bin_box = np.empty((3, n_bins, 6))
@@ -41,18 +44,19 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
     low = np.empty(3)
     high = np.empty(3)
     scale = np.empty(3)
-    start[0] = 0
-    count[0] = n
-    stack[0] = 0
+    stack[0] = root
     top = 1
-    n_nodes = 1
-    while top > 0:
+    n_nodes = first_free
+    splits = 0
+    while top > 0 and splits != max_splits:
+        splits += 1
         top -= 1
         node = stack[top]
         s = start[node]
         c = count[node]
         if c <= leaf_size:
             continue
+        nb = min(n_bins, c)  # small ranges: as many bins as triangles (clearing 16 bins cost more)
         for k in range(3):
             low[k] = np.inf
             high[k] = -np.inf
@@ -61,15 +65,15 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
                 low[k] = min(low[k], prims[i, 6 + k])
                 high[k] = max(high[k], prims[i, 6 + k])
         for k in range(3):
-            scale[k] = n_bins / (high[k] - low[k]) if high[k] > low[k] else 0.0
-            for b in range(n_bins):
+            scale[k] = nb / (high[k] - low[k]) if high[k] > low[k] else 0.0
+            for b in range(nb):
                 bin_count[k, b] = 0
                 for j in range(3):
                     bin_box[k, b, j] = np.inf
                     bin_box[k, b, 3 + j] = -np.inf
         for i in range(s, s + c):  # one pass bins all three axes
             for k in range(3):
-                b = min(int((prims[i, 6 + k] - low[k]) * scale[k]), n_bins - 1)
+                b = min(int((prims[i, 6 + k] - low[k]) * scale[k]), nb - 1)
                 bin_count[k, b] += 1
                 for j in range(3):
                     bin_box[k, b, j] = min(bin_box[k, b, j], prims[i, j])
@@ -80,10 +84,10 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
         for k in range(3):
             if scale[k] == 0.0:
                 continue
-            _suffix_areas(bin_count[k], bin_box[k], right_area)
+            _suffix_areas(bin_count[k], bin_box[k], nb, right_area)
             n_left = 0
             lx, ly, lz, hx, hy, hz = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
-            for b in range(n_bins - 1):
+            for b in range(nb - 1):
                 if bin_count[k, b] == 0:
                     continue
                 n_left += bin_count[k, b]
@@ -104,7 +108,7 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
             i = s
             j = s + c - 1
             while i <= j:
-                if min(int((prims[i, 6 + k] - low[k]) * scale[k]), n_bins - 1) <= best_bin:
+                if min(int((prims[i, 6 + k] - low[k]) * scale[k]), nb - 1) <= best_bin:
                     i += 1
                 else:
                     f = order[i]
@@ -134,10 +138,10 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count):
 
 
 @kernel(inner=True)
-def _suffix_areas(bin_count, bin_box, area):
-    """area[b] = half the surface area of the union of the boxes of bins b, b+1, …"""
+def _suffix_areas(bin_count, bin_box, n_bins, area):
+    """area[b] = half the surface area of the union of the boxes of bins b, b+1, … < n_bins"""
     lx, ly, lz, hx, hy, hz = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
-    for b in range(bin_count.shape[0] - 1, -1, -1):
+    for b in range(n_bins - 1, -1, -1):
         if bin_count[b]:
             lx, ly, lz = min(lx, bin_box[b, 0]), min(ly, bin_box[b, 1]), min(lz, bin_box[b, 2])
             hx, hy, hz = max(hx, bin_box[b, 3]), max(hy, bin_box[b, 4]), max(hz, bin_box[b, 5])
@@ -183,3 +187,108 @@ def _push_nearer_last(stack, key, top, a, key_a, b, key_b, bound):
         key[top] = key_a
         top += 1
     return top
+
+
+@kernel
+def _pack_nodes(left, right, start, count, box, pad, child_ref, child_box):
+    """The ray layout: one row per internal node holding both children's boxes and references.
+
+    Rows are numbered in pre-order (a node's left child, when internal, is the next row), so a
+    nearer-first descent reads memory mostly forwards.  ``child_ref[row]`` is (ref a, count a,
+    ref b, count b): an internal child is its row (ref >= 0), a leaf child is ref = −1 − first
+    slot with its triangle count.  ``child_box[row]`` is [box a min, box a max, box b min, box b
+    max], widened by ``pad`` and rounded outwards to float32 (a box only ever grows, so no hit
+    is culled).  A mesh that is one leaf gets one row: that leaf beside an empty leaf.  Returns
+    the number of rows.
+    """
+    n = left.shape[0]
+    row_of = np.full(n, -1, np.int32)
+    stack = np.empty(STACK, np.int32)
+    rows = 0
+    if left[0] < 0:
+        child_ref[0, 0] = -1 - start[0]
+        child_ref[0, 1] = count[0]
+        child_ref[0, 2] = -1
+        child_ref[0, 3] = 0
+        for k in range(6):
+            child_box[0, k] = _outward(box[0, k], pad, k < 3)
+            child_box[0, 6 + k] = child_box[0, k]
+        return 1
+    stack[0] = 0
+    top = 1
+    while top > 0:  # pre-order numbering of the internal nodes
+        top -= 1
+        node = stack[top]
+        row_of[node] = rows
+        rows += 1
+        if top + 2 > STACK:
+            return -1
+        if left[right[node]] >= 0:
+            stack[top] = right[node]
+            top += 1
+        if left[left[node]] >= 0:
+            stack[top] = left[node]
+            top += 1
+    for node in range(n):
+        row = row_of[node]
+        if row < 0:
+            continue
+        for side in range(2):
+            child = left[node] if side == 0 else right[node]
+            if left[child] >= 0:
+                child_ref[row, 2 * side] = row_of[child]
+                child_ref[row, 2 * side + 1] = 0
+            else:
+                child_ref[row, 2 * side] = -1 - start[child]
+                child_ref[row, 2 * side + 1] = count[child]
+            for k in range(6):
+                child_box[row, 6 * side + k] = _outward(box[child, k], pad, k < 3)
+    return rows
+
+
+@kernel(inner=True)
+def _outward(x, pad, lower):
+    """x − pad (``lower``) or x + pad as a float32 on the outer side of the exact value."""
+    if lower:
+        x -= pad
+        y = np.float32(x)
+        return np.nextafter(y, np.float32(-np.inf)) if y > x else y
+    x += pad
+    y = np.float32(x)
+    return np.nextafter(y, np.float32(np.inf)) if y < x else y
+
+
+@kernel
+def _box_centres(vertices, triangles, centre):
+    """centre[f] = the centre of triangle f's bounding box (one pass, no (F, 3, 3) temporary)."""
+    for f in range(triangles.shape[0]):
+        a, b, c = triangles[f, 0], triangles[f, 1], triangles[f, 2]
+        for k in range(3):
+            x, y, z = vertices[a, k], vertices[b, k], vertices[c, k]
+            centre[f, k] = 0.5 * (min(x, y, z) + max(x, y, z))
+
+
+@kernel
+def _gather_prims(vertices, triangles, order, prims):
+    """Row i of ``prims`` = [box min, box max, box centre] of triangle ``order[i]``."""
+    for i in range(order.shape[0]):
+        a, b, c = triangles[order[i], 0], triangles[order[i], 1], triangles[order[i], 2]
+        for k in range(3):
+            x, y, z = vertices[a, k], vertices[b, k], vertices[c, k]
+            low = min(x, y, z)
+            high = max(x, y, z)
+            prims[i, k] = low
+            prims[i, 3 + k] = high
+            prims[i, 6 + k] = 0.5 * (low + high)
+
+
+@kernel
+def _gather_corners(vertices, triangles, order, corners, indices):
+    """Row i of ``corners`` = the three corners (9 coordinates) and of ``indices`` the vertex ids
+    of triangle ``order[i]``."""
+    for i in range(order.shape[0]):
+        for j in range(3):
+            v = triangles[order[i], j]
+            indices[i, j] = v
+            for k in range(3):
+                corners[i, 3 * j + k] = vertices[v, k]
