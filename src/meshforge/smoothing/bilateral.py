@@ -79,7 +79,7 @@ def bilateral_denoising(mesh: Mesh, *, iterations: int = 3, sigma_c: float | Non
         if sigma_s is None:
             sigma_s = _median_offset_deviation(rows[inside], h[inside], n_vertices)
         if not sigma_s > 0:   # a noise-free (planar) input: nothing to smooth against
-            sigma_s = np.finfo(float).tiny
+            sigma_s = np.sqrt(np.finfo(float).tiny)  # its square stays > 0: h = 0 weighs 1, not 0/0
         w = np.where(inside, np.exp(-t2 / (2.0 * sigma_c**2) - h * h / (2.0 * sigma_s**2)), 0.0)
         total = np.bincount(rows, weights=w, minlength=n_vertices)
         shift = np.divide(np.bincount(rows, weights=w * h, minlength=n_vertices), total,

@@ -68,7 +68,7 @@ def marching_cubes(values, *, level: float = 0.0, inside: str = "below", origin=
         raise ParameterError(f"values must be a 3-D array with at least 2 samples per axis, got shape {values.shape}")
     if inside not in ("below", "above"):
         raise ParameterError(f"inside must be 'below' or 'above', got {inside!r}")
-    if not (np.isfinite(level) and abs(level) <= np.finfo(np.float32).max):
+    if not (np.isfinite(level) and abs(level) <= float(np.finfo(np.float32).max)):
         raise ParameterError(f"level must be a finite float32 value (the samples are float32), got {level}")
     if not (np.isfinite(voxel_size) and voxel_size > 0):
         raise ParameterError(f"voxel_size must be positive, got {voxel_size}")
