@@ -4,7 +4,7 @@ Run: ``python benchmarks/bench_smoothing.py [--quick]`` (needs ../shared/meshes 
 igea; peers that are not installed show up as rows with a note).
 
 * **Explicit smoothing, 10 iterations** on ``skull.obj`` and ``igea.ply``: the cases run in
-  alternation, round after round (:class:`Interleaved`), and every library gets a fresh mesh
+  alternation, round after round (:class:`harness.Interleaved`), and every library gets a fresh mesh
   object per round, built outside the timed region (trimesh and PyMeshLab smooth in place;
   meshforge's ``Mesh`` caches its edge list, so a fresh one pays for it).  One extra meshforge
   row re-uses a mesh whose edges are cached (what a second pass costs).
@@ -27,7 +27,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from harness import Table, have, shared_mesh
+from harness import Interleaved, Table, have, shared_mesh
 
 import meshforge as mf
 from meshforge import shapes
@@ -44,75 +44,6 @@ from meshforge.smoothing import (
 def _uncached(mesh: mf.Mesh) -> mf.Mesh:
     """The same mesh with an empty cache (``copy_with`` would carry the edge list over)."""
     return mf.Mesh(mesh.vertices, mesh.face_indices, face_offsets=mesh.face_offsets)
-
-
-class Interleaved:
-    """Cases timed in alternation, round after round, so load bursts on the shared machine hit
-    every case alike; the ratio column is the median over rounds of (case time / first case
-    time) in the same round.  Each case has ``prepare()`` (untimed; a fresh input per round)
-    and ``run(input)`` (timed).  One untimed warm-up round first; a failing case is a row."""
-
-    def __init__(self, title: str, rounds: int = 7):
-        self.title, self.rounds, self.cases = title, rounds, []
-
-    def add(self, name, run, *, prepare=None, quality=None, requires=()):
-        self.cases.append((name, run, prepare or (lambda: None), quality,
-                           (requires,) if isinstance(requires, str) else tuple(requires)))
-        return self
-
-    def measure(self) -> list[dict]:
-        import time
-
-        rows = [{"name": c[0], "times": []} for c in self.cases]
-        for row, (_, _, _, _, requires) in zip(rows, self.cases):
-            missing = [m for m in requires if not have(m)]
-            if missing:
-                row["error"] = f"not installed: {', '.join(missing)}"
-        for round_ in range(self.rounds + 1):
-            order = list(range(len(self.cases)))
-            order = order[round_ % len(order):] + order[:round_ % len(order)]   # rotate who goes first
-            for k in order:
-                _, run, prepare, quality, _ = self.cases[k]
-                row = rows[k]
-                if "error" in row:
-                    continue
-                try:
-                    item = prepare()
-                    start = time.perf_counter()
-                    result = run(item)
-                    elapsed = time.perf_counter() - start
-                    if round_:
-                        row["times"].append(elapsed)
-                    elif quality is not None:
-                        row.update(quality(result))
-                except Exception as error:  # noqa: BLE001  (a failing peer is a row, not a crash)
-                    row["error"] = f"{type(error).__name__}: {str(error)[:120]}"
-        return rows
-
-    def print(self, file=sys.stdout) -> list[dict]:
-        rows = self.measure()
-        base = rows[0]["times"]
-        extra = list(dict.fromkeys(k for r in rows for k in r if k not in ("name", "times", "error")))
-        print(f"\n**{self.title}**\n", file=file)
-        header = ["library", "min", "median", f"x {rows[0]['name']} (median per round)", *extra, "note"]
-        print("| " + " | ".join(header) + " |", file=file)
-        print("|" + "---|" * len(header), file=file)
-        for r in rows:
-            times = r["times"]
-            if times and len(base) == len(times):
-                ratio = f"{np.median(np.array(times) / np.array(base)):.2f}"
-            else:
-                ratio = "-"
-            cells = [r["name"], _ms(min(times)) if times else "-", _ms(np.median(times)) if times else "-", ratio]
-            cells += [f"{r[k]:.4g}" if isinstance(r.get(k), float) else str(r.get(k, "-")) for k in extra]
-            cells.append(r.get("error", ""))
-            print("| " + " | ".join(cells) + " |", file=file)
-        file.flush()
-        return rows
-
-
-def _ms(seconds: float) -> str:
-    return f"{seconds * 1e3:.1f} ms" if seconds < 1 else f"{seconds:.2f} s"
 
 
 def _trimesh(v, f):

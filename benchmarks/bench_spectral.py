@@ -20,7 +20,7 @@ Quality: the largest relative eigenvalue difference to meshforge's (|λ − λ_m
 the M-orthonormality error max |ΦᵀMΦ − I| of each row's vectors.  Both meshes are compacted to
 the vertices that faces use (stanford-bunny.obj has 1,113 unreferenced vertices, which a peer's
 mass matrix would make singular).  The cases run in alternation, round after round, after an
-untimed round that also measures the quality (``Interleaved`` of bench_smoothing.py; 3 timed
+untimed round that also measures the quality (``harness.Interleaved``; 3 timed
 rounds on bunny.obj, 1 on stanford-bunny.obj, where the plain run is measured at the first k
 only: it does not converge there); "converged" counts the eigenpairs a run returned.  The machine is shared, so
 quote the ratio column, and run with ``OPENBLAS_NUM_THREADS=1``: ARPACK's dense steps on a
@@ -38,8 +38,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_smoothing import Interleaved
-from harness import Table, have, shared_triangles
+from harness import Interleaved, Table, have, shared_triangles
 
 import meshforge as mf
 from meshforge.spectral import manifold_harmonics, spectral_operators
