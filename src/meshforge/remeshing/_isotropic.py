@@ -377,8 +377,7 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
     if iterations:
         # A last Delaunay sweep: the valence flips leave edges whose opposite angles sum past π
         # (an obtuse triangle beside a feature line, whose vertices cannot flip it themselves).
-        valence = np.empty(len(state.vertex_he), np.int64)
-        on_boundary = np.empty(len(state.vertex_he), np.bool_)
+        # The last iteration's scratch arrays still fit: nothing grows the state after its splits.
         flip_edges(state, valence, on_boundary, flip_cos, True, flips)
     out, _, _ = em.compact()
     out = _without_unreferenced(out)
