@@ -158,7 +158,8 @@ def test_fandisk_keeps_features_and_corners_with_good_angles_away_from_corners()
     away = ~at_corner[out.triangles].any(axis=1)
     angles = triangle_angles(out, degrees=True).min(axis=1)
     assert angles[away].min() >= 15.0  # the papers' 30° is not reached next to feature lines yet
-    assert np.mean(angles[away] < 30) <= 0.01
+    # Fans between feature lines filled with ~60° triangles and rows beside lines kept at height: 0.13 %.
+    assert np.mean(angles[away] < 30) <= 0.003
     assert topology(out) == topology(fandisk)
 
 

@@ -355,14 +355,14 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
             sizing = grown
         collapse_short_edges(state, sizing, min_cos, collapses)
         valence = np.empty(len(state.vertex_he), np.int64)
-        on_boundary = np.empty(len(state.vertex_he), np.bool_)
-        flip_edges(state, valence, on_boundary, flip_cos, False, flips)
+        walled = np.empty(len(state.vertex_he), np.bool_)
+        flip_edges(state, valence, walled, flip_cos, False, flips)
         n_slots = int(em.vertex_slots)
         target = np.empty((len(state.vertex_he), 3))
         moved = np.zeros(len(state.vertex_he), np.bool_)
         degree = np.empty(len(state.vertex_he), np.int32)
         feature_degrees(state, degree)
-        tangential_relaxation(state, adaptive_values is None, target, moved)
+        tangential_relaxation(state, adaptive_values is None, degree, target, moved)
         old = state.points.copy()
         moving = np.flatnonzero(moved[:n_slots])
         state.points[moving] = target[moving]
@@ -378,7 +378,7 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         # A last Delaunay sweep: the valence flips leave edges whose opposite angles sum past π
         # (an obtuse triangle beside a feature line, whose vertices cannot flip it themselves).
         # The last iteration's scratch arrays still fit: nothing grows the state after its splits.
-        flip_edges(state, valence, on_boundary, flip_cos, True, flips)
+        flip_edges(state, valence, walled, flip_cos, True, flips)
     out, _, _ = em.compact()
     out = _without_unreferenced(out)
     if projection:

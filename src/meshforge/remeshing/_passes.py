@@ -10,12 +10,13 @@ calling the editing core's operators and guards directly (no Python per operatio
   (:func:`~meshforge.editing.collapse_flips_triangle_normals`) and when the kept vertex would
   end on an edge longer than 4/3 · L;
 - :func:`flip_edges` — flip an edge when that lowers Σ (valence − target)² over its four
-  vertices (target 6 inside, 4 on the boundary), or leaves it equal and the edge is not locally
+  vertices (target 6 inside; at a vertex on feature or boundary edges, θ/60° triangles in each
+  fan between two of them: 4 edges on a straight boundary), or leaves it equal and the edge is not locally
   Delaunay (Lawson's tie-break: the flip raises the pair's smallest angle), and the two new
   triangles keep the side of the old pair;
 - :func:`tangential_relaxation` — move each free vertex to the barycenter of its neighbours
   (Botsch & Kobbelt) or the area-weighted centroid of its faces (Dunyach et al., for a sizing
-  field), projected into its tangent plane (a feature or boundary vertex: to the midpoint of
+  field, and beside feature lines), projected into its tangent plane (a feature or boundary vertex: to the midpoint of
   its two feature neighbours, along the feature's tangent).
 
 L is a per-vertex sizing field ``sizing`` (constant for isotropic remeshing); an edge is judged
@@ -389,24 +390,79 @@ def _opposite_angles_exceed_pi(points, a, b, c, d):
     return _corner_angle(points, c, a, b) + _corner_angle(points, d, a, b) > np.pi + 1e-9
 
 
-@kernel
-def flip_edges(state, valence, boundary, min_cos, delaunay, stats):
-    """Flip edges that lower Σ (valence − target)² of their four vertices (6 inside, 4 on the boundary).
+@_inner
+def _is_wall(he_face, locked_edge, g):
+    """Half-edge ``g`` bounds a sector of its origin: a feature (locked) or boundary edge."""
+    return locked_edge[g >> 1] or he_face[g] < 0 or he_face[g ^ 1] < 0
 
-    Ties are flipped when the edge is not locally Delaunay; with ``delaunay`` every edge that is
-    not locally Delaunay is flipped, whatever the valences (the final sweep).  One sweep over the edges; the
-    editing core's :func:`~meshforge.editing.is_flip_ok` refuses feature (locked) and boundary
-    edges and flips that would duplicate an edge.  ``valence`` and ``boundary`` are scratch
-    arrays (one per vertex slot), filled here and kept up to date by each flip.  ``stats[0]``
-    counts the flips.  A flip is refused when the new pair would fold more than the old one
-    beyond acos(``min_cos``) (:func:`_flip_keeps_side`).
+
+@_inner
+def _sector_deviation(he_to, he_next, he_face, locked_edge, points, v, g, change):
+    """(n − 1 − θ/60°)² for the sector of ``v`` holding face ``he_face[g]`` (``g`` leaves ``v``),
+    after ``change`` edges are added to it: n its edges (both walls included), θ the sum of its
+    corner angles at ``v``.  A sector is the fan between two walls (feature or boundary edges);
+    the ideal fan of θ has θ/60° equilateral triangles — 3 on each side of a straight crease, as
+    on a straight boundary, where the total valence alone would accept 2 on one side and 4 on the
+    other.  −1 when ``v`` has no wall (the caller uses the valence)."""
+    h = g
+    for _ in range(1024):
+        h = he_next[he_next[h]] ^ 1  # the outgoing edge before h, across he_face[h]
+        if _is_wall(he_face, locked_edge, h):
+            break
+        if h == g:
+            return -1.0
+    else:
+        return -1.0
+    n = 1
+    angle = 0.0
+    for _ in range(1024):
+        f = he_face[h ^ 1]
+        if f < 0:
+            break
+        u = he_to[h]
+        h = he_next[h ^ 1]
+        angle += _corner_angle(points, v, u, he_to[h])
+        n += 1
+        if _is_wall(he_face, locked_edge, h):
+            break
+    deviation = n + change - 1 - angle / (np.pi / 3.0)
+    return deviation * deviation
+
+
+@_inner
+def _valence_deviation(he_to, he_next, he_face, locked_edge, points, valence, walled, v, g, change):
+    """Squared deviation of ``v`` from its ideal after ``change`` edges: the sector's
+    (:func:`_sector_deviation`) at a vertex with walls, (valence − 6)² elsewhere."""
+    if walled[v]:
+        deviation = _sector_deviation(he_to, he_next, he_face, locked_edge, points, v, g, change)
+        if deviation >= 0.0:
+            return deviation
+    return float((valence[v] + change - 6) ** 2)
+
+
+@kernel
+def flip_edges(state, valence, walled, min_cos, delaunay, stats):
+    """Flip edges that bring their four vertices closer to their ideal valence.
+
+    The deviation summed over the four is (valence − 6)² at a vertex without feature or
+    boundary edges (Botsch & Kobbelt 2004), and at a vertex with some, the deviation of each
+    sector (the fan between two of them) from θ/60° triangles (:func:`_sector_deviation`):
+    on a straight boundary that is Botsch & Kobbelt's target 4.  Ties are flipped when the edge
+    is not locally Delaunay; with ``delaunay`` every edge that is not locally Delaunay is
+    flipped, whatever the valences (the final sweep).  One sweep over the edges; the editing
+    core's :func:`~meshforge.editing.is_flip_ok` refuses feature (locked) and boundary edges and
+    flips that would duplicate an edge.  ``valence`` and ``walled`` are scratch arrays (one per
+    vertex slot), filled here (valence, and whether a vertex has a feature or boundary edge) and
+    kept up to date by each flip.  ``stats[0]`` counts the flips.  A flip is refused when the
+    new pair would fold more than the old one beyond acos(``min_cos``) (:func:`_flip_keeps_side`).
     """
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
         state.points
     locked_edge, vertex_deleted = state.locked_edge, state.vertex_deleted
     for v in range(state.counts[VERTEX_SLOTS]):
         if not vertex_deleted[v]:
-            valence[v], boundary[v] = _valence_and_boundary(he_next, he_face, vertex_he, v)
+            valence[v], walled[v] = _valence_and_boundary(he_next, he_face, vertex_he, v)
+            walled[v] = walled[v] or _feature_degree(he_next, vertex_he, locked_edge, v) > 0
     n_edges = state.counts[EDGE_SLOTS]
     for e in range(n_edges):
         if not is_flip_ok(state, e):
@@ -417,18 +473,20 @@ def flip_edges(state, valence, boundary, min_cos, delaunay, stats):
         b = he_to[h1]
         c = he_to[he_next[h0]]
         d = he_to[he_next[h1]]
-        ta = 4 if boundary[a] else 6
-        tb = 4 if boundary[b] else 6
-        tc = 4 if boundary[c] else 6
-        td = 4 if boundary[d] else 6
-        before = (valence[a] - ta) ** 2 + (valence[b] - tb) ** 2 + (valence[c] - tc) ** 2 + (valence[d] - td) ** 2
-        after = (valence[a] - 1 - ta) ** 2 + (valence[b] - 1 - tb) ** 2 + (valence[c] + 1 - tc) ** 2 + \
-            (valence[d] + 1 - td) ** 2
         if delaunay:
             if not _opposite_angles_exceed_pi(points, a, b, c, d):
                 continue
-        elif after > before or (after == before and not _opposite_angles_exceed_pi(points, a, b, c, d)):
-            continue
+        else:
+            # The half-edges leaving a, b, c, d inside the pair: the sectors the flip changes.
+            gc = he_next[he_next[h0]]
+            gd = he_next[he_next[h1]]
+            args = (he_to, he_next, he_face, locked_edge, points, valence, walled)
+            before = (_valence_deviation(*args, a, h1, 0) + _valence_deviation(*args, b, h0, 0)
+                      + _valence_deviation(*args, c, gc, 0) + _valence_deviation(*args, d, gd, 0))
+            after = (_valence_deviation(*args, a, h1, -1) + _valence_deviation(*args, b, h0, -1)
+                     + _valence_deviation(*args, c, gc, 1) + _valence_deviation(*args, d, gd, 1))
+            if after > before + 1e-9 or (after >= before - 1e-9 and not _opposite_angles_exceed_pi(points, a, b, c, d)):
+                continue
         # A new triangle between two feature sides would span the feature line at their common
         # corner: flat once that corner slides onto the line.
         g1 = he_next[h0]
@@ -448,12 +506,17 @@ def flip_edges(state, valence, boundary, min_cos, delaunay, stats):
 
 # ---------------------------------------------------------------------- relaxation
 @kernel
-def tangential_relaxation(state, uniform, target, moved):
+def tangential_relaxation(state, uniform, degree, target, moved):
     """Jacobi step of tangential relaxation: ``target[v]`` ← where v moves; ``moved[v]`` says whether it does.
 
     A vertex off the features goes to c projected into its tangent plane: p + (I − n nᵀ)(c − p),
     n the area-weighted face normal; c is the barycenter of its neighbours with ``uniform``
-    (Botsch & Kobbelt 2004), else the area-weighted centroid of its faces (Dunyach et al. 2013).  A vertex on two feature edges goes to the midpoint m of its two feature neighbours
+    (Botsch & Kobbelt 2004), else the area-weighted centroid of its faces (Dunyach et al. 2013).
+    A vertex beside a feature line (a neighbour with ``degree`` > 0 feature edges) takes the
+    area-weighted centroid in both cases: where the row beside a line holds one vertex fewer than
+    the line, a row vertex has three line neighbours, and their barycenter pulls it down onto
+    the line (right triangles with a 25° angle along fandisk's creases); the centroid of its
+    faces keeps it at the height of an equilateral triangle.  A vertex on two feature edges goes to the midpoint m of its two feature neighbours
     along the feature's tangent t = (b − a)/|b − a|: p + t tᵀ(m − p).  Corners (locked) stay;
     a vertex whose faces have no area (or no tangent) stays.  Positions are written by the
     caller, after projection.
@@ -477,6 +540,9 @@ def tangential_relaxation(state, uniform, target, moved):
         cx = cy = cz = 0.0
         nx = ny = nz = 0.0
         weight = 0.0
+        cu_x = cu_y = cu_z = 0.0
+        count = 0.0
+        beside_line = False
         h = h0
         while True:
             if locked_edge[h >> 1]:
@@ -495,17 +561,16 @@ def tangential_relaxation(state, uniform, target, moved):
                 nx += sx
                 ny += sy
                 nz += sz
-                if not uniform:
-                    cx += area * (px + points[b, 0] + points[c, 0]) / 3.0
-                    cy += area * (py + points[b, 1] + points[c, 1]) / 3.0
-                    cz += area * (pz + points[b, 2] + points[c, 2]) / 3.0
-                    weight += area
-            if uniform:
-                w = he_to[h]
-                cx += points[w, 0]
-                cy += points[w, 1]
-                cz += points[w, 2]
-                weight += 1.0
+                cx += area * (px + points[b, 0] + points[c, 0]) / 3.0
+                cy += area * (py + points[b, 1] + points[c, 1]) / 3.0
+                cz += area * (pz + points[b, 2] + points[c, 2]) / 3.0
+                weight += area
+            w = he_to[h]
+            cu_x += points[w, 0]
+            cu_y += points[w, 1]
+            cu_z += points[w, 2]
+            count += 1.0
+            beside_line = beside_line or degree[w] > 0
             h = he_next[h ^ 1]
             if h == h0:
                 break
@@ -527,6 +592,8 @@ def tangential_relaxation(state, uniform, target, moved):
             continue
         if n_feature != 0:
             continue
+        if uniform and not beside_line:
+            cx, cy, cz, weight = cu_x, cu_y, cu_z, count
         norm = np.sqrt(nx * nx + ny * ny + nz * nz)
         if not (weight > 0.0 and norm > 0.0):
             continue
