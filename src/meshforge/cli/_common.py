@@ -1,4 +1,5 @@
-"""Helpers shared by the CLI commands: the common options, JSON output, progress bars, number formatting."""
+"""Helpers shared by the CLI commands: the common options, JSON output, progress bars, number formatting,
+and the run of a pipeline step (read → operate → write → report)."""
 
 from __future__ import annotations
 
@@ -86,6 +87,31 @@ def progress(description: str, total: int, *, enabled: bool = True):
             bar.update(task, advance=1, step=name or "")
 
         yield advance
+
+
+def run_step(args, operation, *, summary, description: str | None = None, total: int = 1) -> int:
+    """Run a pipeline step's command: read ``args.input``, apply ``operation(mesh[, advance])``
+    (from the command's ``prepare(args)``, so every option was checked before the file is read),
+    write ``args.output`` (atomically; binary unless ``--ascii``) and report: the record as JSON
+    with ``--json``, else ``wrote OUT: <summary(mesh, result, record)>``.
+
+    With a ``description`` the operation runs under a progress bar of ``total`` steps (silent
+    with ``--json``) and gets its ``advance``; without one it is called with the mesh alone.
+    """
+    from ..io import load, save
+
+    mesh = load(args.input)
+    if description is None:
+        result, record = operation(mesh)
+    else:
+        with progress(description, total=total, enabled=not args.json) as advance:
+            result, record = operation(mesh, advance)
+    save(result, args.output, binary=not args.ascii)
+    if args.json:
+        print_json({"input": args.input, "output": args.output, **record})
+    else:
+        print(f"wrote {args.output}: {summary(mesh, result, record)}")
+    return 0
 
 
 def _stderr_console():

@@ -17,7 +17,7 @@ from __future__ import annotations
 import time
 
 from ..errors import check_real
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json, progress
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
 
 NAME = "bevel"
 HELP = "chamfer every edge, or the edges above a dihedral angle (polygon output)"
@@ -39,19 +39,9 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..io import load, save
-
-    operation = prepare(args)
-    mesh = load(args.input)
-    with progress("bevelling", total=1, enabled=not args.json) as advance:
-        result, record = operation(mesh, advance)
-    save(result, args.output, binary=not args.ascii)
-    if args.json:
-        print_json({"input": args.input, "output": args.output, **record})
-    else:
-        print(f"wrote {args.output}: {result.n_vertices} vertices, {result.n_faces} faces ({record['beveled_edges']} "
-              f"edges beveled at width {record['width']:.6g} in {record['seconds']:.3f} s)")
-    return 0
+    return run_step(args, prepare(args), description="bevelling", summary=lambda mesh, out, record: (
+        f"{out.n_vertices} vertices, {out.n_faces} faces ({record['beveled_edges']} edges beveled at width "
+        f"{record['width']:.6g} in {record['seconds']:.3f} s)"))
 
 
 def prepare(args):

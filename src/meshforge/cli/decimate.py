@@ -20,8 +20,7 @@ from __future__ import annotations
 import time
 
 from ..decimation import LEAF_SHARE, PART_FACES, PARTS_MIN_FACES
-from ..io import load, save
-from ._common import add_json_flag, print_json, progress
+from ._common import add_json_flag, run_step
 from ..errors import ParameterError
 
 NAME = "decimate"
@@ -87,20 +86,16 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     operation = prepare(args)  # every option checked before the mesh is read
-    mesh = load(args.input)
     label = args.cost if args.operator == "edge-collapse" else "vertex removal"
-    # decimate() reports about every 1/200 of the collapses (~ 1/100 of the faces to remove).
-    with progress(f"decimating ({label})", total=100, enabled=not args.json) as advance:
-        result_mesh, record = operation(mesh, advance)
-    save(result_mesh, args.output, binary=not args.ascii)
-    if args.json:
-        print_json({"input": args.input, "output": args.output, **record})
-    else:
+
+    def summary(mesh, out, record) -> str:
         why = "" if record["reached"] else f" (target not reached: {record['stop_reason']})"
-        print(f"wrote {args.output}: {record['faces_before']} -> {record['faces_after']} faces, "
-              f"{record['collapses']} {'collapses' if args.operator == 'edge-collapse' else 'vertices removed'} "
-              f"({label}) in {record['seconds']:.3f} s{why}")
-    return 0
+        return (f"{record['faces_before']} -> {record['faces_after']} faces, {record['collapses']} "
+                f"{'collapses' if args.operator == 'edge-collapse' else 'vertices removed'} ({label}) in "
+                f"{record['seconds']:.3f} s{why}")
+
+    # decimate() reports about every 1/200 of the collapses (~ 1/100 of the faces to remove).
+    return run_step(args, operation, description=f"decimating ({label})", total=100, summary=summary)
 
 
 def prepare(args):

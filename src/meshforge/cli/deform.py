@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json, progress
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
 
 NAME = "deform"
 HELP = "move handle vertices and let the surface follow (Laplacian editing: lse, naive, arap)"
@@ -58,20 +58,15 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..io import load, save
-
     operation = prepare(args)
-    mesh = load(args.input)
-    with progress(f"deforming ({args.method})", total=operation.iterations, enabled=not args.json) as advance:
-        result, record = operation(mesh, advance)
-    save(result, args.output, binary=not args.ascii)
-    if args.json:
-        print_json({"input": args.input, "output": args.output, **record})
-    else:
+
+    def summary(mesh, out, record) -> str:
         steps = f", {record['iterations']} iterations" if args.method == "arap" else ""
-        print(f"wrote {args.output}: {args.method} with {record['handles']} handles and {record['anchors']} anchors, "
-              f"{record['moved_vertices']} of {mesh.n_vertices} vertices moved{steps} in {record['seconds']:.3f} s")
-    return 0
+        return (f"{args.method} with {record['handles']} handles and {record['anchors']} anchors, "
+                f"{record['moved_vertices']} of {mesh.n_vertices} vertices moved{steps} in {record['seconds']:.3f} s")
+
+    return run_step(args, operation, description=f"deforming ({args.method})", total=operation.iterations,
+                    summary=summary)
 
 
 def prepare(args):

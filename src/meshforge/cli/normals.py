@@ -12,7 +12,7 @@ Examples:
 
 from __future__ import annotations
 
-from ._common import add_ascii_flag, add_deprecated_alias, add_input, add_json_flag, add_output, print_json
+from ._common import add_ascii_flag, add_deprecated_alias, add_input, add_json_flag, add_output, run_step
 
 NAME = "normals"
 HELP = "compute vertex or corner normals and store them in the output file"
@@ -34,19 +34,12 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..io import load, save
-
-    operation = prepare(args)
-    mesh = load(args.input)
-    out, record = operation(mesh)
-    save(out, args.output, binary=not args.ascii)
-    if args.json:
-        print_json({"input": args.input, "output": args.output, **record})
-    else:
+    def summary(mesh, out, record) -> str:
         kind = (f"corner normals (feature angle {args.feature_angle:g} deg)" if args.feature_angle is not None
                 else "vertex normals")
-        print(f"wrote {args.output}: {kind}, {args.weights} weighting")
-    return 0
+        return f"{kind}, {args.weights} weighting"
+
+    return run_step(args, prepare(args), summary=summary)
 
 
 def prepare(args):

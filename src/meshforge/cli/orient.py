@@ -12,7 +12,7 @@ Examples:
 
 from __future__ import annotations
 
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
 
 NAME = "orient"
 HELP = "make face orientation consistent and outward"
@@ -31,24 +31,17 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..io import load, save
-
-    operation = prepare(args)
-    mesh = load(args.input)
-    out, record = operation(mesh)
-    save(out, args.output, binary=not args.ascii)
-    if args.json:
-        print_json({"input": args.input, "output": args.output, **record})
-    else:
-        r = record
-        print(f"wrote {args.output}: flipped {r['flipped_faces']} of {r['faces']} faces "
-              f"({r['patches']} patches, {r['groups']} groups: {r['closed_groups']} closed, "
-              f"{r['open_groups']} open)")
+    def summary(mesh, out, r) -> str:
+        lines = [f"flipped {r['flipped_faces']} of {r['faces']} faces ({r['patches']} patches, {r['groups']} groups: "
+                 f"{r['closed_groups']} closed, {r['open_groups']} open)"]
         if r["undecided_groups"]:
-            print(f"  {r['undecided_groups']} open groups had no clear outside and were left as they were")
+            lines.append(f"  {r['undecided_groups']} open groups had no clear outside and were left as they were")
         if r["non_orientable_patches"]:
-            print(f"  {r['non_orientable_patches']} patches are non-orientable (Möbius-like): some edges stay inconsistent")
-    return 0
+            lines.append(f"  {r['non_orientable_patches']} patches are non-orientable (Möbius-like): some edges stay "
+                         "inconsistent")
+        return "\n".join(lines)
+
+    return run_step(args, prepare(args), summary=summary)
 
 
 def prepare(args):

@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 
 from ..errors import ParameterError
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json, progress
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
 
 NAME = "sharpen"
 HELP = "sharpen a mesh by unsharp masking on a smoother (x + S·(x − smooth(x)))"
@@ -57,21 +57,16 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..io import load, save
-
     operation = prepare(args)
-    mesh = load(args.input)
-    with progress(f"sharpening ({args.method})", total=operation.iterations, enabled=not args.json) as advance:
-        result, record = operation(mesh, advance)
-    save(result, args.output, binary=not args.ascii)
-    if args.json:
-        print_json({"input": args.input, "output": args.output, **record})
-    else:
+
+    def summary(mesh, out, record) -> str:
         volume = record.get("volume_ratio")
         change = f", volume x{volume:.5f}" if volume is not None else ""
-        print(f"wrote {args.output}: unsharp masking x{record['strength']:g} on {args.method} x{record['iterations']} "
-              f"({record['moved_vertices']} moved{change}) in {record['seconds']:.3f} s")
-    return 0
+        return (f"unsharp masking x{record['strength']:g} on {args.method} x{record['iterations']} "
+                f"({record['moved_vertices']} moved{change}) in {record['seconds']:.3f} s")
+
+    return run_step(args, operation, description=f"sharpening ({args.method})", total=operation.iterations,
+                    summary=summary)
 
 
 def prepare(args):

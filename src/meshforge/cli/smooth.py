@@ -18,8 +18,7 @@ from __future__ import annotations
 import time
 
 from ..errors import ParameterError
-from ._common import (add_ascii_flag, add_input, add_json_flag, add_output, deprecation_notice, print_json,
-                      progress)
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, deprecation_notice, run_step
 
 NAME = "smooth"
 HELP = "smooth a mesh (laplacian, taubin, tangential, hc, pushback, implicit, global, bilateral)"
@@ -80,21 +79,16 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..io import load, save
-
     operation = prepare(args)  # every option checked before the mesh is read
-    mesh = load(args.input)
-    with progress(f"smoothing ({args.method})", total=operation.iterations, enabled=not args.json) as advance:
-        result, record = operation(mesh, advance)
-    save(result, args.output, binary=not args.ascii)
-    if args.json:
-        print_json({"input": args.input, "output": args.output, **record})
-    else:
+
+    def summary(mesh, out, record) -> str:
         volume = record.get("volume_ratio")
         change = f", volume x{volume:.5f}" if volume is not None else ""
-        print(f"wrote {args.output}: {args.method} x{record['iterations']} on {mesh.n_vertices} vertices "
-              f"({record['moved_vertices']} moved{change}) in {record['seconds']:.3f} s")
-    return 0
+        return (f"{args.method} x{record['iterations']} on {mesh.n_vertices} vertices "
+                f"({record['moved_vertices']} moved{change}) in {record['seconds']:.3f} s")
+
+    return run_step(args, operation, description=f"smoothing ({args.method})", total=operation.iterations,
+                    summary=summary)
 
 
 def prepare(args):

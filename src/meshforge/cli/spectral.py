@@ -23,7 +23,7 @@ from __future__ import annotations
 import time
 
 from ..errors import ParameterError
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json, progress
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
 
 NAME = "spectral"
 HELP = "spectral low-pass (compression) or band enhancement on the manifold harmonics"
@@ -53,19 +53,11 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..io import load, save
-
     operation = prepare(args)
-    mesh = load(args.input)
-    with progress(f"spectral {args.filter}", total=operation.iterations, enabled=not args.json) as advance:
-        result, record = operation(mesh, advance)
-    save(result, args.output, binary=not args.ascii)
-    if args.json:
-        print_json({"input": args.input, "output": args.output, **record})
-    else:
-        print(f"wrote {args.output}: {args.filter} on {record['modes']} modes ({record['method']}) of "
-              f"{mesh.n_vertices} vertices, relative change {record['error']:.3g} in {record['seconds']:.3f} s")
-    return 0
+    return run_step(args, operation, description=f"spectral {args.filter}", total=operation.iterations,
+                    summary=lambda mesh, out, record: (
+                        f"{args.filter} on {record['modes']} modes ({record['method']}) of {mesh.n_vertices} "
+                        f"vertices, relative change {record['error']:.3g} in {record['seconds']:.3f} s"))
 
 
 def prepare(args):

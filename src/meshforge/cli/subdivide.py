@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from ..errors import MeshIOError, ParameterError
-from ._common import add_ascii_flag, add_deprecated_alias, add_input, add_json_flag, add_output, print_json
+from ._common import add_ascii_flag, add_deprecated_alias, add_input, add_json_flag, add_output, run_step
 
 NAME = "subdivide"
 HELP = "subdivide a mesh (loop, catmull-clark, doo-sabin, sqrt3, butterfly, midpoint, phong)"
@@ -55,18 +55,10 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..io import load, save
-
     operation = prepare(args)  # every option checked (crease files read) before the mesh is read
-    mesh = load(args.input)
-    result, record = operation(mesh)
-    save(result, args.output, binary=not args.ascii)
-    if args.json:
-        print_json({"input": args.input, "output": args.output, **record})
-    else:
-        print(f"wrote {args.output}: {result.n_vertices} vertices, {result.n_faces} faces "
-              f"({args.scheme} x{args.levels} of {record['input_faces']} faces in {record['seconds']:.3f} s)")
-    return 0
+    return run_step(args, operation, summary=lambda mesh, out, record: (
+        f"{out.n_vertices} vertices, {out.n_faces} faces ({args.scheme} x{args.levels} of {record['input_faces']} "
+        f"faces in {record['seconds']:.3f} s)"))
 
 
 def prepare(args):

@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 
 from ..errors import check_real
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json, progress
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
 
 NAME = "truncate"
 HELP = "cut every vertex off at a fraction of its edges (polygon output)"
@@ -33,19 +33,9 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..io import load, save
-
-    operation = prepare(args)
-    mesh = load(args.input)
-    with progress("truncating", total=1, enabled=not args.json) as advance:
-        result, record = operation(mesh, advance)
-    save(result, args.output, binary=not args.ascii)
-    if args.json:
-        print_json({"input": args.input, "output": args.output, **record})
-    else:
-        print(f"wrote {args.output}: {result.n_vertices} vertices, {result.n_faces} faces (truncated at "
-              f"{record['fraction']:.6g} of {record['input_faces']} faces in {record['seconds']:.3f} s)")
-    return 0
+    return run_step(args, prepare(args), description="truncating", summary=lambda mesh, out, record: (
+        f"{out.n_vertices} vertices, {out.n_faces} faces (truncated at {record['fraction']:.6g} of "
+        f"{record['input_faces']} faces in {record['seconds']:.3f} s)"))
 
 
 def prepare(args):

@@ -21,7 +21,7 @@ import argparse
 import time
 
 from ..errors import ParameterError, check_real
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json, progress
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
 
 NAME = "warp"
 HELP = "rotate, scale, translate, mirror, twist, taper or bend a mesh"
@@ -73,20 +73,12 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from ..io import load, save
-
-    operation = prepare(args)
-    mesh = load(args.input)
-    with progress("warping", total=len(args.operations), enabled=not args.json) as advance:
-        result, record = operation(mesh, advance)
-    save(result, args.output, binary=not args.ascii)
-    if args.json:
-        print_json({"input": args.input, "output": args.output, **record})
-    else:
+    def summary(mesh, out, record) -> str:
         steps = ", ".join(f"{op['operation']} {op['value']}" if op["value"] is not None else op["operation"]
                           for op in record["operations"])
-        print(f"wrote {args.output}: {steps} on {mesh.n_vertices} vertices in {record['seconds']:.3f} s")
-    return 0
+        return f"{steps} on {mesh.n_vertices} vertices in {record['seconds']:.3f} s"
+
+    return run_step(args, prepare(args), description="warping", total=len(args.operations), summary=summary)
 
 
 def prepare(args):
