@@ -332,3 +332,24 @@ def test_adaptive_uses_shorter_edges_where_the_curvature_is_higher():
     lengths = out.edge_lengths
     assert lengths[height < 0.1].mean() < 0.7 * lengths[height > 0.35].mean()
     assert topology(out) == (2, 0)
+
+
+# ---------------------------------------------------------------------- attributes
+def _cube_chart(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """UVs of a cube's six charts: the two coordinates across each face's axis, each chart
+    shifted by its own offset (seams along all twelve edges)."""
+    axis = np.abs(normals).argmax(axis=1)
+    side = (normals[np.arange(len(normals)), axis] > 0).astype(float)
+    others = np.stack([(axis + 1) % 3, (axis + 2) % 3], axis=1)
+    uv = np.take_along_axis(points, np.repeat(others[:, None, :], 3, axis=1), axis=2)  # (F, 3, 2)
+    return uv + (3.0 * axis + side)[:, None, None] * np.array([1.0, 0.0])
+
+
+def test_corner_uvs_keep_their_seams_and_follow_each_chart():
+    cube = mf.shapes.cube().triangulate()
+    corners = cube.vertices[cube.triangles]
+    uv = _cube_chart(corners, cube.face_normals).reshape(-1, 2)
+    out, _ = isotropic(cube.copy_with(corner_attributes={"uv": uv}), edge_length=0.3)
+    assert out.n_faces > 10 * cube.n_faces
+    expected = _cube_chart(out.vertices[out.triangles], out.face_normals).reshape(-1, 2)
+    np.testing.assert_allclose(out.corner_attributes["uv"], expected, atol=1e-9)

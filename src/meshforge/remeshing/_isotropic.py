@@ -13,11 +13,15 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import MeshError, NonManifoldError, ParameterError
 from ..mesh import Mesh
+
+if TYPE_CHECKING:
+    from ..geometry.spatial import BVH
 
 __all__ = ["isotropic", "adaptive", "RemeshingResult"]
 
@@ -74,9 +78,11 @@ def isotropic(mesh: Mesh, *, edge_length: float | None = None, relative_length: 
 
     Each iteration: split every edge longer than 4/3 L at its midpoint; collapse every edge
     shorter than 4/5 L unless the link condition fails, a face would fold, or an edge longer than
-    4/3 L would appear; flip an edge when that lowers Σ (valence − target)² over its four
-    vertices (target 6, 4 on the boundary); move each vertex to the area-weighted centroid of its
-    faces projected into its tangent plane, p ← p + (I − n nᵀ)(c − p); project onto the input.
+    4/3 L would appear; flip an edge when that brings its four vertices closer to their ideal
+    valence (6 inside; θ/60° triangles in each fan between feature or boundary edges, 4 edges on
+    a straight boundary); move each vertex to the barycenter c of its neighbours (beside a
+    feature line: the area-weighted centroid of its faces) projected into its tangent plane,
+    p ← p + (I − n nᵀ)(c − p); project onto the input.
     After the last iteration one sweep flips every edge that is not locally Delaunay (Lawson).
     The bounds 4/3 and 4/5 make a split or collapse land closest to L: |4/3 L − L| = |2/3 L − L|
     and |4/5 L − L| = |6/5 L − L|.
@@ -204,22 +210,16 @@ def _prepare(mesh: Mesh) -> _Prepared:
     removed = 0
     degenerate = work.degenerate_faces()
     if len(degenerate):
-        keep = np.ones(work.n_faces, bool)
-        keep[degenerate] = False
         removed = int(len(degenerate))
-        work = Mesh(work.vertices, work.triangles[keep], vertex_attributes=dict(work.vertex_attributes),
-                    face_attributes={k: v[keep] for k, v in work.face_attributes.items()})
+        work = _without_faces(work, degenerate)
         if work.n_faces == 0:
             raise MeshError("remeshing: every face repeats a vertex; nothing to remesh")
     duplicate = work.duplicate_faces()
     if len(duplicate):
         # Two faces on the same three vertices make a two-triangle pillow or a doubled sheet:
         # keep the first (the cut below separates the rest cleanly).
-        keep = np.ones(work.n_faces, bool)
-        keep[duplicate] = False
         removed += int(len(duplicate))
-        work = Mesh(work.vertices, work.triangles[keep], vertex_attributes=dict(work.vertex_attributes),
-                    face_attributes={k: v[keep] for k, v in work.face_attributes.items()})
+        work = _without_faces(work, duplicate)
     if not np.isfinite(work.vertices).all():
         raise MeshError("remeshing: vertex coordinates contain NaN or infinity; fix or drop those vertices first")
     added = 0
@@ -233,6 +233,16 @@ def _prepare(mesh: Mesh) -> _Prepared:
         work, report = repair(work, outward=False)
         added = int(report.split.added_vertices) if report.split is not None else 0
     return _Prepared(work, before_v, before_f, added, removed)
+
+
+def _without_faces(mesh: Mesh, drop: np.ndarray) -> Mesh:
+    """The triangle mesh without faces ``drop``, its vertex, face and corner attributes kept."""
+    keep = np.ones(mesh.n_faces, bool)
+    keep[drop] = False
+    corners = np.arange(mesh.n_corners).reshape(-1, 3)[keep].ravel()
+    return Mesh(mesh.vertices, mesh.triangles[keep], vertex_attributes=dict(mesh.vertex_attributes),
+                face_attributes={k: v[keep] for k, v in mesh.face_attributes.items()},
+                corner_attributes={k: v[corners] for k, v in mesh.corner_attributes.items()})
 
 
 def _checked(mesh: Mesh, iterations, feature_angle) -> _Prepared:
@@ -362,7 +372,7 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         moved = np.zeros(len(state.vertex_he), np.bool_)
         degree = np.empty(len(state.vertex_he), np.int32)
         feature_degrees(state, degree)
-        tangential_relaxation(state, adaptive_values is None, degree, target, moved)
+        tangential_relaxation(state, method == "isotropic", degree, target, moved)
         old = state.points.copy()
         moving = np.flatnonzero(moved[:n_slots])
         state.points[moving] = target[moving]
@@ -380,9 +390,7 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         # The last iteration's scratch arrays still fit: nothing grows the state after its splits.
         flip_edges(state, valence, walled, flip_cos, True, flips)
     out, _, _ = em.compact()
-    out = _without_unreferenced(out)
-    if projection:
-        out = _resample_attributes(out, mesh, surface)
+    out = _resample_attributes(_without_unreferenced(out), mesh, surface)
     seconds = time.perf_counter() - start
     result = RemeshingResult(
         method=method, iterations=int(iterations), target_edge_length=float(length), min_length=float(low),
@@ -407,17 +415,9 @@ def _corners(mesh: Mesh, feature: np.ndarray, feature_angle: float) -> np.ndarra
 
     The second kind keeps the corners of a boundary (a square's four corners) and the kinks of a
     crease, which would otherwise be cut off by sliding along the line."""
-    ends = mesh.edges[feature]
-    count = np.bincount(ends.ravel(), minlength=mesh.n_vertices)
+    count = np.bincount(mesh.edges[feature].ravel(), minlength=mesh.n_vertices)
     corners = (count != 0) & (count != 2)
-    # Each vertex on exactly two feature edges: its two neighbours along the line.
-    vertex = ends.ravel()
-    other = ends[:, ::-1].ravel()
-    on_line = count[vertex] == 2
-    vertex, other = vertex[on_line], other[on_line]
-    order = np.argsort(vertex, kind="stable")
-    vertex, other = vertex[order].reshape(-1, 2), other[order].reshape(-1, 2)
-    v = vertex[:, 0]
+    v, other = _line_neighbours(mesh, feature)
     points = mesh.vertices
     incoming = points[v] - points[other[:, 0]]
     outgoing = points[other[:, 1]] - points[v]
@@ -427,6 +427,18 @@ def _corners(mesh: Mesh, feature: np.ndarray, feature_angle: float) -> np.ndarra
     turn = np.degrees(np.arccos(np.clip(np.where(norms > 0, cosine, 1.0), -1.0, 1.0)))
     corners[v[turn > feature_angle]] = True
     return corners
+
+
+def _line_neighbours(mesh: Mesh, feature: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices on exactly two feature edges (V',) and their two neighbours along the line (V', 2)."""
+    ends = mesh.edges[feature]
+    count = np.bincount(ends.ravel(), minlength=mesh.n_vertices)
+    vertex = ends.ravel()
+    other = ends[:, ::-1].ravel()
+    on_line = count[vertex] == 2
+    vertex, other = vertex[on_line], other[on_line]
+    order = np.argsort(vertex, kind="stable")
+    return vertex[order][::2], other[order].reshape(-1, 2)
 
 
 def _curve_bvh(mesh: Mesh, feature: np.ndarray):
@@ -465,22 +477,67 @@ def _project(state, degree: np.ndarray, surface, curves, sizing, adaptive_values
                                + (bary[:, 1] + bary[:, 2]) * adaptive_values[ends[:, 1]])
 
 
-def _resample_attributes(out: Mesh, mesh: Mesh, surface) -> Mesh:
-    """Float vertex attributes of the input interpolated at each output vertex's closest point on it
-    (barycentric weights of the triangle holding it); other attributes keep what the editing
-    operators carried (copied from the nearest parent vertex)."""
-    names = [k for k, v in mesh.vertex_attributes.items() if np.issubdtype(v.dtype, np.floating)]
-    if not names or out.n_vertices == 0:
+def _resample_attributes(out: Mesh, mesh: Mesh, surface: BVH | None) -> Mesh:
+    """Float vertex and corner attributes of the input, interpolated on the output.
+
+    A vertex attribute takes the barycentric blend over the input triangle holding the vertex's
+    closest point.  A corner attribute (UVs with seams, split normals) is blended over the input
+    triangle nearest to the output face's centroid, with each output corner's barycentric
+    coordinates in that triangle's plane: the three corners of a face read one input face, so a
+    face beside a UV seam takes the values of its own side.  Other attributes keep what the
+    editing operators carried (copied from the nearest parent vertex); integer corner attributes
+    are dropped."""
+    vertex_names = [k for k, v in mesh.vertex_attributes.items() if np.issubdtype(v.dtype, np.floating)]
+    corner_names = [k for k, v in mesh.corner_attributes.items() if np.issubdtype(v.dtype, np.floating)]
+    if out.n_vertices == 0 or not (vertex_names or corner_names):
         return out
-    _, face, _, bary = surface.closest_point(out.vertices)
-    corners = mesh.triangles[face]
-    attributes = dict(out.vertex_attributes)
-    for name in names:
-        values = mesh.vertex_attributes[name]
-        rows = values[corners]  # (V, 3, ...)
-        weights = bary.reshape(bary.shape + (1,) * (values.ndim - 1))
-        attributes[name] = (rows * weights).sum(axis=1).astype(values.dtype)
-    return out.copy_with(vertex_attributes=attributes)
+    if surface is None:  # remeshed without projection
+        from ..geometry.spatial import BVH
+
+        surface = BVH.of(mesh)
+    vertex_attributes = dict(out.vertex_attributes)
+    if vertex_names:
+        _, face, _, bary = surface.closest_point(out.vertices)
+        for name in vertex_names:
+            vertex_attributes[name] = _blend(mesh.vertex_attributes[name][mesh.triangles[face]], bary)
+    corner_attributes = {}
+    if corner_names:
+        triangles = out.triangles
+        _, face, _, _ = surface.closest_point(out.vertices[triangles].mean(axis=1))
+        bary = _plane_barycentric(mesh.vertices[mesh.triangles[face]], out.vertices[triangles])  # (F, 3, 3)
+        input_corners = 3 * face[:, None] + np.arange(3)  # the prepared input is a triangle mesh
+        for name in corner_names:
+            values = mesh.corner_attributes[name][input_corners]  # (F, 3, ...)
+            blended = _blend(np.repeat(values[:, None], 3, axis=1).reshape((-1,) + values.shape[1:]),
+                             bary.reshape(-1, 3))
+            corner_attributes[name] = blended
+    return out.copy_with(vertex_attributes=vertex_attributes, corner_attributes=corner_attributes)
+
+
+def _blend(rows: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Σ_k weights[:, k] · rows[:, k] for rows (N, 3, ...) and weights (N, 3), in the rows' dtype."""
+    return (rows * weights.reshape(weights.shape + (1,) * (rows.ndim - 2))).sum(axis=1).astype(rows.dtype)
+
+
+def _plane_barycentric(triangle: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(F, K, 3) barycentric coordinates of points (F, K, 3) in the planes of triangles (F, 3, 3),
+    from the least-squares solve of p − a = u (b − a) + v (c − a); a degenerate triangle gives its
+    first corner's weights (1, 0, 0)."""
+    a = triangle[:, 0][:, None]
+    e1 = (triangle[:, 1] - triangle[:, 0])[:, None]
+    e2 = (triangle[:, 2] - triangle[:, 0])[:, None]
+    d = points - a
+    g11 = np.einsum("fkx,fkx->fk", e1, e1)
+    g12 = np.einsum("fkx,fkx->fk", e1, e2)
+    g22 = np.einsum("fkx,fkx->fk", e2, e2)
+    r1 = np.einsum("fkx,fkx->fk", np.broadcast_to(e1, d.shape), d)
+    r2 = np.einsum("fkx,fkx->fk", np.broadcast_to(e2, d.shape), d)
+    det = g11 * g22 - g12 * g12
+    ok = det > 1e-300
+    safe = np.where(ok, det, 1.0)
+    u = np.where(ok, (g22 * r1 - g12 * r2) / safe, 0.0)
+    v = np.where(ok, (g11 * r2 - g12 * r1) / safe, 0.0)
+    return np.stack([1.0 - u - v, u, v], axis=-1)
 
 
 def _without_unreferenced(out: Mesh) -> Mesh:
