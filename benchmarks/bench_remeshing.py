@@ -11,6 +11,12 @@ share of triangles with θ_min < 30°, the share of valence-6 vertices, the edge
 Times include each library's own conversions from numpy arrays; meshforge's include building the
 half-edges and the BVH of a fresh Mesh (nothing cached from an earlier run).
 
+Adaptive remeshing (Dunyach et al. 2013, curvature sizing with the defaults: lengths in [0.2, 5] x
+the mean edge, approximation error 1e-3 of the diagonal) on bunny.obj and fandisk.off, against
+meshforge's isotropic remeshing at about the same face count (what the sizing field buys: the
+Hausdorff distance at equal size) and PyMeshLab's isotropic explicit remeshing with adaptive=True
+(its curvature-adaptive variant, target length the mean edge).
+
     python benchmarks/bench_remeshing.py [--quick]
 """
 
@@ -24,7 +30,7 @@ from harness import Table, shared_triangles
 import meshforge as mf
 from meshforge.geometry.distance import surface_distance
 from meshforge.geometry.quality import mesh_quality
-from meshforge.remeshing import isotropic
+from meshforge.remeshing import adaptive, isotropic
 
 
 def stretched_torus() -> mf.Mesh:
@@ -100,6 +106,41 @@ def add_cases(table: Table, mesh: mf.Mesh) -> None:
     table.add("meshlib remesh (10 final relaxations)", meshlib_run(10), quality=quality, requires="meshlib")
 
 
+def add_adaptive_cases(table: Table, mesh: mf.Mesh) -> None:
+    v = np.array(mesh.vertices, np.float64)
+    f = np.array(mesh.faces, np.int32)
+    mean_edge = float(mesh.edge_lengths.mean())
+    quality = quality_of(mesh, mean_edge)
+    # The isotropic length giving adaptive's face count (faces ~ area / L²), measured once untimed.
+    adaptive_faces = adaptive(mf.Mesh(v, f))[0].n_faces
+    isotropic_faces = isotropic(mf.Mesh(v, f), edge_length=mean_edge)[0].n_faces
+    same_size = mean_edge * float(np.sqrt(isotropic_faces / adaptive_faces))
+
+    def meshforge_adaptive():
+        out, _ = adaptive(mf.Mesh(v, f))
+        return out.vertices, out.faces
+
+    def meshforge_isotropic():
+        out, _ = isotropic(mf.Mesh(v, f), edge_length=same_size)
+        return out.vertices, out.faces
+
+    def pymeshlab_adaptive():
+        import pymeshlab
+
+        ms = pymeshlab.MeshSet()
+        ms.add_mesh(pymeshlab.Mesh(v, f))
+        ms.meshing_isotropic_explicit_remeshing(iterations=10, adaptive=True,
+                                                targetlen=pymeshlab.PureValue(mean_edge))
+        m = ms.current_mesh()
+        return m.vertex_matrix(), m.face_matrix()
+
+    table.add("meshforge adaptive (defaults)", meshforge_adaptive, quality=quality)
+    table.add(f"meshforge isotropic, same faces (L = {same_size / mean_edge:.2f} x mean edge)", meshforge_isotropic,
+              quality=quality)
+    table.add("pymeshlab isotropic_explicit_remeshing adaptive", pymeshlab_adaptive, quality=quality,
+              requires="pymeshlab")
+
+
 def main(argv: list[str]) -> None:
     quick = "--quick" in argv
     # Warm the kernels (first compilation, or loading them from the cache) outside the timings.
@@ -114,6 +155,14 @@ def main(argv: list[str]) -> None:
         table = Table(f"isotropic remeshing, 10 iterations, L = mean edge - {name} ({mesh.n_faces} faces)",
                       warmup=0 if big else 1, repeat=1 if quick or big else 3)
         add_cases(table, mesh)
+        table.print()
+    for name in (["bunny.obj"] if quick else ["bunny.obj", "fandisk.off"]):
+        mesh = shared_triangles(name)
+        if mesh is None:
+            continue
+        table = Table(f"adaptive remeshing, 10 iterations - {name} ({mesh.n_faces} faces)", warmup=1,
+                      repeat=1 if quick else 3)
+        add_adaptive_cases(table, mesh)
         table.print()
 
 

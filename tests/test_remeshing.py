@@ -353,3 +353,33 @@ def test_corner_uvs_keep_their_seams_and_follow_each_chart():
     assert out.n_faces > 10 * cube.n_faces
     expected = _cube_chart(out.vertices[out.triangles], out.face_normals).reshape(-1, 2)
     np.testing.assert_allclose(out.corner_attributes["uv"], expected, atol=1e-9)
+
+
+def test_graded_sizing_is_the_largest_field_below_the_input_with_bounded_growth():
+    from meshforge.remeshing._sizing import graded
+
+    sphere = mf.shapes.icosphere(3)
+    sizing = np.random.default_rng(0).uniform(0.01, 1.0, sphere.n_vertices)
+    out = graded(sphere, sizing, gradation=0.5)
+    u, w = sphere.edges[:, 0], sphere.edges[:, 1]
+    slack = 0.5 * sphere.edge_lengths
+    assert np.all(out <= sizing)
+    assert np.all(out[u] <= out[w] + slack + 1e-12) and np.all(out[w] <= out[u] + slack + 1e-12)
+    # The largest such field: every vertex is held down by its own value or by a neighbour's bound.
+    bound = sizing.copy()
+    np.minimum.at(bound, u, out[w] + slack)
+    np.minimum.at(bound, w, out[u] + slack)
+    np.testing.assert_allclose(out, bound, rtol=0, atol=1e-12)
+
+
+def test_adaptive_sizing_on_a_feature_line_follows_the_chord_error_of_the_line():
+    from meshforge.remeshing._sizing import curvature_sizing
+
+    n, error = 64, 1e-3
+    tube = mf.shapes.cylinder(1.0, 2.0, n_around=n, n_along=16)
+    boundary = np.asarray(tube.halfedges.is_boundary_edge, bool)
+    sizing = curvature_sizing(tube, boundary, error, 1e-3, 10.0)
+    rim = np.unique(tube.edges[boundary])
+    # A regular n-gon of circumradius 1: turning 2π/n over sides 2 sin(π/n); chord bound √(8ε/κ − 4ε²).
+    kappa = (2 * np.pi / n) / (2 * np.sin(np.pi / n))
+    np.testing.assert_allclose(sizing[rim], np.sqrt(8 * error / kappa - 4 * error ** 2), rtol=1e-9)

@@ -164,7 +164,7 @@ def adaptive(mesh: Mesh, *, min_length: float | None = None, max_length: float |
     -------
     (Mesh, RemeshingResult)
     """
-    from ..geometry.curvature import principal_curvatures
+    from ._sizing import curvature_sizing
 
     prepared = _checked(mesh, iterations, feature_angle)
     base = prepared.mesh
@@ -178,12 +178,7 @@ def adaptive(mesh: Mesh, *, min_length: float | None = None, max_length: float |
         raise ParameterError(f"max_length must be at least min_length ({low:g}), got {high:g}")
     error = 1e-3 * base.bbox_diagonal if approximation_error is None else \
         _positive("approximation_error", approximation_error)
-    curvature = principal_curvatures(base)
-    kappa = np.maximum(np.abs(curvature.k1), np.abs(curvature.k2))
-    kappa = np.where(np.isfinite(kappa), kappa, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sizing = np.sqrt(np.maximum(6.0 * error / kappa - 3.0 * error * error, 0.0))
-    sizing = np.clip(np.where(np.isfinite(sizing), sizing, high), low, high)
+    sizing = curvature_sizing(base, _feature_lines(base, feature_angle, features, keep_boundary), error, low, high)
     _check_face_estimate(base, low)
     return _remesh(prepared, sizing, "adaptive", float(sizing.mean()), low, high, iterations, feature_angle, features,
                    keep_boundary, projection, callback, sizing)
@@ -312,7 +307,6 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
             iterations: int, feature_angle: float, features: bool, keep_boundary: bool, projection: bool, callback,
             adaptive_sizing) -> tuple[Mesh, RemeshingResult]:
     from ..editing import NO_CAPACITY, EditableMesh
-    from ..geometry.features import sharp_edges
     from ..geometry.spatial import BVH
     from ._passes import (collapse_short_edges, feature_degrees, flip_edges, revert_folds, split_long_edges,
                           tangential_relaxation)
@@ -320,10 +314,8 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
     start = time.perf_counter()
     mesh = prepared.mesh
     he = mesh.halfedges
+    feature = _feature_lines(mesh, feature_angle, features, keep_boundary)
     boundary = np.asarray(he.is_boundary_edge, bool)
-    feature = sharp_edges(mesh, feature_angle=feature_angle) if features else np.zeros(len(boundary), bool)
-    if not keep_boundary:
-        feature = feature | boundary
     corners = _corners(mesh, feature, feature_angle)
     locked = corners.copy()
     if keep_boundary:
@@ -400,6 +392,16 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
         nonmanifold_vertices_added=prepared.added_vertices, degenerate_faces_removed=prepared.removed_faces,
         seconds=seconds)
     return out, result
+
+
+def _feature_lines(mesh: Mesh, feature_angle: float, features: bool, keep_boundary: bool) -> np.ndarray:
+    """(E,) bool: the feature lines — sharp edges (with ``features``) and, unless the boundary
+    is kept fixed, the boundary edges."""
+    from ..geometry.features import sharp_edges
+
+    boundary = np.asarray(mesh.halfedges.is_boundary_edge, bool)
+    feature = sharp_edges(mesh, feature_angle=feature_angle) if features else np.zeros(len(boundary), bool)
+    return feature if keep_boundary else feature | boundary
 
 
 def _longest_first(state, n_edges: int) -> np.ndarray:
