@@ -114,6 +114,12 @@ def run_step(args, operation, *, summary, description: str | None = None, total:
     return 0
 
 
+def volume_change(record: dict) -> str:
+    """", volume xR" for a report with a ``volume_ratio`` (closed meshes), else ""."""
+    volume = record.get("volume_ratio")
+    return f", volume x{volume:.5f}" if volume is not None else ""
+
+
 def _stderr_console():
     from rich.console import Console
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 
 from ..errors import ParameterError
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
+from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step, volume_change
 
 NAME = "sharpen"
 HELP = "sharpen a mesh by unsharp masking on a smoother (x + S·(x − smooth(x)))"
@@ -60,10 +60,8 @@ def run(args) -> int:
     operation = prepare(args)
 
     def summary(mesh, out, record) -> str:
-        volume = record.get("volume_ratio")
-        change = f", volume x{volume:.5f}" if volume is not None else ""
         return (f"unsharp masking x{record['strength']:g} on {args.method} x{record['iterations']} "
-                f"({record['moved_vertices']} moved{change}) in {record['seconds']:.3f} s")
+                f"({record['moved_vertices']} moved{volume_change(record)}) in {record['seconds']:.3f} s")
 
     return run_step(args, operation, description=f"sharpening ({args.method})", total=operation.iterations,
                     summary=summary)

@@ -18,7 +18,8 @@ from __future__ import annotations
 import time
 
 from ..errors import ParameterError
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, deprecation_notice, run_step
+from ._common import (add_ascii_flag, add_input, add_json_flag, add_output, deprecation_notice, run_step,
+                      volume_change)
 
 NAME = "smooth"
 HELP = "smooth a mesh (laplacian, taubin, tangential, hc, pushback, implicit, global, bilateral)"
@@ -82,10 +83,8 @@ def run(args) -> int:
     operation = prepare(args)  # every option checked before the mesh is read
 
     def summary(mesh, out, record) -> str:
-        volume = record.get("volume_ratio")
-        change = f", volume x{volume:.5f}" if volume is not None else ""
         return (f"{args.method} x{record['iterations']} on {mesh.n_vertices} vertices "
-                f"({record['moved_vertices']} moved{change}) in {record['seconds']:.3f} s")
+                f"({record['moved_vertices']} moved{volume_change(record)}) in {record['seconds']:.3f} s")
 
     return run_step(args, operation, description=f"smoothing ({args.method})", total=operation.iterations,
                     summary=summary)
