@@ -106,6 +106,56 @@ def arap_table(name, mesh, repeat):
     return table.print()
 
 
+def converged(mesh, handles, anchors, targets):
+    """The ARAP answer run to convergence from a cold start: Anderson-accelerated iterations until E
+    stops falling (tolerance 0), at most 3000."""
+    return Deformer(mesh, handles=handles, anchors=anchors, method="arap", iterations=3000,
+                    tolerance=0.0).deform(targets).vertices
+
+
+def drag_table(name, mesh, *, step=0.002, frames=8, rounds=3, tolerance=1e-6):
+    """A Deformer as an interactive tool uses it: the first solve places the handles 0.1 × diag away
+    (set-up + a cold solve to ``tolerance``), then the handles are dragged on by ``step`` × diag per
+    frame along x (each frame warm-started).  CPU seconds (process time), medians over ``rounds``
+    drags; distances over the diagonal to converged answers (the first target, the last frame)."""
+    import time
+
+    handles, anchors, targets = problem(mesh)
+    diagonal = mesh.bbox_diagonal
+    frame_targets = [targets + (k * step * diagonal, 0.0, 0.0) for k in range(1, frames + 1)]
+    setups, firsts, frame_times, iterations, first_iterations = [], [], [], [], []
+    for _ in range(rounds):
+        started = time.process_time()
+        deformer = Deformer(mesh, handles=handles, anchors=anchors, method="arap", iterations=3000,
+                            tolerance=tolerance)
+        built = time.process_time()
+        first, report = deformer.deform(targets, return_report=True)
+        done = time.process_time()
+        setups.append(built - started)
+        firsts.append(done - started)
+        first_iterations.append(report.iterations)
+        for target in frame_targets:
+            started = time.process_time()
+            last, report = deformer.deform(target, return_report=True)
+            frame_times.append(time.process_time() - started)
+            iterations.append(report.iterations)
+    first_error = np.linalg.norm(first.vertices - converged(mesh, handles, anchors, targets), axis=1).max()
+    last_error = np.linalg.norm(last.vertices - converged(mesh, handles, anchors, frame_targets[-1]),
+                                axis=1).max()
+    first_time, frame_time = float(np.median(firsts)), float(np.median(frame_times))
+    print(f"\n**ARAP Deformer, first solve and a drag, {name} ({mesh.n_vertices:,} V): tolerance {tolerance:g}, "
+          f"{frames} frames of {step:g} × diag, CPU s, median of {rounds} drags**\n")
+    print("| solve | CPU | iterations (median) | max ‖x − converged‖ / diag |")
+    print("|---|---|---|---|")
+    print(f"| first: set-up (weights, factorisation) | {np.median(setups):.3f} s | | |")
+    print(f"| first: set-up + cold solve | {first_time:.3f} s | {int(np.median(first_iterations))} | "
+          f"{first_error / diagonal:.1e} |")
+    print(f"| drag frame (warm, reused factorisation) | {frame_time:.4f} s | {int(np.median(iterations))} | "
+          f"{last_error / diagonal:.1e} (last frame) |")
+    print(f"\nsecond solve over first: **{first_time / frame_time:.1f}x faster**")
+    return first_time / frame_time
+
+
 def converged_agreement(name, mesh, iterations=500):
     """Both ARAP implementations run to convergence from their own starts: the largest distance
     between their results over the diagonal, for each energy."""
@@ -159,6 +209,7 @@ def main() -> None:
             continue
         mesh = referenced(mesh)
         big = mesh.n_vertices > 10_000
+        drag_table(name, mesh, rounds=1 if big else 3)
         arap_table(name, mesh, repeat=5)
         if not big:
             converged_agreement(name, mesh)

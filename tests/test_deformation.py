@@ -149,13 +149,17 @@ def test_twisted_bar_lse_keeps_detail_better_than_naive_regression(degrees, weig
 
 @pytest.mark.parametrize("energy", deformation.ENERGIES)
 @pytest.mark.parametrize("constraint", deformation.CONSTRAINTS)
-def test_arap_energy_never_increases(energy, constraint):
+@pytest.mark.parametrize("anderson", [0, 5])
+def test_arap_energy_never_increases(energy, constraint, anderson):
     tube, bottom, top = bar()
     handles = {int(v): tube.vertices[v] + (0.8, 0.0, -0.3) for v in top}
     _, report = laplacian_edit(tube, handles=handles, anchors=bottom, method="arap", energy=energy, iterations=40,
-                               tolerance=0, constraint=constraint, return_report=True)
+                               tolerance=0, constraint=constraint, anderson=anderson, return_report=True)
     energies = np.array(report.energies)
-    assert report.iterations == 40 and len(energies) == 41
+    # tolerance 0 stops only where E no longer falls: never within 40 plain iterations; the accelerated
+    # ones may get there (to rounding) sooner
+    assert len(energies) == report.iterations + 1
+    assert report.iterations == 40 if anderson == 0 else 10 <= report.iterations <= 40
     assert np.all(np.diff(energies) <= 1e-12 * energies[0])
     assert energies[-1] < 0.5 * energies[0]
 
@@ -211,6 +215,39 @@ def test_deformer_factorises_once_for_many_handle_positions(method, monkeypatch)
                               anchors=bottom, method=method, **converged)
     tolerance = 1e-10 if method != "arap" else 1e-4 * tube.bbox_diagonal   # ARAP: warm start, same minimum
     np.testing.assert_allclose(results[3].vertices, one_shot.vertices, atol=tolerance)
+
+
+def test_arap_drag_warm_starts_agree_with_cold_converged_solves_and_stay_monotone():
+    """A Deformer dragged through frames (warm start: the previous rotations, then extrapolated along
+    the drag, Anderson-accelerated, stopped by the default relative energy tolerance) lands within
+    1e-3 of the diagonal of a cold solve run to convergence at every frame."""
+    tube, bottom, top = bar(n_along=12, n_around=12)
+    deformer = Deformer(tube, handles=top, anchors=bottom, method="arap", iterations=200)
+    for frame in range(6):
+        targets = tube.vertices[top] + (0.1 + 0.03 * frame, 0.0, -0.02 * frame)
+        warm, report = deformer.deform(targets, return_report=True)
+        energies = np.array(report.energies)
+        assert np.all(np.diff(energies) <= 1e-12 * energies[0])
+        cold = laplacian_edit(tube, handles={int(v): p for v, p in zip(top, targets)}, anchors=bottom,
+                              method="arap", iterations=2000, tolerance=1e-14, anderson=0)
+        assert np.linalg.norm(warm.vertices - cold.vertices, axis=1).max() < 1e-3 * tube.bbox_diagonal
+        if frame >= 2:          # the warm start is closer than the cold one: fewer iterations
+            assert report.iterations < first.iterations
+        if frame == 0:
+            first = report
+
+
+@pytest.mark.parametrize("energy", deformation.ENERGIES)
+def test_anderson_acceleration_reaches_the_plain_fixed_point_in_fewer_iterations(energy):
+    tube, bottom, top = bar()
+    handles = {int(v): tube.vertices[v] + (0.8, 0.0, -0.3) for v in top}
+    runs = {window: laplacian_edit(tube, handles=handles, anchors=bottom, method="arap", energy=energy,
+                                   iterations=3000, tolerance=1e-13, anderson=window, return_report=True)
+            for window in (0, 5)}
+    (plain, plain_report), (fast, fast_report) = runs[0], runs[5]
+    np.testing.assert_allclose(fast.vertices, plain.vertices, atol=1e-5 * tube.bbox_diagonal)
+    assert fast_report.iterations < 0.5 * plain_report.iterations
+    assert np.all(np.diff(fast_report.energies) <= 1e-12 * fast_report.energies[0])
 
 
 def test_hard_constraints_put_handles_on_target_and_keep_anchors():
@@ -276,6 +313,7 @@ def test_input_is_not_changed_and_faces_are_kept():
     (dict(handles={3: (0, 0, 1)}, constraint="medium"), "unknown constraint"),
     (dict(handles={3: (0, 0, 1)}, omega=0), "omega"),
     (dict(handles={3: (0, 0, 1)}, iterations=-1), "iterations"),
+    (dict(handles={3: (0, 0, 1)}, method="arap", anderson=1.5), "anderson"),
     (dict(handles={}), "at least one handle"),
     (dict(handles={3: (0, 0, 1)}, method="lse"), "three constrained vertices"),
     (dict(handles={3: (0, 0, 1)}, anchors=[10**6]), "vertex 1000000 does not exist"),

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..errors import ParameterError
@@ -80,21 +81,32 @@ class ArapSystem:
             system = system + sp.csc_array((np.full(len(soft), self.omega2), (soft, soft)), shape=system.shape)
         self._coupling = sp.csr_array(stiffness[unknown][:, known])
         self._solve = factorize(system, symmetric=True, what="ARAP global step")
+        self.rest_rhs = stiffness @ rest          # b for R_i = I: the harmonic (Poisson) edit's right-hand side
+        self.rotations = np.empty((self.n, 3, 3))
+        self.rhs = np.zeros((self.n, 3))
+        self._covariance = np.empty((self.n, 3, 3))
 
-    def local_step(self, x: np.ndarray) -> tuple[np.ndarray, float]:
-        """The rotations R_i minimising E for positions ``x`` ((V, 3, 3)), and E(x, R) (without the
-        soft-constraint term), from ‖e' − R e‖² = ‖e'‖² + ‖e‖² − 2 tr(R e e'ᵀ)."""
-        return _local_step(self.owners, self.per_group, self.tail, self.head, self.w, self.rest_edges,
-                           np.ascontiguousarray(x, dtype=np.float64), self.n, self.c)
+    def local_step(self, x: NDArray[np.float64]) -> float:
+        """Fit the rotations R_i to positions ``x`` (into :attr:`rotations`), form the next global step's
+        right-hand side b(R) (into :attr:`rhs`) and return E(x, R), without the soft-constraint term."""
+        return float(_arap_iteration(self.owners, self.per_group, self.tail, self.head, self.w, self.rest_edges,
+                                     x, self.c, self._covariance, self.rotations, self.rhs))
 
-    def global_step(self, rotations: np.ndarray, known_positions: np.ndarray, soft_targets: np.ndarray):
-        """(U, 3) positions of the unknown vertices minimising E for fixed rotations."""
-        b = _rotated_rhs(self.owners, self.per_group, self.tail, self.head, self.w, self.rest_edges,
-                         np.ascontiguousarray(rotations, dtype=np.float64), self.n, self.c)
-        rhs = b[self.unknown] - self._coupling @ known_positions
+    def global_step(self, rhs: NDArray[np.float64], known_term: NDArray[np.float64],
+                    soft_term: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(U, 3) positions of the unknown vertices minimising E for the rotations whose right-hand side
+        b is ``rhs`` ((V, 3)): K_UU x_U = b_U − K_UK x_K (+ ω² u on soft vertices), one back-substitution
+        of the reused factorisation for the three columns at once.  ``known_term`` = K_UK x_K and
+        ``soft_term`` = ω² u come from :meth:`constant_terms`."""
+        b = rhs[self.unknown] - known_term
         if len(self.soft):
-            np.add.at(rhs, self.soft, self.omega2 * soft_targets)
-        return self._solve(rhs)
+            b[self.soft] += soft_term
+        return self._solve(b)
+
+    def constant_terms(self, known_positions: NDArray[np.float64],
+                       soft_targets: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """K_UK x_K and ω² u: the parts of the global step's right-hand side fixed for one handle position."""
+        return self._coupling @ known_positions, self.omega2 * soft_targets
 
 
 def _half_cotangents(rest: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -111,12 +123,18 @@ def _half_cotangents(rest: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def _local_step(owners, per_group, tail, head, w, rest_edges, x, n, c):
-    """R_i = V Uᵀ of S_i = Σ w e e'ᵀ = U Σ Vᵀ (det R = +1), and the energy c Σ w Σ_owners ‖e' − R e‖²."""
-    covariance = np.zeros((n, 3, 3))
+def _arap_iteration(owners, per_group, tail, head, w, rest_edges, x, c, covariance, rotations, rhs):
+    """One local step and the next global step's right-hand side, in one pass, into preallocated arrays.
+
+    ``covariance`` (V, 3, 3) ← S_i = Σ w e e'ᵀ; ``rotations`` (V, 3, 3) ← R_i = V Uᵀ of S_i = U Σ Vᵀ
+    (det R = +1); ``rhs`` (V, 3) ← b_j = c Σ ±w (Σ_owners R) e (+ at an edge's tail, − at its head).
+    Returns E(x, R) = c Σ w Σ_owners ‖e' − R e‖², from ‖e' − R e‖² = ‖e'‖² + ‖e‖² − 2 tr(R e e'ᵀ).
+    """
+    n = covariance.shape[0]
+    n_owners = owners.shape[1]
+    covariance[:, :, :] = 0.0
     group = np.empty((3, 3))
     squares = 0.0
-    n_owners = owners.shape[1]
     for g in range(owners.shape[0]):
         group[:, :] = 0.0
         for t in range(g * per_group, (g + 1) * per_group):
@@ -140,7 +158,6 @@ def _local_step(owners, per_group, tail, head, w, rest_edges, x, n, c):
             for a in range(3):
                 for b in range(3):
                     covariance[i, a, b] += group[a, b]
-    rotations = np.empty((n, 3, 3))
     a, v, vs, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     trace = 0.0
     for i in range(n):
@@ -148,28 +165,23 @@ def _local_step(owners, per_group, tail, head, w, rest_edges, x, n, c):
         for r in range(3):
             for q in range(3):
                 trace += rotations[i, r, q] * covariance[i, q, r]
-    return rotations, c * (squares - 2.0 * trace)
-
-
-@kernel
-def _rotated_rhs(owners, per_group, tail, head, w, rest_edges, rotations, n, c):
-    """b_j = c Σ ±w (Σ_owners R) e over the edges (+ at the edge's tail, − at its head)."""
-    b = np.zeros((n, 3))
-    total = np.empty((3, 3))
+    rhs[:, :] = 0.0
+    total = group
     for g in range(owners.shape[0]):
         total[:, :] = 0.0
-        for k in range(owners.shape[1]):
+        for k in range(n_owners):
             i = owners[g, k]
             for r in range(3):
                 for q in range(3):
                     total[r, q] += rotations[i, r, q]
         for t in range(g * per_group, (g + 1) * per_group):
+            cw = c * w[t]
+            e0, e1, e2 = rest_edges[t, 0], rest_edges[t, 1], rest_edges[t, 2]
             for r in range(3):
-                value = c * w[t] * (total[r, 0] * rest_edges[t, 0] + total[r, 1] * rest_edges[t, 1]
-                                    + total[r, 2] * rest_edges[t, 2])
-                b[tail[t], r] += value
-                b[head[t], r] -= value
-    return b
+                value = cw * (total[r, 0] * e0 + total[r, 1] * e1 + total[r, 2] * e2)
+                rhs[tail[t], r] += value
+                rhs[head[t], r] -= value
+    return c * (squares - 2.0 * trace)
 
 
 @kernel(inner=True)

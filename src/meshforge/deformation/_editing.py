@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import NDArray
 
 from ..errors import ParameterError, check_real
 from ..geometry.laplacian import WEIGHTS
@@ -55,10 +58,14 @@ class Deformer:
 
     Interactive editing moves the same handles again and again: the sparse system of every
     method depends only on the mesh, the weights and which vertices are constrained, so it is
-    factorised here, once; :meth:`deform` then costs back-substitutions (ARAP: a few local /
-    global iterations, warm-started from the previous solution as Sorkine & Alexa 2007 do
-    between frames).  Parameters as :func:`laplacian_edit`, with ``handles`` the vertex ids
-    only (a mapping's positions are ignored).
+    factorised here, once; :meth:`deform` then costs back-substitutions.  ARAP's first solve
+    starts from the harmonic edit (identity rotations); every later one warm-starts from the
+    previous answer: its first global step uses the previous rotations (the previous frame plus
+    the Poisson response to the handles' displacement, one back-substitution), from the third
+    solve on extrapolated along the drag (b_k + α (b_k − b_{k−1})); the Anderson-accelerated
+    iterations then stop at the relative energy ``tolerance``.  Parameters as
+    :func:`laplacian_edit`, with ``handles`` the vertex ids only (a mapping's positions are
+    ignored).
 
     Attributes
     ----------
@@ -72,7 +79,7 @@ class Deformer:
 
     def __init__(self, mesh: Mesh, *, handles, anchors=None, region=None, method: str = "lse",
                  weights: str = "cotan", constraint: str = "hard", omega: float = 1.0,
-                 energy: str | None = None, iterations: int = 10, tolerance: float = 1e-6):
+                 energy: str | None = None, iterations: int = 10, tolerance: float = 1e-6, anderson: int = 5):
         if method not in METHODS:
             raise ParameterError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
         if constraint not in CONSTRAINTS:
@@ -85,6 +92,7 @@ class Deformer:
             raise ParameterError(f"unknown energy {energy!r}; choose one of {', '.join(ENERGIES)}")
         self.iterations = _check_iterations(iterations)
         self.tolerance = check_real("tolerance", tolerance, minimum=0.0)
+        self.anderson = _check_iterations(anderson, "anderson")
         self.omega = check_real("omega", omega, minimum=0.0, exclusive=True, maximum=1e150)
         self.mesh, self.method, self.constraint, self.weights, self.energy = mesh, method, constraint, weights, energy
         self.handles, _ = handle_arrays(mesh, handles)
@@ -96,7 +104,9 @@ class Deformer:
         self.unknown = c.unknown
         soft = np.searchsorted(c.unknown, c.soft)        # the soft vertices among the unknowns
         self.factorizations = 0
-        self._previous = None
+        self._previous_rhs: NDArray[np.float64] | None = None       # ARAP: b(R) of the last two solves …
+        self._before_rhs: NDArray[np.float64] | None = None
+        self._previous_positions = self._before_positions = np.zeros((len(self.handles), 3))  # … and their handles
         if not len(c.unknown):
             return
         rest = np.asarray(mesh.vertices, dtype=np.float64)
@@ -126,21 +136,16 @@ class Deformer:
         known = c.known_positions(positions)
         soft_targets = c.soft_targets(positions)
         x[c.known] = known
-        energies, steps = [], 0
+        energies: list[float] = []
+        steps = 0
         if len(c.unknown) and self.method == "arap":
-            if self._previous is not None:     # the previous frame, as Sorkine & Alexa 2007
-                x[c.unknown] = self._previous
-            else:                              # identity rotations: the harmonic (Poisson) edit
-                x[c.unknown] = self._system.global_step(np.broadcast_to(np.eye(3), (len(x), 3, 3)), known,
-                                                        soft_targets)
-            x, energies, steps = self._arap(x, known, soft_targets, iterations, callback)
+            x, energies, steps = self._arap(x, known, soft_targets, positions, iterations, callback)
         elif len(c.unknown):
             if self.method == "naive":
                 x[c.unknown] = self._system.solve(known, soft_targets)
             else:
                 flat = self._system.solve(known.reshape(-1, 1), soft_targets.reshape(-1, 1))
                 x[c.unknown] = flat.reshape(-1, 3)
-        self._previous = x[c.unknown].copy()
         result = self.mesh.moved(x)
         if not return_report:
             return result
@@ -153,32 +158,86 @@ class Deformer:
                      **({"energy": self.energy, "tolerance": self.tolerance} if self.method == "arap" else {})})
         return result, report
 
-    def _arap(self, x, known, soft_targets, iterations, callback):
-        system, c = self._system, self.constraints
+    def _predicted_rhs(self, positions: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The right-hand side b of the first global step of a solve for handle ``positions``.
 
-        def local_step():
-            rotations, value = system.local_step(x)
+        First solve: identity rotations (b = K V, the harmonic edit).  Next solve: the previous
+        answer's rotations b_k.  From the third on, b_k + α (b_k − b_{k−1}), the rotations
+        extrapolated along the drag, with α = ⟨p − p_k, p_k − p_{k−1}⟩ / ‖p_k − p_{k−1}‖² the
+        part of the new handle displacement that continues the last one (clipped to [0, 1]):
+        a handle moving on steadily starts with its rotations turned on as they were turning.
+        """
+        if self._previous_rhs is None:
+            return self._system.rest_rhs
+        if self._before_rhs is None:
+            return self._previous_rhs
+        last = (self._previous_positions - self._before_positions).ravel()
+        new = (positions - self._previous_positions).ravel()
+        norm2 = float(last @ last)
+        alpha = min(max(float(new @ last) / norm2, 0.0), 1.0) if norm2 > 0.0 else 0.0
+        if alpha == 0.0:
+            return self._previous_rhs
+        return self._previous_rhs + alpha * (self._previous_rhs - self._before_rhs)
+
+    def _remember(self, positions: NDArray[np.float64]) -> None:
+        """Keep the last two solves' handle positions and right-hand sides b(R) for the next start."""
+        self._before_rhs, self._before_positions = self._previous_rhs, self._previous_positions
+        self._previous_rhs, self._previous_positions = self._system.rhs.copy(), positions.copy()
+
+    def _arap(self, x: NDArray[np.float64], known: NDArray[np.float64], soft_targets: NDArray[np.float64],
+              positions: NDArray[np.float64], iterations: int, callback: Callable[[int], object] | None
+              ) -> tuple[NDArray[np.float64], list[float], int]:
+        """Local/global iterations from a first global step with the identity rotations (the harmonic
+        edit: the first solve) or with the previous solve's rotations (the previous frame plus the
+        Poisson response to the new handle positions: every later solve); stop after ``iterations``
+        or when one lowers E by less than ``tolerance`` × E."""
+        system, c = self._system, self.constraints
+        known_term, soft_term = system.constant_terms(known, soft_targets)
+        start = self._predicted_rhs(positions)
+        unknown = c.unknown
+
+        def energy() -> float:
+            value = system.local_step(x)
             if len(c.soft):
                 value += system.omega2 * float(np.sum((x[c.soft] - soft_targets) ** 2))
-            return rotations, value
+            return value
 
-        rotations, energy = local_step()
-        energies = [energy]
+        x[unknown] = system.global_step(start, known_term, soft_term)
+        energies = [energy()]
+        if not iterations:
+            self._remember(positions)
+            return x, energies, 0
+        accepted = x[unknown].copy()
+        image = system.global_step(system.rhs, known_term, soft_term)     # G(accepted): one plain iteration
+        anderson = _Anderson(self.anderson, accepted.size)
         steps = 0
         for steps in range(1, iterations + 1):
-            x[c.unknown] = system.global_step(rotations, known, soft_targets)
-            rotations, energy = local_step()
-            energies.append(energy)
+            residual = (image - accepted).ravel()
+            candidate = anderson.extrapolate(image.ravel(), residual)
+            if candidate is not None:
+                x[unknown] = candidate.reshape(-1, 3)
+                value = energy()
+                if not value < energies[-1]:   # the extrapolation did not lower E: forget it, take the plain step
+                    anderson.reset()
+                    candidate = None
+            if candidate is None:
+                x[unknown] = image
+                value = energy()
+            energies.append(value)
             if callback is not None:
                 callback(steps)
-            if energies[-2] - energies[-1] <= self.tolerance * energies[-2]:
+            if energies[-2] - energies[-1] <= self.tolerance * energies[-2] or steps == iterations:
                 break
+            accepted = x[unknown].copy()
+            image = system.global_step(system.rhs, known_term, soft_term)
+            anderson.record(image.ravel(), (image - accepted).ravel())
+        self._remember(positions)
         return x, energies, steps
 
 
 def laplacian_edit(mesh: Mesh, *, handles: dict, anchors=None, region=None, method: str = "lse",
                    weights: str = "cotan", constraint: str = "hard", omega: float = 1.0,
-                   energy: str | None = None, iterations: int = 10, tolerance: float = 1e-6,
+                   energy: str | None = None, iterations: int = 10, tolerance: float = 1e-6, anderson: int = 5,
                    return_report: bool = False, callback=None):
     """Move handle vertices to new positions and let the surface follow, keeping its local detail.
 
@@ -192,7 +251,7 @@ def laplacian_edit(mesh: Mesh, *, handles: dict, anchors=None, region=None, meth
       V'): one sparse least-squares system in the 3n coordinates, x, y and z coupled;
       invariant to translation, uniform scale and (to first order) rotation;
     - ``"arap"``: min Σ_i Σ_j w_ij ‖(v'_i − v'_j) − R_i (v_i − v_j)‖² over positions and per-vertex
-      rotations, by local (SVD) and global (one factorised Poisson system) steps.
+      rotations, by local (SVD) and global (one factorised Poisson system) steps, Anderson-accelerated.
 
     With ``constraint="hard"`` the handles land exactly on their targets and the anchors stay;
     ``"soft"`` is the weighted term above (ω = 1 is the 2004 paper's energy).
@@ -201,7 +260,8 @@ def laplacian_edit(mesh: Mesh, *, handles: dict, anchors=None, region=None, meth
     Surface Editing", Symposium on Geometry Processing 2004; O. Sorkine, M. Alexa,
     "As-Rigid-As-Possible Surface Modeling", Symposium on Geometry Processing 2007; I. Chao,
     U. Pinkall, P. Sanan, P. Schröder, "A Simple Geometric Model for Elastic Deformations",
-    SIGGRAPH 2010 (the spokes-and-rims energy).
+    SIGGRAPH 2010 (the spokes-and-rims energy); Y. Peng, B. Deng, J. Zhang, F. Geng, W. Qin, L. Liu,
+    "Anderson Acceleration for Geometry Optimization and Physics Simulation", SIGGRAPH 2018.
 
     Parameters
     ----------
@@ -228,7 +288,12 @@ def laplacian_edit(mesh: Mesh, *, handles: dict, anchors=None, region=None, meth
     iterations : int, default 10
         ARAP only: at most this many local/global iterations (libigl's default).
     tolerance : float, default 1e-6
-        ARAP only: stop when an iteration lowers the energy by less than this fraction.
+        ARAP only: stop when an iteration lowers the energy by less than this fraction of it,
+        (E_{k−1} − E_k) ≤ tolerance · E_{k−1}.
+    anderson : int, default 5
+        ARAP only: Anderson acceleration of the local/global iterations over this many past
+        iterates (Peng et al. 2018), kept only where it lowers the energy; 0 gives Sorkine &
+        Alexa's plain iterations.
     return_report : bool, default False
         Also return a :class:`DeformationReport`.
     callback : callable, optional
@@ -252,7 +317,7 @@ def laplacian_edit(mesh: Mesh, *, handles: dict, anchors=None, region=None, meth
     handle_ids, positions = handle_arrays(mesh, handles if isinstance(handles, dict) else _no_mapping(handles))
     deformer = Deformer(mesh, handles=handle_ids, anchors=anchors, region=region, method=method, weights=weights,
                         constraint=constraint, omega=omega, energy=energy, iterations=iterations,
-                        tolerance=tolerance)
+                        tolerance=tolerance, anderson=anderson)
     return deformer.deform(positions, return_report=return_report, callback=callback)
 
 
@@ -260,13 +325,13 @@ def _no_mapping(handles):
     raise ParameterError(f"handles must be a mapping {{vertex: (x, y, z)}}, got {type(handles).__name__}")
 
 
-def _check_iterations(iterations) -> int:
+def _check_iterations(iterations: object, name: str = "iterations") -> int:
     try:
         whole = not isinstance(iterations, bool) and int(iterations) == iterations
     except (TypeError, ValueError, OverflowError):
         whole = False
     if not whole or iterations < 0:
-        raise ParameterError(f"iterations must be a non-negative integer, got {iterations!r}")
+        raise ParameterError(f"{name} must be a non-negative integer, got {iterations!r}")
     return int(iterations)
 
 
@@ -275,3 +340,55 @@ def _coordinates(vertices: np.ndarray) -> np.ndarray:
     return (3 * np.asarray(vertices, dtype=np.int64)[:, None] + np.arange(3)).ravel()
 
 
+
+
+class _Anderson:
+    """Anderson acceleration of the fixed-point map x ↦ G(x) (one ARAP local + global step), as Peng et
+    al. 2018 apply it to local/global solvers: from the last m + 1 images g_j = G(x_j)
+    and residuals f_j = g_j − x_j, the next iterate is g_k − Σ θ_j Δg_j with θ minimising
+    ‖f_k − Σ θ_j Δf_j‖ (Δ: differences of consecutive entries).  The caller keeps it only where it
+    lowers the energy, so the accepted energies never increase."""
+
+    def __init__(self, window: int, size: int):
+        self.window = window
+        self._df = np.empty((window, size)) if window else np.empty((0, size))
+        self._dg = np.empty_like(self._df)
+        self._count = 0
+        self._last: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+
+    def reset(self) -> None:
+        self._count = 0
+        self._last = None
+
+    def record(self, image: NDArray[np.float64], residual: NDArray[np.float64]) -> None:
+        """Store the differences to the previous (image, residual) pair."""
+        if not self.window:
+            return
+        if self._last is not None:
+            slot = self._count % self.window
+            self._dg[slot] = image - self._last[0]
+            self._df[slot] = residual - self._last[1]
+            self._count += 1
+        self._last = (image.copy(), residual.copy())
+
+    def extrapolate(self, image: NDArray[np.float64], residual: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """The accelerated iterate, or None without a history."""
+        if not self.window:
+            return None
+        if self._last is None:          # the first pair after a reset: start the history
+            self._last = (image.copy(), residual.copy())
+            return None
+        m = min(self._count, self.window)
+        if m == 0:
+            return None
+        df, dg = self._df[:m], self._dg[:m]
+        gram = df @ df.T
+        scale = float(np.trace(gram)) / m
+        if not scale > 0.0:
+            return None
+        gram[np.diag_indices(m)] += 1e-10 * scale
+        try:
+            theta = np.linalg.solve(gram, df @ residual)
+        except np.linalg.LinAlgError:
+            return None
+        return image - theta @ dg
