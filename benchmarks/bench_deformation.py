@@ -8,6 +8,12 @@ the vertices in the top 7% of the height (y), moved by 0.1 × the bounding-box d
 anchors = the bottom 10%; hard constraints, cotan weights.  Vertices no face uses are dropped
 first (stanford-bunny.obj has 1,113: libigl's factorisation fails on their empty rows).
 
+* **ARAP Deformer, first solve and a drag** (the interactive use): the first solve is the set-up
+  (cotan weights, stiffness matrix, its factorisation) plus a cold solve to the relative energy
+  tolerance; then the handles are dragged on by 0.2% of the diagonal per frame, each frame a
+  warm-started solve to the same tolerance on the reused factorisation.  CPU seconds; the ratio
+  first / median frame is the "second solve" figure.  Quality: the first answer and the last
+  frame against cold solves run until E stops falling.
 * **ARAP, 10 iterations**, spokes-and-rims energy (libigl's default on triangles): "first" =
   building the problem (factorisation) and solving, "reused" = one more solve with the problem
   already factorised (meshforge's :class:`~meshforge.deformation.Deformer`, libigl's

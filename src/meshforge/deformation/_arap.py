@@ -81,7 +81,8 @@ class ArapSystem:
             system = system + sp.csc_array((np.full(len(soft), self.omega2), (soft, soft)), shape=system.shape)
         self._coupling = sp.csr_array(stiffness[unknown][:, known])
         self._solve = factorize(system, symmetric=True, what="ARAP global step")
-        self.rest_rhs = stiffness @ rest          # b for R_i = I: the harmonic (Poisson) edit's right-hand side
+        # b for R_i = I: the harmonic (Poisson) edit's right-hand side
+        self.rest_rhs: NDArray[np.float64] = np.asarray(stiffness @ rest)
         self.rotations = np.empty((self.n, 3, 3))
         self.rhs = np.zeros((self.n, 3))
         self._covariance = np.empty((self.n, 3, 3))
@@ -101,7 +102,8 @@ class ArapSystem:
         b = rhs[self.unknown] - known_term
         if len(self.soft):
             b[self.soft] += soft_term
-        return self._solve(b)
+        solution: NDArray[np.float64] = self._solve(b)
+        return solution
 
     def constant_terms(self, known_positions: NDArray[np.float64],
                        soft_targets: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -123,12 +125,16 @@ def _half_cotangents(rest: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def _arap_iteration(owners, per_group, tail, head, w, rest_edges, x, c, covariance, rotations, rhs):
+def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.int32], head: NDArray[np.int32],
+                    w: NDArray[np.float64], rest_edges: NDArray[np.float64], x: NDArray[np.float64], c: float,
+                    covariance: NDArray[np.float64], rotations: NDArray[np.float64],
+                    rhs: NDArray[np.float64]) -> float:
     """One local step and the next global step's right-hand side, in one pass, into preallocated arrays.
 
     ``covariance`` (V, 3, 3) ← S_i = Σ w e e'ᵀ; ``rotations`` (V, 3, 3) ← R_i = V Uᵀ of S_i = U Σ Vᵀ
     (det R = +1); ``rhs`` (V, 3) ← b_j = c Σ ±w (Σ_owners R) e (+ at an edge's tail, − at its head).
-    Returns E(x, R) = c Σ w Σ_owners ‖e' − R e‖², from ‖e' − R e‖² = ‖e'‖² + ‖e‖² − 2 tr(R e e'ᵀ).
+    Returns E(x, R) = c Σ w Σ_owners ‖e' − R e‖², from
+    ‖e' − R e‖² = ‖e'‖² + ‖e‖² − 2 tr(R e e'ᵀ).
     """
     n = covariance.shape[0]
     n_owners = owners.shape[1]
@@ -155,9 +161,9 @@ def _arap_iteration(owners, per_group, tail, head, w, rest_edges, x, c, covarian
             group[2, 2] += e2 * d2
         for k in range(n_owners):
             i = owners[g, k]
-            for a in range(3):
-                for b in range(3):
-                    covariance[i, a, b] += group[a, b]
+            for row in range(3):
+                for col in range(3):
+                    covariance[i, row, col] += group[row, col]
     a, v, vs, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     trace = 0.0
     for i in range(n):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from typing import Any
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -77,9 +78,10 @@ class Deformer:
         The vertices solved for.
     """
 
-    def __init__(self, mesh: Mesh, *, handles, anchors=None, region=None, method: str = "lse",
+    def __init__(self, mesh: Mesh, *, handles: Any, anchors: Any = None, region: Any = None, method: str = "lse",
                  weights: str = "cotan", constraint: str = "hard", omega: float = 1.0,
-                 energy: str | None = None, iterations: int = 10, tolerance: float = 1e-6, anderson: int = 5):
+                 energy: str | None = None, iterations: int = 10, tolerance: float = 1e-6,
+                 anderson: int = 5) -> None:
         if method not in METHODS:
             raise ParameterError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
         if constraint not in CONSTRAINTS:
@@ -104,6 +106,7 @@ class Deformer:
         self.unknown = c.unknown
         soft = np.searchsorted(c.unknown, c.soft)        # the soft vertices among the unknowns
         self.factorizations = 0
+        self._system: LeastSquares | ArapSystem
         self._previous_rhs: NDArray[np.float64] | None = None       # ARAP: b(R) of the last two solves …
         self._before_rhs: NDArray[np.float64] | None = None
         self._previous_positions = self._before_positions = np.zeros((len(self.handles), 3))  # … and their handles
@@ -124,7 +127,8 @@ class Deformer:
             self._system = ArapSystem(mesh, weights, energy, c.unknown, c.known, soft, self.omega)
         self.factorizations = 1
 
-    def deform(self, positions, *, iterations: int | None = None, return_report: bool = False, callback=None):
+    def deform(self, positions: Any, *, iterations: int | None = None, return_report: bool = False,
+               callback: Callable[[int], object] | None = None) -> Mesh | tuple[Mesh, DeformationReport]:
         """The mesh with the handles at ``positions`` ((H, 3) in the order of :attr:`handles`, or a
         mapping {vertex: position}); ``iterations`` overrides the ARAP iteration count for this
         solve; ``callback(i)`` is called after ARAP iteration i."""
@@ -141,10 +145,12 @@ class Deformer:
         if len(c.unknown) and self.method == "arap":
             x, energies, steps = self._arap(x, known, soft_targets, positions, iterations, callback)
         elif len(c.unknown):
+            linear = self._system
+            assert isinstance(linear, LeastSquares)
             if self.method == "naive":
-                x[c.unknown] = self._system.solve(known, soft_targets)
+                x[c.unknown] = linear.solve(known, soft_targets)
             else:
-                flat = self._system.solve(known.reshape(-1, 1), soft_targets.reshape(-1, 1))
+                flat = linear.solve(known.reshape(-1, 1), soft_targets.reshape(-1, 1))
                 x[c.unknown] = flat.reshape(-1, 3)
         result = self.mesh.moved(x)
         if not return_report:
@@ -168,7 +174,7 @@ class Deformer:
         a handle moving on steadily starts with its rotations turned on as they were turning.
         """
         if self._previous_rhs is None:
-            return self._system.rest_rhs
+            return self._arap_system.rest_rhs
         if self._before_rhs is None:
             return self._previous_rhs
         last = (self._previous_positions - self._before_positions).ravel()
@@ -177,12 +183,18 @@ class Deformer:
         alpha = min(max(float(new @ last) / norm2, 0.0), 1.0) if norm2 > 0.0 else 0.0
         if alpha == 0.0:
             return self._previous_rhs
-        return self._previous_rhs + alpha * (self._previous_rhs - self._before_rhs)
+        predicted: NDArray[np.float64] = self._previous_rhs + alpha * (self._previous_rhs - self._before_rhs)
+        return predicted
+
+    @property
+    def _arap_system(self) -> ArapSystem:
+        assert isinstance(self._system, ArapSystem)
+        return self._system
 
     def _remember(self, positions: NDArray[np.float64]) -> None:
         """Keep the last two solves' handle positions and right-hand sides b(R) for the next start."""
         self._before_rhs, self._before_positions = self._previous_rhs, self._previous_positions
-        self._previous_rhs, self._previous_positions = self._system.rhs.copy(), positions.copy()
+        self._previous_rhs, self._previous_positions = self._arap_system.rhs.copy(), positions.copy()
 
     def _arap(self, x: NDArray[np.float64], known: NDArray[np.float64], soft_targets: NDArray[np.float64],
               positions: NDArray[np.float64], iterations: int, callback: Callable[[int], object] | None
@@ -191,7 +203,7 @@ class Deformer:
         edit: the first solve) or with the previous solve's rotations (the previous frame plus the
         Poisson response to the new handle positions: every later solve); stop after ``iterations``
         or when one lowers E by less than ``tolerance`` × E."""
-        system, c = self._system, self.constraints
+        system, c = self._arap_system, self.constraints
         known_term, soft_term = system.constant_terms(known, soft_targets)
         start = self._predicted_rhs(positions)
         unknown = c.unknown
@@ -200,7 +212,7 @@ class Deformer:
             value = system.local_step(x)
             if len(c.soft):
                 value += system.omega2 * float(np.sum((x[c.soft] - soft_targets) ** 2))
-            return value
+            return float(value)
 
         x[unknown] = system.global_step(start, known_term, soft_term)
         energies = [energy()]
@@ -210,6 +222,7 @@ class Deformer:
         accepted = x[unknown].copy()
         image = system.global_step(system.rhs, known_term, soft_term)     # G(accepted): one plain iteration
         anderson = _Anderson(self.anderson, accepted.size)
+        window = self.anderson + 1     # accelerated energies fall unevenly: test their mean fall over a window
         steps = 0
         for steps in range(1, iterations + 1):
             residual = (image - accepted).ravel()
@@ -226,7 +239,7 @@ class Deformer:
             energies.append(value)
             if callback is not None:
                 callback(steps)
-            if energies[-2] - energies[-1] <= self.tolerance * energies[-2] or steps == iterations:
+            if steps == iterations or _converged(energies, self.tolerance, window):
                 break
             accepted = x[unknown].copy()
             image = system.global_step(system.rhs, known_term, soft_term)
@@ -235,10 +248,11 @@ class Deformer:
         return x, energies, steps
 
 
-def laplacian_edit(mesh: Mesh, *, handles: dict, anchors=None, region=None, method: str = "lse",
+def laplacian_edit(mesh: Mesh, *, handles: dict[Any, Any], anchors: Any = None, region: Any = None, method: str = "lse",
                    weights: str = "cotan", constraint: str = "hard", omega: float = 1.0,
                    energy: str | None = None, iterations: int = 10, tolerance: float = 1e-6, anderson: int = 5,
-                   return_report: bool = False, callback=None):
+                   return_report: bool = False, callback: Callable[[int], object] | None = None
+                   ) -> Mesh | tuple[Mesh, DeformationReport]:
     """Move handle vertices to new positions and let the surface follow, keeping its local detail.
 
     The detail is the Laplacian (differential) coordinate δ_i = (L V)_i = Σ_j w_ij (v_j − v_i) /
@@ -325,7 +339,15 @@ def _no_mapping(handles):
     raise ParameterError(f"handles must be a mapping {{vertex: (x, y, z)}}, got {type(handles).__name__}")
 
 
-def _check_iterations(iterations: object, name: str = "iterations") -> int:
+def _converged(energies: list[float], tolerance: float, window: int) -> bool:
+    """The relative energy test: E fell by at most ``tolerance`` × E per iteration, on average over the
+    last ``window`` iterations (all of them while there are fewer), (E_{k−w} − E_k) ≤ w · tolerance ·
+    E_{k−w}; with ``window`` 1 the plain test (E_{k−1} − E_k) ≤ tolerance · E_{k−1}."""
+    w = min(window, len(energies) - 1)
+    return energies[-1 - w] - energies[-1] <= w * tolerance * energies[-1 - w]
+
+
+def _check_iterations(iterations: Any, name: str = "iterations") -> int:
     try:
         whole = not isinstance(iterations, bool) and int(iterations) == iterations
     except (TypeError, ValueError, OverflowError):
