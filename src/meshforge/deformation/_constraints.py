@@ -116,6 +116,10 @@ def handle_positions(positions, ids: np.ndarray) -> np.ndarray:
                                  f"got keys {sorted(int(k) for k in positions)}")
         lookup = {int(k): value for k, value in positions.items()}
         positions = [lookup[int(v)] for v in ids]
+    if isinstance(positions, np.ndarray) and positions.shape == (len(ids), 3) and positions.dtype.kind in "fiu":
+        fast = positions.astype(np.float64)           # the per-frame call of an interactive drag: no loop
+        if np.all(np.isfinite(fast)):
+            return fast
     out = np.empty((len(ids), 3))
     if not isinstance(positions, np.ndarray) and len(positions) != len(ids):
         raise ParameterError(f"positions: {len(ids)} handles but {len(positions)} positions")
