@@ -113,10 +113,11 @@ def arap_table(name, mesh, repeat):
 
 
 def converged(mesh, handles, anchors, targets):
-    """The ARAP answer run to convergence from a cold start: Anderson-accelerated iterations until E
-    stops falling (tolerance 0), at most 3000."""
-    return Deformer(mesh, handles=handles, anchors=anchors, method="arap", iterations=3000,
-                    tolerance=0.0).deform(targets).vertices
+    """The ARAP answer (positions, energy) run to convergence from a cold start: Anderson-accelerated
+    iterations until E stops falling (tolerance 0), at most 3000."""
+    result, report = Deformer(mesh, handles=handles, anchors=anchors, method="arap", iterations=3000,
+                              tolerance=0.0).deform(targets, return_report=True)
+    return result.vertices, report.energies[-1]
 
 
 def drag_table(name, mesh, *, step=0.002, frames=8, rounds=3, tolerance=1e-6):
@@ -137,6 +138,7 @@ def drag_table(name, mesh, *, step=0.002, frames=8, rounds=3, tolerance=1e-6):
         built = time.process_time()
         first, report = deformer.deform(targets, return_report=True)
         done = time.process_time()
+        first_energy = report.energies[-1]
         setups.append(built - started)
         firsts.append(done - started)
         first_iterations.append(report.iterations)
@@ -145,19 +147,23 @@ def drag_table(name, mesh, *, step=0.002, frames=8, rounds=3, tolerance=1e-6):
             last, report = deformer.deform(target, return_report=True)
             frame_times.append(time.process_time() - started)
             iterations.append(report.iterations)
-    first_error = np.linalg.norm(first.vertices - converged(mesh, handles, anchors, targets), axis=1).max()
-    last_error = np.linalg.norm(last.vertices - converged(mesh, handles, anchors, frame_targets[-1]),
-                                axis=1).max()
+            last_energy = report.energies[-1]
+    reference, reference_energy = converged(mesh, handles, anchors, targets)
+    first_error = np.linalg.norm(first.vertices - reference, axis=1).max()
+    first_gap = first_energy / reference_energy - 1.0
+    reference, reference_energy = converged(mesh, handles, anchors, frame_targets[-1])
+    last_error = np.linalg.norm(last.vertices - reference, axis=1).max()
+    last_gap = last_energy / reference_energy - 1.0
     first_time, frame_time = float(np.median(firsts)), float(np.median(frame_times))
     print(f"\n**ARAP Deformer, first solve and a drag, {name} ({mesh.n_vertices:,} V): tolerance {tolerance:g}, "
           f"{frames} frames of {step:g} × diag, CPU s, median of {rounds} drags**\n")
-    print("| solve | CPU | iterations (median) | max ‖x − converged‖ / diag |")
-    print("|---|---|---|---|")
-    print(f"| first: set-up (weights, factorisation) | {np.median(setups):.3f} s | | |")
+    print("| solve | CPU | iterations (median) | max ‖x − converged‖ / diag | E / E_converged − 1 |")
+    print("|---|---|---|---|---|")
+    print(f"| first: set-up (weights, factorisation) | {np.median(setups):.3f} s | | | |")
     print(f"| first: set-up + cold solve | {first_time:.3f} s | {int(np.median(first_iterations))} | "
-          f"{first_error / diagonal:.1e} |")
+          f"{first_error / diagonal:.1e} | {first_gap:.1e} |")
     print(f"| drag frame (warm, reused factorisation) | {frame_time:.4f} s | {int(np.median(iterations))} | "
-          f"{last_error / diagonal:.1e} (last frame) |")
+          f"{last_error / diagonal:.1e} (last frame) | {last_gap:.1e} (last frame) |")
     print(f"\nsecond solve over first: **{first_time / frame_time:.1f}x faster**")
     return first_time / frame_time
 
