@@ -202,7 +202,7 @@ class Deformer:
         """Local/global iterations from a first global step with the identity rotations (the harmonic
         edit: the first solve) or with the previous solve's rotations (the previous frame plus the
         Poisson response to the new handle positions: every later solve); stop after ``iterations``
-        or when one lowers E by less than ``tolerance`` × E."""
+        or at the relative energy test of :func:`_converged`."""
         system, c = self._arap_system, self.constraints
         known_term, soft_term = system.constant_terms(known, soft_targets)
         start = self._predicted_rhs(positions)
