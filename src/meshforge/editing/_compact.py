@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ._state import (
@@ -15,9 +18,12 @@ from ._state import (
     next_stamp,
 )
 
+if TYPE_CHECKING:
+    from ._state import EditState
+
 
 @kernel(inner=True)
-def _live_maps(deleted, n):
+def _live_maps(deleted: NDArray[np.bool_], n: int) -> tuple[NDArray[np.int32], int]:
     """old → new ids of the first n slots, in order; −1 for deleted slots.  Returns (map, live count)."""
     mapping = np.full(n, -1, np.int32)
     k = 0
@@ -29,7 +35,7 @@ def _live_maps(deleted, n):
 
 
 @kernel(inner=True)
-def collect_garbage(state):
+def collect_garbage(state: EditState) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
     """Drop deleted elements in place, keeping the order of the rest; returns (vertex_map, edge_map, face_map).
 
     Maps are old → new ids over the slots in use before (−1 for deleted elements).  Half-edge
@@ -93,7 +99,7 @@ def collect_garbage(state):
 
 
 @kernel  # an entry: EditableMesh.compact calls it from Python (kernels may call it too)
-def export_faces(state):
+def export_faces(state: EditState) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
     """The live mesh as CSR faces in new ids: (vertex_map, face_map, face_indices, face_offsets).
 
     Each face starts at the from-vertex of its ``face_he`` (an untouched face keeps its first
@@ -168,12 +174,12 @@ INVARIANT_MESSAGES = {
 
 
 @kernel(inner=True, inline=True)
-def _live_he(state, h, nh):
+def _live_he(state: EditState, h: int, nh: int) -> bool:
     return 0 <= h < nh and not state.edge_deleted[h >> 1]
 
 
 @kernel  # an entry: check_invariants calls it from Python (kernels may call it too)
-def check_state(state):
+def check_state(state: EditState) -> tuple[int, int]:
     """The first broken invariant as (code, element), or (0, -1); codes in ``INVARIANT_MESSAGES``."""
     nv, ne, nf = state.counts[VERTEX_SLOTS], state.counts[EDGE_SLOTS], state.counts[FACE_SLOTS]
     nh = 2 * ne

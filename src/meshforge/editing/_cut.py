@@ -23,13 +23,23 @@ built on the two operations (``docs/decimation.md``, *Large meshes*).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._numba import kernel
 from ._editable import EditableMesh
 from ._state import EDGE_SLOTS, FACE_SLOTS, VERTEX_SLOTS
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
+    from ._state import HalfEdgeArrays
+
+Grouping = Callable[[NDArray[np.int32], int], tuple[NDArray[np.int32], NDArray[np.int64], NDArray[np.int32]]]
+"""``group(labels, n) -> (order, starts, rank)`` of :class:`MeshCut` (a stable counting sort by label)."""
 
 
 class MeshCut:
@@ -47,7 +57,19 @@ class MeshCut:
     ``fan_order``/``fan_starts``/``fan_rank``).
     """
 
-    def __init__(self, mesh, part_of_face, n_parts: int, group):
+    fan_of_he: NDArray[np.int32]
+    fan_vertex: NDArray[np.int32]
+    fan_part: NDArray[np.int32]
+    first_fan: NDArray[np.bool_]
+    joined: NDArray[np.bool_]
+    fan_order: NDArray[np.int32]
+    fan_starts: NDArray[np.int64]
+    fan_rank: NDArray[np.int32]
+    face_order: NDArray[np.int32]
+    face_starts: NDArray[np.int64]
+    face_rank: NDArray[np.int32]
+
+    def __init__(self, mesh: Mesh, part_of_face: ArrayLike, n_parts: int, group: Grouping) -> None:
         he = mesh.halfedges
         self.mesh, self.n_parts = mesh, int(n_parts)
         self.part_of_face = np.ascontiguousarray(part_of_face, np.int32)
@@ -57,11 +79,11 @@ class MeshCut:
         self.face_order, self.face_starts, self.face_rank = group(self.part_of_face, self.n_parts)
         self._scratch = np.empty(len(he.he_next), np.int32)  # each part writes its own faces' entries
 
-    def fans_of(self, p: int) -> np.ndarray:
+    def fans_of(self, p: int) -> NDArray[np.int32]:
         """The fans of part p, in the order of its vertex slots."""
         return self.fan_order[self.fan_starts[p]:self.fan_starts[p + 1]]
 
-    def faces_of(self, p: int) -> np.ndarray:
+    def faces_of(self, p: int) -> NDArray[np.int32]:
         """The faces of the whole mesh in part p, in the order of its face slots."""
         return self.face_order[self.face_starts[p]:self.face_starts[p + 1]]
 
@@ -94,16 +116,17 @@ class Glued:
     """
 
     mesh: EditableMesh
-    starts: np.ndarray
-    vertex_new: np.ndarray
-    first_slot: np.ndarray
-    copies: np.ndarray
-    face_slot: np.ndarray
-    edge_old: np.ndarray
-    he_new: np.ndarray
+    starts: NDArray[np.int64]
+    vertex_new: NDArray[np.int32]
+    first_slot: NDArray[np.int32]
+    copies: NDArray[np.int32]
+    face_slot: NDArray[np.int32]
+    edge_old: NDArray[np.int32]
+    he_new: NDArray[np.int32]
 
 
-def glue(meshes, labels, scratch=None) -> Glued:
+def glue(meshes: Sequence[EditableMesh], labels: Sequence[NDArray[np.integer[Any]]],
+         scratch: NDArray[np.int32] | None = None) -> Glued:
     """One editable mesh of ``meshes`` (EditableMesh, side by side): vertex slots with one label
     become one vertex, and boundary edges between the same two labels one interior edge.
 
@@ -119,7 +142,7 @@ def glue(meshes, labels, scratch=None) -> Glued:
     starts[1:] = np.cumsum(slots, axis=0)
     n_v, n_e, n_f = slots.T
 
-    def side_by_side(name, counts):
+    def side_by_side(name: str, counts: NDArray[np.int64]) -> NDArray[Any]:
         return np.concatenate([getattr(st, name)[:c] for st, c in zip(states, counts, strict=True)])
 
     label = np.concatenate([np.asarray(x[:c], np.int32) for x, c in zip(labels, n_v, strict=True)])
@@ -139,7 +162,9 @@ def glue(meshes, labels, scratch=None) -> Glued:
 
 # ---------------------------------------------------------------------- kernels
 @kernel
-def vertex_fans(he_to, he_next, he_face, vertex_he, part_of_face):
+def vertex_fans(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+                vertex_he: NDArray[np.int32], part_of_face: NDArray[np.int32]) -> tuple[
+        NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.bool_], NDArray[np.bool_]]:
     """Cut each vertex's ring of faces into fans: maximal runs of consecutive faces of one part.
 
     Returns ``fan_of_he`` (the fan of the corner of he_face[g] at the tail of each half-edge g;
@@ -200,8 +225,10 @@ def vertex_fans(he_to, he_next, he_face, vertex_he, part_of_face):
 
 
 @kernel
-def part_halfedges(he_next, he_prev, he_face, face_he, fan_of_he, fan_rank, part_of_face, face_rank, faces, p,
-                   n_vertices, he_local):
+def part_halfedges(he_next: NDArray[np.int32], he_prev: NDArray[np.int32], he_face: NDArray[np.int32],
+                   face_he: NDArray[np.int32], fan_of_he: NDArray[np.int32], fan_rank: NDArray[np.int32],
+                   part_of_face: NDArray[np.int32], face_rank: NDArray[np.int32], faces: NDArray[np.int32], p: int,
+                   n_vertices: int, he_local: NDArray[np.int32]) -> HalfEdgeArrays:
     """The half-edge arrays (``EditableMesh.from_halfedges``' layout) of part p, straight from the
     whole mesh's half-edges: its vertices are its fans (fan f is vertex ``fan_rank[f]``), its
     faces ``faces`` (face ``faces[i]`` is face i, ``face_rank[faces[i]] == i``), its edges
@@ -267,8 +294,12 @@ def part_halfedges(he_next, he_prev, he_face, face_he, fan_of_he, fan_rank, part
 
 
 @kernel
-def glued_halfedges(starts, he_to, he_next, he_prev, he_face, face_he, vertex_dead, edge_dead, face_dead,
-                    vertex_label, new_of_label):
+def glued_halfedges(starts: NDArray[np.int64], he_to: NDArray[np.int32], he_next: NDArray[np.int32],
+                    he_prev: NDArray[np.int32], he_face: NDArray[np.int32], face_he: NDArray[np.int32],
+                    vertex_dead: NDArray[np.bool_], edge_dead: NDArray[np.bool_], face_dead: NDArray[np.bool_],
+                    vertex_label: NDArray[np.int32], new_of_label: NDArray[np.int32]) -> tuple[
+        HalfEdgeArrays, NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32],
+        NDArray[np.int32], NDArray[np.int32]]:
     """The half-edge arrays (``EditableMesh.from_halfedges``' layout) of editable states glued into one.
 
     The input is the states side by side, each numbered in its own slots (``starts[i]``: where

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable, Mapping
+from typing import TYPE_CHECKING, Any, Union
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._numba import kernel
 from ..errors import MeshError, ParameterError
@@ -47,13 +51,21 @@ from ._state import (
     valence,
 )
 
+if TYPE_CHECKING:
+    from ._state import HalfEdgeArrays
+
+    _Column = tuple[str, np.dtype[Any], tuple[int, ...], bool]
+    """How an attribute is packed into float64 columns: (name, dtype, tail shape, copied from the nearest parent)."""
+    _Selection = Union[slice, NDArray[np.integer[Any]], NDArray[np.bool_]]
+    """Slots chosen by a slice, an index array or a mask."""
+
 _INT32_MAX = np.iinfo(np.int32).max
 
 
 class EditError(MeshError, ValueError):
     """An editing operation was refused or named a deleted element (``status``: the kernel's code)."""
 
-    def __init__(self, message: str, status: int):
+    def __init__(self, message: str, status: int) -> None:
         self.status = int(status)
         super().__init__(message)
 
@@ -61,7 +73,7 @@ class EditError(MeshError, ValueError):
 class InvariantError(MeshError, AssertionError):
     """The editable state broke a half-edge invariant (``code``, ``element``: see ``check_invariants``)."""
 
-    def __init__(self, code: int, element: int):
+    def __init__(self, code: int, element: int) -> None:
         self.code = int(code)
         self.element = int(element)
         super().__init__(f"invariant {code} broken at element {element}: {INVARIANT_MESSAGES.get(code, '?')}")
@@ -73,96 +85,116 @@ _entry = kernel
 
 
 @_entry
-def _run_collapse(state, h, check):
+def _run_collapse(state: EditState, h: int, check: bool) -> int:
     if check and not is_collapse_ok(state, h):
         return REFUSED
-    return collapse(state, h)
+    status: int = collapse(state, h)
+    return status
 
 
 @_entry
-def _run_flip(state, e, check):
+def _run_flip(state: EditState, e: int, check: bool) -> int:
     if check and not is_flip_ok(state, e):
         return REFUSED
-    return flip(state, e)
+    status: int = flip(state, e)
+    return status
 
 
 @_entry
-def _run_split_edge(state, e, p):
-    return split_edge(state, e, p)
+def _run_split_edge(state: EditState, e: int, p: NDArray[np.float64]) -> int:
+    status: int = split_edge(state, e, p)
+    return status
 
 
 @_entry
-def _run_split_face(state, f, p):
-    return split_face(state, f, p)
+def _run_split_face(state: EditState, f: int, p: NDArray[np.float64]) -> int:
+    status: int = split_face(state, f, p)
+    return status
 
 
 @_entry
-def _run_insert_vertex(state, e, p):
-    return insert_vertex(state, e, p)
+def _run_insert_vertex(state: EditState, e: int, p: NDArray[np.float64]) -> int:
+    status: int = insert_vertex(state, e, p)
+    return status
 
 
 @_entry
-def _run_insert_edge(state, h0, h1):
-    return insert_edge(state, h0, h1)
+def _run_insert_edge(state: EditState, h0: int, h1: int) -> int:
+    status: int = insert_edge(state, h0, h1)
+    return status
 
 
 @_entry
-def _run_remove_edge(state, e):
-    return remove_edge(state, e)
+def _run_remove_edge(state: EditState, e: int) -> int:
+    status: int = remove_edge(state, e)
+    return status
 
 
 @_entry
-def _run_remove_vertex(state, v):
-    return remove_vertex(state, v)
+def _run_remove_vertex(state: EditState, v: int) -> int:
+    status: int = remove_vertex(state, v)
+    return status
 
 
 @_entry
-def _run_insert_diagonal(state, f, ab):
-    return insert_diagonal(state, f, ab[0], ab[1])
+def _run_insert_diagonal(state: EditState, f: int, ab: NDArray[np.int64]) -> int:
+    status: int = insert_diagonal(state, f, ab[0], ab[1])
+    return status
 
 
 @_entry
-def _run_guard(state, which, i):
+def _run_guard(state: EditState, which: int, i: int) -> bool:
     """0: is_collapse_ok(h), 1: is_flip_ok(e), 2: is_remove_edge_ok(e), 3: is_remove_vertex_ok(v)."""
     if which == 0:
-        return is_collapse_ok(state, i)
+        collapse_ok: bool = is_collapse_ok(state, i)
+        return collapse_ok
     if which == 1:
-        return is_flip_ok(state, i)
+        flip_ok: bool = is_flip_ok(state, i)
+        return flip_ok
     if which == 2:
-        return is_remove_edge_ok(state, i)
-    return is_remove_vertex_ok(state, i)
+        remove_edge_ok: bool = is_remove_edge_ok(state, i)
+        return remove_edge_ok
+    remove_vertex_ok: bool = is_remove_vertex_ok(state, i)
+    return remove_vertex_ok
 
 
 @_entry
-def _run_collapse_flips_normals(state, h, p, min_cos):
-    return collapse_flips_normals(state, h, p, min_cos)
+def _run_collapse_flips_normals(state: EditState, h: int, p: NDArray[np.float64], min_cos: float) -> bool:
+    flips: bool = collapse_flips_normals(state, h, p, min_cos)
+    return flips
 
 
 @_entry
-def _run_quality(state, which, i, p):
+def _run_quality(state: EditState, which: int, i: int, p: NDArray[np.float64]) -> tuple[float, float]:
     """0: collapse_quality(h, p), 1: vertex_quality(v), 2: face_quality(f)."""
     if which == 0:
-        return collapse_quality(state, i, p)
+        of_collapse: tuple[float, float] = collapse_quality(state, i, p)
+        return of_collapse
     if which == 1:
-        return vertex_quality(state, i)
-    return face_quality(state, i)
+        of_vertex: tuple[float, float] = vertex_quality(state, i)
+        return of_vertex
+    of_face: tuple[float, float] = face_quality(state, i)
+    return of_face
 
 
 @_entry
-def _run_query(state, which, a, b):
+def _run_query(state: EditState, which: int, a: int, b: int) -> int:
     """0: find_halfedge(a, b), 1: valence(a)."""
     if which == 0:
-        return find_halfedge(state, a, b)
-    return valence(state, a)
+        h: int = find_halfedge(state, a, b)
+        return h
+    n: int = valence(state, a)
+    return n
 
 
 @_entry
-def _run_collect_garbage(state):
-    return collect_garbage(state)
+def _run_collect_garbage(state: EditState) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
+    maps: tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]] = collect_garbage(state)
+    return maps
 
 
 @_entry
-def _boundary_flags(state):
+def _boundary_flags(state: EditState) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
     """(vertex slots,) and (edge slots,) bool: live boundary vertices and edges."""
     nv, ne = state.counts[VERTEX_SLOTS], state.counts[EDGE_SLOTS]
     vertices = np.zeros(nv, np.bool_)
@@ -231,7 +263,8 @@ class EditableMesh:
     split into.  Corner attributes are not carried.
     """
 
-    def __init__(self, state: EditState, *, vertex_layout=(), face_layout=()):
+    def __init__(self, state: EditState, *, vertex_layout: Iterable[_Column] = (),
+                 face_layout: Iterable[_Column] = ()) -> None:
         self.state = state
         self._vertex_layout = tuple(vertex_layout)
         self._face_layout = tuple(face_layout)
@@ -259,7 +292,9 @@ class EditableMesh:
                                   extra_faces=extra_faces, extra_edges=extra_edges)
 
     @classmethod
-    def from_halfedges(cls, points, halfedges, *, vertex_attributes=None, face_attributes=None,
+    def from_halfedges(cls, points: ArrayLike, halfedges: HalfEdgeArrays, *,
+                       vertex_attributes: Mapping[str, ArrayLike] | None = None,
+                       face_attributes: Mapping[str, ArrayLike] | None = None,
                        extra_vertices: int = 0, extra_faces: int = 0, extra_edges: int | None = None) -> "EditableMesh":
         """An editable mesh from half-edge arrays ``(he_to, he_next, he_prev, he_face, vertex_he,
         face_he)`` in the layout of :class:`~meshforge.halfedge.HalfEdges` (half-edges 2e and
@@ -332,27 +367,27 @@ class EditableMesh:
         return len(s.vertex_he), len(s.edge_deleted), len(s.face_he)
 
     @property
-    def points(self) -> np.ndarray:
+    def points(self) -> NDArray[np.float64]:
         """(vertex_slots, 3) positions, a writable view (deleted slots hold stale values)."""
         return self.state.points[:self.vertex_slots]
 
     @property
-    def locked_vertex(self) -> np.ndarray:
+    def locked_vertex(self) -> NDArray[np.bool_]:
         """(vertex_slots,) writable view: locked vertices are never removed by a collapse."""
         return self.state.locked_vertex[:self.vertex_slots]
 
     @property
-    def locked_edge(self) -> np.ndarray:
+    def locked_edge(self) -> NDArray[np.bool_]:
         """(edge_slots,) writable view: locked edges are never collapsed, flipped, moved or removed."""
         return self.state.locked_edge[:self.edge_slots]
 
-    def live_vertices(self) -> np.ndarray:
+    def live_vertices(self) -> NDArray[np.intp]:
         return np.flatnonzero(~self.state.vertex_deleted[:self.vertex_slots])
 
-    def live_edges(self) -> np.ndarray:
+    def live_edges(self) -> NDArray[np.intp]:
         return np.flatnonzero(~self.state.edge_deleted[:self.edge_slots])
 
-    def live_faces(self) -> np.ndarray:
+    def live_faces(self) -> NDArray[np.intp]:
         return np.flatnonzero(~self.state.face_deleted[:self.face_slots])
 
     def lock_boundary(self) -> None:
@@ -391,7 +426,7 @@ class EditableMesh:
         e = self._edge(e)
         return bool(self.state.he_face[2 * e] < 0 or self.state.he_face[2 * e + 1] < 0)
 
-    def vertex_ring(self, v: int) -> np.ndarray:
+    def vertex_ring(self, v: int) -> NDArray[np.int32]:
         """The neighbours of v in rotation order (clockwise, as the kernels rotate; empty if deleted)."""
         s = self.state
         h0 = int(s.vertex_he[self._vertex(v)])
@@ -404,7 +439,7 @@ class EditableMesh:
                 break
         return np.array(ring, np.int32)
 
-    def face_vertices(self, f: int) -> np.ndarray:
+    def face_vertices(self, f: int) -> NDArray[np.int32]:
         """The corners of live face f, from the from-vertex of its ``face_he``."""
         s = self.state
         f = self._face(f)
@@ -435,13 +470,13 @@ class EditableMesh:
         """See :func:`meshforge.editing.is_remove_vertex_ok` (the hole polygon stays simple; locks; no ears)."""
         return bool(_run_guard(self.state, 3, self._vertex(v)))
 
-    def collapse_flips_normals(self, h: int, p=None, *, max_angle: float = 90.0) -> bool:
+    def collapse_flips_normals(self, h: int, p: ArrayLike | None = None, *, max_angle: float = 90.0) -> bool:
         """Collapsing h with the kept vertex at p (default: where it is) turns a face by more than
         ``max_angle`` degrees or makes it degenerate."""
         return bool(_run_collapse_flips_normals(self.state, self._halfedge(h), self._collapse_point(h, p),
                                                 float(np.cos(np.radians(max_angle)))))
 
-    def collapse_quality(self, h: int, p=None) -> tuple[float, float]:
+    def collapse_quality(self, h: int, p: ArrayLike | None = None) -> tuple[float, float]:
         """(smallest angle in degrees, largest aspect ratio) of the triangles left by collapsing h."""
         angle, aspect = _run_quality(self.state, 0, self._halfedge(h), self._collapse_point(h, p))
         return float(np.degrees(angle)), float(aspect)
@@ -456,7 +491,7 @@ class EditableMesh:
         return float(np.degrees(angle)), float(aspect)
 
     # ------------------------------------------------------------------ operators
-    def collapse(self, h: int, p=None, *, check: bool = True) -> int:
+    def collapse(self, h: int, p: ArrayLike | None = None, *, check: bool = True) -> int:
         """Collapse half-edge h (its from-vertex goes); the kept vertex moves to p if given.
 
         With ``check`` (default) a collapse that :meth:`is_collapse_ok` refuses raises
@@ -472,21 +507,21 @@ class EditableMesh:
         """Flip edge e (two triangles: the other diagonal); raises :class:`EditError` if refused."""
         return self._status(_run_flip(self.state, int(e), bool(check)), "flip", e)
 
-    def split_edge(self, e: int, p=None) -> int:
+    def split_edge(self, e: int, p: ArrayLike | None = None) -> int:
         """New vertex at p (default: the midpoint) on edge e, its triangles split; returns the vertex."""
         if p is None:
             a, b = self.edge_vertices(self._edge(e))
             p = 0.5 * (self.state.points[a] + self.state.points[b])
         return self._grow_and_run(_run_split_edge, int(e), _point(p), "split_edge", extra=(1, 3, 2))
 
-    def split_face(self, f: int, p=None) -> int:
+    def split_face(self, f: int, p: ArrayLike | None = None) -> int:
         """New vertex at p (default: the centroid) inside face f, fanned to its corners; returns it."""
         if p is None:
             p = self.state.points[self.face_vertices(f)].mean(axis=0)
         degree = len(self.face_vertices(f))
         return self._grow_and_run(_run_split_face, int(f), _point(p), "split_face", extra=(1, degree, degree - 1))
 
-    def insert_vertex(self, e: int, p=None) -> int:
+    def insert_vertex(self, e: int, p: ArrayLike | None = None) -> int:
         """New vertex at p (default: midpoint) on edge e without splitting faces; returns it."""
         if p is None:
             a, b = self.edge_vertices(self._edge(e))
@@ -528,11 +563,12 @@ class EditableMesh:
         self.state = resized_state(self.state, *_check_capacity(max(cap_v, need[0]), max(cap_e, need[1]),
                                                                 max(cap_f, need[2])))
 
-    def collect_garbage(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def collect_garbage(self) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
         """Renumber in place without the deleted elements; returns (vertex_map, edge_map, face_map) old → new."""
-        return _run_collect_garbage(self.state)
+        maps: tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]] = _run_collect_garbage(self.state)
+        return maps
 
-    def compact(self) -> tuple[Mesh, np.ndarray, np.ndarray]:
+    def compact(self) -> tuple[Mesh, NDArray[np.int32], NDArray[np.int32]]:
         """The live mesh as a new :class:`~meshforge.Mesh`, with (vertex_map, face_map) old → new (−1: deleted).
 
         Vertex and face attributes of the source mesh come back with their names and dtypes
@@ -546,7 +582,8 @@ class EditableMesh:
                     face_attributes=face_attributes)
         return mesh, vertex_map, face_map
 
-    def attributes_of(self, vertices, faces) -> tuple[dict, dict]:
+    def attributes_of(self, vertices: _Selection, faces: _Selection) -> tuple[dict[str, NDArray[Any]],
+                                                                              dict[str, NDArray[Any]]]:
         """(vertex attributes, face attributes) by name, as :meth:`compact` returns them, of the
         vertex slots ``vertices`` and the face slots ``faces`` (index or mask arrays)."""
         return (unpack_columns(self.state.vertex_data[:self.vertex_slots][vertices], self._vertex_layout),
@@ -564,7 +601,8 @@ class EditableMesh:
                 f"(slots {self.vertex_slots}/{cap_v}, {self.edge_slots}/{cap_e}, {self.face_slots}/{cap_f})>")
 
     # ------------------------------------------------------------------ helpers
-    def _grow_and_run(self, entry, a, b, name, *, extra):
+    def _grow_and_run(self, entry: Callable[..., int], a: int, b: int | NDArray[Any], name: str, *,
+                      extra: tuple[int, int, int]) -> int:
         status = entry(self.state, a, b)
         if status == NO_CAPACITY:
             cap_v, cap_e, cap_f = self.capacity
@@ -573,39 +611,39 @@ class EditableMesh:
         return self._status(status, name, a)
 
     @staticmethod
-    def _status(status, name, element) -> int:
+    def _status(status: int, name: str, element: int) -> int:
         status = int(status)
         if status < 0:
             raise EditError(f"{name}({element}): {STATUS_NAMES.get(status, status)}", status)
         return status
 
-    def _collapse_point(self, h, p):
+    def _collapse_point(self, h: int, p: ArrayLike | None) -> NDArray[np.float64]:
         h = self._halfedge(h)
         if self.state.edge_deleted[h >> 1]:
             raise EditError(f"half-edge {h}: {STATUS_NAMES[DELETED]}", DELETED)
         return self.state.points[self.to_vertex(h)].copy() if p is None else _point(p)
 
-    def _vertex(self, v) -> int:
+    def _vertex(self, v: int) -> int:
         return _in_range(v, self.vertex_slots, "vertex")
 
-    def _edge(self, e) -> int:
+    def _edge(self, e: int) -> int:
         return _in_range(e, self.edge_slots, "edge")
 
-    def _face(self, f) -> int:
+    def _face(self, f: int) -> int:
         return _in_range(f, self.face_slots, "face")
 
-    def _halfedge(self, h) -> int:
+    def _halfedge(self, h: int) -> int:
         return _in_range(h, 2 * self.edge_slots, "half-edge")
 
 
-def _in_range(i, n: int, what: str) -> int:
+def _in_range(i: int, n: int, what: str) -> int:
     i = int(i)
     if not 0 <= i < n:
         raise IndexError(f"{what} {i} out of range 0..{n - 1}")
     return i
 
 
-def _point(p) -> np.ndarray:
+def _point(p: ArrayLike) -> NDArray[np.float64]:
     p = np.ascontiguousarray(p, dtype=np.float64).reshape(-1)
     if p.shape != (3,) or not np.isfinite(p).all():
         raise ParameterError(f"a point must be 3 finite numbers, got {p!r}")
@@ -620,13 +658,13 @@ def _check_capacity(cap_v: int, cap_e: int, cap_f: int) -> tuple[int, int, int]:
     return int(cap_v), int(cap_e), int(cap_f)
 
 
-def nearest_columns(layout) -> np.ndarray:
+def nearest_columns(layout: Iterable[_Column]) -> NDArray[np.bool_]:
     """(columns,) bool: which packed columns are copied from the nearest parent (integer, boolean)."""
     return np.array([nearest for (_, _, tail, nearest) in layout for _ in range(int(np.prod(tail, dtype=np.int64)))],
                     dtype=np.bool_)
 
 
-def _pack(attributes, n: int):
+def _pack(attributes: Mapping[str, ArrayLike], n: int) -> tuple[NDArray[np.float64], list[_Column]]:
     """Numeric attributes as float64 columns; layout entries (name, dtype, tail shape, nearest)."""
     columns, layout = [], []
     for name, values in attributes.items():
@@ -641,7 +679,7 @@ def _pack(attributes, n: int):
     return np.ascontiguousarray(data), layout
 
 
-def unpack_columns(data: np.ndarray, layout) -> dict:
+def unpack_columns(data: NDArray[np.float64], layout: Iterable[_Column]) -> dict[str, NDArray[Any]]:
     """The attributes packed as float64 columns (the inverse of ``_pack``), with their names, dtypes and shapes."""
     attributes, start = {}, 0
     for name, dtype, tail, nearest in layout:

@@ -9,9 +9,18 @@ radians at this level.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Union
+
 import numpy as np
+from numpy.typing import NDArray
 
 from ._state import EDGE_SLOTS, VERTEX_SLOTS, core, find_halfedge, next_stamp, small
+
+if TYPE_CHECKING:
+    from ._state import EditState
+
+    _Point = Union[NDArray[np.float64], tuple[float, float, float]]
+    """A position: an array, or the ``_NOWHERE`` tuple passed with v0 = v1 = −1."""
 
 DEGENERATE_AREA = 1e-12
 """A face counts as degenerate when |twice its vector area| ≤ this × (its longest side)²."""
@@ -22,26 +31,29 @@ _NOWHERE = (0.0, 0.0, 0.0)
 
 # ---------------------------------------------------------------------- topology
 @small
-def _opposite_vertex(he_to, he_next, he_face, h):
+def _opposite_vertex(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32], h: int) -> int:
     """The third vertex of the triangle of ``h``; −1 on the boundary or when the face is a polygon."""
     if he_face[h] < 0:
         return -1
     h1 = he_next[h]
     if he_next[he_next[h1]] != h:
         return -1
-    return he_to[h1]
+    opposite: int = he_to[h1]
+    return opposite
 
 
 @small
-def _is_ear(he_next, he_face, h):
+def _is_ear(he_next: NDArray[np.int32], he_face: NDArray[np.int32], h: int) -> bool:
     """The triangle of h has both other sides on the boundary (collapsing h would leave a dangling edge)."""
     h1 = he_next[h]
     h2 = he_next[h1]
-    return max(he_face[h1 ^ 1], he_face[h2 ^ 1]) < 0
+    ear: bool = max(he_face[h1 ^ 1], he_face[h2 ^ 1]) < 0
+    return ear
 
 
 @core
-def _quad_becomes_duplicate(he_to, he_next, he_face, h, v0, v1):
+def _quad_becomes_duplicate(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32], h: int,
+                            v0: int, v1: int) -> bool:
     """The face of h is a quad whose collapse leaves a triangle (v1, a, b) on the same vertices as
     another triangle: an existing (v1, b, a) or (v0, b, a) (renamed by the collapse), or the quad
     on the other side of the edge shrinking too."""
@@ -56,11 +68,12 @@ def _quad_becomes_duplicate(he_to, he_next, he_face, h, v0, v1):
     f = he_face[g]
     if f < 0 or f != he_face[h ^ 1]:
         return False
-    return he_next[he_next[he_next[he_next[g]]]] == g
+    quad: bool = he_next[he_next[he_next[he_next[g]]]] == g
+    return quad
 
 
 @core
-def is_collapse_ok(state, h):
+def is_collapse_ok(state: EditState, h: int) -> bool:
     """Collapsing ``h`` (from-vertex removed, to-vertex kept) keeps an oriented 2-manifold.
 
     The link condition of Dey et al. (1999) with PMP's boundary rules.  Refused when
@@ -151,19 +164,19 @@ def is_collapse_ok(state, h):
 
 
 @small
-def _in_tetrahedron(state, v0, v1, vl, vr):
+def _in_tetrahedron(state: EditState, v0: int, v1: int, vl: int, vr: int) -> bool:
     """Edge vl–vr exists and its two faces are triangles with third vertices v0 and v1."""
     he_to, he_next, he_face = state.he_to, state.he_next, state.he_face
     g = find_halfedge(state, vl, vr)
     if g < 0:
         return False
-    a = _opposite_vertex(he_to, he_next, he_face, g)
-    b = _opposite_vertex(he_to, he_next, he_face, g ^ 1)
+    a: int = _opposite_vertex(he_to, he_next, he_face, g)
+    b: int = _opposite_vertex(he_to, he_next, he_face, g ^ 1)
     return (a == v0 and b == v1) or (a == v1 and b == v0)
 
 
 @core
-def is_flip_ok(state, e):
+def is_flip_ok(state: EditState, e: int) -> bool:
     """Flipping edge ``e`` keeps a manifold: e is live, unlocked, interior, between two triangles,
     their opposite vertices differ and are not joined by an edge already.
 
@@ -185,11 +198,12 @@ def is_flip_ok(state, e):
         return False
     if a == b:
         return False
-    return find_halfedge(state, a, b) < 0
+    unjoined: bool = find_halfedge(state, a, b) < 0
+    return unjoined
 
 
 @core
-def hole_start(state, v):
+def hole_start(state: EditState, v: int) -> int:
     """The outgoing half-edge of ``v`` whose face begins the hole polygon of ``remove_vertex(v)``.
 
     The hole's corners run counter-clockwise around v, from face to face by ``twin(prev(g))``:
@@ -197,16 +211,17 @@ def hole_start(state, v):
     boundary half-edge that enters v, so that the walk ends at ``vertex_he[v]`` (the boundary
     half-edge that leaves v).  −1 for an isolated vertex.
     """
-    h0 = state.vertex_he[v]
+    h0: int = state.vertex_he[v]
     if h0 < 0:
         return -1
     if state.he_face[h0] < 0:
-        return state.he_prev[h0] ^ 1
+        entering_twin: int = state.he_prev[h0] ^ 1
+        return entering_twin
     return h0
 
 
 @core
-def is_remove_vertex_ok(state, v):
+def is_remove_vertex_ok(state: EditState, v: int) -> bool:
     """``remove_vertex(v)`` keeps an oriented 2-manifold.
 
     The hole polygon's corners are the vertices of v's faces other than v, in order (for a
@@ -285,15 +300,17 @@ def is_remove_vertex_ok(state, v):
 
 # ---------------------------------------------------------------------- geometry
 @small
-def _position(points, w, v0, v1, p, k):
+def _position(points: NDArray[np.float64], w: int, v0: int, v1: int, p: _Point, k: int) -> float:
     """Coordinate k of vertex w after collapsing v0 into v1 placed at p (now, with v0 = v1 = −1)."""
     if w == v0 or w == v1:
         return p[k]
-    return points[w, k]
+    now: float = points[w, k]
+    return now
 
 
 @core
-def _face_normal_after(he_to, he_next, points, h, v0, v1, p):
+def _face_normal_after(he_to: NDArray[np.int32], he_next: NDArray[np.int32], points: NDArray[np.float64], h: int,
+                       v0: int, v1: int, p: _Point) -> tuple[float, float, float, float]:
     """Twice the vector area of the face of h (Newell, relative to its first corner) and its longest side².
 
     Positions are those after collapsing v0 into v1 at p (pass v0 = v1 = −1 for the current ones).
@@ -324,7 +341,8 @@ def _face_normal_after(he_to, he_next, points, h, v0, v1, p):
 
 
 @core
-def _face_folds(he_to, he_next, points, g, v0, v1, p, min_cos):
+def _face_folds(he_to: NDArray[np.int32], he_next: NDArray[np.int32], points: NDArray[np.float64], g: int, v0: int,
+                v1: int, p: NDArray[np.float64], min_cos: float) -> bool:
     """The face of g turns by more than acos(min_cos) or becomes degenerate in the collapse."""
     nx, ny, nz, _ = _face_normal_after(he_to, he_next, points, g, -1, -1, _NOWHERE)
     mx, my, mz, longest = _face_normal_after(he_to, he_next, points, g, v0, v1, p)
@@ -334,11 +352,13 @@ def _face_folds(he_to, he_next, points, g, v0, v1, p, min_cos):
         return False  # already degenerate: no direction to keep
     if after <= DEGENERATE_AREA * longest:
         return True
-    return nx * mx + ny * my + nz * mz < min_cos * before * after
+    folds: bool = nx * mx + ny * my + nz * mz < min_cos * before * after
+    return folds
 
 
 @small
-def _triangle_turns(ax, ay, az, bx, by, bz, qx, qy, qz, px, py, pz, min_cos):
+def _triangle_turns(ax: float, ay: float, az: float, bx: float, by: float, bz: float, qx: float, qy: float, qz: float,
+                    px: float, py: float, pz: float, min_cos: float) -> bool:
     """Triangle (a, b, q) turns by more than acos(min_cos) or becomes degenerate when a moves to p.
 
     With e = q − b the side opposite a, the normal before is n = (b − a) × e and after
@@ -364,7 +384,9 @@ def _triangle_turns(ax, ay, az, bx, by, bz, qx, qy, qz, px, py, pz, min_cos):
 
 
 @core
-def _fan_folds(he_to, he_next, he_face, vertex_he, points, centre, skip_a, skip_b, px, py, pz, min_cos):
+def _fan_folds(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+               vertex_he: NDArray[np.int32], points: NDArray[np.float64], centre: int, skip_a: int, skip_b: int,
+               px: float, py: float, pz: float, min_cos: float) -> bool:
     """A triangle around ``centre`` (other than faces skip_a, skip_b) folds when ``centre`` moves
     to p (:func:`_triangle_turns`); reads only (to, next) of each spoke."""
     cx, cy, cz = points[centre, 0], points[centre, 1], points[centre, 2]
@@ -385,7 +407,7 @@ def _fan_folds(he_to, he_next, he_face, vertex_he, points, centre, skip_a, skip_
 
 
 @small
-def collapse_flips_triangle_normals(state, h, p, min_cos):
+def collapse_flips_triangle_normals(state: EditState, h: int, p: NDArray[np.float64], min_cos: float) -> bool:
     """:func:`collapse_flips_normals` for a triangle mesh (every face around both ends a
     triangle): the same test, without the polygon case, reading only the spokes' (to, next)."""
     he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
@@ -394,12 +416,13 @@ def collapse_flips_triangle_normals(state, h, p, min_cos):
     v1 = he_to[h]
     fh = he_face[h]
     fo = he_face[h ^ 1]
-    return (_fan_folds(he_to, he_next, he_face, vertex_he, points, v0, fh, fo, p[0], p[1], p[2], min_cos)
-            or _fan_folds(he_to, he_next, he_face, vertex_he, points, v1, fh, fo, p[0], p[1], p[2], min_cos))
+    folds: bool = (_fan_folds(he_to, he_next, he_face, vertex_he, points, v0, fh, fo, p[0], p[1], p[2], min_cos)
+                   or _fan_folds(he_to, he_next, he_face, vertex_he, points, v1, fh, fo, p[0], p[1], p[2], min_cos))
+    return folds
 
 
 @core
-def collapse_flips_normals(state, h, p, min_cos):
+def collapse_flips_normals(state: EditState, h: int, p: NDArray[np.float64], min_cos: float) -> bool:
     """Collapsing ``h`` with the kept vertex at ``p`` folds the surface.
 
     True when a face that survives the collapse (around either endpoint; the triangles beside
@@ -450,7 +473,8 @@ def collapse_flips_normals(state, h, p, min_cos):
 
 
 @core
-def triangle_min_angle(ax, ay, az, bx, by, bz, cx, cy, cz):
+def triangle_min_angle(ax: float, ay: float, az: float, bx: float, by: float, bz: float, cx: float, cy: float,
+                       cz: float) -> float:
     """The smallest corner angle (radians) of triangle abc, atan2(|u × v|, u · v) at each corner."""
     best = np.inf
     for corner in range(3):
@@ -466,7 +490,8 @@ def triangle_min_angle(ax, ay, az, bx, by, bz, cx, cy, cz):
 
 
 @core
-def triangle_aspect_ratio(ax, ay, az, bx, by, bz, cx, cy, cz):
+def triangle_aspect_ratio(ax: float, ay: float, az: float, bx: float, by: float, bz: float, cx: float, cy: float,
+                          cz: float) -> float:
     """√3 l_max² / (4A): 1 for an equilateral triangle, ∞ for a degenerate one (as geometry.quality)."""
     ux, uy, uz = bx - ax, by - ay, bz - az
     vx, vy, vz = cx - ax, cy - ay, cz - az
@@ -476,11 +501,13 @@ def triangle_aspect_ratio(ax, ay, az, bx, by, bz, cx, cy, cz):
                                                    (cx - bx) ** 2 + (cy - by) ** 2 + (cz - bz) ** 2))
     if double_area <= 0.0:
         return np.inf
-    return np.sqrt(3.0) * longest / (2.0 * double_area)
+    aspect: float = np.sqrt(3.0) * longest / (2.0 * double_area)
+    return aspect
 
 
 @core
-def _triangle_quality_after(he_to, he_next, points, g, v0, v1, p):
+def _triangle_quality_after(he_to: NDArray[np.int32], he_next: NDArray[np.int32], points: NDArray[np.float64], g: int,
+                            v0: int, v1: int, p: _Point) -> tuple[float, float]:
     """(min angle, aspect ratio) of the triangle of g after collapsing v0 into v1 at p (v0 = v1 = −1: now)."""
     a = he_to[g ^ 1]
     b = he_to[g]
@@ -496,7 +523,8 @@ def _triangle_quality_after(he_to, he_next, points, g, v0, v1, p):
 
 
 @core
-def _ring_quality(state, centres, skip_a, skip_b, v0, v1, p):
+def _ring_quality(state: EditState, centres: tuple[int, ...], skip_a: int, skip_b: int, v0: int, v1: int,
+                  p: _Point) -> tuple[float, float]:
     """(smallest angle, largest aspect) of the triangles around the vertices ``centres``.
 
     Faces ``skip_a`` and ``skip_b`` are left out; a triangle at two centres must be one of
@@ -525,22 +553,26 @@ def _ring_quality(state, centres, skip_a, skip_b, v0, v1, p):
 
 
 @core
-def collapse_quality(state, h, p):
+def collapse_quality(state: EditState, h: int, p: NDArray[np.float64]) -> tuple[float, float]:
     """(smallest angle, largest aspect ratio) of the triangles that survive collapsing ``h`` with
     the kept vertex at ``p`` (radians; polygons are skipped; (inf, 0.0) when there are none)."""
     o = h ^ 1
     v0 = state.he_to[o]
     v1 = state.he_to[h]
-    return _ring_quality(state, (v0, v1), state.he_face[h], state.he_face[o], v0, v1, p)
+    quality: tuple[float, float] = _ring_quality(state, (v0, v1), state.he_face[h], state.he_face[o], v0, v1, p)
+    return quality
 
 
 @core
-def vertex_quality(state, v):
+def vertex_quality(state: EditState, v: int) -> tuple[float, float]:
     """(smallest angle, largest aspect ratio) of the triangles around ``v`` now (radians; (inf, 0.0) if none)."""
-    return _ring_quality(state, (v,), -2, -2, -1, -1, _NOWHERE)
+    quality: tuple[float, float] = _ring_quality(state, (v,), -2, -2, -1, -1, _NOWHERE)
+    return quality
 
 
 @core
-def face_quality(state, f):
+def face_quality(state: EditState, f: int) -> tuple[float, float]:
     """(smallest angle, aspect ratio) of triangle ``f`` (radians)."""
-    return _triangle_quality_after(state.he_to, state.he_next, state.points, state.face_he[f], -1, -1, _NOWHERE)
+    quality: tuple[float, float] = _triangle_quality_after(state.he_to, state.he_next, state.points, state.face_he[f],
+                                                           -1, -1, _NOWHERE)
+    return quality

@@ -13,7 +13,10 @@ polygon operators check everything themselves.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import NDArray
 
 from ._guards import hole_start, is_remove_vertex_ok
 from ._state import (
@@ -43,9 +46,12 @@ from ._state import (
     small,
 )
 
+if TYPE_CHECKING:
+    from ._state import EditState
+
 
 @small
-def _live_edge(state, e):
+def _live_edge(state: EditState, e: int) -> bool:
     if e < 0 or e >= state.counts[EDGE_SLOTS]:
         return False
     return not state.edge_deleted[e]
@@ -53,7 +59,7 @@ def _live_edge(state, e):
 
 # ---------------------------------------------------------------------- collapse
 @core
-def collapse(state, h):
+def collapse(state: EditState, h: int) -> int:
     """Collapse half-edge ``h``: its from-vertex v0 is removed, its to-vertex v1 survives.
 
     PMP's halfedge collapse: every edge of v0 is re-attached to v1, then each incident
@@ -68,7 +74,7 @@ def collapse(state, h):
     if state.edge_deleted[h >> 1]:
         return DELETED
     he_next = state.he_next
-    v1 = state.he_to[h]
+    v1: int = state.he_to[h]
     before = state.he_prev[h]
     after_twin = he_next[h ^ 1]
     _remove_edge(state, h)
@@ -81,7 +87,7 @@ def collapse(state, h):
 
 
 @core
-def _remove_edge(state, h):
+def _remove_edge(state: EditState, h: int) -> None:
     """Merge from(h) into to(h) and unlink the edge of h (the first half of a collapse).
 
     The kept vertex's ``vertex_he`` is chosen in O(1) instead of PMP's ring walk: its own
@@ -124,7 +130,7 @@ def _remove_edge(state, h):
 
 
 @core
-def _remove_loop(state, h):
+def _remove_loop(state: EditState, h: int) -> None:
     """Remove the two-edge loop h → next(h) → h: its face and the edge of h go, next(h) takes h's twin's place.
 
     ``vertex_he`` is repaired in O(1): only a half-edge of the removed edge needs replacing,
@@ -159,7 +165,7 @@ def _remove_loop(state, h):
 
 # ---------------------------------------------------------------------- splits
 @core
-def edge_parameter(points, a, b, p):
+def edge_parameter(points: NDArray[np.float64], a: int, b: int, p: NDArray[np.float64]) -> float:
     """t in [0, 1] of the projection of p on the segment a → b, clamped (0 for a zero-length edge).
 
     The weight of b when a vertex placed at p takes data from the edge's ends: the splits
@@ -176,7 +182,7 @@ def edge_parameter(points, a, b, p):
 
 
 @core
-def split_edge(state, e, p):
+def split_edge(state: EditState, e: int, p: NDArray[np.float64]) -> int:
     """Split edge ``e`` at a new vertex placed at ``p``; each triangle beside it splits in two.
 
     Half-edge 2e keeps running into its to-vertex and 2e + 1 into the new vertex; the new
@@ -206,7 +212,7 @@ def split_edge(state, e, p):
     va = he_to[h0]
     vb = he_to[o0]
     t = edge_parameter(state.points, vb, va, p)
-    v = new_vertex(state, p)
+    v: int = new_vertex(state, p)
     interpolate_vertex_data(state, v, vb, 1.0 - t, va, t, -1, 0.0)
     e1 = new_edge(state, v, vb)
     t1 = e1 ^ 1
@@ -264,7 +270,8 @@ def split_edge(state, e, p):
 
 
 @core
-def _barycentric(points, a, b, c, p):
+def _barycentric(points: NDArray[np.float64], a: int, b: int, c: int,
+                 p: NDArray[np.float64]) -> tuple[float, float, float]:
     """Barycentric coordinates of the projection of p on the plane of triangle (a, b, c)."""
     d00 = d01 = d11 = d20 = d21 = 0.0
     for k in range(3):
@@ -285,7 +292,7 @@ def _barycentric(points, a, b, c, p):
 
 
 @core
-def _fan_weights(state, f, p):
+def _fan_weights(state: EditState, f: int, p: NDArray[np.float64]) -> tuple[int, float, int, float, int, float]:
     """Interpolation parents and weights for a point p inside face f.
 
     (a, wa, b, wb, c, wc): barycentric coordinates of the projection of p in the triangle of
@@ -319,7 +326,7 @@ def _fan_weights(state, f, p):
 
 
 @core
-def split_face(state, f, p):
+def split_face(state: EditState, f: int, p: NDArray[np.float64]) -> int:
     """Split face ``f`` into a fan of triangles around a new vertex at ``p`` (1-to-3 for a triangle).
 
     Face f keeps its first side and becomes one of the triangles.  Euler change for a face of
@@ -335,7 +342,7 @@ def split_face(state, f, p):
     if not has_room(state, 1, degree, degree - 1):
         return NO_CAPACITY
     a, wa, b, wb, c, wc = _fan_weights(state, f, p)
-    v = new_vertex(state, p)
+    v: int = new_vertex(state, p)
     interpolate_vertex_data(state, v, a, wa, b, wb, c, wc)
     h_end = face_he[f]
     h = he_next[h_end]
@@ -364,7 +371,7 @@ def split_face(state, f, p):
 
 
 @core
-def insert_vertex(state, e, p):
+def insert_vertex(state: EditState, e: int, p: NDArray[np.float64]) -> int:
     """Insert a new vertex at ``p`` on edge ``e`` without splitting faces (each side gains a corner).
 
     Half-edge 2e runs into the new vertex afterwards; the new edge inherits
@@ -386,7 +393,7 @@ def insert_vertex(state, e, p):
     fh = he_face[h0]
     fo = he_face[o0]
     t = edge_parameter(state.points, v0, v2, p)
-    v = new_vertex(state, p)
+    v: int = new_vertex(state, p)
     interpolate_vertex_data(state, v, v0, 1.0 - t, v2, t, -1, 0.0)
     h1 = new_edge(state, v, v2)
     o1 = h1 ^ 1
@@ -411,7 +418,7 @@ def insert_vertex(state, e, p):
 
 # ---------------------------------------------------------------------- flip
 @core
-def flip(state, e):
+def flip(state: EditState, e: int) -> int:
     """Replace edge ``e`` of two triangles by the other diagonal of their quad.
 
     Precondition: ``is_flip_ok`` (the new diagonal must not exist yet).  Euler change: none.
@@ -460,7 +467,7 @@ def flip(state, e):
 
 # ---------------------------------------------------------------------- polygon editing
 @core
-def insert_edge(state, h0, h1):
+def insert_edge(state: EditState, h0: int, h1: int) -> int:
     """Cut the face of half-edges ``h0`` and ``h1`` with a new edge from to(h0) to to(h1).
 
     Both must belong to the same face, their to-vertices must not be neighbours along it and
@@ -488,7 +495,7 @@ def insert_edge(state, h0, h1):
         return NO_CAPACITY
     h2 = he_next[h0]
     h3 = he_next[h1]
-    h4 = new_edge(state, v0, v1)
+    h4: int = new_edge(state, v0, v1)
     h5 = h4 ^ 1
     f1 = new_face(state, f0)
     face_he[f0] = h0
@@ -508,7 +515,7 @@ def insert_edge(state, h0, h1):
 
 
 @core
-def is_remove_edge_ok(state, e):
+def is_remove_edge_ok(state: EditState, e: int) -> bool:
     """``remove_edge(e)`` keeps a manifold: e is live, unlocked, interior, between two different
     faces that share no other vertex (PMP's ``is_removal_ok``)."""
     if not _live_edge(state, e):
@@ -519,7 +526,7 @@ def is_remove_edge_ok(state, e):
     h0 = 2 * e
     h1 = h0 + 1
     f0 = he_face[h0]
-    f1 = he_face[h1]
+    f1: int = he_face[h1]
     if f0 < 0 or f1 < 0 or f0 == f1:
         return False
     v0 = he_to[h0]
@@ -543,7 +550,7 @@ def is_remove_edge_ok(state, e):
 
 
 @core
-def remove_edge(state, e):
+def remove_edge(state: EditState, e: int) -> int:
     """Merge the two faces of edge ``e`` into one polygon (the face of 2e + 1 survives).
 
     Checks :func:`is_remove_edge_ok` itself.  Euler change: E−1, F−1.  Returns the surviving
@@ -560,7 +567,7 @@ def remove_edge(state, e):
     v0 = he_to[h0]
     v1 = he_to[h1]
     f0 = he_face[h0]
-    f1 = he_face[h1]
+    f1: int = he_face[h1]
     h0_prev = he_prev[h0]
     h0_next = he_next[h0]
     h1_prev = he_prev[h1]
@@ -584,7 +591,7 @@ def remove_edge(state, e):
 
 # ---------------------------------------------------------------------- vertex removal
 @core
-def remove_vertex(state, v):
+def remove_vertex(state: EditState, v: int) -> int:
     """Remove vertex ``v`` with its edges and faces, leaving one polygon face for the hole.
 
     The hole's corners are the vertices of v's faces other than v, in their order around v
@@ -609,7 +616,7 @@ def remove_vertex(state, v):
     out = vertex_he[v]
     boundary = he_face[out] < 0
     start = hole_start(state, v)
-    keep = he_face[start]
+    keep: int = he_face[start]
     first_side = he_next[start]
     last_side = -1
     g = start
@@ -650,7 +657,7 @@ def remove_vertex(state, v):
 
 
 @core
-def insert_diagonal(state, f, a, b):
+def insert_diagonal(state: EditState, f: int, a: int, b: int) -> int:
     """Cut face ``f`` with a new edge between its corners ``a`` and ``b`` (:func:`insert_edge` by vertices).
 
     With h the returned half-edge a → b, f keeps the corners from b on to a (``he_face[h]``)
@@ -679,4 +686,5 @@ def insert_diagonal(state, f, a, b):
             break
     if h0 < 0 or h1 < 0:
         return REFUSED
-    return insert_edge(state, h0, h1)
+    h: int = insert_edge(state, h0, h1)
+    return h

@@ -18,11 +18,18 @@ compiled without reference counting (:func:`core`).
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
+
+if TYPE_CHECKING:
+    HalfEdgeArrays = tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32],
+                           NDArray[np.int32], NDArray[np.int32]]
+    """``(he_to, he_next, he_prev, he_face, vertex_he, face_he)`` int32, the layout of
+    :class:`~meshforge.halfedge.HalfEdges` (``EditableMesh.from_halfedges`` takes them)."""
 
 # ---------------------------------------------------------------------- counts slots
 VERTEX_SLOTS = 0
@@ -71,23 +78,23 @@ class EditState(NamedTuple):
     (7,) int64: slots used and live elements (see the ``*_SLOTS`` / ``LIVE_*`` constants).
     """
 
-    he_to: np.ndarray
-    he_next: np.ndarray
-    he_prev: np.ndarray
-    he_face: np.ndarray
-    vertex_he: np.ndarray
-    face_he: np.ndarray
-    points: np.ndarray
-    vertex_deleted: np.ndarray
-    edge_deleted: np.ndarray
-    face_deleted: np.ndarray
-    locked_vertex: np.ndarray
-    locked_edge: np.ndarray
-    vertex_data: np.ndarray
-    vertex_data_nearest: np.ndarray
-    face_data: np.ndarray
-    stamp: np.ndarray
-    counts: np.ndarray
+    he_to: NDArray[np.int32]
+    he_next: NDArray[np.int32]
+    he_prev: NDArray[np.int32]
+    he_face: NDArray[np.int32]
+    vertex_he: NDArray[np.int32]
+    face_he: NDArray[np.int32]
+    points: NDArray[np.float64]
+    vertex_deleted: NDArray[np.bool_]
+    edge_deleted: NDArray[np.bool_]
+    face_deleted: NDArray[np.bool_]
+    locked_vertex: NDArray[np.bool_]
+    locked_edge: NDArray[np.bool_]
+    vertex_data: NDArray[np.float64]
+    vertex_data_nearest: NDArray[np.bool_]
+    face_data: NDArray[np.float64]
+    stamp: NDArray[np.int64]
+    counts: NDArray[np.int64]
 
 
 def allocate_state(cap_v: int, cap_e: int, cap_f: int, kv: int = 0, kf: int = 0) -> EditState:
@@ -153,57 +160,63 @@ site (measured: 20 such helpers 4 s compiled apart, 1 s inlined)."""
 
 # ---------------------------------------------------------------------- queries (kernel level)
 @small
-def he_twin(h):
+def he_twin(h: int) -> int:
     """The opposite half-edge, ``h ^ 1``."""
     return h ^ 1
 
 
 @small
-def he_edge(h):
+def he_edge(h: int) -> int:
     """The edge of half-edge ``h``, ``h >> 1``."""
     return h >> 1
 
 
 @small
-def he_from(state, h):
+def he_from(state: EditState, h: int) -> int:
     """The vertex half-edge ``h`` starts at."""
-    return state.he_to[h ^ 1]
+    v: int = state.he_to[h ^ 1]
+    return v
 
 
 @small
-def rotate_ccw(state, h):
+def rotate_ccw(state: EditState, h: int) -> int:
     """The next outgoing half-edge of ``from(h)`` counter-clockwise: ``twin(prev(h))``."""
-    return state.he_prev[h] ^ 1
+    ccw: int = state.he_prev[h] ^ 1
+    return ccw
 
 
 @small
-def rotate_cw(state, h):
+def rotate_cw(state: EditState, h: int) -> int:
     """The next outgoing half-edge of ``from(h)`` clockwise: ``next(twin(h))``."""
-    return state.he_next[h ^ 1]
+    cw: int = state.he_next[h ^ 1]
+    return cw
 
 
 @small
-def is_boundary_halfedge(state, h):
-    return state.he_face[h] < 0
+def is_boundary_halfedge(state: EditState, h: int) -> bool:
+    boundary: bool = state.he_face[h] < 0
+    return boundary
 
 
 @small
-def is_boundary_edge(state, e):
+def is_boundary_edge(state: EditState, e: int) -> bool:
     he_face = state.he_face
-    return min(he_face[2 * e], he_face[2 * e + 1]) < 0
+    boundary: bool = min(he_face[2 * e], he_face[2 * e + 1]) < 0
+    return boundary
 
 
 @small
-def is_boundary_vertex(state, v):
+def is_boundary_vertex(state: EditState, v: int) -> bool:
     """True on the boundary (and for an isolated vertex, as in PMP): ``vertex_he`` is boundary-first."""
     h = state.vertex_he[v]
     if h < 0:
         return True
-    return state.he_face[h] < 0
+    boundary: bool = state.he_face[h] < 0
+    return boundary
 
 
 @small
-def is_live_halfedge(state, h):
+def is_live_halfedge(state: EditState, h: int) -> bool:
     """``h`` is in range and its edge is not deleted."""
     if h < 0 or h >= 2 * state.counts[EDGE_SLOTS]:
         return False
@@ -211,7 +224,7 @@ def is_live_halfedge(state, h):
 
 
 @core
-def valence(state, v):
+def valence(state: EditState, v: int) -> int:
     """Number of edges at ``v`` (0 for an isolated vertex)."""
     he_next = state.he_next
     h0 = state.vertex_he[v]
@@ -227,7 +240,7 @@ def valence(state, v):
 
 
 @core
-def face_degree(state, f):
+def face_degree(state: EditState, f: int) -> int:
     """Number of corners of face ``f``."""
     he_next = state.he_next
     h0 = state.face_he[f]
@@ -241,18 +254,19 @@ def face_degree(state, f):
 
 
 @core
-def is_triangle(state, f):
+def is_triangle(state: EditState, f: int) -> bool:
     he_next = state.he_next
     h = state.face_he[f]
-    return he_next[he_next[he_next[h]]] == h
+    triangle: bool = he_next[he_next[he_next[h]]] == h
+    return triangle
 
 
 @core
-def find_halfedge(state, a, b):
+def find_halfedge(state: EditState, a: int, b: int) -> int:
     """The half-edge from vertex ``a`` to vertex ``b``, or −1 when they are not joined by an edge."""
     he_to = state.he_to
     he_next = state.he_next
-    h0 = state.vertex_he[a]
+    h0: int = state.vertex_he[a]
     if h0 < 0:
         return -1
     h = h0
@@ -265,7 +279,7 @@ def find_halfedge(state, a, b):
 
 
 @core
-def adjust_outgoing_halfedge(state, v):
+def adjust_outgoing_halfedge(state: EditState, v: int) -> None:
     """Make ``vertex_he[v]`` the outgoing boundary half-edge if ``v`` has one (PMP's invariant)."""
     he_next = state.he_next
     he_face = state.he_face
@@ -284,30 +298,32 @@ def adjust_outgoing_halfedge(state, v):
 
 
 @small
-def next_stamp(state):
+def next_stamp(state: EditState) -> int:
     """A fresh mark value for ``state.stamp`` (int64: never wraps in practice)."""
     counts = state.counts
     counts[STAMP] += 1
-    return counts[STAMP]
+    stamp: int = counts[STAMP]
+    return stamp
 
 
 # ---------------------------------------------------------------------- allocation and deletion
 @small
-def has_room(state, n_vertices, n_edges, n_faces):
+def has_room(state: EditState, n_vertices: int, n_edges: int, n_faces: int) -> bool:
     """True when ``n_vertices`` vertices, ``n_edges`` edges and ``n_faces`` faces can be added."""
     c = state.counts
     room_v = state.vertex_he.shape[0] - c[VERTEX_SLOTS] - n_vertices
     room_e = state.edge_deleted.shape[0] - c[EDGE_SLOTS] - n_edges
     room_f = state.face_he.shape[0] - c[FACE_SLOTS] - n_faces
-    return min(room_v, min(room_e, room_f)) >= 0
+    room: bool = min(room_v, min(room_e, room_f)) >= 0
+    return room
 
 
 @core
-def new_vertex(state, p):
+def new_vertex(state: EditState, p: NDArray[np.float64]) -> int:
     """Append a vertex at ``p`` (no connectivity yet); the caller checked :func:`has_room`."""
     counts = state.counts
     points = state.points
-    v = counts[VERTEX_SLOTS]
+    v: int = counts[VERTEX_SLOTS]
     counts[VERTEX_SLOTS] += 1
     counts[LIVE_VERTICES] += 1
     state.vertex_he[v] = -1
@@ -321,12 +337,12 @@ def new_vertex(state, p):
 
 
 @core
-def new_edge(state, a, b):
+def new_edge(state: EditState, a: int, b: int) -> int:
     """Append an edge a–b with no faces and no links; returns its half-edge a → b."""
     counts = state.counts
     he_to = state.he_to
     he_face = state.he_face
-    e = counts[EDGE_SLOTS]
+    e: int = counts[EDGE_SLOTS]
     counts[EDGE_SLOTS] += 1
     counts[LIVE_EDGES] += 1
     h = 2 * e
@@ -340,11 +356,11 @@ def new_edge(state, a, b):
 
 
 @core
-def new_face(state, parent):
+def new_face(state: EditState, parent: int) -> int:
     """Append a face whose carried data are copied from face ``parent``."""
     counts = state.counts
     face_data = state.face_data
-    f = counts[FACE_SLOTS]
+    f: int = counts[FACE_SLOTS]
     counts[FACE_SLOTS] += 1
     counts[LIVE_FACES] += 1
     state.face_deleted[f] = False
@@ -354,33 +370,33 @@ def new_face(state, parent):
 
 
 @small
-def link(state, a, b):
+def link(state: EditState, a: int, b: int) -> None:
     """``next(a) = b`` and ``prev(b) = a``."""
     state.he_next[a] = b
     state.he_prev[b] = a
 
 
 @small
-def delete_vertex(state, v):
+def delete_vertex(state: EditState, v: int) -> None:
     state.vertex_deleted[v] = True
     state.vertex_he[v] = -1
     state.counts[LIVE_VERTICES] -= 1
 
 
 @small
-def delete_edge(state, e):
+def delete_edge(state: EditState, e: int) -> None:
     state.edge_deleted[e] = True
     state.counts[LIVE_EDGES] -= 1
 
 
 @small
-def delete_face(state, f):
+def delete_face(state: EditState, f: int) -> None:
     state.face_deleted[f] = True
     state.counts[LIVE_FACES] -= 1
 
 
 @core
-def interpolate_vertex_data(state, v, a, wa, b, wb, c, wc):
+def interpolate_vertex_data(state: EditState, v: int, a: int, wa: float, b: int, wb: float, c: int, wc: float) -> None:
     """Carried data of new vertex ``v`` = wa·row(a) + wb·row(b) + wc·row(c) (c = −1: unused).
 
     Columns flagged in ``vertex_data_nearest`` take the row of the largest weight instead.
