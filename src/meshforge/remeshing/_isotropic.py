@@ -12,15 +12,18 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import MeshError, NonManifoldError, ParameterError
 from ..mesh import Mesh
 
 if TYPE_CHECKING:
+    from ..editing import EditState
     from ..geometry.spatial import BVH
 
 __all__ = ["isotropic", "adaptive", "RemeshingResult"]
@@ -65,7 +68,7 @@ class RemeshingResult:
     """Input faces dropped: those repeating a vertex and repeated faces (same three vertices)."""
     seconds: float
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return asdict(self)
 
 
@@ -73,7 +76,7 @@ class RemeshingResult:
 def isotropic(mesh: Mesh, *, edge_length: float | None = None, relative_length: float | None = None,
               diagonal_fraction: float | None = None, iterations: int = 10, feature_angle: float = 45.0,
               features: bool = True, keep_boundary: bool = False, projection: bool = True,
-              callback=None) -> tuple[Mesh, RemeshingResult]:
+              callback: Callable[[int], object] | None = None) -> tuple[Mesh, RemeshingResult]:
     """Isotropic remeshing toward one target edge length L (Botsch & Kobbelt's incremental loop).
 
     Each iteration: split every edge longer than 4/3 L at its midpoint; collapse every edge
@@ -136,7 +139,7 @@ def isotropic(mesh: Mesh, *, edge_length: float | None = None, relative_length: 
 def adaptive(mesh: Mesh, *, min_length: float | None = None, max_length: float | None = None,
              approximation_error: float | None = None, iterations: int = 10, feature_angle: float = 45.0,
              features: bool = True, keep_boundary: bool = False, projection: bool = True,
-             callback=None) -> tuple[Mesh, RemeshingResult]:
+             callback: Callable[[int], object] | None = None) -> tuple[Mesh, RemeshingResult]:
     """Curvature-adaptive remeshing: the same loop with a sizing field L(x) from the curvature.
 
     L(x) = √(6ε/κ(x) − 3ε²), clamped to [min_length, max_length], with κ the largest absolute
@@ -235,7 +238,7 @@ def _prepare(mesh: Mesh) -> _Prepared:
     return _Prepared(work, before_v, before_f, added, removed)
 
 
-def _without_faces(mesh: Mesh, drop: np.ndarray) -> Mesh:
+def _without_faces(mesh: Mesh, drop: NDArray[np.integer[Any]]) -> Mesh:
     """The triangle mesh without faces ``drop``, its vertex, face and corner attributes kept."""
     keep = np.ones(mesh.n_faces, bool)
     keep[drop] = False
@@ -245,14 +248,14 @@ def _without_faces(mesh: Mesh, drop: np.ndarray) -> Mesh:
                 corner_attributes={k: v[corners] for k, v in mesh.corner_attributes.items()})
 
 
-def _checked(mesh: Mesh, iterations, feature_angle) -> _Prepared:
+def _checked(mesh: Mesh, iterations: int, feature_angle: float) -> _Prepared:
     """The common parameters checked, then the mesh prepared."""
     _check_iterations(iterations)
     _check_feature_angle(feature_angle)
     return _prepare(mesh)
 
 
-def _check_feature_angle(feature_angle) -> None:
+def _check_feature_angle(feature_angle: float) -> None:
     try:
         value = float(feature_angle)
     except (TypeError, ValueError):
@@ -261,12 +264,12 @@ def _check_feature_angle(feature_angle) -> None:
         raise ParameterError(f"feature_angle must be a finite number of degrees >= 0, got {feature_angle!r}")
 
 
-def _check_iterations(iterations) -> None:
+def _check_iterations(iterations: int) -> None:
     if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 0:
         raise ParameterError(f"iterations must be an integer >= 0, got {iterations!r}")
 
 
-def _positive(name: str, value) -> float:
+def _positive(name: str, value: float) -> float:
     try:
         value = float(value)
     except (TypeError, ValueError):
@@ -276,7 +279,8 @@ def _positive(name: str, value) -> float:
     return value
 
 
-def _target_length(mesh: Mesh, edge_length, relative_length, diagonal_fraction) -> float:
+def _target_length(mesh: Mesh, edge_length: float | None, relative_length: float | None,
+                   diagonal_fraction: float | None) -> float:
     given = [name for name, value in (("edge_length", edge_length), ("relative_length", relative_length),
                                       ("diagonal_fraction", diagonal_fraction)) if value is not None]
     if len(given) > 1:
@@ -308,9 +312,10 @@ def _face_estimate(mesh: Mesh, length: float) -> float:
 
 
 # ---------------------------------------------------------------------- the loop
-def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: float, low: float, high: float,
-            iterations: int, feature_angle: float, features: bool, keep_boundary: bool, projection: bool, callback,
-            adaptive_sizing) -> tuple[Mesh, RemeshingResult]:
+def _remesh(prepared: _Prepared, sizing_in: NDArray[np.float64], method: str, length: float, low: float, high: float,
+            iterations: int, feature_angle: float, features: bool, keep_boundary: bool, projection: bool,
+            callback: Callable[[int], object] | None,
+            adaptive_sizing: NDArray[np.float64] | None) -> tuple[Mesh, RemeshingResult]:
     from ..editing import NO_CAPACITY, EditableMesh
     from ..geometry.features import sharp_edges
     from ..geometry.spatial import BVH
@@ -350,7 +355,7 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
     collapses = np.zeros(1, np.int64)
     flips = np.zeros(1, np.int64)
     for iteration in range(iterations):
-        resume = 0
+        resume: int | np.int64 = 0
         order = _longest_first(state, int(em.edge_slots))
         while True:
             status, resume = split_long_edges(state, sizing, bool(keep_boundary), order, np.int64(resume),
@@ -402,21 +407,21 @@ def _remesh(prepared: _Prepared, sizing_in: np.ndarray, method: str, length: flo
     return out, result
 
 
-def _longest_first(state, n_edges: int) -> np.ndarray:
+def _longest_first(state: EditState, n_edges: int) -> NDArray[np.int64]:
     """Edge ids 0 … n_edges − 1 by decreasing length (deleted edges included: the pass skips them)."""
     ends = state.points[state.he_to[:2 * n_edges].reshape(-1, 2)]
     lengths = np.einsum("ij,ij->i", ends[:, 0] - ends[:, 1], ends[:, 0] - ends[:, 1])
     return np.argsort(-lengths, kind="stable").astype(np.int64)
 
 
-def _corners(mesh: Mesh, feature: np.ndarray, feature_angle: float) -> np.ndarray:
+def _corners(mesh: Mesh, feature: NDArray[np.bool_], feature_angle: float) -> NDArray[np.bool_]:
     """(V,) bool: vertices on a number of feature edges other than 0 and 2, and vertices where a
     feature line (or the boundary) turns by more than ``feature_angle`` degrees.
 
     The second kind keeps the corners of a boundary (a square's four corners) and the kinks of a
     crease, which would otherwise be cut off by sliding along the line."""
     count = np.bincount(mesh.edges[feature].ravel(), minlength=mesh.n_vertices)
-    corners = (count != 0) & (count != 2)
+    corners = cast("NDArray[np.bool_]", (count != 0) & (count != 2))  # ndarray.__ne__ is typed as returning Any
     v, other = _line_neighbours(mesh, feature)
     points = mesh.vertices
     incoming = points[v] - points[other[:, 0]]
@@ -429,7 +434,7 @@ def _corners(mesh: Mesh, feature: np.ndarray, feature_angle: float) -> np.ndarra
     return corners
 
 
-def _line_neighbours(mesh: Mesh, feature: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _line_neighbours(mesh: Mesh, feature: NDArray[np.bool_]) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
     """The vertices on exactly two feature edges (V',) and their two neighbours along the line (V', 2)."""
     ends = mesh.edges[feature]
     count = np.bincount(ends.ravel(), minlength=mesh.n_vertices)
@@ -441,7 +446,7 @@ def _line_neighbours(mesh: Mesh, feature: np.ndarray) -> tuple[np.ndarray, np.nd
     return vertex[order][::2], other[order].reshape(-1, 2)
 
 
-def _curve_bvh(mesh: Mesh, feature: np.ndarray):
+def _curve_bvh(mesh: Mesh, feature: NDArray[np.bool_]) -> tuple[BVH, NDArray[np.int32]]:
     """A BVH over the feature segments, each a degenerate triangle (a, b, b)."""
     from ..geometry.spatial import BVH
 
@@ -450,8 +455,9 @@ def _curve_bvh(mesh: Mesh, feature: np.ndarray):
     return BVH(Mesh(mesh.vertices, triangles, allow_degenerate_faces=True)), segments
 
 
-def _project(state, degree: np.ndarray, surface, curves, sizing, adaptive_values, mesh: Mesh,
-             reference: np.ndarray) -> None:
+def _project(state: EditState, degree: NDArray[np.int32], surface: BVH | None,
+             curves: tuple[BVH, NDArray[np.int32]] | None, sizing: NDArray[np.float64],
+             adaptive_values: NDArray[np.float64] | None, mesh: Mesh, reference: NDArray[np.float64]) -> None:
     """Closest points: vertices off the features onto the input's triangles, feature vertices onto
     its feature segments; corners stay.  ``reference`` ← the input's face normal at each
     projection off the features.  With a sizing field, a vertex takes the input's sizing
@@ -462,6 +468,7 @@ def _project(state, degree: np.ndarray, surface, curves, sizing, adaptive_values
     inside = np.flatnonzero(free & (degree == 0))
     on_line = np.flatnonzero(free & (degree == 2))
     if len(inside):
+        assert surface is not None  # projection is on: the caller built the BVH of the input
         _, face, closest, bary = surface.closest_point(points[inside])
         points[inside] = closest
         reference[inside] = mesh.face_normals[face]
@@ -514,12 +521,13 @@ def _resample_attributes(out: Mesh, mesh: Mesh, surface: BVH | None) -> Mesh:
     return out.copy_with(vertex_attributes=vertex_attributes, corner_attributes=corner_attributes)
 
 
-def _blend(rows: np.ndarray, weights: np.ndarray) -> np.ndarray:
+def _blend(rows: NDArray[np.floating[Any]], weights: NDArray[np.float64]) -> NDArray[np.floating[Any]]:
     """Σ_k weights[:, k] · rows[:, k] for rows (N, 3, ...) and weights (N, 3), in the rows' dtype."""
-    return (rows * weights.reshape(weights.shape + (1,) * (rows.ndim - 2))).sum(axis=1).astype(rows.dtype)
+    return cast("NDArray[np.floating[Any]]",  # ndarray.sum(axis=...) is typed as returning Any
+                (rows * weights.reshape(weights.shape + (1,) * (rows.ndim - 2))).sum(axis=1).astype(rows.dtype))
 
 
-def _plane_barycentric(triangle: np.ndarray, points: np.ndarray) -> np.ndarray:
+def _plane_barycentric(triangle: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.float64]:
     """(F, K, 3) barycentric coordinates of points (F, K, 3) in the planes of triangles (F, 3, 3),
     from the least-squares solve of p − a = u (b − a) + v (c − a); a degenerate triangle gives its
     first corner's weights (1, 0, 0)."""

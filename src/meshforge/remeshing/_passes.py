@@ -35,7 +35,10 @@ Deformation*, Eurographics 2013 short papers (area-weighted centroids, sizing fi
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..editing import (
@@ -55,6 +58,9 @@ from ..editing import (
     split_edge,
 )
 
+if TYPE_CHECKING:
+    from ..editing import EditState
+
 _inner = kernel(inner=True, refcount=False)
 
 SPLIT_FACTOR = 4.0 / 3.0
@@ -71,15 +77,17 @@ long edge (slivers without end)."""
 
 # ---------------------------------------------------------------------- small helpers
 @_inner
-def _distance2(points, a, b):
+def _distance2(points: NDArray[np.float64], a: int, b: int) -> float:
     dx = points[a, 0] - points[b, 0]
     dy = points[a, 1] - points[b, 1]
     dz = points[a, 2] - points[b, 2]
-    return dx * dx + dy * dy + dz * dz
+    distance2: float = dx * dx + dy * dy + dz * dz
+    return distance2
 
 
 @_inner
-def _feature_degree(he_next, vertex_he, locked_edge, v):
+def _feature_degree(he_next: NDArray[np.int32], vertex_he: NDArray[np.int32], locked_edge: NDArray[np.bool_],
+                    v: int) -> int:
     """Number of feature (locked) edges at ``v``."""
     h0 = vertex_he[v]
     if h0 < 0:
@@ -95,7 +103,8 @@ def _feature_degree(he_next, vertex_he, locked_edge, v):
 
 
 @_inner
-def _valence_and_boundary(he_next, he_face, vertex_he, v):
+def _valence_and_boundary(he_next: NDArray[np.int32], he_face: NDArray[np.int32], vertex_he: NDArray[np.int32],
+                          v: int) -> tuple[int, bool]:
     """(valence, on the boundary) of ``v``."""
     h0 = vertex_he[v]
     if h0 < 0:
@@ -114,7 +123,7 @@ def _valence_and_boundary(he_next, he_face, vertex_he, v):
 
 # ---------------------------------------------------------------------- split
 @_inner
-def _split_is_unproductive(state, e, length2):
+def _split_is_unproductive(state: EditState, e: int, length2: float) -> bool:
     """A face beside ``e`` (squared length ``length2``) would get a spoke from the midpoint of
     ``e`` at least as long as ``e`` (:data:`UNPRODUCTIVE_SPOKE`).
 
@@ -134,7 +143,8 @@ def _split_is_unproductive(state, e, length2):
 
 
 @kernel
-def split_long_edges(state, sizing, keep_boundary, order, start, max_faces, stats):
+def split_long_edges(state: EditState, sizing: NDArray[np.float64], keep_boundary: bool, order: NDArray[np.int64],
+                     start: np.int64, max_faces: np.int64, stats: NDArray[np.int64]) -> tuple[int, np.int64]:
     """Split edges longer than 4/3 · min(sizing of their ends) at their midpoints.
 
     The edges that exist when the pass begins are visited in ``order`` (longest first: a long
@@ -189,7 +199,8 @@ def split_long_edges(state, sizing, keep_boundary, order, start, max_faces, stat
 
 # ---------------------------------------------------------------------- collapse
 @_inner
-def _unlock_features(he_next, vertex_he, locked_edge, v, saved):
+def _unlock_features(he_next: NDArray[np.int32], vertex_he: NDArray[np.int32], locked_edge: NDArray[np.bool_], v: int,
+                     saved: NDArray[np.int64]) -> int:
     """Unlock the feature edges at ``v`` (at most two: v is not a corner), their ids into ``saved``."""
     saved[0] = -1
     saved[1] = -1
@@ -207,7 +218,8 @@ def _unlock_features(he_next, vertex_he, locked_edge, v, saved):
 
 
 @_inner
-def _collapse_allowed(state, h, p, bound2, min_cos, saved):
+def _collapse_allowed(state: EditState, h: int, p: NDArray[np.float64], bound2: float, min_cos: float,
+                      saved: NDArray[np.int64]) -> bool:
     """Collapsing ``h`` (from-vertex removed) with the kept vertex at ``p`` passes every guard.
 
     Feature rule: a vertex on feature edges goes only along one of them.  Topology: the link
@@ -259,7 +271,7 @@ def _collapse_allowed(state, h, p, bound2, min_cos, saved):
 
 
 @_inner
-def _collapse_point(state, h, p):
+def _collapse_point(state: EditState, h: int, p: NDArray[np.float64]) -> None:
     """Where the kept vertex goes: the midpoint when both ends may move there, else the kept vertex itself.
 
     Both ends may move when neither is a corner and either both are off the features or the edge
@@ -279,7 +291,8 @@ def _collapse_point(state, h, p):
 
 
 @kernel
-def collapse_short_edges(state, sizing, min_cos, stats):
+def collapse_short_edges(state: EditState, sizing: NDArray[np.float64], min_cos: float,
+                         stats: NDArray[np.int64]) -> None:
     """Collapse edges shorter than 4/5 · min(sizing of their ends), one sweep over the edges.
 
     Of the two directions the one removing the vertex of lower valence is tried first (PMP).  The
@@ -345,7 +358,7 @@ def collapse_short_edges(state, sizing, min_cos, stats):
 
 # ---------------------------------------------------------------------- flip
 @_inner
-def _normal(points, o, u, w):
+def _normal(points: NDArray[np.float64], o: int, u: int, w: int) -> tuple[float, float, float, float]:
     """(u − o) × (w − o) and the larger squared length of its two sides."""
     ux, uy, uz = points[u, 0] - points[o, 0], points[u, 1] - points[o, 1], points[u, 2] - points[o, 2]
     wx, wy, wz = points[w, 0] - points[o, 0], points[w, 1] - points[o, 1], points[w, 2] - points[o, 2]
@@ -354,7 +367,7 @@ def _normal(points, o, u, w):
 
 
 @_inner
-def _flip_keeps_side(points, a, b, c, d, min_cos):
+def _flip_keeps_side(points: NDArray[np.float64], a: int, b: int, c: int, d: int, min_cos: float) -> bool:
     """Triangles (b, a, c) and (a, b, d) flipped into (a, c, d) and (c, b, d) stay on the side of
     the old pair (positive dot with its summed normal), are not degenerate, and do not fold more
     than the old pair: the angle between their normals stays within acos(``min_cos``) or within
@@ -372,32 +385,38 @@ def _flip_keeps_side(points, a, b, c, d, min_cos):
     if new >= min_cos:
         return True
     scale = (px * px + py * py + pz * pz) * (qx * qx + qy * qy + qz * qz)
-    return scale > 0.0 and new >= (px * qx + py * qy + pz * qz) / np.sqrt(scale)
+    keeps: bool = scale > 0.0 and new >= (px * qx + py * qy + pz * qz) / np.sqrt(scale)
+    return keeps
 
 
 @_inner
-def _corner_angle(points, o, u, w):
+def _corner_angle(points: NDArray[np.float64], o: int, u: int, w: int) -> float:
     ux, uy, uz = points[u, 0] - points[o, 0], points[u, 1] - points[o, 1], points[u, 2] - points[o, 2]
     wx, wy, wz = points[w, 0] - points[o, 0], points[w, 1] - points[o, 1], points[w, 2] - points[o, 2]
     cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
-    return np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), ux * wx + uy * wy + uz * wz)
+    angle: float = np.arctan2(np.sqrt(cx * cx + cy * cy + cz * cz), ux * wx + uy * wy + uz * wz)
+    return angle
 
 
 @_inner
-def _opposite_angles_exceed_pi(points, a, b, c, d):
+def _opposite_angles_exceed_pi(points: NDArray[np.float64], a: int, b: int, c: int, d: int) -> bool:
     """The angles opposite edge a–b (at c and d) sum to more than π: a–b is not locally Delaunay,
     and flipping it raises the smallest angle of the pair (Lawson's criterion)."""
-    return _corner_angle(points, c, a, b) + _corner_angle(points, d, a, b) > np.pi + 1e-9
+    exceed: bool = _corner_angle(points, c, a, b) + _corner_angle(points, d, a, b) > np.pi + 1e-9
+    return exceed
 
 
 @_inner
-def _is_wall(he_face, locked_edge, g):
+def _is_wall(he_face: NDArray[np.int32], locked_edge: NDArray[np.bool_], g: int) -> bool:
     """Half-edge ``g`` bounds a sector of its origin: a feature (locked) or boundary edge."""
-    return locked_edge[g >> 1] or he_face[g] < 0 or he_face[g ^ 1] < 0
+    wall: bool = locked_edge[g >> 1] or he_face[g] < 0 or he_face[g ^ 1] < 0
+    return wall
 
 
 @_inner
-def _sector_deviation(he_to, he_next, he_face, locked_edge, points, v, g, change):
+def _sector_deviation(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+                      locked_edge: NDArray[np.bool_], points: NDArray[np.float64], v: int, g: int,
+                      change: int) -> float:
     """(n − 1 − θ/60°)² for the sector of ``v`` holding face ``he_face[g]`` (``g`` leaves ``v``),
     after ``change`` edges are added to it: n its edges (both walls included), θ the sum of its
     corner angles at ``v``.  A sector is the fan between two walls (feature or boundary edges);
@@ -430,18 +449,22 @@ def _sector_deviation(he_to, he_next, he_face, locked_edge, points, v, g, change
 
 
 @_inner
-def _valence_deviation(he_to, he_next, he_face, locked_edge, points, valence, walled, v, g, change):
+def _valence_deviation(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+                       locked_edge: NDArray[np.bool_], points: NDArray[np.float64], valence: NDArray[np.int64],
+                       walled: NDArray[np.bool_], v: int, g: int, change: int) -> float:
     """Squared deviation of ``v`` from its ideal after ``change`` edges: the sector's
     (:func:`_sector_deviation`) at a vertex with walls, (valence − 6)² elsewhere."""
     if walled[v]:
-        deviation = _sector_deviation(he_to, he_next, he_face, locked_edge, points, v, g, change)
+        deviation: float = _sector_deviation(he_to, he_next, he_face, locked_edge, points, v, g, change)
+
         if deviation >= 0.0:
             return deviation
     return float((valence[v] + change - 6) ** 2)
 
 
 @kernel
-def flip_edges(state, valence, walled, min_cos, delaunay, stats):
+def flip_edges(state: EditState, valence: NDArray[np.int64], walled: NDArray[np.bool_], min_cos: float, delaunay: bool,
+               stats: NDArray[np.int64]) -> None:
     """Flip edges that bring their four vertices closer to their ideal valence.
 
     The deviation summed over the four is (valence − 6)² at a vertex without feature or
@@ -506,7 +529,8 @@ def flip_edges(state, valence, walled, min_cos, delaunay, stats):
 
 # ---------------------------------------------------------------------- relaxation
 @kernel
-def tangential_relaxation(state, uniform, degree, target, moved):
+def tangential_relaxation(state: EditState, uniform: bool, degree: NDArray[np.int32], target: NDArray[np.float64],
+                          moved: NDArray[np.bool_]) -> None:
     """Jacobi step of tangential relaxation: ``target[v]`` ← where v moves; ``moved[v]`` says whether it does.
 
     A vertex off the features goes to c projected into its tangent plane: p + (I − n nᵀ)(c − p),
@@ -611,7 +635,7 @@ def tangential_relaxation(state, uniform, degree, target, moved):
 
 
 @kernel
-def feature_degrees(state, out):
+def feature_degrees(state: EditState, out: NDArray[np.int32]) -> None:
     """``out[v]`` ← the number of feature (locked) edges at each live vertex (−1 for deleted or isolated)."""
     he_next, vertex_he, locked_edge, vertex_deleted = state.he_next, state.vertex_he, state.locked_edge, \
         state.vertex_deleted
@@ -623,7 +647,7 @@ def feature_degrees(state, out):
 
 
 @kernel
-def revert_folds(state, old, reference):
+def revert_folds(state: EditState, old: NDArray[np.float64], reference: NDArray[np.float64]) -> int:
     """Put back the old positions (``old``) of the corners of every face that the relaxation and
     projection folded: turned by 90° or more against its old normal, or turned against the input —
     its normal n has a negative dot product with r = Σ ``reference`` over its corners (the input's
