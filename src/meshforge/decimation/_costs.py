@@ -548,7 +548,7 @@ def merges_seam(he_next, he_face, seams, h):
     return he_face[h ^ 1] >= 0 and seams[he_next[h ^ 1] >> 1] != NOT_SEAM
 
 
-@kernel(inner=True, refcount=False, inline=True)
+@_inner
 def edge_cost(e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, attribute_quadrics,
               ring, melax, merged, place, best_h, seams):
     """Cost of collapsing edge e (inf when it cannot be collapsed); writes place[e] and best_h[e].

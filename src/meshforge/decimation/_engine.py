@@ -22,7 +22,8 @@ the edge length, see :func:`._costs.edge_cost`), and ``seams`` and ``corner_near
 for a run without attribute seams, corner records and quality checks (the plain engine).
 numba drops the branches of a None argument before typing them, so each (cost, plain or not)
 is its own compiled engine, and a first run compiles only what it uses (``docs/decimation.md``,
-*Start-up*).
+*Start-up*).  The set-up (the cost's vertex data, every edge's first cost, the heap) is the same
+entry kernel called with ``chunk = −1`` (:func:`_set_up`), so each engine is one compilation.
 
 Attributes (``docs/decimation.md``, *Attributes* and *Seams*): with the attribute quadric
 the scaled vertex attributes are part of the point (they follow the quadric in each row of
@@ -72,6 +73,9 @@ from ._costs import (
 from ._heap import LOW, entry_of, heap_pop, heap_remove, heap_set, item_of
 
 _inner = kernel(inner=True, refcount=False)
+# Kernels with one call site are inlined into it at numba's level: a kernel of its own costs a
+# compilation, a wrapper and a cache entry of its own (about 0.1-0.2 s of a first run each).
+_single = kernel(inner=True, refcount=False, inline=True)
 # Entry kernels (``meshforge precompile``'s tour reaches each of them).
 _entry = kernel
 
@@ -133,9 +137,9 @@ def _recost(e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked
 
 
 # ---------------------------------------------------------------------- set-up
-@_entry
-def init_engine(state, fparams, iparams, quadrics, attribute_quadrics, ring, melax, merged, place, best_h, cur, heap,
-                pos, f32, u32, stats, seams, recost):
+@_single
+def _set_up(state, fparams, iparams, quadrics, attribute_quadrics, ring, melax, merged, place, best_h, cur, heap,
+            pos, f32, u32, stats, seams, recost):
     """The cost's vertex data (quadrics or 1-ring sums), every edge's first cost, and the heap.
 
     ``recost`` non-empty (one flag per edge slot): the costs are given (``cur``, ``place``,
@@ -203,7 +207,7 @@ def scratch_size(code: int, quadric_width: int) -> int:
 
 
 # ---------------------------------------------------------------------- the loop
-@_inner
+@_single
 def _joins_seam_vertices(he_to, he_next, vertex_he, seam, stamp, mark, v0, v1):
     """Collapsing v0 into the seam vertex v1 makes a new edge from v1 to another seam vertex
     (``stamp[w] == mark`` on the neighbours w of v1, as ``is_collapse_ok`` leaves them)."""
@@ -225,6 +229,8 @@ def run_engine(state, fparams, iparams, quadrics, attribute_quadrics, ring, mela
                seam, corner_nearest, dirty):
     """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK).
 
+    ``chunk = −1``: the set-up instead (:func:`_set_up`, with ``dirty`` as its ``recost`` flags).
+
     ``dirty`` (empty, or a flag per edge slot) switches on lazy re-costing: the edges around a
     collapse that have a heap entry are only flagged, and re-costed when they reach the top.
 
@@ -237,6 +243,10 @@ def run_engine(state, fparams, iparams, quadrics, attribute_quadrics, ring, mela
     nearer end instead of interpolated, empty without them).  The quality checks
     (``P_MIN_ANGLE``, ``P_MAX_ASPECT``) are part of the engine with ``seams``.
     """
+    if chunk < 0:  # the set-up: ``dirty`` holds the edges to re-cost
+        _set_up(state, fparams, iparams, quadrics, attribute_quadrics, ring, melax, merged, place, best_h, cur, heap,
+                pos, f32, u32, stats, seams, dirty)
+        return
     he_to, he_next, he_prev, he_face, vertex_he, points = state.he_to, state.he_next, state.he_prev, state.he_face, \
         state.vertex_he, state.points
     edge_deleted, counts = state.edge_deleted, state.counts
@@ -402,6 +412,13 @@ def run_engine(state, fparams, iparams, quadrics, attribute_quadrics, ring, mela
     stats[S_STATUS] = status
 
 
+
+init_engine = run_engine
+"""The set-up is ``run_engine`` called with ``chunk = −1`` (one compiled entry instead of two: the
+re-costing, the heap and the cost functions are then linked, typed and written to the cache
+once, about 2 s of a first run's compilation)."""
+
+
 @_inner
 def _carry_corners(he_next, he_face, face_data, seams, nearest, sides, h, v0, v1, t):
     """Update the corner records for the collapse of h (v0 → v1 at parameter t along v0 → v1).
@@ -492,7 +509,7 @@ def _record_of(face_data, f, v, stride):
     return 0
 
 
-@_inner
+@_single
 def _record(he_next, he_face, vertex_he, points, h, v0, v1, p, rec_int, rec_float, rec_off, rec_faces, rec_count):
     """Append the collapse of h (v0 → v1 at p) to the records; False when the face buffer is full."""
     k = rec_count[0]
@@ -590,9 +607,9 @@ class Engine:
             n = len(cost)
             self.cost[:n], self._place[:n, :3], self._best_h[:n] = cost, carried_place, carried_best
             self._dirty[:n] = dirty
-        init_engine(*self._args, recost)
         self._seam = _padded(seam, cap_v)
         self.records = _Records(em.n_faces if record else 0)
+        run_engine(*self._args, self._max_cost, -1, *self.records.arrays(), self._seam, self._corner_nearest, recost)
 
     @property
     def max_cost(self) -> float:
