@@ -29,6 +29,7 @@ import numpy as np
 from ..._kernels import two_product
 from ..._numba import kernel
 from ._build import OK, STACK, STACK_OVERFLOW
+from ._wide import COUNT, REF, WIDTH
 
 SLAB_SLACK = 1.0 + 1e-15
 """The exit parameter of a box is scaled by this before the entry is compared with it: the slab
@@ -140,23 +141,42 @@ def _watertight(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
 
 
 @kernel(inner=True)
-def _slab(child_box, row, off, ox, oy, oz, ix, iy, iz, t_max):
-    """Entry parameter of the ray into a child box of a packed row (inf when it misses before t_max)."""
-    a = (child_box[row, off] - ox) * ix
-    b = (child_box[row, off + 3] - ox) * ix
-    t0 = min(a, b)
-    t1 = min(max(a, b), t_max)
-    a = (child_box[row, off + 1] - oy) * iy
-    b = (child_box[row, off + 4] - oy) * iy
-    t0 = max(t0, min(a, b))
-    t1 = min(t1, max(a, b))
-    a = (child_box[row, off + 2] - oz) * iz
-    b = (child_box[row, off + 5] - oz) * iz
-    t0 = max(t0, min(a, b), 0.0)
-    t1 = min(t1, max(a, b))
-    if t0 > t1 * SLAB_SLACK:
-        return np.inf
-    return t0
+def _watertight_depth(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
+    """The hit of :func:`_watertight` as (t, u, v, w), t = inf for a miss, with the same answers
+    but fewer branches: the three float edge functions decide together unless one is within its
+    error bound (rare), in which case the exact, perturbed signs of :func:`_watertight` decide."""
+    az = t[slot, kz] - okz
+    ax = t[slot, kx] - okx - sx * az
+    ay = t[slot, ky] - oky - sy * az
+    bz = t[slot, 3 + kz] - okz
+    bx = t[slot, 3 + kx] - okx - sx * bz
+    by = t[slot, 3 + ky] - oky - sy * bz
+    cz = t[slot, 6 + kz] - okz
+    cx = t[slot, 6 + kx] - okx - sx * cz
+    cy = t[slot, 6 + ky] - oky - sy * cz
+    l0 = bx * cy
+    r0 = by * cx
+    l1 = cx * ay
+    r1 = cy * ax
+    l2 = ax * by
+    r2 = ay * bx
+    u = l0 - r0
+    v = l1 - r1
+    w = l2 - r2
+    eps = 3.3306690738754716e-16  # Shewchuk's (3u + 16u²) bound, as in _edge_sign
+    certain = ((abs(u) > eps * (abs(l0) + abs(r0))) & (abs(v) > eps * (abs(l1) + abs(r1)))
+               & (abs(w) > eps * (abs(l2) + abs(r2))))
+    if certain:
+        inside = ((u > 0.0) & (v > 0.0) & (w > 0.0)) | ((u < 0.0) & (v < 0.0) & (w < 0.0))
+    else:
+        su = _edge_sign(bx, by, cx, cy)
+        inside = su != 0.0 and _edge_sign(cx, cy, ax, ay) == su and _edge_sign(ax, ay, bx, by) == su
+    det = u + v + w
+    inv = 1.0 / det
+    depth = (u * az + v * bz + w * cz) * (sz * inv)
+    if inside & (det != 0.0) & (depth >= 0.0):
+        return depth, u * inv, v * inv, w * inv
+    return np.inf, 0.0, 0.0, 0.0
 
 
 @kernel(inner=True)
@@ -186,11 +206,32 @@ def _ray_setup(directions, r):
 
 
 # ------------------------------------------------------------------ traversals
+@kernel(inner=True)
+def _entry(planes, j, near_x, near_y, near_z, far_x, far_y, far_z, limit):
+    """Entry parameter of the ray into child j of a row from its plane distances, −1 for a miss."""
+    t0 = max(planes[near_x + j], planes[near_y + j], planes[near_z + j], 0.0)
+    t1 = min(planes[far_x + j], planes[far_y + j], planes[far_z + j]) * SLAB_SLACK
+    return t0 if t0 <= min(t1, limit) else -1.0
+
+
 @kernel
-def _first_hits(origins, directions, order, corners, child_ref, child_box, t, face, bary):
-    """Nearest hit per ray: nearer child first, the farther pushed with its entry, pruned by the best t."""
-    stack = np.empty(STACK, np.int32)
+def _first_hits(origins, directions, order, corners, rows, refs, t, face, bary):
+    """Nearest hit per ray over the 4-wide layout (``_wide``): the four child boxes of a row are
+    slab-tested together, the children hit are pushed farthest first (so the nearest is popped
+    next) with their entry parameters, and an entry beyond the best t found is dropped when popped.
+
+    The 24 plane distances of a row are one loop over the row's floats (LLVM makes it vector
+    code); the near and far plane of each axis are then picked by the sign of the direction
+    (Williams et al. 2005), which gives the same entry and exit as the min/max form of the slab
+    test and lets the empty box [+inf, −inf] of an unused slot miss every ray.
+    """
+    stack_ref = np.empty(STACK, np.int32)
+    stack_n = np.empty(STACK, np.int32)
     stack_t = np.empty(STACK)
+    planes = np.empty(6 * WIDTH)
+    plane_origin = np.empty(6 * WIDTH)
+    plane_inverse = np.empty(6 * WIDTH)
+    n_planes = np.int64(rows.shape[1] - 2 * WIDTH)  # 24, known only at run time: the loop is vectorised, not unrolled
     for i in range(order.shape[0]):
         r = order[i]
         ox, oy, oz = origins[r, 0], origins[r, 1], origins[r, 2]
@@ -198,56 +239,58 @@ def _first_hits(origins, directions, order, corners, child_ref, child_box, t, fa
         if kz < 0:
             continue
         okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
+        for k in range(6 * WIDTH):
+            axis = (k // WIDTH) % 3
+            plane_origin[k] = ox if axis == 0 else (oy if axis == 1 else oz)
+            plane_inverse[k] = ix if axis == 0 else (iy if axis == 1 else iz)
+        near_x = 0 if ix >= 0.0 else 3 * WIDTH
+        near_y = WIDTH if iy >= 0.0 else 4 * WIDTH
+        near_z = 2 * WIDTH if iz >= 0.0 else 5 * WIDTH
+        far_x = 3 * WIDTH - near_x
+        far_y = 5 * WIDTH - near_y
+        far_z = 7 * WIDTH - near_z
         best = np.inf
         best_slot = -1
         bu = bv = bw = 0.0
-        row = 0
-        top = 0
-        while True:
-            ta = _slab(child_box, row, 0, ox, oy, oz, ix, iy, iz, best)
-            tb = _slab(child_box, row, 6, ox, oy, oz, ix, iy, iz, best)
-            ra = child_ref[row, 0]
-            rb = child_ref[row, 2]
-            for side in range(2):
-                ref = ra if side == 0 else rb
-                if ref >= 0 or (ta if side == 0 else tb) == np.inf:
-                    continue
+        stack_ref[0] = 0
+        stack_n[0] = 0
+        stack_t[0] = 0.0
+        top = 1
+        while top > 0:
+            top -= 1
+            if stack_t[top] > best:
+                continue
+            ref = stack_ref[top]
+            if ref < 0:
                 first = -1 - ref
-                for slot in range(first, first + child_ref[row, 2 * side + 1]):
-                    s, hit, u, v, w = _watertight(corners, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)
+                for slot in range(first, first + stack_n[top]):
+                    hit, u, v, w = _watertight_depth(corners, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)
                     if hit < best:
                         best = hit
                         best_slot = slot
                         bu, bv, bw = u, v, w
-            go_a = ra >= 0 and ta <= best and ta < np.inf
-            go_b = rb >= 0 and tb <= best and tb < np.inf
-            if go_a and go_b:
-                if top + 1 > STACK:
-                    return STACK_OVERFLOW
-                if ta <= tb:
-                    row = ra
-                    stack[top] = rb
-                    stack_t[top] = tb
-                else:
-                    row = rb
-                    stack[top] = ra
-                    stack_t[top] = ta
+                continue
+            row = ref
+            for k in range(n_planes):
+                planes[k] = (np.float64(rows[row, k]) - plane_origin[k]) * plane_inverse[k]
+            if top + WIDTH > STACK:
+                return STACK_OVERFLOW
+            limit = best * SLAB_SLACK
+            base = top
+            for j in range(WIDTH):
+                t0 = _entry(planes, j, near_x, near_y, near_z, far_x, far_y, far_z, limit)
+                if t0 < 0.0:
+                    continue
+                k = top
+                while k > base and stack_t[k - 1] < t0:  # keep the new entries farthest first
+                    stack_t[k] = stack_t[k - 1]
+                    stack_ref[k] = stack_ref[k - 1]
+                    stack_n[k] = stack_n[k - 1]
+                    k -= 1
+                stack_t[k] = t0
+                stack_ref[k] = refs[row, REF + j]
+                stack_n[k] = refs[row, COUNT + j]
                 top += 1
-                continue
-            if go_a:
-                row = ra
-                continue
-            if go_b:
-                row = rb
-                continue
-            row = -1
-            while top > 0:
-                top -= 1
-                if stack_t[top] <= best:  # (pushed entries are finite)
-                    row = stack[top]
-                    break
-            if row < 0:
-                break
         if best_slot >= 0:
             t[r] = best
             face[r] = best_slot
@@ -258,8 +301,9 @@ def _first_hits(origins, directions, order, corners, child_ref, child_box, t, fa
 
 
 @kernel
-def _crossings(origins, directions, axes, order, corners, child_ref, child_box, signed, counts):
-    """Per ray, the number of triangles crossed at t >= 0, or with ``signed`` their sum of σ.
+def _crossings(origins, directions, axes, order, corners, rows, refs, signed, counts):
+    """Per ray, the number of triangles crossed at t >= 0, or with ``signed`` their sum of σ,
+    over the 4-wide layout (every child box the ray meets is entered; order does not matter).
 
     With ``axes`` (non-empty; ``directions`` is then ignored) ray q is axis-parallel: ``axes[q]``
     is 2k for +e_k, 2k + 1 for −e_k.  Its frame needs no shear and its box test no arithmetic:
@@ -285,30 +329,45 @@ def _crossings(origins, directions, axes, order, corners, child_ref, child_box, 
             if kz < 0:
                 continue
         okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
+        near_x = 0 if ix >= 0.0 else 3 * WIDTH
+        near_y = WIDTH if iy >= 0.0 else 4 * WIDTH
+        near_z = 2 * WIDTH if iz >= 0.0 else 5 * WIDTH
+        far_x = 3 * WIDTH - near_x
+        far_y = 5 * WIDTH - near_y
+        far_z = 7 * WIDTH - near_z
+        # the axis ray's tests: low/high columns of the two fixed axes, the reaching plane of the third
+        lx, hx = kx * WIDTH, (3 + kx) * WIDTH
+        ly, hy = ky * WIDTH, (3 + ky) * WIDTH
+        reach = (3 + kz) * WIDTH if forward else kz * WIDTH
         total = 0.0
         stack[0] = 0
         top = 1
         while top > 0:
             top -= 1
             row = stack[top]
-            for side in range(2):
-                off = 6 * side
-                if aligned:
-                    if not (child_box[row, off + kx] <= okx <= child_box[row, off + 3 + kx]
-                            and child_box[row, off + ky] <= oky <= child_box[row, off + 3 + ky]):
+            if top + WIDTH > STACK:
+                return STACK_OVERFLOW
+            for j in range(WIDTH):
+                if aligned:  # (one branch: the four comparisons are combined bitwise)
+                    z = np.float64(rows[row, reach + j]) - okz
+                    if not ((rows[row, lx + j] <= okx) & (okx <= rows[row, hx + j]) & (rows[row, ly + j] <= oky)
+                            & (oky <= rows[row, hy + j]) & ((z >= 0.0) if forward else (z <= 0.0))):
                         continue
-                    if (child_box[row, off + 3 + kz] < okz) if forward else (child_box[row, off + kz] > okz):
+                else:
+                    t0 = max((np.float64(rows[row, near_x + j]) - ox) * ix,
+                             (np.float64(rows[row, near_y + j]) - oy) * iy,
+                             (np.float64(rows[row, near_z + j]) - oz) * iz, 0.0)
+                    t1 = min((np.float64(rows[row, far_x + j]) - ox) * ix,
+                             (np.float64(rows[row, far_y + j]) - oy) * iy,
+                             (np.float64(rows[row, far_z + j]) - oz) * iz)
+                    if not t0 <= t1 * SLAB_SLACK:
                         continue
-                elif _slab(child_box, row, off, ox, oy, oz, ix, iy, iz, np.inf) == np.inf:
-                    continue
-                ref = child_ref[row, 2 * side]
+                ref = refs[row, REF + j]
                 if ref >= 0:
-                    if top + 1 > STACK:
-                        return STACK_OVERFLOW
                     stack[top] = ref
                     top += 1
-                    continue
-                total += _leaf_crossings(corners, -1 - ref, child_ref[row, 2 * side + 1], okx, oky, okz,
-                                         kx, ky, kz, sx, sy, sz, signed)
+                else:
+                    total += _leaf_crossings(corners, -1 - ref, refs[row, COUNT + j], okx, oky, okz,
+                                             kx, ky, kz, sx, sy, sz, signed)
         counts[r] = np.int32(total)
     return OK
