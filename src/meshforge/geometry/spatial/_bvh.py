@@ -13,7 +13,7 @@ from ...mesh import Mesh
 from ._build import BINS, OK, _box_centres, _build_tree, _fit_boxes, _gather_corners, _gather_prims
 from ._closest import _closest_points
 from ._overlaps import _overlapping_pairs
-from ._rays import _crossings, _first_hits
+from ._rays import _axis_crossings, _crossings, _first_hits
 from ._wide import ROW, _collapse_wide
 from ._winding import _fit_moments, _winding_numbers
 
@@ -27,8 +27,6 @@ PARALLEL_BUILD = 50_000
 
 RAY_PARALLEL_THRESHOLD = 10_000
 """The same for rays and ``contains`` (cheaper per query than a closest point, so threads pay sooner)."""
-
-_NO_AXES = np.zeros(0, np.int32)  # ``_crossings`` with general directions
 
 BOX_PAD = 1e-7
 """Ray-layout boxes are widened by this fraction of the mesh's bounding-box diagonal before they are
@@ -184,8 +182,8 @@ class BVH:
         if len(origins) and self.n_faces:
             order = np.arange(len(origins), dtype=np.int32)
             self._run(order, workers, lambda part: _crossings(
-                origins, directions, _NO_AXES, part, self._corners, self._wide_rows, self._wide_refs,
-                bool(signed), counts), threshold=RAY_PARALLEL_THRESHOLD)
+                origins, directions, part, self._corners, self._wide_rows, self._wide_refs, bool(signed), counts),
+                threshold=RAY_PARALLEL_THRESHOLD)
         return counts
 
     # ------------------------------------------------------------------ winding numbers
@@ -245,8 +243,8 @@ class BVH:
             side = np.argmin(gaps, axis=1)
             axes = (2 * (side % 3) + side // 3).astype(np.int32)
             winding = np.zeros(len(query), np.int32)
-            self._run(np.arange(len(query), dtype=np.int32), workers, lambda part: _crossings(
-                query, query, axes, part, self._corners, self._wide_rows, self._wide_refs, True, winding),
+            self._run(np.arange(len(query), dtype=np.int32), workers, lambda part: _axis_crossings(
+                query, axes, part, self._corners, self._wide_rows, self._wide_refs, winding),
                 threshold=RAY_PARALLEL_THRESHOLD)
             result[candidates] = winding > 0
         return result

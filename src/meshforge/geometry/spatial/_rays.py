@@ -207,31 +207,37 @@ def _ray_setup(directions, r):
 
 # ------------------------------------------------------------------ traversals
 @kernel(inner=True)
-def _entry(planes, j, near_x, near_y, near_z, far_x, far_y, far_z, limit):
-    """Entry parameter of the ray into child j of a row from its plane distances, −1 for a miss."""
-    t0 = max(planes[near_x + j], planes[near_y + j], planes[near_z + j], 0.0)
-    t1 = min(planes[far_x + j], planes[far_y + j], planes[far_z + j]) * SLAB_SLACK
+def _near_far(ix, iy, iz):
+    """Columns of a row's near and far planes per axis for a ray with these direction signs
+    (Williams et al. 2005): the entry and exit of the slab test without its min/max."""
+    near_x = 0 if ix >= 0.0 else 3 * WIDTH
+    near_y = WIDTH if iy >= 0.0 else 4 * WIDTH
+    near_z = 2 * WIDTH if iz >= 0.0 else 5 * WIDTH
+    return near_x, near_y, near_z, 3 * WIDTH - near_x, 5 * WIDTH - near_y, 7 * WIDTH - near_z
+
+
+@kernel(inner=True)
+def _entry(rows, row, j, ox, oy, oz, ix, iy, iz, near_x, near_y, near_z, far_x, far_y, far_z, limit):
+    """Entry parameter of the ray into the box of child j of a row, −1 when it misses before ``limit``.
+
+    The exit is scaled by ``SLAB_SLACK`` so that the test's own rounding never culls a box the ray
+    touches; the empty box [+inf, −inf] of an unused slot gives entry +inf and exit −inf: a miss.
+    """
+    t0 = max((np.float64(rows[row, near_x + j]) - ox) * ix, (np.float64(rows[row, near_y + j]) - oy) * iy,
+             (np.float64(rows[row, near_z + j]) - oz) * iz, 0.0)
+    t1 = min((np.float64(rows[row, far_x + j]) - ox) * ix, (np.float64(rows[row, far_y + j]) - oy) * iy,
+             (np.float64(rows[row, far_z + j]) - oz) * iz) * SLAB_SLACK
     return t0 if t0 <= min(t1, limit) else -1.0
 
 
 @kernel
 def _first_hits(origins, directions, order, corners, rows, refs, t, face, bary):
     """Nearest hit per ray over the 4-wide layout (``_wide``): the four child boxes of a row are
-    slab-tested together, the children hit are pushed farthest first (so the nearest is popped
-    next) with their entry parameters, and an entry beyond the best t found is dropped when popped.
-
-    The 24 plane distances of a row are one loop over the row's floats (LLVM makes it vector
-    code); the near and far plane of each axis are then picked by the sign of the direction
-    (Williams et al. 2005), which gives the same entry and exit as the min/max form of the slab
-    test and lets the empty box [+inf, −inf] of an unused slot miss every ray.
-    """
+    slab-tested, the children hit are pushed farthest first (so the nearest is popped next) with
+    their entry parameters, and an entry beyond the best t found so far is dropped when popped."""
     stack_ref = np.empty(STACK, np.int32)
     stack_n = np.empty(STACK, np.int32)
     stack_t = np.empty(STACK)
-    planes = np.empty(6 * WIDTH)
-    plane_origin = np.empty(6 * WIDTH)
-    plane_inverse = np.empty(6 * WIDTH)
-    n_planes = np.int64(rows.shape[1] - 2 * WIDTH)  # 24, known only at run time: the loop is vectorised, not unrolled
     for i in range(order.shape[0]):
         r = order[i]
         ox, oy, oz = origins[r, 0], origins[r, 1], origins[r, 2]
@@ -239,16 +245,7 @@ def _first_hits(origins, directions, order, corners, rows, refs, t, face, bary):
         if kz < 0:
             continue
         okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
-        for k in range(6 * WIDTH):
-            axis = (k // WIDTH) % 3
-            plane_origin[k] = ox if axis == 0 else (oy if axis == 1 else oz)
-            plane_inverse[k] = ix if axis == 0 else (iy if axis == 1 else iz)
-        near_x = 0 if ix >= 0.0 else 3 * WIDTH
-        near_y = WIDTH if iy >= 0.0 else 4 * WIDTH
-        near_z = 2 * WIDTH if iz >= 0.0 else 5 * WIDTH
-        far_x = 3 * WIDTH - near_x
-        far_y = 5 * WIDTH - near_y
-        far_z = 7 * WIDTH - near_z
+        near_x, near_y, near_z, far_x, far_y, far_z = _near_far(ix, iy, iz)
         best = np.inf
         best_slot = -1
         bu = bv = bw = 0.0
@@ -271,14 +268,12 @@ def _first_hits(origins, directions, order, corners, rows, refs, t, face, bary):
                         bu, bv, bw = u, v, w
                 continue
             row = ref
-            for k in range(n_planes):
-                planes[k] = (np.float64(rows[row, k]) - plane_origin[k]) * plane_inverse[k]
             if top + WIDTH > STACK:
                 return STACK_OVERFLOW
             limit = best * SLAB_SLACK
             base = top
             for j in range(WIDTH):
-                t0 = _entry(planes, j, near_x, near_y, near_z, far_x, far_y, far_z, limit)
+                t0 = _entry(rows, row, j, ox, oy, oz, ix, iy, iz, near_x, near_y, near_z, far_x, far_y, far_z, limit)
                 if t0 < 0.0:
                     continue
                 k = top
@@ -301,41 +296,58 @@ def _first_hits(origins, directions, order, corners, rows, refs, t, face, bary):
 
 
 @kernel
-def _crossings(origins, directions, axes, order, corners, rows, refs, signed, counts):
+def _crossings(origins, directions, order, corners, rows, refs, signed, counts):
     """Per ray, the number of triangles crossed at t >= 0, or with ``signed`` their sum of σ,
-    over the 4-wide layout (every child box the ray meets is entered; order does not matter).
-
-    With ``axes`` (non-empty; ``directions`` is then ignored) ray q is axis-parallel: ``axes[q]``
-    is 2k for +e_k, 2k + 1 for −e_k.  Its frame needs no shear and its box test no arithmetic:
-    the ray's two fixed coordinates inside the box's range and the box reaching beyond the origin.
-    """
+    over the 4-wide layout (every child box the ray meets is entered; order does not matter)."""
     stack = np.empty(STACK, np.int32)
-    aligned = axes.shape[0] > 0
     for i in range(order.shape[0]):
         r = order[i]
         ox, oy, oz = origins[r, 0], origins[r, 1], origins[r, 2]
-        forward = True
-        ix = iy = iz = 0.0
-        if aligned:
-            kz = axes[r] // 2
-            forward = axes[r] % 2 == 0
-            kx = (kz + 1) % 3
-            ky = (kx + 1) % 3
-            if not forward:
-                kx, ky = ky, kx
-            sx, sy, sz = 0.0, 0.0, (1.0 if forward else -1.0)
-        else:
-            ix, iy, iz, kx, ky, kz, sx, sy, sz = _ray_setup(directions, r)
-            if kz < 0:
-                continue
+        ix, iy, iz, kx, ky, kz, sx, sy, sz = _ray_setup(directions, r)
+        if kz < 0:
+            continue
         okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
-        near_x = 0 if ix >= 0.0 else 3 * WIDTH
-        near_y = WIDTH if iy >= 0.0 else 4 * WIDTH
-        near_z = 2 * WIDTH if iz >= 0.0 else 5 * WIDTH
-        far_x = 3 * WIDTH - near_x
-        far_y = 5 * WIDTH - near_y
-        far_z = 7 * WIDTH - near_z
-        # the axis ray's tests: low/high columns of the two fixed axes, the reaching plane of the third
+        near_x, near_y, near_z, far_x, far_y, far_z = _near_far(ix, iy, iz)
+        total = 0.0
+        stack[0] = 0
+        top = 1
+        while top > 0:
+            top -= 1
+            row = stack[top]
+            if top + WIDTH > STACK:
+                return STACK_OVERFLOW
+            for j in range(WIDTH):
+                if _entry(rows, row, j, ox, oy, oz, ix, iy, iz, near_x, near_y, near_z, far_x, far_y, far_z,
+                          np.inf) < 0.0:
+                    continue
+                ref = refs[row, REF + j]
+                if ref >= 0:
+                    stack[top] = ref
+                    top += 1
+                else:
+                    total += _leaf_crossings(corners, -1 - ref, refs[row, COUNT + j], okx, oky, okz,
+                                             kx, ky, kz, sx, sy, sz, signed)
+        counts[r] = np.int32(total)
+    return OK
+
+
+@kernel
+def _axis_crossings(origins, axes, order, corners, rows, refs, counts):
+    """Per point, the signed crossings (Σσ) of the axis-parallel ray ``axes[q]`` from it: 2k for
+    +e_k, 2k + 1 for −e_k.  Its frame needs no shear and its box test no arithmetic: the ray's
+    two fixed coordinates inside the box's range and the box reaching beyond the origin."""
+    stack = np.empty(STACK, np.int32)
+    for i in range(order.shape[0]):
+        r = order[i]
+        kz = axes[r] // 2
+        forward = axes[r] % 2 == 0
+        kx = (kz + 1) % 3
+        ky = (kx + 1) % 3
+        if not forward:
+            kx, ky = ky, kx
+        sz = 1.0 if forward else -1.0
+        okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
+        # the low and high columns of the two fixed axes, the plane that must reach past the origin
         lx, hx = kx * WIDTH, (3 + kx) * WIDTH
         ly, hy = ky * WIDTH, (3 + ky) * WIDTH
         reach = (3 + kz) * WIDTH if forward else kz * WIDTH
@@ -348,26 +360,16 @@ def _crossings(origins, directions, axes, order, corners, rows, refs, signed, co
             if top + WIDTH > STACK:
                 return STACK_OVERFLOW
             for j in range(WIDTH):
-                if aligned:  # (one branch: the four comparisons are combined bitwise)
-                    z = np.float64(rows[row, reach + j]) - okz
-                    if not ((rows[row, lx + j] <= okx) & (okx <= rows[row, hx + j]) & (rows[row, ly + j] <= oky)
-                            & (oky <= rows[row, hy + j]) & ((z >= 0.0) if forward else (z <= 0.0))):
-                        continue
-                else:
-                    t0 = max((np.float64(rows[row, near_x + j]) - ox) * ix,
-                             (np.float64(rows[row, near_y + j]) - oy) * iy,
-                             (np.float64(rows[row, near_z + j]) - oz) * iz, 0.0)
-                    t1 = min((np.float64(rows[row, far_x + j]) - ox) * ix,
-                             (np.float64(rows[row, far_y + j]) - oy) * iy,
-                             (np.float64(rows[row, far_z + j]) - oz) * iz)
-                    if not t0 <= t1 * SLAB_SLACK:
-                        continue
+                beyond = (rows[row, reach + j] >= okz) if forward else (rows[row, reach + j] <= okz)
+                if not ((rows[row, lx + j] <= okx) & (okx <= rows[row, hx + j]) & (rows[row, ly + j] <= oky)
+                        & (oky <= rows[row, hy + j]) & beyond):  # one branch for the five comparisons
+                    continue
                 ref = refs[row, REF + j]
                 if ref >= 0:
                     stack[top] = ref
                     top += 1
                 else:
                     total += _leaf_crossings(corners, -1 - ref, refs[row, COUNT + j], okx, oky, okz,
-                                             kx, ky, kz, sx, sy, sz, signed)
+                                             kx, ky, kz, 0.0, 0.0, sz, True)
         counts[r] = np.int32(total)
     return OK
