@@ -12,7 +12,10 @@ each side; rays start there with random directions.
   run on 500;
 - build, first ray hit (100k rays), inside/outside (100k points), self-intersections;
 - before the timings, exactness: first hits and hit counts against an all-pairs numpy ray test
-  on 300 rays, and ``contains`` against the exact winding number on the first 1000 points.
+  on 300 rays, and ``contains`` against the exact winding number on the first 1000 points;
+- last, meshforge against Open3D alone in interleaved rounds (the two alternate, so a load burst
+  hits both) on skull.obj, igea.ply and bunny.obj: build, first hits (100k rays; threads and one),
+  ``contains`` (100k points) and closest points (100k points).
 
     python benchmarks/bench_spatial.py
 """
@@ -26,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import Table, have, shared_mesh  # noqa: E402
+from harness import Interleaved, Table, have, shared_mesh  # noqa: E402
 
 import meshforge  # noqa: E402
 from meshforge import Mesh, shapes  # noqa: E402
@@ -243,6 +246,60 @@ def main() -> None:
         ).print()
 
 
+def open3d_rounds(rounds: int = 5) -> None:
+    """meshforge and Open3D's RaycastingScene alternating round by round on each shared mesh."""
+    if not have("open3d"):
+        print("open3d not installed: no interleaved comparison")
+        return
+    for name in ("skull.obj", "igea.ply", "bunny.obj"):
+        path = shared_mesh(name)
+        if path is None:
+            continue
+        mesh = meshforge.load(path)
+        v, f = mesh.vertices, mesh.triangles
+        low, high = mesh.bounds
+        pad = 0.05 * (high - low)
+        rng = np.random.default_rng(1)
+        points = rng.uniform(low - pad, high + pad, (N_RAYS, 3))
+        directions = rng.normal(size=(N_RAYS, 3))
+        bvh = BVH(mesh)
+        bvh.ray_first_hit(points[:10], directions[:10])
+        bvh.contains(points[:10])
+        bvh.closest_point(points[:10])
+        scene = _open3d_scene(v, f)
+        label = f"{name} ({mesh.n_faces:,} F)"
+        Interleaved(f"BVH build vs Open3D, {label}", rounds=rounds).add(
+            "meshforge BVH", lambda _: BVH(mesh),
+        ).add(
+            "open3d RaycastingScene + 1 query", lambda _: _open3d_scene(v, f).compute_distance(_o3d_points(points[:1])),
+        ).print()
+        hits = bvh.ray_first_hit(points, directions)[1]
+        same = lambda face: {"same first face": float(np.mean(np.asarray(face) == hits))}  # noqa: E731
+        Interleaved(f"first ray hit vs Open3D, {N_RAYS:,} rays, {label}", rounds=rounds).add(
+            "meshforge ray_first_hit (auto threads)", lambda _: bvh.ray_first_hit(points, directions)[1], quality=same,
+        ).add(
+            "meshforge ray_first_hit, workers=1", lambda _: bvh.ray_first_hit(points, directions, workers=1)[1],
+            quality=same,
+        ).add(
+            "open3d cast_rays", lambda _: _o3d_first_hits(scene, points, directions), quality=same,
+        ).print()
+        inside = bvh.contains(points)
+        agree = lambda answer: {"same inside/outside": float(np.mean(np.asarray(answer) == inside))}  # noqa: E731
+        Interleaved(f"inside/outside vs Open3D, {N_INSIDE:,} points, {label}", rounds=rounds).add(
+            "meshforge contains (auto threads)", lambda _: bvh.contains(points), quality=agree,
+        ).add(
+            "open3d compute_occupancy", lambda _: _o3d_occupancy(scene, points), quality=agree,
+        ).print()
+        near = points[:100_000]
+        distance = bvh.closest_point(near)[0]
+        close = lambda d: {"max |d - d_meshforge|": float(np.abs(np.asarray(d) - distance).max())}  # noqa: E731
+        Interleaved(f"closest point vs Open3D, {len(near):,} points, {label}", rounds=rounds).add(
+            "meshforge closest_point", lambda _: bvh.closest_point(near)[0], quality=close,
+        ).add(
+            "open3d compute_closest_points", lambda _: _o3d_distance(scene, near), quality=close,
+        ).print()
+
+
 def _trimesh(v, f):
     import trimesh
 
@@ -300,3 +357,4 @@ def _pymeshlab_self_intersections(v, f):
 
 if __name__ == "__main__":
     main()
+    open3d_rounds()
