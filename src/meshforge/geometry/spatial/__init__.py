@@ -5,6 +5,7 @@ each with one numba kernel.  One module per idea:
 
 ==================  ===========================================================================
 ``_build``          top-down binned-SAH build (Wald 2007), node boxes, the traversal stack
+``_wide``           the 4-wide ray layout collapsed from the binary tree (Wald et al. 2008)
 ``_closest``        :meth:`BVH.closest_point`: exact point–triangle distance (Ericson 2005)
 ``_rays``           :meth:`BVH.ray_first_hit`, :meth:`BVH.ray_hit_count`, the crossings behind
                     :meth:`BVH.contains`: watertight tests with exact edge signs (Woop et al. 2013)
@@ -22,9 +23,11 @@ numbers (β = 2) differ from exact by at most ~1e-2; overlapping pairs are trian
 ``tolerance × bbox diagonal`` of each other, judged beyond the elements they share.
 
 Every node covers a contiguous range of the reordered triangles, which the queries and the
-winding-number moments use.  The ray kernels read a packed copy: one 64-byte row per internal
-node with both children's float32 boxes (rounded outwards) and references, in pre-order.  (A linear BVH, split at the highest differing Morton bit, built a
-little faster on ``skull.obj`` but answered closest-point queries ~12% slower; queries dominate.)
+winding-number moments use.  The ray kernels read a 4-wide copy: one 128-byte row per wide node
+with its four children's float32 boxes (rounded outwards, structure of arrays) and references, in
+pre-order; ``contains`` reads a binary one (one 64-byte row per internal node), which its
+comparison-only axis rays walk faster.  (A linear BVH, split at the highest differing Morton bit, built a little faster on
+``skull.obj`` but answered closest-point queries ~12% slower; queries dominate.)
 """
 
 from ._bvh import BVH, PARALLEL_THRESHOLD, RAY_PARALLEL_THRESHOLD

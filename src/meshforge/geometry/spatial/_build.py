@@ -189,6 +189,63 @@ def _push_nearer_last(stack, key, top, a, key_a, b, key_b, bound):
     return top
 
 
+@kernel
+def _pack_nodes(left, right, start, count, box, pad, child_ref, child_box):
+    """The ray layout: one row per internal node holding both children's boxes and references.
+
+    Rows are numbered in pre-order (a node's left child, when internal, is the next row), so a
+    nearer-first descent reads memory mostly forwards.  ``child_ref[row]`` is (ref a, count a,
+    ref b, count b): an internal child is its row (ref >= 0), a leaf child is ref = −1 − first
+    slot with its triangle count.  ``child_box[row]`` is [box a min, box a max, box b min, box b
+    max], widened by ``pad`` and rounded outwards to float32 (a box only ever grows, so no hit
+    is culled).  A mesh that is one leaf gets one row: that leaf beside an empty leaf.  Returns
+    the number of rows.
+    """
+    n = left.shape[0]
+    row_of = np.full(n, -1, np.int32)
+    stack = np.empty(STACK, np.int32)
+    rows = 0
+    if left[0] < 0:
+        child_ref[0, 0] = -1 - start[0]
+        child_ref[0, 1] = count[0]
+        child_ref[0, 2] = -1
+        child_ref[0, 3] = 0
+        for k in range(6):
+            child_box[0, k] = _outward(box[0, k], pad, k < 3)
+            child_box[0, 6 + k] = child_box[0, k]
+        return 1
+    stack[0] = 0
+    top = 1
+    while top > 0:  # pre-order numbering of the internal nodes
+        top -= 1
+        node = stack[top]
+        row_of[node] = rows
+        rows += 1
+        if top + 2 > STACK:
+            return -1
+        if left[right[node]] >= 0:
+            stack[top] = right[node]
+            top += 1
+        if left[left[node]] >= 0:
+            stack[top] = left[node]
+            top += 1
+    for node in range(n):
+        row = row_of[node]
+        if row < 0:
+            continue
+        for side in range(2):
+            child = left[node] if side == 0 else right[node]
+            if left[child] >= 0:
+                child_ref[row, 2 * side] = row_of[child]
+                child_ref[row, 2 * side + 1] = 0
+            else:
+                child_ref[row, 2 * side] = -1 - start[child]
+                child_ref[row, 2 * side + 1] = count[child]
+            for k in range(6):
+                child_box[row, 6 * side + k] = _outward(box[child, k], pad, k < 3)
+    return rows
+
+
 @kernel(inner=True)
 def _outward(x, pad, lower):
     """x − pad (``lower``) or x + pad as a float32 on the outer side of the exact value."""

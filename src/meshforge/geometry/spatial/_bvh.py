@@ -10,7 +10,7 @@ import numpy as np
 from ..._kernels import morton_codes
 from ...errors import MeshError, ParameterError
 from ...mesh import Mesh
-from ._build import BINS, OK, _box_centres, _build_tree, _fit_boxes, _gather_corners, _gather_prims
+from ._build import BINS, OK, _box_centres, _build_tree, _fit_boxes, _gather_corners, _gather_prims, _pack_nodes
 from ._closest import _closest_points
 from ._overlaps import _overlapping_pairs
 from ._rays import _axis_crossings, _crossings, _first_hits
@@ -78,13 +78,15 @@ class BVH:
         if n_nodes:
             _fit_boxes(self._corners, self.node_left, self.node_right, self.node_start, self.node_count,
                        self.node_box)
+        self._child_ref, self._child_box = _packed_layout(self.node_left, self.node_right, self.node_start,
+                                                          self.node_count, self.node_box)
         self._wide_rows, self._wide_refs = _wide_layout(self.node_left, self.node_right, self.node_start,
                                                         self.node_count, self.node_box)
         self._moments = None
         self._closed = None
         for array in (self.triangle_order, self.node_left, self.node_right, self.node_start,
-                      self.node_count, self.node_box, self._corners, self._indices, self._wide_rows,
-                      self._wide_refs):
+                      self.node_count, self.node_box, self._corners, self._indices, self._child_ref,
+                      self._child_box, self._wide_rows, self._wide_refs):
             array.flags.writeable = False
 
     @classmethod
@@ -244,7 +246,7 @@ class BVH:
             axes = (2 * (side % 3) + side // 3).astype(np.int32)
             winding = np.zeros(len(query), np.int32)
             self._run(np.arange(len(query), dtype=np.int32), workers, lambda part: _axis_crossings(
-                query, axes, part, self._corners, self._wide_rows, self._wide_refs, winding),
+                query, axes, part, self._corners, self._child_ref, self._child_box, winding),
                 threshold=RAY_PARALLEL_THRESHOLD)
             result[candidates] = winding > 0
         return result
@@ -381,6 +383,26 @@ def _build(prims, order, leaf_size):
     if end < 0:
         raise MeshError("BVH build: internal stack overflow (please report this mesh)")
     return left[:end], right[:end], start[:end], count[:end]
+
+
+def _packed_layout(left, right, start, count, box):
+    """The rows the ray kernels read (``_build._pack_nodes``): both child boxes (float32, widened
+    by ``BOX_PAD`` and rounded outwards) and the two child references (int32) of a node share one
+    64-byte row, aligned to a cache line; returns the two views of it."""
+    n = len(left)
+    capacity = max(n // 2, 1)
+    raw = np.zeros(capacity * 16 + 16, np.float32)
+    skip = (-raw.ctypes.data % 64) // 4
+    rows_buffer = raw[skip:skip + capacity * 16].reshape(capacity, 16)
+    child_box = rows_buffer[:, :12]
+    child_ref = rows_buffer.view(np.int32)[:, 12:]
+    rows = 0
+    if n:
+        pad = BOX_PAD * float(np.linalg.norm(box[0, 3:] - box[0, :3]))
+        rows = _pack_nodes(left, right, start, count, box, pad, child_ref, child_box)
+    if rows < 0:
+        raise MeshError("BVH build: internal stack overflow (please report this mesh)")
+    return child_ref[:rows], child_box[:rows]
 
 
 def _wide_layout(left: np.ndarray, right: np.ndarray, start: np.ndarray, count: np.ndarray,

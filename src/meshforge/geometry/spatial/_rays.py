@@ -332,10 +332,13 @@ def _crossings(origins, directions, order, corners, rows, refs, signed, counts):
 
 
 @kernel
-def _axis_crossings(origins, axes, order, corners, rows, refs, counts):
+def _axis_crossings(origins, axes, order, corners, child_ref, child_box, counts):
     """Per point, the signed crossings (Σσ) of the axis-parallel ray ``axes[q]`` from it: 2k for
-    +e_k, 2k + 1 for −e_k.  Its frame needs no shear and its box test no arithmetic: the ray's
-    two fixed coordinates inside the box's range and the box reaching beyond the origin."""
+    +e_k, 2k + 1 for −e_k, over the binary packed rows (``_build._pack_nodes``: both children's
+    float32 boxes and references in one 64-byte row).  Its frame needs no shear and its box test
+    no arithmetic: the ray's two fixed coordinates inside the box's range and the box reaching
+    beyond the origin.  (On the 4-wide rows it was 10–20% slower: a wide node tests all four
+    boxes where the binary descent stops after two.)"""
     stack = np.empty(STACK, np.int32)
     for i in range(order.shape[0]):
         r = order[i]
@@ -347,29 +350,27 @@ def _axis_crossings(origins, axes, order, corners, rows, refs, counts):
             kx, ky = ky, kx
         sz = 1.0 if forward else -1.0
         okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
-        # the low and high columns of the two fixed axes, the plane that must reach past the origin
-        lx, hx = kx * WIDTH, (3 + kx) * WIDTH
-        ly, hy = ky * WIDTH, (3 + ky) * WIDTH
-        reach = (3 + kz) * WIDTH if forward else kz * WIDTH
         total = 0.0
         stack[0] = 0
         top = 1
         while top > 0:
             top -= 1
             row = stack[top]
-            if top + WIDTH > STACK:
-                return STACK_OVERFLOW
-            for j in range(WIDTH):
-                beyond = (rows[row, reach + j] >= okz) if forward else (rows[row, reach + j] <= okz)
-                if not ((rows[row, lx + j] <= okx) & (okx <= rows[row, hx + j]) & (rows[row, ly + j] <= oky)
-                        & (oky <= rows[row, hy + j]) & beyond):  # one branch for the five comparisons
+            for side in range(2):
+                off = 6 * side
+                if not (child_box[row, off + kx] <= okx <= child_box[row, off + 3 + kx]
+                        and child_box[row, off + ky] <= oky <= child_box[row, off + 3 + ky]):
                     continue
-                ref = refs[row, REF + j]
+                if (child_box[row, off + 3 + kz] < okz) if forward else (child_box[row, off + kz] > okz):
+                    continue
+                ref = child_ref[row, 2 * side]
                 if ref >= 0:
+                    if top + 1 > STACK:
+                        return STACK_OVERFLOW
                     stack[top] = ref
                     top += 1
-                else:
-                    total += _leaf_crossings(corners, -1 - ref, refs[row, COUNT + j], okx, oky, okz,
-                                             kx, ky, kz, 0.0, 0.0, sz, True)
+                    continue
+                total += _leaf_crossings(corners, -1 - ref, child_ref[row, 2 * side + 1], okx, oky, okz,
+                                         kx, ky, kz, 0.0, 0.0, sz, True)
         counts[r] = np.int32(total)
     return OK
