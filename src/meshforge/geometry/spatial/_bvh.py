@@ -385,7 +385,8 @@ def _build(prims, order, leaf_size):
     return left[:end], right[:end], start[:end], count[:end]
 
 
-def _packed_layout(left, right, start, count, box):
+def _packed_layout(left: np.ndarray, right: np.ndarray, start: np.ndarray, count: np.ndarray,
+                   box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The rows the ray kernels read (``_build._pack_nodes``): both child boxes (float32, widened
     by ``BOX_PAD`` and rounded outwards) and the two child references (int32) of a node share one
     64-byte row, aligned to a cache line; returns the two views of it."""

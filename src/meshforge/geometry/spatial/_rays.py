@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from ..._kernels import two_product
 from ..._numba import kernel
@@ -141,7 +142,8 @@ def _watertight(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
 
 
 @kernel(inner=True)
-def _watertight_depth(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
+def _watertight_depth(t: npt.NDArray[np.float64], slot: int, okx: float, oky: float, okz: float, kx: int, ky: int, kz: int,
+                      sx: float, sy: float, sz: float) -> tuple[float, float, float, float]:
     """The hit of :func:`_watertight` as (t, u, v, w), t = inf for a miss, with the same answers
     but fewer branches: the three float edge functions decide together unless one is within its
     error bound (rare), in which case the exact, perturbed signs of :func:`_watertight` decide."""
@@ -207,7 +209,7 @@ def _ray_setup(directions, r):
 
 # ------------------------------------------------------------------ traversals
 @kernel(inner=True)
-def _near_far(ix, iy, iz):
+def _near_far(ix: float, iy: float, iz: float) -> tuple[int, int, int, int, int, int]:
     """Columns of a row's near and far planes per axis for a ray with these direction signs
     (Williams et al. 2005): the entry and exit of the slab test without its min/max."""
     near_x = 0 if ix >= 0.0 else 3 * WIDTH
@@ -217,7 +219,8 @@ def _near_far(ix, iy, iz):
 
 
 @kernel(inner=True)
-def _entry(rows, row, j, ox, oy, oz, ix, iy, iz, near_x, near_y, near_z, far_x, far_y, far_z, limit):
+def _entry(rows: npt.NDArray[np.float32], row: int, j: int, ox: float, oy: float, oz: float, ix: float, iy: float, iz: float,
+           near_x: int, near_y: int, near_z: int, far_x: int, far_y: int, far_z: int, limit: float) -> float:
     """Entry parameter of the ray into the box of child j of a row, −1 when it misses before ``limit``.
 
     The exit is scaled by ``SLAB_SLACK`` so that the test's own rounding never culls a box the ray
@@ -231,7 +234,9 @@ def _entry(rows, row, j, ox, oy, oz, ix, iy, iz, near_x, near_y, near_z, far_x, 
 
 
 @kernel
-def _first_hits(origins, directions, order, corners, rows, refs, t, face, bary):
+def _first_hits(origins: npt.NDArray[np.float64], directions: npt.NDArray[np.float64], order: npt.NDArray[np.int32], corners: npt.NDArray[np.float64],
+                rows: npt.NDArray[np.float32], refs: npt.NDArray[np.int32], t: npt.NDArray[np.float64], face: npt.NDArray[np.int32],
+                bary: npt.NDArray[np.float64]) -> int:
     """Nearest hit per ray over the 4-wide layout (``_wide``): the four child boxes of a row are
     slab-tested, the children hit are pushed farthest first (so the nearest is popped next) with
     their entry parameters, and an entry beyond the best t found so far is dropped when popped."""
@@ -296,7 +301,8 @@ def _first_hits(origins, directions, order, corners, rows, refs, t, face, bary):
 
 
 @kernel
-def _crossings(origins, directions, order, corners, rows, refs, signed, counts):
+def _crossings(origins: npt.NDArray[np.float64], directions: npt.NDArray[np.float64], order: npt.NDArray[np.int32], corners: npt.NDArray[np.float64],
+               rows: npt.NDArray[np.float32], refs: npt.NDArray[np.int32], signed: bool, counts: npt.NDArray[np.int32]) -> int:
     """Per ray, the number of triangles crossed at t >= 0, or with ``signed`` their sum of σ,
     over the 4-wide layout (every child box the ray meets is entered; order does not matter)."""
     stack = np.empty(STACK, np.int32)
@@ -332,7 +338,8 @@ def _crossings(origins, directions, order, corners, rows, refs, signed, counts):
 
 
 @kernel
-def _axis_crossings(origins, axes, order, corners, child_ref, child_box, counts):
+def _axis_crossings(origins: npt.NDArray[np.float64], axes: npt.NDArray[np.int32], order: npt.NDArray[np.int32], corners: npt.NDArray[np.float64],
+                    child_ref: npt.NDArray[np.int32], child_box: npt.NDArray[np.float32], counts: npt.NDArray[np.int32]) -> int:
     """Per point, the signed crossings (Σσ) of the axis-parallel ray ``axes[q]`` from it: 2k for
     +e_k, 2k + 1 for −e_k, over the binary packed rows (``_build._pack_nodes``: both children's
     float32 boxes and references in one 64-byte row).  Its frame needs no shear and its box test
