@@ -385,6 +385,14 @@ def _build(prims, order, leaf_size):
     return left[:end], right[:end], start[:end], count[:end]
 
 
+def _aligned_rows(n_rows: int, width: int) -> np.ndarray:
+    """A zeroed (n_rows, width) float32 array whose rows start on 64-byte cache-line boundaries
+    (``width`` a multiple of 16)."""
+    raw = np.zeros(n_rows * width + 16, np.float32)
+    skip = (-raw.ctypes.data % 64) // 4
+    return raw[skip:skip + n_rows * width].reshape(n_rows, width)
+
+
 def _packed_layout(left: np.ndarray, right: np.ndarray, start: np.ndarray, count: np.ndarray,
                    box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The rows the ray kernels read (``_build._pack_nodes``): both child boxes (float32, widened
@@ -392,9 +400,7 @@ def _packed_layout(left: np.ndarray, right: np.ndarray, start: np.ndarray, count
     64-byte row, aligned to a cache line; returns the two views of it."""
     n = len(left)
     capacity = max(n // 2, 1)
-    raw = np.zeros(capacity * 16 + 16, np.float32)
-    skip = (-raw.ctypes.data % 64) // 4
-    rows_buffer = raw[skip:skip + capacity * 16].reshape(capacity, 16)
+    rows_buffer = _aligned_rows(capacity, 16)
     child_box = rows_buffer[:, :12]
     child_ref = rows_buffer.view(np.int32)[:, 12:]
     rows = 0
@@ -412,9 +418,7 @@ def _wide_layout(left: np.ndarray, right: np.ndarray, start: np.ndarray, count: 
     line, as a float32 (R, 32) array and its int32 view."""
     n = len(left)
     capacity = max(n // 2, 1)
-    raw = np.zeros(capacity * ROW + 16, np.float32)
-    skip = (-raw.ctypes.data % 64) // 4
-    rows = raw[skip:skip + capacity * ROW].reshape(capacity, ROW)
+    rows = _aligned_rows(capacity, ROW)
     refs = rows.view(np.int32)
     used = 0
     if n:

@@ -107,12 +107,11 @@ def _ray_frame(dx, dy, dz):
 
 
 @kernel(inner=True)
-def _watertight(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
-    """Woop et al.'s test with exact, perturbed edge signs: (σ, t, u, v, w).
-
-    σ = +1 when the ray leaves through the side the triangle's normal points to, −1 when it
-    enters, 0 for a miss (then t = inf); (u, v, w) are the weights of the three corners.
-    """
+def _in_frame(t: npt.NDArray[np.float64], slot: int, okx: float, oky: float, okz: float, kx: int, ky: int,
+              kz: int, sx: float, sy: float, sz: float) -> tuple[float, float, float, float, float, float,
+                                                                 float, float, float]:
+    """The corners of triangle ``slot`` in the ray's sheared frame (x′, y′, z′ of a, b, c): the
+    same expression for every vertex, so a shared vertex is one point in all its triangles."""
     az = t[slot, kz] - okz
     ax = t[slot, kx] - okx - sx * az
     ay = t[slot, ky] - oky - sy * az
@@ -122,6 +121,17 @@ def _watertight(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
     cz = t[slot, 6 + kz] - okz
     cx = t[slot, 6 + kx] - okx - sx * cz
     cy = t[slot, 6 + ky] - oky - sy * cz
+    return ax, ay, az, bx, by, bz, cx, cy, cz
+
+
+@kernel(inner=True)
+def _watertight(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
+    """Woop et al.'s test with exact, perturbed edge signs: (σ, t, u, v, w).
+
+    σ = +1 when the ray leaves through the side the triangle's normal points to, −1 when it
+    enters, 0 for a miss (then t = inf); (u, v, w) are the weights of the three corners.
+    """
+    ax, ay, az, bx, by, bz, cx, cy, cz = _in_frame(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)
     su = _edge_sign(bx, by, cx, cy)
     sv = _edge_sign(cx, cy, ax, ay)
     if su != sv or su == 0.0:
@@ -147,15 +157,7 @@ def _watertight_depth(t: npt.NDArray[np.float64], slot: int, okx: float, oky: fl
     """The hit of :func:`_watertight` as (t, u, v, w), t = inf for a miss, with the same answers
     but fewer branches: the three float edge functions decide together unless one is within its
     error bound (rare), in which case the exact, perturbed signs of :func:`_watertight` decide."""
-    az = t[slot, kz] - okz
-    ax = t[slot, kx] - okx - sx * az
-    ay = t[slot, ky] - oky - sy * az
-    bz = t[slot, 3 + kz] - okz
-    bx = t[slot, 3 + kx] - okx - sx * bz
-    by = t[slot, 3 + ky] - oky - sy * bz
-    cz = t[slot, 6 + kz] - okz
-    cx = t[slot, 6 + kx] - okx - sx * cz
-    cy = t[slot, 6 + ky] - oky - sy * cz
+    ax, ay, az, bx, by, bz, cx, cy, cz = _in_frame(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)
     l0 = bx * cy
     r0 = by * cx
     l1 = cx * ay
