@@ -13,7 +13,8 @@ from ...mesh import Mesh
 from ._build import BINS, OK, _box_centres, _build_tree, _fit_boxes, _gather_corners, _gather_prims, _pack_nodes
 from ._closest import _closest_points
 from ._overlaps import _overlapping_pairs
-from ._rays import _crossings, _first_hits
+from ._rays import _axis_crossings, _crossings, _first_hits
+from ._wide import ROW, _collapse_wide
 from ._winding import _fit_moments, _winding_numbers
 
 __all__ = ["BVH", "PARALLEL_THRESHOLD", "RAY_PARALLEL_THRESHOLD"]
@@ -26,8 +27,6 @@ PARALLEL_BUILD = 50_000
 
 RAY_PARALLEL_THRESHOLD = 10_000
 """The same for rays and ``contains`` (cheaper per query than a closest point, so threads pay sooner)."""
-
-_NO_AXES = np.zeros(0, np.int32)  # ``_crossings`` with general directions
 
 BOX_PAD = 1e-7
 """Ray-layout boxes are widened by this fraction of the mesh's bounding-box diagonal before they are
@@ -81,11 +80,13 @@ class BVH:
                        self.node_box)
         self._child_ref, self._child_box = _packed_layout(self.node_left, self.node_right, self.node_start,
                                                           self.node_count, self.node_box)
+        self._wide_rows, self._wide_refs = _wide_layout(self.node_left, self.node_right, self.node_start,
+                                                        self.node_count, self.node_box)
         self._moments = None
         self._closed = None
         for array in (self.triangle_order, self.node_left, self.node_right, self.node_start,
                       self.node_count, self.node_box, self._corners, self._indices, self._child_ref,
-                      self._child_box):
+                      self._child_box, self._wide_rows, self._wide_refs):
             array.flags.writeable = False
 
     @classmethod
@@ -161,7 +162,7 @@ class BVH:
         if n and self.n_faces:
             order = np.arange(n, dtype=np.int32)  # (Morton order did not pay for incoherent rays)
             self._run(order, workers, lambda part: _first_hits(
-                origins, directions, part, self._corners, self._child_ref, self._child_box, t, face, bary),
+                origins, directions, part, self._corners, self._wide_rows, self._wide_refs, t, face, bary),
                 threshold=RAY_PARALLEL_THRESHOLD)
             hit = face >= 0
             face[hit] = self.triangle_order[face[hit]]
@@ -183,8 +184,8 @@ class BVH:
         if len(origins) and self.n_faces:
             order = np.arange(len(origins), dtype=np.int32)
             self._run(order, workers, lambda part: _crossings(
-                origins, directions, _NO_AXES, part, self._corners, self._child_ref, self._child_box,
-                bool(signed), counts), threshold=RAY_PARALLEL_THRESHOLD)
+                origins, directions, part, self._corners, self._wide_rows, self._wide_refs, bool(signed), counts),
+                threshold=RAY_PARALLEL_THRESHOLD)
         return counts
 
     # ------------------------------------------------------------------ winding numbers
@@ -244,8 +245,8 @@ class BVH:
             side = np.argmin(gaps, axis=1)
             axes = (2 * (side % 3) + side // 3).astype(np.int32)
             winding = np.zeros(len(query), np.int32)
-            self._run(np.arange(len(query), dtype=np.int32), workers, lambda part: _crossings(
-                query, query, axes, part, self._corners, self._child_ref, self._child_box, True, winding),
+            self._run(np.arange(len(query), dtype=np.int32), workers, lambda part: _axis_crossings(
+                query, axes, part, self._corners, self._child_ref, self._child_box, winding),
                 threshold=RAY_PARALLEL_THRESHOLD)
             result[candidates] = winding > 0
         return result
@@ -384,15 +385,22 @@ def _build(prims, order, leaf_size):
     return left[:end], right[:end], start[:end], count[:end]
 
 
-def _packed_layout(left, right, start, count, box):
+def _aligned_rows(n_rows: int, width: int) -> np.ndarray:
+    """A zeroed (n_rows, width) float32 array whose rows start on 64-byte cache-line boundaries
+    (``width`` a multiple of 16)."""
+    raw = np.zeros(n_rows * width + 16, np.float32)
+    skip = (-raw.ctypes.data % 64) // 4
+    return raw[skip:skip + n_rows * width].reshape(n_rows, width)
+
+
+def _packed_layout(left: np.ndarray, right: np.ndarray, start: np.ndarray, count: np.ndarray,
+                   box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The rows the ray kernels read (``_build._pack_nodes``): both child boxes (float32, widened
     by ``BOX_PAD`` and rounded outwards) and the two child references (int32) of a node share one
     64-byte row, aligned to a cache line; returns the two views of it."""
     n = len(left)
     capacity = max(n // 2, 1)
-    raw = np.zeros(capacity * 16 + 16, np.float32)
-    skip = (-raw.ctypes.data % 64) // 4
-    rows_buffer = raw[skip:skip + capacity * 16].reshape(capacity, 16)
+    rows_buffer = _aligned_rows(capacity, 16)
     child_box = rows_buffer[:, :12]
     child_ref = rows_buffer.view(np.int32)[:, 12:]
     rows = 0
@@ -402,6 +410,23 @@ def _packed_layout(left, right, start, count, box):
     if rows < 0:
         raise MeshError("BVH build: internal stack overflow (please report this mesh)")
     return child_ref[:rows], child_box[:rows]
+
+
+def _wide_layout(left: np.ndarray, right: np.ndarray, start: np.ndarray, count: np.ndarray,
+                 box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The 4-wide rows the ray kernels read (``_wide``): 128 bytes each, aligned to a cache
+    line, as a float32 (R, 32) array and its int32 view."""
+    n = len(left)
+    capacity = max(n // 2, 1)
+    rows = _aligned_rows(capacity, ROW)
+    refs = rows.view(np.int32)
+    used = 0
+    if n:
+        pad = BOX_PAD * float(np.linalg.norm(box[0, 3:] - box[0, :3]))
+        used = _collapse_wide(left, right, start, count, box, pad, rows, refs)
+    if used < 0:
+        raise MeshError("BVH build: internal stack overflow (please report this mesh)")
+    return rows[:used], refs[:used]
 
 
 def _as_points(points) -> np.ndarray:

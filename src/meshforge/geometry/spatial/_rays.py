@@ -25,10 +25,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from ..._kernels import two_product
 from ..._numba import kernel
 from ._build import OK, STACK, STACK_OVERFLOW
+from ._wide import COUNT, REF, WIDTH
 
 SLAB_SLACK = 1.0 + 1e-15
 """The exit parameter of a box is scaled by this before the entry is compared with it: the slab
@@ -105,12 +107,11 @@ def _ray_frame(dx, dy, dz):
 
 
 @kernel(inner=True)
-def _watertight(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
-    """Woop et al.'s test with exact, perturbed edge signs: (σ, t, u, v, w).
-
-    σ = +1 when the ray leaves through the side the triangle's normal points to, −1 when it
-    enters, 0 for a miss (then t = inf); (u, v, w) are the weights of the three corners.
-    """
+def _in_frame(t: npt.NDArray[np.float64], slot: int, okx: float, oky: float, okz: float, kx: int, ky: int,
+              kz: int, sx: float, sy: float, sz: float) -> tuple[float, float, float, float, float, float,
+                                                                 float, float, float]:
+    """The corners of triangle ``slot`` in the ray's sheared frame (x′, y′, z′ of a, b, c): the
+    same expression for every vertex, so a shared vertex is one point in all its triangles."""
     az = t[slot, kz] - okz
     ax = t[slot, kx] - okx - sx * az
     ay = t[slot, ky] - oky - sy * az
@@ -120,6 +121,17 @@ def _watertight(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
     cz = t[slot, 6 + kz] - okz
     cx = t[slot, 6 + kx] - okx - sx * cz
     cy = t[slot, 6 + ky] - oky - sy * cz
+    return ax, ay, az, bx, by, bz, cx, cy, cz
+
+
+@kernel(inner=True)
+def _watertight(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
+    """Woop et al.'s test with exact, perturbed edge signs: (σ, t, u, v, w).
+
+    σ = +1 when the ray leaves through the side the triangle's normal points to, −1 when it
+    enters, 0 for a miss (then t = inf); (u, v, w) are the weights of the three corners.
+    """
+    ax, ay, az, bx, by, bz, cx, cy, cz = _in_frame(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)
     su = _edge_sign(bx, by, cx, cy)
     sv = _edge_sign(cx, cy, ax, ay)
     if su != sv or su == 0.0:
@@ -140,23 +152,35 @@ def _watertight(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
 
 
 @kernel(inner=True)
-def _slab(child_box, row, off, ox, oy, oz, ix, iy, iz, t_max):
-    """Entry parameter of the ray into a child box of a packed row (inf when it misses before t_max)."""
-    a = (child_box[row, off] - ox) * ix
-    b = (child_box[row, off + 3] - ox) * ix
-    t0 = min(a, b)
-    t1 = min(max(a, b), t_max)
-    a = (child_box[row, off + 1] - oy) * iy
-    b = (child_box[row, off + 4] - oy) * iy
-    t0 = max(t0, min(a, b))
-    t1 = min(t1, max(a, b))
-    a = (child_box[row, off + 2] - oz) * iz
-    b = (child_box[row, off + 5] - oz) * iz
-    t0 = max(t0, min(a, b), 0.0)
-    t1 = min(t1, max(a, b))
-    if t0 > t1 * SLAB_SLACK:
-        return np.inf
-    return t0
+def _watertight_depth(t: npt.NDArray[np.float64], slot: int, okx: float, oky: float, okz: float, kx: int, ky: int, kz: int,
+                      sx: float, sy: float, sz: float) -> tuple[float, float, float, float]:
+    """The hit of :func:`_watertight` as (t, u, v, w), t = inf for a miss, with the same answers
+    but fewer branches: the three float edge functions decide together unless one is within its
+    error bound (rare), in which case the exact, perturbed signs of :func:`_watertight` decide."""
+    ax, ay, az, bx, by, bz, cx, cy, cz = _in_frame(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)
+    l0 = bx * cy
+    r0 = by * cx
+    l1 = cx * ay
+    r1 = cy * ax
+    l2 = ax * by
+    r2 = ay * bx
+    u = l0 - r0
+    v = l1 - r1
+    w = l2 - r2
+    eps = 3.3306690738754716e-16  # Shewchuk's (3u + 16u²) bound, as in _edge_sign
+    certain = ((abs(u) > eps * (abs(l0) + abs(r0))) & (abs(v) > eps * (abs(l1) + abs(r1)))
+               & (abs(w) > eps * (abs(l2) + abs(r2))))
+    if certain:
+        inside = ((u > 0.0) & (v > 0.0) & (w > 0.0)) | ((u < 0.0) & (v < 0.0) & (w < 0.0))
+    else:
+        su = _edge_sign(bx, by, cx, cy)
+        inside = su != 0.0 and _edge_sign(cx, cy, ax, ay) == su and _edge_sign(ax, ay, bx, by) == su
+    det = u + v + w
+    inv = 1.0 / det
+    depth = (u * az + v * bz + w * cz) * (sz * inv)
+    if inside & (det != 0.0) & (depth >= 0.0):
+        return depth, u * inv, v * inv, w * inv
+    return np.inf, 0.0, 0.0, 0.0
 
 
 @kernel(inner=True)
@@ -186,10 +210,40 @@ def _ray_setup(directions, r):
 
 
 # ------------------------------------------------------------------ traversals
+@kernel(inner=True)
+def _near_far(ix: float, iy: float, iz: float) -> tuple[int, int, int, int, int, int]:
+    """Columns of a row's near and far planes per axis for a ray with these direction signs
+    (Williams et al. 2005): the entry and exit of the slab test without its min/max."""
+    near_x = 0 if ix >= 0.0 else 3 * WIDTH
+    near_y = WIDTH if iy >= 0.0 else 4 * WIDTH
+    near_z = 2 * WIDTH if iz >= 0.0 else 5 * WIDTH
+    return near_x, near_y, near_z, 3 * WIDTH - near_x, 5 * WIDTH - near_y, 7 * WIDTH - near_z
+
+
+@kernel(inner=True)
+def _entry(rows: npt.NDArray[np.float32], row: int, j: int, ox: float, oy: float, oz: float, ix: float, iy: float, iz: float,
+           near_x: int, near_y: int, near_z: int, far_x: int, far_y: int, far_z: int, limit: float) -> float:
+    """Entry parameter of the ray into the box of child j of a row, −1 when it misses before ``limit``.
+
+    The exit is scaled by ``SLAB_SLACK`` so that the test's own rounding never culls a box the ray
+    touches; the empty box [+inf, −inf] of an unused slot gives entry +inf and exit −inf: a miss.
+    """
+    t0 = max((np.float64(rows[row, near_x + j]) - ox) * ix, (np.float64(rows[row, near_y + j]) - oy) * iy,
+             (np.float64(rows[row, near_z + j]) - oz) * iz, 0.0)
+    t1 = min((np.float64(rows[row, far_x + j]) - ox) * ix, (np.float64(rows[row, far_y + j]) - oy) * iy,
+             (np.float64(rows[row, far_z + j]) - oz) * iz) * SLAB_SLACK
+    return t0 if t0 <= min(t1, limit) else -1.0
+
+
 @kernel
-def _first_hits(origins, directions, order, corners, child_ref, child_box, t, face, bary):
-    """Nearest hit per ray: nearer child first, the farther pushed with its entry, pruned by the best t."""
-    stack = np.empty(STACK, np.int32)
+def _first_hits(origins: npt.NDArray[np.float64], directions: npt.NDArray[np.float64], order: npt.NDArray[np.int32], corners: npt.NDArray[np.float64],
+                rows: npt.NDArray[np.float32], refs: npt.NDArray[np.int32], t: npt.NDArray[np.float64], face: npt.NDArray[np.int32],
+                bary: npt.NDArray[np.float64]) -> int:
+    """Nearest hit per ray over the 4-wide layout (``_wide``): the four child boxes of a row are
+    slab-tested, the children hit are pushed farthest first (so the nearest is popped next) with
+    their entry parameters, and an entry beyond the best t found so far is dropped when popped."""
+    stack_ref = np.empty(STACK, np.int32)
+    stack_n = np.empty(STACK, np.int32)
     stack_t = np.empty(STACK)
     for i in range(order.shape[0]):
         r = order[i]
@@ -198,56 +252,47 @@ def _first_hits(origins, directions, order, corners, child_ref, child_box, t, fa
         if kz < 0:
             continue
         okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
+        near_x, near_y, near_z, far_x, far_y, far_z = _near_far(ix, iy, iz)
         best = np.inf
         best_slot = -1
         bu = bv = bw = 0.0
-        row = 0
-        top = 0
-        while True:
-            ta = _slab(child_box, row, 0, ox, oy, oz, ix, iy, iz, best)
-            tb = _slab(child_box, row, 6, ox, oy, oz, ix, iy, iz, best)
-            ra = child_ref[row, 0]
-            rb = child_ref[row, 2]
-            for side in range(2):
-                ref = ra if side == 0 else rb
-                if ref >= 0 or (ta if side == 0 else tb) == np.inf:
-                    continue
+        stack_ref[0] = 0
+        stack_n[0] = 0
+        stack_t[0] = 0.0
+        top = 1
+        while top > 0:
+            top -= 1
+            if stack_t[top] > best:
+                continue
+            ref = stack_ref[top]
+            if ref < 0:
                 first = -1 - ref
-                for slot in range(first, first + child_ref[row, 2 * side + 1]):
-                    s, hit, u, v, w = _watertight(corners, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)
+                for slot in range(first, first + stack_n[top]):
+                    hit, u, v, w = _watertight_depth(corners, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz)
                     if hit < best:
                         best = hit
                         best_slot = slot
                         bu, bv, bw = u, v, w
-            go_a = ra >= 0 and ta <= best and ta < np.inf
-            go_b = rb >= 0 and tb <= best and tb < np.inf
-            if go_a and go_b:
-                if top + 1 > STACK:
-                    return STACK_OVERFLOW
-                if ta <= tb:
-                    row = ra
-                    stack[top] = rb
-                    stack_t[top] = tb
-                else:
-                    row = rb
-                    stack[top] = ra
-                    stack_t[top] = ta
+                continue
+            row = ref
+            if top + WIDTH > STACK:
+                return STACK_OVERFLOW
+            limit = best * SLAB_SLACK
+            base = top
+            for j in range(WIDTH):
+                t0 = _entry(rows, row, j, ox, oy, oz, ix, iy, iz, near_x, near_y, near_z, far_x, far_y, far_z, limit)
+                if t0 < 0.0:
+                    continue
+                k = top
+                while k > base and stack_t[k - 1] < t0:  # keep the new entries farthest first
+                    stack_t[k] = stack_t[k - 1]
+                    stack_ref[k] = stack_ref[k - 1]
+                    stack_n[k] = stack_n[k - 1]
+                    k -= 1
+                stack_t[k] = t0
+                stack_ref[k] = refs[row, REF + j]
+                stack_n[k] = refs[row, COUNT + j]
                 top += 1
-                continue
-            if go_a:
-                row = ra
-                continue
-            if go_b:
-                row = rb
-                continue
-            row = -1
-            while top > 0:
-                top -= 1
-                if stack_t[top] <= best:  # (pushed entries are finite)
-                    row = stack[top]
-                    break
-            if row < 0:
-                break
         if best_slot >= 0:
             t[r] = best
             face[r] = best_slot
@@ -258,32 +303,61 @@ def _first_hits(origins, directions, order, corners, child_ref, child_box, t, fa
 
 
 @kernel
-def _crossings(origins, directions, axes, order, corners, child_ref, child_box, signed, counts):
-    """Per ray, the number of triangles crossed at t >= 0, or with ``signed`` their sum of σ.
-
-    With ``axes`` (non-empty; ``directions`` is then ignored) ray q is axis-parallel: ``axes[q]``
-    is 2k for +e_k, 2k + 1 for −e_k.  Its frame needs no shear and its box test no arithmetic:
-    the ray's two fixed coordinates inside the box's range and the box reaching beyond the origin.
-    """
+def _crossings(origins: npt.NDArray[np.float64], directions: npt.NDArray[np.float64], order: npt.NDArray[np.int32], corners: npt.NDArray[np.float64],
+               rows: npt.NDArray[np.float32], refs: npt.NDArray[np.int32], signed: bool, counts: npt.NDArray[np.int32]) -> int:
+    """Per ray, the number of triangles crossed at t >= 0, or with ``signed`` their sum of σ,
+    over the 4-wide layout (every child box the ray meets is entered; order does not matter)."""
     stack = np.empty(STACK, np.int32)
-    aligned = axes.shape[0] > 0
     for i in range(order.shape[0]):
         r = order[i]
         ox, oy, oz = origins[r, 0], origins[r, 1], origins[r, 2]
-        forward = True
-        ix = iy = iz = 0.0
-        if aligned:
-            kz = axes[r] // 2
-            forward = axes[r] % 2 == 0
-            kx = (kz + 1) % 3
-            ky = (kx + 1) % 3
-            if not forward:
-                kx, ky = ky, kx
-            sx, sy, sz = 0.0, 0.0, (1.0 if forward else -1.0)
-        else:
-            ix, iy, iz, kx, ky, kz, sx, sy, sz = _ray_setup(directions, r)
-            if kz < 0:
-                continue
+        ix, iy, iz, kx, ky, kz, sx, sy, sz = _ray_setup(directions, r)
+        if kz < 0:
+            continue
+        okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
+        near_x, near_y, near_z, far_x, far_y, far_z = _near_far(ix, iy, iz)
+        total = 0.0
+        stack[0] = 0
+        top = 1
+        while top > 0:
+            top -= 1
+            row = stack[top]
+            if top + WIDTH > STACK:
+                return STACK_OVERFLOW
+            for j in range(WIDTH):
+                if _entry(rows, row, j, ox, oy, oz, ix, iy, iz, near_x, near_y, near_z, far_x, far_y, far_z,
+                          np.inf) < 0.0:
+                    continue
+                ref = refs[row, REF + j]
+                if ref >= 0:
+                    stack[top] = ref
+                    top += 1
+                else:
+                    total += _leaf_crossings(corners, -1 - ref, refs[row, COUNT + j], okx, oky, okz,
+                                             kx, ky, kz, sx, sy, sz, signed)
+        counts[r] = np.int32(total)
+    return OK
+
+
+@kernel
+def _axis_crossings(origins: npt.NDArray[np.float64], axes: npt.NDArray[np.int32], order: npt.NDArray[np.int32], corners: npt.NDArray[np.float64],
+                    child_ref: npt.NDArray[np.int32], child_box: npt.NDArray[np.float32], counts: npt.NDArray[np.int32]) -> int:
+    """Per point, the signed crossings (Σσ) of the axis-parallel ray ``axes[q]`` from it: 2k for
+    +e_k, 2k + 1 for −e_k, over the binary packed rows (``_build._pack_nodes``: both children's
+    float32 boxes and references in one 64-byte row).  Its frame needs no shear and its box test
+    no arithmetic: the ray's two fixed coordinates inside the box's range and the box reaching
+    beyond the origin.  (On the 4-wide rows it was 10–20% slower: a wide node tests all four
+    boxes where the binary descent stops after two.)"""
+    stack = np.empty(STACK, np.int32)
+    for i in range(order.shape[0]):
+        r = order[i]
+        kz = axes[r] // 2
+        forward = axes[r] % 2 == 0
+        kx = (kz + 1) % 3
+        ky = (kx + 1) % 3
+        if not forward:
+            kx, ky = ky, kx
+        sz = 1.0 if forward else -1.0
         okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
         total = 0.0
         stack[0] = 0
@@ -293,13 +367,10 @@ def _crossings(origins, directions, axes, order, corners, child_ref, child_box, 
             row = stack[top]
             for side in range(2):
                 off = 6 * side
-                if aligned:
-                    if not (child_box[row, off + kx] <= okx <= child_box[row, off + 3 + kx]
-                            and child_box[row, off + ky] <= oky <= child_box[row, off + 3 + ky]):
-                        continue
-                    if (child_box[row, off + 3 + kz] < okz) if forward else (child_box[row, off + kz] > okz):
-                        continue
-                elif _slab(child_box, row, off, ox, oy, oz, ix, iy, iz, np.inf) == np.inf:
+                if not (child_box[row, off + kx] <= okx <= child_box[row, off + 3 + kx]
+                        and child_box[row, off + ky] <= oky <= child_box[row, off + 3 + ky]):
+                    continue
+                if (child_box[row, off + 3 + kz] < okz) if forward else (child_box[row, off + kz] > okz):
                     continue
                 ref = child_ref[row, 2 * side]
                 if ref >= 0:
@@ -309,6 +380,6 @@ def _crossings(origins, directions, axes, order, corners, child_ref, child_box, 
                     top += 1
                     continue
                 total += _leaf_crossings(corners, -1 - ref, child_ref[row, 2 * side + 1], okx, oky, okz,
-                                         kx, ky, kz, sx, sy, sz, signed)
+                                         kx, ky, kz, 0.0, 0.0, sz, True)
         counts[r] = np.int32(total)
     return OK
