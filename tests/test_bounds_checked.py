@@ -36,6 +36,7 @@ BOUNDS_CHECKED_TESTS = {
     "spatial": [
         "tests/test_spatial.py::test_rays_through_vertices_and_edges_cross_a_closed_surface_exactly_once_or_evenly",
         "tests/test_spatial.py::test_first_hit_through_a_vertex_or_edge_is_that_point",
+        "tests/test_spatial_wide.py::test_one_leaf_and_partly_filled_rows_answer_like_brute_force",
     ],
 }
 """The tests run with bounds checking, by area: a few small ones that reach the area's kernels.
