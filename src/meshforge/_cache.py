@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
 import numpy as np
+from numpy.typing import NDArray
+
+_T = TypeVar("_T")
+_A = TypeVar("_A", bound="NDArray[Any]")
 
 
-def readonly(array: np.ndarray) -> np.ndarray:
+def readonly(array: _A) -> _A:
     """``array`` itself, marked read-only."""
     array.flags.writeable = False
     return array
@@ -19,10 +26,11 @@ class Cached:
     """
 
     __slots__ = ()
+    _cache: dict[str, object]  # set by each subclass's constructor
 
-    def _cached(self, key, compute):
+    def _cached(self, key: str, compute: Callable[[], _T]) -> _T:
         try:
-            return self._cache[key]
+            return cast(_T, self._cache[key])  # the value ``compute`` made for this key
         except KeyError:
             value = compute()
             if isinstance(value, np.ndarray):

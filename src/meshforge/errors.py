@@ -12,6 +12,14 @@ from __future__ import annotations
 
 import math
 
+TYPE_CHECKING = False  # typing's flag without importing typing (this module must stay light)
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Iterable
+    from typing import SupportsFloat
+
+    from numpy.typing import ArrayLike
+
 __all__ = [
     "MeshError",
     "ParameterError",
@@ -31,7 +39,7 @@ __all__ = [
 _LIST_AT_MOST = 10
 
 
-def _list_elements(elements) -> str:
+def _list_elements(elements: ArrayLike) -> str:
     """``"3 (4, 17, 90)"`` for up to ten elements, ``"12 (4, 17, …)"`` beyond."""
     import numpy as np
 
@@ -61,7 +69,8 @@ class MeshIOError(MeshError, OSError):
     formats) locate the fault; either may be ``None``.
     """
 
-    def __init__(self, path, message: str, *, line: int | None = None, offset: int | None = None):
+    def __init__(self, path: str | os.PathLike[str], message: str, *, line: int | None = None,
+                 offset: int | None = None) -> None:
         self.path = str(path)
         self.line = line
         self.offset = offset
@@ -74,7 +83,7 @@ class MeshIOError(MeshError, OSError):
         super().__init__(f"{where}: {message}")
 
     def __str__(self) -> str:  # OSError's __str__ would print errno fields
-        return self.args[0]
+        return str(self.args[0])
 
 
 class NotTriangleMeshError(MeshError, ValueError):
@@ -90,7 +99,7 @@ class NonManifoldError(MeshError, ValueError):
 
     what = "non-manifold elements"
 
-    def __init__(self, elements, hint: str = "run `meshforge repair` to fix it"):
+    def __init__(self, elements: ArrayLike, hint: str = "run `meshforge repair` to fix it") -> None:
         import numpy as np
 
         self.elements = np.asarray(elements)
@@ -115,7 +124,7 @@ class InconsistentOrientationError(NonManifoldError):
 
     what = "inconsistently oriented edges (both faces run the same way)"
 
-    def __init__(self, elements, hint: str = "run `meshforge orient` to fix it"):
+    def __init__(self, elements: ArrayLike, hint: str = "run `meshforge orient` to fix it") -> None:
         super().__init__(elements, hint)
 
 
@@ -124,7 +133,7 @@ class DegenerateFaceError(NonManifoldError):
 
     what = "degenerate faces (a vertex repeated within the face)"
 
-    def __init__(self, elements, hint: str = "run `meshforge repair` to remove them"):
+    def __init__(self, elements: ArrayLike, hint: str = "run `meshforge repair` to remove them") -> None:
         super().__init__(elements, hint)
 
 
@@ -141,7 +150,8 @@ class MissingDependencyError(MeshError, ImportError):
     """An optional package a function needs is not installed; the message names the pip extra."""
 
 
-def check_interval(name: str, value, *, names: str = "low, high") -> tuple[float, float]:
+def check_interval(name: str, value: Iterable[SupportsFloat | str], *,
+                   names: str = "low, high") -> tuple[float, float]:
     """``value`` as two finite floats ``(low, high)`` with low < high, or :class:`ParameterError`
     naming ``name``, the value and what is accepted (``names`` names the two ends)."""
     try:
@@ -154,7 +164,7 @@ def check_interval(name: str, value, *, names: str = "low, high") -> tuple[float
     return low, high
 
 
-def check_real(name: str, value, *, minimum: float | None = None, exclusive: bool = False,
+def check_real(name: str, value: SupportsFloat | str, *, minimum: float | None = None, exclusive: bool = False,
                maximum: float | None = None) -> float:
     """``value`` as a finite float, or :class:`ParameterError` naming ``name``, the value and the range.
 

@@ -12,24 +12,38 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from types import MappingProxyType
+from enum import Enum
+from typing import TYPE_CHECKING, Any, Final, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ._cache import Cached
 from ._cache import readonly as _readonly
 from .errors import InvalidMeshError, NotTriangleMeshError
+
+if TYPE_CHECKING:
+    from .halfedge import HalfEdges
 
 __all__ = ["Mesh", "INDEX_DTYPE"]
 
 INDEX_DTYPE = np.int32
 _INDEX_LIMIT = np.iinfo(INDEX_DTYPE).max
 
-_KEEP = object()
+class _Keep(Enum):
+    """The default of :meth:`Mesh.copy_with`'s attribute arguments: keep them where they still fit."""
+
+    KEEP = "keep"
+
+
+_KEEP: Final = _Keep.KEEP
+_Attributes = Mapping[str, ArrayLike]
+_Vertices = NDArray[Any] | Sequence[Sequence[float]]
 NORMAL_ATTRIBUTES = ("normal", "normals")
 """Vertex and corner attributes holding normals: :meth:`Mesh.moved` drops them."""
 
 
-def _as_index_array(values, what: str) -> np.ndarray:
+def _as_index_array(values: ArrayLike, what: str) -> NDArray[np.int32]:
     array = np.asarray(values)
     if array.size == 0:
         return np.zeros(array.shape, dtype=INDEX_DTYPE)
@@ -43,7 +57,7 @@ def _as_index_array(values, what: str) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=INDEX_DTYPE)
 
 
-def _ragged_to_csr(faces: Sequence) -> tuple[np.ndarray, np.ndarray]:
+def _ragged_to_csr(faces: Sequence[Sequence[int]]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     degrees = np.fromiter((len(f) for f in faces), dtype=np.int64, count=len(faces))
     offsets = np.zeros(len(faces) + 1, dtype=np.int64)
     np.cumsum(degrees, out=offsets[1:])
@@ -80,16 +94,16 @@ class Mesh(Cached):
 
     def __init__(
         self,
-        vertices,
-        faces=None,
+        vertices: ArrayLike,
+        faces: ArrayLike | Sequence[Sequence[int]] | None = None,
         *,
-        face_offsets=None,
-        vertex_attributes: Mapping | None = None,
-        face_attributes: Mapping | None = None,
-        corner_attributes: Mapping | None = None,
+        face_offsets: ArrayLike | None = None,
+        vertex_attributes: Mapping[str, ArrayLike] | None = None,
+        face_attributes: Mapping[str, ArrayLike] | None = None,
+        corner_attributes: Mapping[str, ArrayLike] | None = None,
         allow_degenerate_faces: bool = False,
-    ):
-        self._cache: dict = {}
+    ) -> None:
+        self._cache: dict[str, object] = {}
         self._vertices = _readonly(self._check_vertices(vertices))
         indices, offsets = self._faces_to_csr(faces, face_offsets)
         self._face_indices = _readonly(indices)
@@ -101,7 +115,7 @@ class Mesh(Cached):
 
     # ------------------------------------------------------------------ construction checks
     @staticmethod
-    def _check_vertices(vertices) -> np.ndarray:
+    def _check_vertices(vertices: ArrayLike) -> NDArray[np.float64]:
         try:
             array = np.array(vertices, dtype=np.float64, copy=True)
         except (TypeError, ValueError) as error:
@@ -119,7 +133,8 @@ class Mesh(Cached):
             )
         return array
 
-    def _faces_to_csr(self, faces, face_offsets) -> tuple[np.ndarray, np.ndarray]:
+    def _faces_to_csr(self, faces: ArrayLike | Sequence[Sequence[int]] | None,
+                      face_offsets: ArrayLike | None) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
         if face_offsets is not None:
             indices = _as_index_array(faces if faces is not None else [], "face indices").ravel()
             offsets = np.asarray(face_offsets)
@@ -133,6 +148,7 @@ class Mesh(Cached):
             return indices, _as_index_array(offsets, "face offsets")
         if faces is None:
             return np.zeros(0, INDEX_DTYPE), np.zeros(1, INDEX_DTYPE)
+        dense: NDArray[Any] | None
         if isinstance(faces, np.ndarray) or (
             isinstance(faces, Sequence) and len(faces) > 0 and not isinstance(faces[0], (Sequence, np.ndarray))
         ):
@@ -145,7 +161,7 @@ class Mesh(Cached):
             if dense is not None and dense.dtype == object:
                 dense = None
             if dense is None:
-                flat, offsets = _ragged_to_csr(faces)
+                flat, offsets = _ragged_to_csr(faces)  # type: ignore[arg-type]  # a ragged sequence of sequences
                 return _as_index_array(flat, "face indices"), _as_index_array(offsets, "face offsets")
         if dense.size == 0:
             return np.zeros(0, INDEX_DTYPE), np.zeros(1, INDEX_DTYPE)
@@ -189,8 +205,9 @@ class Mesh(Cached):
                 )
 
     @staticmethod
-    def _check_attributes(attributes: Mapping | None, count: int, kind: str) -> Mapping:
-        checked = {}
+    def _check_attributes(attributes: Mapping[str, ArrayLike] | None, count: int,
+                          kind: str) -> Mapping[str, NDArray[Any]]:
+        checked: dict[str, NDArray[Any]] = {}
         for name, values in (attributes or {}).items():
             array = np.array(values, copy=True)
             if array.ndim == 0 or array.shape[0] != count:
@@ -203,17 +220,17 @@ class Mesh(Cached):
 
     # ------------------------------------------------------------------ basic arrays
     @property
-    def vertices(self) -> np.ndarray:
+    def vertices(self) -> NDArray[np.float64]:
         """(V, 3) float64 vertex positions (read-only)."""
         return self._vertices
 
     @property
-    def face_indices(self) -> np.ndarray:
+    def face_indices(self) -> NDArray[np.int32]:
         """(C,) int32: the corners of all faces, face after face (read-only)."""
         return self._face_indices
 
     @property
-    def face_offsets(self) -> np.ndarray:
+    def face_offsets(self) -> NDArray[np.int32]:
         """(F+1,) int32: face ``f`` owns corners ``face_offsets[f]:face_offsets[f+1]``."""
         return self._face_offsets
 
@@ -230,19 +247,19 @@ class Mesh(Cached):
         return len(self._face_indices)
 
     @property
-    def vertex_attributes(self) -> Mapping[str, np.ndarray]:
+    def vertex_attributes(self) -> Mapping[str, NDArray[Any]]:
         return self._vertex_attributes
 
     @property
-    def face_attributes(self) -> Mapping[str, np.ndarray]:
+    def face_attributes(self) -> Mapping[str, NDArray[Any]]:
         return self._face_attributes
 
     @property
-    def corner_attributes(self) -> Mapping[str, np.ndarray]:
+    def corner_attributes(self) -> Mapping[str, NDArray[Any]]:
         return self._corner_attributes
 
     @property
-    def face_degrees(self) -> np.ndarray:
+    def face_degrees(self) -> NDArray[np.int32]:
         """(F,) number of corners of each face."""
         return self._cached("face_degrees", lambda: np.diff(self._face_offsets).astype(INDEX_DTYPE))
 
@@ -250,7 +267,7 @@ class Mesh(Cached):
     def uniform_degree(self) -> int | None:
         """k when every face has k corners, else ``None`` (also ``None`` without faces)."""
 
-        def compute():
+        def compute() -> int | None:
             d = self.face_degrees
             return int(d[0]) if len(d) and np.all(d == d[0]) else None
 
@@ -265,7 +282,7 @@ class Mesh(Cached):
         return self.uniform_degree == 4
 
     @property
-    def faces(self) -> np.ndarray:
+    def faces(self) -> NDArray[np.int32]:
         """Dense (F, k) int32 view of the faces when all have degree k.
 
         Raises ``InvalidMeshError`` for mixed polygons: use ``face_indices``/``face_offsets``,
@@ -283,7 +300,7 @@ class Mesh(Cached):
         return self._face_indices.reshape(-1, k)
 
     @property
-    def triangles(self) -> np.ndarray:
+    def triangles(self) -> NDArray[np.int32]:
         """(F, 3) int32 faces; raises :class:`NotTriangleMeshError` for polygon meshes."""
         if not self.is_triangle_mesh and self.n_faces:
             raise NotTriangleMeshError(
@@ -293,26 +310,26 @@ class Mesh(Cached):
             )
         return self.faces
 
-    def face(self, f: int) -> np.ndarray:
+    def face(self, f: int) -> NDArray[np.int32]:
         """Vertex indices of face ``f``."""
         return self._face_indices[self._face_offsets[f] : self._face_offsets[f + 1]]
 
-    def polygons(self) -> list[np.ndarray]:
+    def polygons(self) -> list[NDArray[np.int32]]:
         """The faces as a list of index arrays (a Python object per face: for small meshes)."""
         return np.split(self._face_indices, self._face_offsets[1:-1])
 
     @property
-    def corner_faces(self) -> np.ndarray:
+    def corner_faces(self) -> NDArray[np.int32]:
         """(C,) the face that owns each corner."""
         return self._cached(
             "corner_faces", lambda: np.repeat(np.arange(self.n_faces, dtype=INDEX_DTYPE), self.face_degrees)
         )
 
     @property
-    def corner_next(self) -> np.ndarray:
+    def corner_next(self) -> NDArray[np.int32]:
         """(C,) the next corner of the same face (cyclically)."""
 
-        def compute():
+        def compute() -> NDArray[np.int32]:
             nxt = np.arange(1, self.n_corners + 1, dtype=INDEX_DTYPE)
             ends = self._face_offsets[1:] - 1
             nxt[ends] = self._face_offsets[:-1]
@@ -320,7 +337,7 @@ class Mesh(Cached):
 
         return self._cached("corner_next", compute)
 
-    def degenerate_faces(self) -> np.ndarray:
+    def degenerate_faces(self) -> NDArray[np.intp] | NDArray[np.int32]:
         """Indices of faces that use a vertex more than once (int64; int32 for mixed degrees)."""
         from .halfedge import degenerate_face_flags
 
@@ -328,7 +345,7 @@ class Mesh(Cached):
         faces = np.flatnonzero(degenerate_face_flags(self._face_indices, spans, self.n_vertices))
         return faces if self.uniform_degree is not None else faces.astype(INDEX_DTYPE)
 
-    def duplicate_faces(self) -> np.ndarray:
+    def duplicate_faces(self) -> NDArray[np.int32]:
         """Indices (int32, increasing) of the faces with the same vertices as an earlier face.
 
         Faces are compared as vertex multisets (any rotation or orientation); the first of
@@ -337,7 +354,7 @@ class Mesh(Cached):
         from ._kernels import repeated_rows
 
         degrees = self.face_degrees
-        found = []
+        found: list[NDArray[np.intp]] = []
         for degree in np.flatnonzero(np.bincount(degrees)):
             faces = np.flatnonzero(degrees == degree)
             if len(faces) < 2:
@@ -348,10 +365,10 @@ class Mesh(Cached):
 
     # ------------------------------------------------------------------ derived geometry
     @property
-    def face_vector_areas(self) -> np.ndarray:
+    def face_vector_areas(self) -> NDArray[np.float64]:
         """(F, 3) vector areas ½ Σ p_i × p_{i+1}: normal direction times area, exact for any polygon."""
 
-        def compute():
+        def compute() -> NDArray[np.float64]:
             if self.n_faces == 0:
                 return np.zeros((0, 3))
             if self.uniform_degree == 3:  # the same sums: the first corner's two cross products are zero
@@ -367,15 +384,16 @@ class Mesh(Cached):
         return self._cached("face_vector_areas", compute)
 
     @property
-    def face_areas(self) -> np.ndarray:
+    def face_areas(self) -> NDArray[np.float64]:
         """(F,) face areas (of the vector area: exact for planar polygons)."""
-        return self._cached("face_areas", lambda: np.linalg.norm(self.face_vector_areas, axis=1))
+        return self._cached("face_areas", lambda: cast("NDArray[np.float64]",  # norm is untyped
+                                                       np.linalg.norm(self.face_vector_areas, axis=1)))
 
     @property
-    def face_normals(self) -> np.ndarray:
+    def face_normals(self) -> NDArray[np.float64]:
         """(F, 3) unit face normals; zero for degenerate (zero-area) faces instead of NaN."""
 
-        def compute():
+        def compute() -> NDArray[np.float64]:
             areas = self.face_areas
             normals = np.zeros_like(self.face_vector_areas)
             ok = areas > 0
@@ -392,7 +410,7 @@ class Mesh(Cached):
     def volume(self) -> float:
         """Signed enclosed volume Σ_f (c_f · A_f)/3 (meaningful for closed, consistently oriented meshes)."""
 
-        def compute():
+        def compute() -> float:
             if self.n_faces == 0:
                 return 0.0
             origin = self._vertices.mean(axis=0) if self.n_vertices else np.zeros(3)
@@ -402,10 +420,10 @@ class Mesh(Cached):
         return self._cached("volume", compute)
 
     @property
-    def bounds(self) -> np.ndarray:
+    def bounds(self) -> NDArray[np.float64]:
         """(2, 3) axis-aligned bounding box [min, max] of the vertices (zeros when empty)."""
 
-        def compute():
+        def compute() -> NDArray[np.float64]:
             if self.n_vertices == 0:
                 return np.zeros((2, 3))
             return np.stack([self._vertices.min(axis=0), self._vertices.max(axis=0)])
@@ -418,16 +436,16 @@ class Mesh(Cached):
         return float(np.linalg.norm(b[1] - b[0]))
 
     @property
-    def edges(self) -> np.ndarray:
+    def edges(self) -> NDArray[np.int32]:
         """(E, 2) int32 unique undirected edges, each as (min, max), sorted."""
-        return self._cached("edges", lambda: self._edge_data("edges"))
+        return self._cached("edges", lambda: cast("NDArray[np.int32]", self._edge_data("edges")))
 
     @property
-    def corner_edges(self) -> np.ndarray:
+    def corner_edges(self) -> NDArray[np.int32]:
         """(C,) the edge (row of :attr:`edges`) from each corner to the next corner of its face."""
-        return self._cached("corner_edges", lambda: self._edge_data("corner_edges"))
+        return self._cached("corner_edges", lambda: cast("NDArray[np.int32]", self._edge_data("corner_edges")))
 
-    def _edge_data(self, key: str) -> np.ndarray:
+    def _edge_data(self, key: str) -> object:
         """Fill the edge caches (edges, corner_edges, edge_corners) in one pass and return the one asked for."""
         corner_edge, edges, offsets, corners = _number_edges(self._face_indices, self.corner_next, self.n_vertices)
         self._cache.update(edges=_readonly(edges), corner_edges=_readonly(corner_edge),
@@ -435,24 +453,26 @@ class Mesh(Cached):
         return self._cache[key]
 
     @property
-    def edge_corners(self) -> tuple[np.ndarray, np.ndarray]:
+    def edge_corners(self) -> tuple[NDArray[np.int64], NDArray[np.int32]]:
         """CSR ``(offsets (E+1,), corners (C,))``: the face corners whose side runs along each edge.
 
         ``corners[offsets[e]:offsets[e+1]]`` lists them in corner order; their count is the
         number of faces at the edge (1 boundary, 2 manifold, more: non-manifold).
         """
-        return self._cached("edge_corners", lambda: self._edge_data("edge_corners"))
+        return self._cached("edge_corners", lambda: cast("tuple[NDArray[np.int64], NDArray[np.int32]]",
+                                                         self._edge_data("edge_corners")))
 
     @property
-    def edge_lengths(self) -> np.ndarray:
+    def edge_lengths(self) -> NDArray[np.float64]:
         """(E,) lengths of :attr:`edges`."""
         return self._cached(
             "edge_lengths",
-            lambda: np.linalg.norm(self._vertices[self.edges[:, 1]] - self._vertices[self.edges[:, 0]], axis=1),
+            lambda: cast("NDArray[np.float64]",  # norm is untyped
+                         np.linalg.norm(self._vertices[self.edges[:, 1]] - self._vertices[self.edges[:, 0]], axis=1)),
         )
 
     @property
-    def halfedges(self):
+    def halfedges(self) -> HalfEdges:
         """The :class:`~meshforge.halfedge.HalfEdges` connectivity (built once, cached).
 
         Raises a :class:`~meshforge.errors.NonManifoldError` subclass when the faces cannot be
@@ -463,7 +483,7 @@ class Mesh(Cached):
         return self._cached("halfedges", lambda: HalfEdges.from_mesh(self))
 
     # ------------------------------------------------------------------ new meshes from this one
-    def moved(self, vertices) -> "Mesh":
+    def moved(self, vertices: _Vertices) -> Mesh:
         """This mesh with new vertex positions (same faces); the normal attributes (``"normal"``,
         ``"normals"``), which moving makes wrong, are dropped and every other attribute is kept."""
         return self.copy_with(vertices=vertices,
@@ -475,14 +495,14 @@ class Mesh(Cached):
     def copy_with(
         self,
         *,
-        vertices=None,
-        faces=None,
-        face_offsets=None,
-        vertex_attributes=_KEEP,
-        face_attributes=_KEEP,
-        corner_attributes=_KEEP,
+        vertices: _Vertices | None = None,
+        faces: ArrayLike | Sequence[Sequence[int]] | None = None,
+        face_offsets: ArrayLike | None = None,
+        vertex_attributes: _Attributes | None | _Keep = _KEEP,
+        face_attributes: _Attributes | None | _Keep = _KEEP,
+        corner_attributes: _Attributes | None | _Keep = _KEEP,
         allow_degenerate_faces: bool = False,
-    ) -> "Mesh":
+    ) -> Mesh:
         """A new mesh with some parts replaced; this one is not changed.
 
         Attributes are kept where they still fit: vertex attributes when the vertex count is
@@ -515,7 +535,9 @@ class Mesh(Cached):
     _TOPOLOGY_CACHE = ("face_degrees", "uniform_degree", "edges", "corner_edges", "edge_corners",
                        "corner_faces", "corner_next", "halfedges")
 
-    def _with_same_faces(self, vertices, vertex_attributes, face_attributes, corner_attributes) -> "Mesh":
+    def _with_same_faces(self, vertices: ArrayLike, vertex_attributes: Mapping[str, ArrayLike] | None,
+                         face_attributes: Mapping[str, ArrayLike] | None,
+                         corner_attributes: Mapping[str, ArrayLike] | None) -> Mesh:
         """New positions on the same faces: the face checks already passed, and connectivity caches
         (edges, half-edges …) depend on the faces only, so both carry over."""
         mesh = object.__new__(Mesh)
@@ -530,7 +552,7 @@ class Mesh(Cached):
                                    else self._check_attributes(corner_attributes, mesh.n_corners, "corner"))
         return mesh
 
-    def triangulate(self, *, method: str = "auto") -> "Mesh":
+    def triangulate(self, *, method: str = "auto") -> Mesh:
         """Split every polygon into triangles; triangle meshes are returned unchanged.
 
         ``method="auto"``: quads are cut along their shorter diagonal and larger convex polygons
@@ -593,7 +615,7 @@ class Mesh(Cached):
             allow_degenerate_faces=True,
         )
 
-    def _folding_polygons(self, corners: np.ndarray, n_tris: np.ndarray) -> np.ndarray:
+    def _folding_polygons(self, corners: NDArray[np.int64], n_tris: NDArray[np.int64]) -> NDArray[np.intp]:
         """Polygons (of more than three corners) whose chosen triangles fold: a triangle whose
         normal points against the polygon's vector area (Newell), i.e. a reflex corner was cut."""
         p = self._vertices[self._face_indices]
@@ -611,7 +633,8 @@ class Mesh(Cached):
     # ------------------------------------------------------------------ display
     def __repr__(self) -> str:
         k = self.uniform_degree
-        kind = {3: "triangles", 4: "quads"}.get(k, "polygons") if self.n_faces else "faces"
+        names: dict[int | None, str] = {3: "triangles", 4: "quads"}
+        kind = names.get(k, "polygons") if self.n_faces else "faces"
         attrs = [f"{where}:{name}" for where, table in (
             ("v", self._vertex_attributes), ("f", self._face_attributes), ("c", self._corner_attributes))
             for name in table]
@@ -625,7 +648,9 @@ class Mesh(Cached):
         return notebook_html(self)
 
 
-def _number_edges(face_indices: np.ndarray, corner_next: np.ndarray, n_vertices: int, *, pack: bool = True):
+def _number_edges(face_indices: NDArray[np.int32], corner_next: NDArray[np.int32], n_vertices: int, *,
+                  pack: bool = True) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int64],
+                                              NDArray[np.int32]]:
     """Number the undirected edges of the corners' sides (corner c → its next corner).
 
     Each side gets the key min·V + max; the edges are the distinct keys in increasing order
