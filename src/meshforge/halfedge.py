@@ -23,9 +23,10 @@ Each error lists every offending element (``error.elements``, ``error.count``).
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ._cache import Cached
 from ._cache import readonly as _readonly
@@ -41,6 +42,9 @@ from .errors import (
     NotTriangleMeshError,
 )
 
+if TYPE_CHECKING:
+    from .mesh import Mesh
+
 __all__ = ["HalfEdges", "Components", "degenerate_face_flags"]
 
 _INDEX = np.int32
@@ -55,24 +59,25 @@ class Components(NamedTuple):
     numbered in the order of their smallest face; isolated vertices have label −1.
     """
 
-    count: int
-    face_labels: np.ndarray
-    vertex_labels: np.ndarray
+    count: int  # type: ignore[assignment]  # the field shadows tuple.count, a public name
+    face_labels: NDArray[np.int32]
+    vertex_labels: NDArray[np.int32]
 
 
-def _readonly_view(array) -> np.ndarray:
+def _readonly_view(array: ArrayLike) -> NDArray[np.int32]:
     """A read-only int32 view (Mesh arrays are read-only: kernels then compile one signature)."""
     view = np.ascontiguousarray(array, dtype=_INDEX).view()
     view.flags.writeable = False
     return view
 
 
-def _edge_pairs(he_to, edges) -> np.ndarray:
+def _edge_pairs(he_to: NDArray[np.int32], edges: NDArray[np.int32]) -> NDArray[np.int32]:
     """(k, 2) (smaller, larger) vertex pairs of ``edges`` (half-edge 2e runs from smaller to larger)."""
     return np.stack([he_to[2 * edges + 1], he_to[2 * edges]], axis=1)
 
 
-def degenerate_face_flags(face_indices, face_offsets, n_vertices: int) -> np.ndarray:
+def degenerate_face_flags(face_indices: ArrayLike, face_offsets: ArrayLike | None,
+                          n_vertices: int) -> NDArray[np.bool_]:
     """(F,) True for the faces that use a vertex more than once.
 
     ``face_offsets=None`` means triangles (three corners a face).  Faces of one degree k are
@@ -82,7 +87,8 @@ def degenerate_face_flags(face_indices, face_offsets, n_vertices: int) -> np.nda
     face_indices = np.asarray(face_indices)
     if face_offsets is None:
         rows = face_indices.reshape(-1, 3)
-        return (rows[:, 0] == rows[:, 1]) | (rows[:, 1] == rows[:, 2]) | (rows[:, 0] == rows[:, 2])
+        return cast("NDArray[np.bool_]",  # ndarray.__eq__ is typed as returning Any
+                    (rows[:, 0] == rows[:, 1]) | (rows[:, 1] == rows[:, 2]) | (rows[:, 0] == rows[:, 2]))
     degrees = np.diff(np.asarray(face_offsets))
     n_faces = len(degrees)
     if n_faces == 0:
@@ -92,7 +98,7 @@ def degenerate_face_flags(face_indices, face_offsets, n_vertices: int) -> np.nda
         if rows.shape[1] == 3:
             return degenerate_face_flags(face_indices, None, n_vertices)
         rows = np.sort(rows, axis=1)
-        return (rows[:, 1:] == rows[:, :-1]).any(axis=1)
+        return cast("NDArray[np.bool_]", (rows[:, 1:] == rows[:, :-1]).any(axis=1))  # __eq__: Any
     n = np.int64(max(int(n_vertices), 1))
     keys = np.repeat(np.arange(n_faces, dtype=np.int64), degrees) * n + face_indices
     keys.sort()
@@ -101,12 +107,12 @@ def degenerate_face_flags(face_indices, face_offsets, n_vertices: int) -> np.nda
     return flags
 
 
-def _all_triangles(face_offsets) -> bool:
+def _all_triangles(face_offsets: NDArray[np.int32]) -> bool:
     """True when every face has three corners (the build then passes ``face_offsets=None``)."""
     return bool(np.all(np.diff(face_offsets) == 3))
 
 
-def _connect(face_indices, face_offsets, n_vertices: int) -> dict:
+def _connect(face_indices: NDArray[np.int32], face_offsets: NDArray[np.int32] | None, n_vertices: int) -> dict[str, NDArray[np.int32]]:
     """The half-edge arrays of checked CSR faces (``face_offsets=None``: all triangles), as
     keyword arguments of :class:`HalfEdges`; raises the errors of the module docstring in order."""
     degenerate = np.flatnonzero(degenerate_face_flags(face_indices, face_offsets, n_vertices))
@@ -156,8 +162,9 @@ class HalfEdges(Cached):
     __slots__ = ("_he_to", "_he_next", "_he_prev", "_he_face", "_vertex_he", "_face_he",
                  "_corner_he", "_face_offsets", "_valence", "_n_vertices", "_cache")
 
-    def __init__(self, *, he_to_vertex, he_next, he_prev, he_face, vertex_he, face_he, corner_halfedge,
-                 face_offsets, valence):
+    def __init__(self, *, he_to_vertex: NDArray[np.int32], he_next: NDArray[np.int32], he_prev: NDArray[np.int32], he_face: NDArray[np.int32],
+                 vertex_he: NDArray[np.int32], face_he: NDArray[np.int32], corner_halfedge: NDArray[np.int32], face_offsets: NDArray[np.int32],
+                 valence: NDArray[np.int32]) -> None:
         """Wrap arrays that already satisfy the invariants; use :meth:`from_faces` to build them."""
         self._he_to = _readonly(he_to_vertex)
         self._he_next = _readonly(he_next)
@@ -169,16 +176,16 @@ class HalfEdges(Cached):
         self._face_offsets = face_offsets if not face_offsets.flags.writeable else _readonly(face_offsets.copy())
         self._valence = _readonly(valence)
         self._n_vertices = len(vertex_he)
-        self._cache = {}
+        self._cache: dict[str, object] = {}
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_mesh(cls, mesh) -> "HalfEdges":
+    def from_mesh(cls, mesh: Mesh) -> HalfEdges:
         """The half-edges of a :class:`~meshforge.Mesh` (prefer the cached ``mesh.halfedges``)."""
         return cls._build(mesh.face_indices, mesh.face_offsets, mesh.n_vertices)
 
     @classmethod
-    def from_faces(cls, face_indices, face_offsets, n_vertices: int) -> "HalfEdges":
+    def from_faces(cls, face_indices: ArrayLike, face_offsets: ArrayLike, n_vertices: int) -> HalfEdges:
         """Build from CSR faces: face ``f`` is ``face_indices[face_offsets[f]:face_offsets[f+1]]``.
 
         Raises
@@ -211,7 +218,7 @@ class HalfEdges(Cached):
         return cls._build(indices.astype(_INDEX), offsets.astype(_INDEX), n_vertices)
 
     @classmethod
-    def _build(cls, face_indices: np.ndarray, face_offsets: np.ndarray, n_vertices: int) -> "HalfEdges":
+    def _build(cls, face_indices: NDArray[np.int32], face_offsets: NDArray[np.int32], n_vertices: int) -> HalfEdges:
         face_indices = _readonly_view(face_indices)
         face_offsets = _readonly_view(face_offsets)
         if len(face_indices) > _MAX_CORNERS:
@@ -223,57 +230,57 @@ class HalfEdges(Cached):
 
     # ------------------------------------------------------------------ arrays and counts
     @property
-    def he_to_vertex(self) -> np.ndarray:
+    def he_to_vertex(self) -> NDArray[np.int32]:
         """(H,) the vertex each half-edge points to."""
         return self._he_to
 
     @property
-    def he_from_vertex(self) -> np.ndarray:
+    def he_from_vertex(self) -> NDArray[np.int32]:
         """(H,) the vertex each half-edge starts at (= ``he_to_vertex[h ^ 1]``)."""
         return self._cached("he_from", lambda: self._he_to[self.he_twin])
 
     @property
-    def he_twin(self) -> np.ndarray:
+    def he_twin(self) -> NDArray[np.int32]:
         """(H,) the opposite half-edge, ``h ^ 1``."""
         return self._cached("he_twin", lambda: np.arange(self.n_halfedges, dtype=_INDEX) ^ 1)
 
     @property
-    def he_next(self) -> np.ndarray:
+    def he_next(self) -> NDArray[np.int32]:
         """(H,) the next half-edge in the same face (or boundary loop)."""
         return self._he_next
 
     @property
-    def he_prev(self) -> np.ndarray:
+    def he_prev(self) -> NDArray[np.int32]:
         """(H,) the previous half-edge in the same face (or boundary loop)."""
         return self._he_prev
 
     @property
-    def he_face(self) -> np.ndarray:
+    def he_face(self) -> NDArray[np.int32]:
         """(H,) the face on the left of each half-edge; −1 for boundary half-edges."""
         return self._he_face
 
     @property
-    def he_edge(self) -> np.ndarray:
+    def he_edge(self) -> NDArray[np.int32]:
         """(H,) the edge of each half-edge, ``h >> 1``."""
         return self._cached("he_edge", lambda: np.arange(self.n_halfedges, dtype=_INDEX) >> 1)
 
     @property
-    def vertex_he(self) -> np.ndarray:
+    def vertex_he(self) -> NDArray[np.int32]:
         """(V,) an outgoing half-edge; the outgoing boundary half-edge of a boundary vertex; −1 if isolated."""
         return self._vertex_he
 
     @property
-    def face_he(self) -> np.ndarray:
+    def face_he(self) -> NDArray[np.int32]:
         """(F,) the half-edge from each face's first corner to its second."""
         return self._face_he
 
     @property
-    def corner_halfedge(self) -> np.ndarray:
+    def corner_halfedge(self) -> NDArray[np.int32]:
         """(C,) the half-edge from corner c to the next corner of its face (maps corner data to half-edges)."""
         return self._corner_he
 
     @property
-    def face_offsets(self) -> np.ndarray:
+    def face_offsets(self) -> NDArray[np.int32]:
         """(F+1,) CSR offsets of the faces the half-edges were built from."""
         return self._face_offsets
 
@@ -294,31 +301,32 @@ class HalfEdges(Cached):
         return len(self._he_to) // 2
 
     @property
-    def edges(self) -> np.ndarray:
+    def edges(self) -> NDArray[np.int32]:
         """(E, 2) int32 vertex pairs (smaller, larger), sorted: the same rows as ``Mesh.edges``."""
         return self._cached("edges", lambda: np.ascontiguousarray(self._he_to.reshape(-1, 2)[:, ::-1]))
 
     # ------------------------------------------------------------------ per-element queries
     @property
-    def valence(self) -> np.ndarray:
+    def valence(self) -> NDArray[np.int32]:
         """(V,) number of edges at each vertex (0 for isolated vertices)."""
         return self._valence
 
     @property
-    def is_boundary_halfedge(self) -> np.ndarray:
+    def is_boundary_halfedge(self) -> NDArray[np.bool_]:
         """(H,) True for half-edges without a face."""
         return self._cached("is_boundary_halfedge", lambda: self._he_face < 0)
 
     @property
-    def is_boundary_edge(self) -> np.ndarray:
+    def is_boundary_edge(self) -> NDArray[np.bool_]:
         """(E,) True for edges with one face."""
-        return self._cached("is_boundary_edge", lambda: self.is_boundary_halfedge.reshape(-1, 2).any(axis=1))
+        return self._cached("is_boundary_edge", lambda: cast(  # numpy types any(axis=...) as maybe a scalar
+            "NDArray[np.bool_]", self.is_boundary_halfedge.reshape(-1, 2).any(axis=1)))
 
     @property
-    def is_boundary_vertex(self) -> np.ndarray:
+    def is_boundary_vertex(self) -> NDArray[np.bool_]:
         """(V,) True for vertices on a boundary edge (isolated vertices are not)."""
 
-        def compute():
+        def compute() -> NDArray[np.bool_]:
             h = self._vertex_he
             flags = np.zeros(self.n_vertices, bool)
             used = h >= 0
@@ -328,17 +336,18 @@ class HalfEdges(Cached):
         return self._cached("is_boundary_vertex", compute)
 
     @property
-    def edge_faces(self) -> np.ndarray:
+    def edge_faces(self) -> NDArray[np.int32]:
         """(E, 2) the faces left of half-edges 2e and 2e+1 (−1 where there is none)."""
         return self._cached("edge_faces", lambda: np.ascontiguousarray(self._he_face.reshape(-1, 2)))
 
     @property
-    def corner_neighbor_faces(self) -> np.ndarray:
+    def corner_neighbor_faces(self) -> NDArray[np.int32]:
         """(C,) the face across the edge from corner c to the next corner (−1 on the boundary)."""
-        return self._cached("corner_neighbor_faces", lambda: self._he_face[self._corner_he ^ 1])
+        return self._cached("corner_neighbor_faces",  # fancy indexing is typed as returning Any
+                            lambda: cast("NDArray[np.int32]", self._he_face[self._corner_he ^ 1]))
 
     @property
-    def face_adjacency(self) -> np.ndarray:
+    def face_adjacency(self) -> NDArray[np.int32]:
         """(F, 3) for triangle meshes: the face across edge (i, i+1) of each triangle, −1 on the boundary."""
         degrees = np.diff(self._face_offsets)
         if self.n_faces and not np.all(degrees == 3):
@@ -348,17 +357,17 @@ class HalfEdges(Cached):
                 "or triangulate the mesh")
         return self._cached("face_adjacency", lambda: self.corner_neighbor_faces.reshape(-1, 3))
 
-    def face_halfedges(self, f: int) -> np.ndarray:
+    def face_halfedges(self, f: int) -> NDArray[np.int32]:
         """The half-edges of face ``f`` in corner order (half-edge i runs from corner i to corner i+1)."""
         f = self._check_index(f, self.n_faces, "face")
         return self._corner_he[self._face_offsets[f]:self._face_offsets[f + 1]]
 
-    def face_neighbors(self, f: int) -> np.ndarray:
+    def face_neighbors(self, f: int) -> NDArray[np.int32]:
         """The faces across each edge of face ``f`` in corner order (−1 on the boundary)."""
         f = self._check_index(f, self.n_faces, "face")
         return self.corner_neighbor_faces[self._face_offsets[f]:self._face_offsets[f + 1]]
 
-    def vertex_halfedges(self, v: int) -> np.ndarray:
+    def vertex_halfedges(self, v: int) -> NDArray[np.int32]:
         """Outgoing half-edges of ``v`` counter-clockwise, ending at ``vertex_he[v]``.
 
         For a boundary vertex the first half-edge has the boundary on its clockwise side and the
@@ -368,34 +377,34 @@ class HalfEdges(Cached):
         offsets, halfedges = self.vertex_ring_halfedges()
         return halfedges[offsets[v]:offsets[v + 1]]
 
-    def vertex_ring(self, v: int) -> np.ndarray:
+    def vertex_ring(self, v: int) -> NDArray[np.int32]:
         """The neighbours of ``v`` counter-clockwise; for a boundary vertex from one boundary neighbour to the other."""
         return self._he_to[self.vertex_halfedges(v)]
 
-    def vertex_faces(self, v: int) -> np.ndarray:
+    def vertex_faces(self, v: int) -> NDArray[np.int32]:
         """The faces around ``v`` counter-clockwise (face i lies between ring vertices i and i+1)."""
         faces = self._he_face[self.vertex_halfedges(v)]
         return faces[faces >= 0]
 
     # ------------------------------------------------------------------ all-vertex rings (CSR)
-    def vertex_ring_halfedges(self) -> tuple[np.ndarray, np.ndarray]:
+    def vertex_ring_halfedges(self) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
         """CSR ``(offsets, halfedges)``: the outgoing half-edges of every vertex in ring order."""
         return self._cached("ring_halfedges", lambda: tuple(
             _readonly(a) for a in _ring_halfedges(self._vertex_he, self._he_prev, self._valence)))
 
-    def vertex_rings(self) -> tuple[np.ndarray, np.ndarray]:
+    def vertex_rings(self) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
         """CSR ``(offsets, neighbours)``: every vertex's ordered 1-ring, as :meth:`vertex_ring`."""
 
-        def compute():
+        def compute() -> tuple[NDArray[np.int32], NDArray[np.int32]]:
             offsets, halfedges = self.vertex_ring_halfedges()
             return offsets, _readonly(self._he_to[halfedges])
 
         return self._cached("rings", compute)
 
-    def vertex_face_rings(self) -> tuple[np.ndarray, np.ndarray]:
+    def vertex_face_rings(self) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
         """CSR ``(offsets, faces)``: every vertex's ordered faces, as :meth:`vertex_faces`."""
 
-        def compute():
+        def compute() -> tuple[NDArray[np.int32], NDArray[np.int32]]:
             offsets, halfedges = self.vertex_ring_halfedges()
             faces = self._he_face[halfedges]
             keep = faces >= 0
@@ -408,7 +417,7 @@ class HalfEdges(Cached):
         return self._cached("face_rings", compute)
 
     # ------------------------------------------------------------------ global topology
-    def boundary_loops(self) -> list[np.ndarray]:
+    def boundary_loops(self) -> list[NDArray[np.int32]]:
         """The boundary cycles as int32 vertex arrays, in the order of their boundary half-edges.
 
         Boundary half-edges run against the faces beside them: seen with the faces'
@@ -416,7 +425,7 @@ class HalfEdges(Cached):
         smallest boundary half-edge, which each loop starts from.
         """
 
-        def compute():
+        def compute() -> list[NDArray[np.int32]]:
             offsets, halfedges = _boundary_loop_halfedges(self._he_next, self._he_face)
             starts = self.he_from_vertex[halfedges]
             return [_readonly(loop) for loop in np.split(starts, offsets[1:-1])] if len(halfedges) else []
@@ -430,7 +439,7 @@ class HalfEdges(Cached):
     def components(self) -> Components:
         """Connected components of faces through shared edges, with face and vertex labels."""
 
-        def compute():
+        def compute() -> Components:
             pairs = self.edge_faces[(self.edge_faces >= 0).all(axis=1)]
             count, face_labels = union_find(self.n_faces, pairs[:, 0].copy(), pairs[:, 1].copy())
             vertex_labels = np.full(self.n_vertices, -1, _INDEX)
@@ -454,10 +463,10 @@ class HalfEdges(Cached):
         return self.n_referenced_vertices - self.n_edges + self.n_faces
 
     @property
-    def genus(self) -> np.ndarray:
+    def genus(self) -> NDArray[np.int32]:
         """(components,) genus of each component: χ = 2 − 2g − b with b its boundary loops."""
 
-        def compute():
+        def compute() -> NDArray[np.int32]:
             count, face_labels, vertex_labels = self.components()
             v = np.bincount(vertex_labels[vertex_labels >= 0], minlength=count)
             f = np.bincount(face_labels, minlength=count)
@@ -488,7 +497,7 @@ class HalfEdges(Cached):
                 f"{'closed' if loops == 0 else f'{loops} boundary loops'}, χ={self.euler_characteristic}>")
 
     @staticmethod
-    def _check_index(i, n: int, what: str) -> int:
+    def _check_index(i: int, n: int, what: str) -> int:
         i = int(i)
         if not 0 <= i < n:
             raise IndexError(f"{what} {i} out of range 0..{n - 1}")
@@ -504,15 +513,17 @@ _SIDE = (1 << 32) - 1
 
 
 @kernel(inner=True)
-def _n_faces(face_indices, face_offsets):
+def _n_faces(face_indices: NDArray[np.int32], face_offsets: NDArray[np.int32] | None) -> int:
     """The number of faces (``face_indices`` has three corners a face when ``face_offsets`` is None)."""
     if face_offsets is None:
-        return face_indices.shape[0] // 3
-    return face_offsets.shape[0] - 1
+        n_triangles: int = face_indices.shape[0] // 3
+        return n_triangles
+    n_faces: int = face_offsets.shape[0] - 1
+    return n_faces
 
 
 @kernel(inner=True)
-def _face_span(face_offsets, f):
+def _face_span(face_offsets: NDArray[np.int32] | None, f: int) -> tuple[int, int]:
     """The corners ``start..end-1`` of face ``f`` (``3f..3f+2`` for triangles)."""
     if face_offsets is None:
         return 3 * f, 3 * f + 3
@@ -520,7 +531,8 @@ def _face_span(face_offsets, f):
 
 
 @kernel
-def _sorted_sides(face_indices, face_offsets, n_vertices):
+def _sorted_sides(face_indices: NDArray[np.int32], face_offsets: NDArray[np.int32] | None,
+                  n_vertices: int) -> tuple[NDArray[np.int32], NDArray[np.int64], int]:
     """The face sides (corner c → next corner) sorted by undirected edge, with the number of edges.
 
     A side from ``a`` to ``b`` is the key ``max(a, b) << 32 | 2c + (a > b)``, in the bucket of
@@ -561,7 +573,7 @@ def _sorted_sides(face_indices, face_offsets, n_vertices):
 
 
 @kernel(inner=True)
-def _file_odd_edge(e, sides, downhill, odd, n_odd):
+def _file_odd_edge(e: int, sides: int, downhill: int, odd: NDArray[np.int32], n_odd: NDArray[np.int64]) -> None:
     """File edge ``e`` unless two faces run along it in opposite directions, as most do.
 
     Rows of ``odd`` (counts in ``n_odd``): 0 crowded edges (more than two faces), 1 clashing
@@ -580,7 +592,8 @@ def _file_odd_edge(e, sides, downhill, odd, n_odd):
 
 
 @kernel
-def _number_halfedges(bucket_start, keys, n_edges):
+def _number_halfedges(bucket_start: NDArray[np.int32], keys: NDArray[np.int64], n_edges: int) -> tuple[
+        NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
     """Number the edges and half-edges from the sorted sides of :func:`_sorted_sides`.
 
     Edge ``e`` is the e-th distinct (smaller, larger) pair; a side running downhill (larger to
@@ -624,7 +637,7 @@ def _number_halfedges(bucket_start, keys, n_edges):
 
 
 @kernel
-def _link_faces(face_offsets, corner_he, n_he):
+def _link_faces(face_offsets: NDArray[np.int32] | None, corner_he: NDArray[np.int32], n_he: int) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
     """``he_next``, ``he_prev``, ``he_face`` of the face half-edges (boundary ones: face −1, links
     left for :func:`_link_boundary`) and ``face_he``."""
     n_faces = _n_faces(corner_he, face_offsets)
@@ -646,7 +659,8 @@ def _link_faces(face_offsets, corner_he, n_he):
 
 
 @kernel
-def _link_boundary(he_to, he_next, he_prev, vertex_he, boundary):
+def _link_boundary(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_prev: NDArray[np.int32], vertex_he: NDArray[np.int32],
+                   boundary: NDArray[np.int32]) -> tuple[int, NDArray[np.bool_]]:
     """Link the boundary half-edges (increasing) into loops; ``vertex_he`` of a boundary vertex
     becomes its smallest outgoing boundary half-edge.
 
@@ -675,7 +689,7 @@ def _link_boundary(he_to, he_next, he_prev, vertex_he, boundary):
 
 
 @kernel
-def _mark_pinched_fans(he_prev, vertex_he, valence, pinched):
+def _mark_pinched_fans(he_prev: NDArray[np.int32], vertex_he: NDArray[np.int32], valence: NDArray[np.int32], pinched: NDArray[np.bool_]) -> None:
     """Mark in ``pinched`` the vertices whose faces form more than one fan.
 
     A vertex with k outgoing boundary half-edges also has k incoming ones (each face corner at
@@ -699,7 +713,7 @@ def _mark_pinched_fans(he_prev, vertex_he, valence, pinched):
 
 
 @kernel
-def _ring_halfedges(vertex_he, he_prev, valence):
+def _ring_halfedges(vertex_he: NDArray[np.int32], he_prev: NDArray[np.int32], valence: NDArray[np.int32]) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
     """CSR of every vertex's outgoing half-edges, counter-clockwise, starting after vertex_he."""
     n_vertices = vertex_he.shape[0]
     offsets = np.zeros(n_vertices + 1, np.int32)
@@ -718,7 +732,7 @@ def _ring_halfedges(vertex_he, he_prev, valence):
 
 
 @kernel
-def _boundary_loop_halfedges(he_next, he_face):
+def _boundary_loop_halfedges(he_next: NDArray[np.int32], he_face: NDArray[np.int32]) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
     """CSR ``(offsets, halfedges)`` of the boundary cycles, each from its smallest half-edge."""
     n_he = he_next.shape[0]
     n_boundary = 0
