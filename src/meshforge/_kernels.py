@@ -19,7 +19,10 @@ the same dtypes every time, so each kernel compiles one signature.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ._numba import kernel
 from .errors import ParameterError
@@ -30,7 +33,7 @@ __all__ = ["union_find", "counting_sort", "sort_range", "spread_bits", "morton_c
 
 # ---------------------------------------------------------------------- union-find
 @kernel
-def union_find(n, a, b):
+def union_find(n: int, a: NDArray[np.int32], b: NDArray[np.int32]) -> tuple[int, NDArray[np.int32]]:
     """Connected components of ``n`` nodes joined by the pairs ``(a[i], b[i])`` (int32 arrays).
 
     Returns ``(count, labels)``: ``labels`` (n,) int32 in ``0..count-1``, numbered in the order
@@ -70,7 +73,7 @@ def union_find(n, a, b):
 
 # ---------------------------------------------------------------------- counting sort
 @kernel
-def counting_sort(keys, offsets):
+def counting_sort(keys: NDArray[np.int32], offsets: NDArray[np.int64]) -> NDArray[np.int32]:
     """Indices of ``keys`` (int32 in ``0..k-1``) grouped by key, stable within a key, as int32.
 
     ``offsets`` (k+1,) int64 are the CSR starts of the key counts (``offsets[key]`` is where the
@@ -90,17 +93,18 @@ MORTON_BITS = 21
 """Bits per axis of a 63-bit Morton code."""
 
 
-def spread_bits(x):
+def spread_bits(x: ArrayLike) -> NDArray[np.uint64]:
     """The low 21 bits of each uint64 in ``x`` moved to bits 0, 3, 6, …, 60 (two zero bits after each)."""
-    x = np.asarray(x, dtype=np.uint64) & np.uint64(0x1FFFFF)
-    x = (x | (x << np.uint64(32))) & np.uint64(0x1F00000000FFFF)
-    x = (x | (x << np.uint64(16))) & np.uint64(0x1F0000FF0000FF)
-    x = (x | (x << np.uint64(8))) & np.uint64(0x100F00F00F00F00F)
-    x = (x | (x << np.uint64(4))) & np.uint64(0x10C30C30C30C30C3)
-    return (x | (x << np.uint64(2))) & np.uint64(0x1249249249249249)
+    y = np.asarray(x, dtype=np.uint64) & np.uint64(0x1FFFFF)
+    y = (y | (y << np.uint64(32))) & np.uint64(0x1F00000000FFFF)
+    y = (y | (y << np.uint64(16))) & np.uint64(0x1F0000FF0000FF)
+    y = (y | (y << np.uint64(8))) & np.uint64(0x100F00F00F00F00F)
+    y = (y | (y << np.uint64(4))) & np.uint64(0x10C30C30C30C30C3)
+    return cast("NDArray[np.uint64]", (y | (y << np.uint64(2))) & np.uint64(0x1249249249249249))  # numpy: Any
 
 
-def morton_codes(points, box=None, *, bits: int = MORTON_BITS, cube: bool = False) -> np.ndarray:
+def morton_codes(points: ArrayLike, box: ArrayLike | None = None, *, bits: int = MORTON_BITS,
+                 cube: bool = False) -> NDArray[np.uint64]:
     """(n,) uint64 Morton codes of ``points`` (n, 3) quantised to ``bits`` bits per axis in ``box``.
 
     Each coordinate becomes ``q = ⌊clip((p − low) · s, 0, 2^bits − 1)⌋`` with the scale
@@ -135,11 +139,12 @@ def morton_codes(points, box=None, *, bits: int = MORTON_BITS, cube: bool = Fals
     # An axis of zero extent, or one so thin (subnormal) that top / extent overflows, gets bits 0.
     scale[~(extent > 0) | ~np.isfinite(scale)] = 0.0
     q = np.clip((points - box[0]) * scale, 0.0, top).astype(np.uint64)
-    return spread_bits(q[:, 0]) | (spread_bits(q[:, 1]) << np.uint64(1)) | (spread_bits(q[:, 2]) << np.uint64(2))
+    return cast("NDArray[np.uint64]",  # numpy types the shifts of uint64 arrays as Any
+                spread_bits(q[:, 0]) | (spread_bits(q[:, 1]) << np.uint64(1)) | (spread_bits(q[:, 2]) << np.uint64(2)))
 
 
 # ---------------------------------------------------------------------- row hashing
-def group_equal_rows(rows) -> tuple[np.ndarray, np.ndarray]:
+def group_equal_rows(rows: ArrayLike) -> tuple[NDArray[np.int32], NDArray[np.int64]]:
     """Groups of equal rows of a (n, k) array of 64-bit values, by an exact hash table.
 
     Returns ``inverse`` (n,) int32, the group of each row numbered by first appearance, and
@@ -155,15 +160,15 @@ def group_equal_rows(rows) -> tuple[np.ndarray, np.ndarray]:
     return inverse, first[:groups].copy()
 
 
-def repeated_rows(rows) -> np.ndarray:
+def repeated_rows(rows: ArrayLike) -> NDArray[np.bool_]:
     """(n,) bool: the row equals an earlier row (see :func:`group_equal_rows`)."""
     inverse, first = group_equal_rows(rows)
-    return first[inverse] != np.arange(len(inverse))
+    return cast("NDArray[np.bool_]", first[inverse] != np.arange(len(inverse)))  # __ne__ is typed Any
 
 
-def _row_bits(rows) -> np.ndarray:
+def _row_bits(values: ArrayLike) -> NDArray[np.int64]:
     """``rows`` as a C-contiguous (n, k) int64 array of their bits (one kernel signature)."""
-    rows = np.asarray(rows)
+    rows: NDArray[np.generic] = np.asarray(values)
     if rows.ndim == 1:
         rows = rows[:, None]
     if rows.ndim != 2 or rows.dtype.kind not in "fiub":
@@ -176,7 +181,7 @@ def _row_bits(rows) -> np.ndarray:
 
 
 @kernel
-def _group_rows(rows, inverse, first):
+def _group_rows(rows: NDArray[np.int64], inverse: NDArray[np.int32], first: NDArray[np.int64]) -> int:
     """Fill ``inverse`` and ``first`` (see :func:`group_equal_rows`); returns the number of groups.
 
     Each row hashes through a multiplicative fold of its words and murmur3's 64-bit finaliser,
@@ -188,8 +193,8 @@ def _group_rows(rows, inverse, first):
     while size < 2 * n:
         size *= 2
     table = np.empty(size, np.int64)
-    for slot in range(size):
-        table[slot] = -1
+    for empty in range(size):
+        table[empty] = -1
     mask = np.uint64(size - 1)
     shift = np.uint64(33)
     groups = 0
@@ -224,7 +229,7 @@ def _group_rows(rows, inverse, first):
 
 
 @kernel(inner=True)
-def sort_range(keys, start, end):
+def sort_range(keys: NDArray[np.int64], start: int, end: int) -> None:
     """Sort ``keys[start:end]`` in place: insertion sort for the usual few keys (a bucket of a vertex's
     sides, a ray's crossings), heapsort (O(k log k)) for a big range (``np.sort`` of a slice inside a
     kernel would add seconds to its compile)."""
@@ -241,7 +246,7 @@ def sort_range(keys, start, end):
 
 
 @kernel(inner=True)
-def _heapsort(keys, start, end):
+def _heapsort(keys: NDArray[np.int64], start: int, end: int) -> None:
     """Sort ``keys[start:end]`` in place (a max-heap, then repeated extraction)."""
     n = end - start
     for root in range(n // 2 - 1, -1, -1):
@@ -254,7 +259,7 @@ def _heapsort(keys, start, end):
 
 
 @kernel(inner=True)
-def _sift_down(keys, start, root, n):
+def _sift_down(keys: NDArray[np.int64], start: int, root: int, n: int) -> None:
     """Move ``keys[start + root]`` down the heap of the first ``n`` keys from ``start``."""
     value = keys[start + root]
     while True:
@@ -272,7 +277,7 @@ def _sift_down(keys, start, root, n):
 
 # ---------------------------------------------------------------------- exact products
 @kernel(inner=True)
-def two_product(a, b):
+def two_product(a: float, b: float) -> tuple[float, float]:
     """(p, e) with p = fl(a·b) and p + e = a·b exactly: Veltkamp's split into 26-bit halves and
     Dekker's product, so no fused multiply-add is needed (T. J. Dekker, "A floating-point
     technique for extending the available precision", Numerische Mathematik 18, 1971)."""

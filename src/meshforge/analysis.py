@@ -27,10 +27,15 @@ Definitions:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ._kernels import repeated_rows, union_find
+
+if TYPE_CHECKING:
+    from .mesh import Mesh
 
 __all__ = ["analyze", "TopologyReport"]
 
@@ -49,7 +54,7 @@ class TopologyReport:
     vertices: int
     faces: int
     edges: int
-    face_degrees: dict
+    face_degrees: dict[int, int]
     components: int
     components_edge: int
     boundary_edges: int
@@ -61,7 +66,7 @@ class TopologyReport:
     closed: bool
     manifold: bool
     euler: int
-    genus: tuple | None
+    genus: tuple[int, ...] | None
     degenerate_faces: int
     duplicate_faces: int
     unreferenced_vertices: int
@@ -79,9 +84,9 @@ class TopologyReport:
     _LISTS = ("nonmanifold_edge_list", "nonmanifold_vertex_list", "inconsistent_edge_list",
               "degenerate_face_list", "duplicate_face_list")
 
-    def to_dict(self, *, elements: bool = False) -> dict:
+    def to_dict(self, *, elements: bool = False) -> dict[str, object]:
         """Plain Python values (int, bool, list, dict) ready for ``json.dumps``; lists too if ``elements``."""
-        out = {}
+        out: dict[str, object] = {}
         for key in self._COUNTS:
             value = getattr(self, key)
             if key == "face_degrees":
@@ -119,7 +124,7 @@ class TopologyReport:
         return "\n".join(lines)
 
 
-def analyze(mesh) -> TopologyReport:
+def analyze(mesh: Mesh) -> TopologyReport:
     """Topology counts of ``mesh``'s raw face list (see the module docstring for the definitions).
 
     Never raises on a valid :class:`~meshforge.Mesh`; the mesh's (cached) edge numbering, one
@@ -216,7 +221,9 @@ def analyze(mesh) -> TopologyReport:
     )
 
 
-def _pinched_vertices(idx, corner_to, corner_next, corner_edge, other_side, proper, n_vertices) -> np.ndarray:
+def _pinched_vertices(idx: NDArray[np.int32], corner_to: NDArray[np.int32], corner_next: NDArray[np.int32],
+                      corner_edge: NDArray[np.int32], other_side: NDArray[np.int32], proper: NDArray[np.bool_],
+                      n_vertices: int) -> NDArray[np.int32]:
     """Vertices whose faces form more than one fan.
 
     Each corner is a node "vertex v in face f".  The sides along an edge {a, b} join their nodes
@@ -252,5 +259,5 @@ def _readonly(array: np.ndarray) -> np.ndarray:
     return array
 
 
-def _degree_name(k) -> str:
+def _degree_name(k: int) -> str:
     return {3: "tri", 4: "quad", 5: "pent", 6: "hex"}.get(int(k), f"{k}-gon")

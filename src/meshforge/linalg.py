@@ -23,9 +23,19 @@ J. W. H. Liu, "A supernodal approach to sparse partial pivoting", SIAM J. Matrix
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .errors import ParameterError, SolverError
+
+if TYPE_CHECKING:
+    from scipy.sparse import sparray, spmatrix  # no type information: Any to mypy
+
+Solve = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+"""``b ↦ A⁻¹ b`` for (n,) or (n, k) right-hand sides: what :func:`factorize` returns."""
 
 __all__ = ["factorize", "SPDSolver", "SOLVERS", "DIRECT_LIMIT", "CG_TOLERANCE"]
 
@@ -37,7 +47,7 @@ CG_TOLERANCE = 1e-10
 """CG stops when every column's residual is at most this times its right-hand side's norm."""
 
 
-def factorize(matrix, *, symmetric: bool, what: str = "solve"):
+def factorize(matrix: sparray | spmatrix | ArrayLike, *, symmetric: bool, what: str = "solve") -> Solve:
     """A solve function ``b ↦ A⁻¹ b`` for the sparse square ``matrix`` A, factorised once (SuperLU).
 
     Parameters
@@ -72,7 +82,8 @@ def factorize(matrix, *, symmetric: bool, what: str = "solve"):
     except RuntimeError as error:  # "Factor is exactly singular"
         raise SolverError(f"{what}: the sparse system is singular ({error}); "
                           "fix at least one vertex per connected component") from None
-    return lu.solve
+    solve: Solve = lu.solve
+    return solve
 
 
 class SPDSolver:
@@ -106,8 +117,8 @@ class SPDSolver:
         CG steps of each CG solve.
     """
 
-    def __init__(self, matrix, *, solver: str = "auto", what: str = "solve", symmetric: bool = True,
-                 direct_limit: int = DIRECT_LIMIT):
+    def __init__(self, matrix: sparray | spmatrix | ArrayLike, *, solver: str = "auto", what: str = "solve",
+                 symmetric: bool = True, direct_limit: int = DIRECT_LIMIT) -> None:
         import scipy.sparse as sp
 
         if solver not in SOLVERS:
@@ -117,7 +128,7 @@ class SPDSolver:
         self.symmetric = symmetric
         n = self.matrix.shape[0]
         self.method = solver if solver != "auto" else ("direct" if n <= direct_limit or not symmetric else "cg")
-        self._direct = None
+        self._direct: Solve | None = None
         self.iterations: list[int] = []
         if self.method == "direct":
             self._direct = factorize(self.matrix, symmetric=symmetric, what=what)
@@ -136,9 +147,10 @@ class SPDSolver:
                 return x
             self.method = "direct"   # did not converge: fall back, and stay there for later solves
             self._direct = factorize(self.matrix, symmetric=self.symmetric, what=self.what)
+        assert self._direct is not None, "the direct method always has its factorisation"
         return self._direct(rhs)
 
-    def _cg(self, b: np.ndarray, x0):
+    def _cg(self, b: NDArray[np.float64], x0: ArrayLike | None) -> NDArray[np.float64] | None:
         A, dinv = self.matrix, self._inverse_diagonal[:, None]
         x = np.zeros_like(b) if x0 is None else np.array(x0, dtype=float)
         r = b - A @ x

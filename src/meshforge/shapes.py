@@ -50,7 +50,7 @@ def icosphere(subdivisions: int = 3, *, radius: float = 1.0) -> Mesh:
     return Mesh(vertices * radius, faces)
 
 
-def _split_1_to_4(vertices: np.ndarray, faces: np.ndarray):
+def _split_1_to_4(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     n = len(vertices)
     corner_edges = np.stack([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]], axis=1).reshape(-1, 2)
     keys = corner_edges.min(axis=1) * n + corner_edges.max(axis=1)

@@ -8,6 +8,10 @@ from __future__ import annotations
 
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 __all__ = ["load", "path", "names"]
 
@@ -37,7 +41,7 @@ def path(name: str) -> Path:
     return Path(str(resources.files(__name__).joinpath(filename)))
 
 
-def load(name: str):
+def load(name: str) -> Mesh:
     """Load the bundled mesh ``name`` as a :class:`~meshforge.Mesh`."""
     from ..io import load as load_file
 
