@@ -25,8 +25,10 @@ Works on the face list alone, so it accepts what :class:`~meshforge.halfedge.Hal
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ._numba import kernel
 from ._kernels import counting_sort
@@ -57,7 +59,7 @@ class OrientationReport:
     seam_links: int
     conflicting_links: int
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, int]:
         return asdict(self)
 
 
@@ -151,12 +153,12 @@ def _reversed_corner_order(mesh: Mesh, flip: np.ndarray) -> np.ndarray:
 class _Edges:
     """Corners sorted by undirected edge: ``order`` (corners), ``start`` (run starts), ``size``."""
 
-    tail: np.ndarray  # (C,) vertex a of the directed corner edge a → b
-    head: np.ndarray
-    face: np.ndarray  # (C,) the face owning each corner
-    order: np.ndarray
-    start: np.ndarray
-    size: np.ndarray
+    tail: NDArray[np.int32]  # (C,) vertex a of the directed corner edge a → b
+    head: NDArray[np.int32]
+    face: NDArray[np.int32]  # (C,) the face owning each corner
+    order: NDArray[np.int32]
+    start: NDArray[np.int32]
+    size: NDArray[np.int32]
 
 
 def _directed_edges(mesh: Mesh) -> _Edges:
@@ -169,7 +171,7 @@ def _directed_edges(mesh: Mesh) -> _Edges:
                   size[~loop].astype(INDEX_DTYPE))
 
 
-def _orient_patches(mesh: Mesh, edges: _Edges):
+def _orient_patches(mesh: Mesh, edges: _Edges) -> tuple[NDArray[np.int32], NDArray[np.bool_], int]:
     """Patches over manifold edges and the flip that makes each consistent (BFS)."""
     two = edges.start[edges.size == 2]
     c1, c2 = edges.order[two], edges.order[two + 1]
@@ -190,7 +192,8 @@ def _orient_patches(mesh: Mesh, edges: _Edges):
 
 
 @kernel
-def _bfs_orient(offsets, neighbours, parity, patch, flip):
+def _bfs_orient(offsets: NDArray[np.int64], neighbours: NDArray[np.int32], parity: NDArray[np.int8],
+                patch: NDArray[np.int32], flip: NDArray[np.bool_]) -> int:
     """Label patches and choose flips so that every manifold edge is traversed both ways.
 
     Returns the number of patches containing an odd cycle (non-orientable)."""
@@ -227,11 +230,11 @@ def _bfs_orient(offsets, neighbours, parity, patch, flip):
 
 
 # ---------------------------------------------------------------------------------------- steps 4–5
-def _nonmanifold_links(edges: _Edges, patch, flip) -> np.ndarray:
+def _nonmanifold_links(edges: _Edges, patch: NDArray[np.int32], flip: NDArray[np.bool_]) -> NDArray[np.float64]:
     """(k, 4) links (patch a, patch b, same_direction, weight=1) at non-manifold edges where
     exactly one face of each of two patches meets: there the two patches continue each other."""
     runs = np.flatnonzero(edges.size > 2)
-    rows = []
+    rows: list[tuple[int, int, float, float]] = []
     for r in runs[:100000]:  # bounded: a non-manifold edge is rare
         corners = edges.order[edges.start[r]: edges.start[r] + edges.size[r]]
         p = patch[edges.face[corners]]
@@ -247,7 +250,8 @@ def _nonmanifold_links(edges: _Edges, patch, flip) -> np.ndarray:
     return np.array(rows, dtype=np.float64).reshape(-1, 4)
 
 
-def _seam_links(mesh: Mesh, edges: _Edges, patch, flip, gap: float) -> np.ndarray:
+def _seam_links(mesh: Mesh, edges: _Edges, patch: NDArray[np.int32], flip: NDArray[np.bool_],
+                gap: float) -> NDArray[np.float64]:
     """(k, 4) links between boundary edges of different patches that lie on each other."""
     boundary = edges.order[edges.start[edges.size == 1]]
     if len(boundary) < 2 or gap <= 0:
@@ -275,7 +279,8 @@ def _seam_links(mesh: Mesh, edges: _Edges, patch, flip, gap: float) -> np.ndarra
     return np.stack([pi[keep], pj[keep], (cos[keep] > 0).astype(float), weight], axis=1)
 
 
-def _join_patches(n_patches: int, links: np.ndarray):
+def _join_patches(n_patches: int, links: NDArray[np.float64]) -> tuple[NDArray[np.int32], NDArray[np.bool_], int,
+                                                                        int]:
     """Union–find with parity over patches; evidence per patch pair summed, strongest first.
 
     Returns (group label per patch, relative flip per patch, links used, links refused)."""
@@ -298,7 +303,7 @@ def _join_patches(n_patches: int, links: np.ndarray):
     return group.astype(INDEX_DTYPE), relative, used, conflicts
 
 
-def _root(parent, parity, p):
+def _root(parent: NDArray[np.int64], parity: NDArray[np.bool_], p: int) -> tuple[int, bool]:
     flip = False
     while parent[p] != p:
         flip ^= parity[p]
@@ -306,7 +311,8 @@ def _root(parent, parity, p):
     return p, flip
 
 
-def _union_with_parity(parent, parity, a, b, must_flip):
+def _union_with_parity(parent: NDArray[np.int64], parity: NDArray[np.bool_], a: NDArray[np.int64],
+                       b: NDArray[np.int64], must_flip: NDArray[np.bool_]) -> tuple[int, int]:
     used = conflicts = 0
     for x, y, f in zip(a.tolist(), b.tolist(), must_flip.tolist()):
         rx, px = _root(parent, parity, x)
@@ -320,21 +326,22 @@ def _union_with_parity(parent, parity, a, b, must_flip):
     return used, conflicts
 
 
-def _closed_groups(edges: _Edges, face_group, n_groups: int) -> np.ndarray:
+def _closed_groups(edges: _Edges, face_group: NDArray[np.int32], n_groups: int) -> NDArray[np.bool_]:
     """A group is closed when none of its faces has a boundary or non-manifold edge."""
     is_open = np.zeros(n_groups, dtype=np.bool_)
     is_open[face_group[edges.face[_run_corners(edges, np.flatnonzero(edges.size != 2))]]] = True
     return ~is_open
 
 
-def _run_corners(edges: _Edges, runs):
+def _run_corners(edges: _Edges, runs: NDArray[np.intp]) -> NDArray[np.int32]:
     sizes = edges.size[runs]
     starts = np.repeat(edges.start[runs], sizes) + (np.arange(sizes.sum()) - np.repeat(np.cumsum(sizes) - sizes, sizes))
-    return edges.order[starts]
+    return cast("NDArray[np.int32]", edges.order[starts])  # fancy indexing is typed as returning Any
 
 
 # ---------------------------------------------------------------------------------------- outward
-def _face_outward(mesh: Mesh, flip, face_group, closed, samples_per_group: int, seed: int):
+def _face_outward(mesh: Mesh, flip: NDArray[np.bool_], face_group: NDArray[np.int32], closed: NDArray[np.bool_],
+                  samples_per_group: int, seed: int) -> tuple[NDArray[np.bool_], int]:
     """Flip whole groups so that they face outward; returns (flip, number of undecided groups)."""
     n_groups = len(closed)
     vector_areas = mesh.face_vector_areas * np.where(flip, -1.0, 1.0)[:, None]
@@ -354,7 +361,8 @@ def _face_outward(mesh: Mesh, flip, face_group, closed, samples_per_group: int, 
     return flip ^ group_flip[face_group], int((voters & ~decided & ~closed).sum())
 
 
-def _winding_votes(mesh: Mesh, flip, face_group, closed, samples_per_group: int, seed: int):
+def _winding_votes(mesh: Mesh, flip: NDArray[np.bool_], face_group: NDArray[np.int32], closed: NDArray[np.bool_],
+                   samples_per_group: int, seed: int) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Area-weighted vote per group: + when its faces' front side has the lower winding number.
 
     Sample points on each group's faces are pushed a small step (1e-3 of the local size) along
@@ -371,7 +379,7 @@ def _winding_votes(mesh: Mesh, flip, face_group, closed, samples_per_group: int,
     n_groups = len(closed)
     tri_group = face_group[source]
     area = oriented.face_areas
-    picks = []
+    picks: list[NDArray[np.int64]] = []
     for g in range(n_groups):
         members = np.flatnonzero(tri_group == g)
         weights = area[members]
@@ -398,7 +406,8 @@ def _winding_votes(mesh: Mesh, flip, face_group, closed, samples_per_group: int,
     inside_count = np.rint(w_front)
     vote_closed = np.where(inside_count % 2 == 0, 1.0, -1.0) * area[chosen]
     vote = np.where(closed[groups], vote_closed, vote_open)
-    votes = np.bincount(groups, weights=vote, minlength=n_groups)
+    votes = cast("NDArray[np.float64]",  # numpy types bincount as integer even with float weights
+                 np.bincount(groups, weights=vote, minlength=n_groups))
     total = np.bincount(groups, weights=area[chosen], minlength=n_groups)
     decided = np.abs(votes) > 0.1 * total
     return votes, decided
