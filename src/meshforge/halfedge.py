@@ -133,9 +133,9 @@ def _connect(face_indices: NDArray[np.int32], face_offsets: NDArray[np.int32] | 
     if status != 0:  # cannot happen after the checks above; a guard, not a code path
         raise NonManifoldError(np.zeros(0, _INDEX), f"internal error {status} while linking the boundary")
     _mark_pinched_fans(he_prev, vertex_he, valence, pinched)
-    pinched = np.flatnonzero(pinched)
-    if len(pinched):
-        raise NonManifoldVertexError(pinched.astype(_INDEX))
+    pinched_vertices = np.flatnonzero(pinched)
+    if len(pinched_vertices):
+        raise NonManifoldVertexError(pinched_vertices.astype(_INDEX))
     return dict(he_to_vertex=he_to, he_next=he_next, he_prev=he_prev, he_face=he_face, vertex_he=vertex_he,
                 face_he=face_he, corner_halfedge=corner_he, valence=valence)
 
@@ -389,8 +389,11 @@ class HalfEdges(Cached):
     # ------------------------------------------------------------------ all-vertex rings (CSR)
     def vertex_ring_halfedges(self) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
         """CSR ``(offsets, halfedges)``: the outgoing half-edges of every vertex in ring order."""
-        return self._cached("ring_halfedges", lambda: tuple(
-            _readonly(a) for a in _ring_halfedges(self._vertex_he, self._he_prev, self._valence)))
+        def compute() -> tuple[NDArray[np.int32], NDArray[np.int32]]:
+            offsets, halfedges = _ring_halfedges(self._vertex_he, self._he_prev, self._valence)
+            return _readonly(offsets), _readonly(halfedges)
+
+        return self._cached("ring_halfedges", compute)
 
     def vertex_rings(self) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
         """CSR ``(offsets, neighbours)``: every vertex's ordered 1-ring, as :meth:`vertex_ring`."""

@@ -22,8 +22,10 @@ does not measure curvature.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..mesh import Mesh
@@ -33,17 +35,17 @@ from .normals import vertex_normals
 __all__ = ["mean_curvature", "gaussian_curvature", "principal_curvatures", "PrincipalCurvatures"]
 
 
-def mean_curvature(mesh: Mesh) -> np.ndarray:
+def mean_curvature(mesh: Mesh) -> NDArray[np.float64]:
     """(V,) signed mean curvature H = ½ (mean-curvature normal) · n; 0 on the boundary."""
     area = _safe(vertex_areas(mesh, "voronoi", clamp=True))  # clamped like the Laplacian, as PMP pairs them
     normal_curvature = -(laplacian(mesh, "cotan") @ mesh.vertices) / area[:, None]
     sign = np.sign(np.einsum("ij,ij->i", normal_curvature, vertex_normals(mesh, weights="angle")))
     h = 0.5 * np.linalg.norm(normal_curvature, axis=1) * np.where(sign == 0, 1.0, sign)
     h[_boundary_vertices(mesh)] = 0.0
-    return h
+    return cast("NDArray[np.float64]", h)  # np.linalg.norm is typed as returning Any
 
 
-def gaussian_curvature(mesh: Mesh) -> np.ndarray:
+def gaussian_curvature(mesh: Mesh) -> NDArray[np.float64]:
     """(V,) Gaussian curvature by the angle defect over the mixed area (π − Σθ on the boundary)."""
     triangles = mesh.triangles
     angle_sum = np.zeros(mesh.n_vertices)
@@ -56,10 +58,10 @@ def gaussian_curvature(mesh: Mesh) -> np.ndarray:
 class PrincipalCurvatures:
     """κ1 ≥ κ2 per vertex and their unit directions d1, d2 (tangent, orthogonal to the normal)."""
 
-    k1: np.ndarray
-    k2: np.ndarray
-    d1: np.ndarray
-    d2: np.ndarray
+    k1: NDArray[np.float64]
+    k2: NDArray[np.float64]
+    d1: NDArray[np.float64]
+    d2: NDArray[np.float64]
 
 
 def principal_curvatures(mesh: Mesh) -> PrincipalCurvatures:
@@ -81,18 +83,18 @@ def principal_curvatures(mesh: Mesh) -> PrincipalCurvatures:
     return PrincipalCurvatures(k1, k2, d1, d2)
 
 
-def _safe(area: np.ndarray) -> np.ndarray:
+def _safe(area: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.where(area > 0, area, np.inf)
 
 
-def _boundary_vertices(mesh: Mesh) -> np.ndarray:
+def _boundary_vertices(mesh: Mesh) -> NDArray[np.bool_]:
     on_boundary = np.zeros(mesh.n_vertices, dtype=bool)
     on_boundary[mesh.edges[boundary_edges(mesh)].ravel()] = True
     return on_boundary
 
 
 @kernel
-def _accumulate_angles(points, triangles, out):
+def _accumulate_angles(points: NDArray[np.float64], triangles: NDArray[np.int32], out: NDArray[np.float64]) -> None:
     for f in range(len(triangles)):
         for k in range(3):
             i, j, l = triangles[f, k], triangles[f, (k + 1) % 3], triangles[f, (k + 2) % 3]
@@ -103,7 +105,8 @@ def _accumulate_angles(points, triangles, out):
 
 
 @kernel
-def _quadric_directions(points, normals, offsets, neighbours, out):
+def _quadric_directions(points: NDArray[np.float64], normals: NDArray[np.float64], offsets: NDArray[np.int64],
+                        neighbours: NDArray[np.int32], out: NDArray[np.float64]) -> None:
     """Direction of maximal normal curvature of the fitted quadric, per vertex (zero if undetermined)."""
     for v in range(len(offsets) - 1):
         nx, ny, nz = normals[v, 0], normals[v, 1], normals[v, 2]

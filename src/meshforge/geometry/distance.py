@@ -24,6 +24,7 @@ from dataclasses import asdict, dataclass
 from typing import Callable, Union
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..mesh import Mesh
 from .spatial import BVH
@@ -58,7 +59,7 @@ class DirectedDistance:
     area: float
     """Area of the sampled surface."""
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, float | int]:
         return asdict(self)
 
 
@@ -81,7 +82,7 @@ class DistanceReport:
         """The symmetric figures when measured, else A → B."""
         return self.symmetric if self.symmetric is not None else self.a_to_b
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return {
             "diagonal": self.diagonal,
             "a_to_b": self.a_to_b.to_dict(),
@@ -90,7 +91,8 @@ class DistanceReport:
         }
 
 
-def sample_surface(mesh: Mesh, *, count: int | None = None, density: float | None = None, seed: int = 0):
+def sample_surface(mesh: Mesh, *, count: int | None = None, density: float | None = None,
+                   seed: int = 0) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
     """Area-uniform random points on a triangle mesh.
 
     A face is drawn with probability A_f / Σ A, then a point uniformly in it:
@@ -184,6 +186,7 @@ def surface_distance(
     a_to_b = _directed(a, distance_to_b, samples, include_vertices, seed, diagonal)
     if not symmetric:
         return DistanceReport(a_to_b, None, None, diagonal)
+    assert isinstance(b, Mesh), "a distance function was refused above when symmetric"
     b_to_a = _directed(b, _distance_to(a), samples, include_vertices, seed + 1, diagonal)
     return DistanceReport(a_to_b, b_to_a, _combine(a_to_b, b_to_a, diagonal), diagonal)
 
@@ -199,7 +202,8 @@ def _distance_to(mesh: Mesh) -> DistanceFunction:
     return distances
 
 
-def _directed(mesh: Mesh, distance_to: DistanceFunction, samples, include_vertices, seed, diagonal):
+def _directed(mesh: Mesh, distance_to: DistanceFunction, samples: int | None, include_vertices: bool, seed: int,
+              diagonal: float) -> DirectedDistance:
     points, _ = sample_surface(mesh, count=samples, seed=seed)
     vertices = mesh.vertices[np.unique(mesh.triangles)] if include_vertices else np.zeros((0, 3))
     d = np.asarray(distance_to(np.concatenate([points, vertices])), dtype=np.float64)
@@ -220,7 +224,8 @@ def _combine(ab: DirectedDistance, ba: DirectedDistance, diagonal: float) -> Dir
                     ab.area + ba.area, diagonal)
 
 
-def _figures(hausdorff, mean, rms, samples, vertex_samples, area, diagonal) -> DirectedDistance:
+def _figures(hausdorff: float, mean: float, rms: float, samples: int, vertex_samples: int, area: float,
+             diagonal: float) -> DirectedDistance:
     scale = 1.0 / diagonal if diagonal > 0 else math.nan
     return DirectedDistance(
         hausdorff=hausdorff, mean=mean, rms=rms,

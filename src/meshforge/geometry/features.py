@@ -24,7 +24,10 @@ from __future__ import annotations
 
 import math
 
+from typing import SupportsFloat, cast
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
 from ..mesh import Mesh
@@ -64,7 +67,7 @@ def sharp_edges(mesh: Mesh, *, feature_angle: float = 45.0) -> np.ndarray:
     return sharp
 
 
-def feature_corners(mesh: Mesh, sharp) -> np.ndarray:
+def feature_corners(mesh: Mesh, sharp: ArrayLike) -> NDArray[np.bool_]:
     """(V,) bool: the vertices on a number of feature edges other than 0 and 2.
 
     ``sharp`` is an (E,) bool mask over :attr:`Mesh.edges <meshforge.Mesh.edges>` (for example
@@ -74,10 +77,10 @@ def feature_corners(mesh: Mesh, sharp) -> np.ndarray:
     if sharp.shape != (len(mesh.edges),):
         raise ParameterError(f"sharp must be one bool per edge ({len(mesh.edges)}), got shape {sharp.shape}")
     count = np.bincount(mesh.edges[sharp].ravel(), minlength=mesh.n_vertices)
-    return (count != 0) & (count != 2)
+    return cast("NDArray[np.bool_]", (count != 0) & (count != 2))  # ndarray.__ne__ is typed Any
 
 
-def _check_feature_angle(feature_angle) -> float:
+def _check_feature_angle(feature_angle: SupportsFloat | str) -> float:
     try:
         angle = float(feature_angle)
     except (TypeError, ValueError):
@@ -87,12 +90,12 @@ def _check_feature_angle(feature_angle) -> float:
     return angle
 
 
-def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def _dot(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
     """Row dot products summed x, y, z in that order (the rounding of a scalar loop, like PMP's)."""
     return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2]
 
 
-def _edge_face_normals(mesh: Mesh):
+def _edge_face_normals(mesh: Mesh) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
     """Unit normals (k, 3) of the first and second face of the ``two`` (E,) edges with exactly two faces."""
     offsets, corners = mesh.edge_corners
     two = np.diff(offsets) == 2

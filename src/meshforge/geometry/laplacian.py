@@ -53,8 +53,11 @@ angle under 3° (curvature uses it, to pair with the clamped Laplacian as PMP do
 
 from __future__ import annotations
 
+from typing import Any, cast
+
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from .._numba import kernel
 from ..errors import NotTriangleMeshError, ParameterError
@@ -118,18 +121,20 @@ def edge_weights(mesh: Mesh, weights: str = "uniform", *, sigma: float | None = 
     return np.exp(-((lengths / sigma) ** 2))
 
 
-def cotangent_weights(mesh: Mesh, *, clamp: bool = True) -> np.ndarray:
+def cotangent_weights(mesh: Mesh, *, clamp: bool = True) -> NDArray[np.float64]:
     """(E,) cotangent weights ½ (cot α + cot β) of the angles opposite each edge (one angle on the boundary).
 
     Raises :class:`NotTriangleMeshError` for polygon meshes (call ``mesh.triangulate()`` first).
     Edges of more than two triangles (non-manifold) sum all their opposite angles.
     """
     triangles = _triangles(mesh, "the cotan Laplacian")
-    return _cotan_edge_weights(_frozen(mesh.vertices, np.float64), _frozen(triangles, np.int32),
-                               _frozen(mesh.corner_edges, np.int32), len(mesh.edges), COT_CLAMP if clamp else np.inf)
+    weights: NDArray[np.float64] = _cotan_edge_weights(_frozen(mesh.vertices, np.float64), _frozen(triangles, np.int32),
+                                        _frozen(mesh.corner_edges, np.int32), len(mesh.edges),
+                                        COT_CLAMP if clamp else np.inf)
+    return weights
 
 
-def adjacency_matrix(mesh: Mesh, weights: str = "uniform", **options) -> sp.csr_array:
+def adjacency_matrix(mesh: Mesh, weights: str = "uniform", **options: float | bool | None) -> sp.csr_array:
     """(V, V) symmetric weighted adjacency W; ``options`` as :func:`edge_weights`.
 
     The diagonal is zero, stored explicitly (the pattern every operator here shares).
@@ -184,7 +189,7 @@ def laplacian(mesh: Mesh, weights: str = "cotan", *, normalization: str | None =
     return op.matrix(scaled, scaled, -positive.astype(float))
 
 
-def vertex_areas(mesh: Mesh, kind: str = "voronoi", *, clamp: bool = False) -> np.ndarray:
+def vertex_areas(mesh: Mesh, kind: str = "voronoi", *, clamp: bool = False) -> NDArray[np.float64]:
     """(V,) area associated with each vertex: ``"voronoi"`` (mixed, Meyer et al.) or ``"barycentric"``.
 
     Both sum to the surface area (faces of zero area add nothing).  ``"voronoi"`` needs
@@ -194,12 +199,14 @@ def vertex_areas(mesh: Mesh, kind: str = "voronoi", *, clamp: bool = False) -> n
     """
     if kind == "barycentric":
         share = np.repeat(mesh.face_areas / np.maximum(mesh.face_degrees, 1), mesh.face_degrees)
-        return np.bincount(mesh.face_indices, weights=share, minlength=mesh.n_vertices)
+        return cast("NDArray[np.float64]",  # numpy types bincount as integer even with float weights
+                    np.bincount(mesh.face_indices, weights=share, minlength=mesh.n_vertices))
     if kind != "voronoi":
         raise ParameterError(f"unknown mass matrix kind {kind!r}; choose 'voronoi' or 'barycentric'")
     triangles = _triangles(mesh, "the Voronoi (mixed) mass matrix")
-    return _mixed_voronoi_areas(_frozen(mesh.vertices, np.float64), _frozen(triangles, np.int32), mesh.n_vertices,
-                                COT_CLAMP if clamp else np.inf)
+    areas: NDArray[np.float64] = _mixed_voronoi_areas(_frozen(mesh.vertices, np.float64), _frozen(triangles, np.int32),
+                                      mesh.n_vertices, COT_CLAMP if clamp else np.inf)
+    return areas
 
 
 def mass_matrix(mesh: Mesh, kind: str = "voronoi", *, clamp: bool = False) -> sp.csr_array:
@@ -207,9 +214,9 @@ def mass_matrix(mesh: Mesh, kind: str = "voronoi", *, clamp: bool = False) -> sp
     return sp.diags_array(vertex_areas(mesh, kind, clamp=clamp), format="csr")
 
 
-def boundary_edges(mesh: Mesh) -> np.ndarray:
+def boundary_edges(mesh: Mesh) -> NDArray[np.bool_]:
     """(E,) bool: the edge is used by exactly one face corner (works for non-manifold meshes too)."""
-    return np.bincount(mesh.corner_edges, minlength=len(mesh.edges)) == 1
+    return cast("NDArray[np.bool_]", np.bincount(mesh.corner_edges, minlength=len(mesh.edges)) == 1)  # __eq__: Any
 
 
 class EdgeOperator:
@@ -222,28 +229,32 @@ class EdgeOperator:
     rows differ (fixed vertices, boundary curves) without rebuilding the pattern.
     """
 
-    def __init__(self, n_vertices: int, edges: np.ndarray):
-        edges = np.asarray(edges)
+    def __init__(self, n_vertices: int, edges: ArrayLike) -> None:
+        edges = np.asarray(edges)  # type: ignore[assignment]  # the ArrayLike as an array
         self.n = int(n_vertices)
         if 2 * len(edges) + self.n >= np.iinfo(np.int32).max:
             raise ParameterError("operator too large for 32-bit sparse indices")
         self.lo = np.ascontiguousarray(edges[:, 0], dtype=np.int32)
         self.hi = np.ascontiguousarray(edges[:, 1], dtype=np.int32)
-        self.indptr, self.indices, self.upper, self.lower, self.diagonal = _edge_slots(self.lo, self.hi, self.n)
+        slots: tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]] = _edge_slots(self.lo, self.hi, self.n)
+        self.indptr, self.indices, self.upper, self.lower, self.diagonal = slots
 
     @property
     def nnz(self) -> int:
         return len(self.indices)
 
-    def data(self, upper_weights, lower_weights, diagonal, row_scale=None) -> np.ndarray:
+    def data(self, upper_weights: ArrayLike, lower_weights: ArrayLike, diagonal: ArrayLike,
+             row_scale: ArrayLike | None = None) -> NDArray[np.float64]:
         """The ``data`` array of :meth:`matrix` (one pass over the slots)."""
         n_edges = len(self.lo)
         scale = np.ones(self.n) if row_scale is None else row_scale
-        return _fill_slots(self.upper, self.lower, self.diagonal, self.lo, self.hi,
-                           _values(upper_weights, n_edges), _values(lower_weights, n_edges),
-                           _values(scale, self.n), _values(diagonal, self.n), self.nnz)
+        data: NDArray[np.float64] = _fill_slots(self.upper, self.lower, self.diagonal, self.lo, self.hi,
+                                 _values(upper_weights, n_edges), _values(lower_weights, n_edges),
+                                 _values(scale, self.n), _values(diagonal, self.n), self.nnz)
+        return data
 
-    def matrix(self, upper_weights, lower_weights, diagonal, row_scale=None) -> sp.csr_array:
+    def matrix(self, upper_weights: ArrayLike, lower_weights: ArrayLike, diagonal: ArrayLike,
+               row_scale: ArrayLike | None = None) -> sp.csr_array:
         """CSR matrix with (lo, hi) = ``s[lo] · upper_weights[e]``, (hi, lo) = ``s[hi] · lower_weights[e]``
         and (v, v) = ``diagonal[v]``, where s = ``row_scale`` (default 1): per-row scaling for free."""
         matrix = sp.csr_array((self.data(upper_weights, lower_weights, diagonal, row_scale), self.indices,
@@ -252,13 +263,13 @@ class EdgeOperator:
         matrix.has_canonical_format = True
         return matrix
 
-    def row_sums(self, upper_weights, lower_weights) -> np.ndarray:
+    def row_sums(self, upper_weights: ArrayLike, lower_weights: ArrayLike) -> NDArray[np.float64]:
         """(V,) Σ over each row's off-diagonal entries."""
         return (np.bincount(self.lo, weights=upper_weights, minlength=self.n)
                 + np.bincount(self.hi, weights=lower_weights, minlength=self.n))
 
 
-def _values(values, count: int) -> np.ndarray:
+def _values(values: ArrayLike, count: int) -> NDArray[np.float64]:
     """``values`` as a writable C float64 array of ``count`` entries (one kernel signature)."""
     array = np.asarray(values, dtype=np.float64)
     if array.shape == (count,) and array.flags.c_contiguous and array.flags.writeable:
@@ -268,7 +279,7 @@ def _values(values, count: int) -> np.ndarray:
     return out
 
 
-def _triangles(mesh: Mesh, what: str) -> np.ndarray:
+def _triangles(mesh: Mesh, what: str) -> NDArray[np.int32]:
     if mesh.n_faces and not mesh.is_triangle_mesh:
         raise NotTriangleMeshError(
             f"{what} needs a triangle mesh, but faces have degrees "
@@ -278,15 +289,15 @@ def _triangles(mesh: Mesh, what: str) -> np.ndarray:
     return mesh.faces
 
 
-def _frozen(array, dtype) -> np.ndarray:
+def _frozen(values: ArrayLike, dtype: DTypeLike) -> NDArray[Any]:
     """A read-only C-contiguous view (copy only if needed): kernels see one array type, one signature."""
-    array = np.ascontiguousarray(array, dtype=dtype).view()
+    array: NDArray[Any] = np.ascontiguousarray(values, dtype=dtype).view()
     array.flags.writeable = False
     return array
 
 
 @kernel
-def _edge_slots(lo, hi, n_vertices):
+def _edge_slots(lo: NDArray[np.int32], hi: NDArray[np.int32], n_vertices: int) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
     """CSR pattern of W + I for sorted edges: row r holds its lower neighbours (edges with
     hi == r, met in ascending lo order because the edges are sorted), the diagonal, then its
     upper neighbours (lo == r, ascending hi): canonical column order without a sort."""
@@ -322,7 +333,8 @@ def _edge_slots(lo, hi, n_vertices):
 
 
 @kernel
-def _fill_slots(upper, lower, diagonal, lo, hi, upper_weights, lower_weights, row_scale, diagonal_values, nnz):
+def _fill_slots(upper: NDArray[np.int32], lower: NDArray[np.int32], diagonal: NDArray[np.int32], lo: NDArray[np.int32], hi: NDArray[np.int32], upper_weights: NDArray[np.float64],
+                lower_weights: NDArray[np.float64], row_scale: NDArray[np.float64], diagonal_values: NDArray[np.float64], nnz: int) -> NDArray[np.float64]:
     data = np.empty(nnz)
     for e in range(lo.shape[0]):
         data[upper[e]] = row_scale[lo[e]] * upper_weights[e]
@@ -336,7 +348,7 @@ def _fill_slots(upper, lower, diagonal, lo, hi, upper_weights, lower_weights, ro
 # formulas in numpy on 1.3M triangles (0.1 s against 0.5-1.0 s), which is most of the assembly.
 
 @kernel
-def _cotan_edge_weights(vertices, triangles, corner_edges, n_edges, bound):
+def _cotan_edge_weights(vertices: NDArray[np.float64], triangles: NDArray[np.int32], corner_edges: NDArray[np.int32], n_edges: int, bound: float) -> NDArray[np.float64]:
     weights = np.zeros(n_edges)
     for f in range(triangles.shape[0]):
         cot0, cot1, cot2, double_area = _triangle_cotangents(vertices, triangles[f, 0], triangles[f, 1],
@@ -350,7 +362,7 @@ def _cotan_edge_weights(vertices, triangles, corner_edges, n_edges, bound):
 
 
 @kernel
-def _mixed_voronoi_areas(vertices, triangles, n_vertices, bound):
+def _mixed_voronoi_areas(vertices: NDArray[np.float64], triangles: NDArray[np.int32], n_vertices: int, bound: float) -> NDArray[np.float64]:
     areas = np.zeros(n_vertices)
     for f in range(triangles.shape[0]):
         a, b, c = triangles[f, 0], triangles[f, 1], triangles[f, 2]
@@ -373,7 +385,7 @@ def _mixed_voronoi_areas(vertices, triangles, n_vertices, bound):
 
 
 @kernel(inner=True)
-def _triangle_cotangents(vertices, a, b, c, bound):
+def _triangle_cotangents(vertices: NDArray[np.float64], a: int, b: int, c: int, bound: float) -> tuple[float, float, float, float]:
     """Cotangents at corners a, b, c (clamped to ±bound) and the doubled area |(b−a) × (c−a)|."""
     ux, uy, uz = vertices[b, 0] - vertices[a, 0], vertices[b, 1] - vertices[a, 1], vertices[b, 2] - vertices[a, 2]
     vx, vy, vz = vertices[c, 0] - vertices[a, 0], vertices[c, 1] - vertices[a, 1], vertices[c, 2] - vertices[a, 2]
@@ -390,6 +402,6 @@ def _triangle_cotangents(vertices, a, b, c, bound):
 
 
 @kernel(inner=True)
-def _distance2(vertices, i, j):
+def _distance2(vertices: NDArray[np.float64], i: int, j: int) -> float:
     dx, dy, dz = vertices[i, 0] - vertices[j, 0], vertices[i, 1] - vertices[j, 1], vertices[i, 2] - vertices[j, 2]
     return dx * dx + dy * dy + dz * dz

@@ -28,6 +28,8 @@ import numpy as np
 
 import warnings
 
+from numpy.typing import NDArray
+
 from .._deprecate import renamed_keyword
 from .._numba import kernel
 from ..errors import ParameterError
@@ -40,7 +42,7 @@ WEIGHTS = ("uniform", "area", "angle", "inverse-length", "max")
 _CODES = {name: code for code, name in enumerate(WEIGHTS)}
 
 
-def __getattr__(name):
+def __getattr__(name: str) -> tuple[str, ...]:
     if name == "WEIGHTINGS":  # the name before 0.2
         warnings.warn("meshforge.geometry.normals.WEIGHTINGS is deprecated since meshforge 0.2, use WEIGHTS",
                       DeprecationWarning, stacklevel=2)
@@ -103,7 +105,7 @@ def _weights_code(weights: str) -> int:
         raise ParameterError(f"unknown weights {weights!r}; choose one of {', '.join(WEIGHTS)}") from None
 
 
-def _smoothing_groups(mesh: Mesh, smooth: np.ndarray) -> np.ndarray:
+def _smoothing_groups(mesh: Mesh, smooth: NDArray[np.bool_]) -> NDArray[np.int32]:
     """(C,) a group label per corner: the corners around a vertex joined across smooth edges.
 
     Across an edge with exactly two face corners c₁, c₂ (of different faces), the corner of
@@ -144,7 +146,7 @@ def _normalize_rows(vectors: np.ndarray) -> np.ndarray:
 
 
 @kernel
-def _normalize_rows_in_place(vectors):
+def _normalize_rows_in_place(vectors: NDArray[np.float64]) -> None:
     """Unit rows; rows of zero length stay zero."""
     for i in range(len(vectors)):
         length = np.sqrt(vectors[i, 0] ** 2 + vectors[i, 1] ** 2 + vectors[i, 2] ** 2)
@@ -155,7 +157,8 @@ def _normalize_rows_in_place(vectors):
 
 
 @kernel
-def _corner_weighted_normals(points, face_indices, face_offsets, face_normals, face_areas, code, out):
+def _corner_weighted_normals(points: NDArray[np.float64], face_indices: NDArray[np.int32], face_offsets: NDArray[np.int32], face_normals: NDArray[np.float64],
+                             face_areas: NDArray[np.float64], code: int, out: NDArray[np.float64]) -> None:
     for f in range(len(face_offsets) - 1):
         start, end = face_offsets[f], face_offsets[f + 1]
         for c in range(start, end):
@@ -190,7 +193,8 @@ def _corner_weighted_normals(points, face_indices, face_offsets, face_normals, f
 
 
 @kernel(inner=True)
-def _corner_weight(code, area2, ax, ay, az, bx, by, bz):
+def _corner_weight(code: int, area2: float, ax: float, ay: float, az: float, bx: float, by: float,
+                   bz: float) -> float:
     """w/|n_f| scale for the corner with edges a, b of a triangle whose cross product has norm area2."""
     if code == 0:
         return 1.0 / area2
@@ -208,7 +212,7 @@ def _corner_weight(code, area2, ax, ay, az, bx, by, bz):
 
 
 @kernel
-def _triangle_vertex_normals(points, triangles, code, out):
+def _triangle_vertex_normals(points: NDArray[np.float64], triangles: NDArray[np.int32], code: int, out: NDArray[np.float64]) -> None:
     """One pass over triangles: face cross product c = (p1−p0)×(p2−p0) once, then w·c/|c| per corner.
 
     Angle weights take two atan2 per triangle, not three: the angle opposite the longest side
@@ -244,7 +248,8 @@ def _triangle_vertex_normals(points, triangles, code, out):
 
 
 @kernel(inner=True)
-def _triangle_angles(area2, ux, uy, uz, vx, vy, vz, wx, wy, wz):
+def _triangle_angles(area2: float, ux: float, uy: float, uz: float, vx: float, vy: float, vz: float, wx: float,
+                     wy: float, wz: float) -> tuple[float, float, float]:
     """The corner angles at p0, p1, p2 of a triangle with u = p1 − p0, v = p2 − p0, w = p2 − p1."""
     lu = ux * ux + uy * uy + uz * uz  # side opposite p2
     lv = vx * vx + vy * vy + vz * vz  # opposite p1
@@ -262,7 +267,7 @@ def _triangle_angles(area2, ux, uy, uz, vx, vy, vz, wx, wy, wz):
 
 
 @kernel
-def _accumulate_rows(targets, values, out):
+def _accumulate_rows(targets: NDArray[np.int32], values: NDArray[np.float64], out: NDArray[np.float64]) -> None:
     for i in range(len(targets)):
         t = targets[i]
         out[t, 0] += values[i, 0]
@@ -271,7 +276,7 @@ def _accumulate_rows(targets, values, out):
 
 
 @kernel
-def _accumulate_faces(face_indices, face_offsets, values, out):
+def _accumulate_faces(face_indices: NDArray[np.int32], face_offsets: NDArray[np.int32], values: NDArray[np.float64], out: NDArray[np.float64]) -> None:
     for f in range(len(face_offsets) - 1):
         for c in range(face_offsets[f], face_offsets[f + 1]):
             t = face_indices[c]

@@ -23,9 +23,12 @@ V_567, and edge-length statistics relative to a target length.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from typing import Any, SupportsFloat, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..mesh import Mesh
 from ..errors import ParameterError
@@ -88,7 +91,7 @@ def roundness(mesh: Mesh) -> np.ndarray:
     return _ratio(circumradius, sides.min(axis=1), where_zero=np.inf)
 
 
-def triangle_angles(mesh: Mesh, *, degrees: bool = False) -> np.ndarray:
+def triangle_angles(mesh: Mesh, *, degrees: bool = False) -> NDArray[np.float64]:
     """(F, 3) corner angles; column k is the angle at vertex ``mesh.triangles[:, k]``.
 
     Computed as atan2(|u × v|, u · v); a corner between coincident points gets 0.
@@ -97,7 +100,7 @@ def triangle_angles(mesh: Mesh, *, degrees: bool = False) -> np.ndarray:
     u = np.roll(corners, -1, axis=1) - corners
     v = np.roll(corners, 1, axis=1) - corners
     angles = np.arctan2(np.linalg.norm(np.cross(u, v), axis=2), np.einsum("fki,fki->fk", u, v))
-    return np.degrees(angles) if degrees else angles
+    return cast("NDArray[np.float64]", np.degrees(angles) if degrees else angles)  # np.linalg.norm: Any
 
 
 def vertex_valences(mesh: Mesh) -> np.ndarray:
@@ -143,7 +146,7 @@ class QualityReport:
     """Share of vertices with valence 6 (interior) or 4 (boundary)."""
     valence_567_share: float
     """Share of interior vertices with valence 5, 6 or 7 (V_567 of Wang et al. 2019)."""
-    valence_histogram: dict
+    valence_histogram: dict[int, int]
     """{valence: number of vertices}."""
     edge_length_mean: float
     edge_length_std: float
@@ -154,7 +157,7 @@ class QualityReport:
     share_edges_in_band: float | None = None
     """Share of edges with length in [4/5, 4/3] × target (the band of Botsch–Kobbelt remeshing)."""
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         out = asdict(self)
         out["valence_histogram"] = {str(k): v for k, v in self.valence_histogram.items()}
         return out
@@ -217,7 +220,7 @@ def mesh_quality(mesh: Mesh, *, target_edge_length: float | None = None) -> Qual
     return QualityReport(**report)
 
 
-def quality_section(mesh: Mesh) -> dict:
+def quality_section(mesh: Mesh) -> dict[str, object]:
     """The quality part of ``meshforge info``, as a plain dict.
 
     Triangle meshes get :func:`mesh_quality` (``to_dict()``); other meshes get only what does not
@@ -237,7 +240,7 @@ def quality_section(mesh: Mesh) -> dict:
     }
 
 
-def _valence_statistics(mesh: Mesh) -> dict:
+def _valence_statistics(mesh: Mesh) -> dict[str, Any]:  # the fields of QualityReport, of several types
     """The valence fields of :class:`QualityReport`."""
     valence = vertex_valences(mesh)
     boundary = boundary_vertices(mesh)
@@ -254,6 +257,6 @@ def _valence_statistics(mesh: Mesh) -> dict:
     }
 
 
-def _stat(function, values: np.ndarray) -> float:
+def _stat(function: Callable[[NDArray[Any]], SupportsFloat], values: NDArray[Any]) -> float:
     """``function(values)`` as a float, NaN for no values (without numpy's empty-slice warning)."""
     return float(function(values)) if len(values) else float("nan")

@@ -15,8 +15,8 @@ __all__ = ["GeometrySummary", "geometry_summary"]
 class GeometrySummary:
     area: float
     volume: float | None
-    bbox_min: tuple[float, float, float]
-    bbox_max: tuple[float, float, float]
+    bbox_min: tuple[float, ...]  # (x, y, z)
+    bbox_max: tuple[float, ...]
     bbox_diagonal: float
     edge_length_min: float
     edge_length_mean: float
@@ -24,7 +24,7 @@ class GeometrySummary:
     edge_length_std: float
     zero_area_faces: int
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return asdict(self)
 
 
