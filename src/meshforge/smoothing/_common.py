@@ -22,9 +22,11 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field
+from typing import SupportsIndex, Union
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
 from ..geometry.laplacian import WEIGHTS, EdgeOperator, edge_weights
@@ -48,7 +50,7 @@ class SmoothingReport:
     volume_after: float | None
     """Signed enclosed volumes; ``None`` unless the mesh is closed (every edge has two faces)."""
     seconds: float
-    details: dict = field(default_factory=dict)
+    details: dict[str, object] = field(default_factory=dict)
     """Method-specific values: the parameters used (with defaults resolved), solver, σ …"""
 
     @property
@@ -58,13 +60,17 @@ class SmoothingReport:
             return None
         return self.volume_after / self.volume_before
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         out = asdict(self)
         out["volume_ratio"] = self.volume_ratio
         return out
 
 
-def vertex_mask(mesh: Mesh, vertices, what: str = "keep") -> np.ndarray:
+Smoothed = Union[Mesh, "tuple[Mesh, SmoothingReport]"]
+"""What a smoother returns: the mesh, or the mesh and its report when ``return_report=True``."""
+
+
+def vertex_mask(mesh: Mesh, vertices: ArrayLike | None, what: str = "keep") -> NDArray[np.bool_]:
     """(V,) bool from ``None``, vertex indices or a (V,) bool mask."""
     mask = np.zeros(mesh.n_vertices, dtype=bool)
     if vertices is None:
@@ -88,7 +94,7 @@ def check_weights(weights: str) -> None:
         raise ParameterError(f"unknown weights {weights!r}; choose one of {', '.join(WEIGHTS)}")
 
 
-def check_iterations(iterations) -> int:
+def check_iterations(iterations: SupportsIndex | float) -> int:
     if int(iterations) != iterations or iterations < 0:
         raise ParameterError(f"iterations must be a non-negative integer, got {iterations}")
     return int(iterations)
@@ -104,8 +110,8 @@ class Stencil:
     here by default (``nonnegative``), as PMP's explicit smoothing does.
     """
 
-    def __init__(self, mesh: Mesh, weights: str = "uniform", *, boundary: str = "fixed", keep=None,
-                 sigma: float | None = None, clamp: bool = True, nonnegative: bool = True):
+    def __init__(self, mesh: Mesh, weights: str = "uniform", *, boundary: str = "fixed", keep: ArrayLike | None = None,
+                 sigma: float | None = None, clamp: bool = True, nonnegative: bool = True) -> None:
         check_weights(weights)
         if boundary not in BOUNDARY_MODES:
             raise ParameterError(f"unknown boundary mode {boundary!r}; choose one of {', '.join(BOUNDARY_MODES)}")
@@ -167,7 +173,7 @@ def volume_or_none(mesh: Mesh, closed: bool) -> float | None:
 
 
 def finish(mesh: Mesh, positions: np.ndarray, *, method: str, iterations: int, stencil_free: int, closed: bool,
-           started: float, return_report: bool, details: dict | None = None):
+           started: float, return_report: bool, details: dict[str, object] | None = None) -> Smoothed:
     """The new mesh and, if asked for, its :class:`SmoothingReport`."""
     result = mesh.moved(positions)
     if not return_report:

@@ -4,19 +4,23 @@ from __future__ import annotations
 
 import time
 
+from collections.abc import Callable
+from typing import cast
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 import scipy.sparse as sp
 
 from ..mesh import Mesh
-from ._common import Stencil, check_iterations, finish
+from ._common import Stencil, check_iterations, finish, Smoothed
 from ..errors import ParameterError, check_real
 
 __all__ = ["bilateral_denoising"]
 
 
 def bilateral_denoising(mesh: Mesh, *, iterations: int = 3, sigma_c: float | None = None,
-                        sigma_s: float | None = None, rings: int = 2, boundary: str = "fixed", keep=None,
-                        callback=None, return_report: bool = False):
+                        sigma_s: float | None = None, rings: int = 2, boundary: str = "fixed", keep: ArrayLike | None = None,
+                        callback: Callable[[int], object] | None = None, return_report: bool = False) -> Smoothed:
     """Move each vertex along its normal by a bilateral average of its neighbours' heights.
 
     S. Fleishman, I. Drori, D. Cohen-Or, "Bilateral mesh denoising", ACM TOG 22(3)
@@ -93,7 +97,7 @@ def bilateral_denoising(mesh: Mesh, *, iterations: int = 3, sigma_c: float | Non
                            "rings": int(rings)})
 
 
-def _ring_pairs(stencil: Stencil, rings: int):
+def _ring_pairs(stencil: Stencil, rings: int) -> tuple[NDArray[np.intp], NDArray[np.int64]]:
     """(rows, cols): every ordered pair of distinct vertices at most ``rings`` edges apart, row-sorted."""
     op = stencil.op
     ones = np.ones(len(op.lo))
@@ -109,7 +113,8 @@ def _ring_pairs(stencil: Stencil, rings: int):
     return rows[distinct], cols[distinct]
 
 
-def _neighbourhood_normals(mesh: Mesh, x: np.ndarray, rows: np.ndarray, cols: np.ndarray, corner_share):
+def _neighbourhood_normals(mesh: Mesh, x: np.ndarray, rows: np.ndarray, cols: np.ndarray,
+                           corner_share: NDArray[np.float64]) -> NDArray[np.float64]:
     """Unit normals from the vertex vector areas of each vertex and its neighbours (rows → cols)."""
     current = mesh.copy_with(vertices=x, vertex_attributes={}, corner_attributes={})
     corner_areas = np.repeat(current.face_vector_areas, mesh.face_degrees, axis=0) * corner_share
@@ -119,7 +124,8 @@ def _neighbourhood_normals(mesh: Mesh, x: np.ndarray, rows: np.ndarray, cols: np
     for k in range(3):
         summed[:, k] += np.bincount(rows, weights=vertex_areas[cols, k], minlength=mesh.n_vertices)
     length = np.linalg.norm(summed, axis=1, keepdims=True)
-    return np.divide(summed, length, out=np.zeros_like(summed), where=length > 0)
+    return cast("NDArray[np.float64]",  # np.linalg.norm is typed as returning Any
+                np.divide(summed, length, out=np.zeros_like(summed), where=length > 0))
 
 
 def _median_offset_deviation(rows: np.ndarray, h: np.ndarray, n_vertices: int) -> float:

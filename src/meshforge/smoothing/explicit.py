@@ -12,12 +12,15 @@ from __future__ import annotations
 
 import time
 
+from collections.abc import Callable, Mapping
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._deprecate import renamed_keyword
 from ..geometry.normals import vertex_normals
 from ..mesh import Mesh
-from ._common import Stencil, check_iterations, finish
+from ._common import Stencil, check_iterations, finish, Smoothed
 from ..errors import ParameterError, check_real
 
 MAX_STEP = 2.0
@@ -28,8 +31,8 @@ __all__ = ["laplacian_smoothing", "taubin", "tangential_smoothing", "hc_laplacia
 
 
 def laplacian_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, weights: str = "uniform",
-                        boundary: str = "fixed", keep=None, sigma: float | None = None,
-                        callback=None, return_report: bool = False):
+                        boundary: str = "fixed", keep: ArrayLike | None = None, sigma: float | None = None,
+                        callback: Callable[[int], object] | None = None, return_report: bool = False) -> Smoothed:
     """Explicit Laplacian smoothing x ← x + λ U(x), all vertices at once.
 
     U(x_i) = Σ_j w_ij (x_j − x_i) / Σ_j w_ij, the umbrella operator (Taubin 1995 with μ = 0;
@@ -67,8 +70,8 @@ def laplacian_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, w
 
 
 def taubin(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, mu: float = -0.53, weights: str = "uniform",
-           boundary: str = "fixed", keep=None, sigma: float | None = None, callback=None,
-           return_report: bool = False):
+           boundary: str = "fixed", keep: ArrayLike | None = None, sigma: float | None = None, callback: Callable[[int], object] | None = None,
+           return_report: bool = False) -> Smoothed:
     """Taubin λ|μ smoothing: per iteration x ← x + λ U(x), then x ← x + μ U(x).
 
     G. Taubin, "A signal processing approach to fair surface design", SIGGRAPH 95.  A mode of
@@ -98,8 +101,8 @@ def taubin(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, mu: float = -0
 
 @renamed_keyword("normal_weighting", "normal_weights")
 def tangential_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, weights: str = "uniform",
-                         normal_weights: str = "angle", boundary: str = "fixed", keep=None,
-                         sigma: float | None = None, callback=None, return_report: bool = False):
+                         normal_weights: str = "angle", boundary: str = "fixed", keep: ArrayLike | None = None,
+                         sigma: float | None = None, callback: Callable[[int], object] | None = None, return_report: bool = False) -> Smoothed:
     """Tangential smoothing x ← x + λ (I − n nᵀ) U(x): the Laplacian step projected to the tangent plane.
 
     The relaxation step of isotropic remeshing (M. Botsch, L. Kobbelt, "A remeshing approach
@@ -136,8 +139,8 @@ def tangential_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, 
 
 
 def hc_laplacian(mesh: Mesh, *, iterations: int = 10, alpha: float = 0.0, beta: float = 0.5,
-                 weights: str = "uniform", boundary: str = "fixed", keep=None, sigma: float | None = None,
-                 callback=None, return_report: bool = False):
+                 weights: str = "uniform", boundary: str = "fixed", keep: ArrayLike | None = None, sigma: float | None = None,
+                 callback: Callable[[int], object] | None = None, return_report: bool = False) -> Smoothed:
     """HC ("Humphrey's Classes") Laplacian smoothing of Vollmer, Mencl & Müller (1999).
 
     J. Vollmer, R. Mencl, H. Müller, "Improved Laplacian smoothing of noisy surface meshes",
@@ -188,8 +191,8 @@ def hc_laplacian(mesh: Mesh, *, iterations: int = 10, alpha: float = 0.0, beta: 
 
 
 def pushback_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, alpha: float = 0.5,
-                       weights: str = "uniform", boundary: str = "fixed", keep=None, sigma: float | None = None,
-                       callback=None, return_report: bool = False):
+                       weights: str = "uniform", boundary: str = "fixed", keep: ArrayLike | None = None, sigma: float | None = None,
+                       callback: Callable[[int], object] | None = None, return_report: bool = False) -> Smoothed:
     """Push-back smoothing: a Laplacian step minus a share of its average over the closed 1-ring.
 
     Δv_i = U(v_i); d_i = (1/(d+1)) Σ_{j∈N(i)∪{i}} Δv_j (the average over the closed 1-ring);
@@ -228,8 +231,9 @@ def pushback_smoothing(mesh: Mesh, *, iterations: int = 10, lam: float = 0.5, al
                   details={"lam": lam, "alpha": alpha, "weights": weights})
 
 
-def _iterate(mesh: Mesh, method: str, iterations: int, steps: list[float], *, weights, boundary, keep, sigma,
-             callback, return_report, details):
+def _iterate(mesh: Mesh, method: str, iterations: int, steps: list[float], *, weights: str, boundary: str,
+             keep: ArrayLike | None, sigma: float | None, callback: Callable[[int], object] | None,
+             return_report: bool, details: Mapping[str, object]) -> Smoothed:
     """Apply the step matrices I + s (P − I), s in ``steps``, in turn, ``iterations`` times."""
     iterations = check_iterations(iterations)
     started = time.perf_counter()

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 import scipy.sparse as sp
 
 from ..errors import ParameterError, SolverError
@@ -14,7 +17,7 @@ from ._common import check_weights, unconstrained, vertex_mask
 __all__ = ["fair"]
 
 
-def fair(mesh: Mesh, vertices, *, order: int = 2, weights: str = "cotan") -> Mesh:
+def fair(mesh: Mesh, vertices: ArrayLike, *, order: int = 2, weights: str = "cotan") -> Mesh:
     """Move the given vertices so that the k-th power of the Laplacian vanishes there.
 
     ``order=1`` is the membrane (harmonic, least-area) surface, ``order=2`` the thin plate

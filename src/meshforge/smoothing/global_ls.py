@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import time
 
+from collections.abc import Callable
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 import scipy.sparse as sp
 
 from .._deprecate import renamed_keyword
 from ..errors import ParameterError, SolverError, check_real
 from ..mesh import Mesh
 from ..linalg import SPDSolver
-from ._common import Stencil, finish, unconstrained, vertex_mask
+from ._common import Stencil, finish, unconstrained, vertex_mask, Smoothed
 
 __all__ = ["global_laplacian_smoothing", "SOLVERS"]
 
@@ -20,10 +23,10 @@ SOLVERS = ("auto", "direct", "cg", "lsqr")
 
 @renamed_keyword("alpha", "anchor_weight")
 @renamed_keyword("beta", "barycenter_weight")
-def global_laplacian_smoothing(mesh: Mesh, *, barycenter_weight: float = 0.1, anchors=None,
+def global_laplacian_smoothing(mesh: Mesh, *, barycenter_weight: float = 0.1, anchors: ArrayLike | None = None,
                                anchor_weight: float = 5.0, weights: str = "uniform", boundary: str = "fixed",
-                               keep=None, sigma: float | None = None, solver: str = "auto",
-                               return_report: bool = False):
+                               keep: ArrayLike | None = None, sigma: float | None = None, solver: str = "auto",
+                               return_report: bool = False) -> Smoothed:
     """Non-iterative smoothing: one sparse least-squares solve for x, y and z.
 
     Z. Ji, L. Liu, G. Wang, "A global Laplacian smoothing approach with feature preservation",
@@ -115,7 +118,8 @@ def global_laplacian_smoothing(mesh: Mesh, *, barycenter_weight: float = 0.1, an
                   started=started, return_report=return_report, details=details)
 
 
-def _system(mesh: Mesh, stencil: Stencil, x: np.ndarray, anchors: np.ndarray, *, beta: float, alpha: float):
+def _system(mesh: Mesh, stencil: Stencil, x: np.ndarray, anchors: np.ndarray, *, beta: float,
+            alpha: float) -> tuple[sp.csr_array, NDArray[np.float64]]:
     """The stacked rows A (over the free vertices only) and right-hand sides c, fixed vertices moved to c."""
     free, fixed = stencil.free, ~stencil.free
     laplacian = stencil.laplacian(normalized=True)[free]

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import time
 
+from collections.abc import Callable
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 import scipy.sparse as sp
 
 from ..geometry.laplacian import vertex_areas
 from ..mesh import Mesh
 from ..linalg import SPDSolver
-from ._common import Stencil, check_iterations, finish
+from ._common import Stencil, check_iterations, finish, Smoothed
 from ..errors import check_real
 
 __all__ = ["implicit_fairing"]
@@ -20,9 +23,9 @@ DIRECT_LIMIT = 80_000
 
 
 def implicit_fairing(mesh: Mesh, *, time_step: float = 10.0, iterations: int = 1, weights: str = "cotan",
-                     mass: str = "voronoi", preserve_volume: bool = True, boundary: str = "fixed", keep=None,
-                     sigma: float | None = None, solver: str = "auto", callback=None,
-                     return_report: bool = False):
+                     mass: str = "voronoi", preserve_volume: bool = True, boundary: str = "fixed", keep: ArrayLike | None = None,
+                     sigma: float | None = None, solver: str = "auto", callback: Callable[[int], object] | None = None,
+                     return_report: bool = False) -> Smoothed:
     """Implicit fairing: solve (I − t K) X' = X per iteration, then rescale to the original volume.
 
     M. Desbrun, M. Meyer, P. Schröder, A. H. Barr, "Implicit fairing of irregular meshes using
@@ -101,7 +104,7 @@ def implicit_fairing(mesh: Mesh, *, time_step: float = 10.0, iterations: int = 1
         volume0 = mesh.volume if rescale else None
         for i in range(iterations):
             x[free] = system_solver.solve(row_mass[free, None] * x[free] + coupling, x0=x[free])
-            if rescale:
+            if rescale and volume0 is not None:  # volume0 is set exactly when rescale
                 volume = mesh.copy_with(vertices=x, vertex_attributes={}, corner_attributes={}).volume
                 if volume * volume0 > 0:
                     center = x.mean(axis=0)
