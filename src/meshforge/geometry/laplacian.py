@@ -53,13 +53,16 @@ angle under 3° (curvature uses it, to pair with the clamped Laplacian as PMP do
 
 from __future__ import annotations
 
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, TypedDict, cast
 
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from .._numba import kernel
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
 from ..errors import NotTriangleMeshError, ParameterError
 from ..mesh import Mesh
 
@@ -134,7 +137,15 @@ def cotangent_weights(mesh: Mesh, *, clamp: bool = True) -> NDArray[np.float64]:
     return weights
 
 
-def adjacency_matrix(mesh: Mesh, weights: str = "uniform", **options: float | bool | None) -> sp.csr_array:
+class EdgeWeightOptions(TypedDict, total=False):
+    """The keywords :func:`adjacency_matrix` passes on to :func:`edge_weights`."""
+
+    sigma: float | None
+    clamp: bool
+    nonnegative: bool
+
+
+def adjacency_matrix(mesh: Mesh, weights: str = "uniform", **options: Unpack[EdgeWeightOptions]) -> sp.csr_array:
     """(V, V) symmetric weighted adjacency W; ``options`` as :func:`edge_weights`.
 
     The diagonal is zero, stored explicitly (the pattern every operator here shares).
@@ -229,8 +240,8 @@ class EdgeOperator:
     rows differ (fixed vertices, boundary curves) without rebuilding the pattern.
     """
 
-    def __init__(self, n_vertices: int, edges: ArrayLike) -> None:
-        edges = np.asarray(edges)  # type: ignore[assignment]  # the ArrayLike as an array
+    def __init__(self, n_vertices: int, edge_pairs: ArrayLike) -> None:
+        edges = np.asarray(edge_pairs)
         self.n = int(n_vertices)
         if 2 * len(edges) + self.n >= np.iinfo(np.int32).max:
             raise ParameterError("operator too large for 32-bit sparse indices")
@@ -265,8 +276,9 @@ class EdgeOperator:
 
     def row_sums(self, upper_weights: ArrayLike, lower_weights: ArrayLike) -> NDArray[np.float64]:
         """(V,) Σ over each row's off-diagonal entries."""
-        return (np.bincount(self.lo, weights=upper_weights, minlength=self.n)
-                + np.bincount(self.hi, weights=lower_weights, minlength=self.n))
+        return cast("NDArray[np.float64]",  # numpy types bincount as integer even with float weights
+                    np.bincount(self.lo, weights=upper_weights, minlength=self.n)
+                    + np.bincount(self.hi, weights=lower_weights, minlength=self.n))
 
 
 def _values(values: ArrayLike, count: int) -> NDArray[np.float64]:
@@ -404,4 +416,5 @@ def _triangle_cotangents(vertices: NDArray[np.float64], a: int, b: int, c: int, 
 @kernel(inner=True)
 def _distance2(vertices: NDArray[np.float64], i: int, j: int) -> float:
     dx, dy, dz = vertices[i, 0] - vertices[j, 0], vertices[i, 1] - vertices[j, 1], vertices[i, 2] - vertices[j, 2]
-    return dx * dx + dy * dy + dz * dz
+    distance2: float = dx * dx + dy * dy + dz * dz
+    return distance2

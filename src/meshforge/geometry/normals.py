@@ -125,6 +125,7 @@ def _smoothing_groups(mesh: Mesh, smooth: NDArray[np.bool_]) -> NDArray[np.int32
     a = np.concatenate([c1, c1, n1, n1])
     b = np.concatenate([c2, n2, c2, n2])
     same = mesh.face_indices[a] == mesh.face_indices[b]
+    labels: NDArray[np.int32]
     _, labels = union_find(mesh.n_corners, np.ascontiguousarray(a[same], dtype=np.int32),
                            np.ascontiguousarray(b[same], dtype=np.int32))
     return labels
@@ -205,9 +206,11 @@ def _corner_weight(code: int, area2: float, ax: float, ay: float, az: float, bx:
     if ra2 == 0.0 or rb2 == 0.0:
         return 0.0
     if code == 2:
-        return np.arctan2(area2, ax * bx + ay * by + az * bz) / area2
+        weight: float = np.arctan2(area2, ax * bx + ay * by + az * bz) / area2
+        return weight
     if code == 3:
-        return 1.0 / (np.sqrt(ra2 * rb2) * area2)
+        weight_area: float = 1.0 / (np.sqrt(ra2 * rb2) * area2)
+        return weight_area
     return 1.0 / (ra2 * rb2)  # Max: the cross product itself over r1² r2²
 
 

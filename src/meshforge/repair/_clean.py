@@ -60,7 +60,7 @@ class CleanReport:
     _COUNTS = ("vertices_before", "faces_before", "vertices", "faces", "merged_vertices", "degenerate_faces",
                "zero_area_faces", "duplicate_faces", "unreferenced_vertices")
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, int]:
         return {key: int(getattr(self, key)) for key in self._COUNTS}
 
 
@@ -183,7 +183,7 @@ def _merge_groups(vertices: np.ndarray, distance: float) -> np.ndarray:
     return lowest[group]
 
 
-def _subset_faces(mesh: Mesh, faces: np.ndarray):
+def _subset_faces(mesh: Mesh, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """CSR (indices, offsets, degrees) of the listed faces of ``mesh``, in that order."""
     degrees = mesh.face_degrees[faces]
     offsets = np.zeros(len(faces) + 1, dtype=INDEX_DTYPE)

@@ -20,11 +20,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any, Union
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, SolverError
 from ..mesh import INDEX_DTYPE, Mesh
 from ._triangulation import minimum_weight_triangulation
+
+if TYPE_CHECKING:
+    from ..halfedge import HalfEdges
 
 __all__ = ["Hole", "FillResult", "holes", "fill_holes", "DP_LIMIT", "BORDER_FRACTION"]
 
@@ -38,6 +45,9 @@ be at least this fraction of the component's area: a sheet's rim, a scan's outli
 
 _FAIRING = {"C0": 1, "C1": 2}
 
+
+HoleSelection = Union[Callable[["Hole"], object], Sequence[int], ArrayLike, str, None]
+"""``fill_holes(holes=...)``: ``None`` (the holes not on a border), ``"all"``, hole indices or a predicate."""
 
 @dataclass(frozen=True)
 class Hole:
@@ -60,7 +70,7 @@ class Hole:
     component: int
     border: bool
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return {"index": self.index, "edges": self.edges, "perimeter": self.perimeter, "diameter": self.diameter,
                 "area": self.area, "component": self.component, "border": self.border}
 
@@ -82,9 +92,9 @@ class FillResult:
     """
 
     holes: int
-    filled: tuple
-    left_open: tuple
-    split: tuple
+    filled: tuple[int, ...]
+    left_open: tuple[tuple[int, str], ...]
+    split: tuple[int, ...]
     faces_added: int
     vertices_added: int
     max_dihedral: float
@@ -97,7 +107,7 @@ class FillResult:
         """Holes (not borders) still open."""
         return sum(1 for _, reason in self.left_open if reason != "border")
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return {"holes": self.holes, "filled": len(self.filled), "holes_left": self.holes_left,
                 "left_open": [{"hole": int(i), "reason": r} for i, r in self.left_open],
                 "split": [int(i) for i in self.split], "faces_added": self.faces_added,
@@ -149,7 +159,8 @@ def holes(mesh: Mesh) -> list[Hole]:
 
 
 # ---------------------------------------------------------------------------------------- filling
-def fill_holes(mesh: Mesh, *, max_edges: int | None = None, max_diameter: float | None = None, holes=None,
+def fill_holes(mesh: Mesh, *, max_edges: int | None = None, max_diameter: float | None = None,
+               holes: HoleSelection = None,
                refine: bool = True, density: float = 2.0 ** 0.5, fair: str | None = "C1",
                weights: str = "cotan") -> tuple[Mesh, FillResult]:
     """Close holes by Liepa's triangulate–refine–fair: patches that blend with the surface around.
@@ -208,7 +219,9 @@ def fill_holes(mesh: Mesh, *, max_edges: int | None = None, max_diameter: float 
     chosen, left_open = _select(inventory, holes, max_edges, max_diameter)
 
     he = mesh.halfedges
-    patches, split, angles = [], [], []
+    patches: list[tuple[Hole, NDArray[np.int32]]] = []
+    split: list[int] = []
+    angles: list[float] = []
     for hole, blocked in zip(chosen, _existing_diagonals(mesh, chosen)):
         triangles, angle, parted = _triangulate_hole(mesh, he, hole.vertices, blocked)
         if triangles is None:
@@ -239,7 +252,8 @@ def fill_holes(mesh: Mesh, *, max_edges: int | None = None, max_diameter: float 
 
 
 # ---------------------------------------------------------------------------------------- steps
-def _select(inventory, which, max_edges, max_diameter):
+def _select(inventory: list[Hole], which: HoleSelection, max_edges: int | None,
+            max_diameter: float | None) -> tuple[list[Hole], list[tuple[int, str]]]:
     """(holes to fill, [(index, reason) of the others])."""
     if which is None:
         wanted = [not h.border for h in inventory]
@@ -255,7 +269,8 @@ def _select(inventory, which, max_edges, max_diameter):
             raise ParameterError(f"holes must be indices in 0..{len(inventory) - 1} of meshforge.repair.holes(mesh), "
                                  f"got {which!r}")
         wanted = np.isin(np.arange(len(inventory)), indices).tolist()
-    chosen, left = [], []
+    chosen: list[Hole] = []
+    left: list[tuple[int, str]] = []
     for hole, want in zip(inventory, wanted):
         fits = (max_edges is None or hole.edges <= max_edges) and (max_diameter is None or hole.diameter <= max_diameter)
         if want and fits:
@@ -265,7 +280,7 @@ def _select(inventory, which, max_edges, max_diameter):
     return chosen, left
 
 
-def _existing_diagonals(mesh: Mesh, chosen) -> list[np.ndarray]:
+def _existing_diagonals(mesh: Mesh, chosen: list[Hole]) -> list[NDArray[np.bool_]]:
     """Per hole, an (n, n) bool matrix: which pairs of its loop's vertices an edge joins already.
 
     Loops of a manifold never share a vertex, so a patch's new edges join vertices of its own
@@ -284,7 +299,8 @@ def _existing_diagonals(mesh: Mesh, chosen) -> list[np.ndarray]:
     return blocked
 
 
-def _triangulate_hole(mesh: Mesh, he, loop: np.ndarray, blocked: np.ndarray):
+def _triangulate_hole(mesh: Mesh, he: HalfEdges, loop: NDArray[np.int32],
+                      blocked: NDArray[np.bool_]) -> tuple[NDArray[np.int32] | None, float, bool]:
     """(triangles as vertex ids or None, max dihedral in radians, whether the loop was cut first)."""
     loop = np.asarray(loop, dtype=np.int64)
     n = len(loop)
@@ -318,7 +334,7 @@ def _triangulate_hole(mesh: Mesh, he, loop: np.ndarray, blocked: np.ndarray):
     return np.concatenate(triangles).astype(INDEX_DTYPE), angle, n > DP_LIMIT
 
 
-def _islands_crossed(mesh: Mesh, he, patches) -> set:
+def _islands_crossed(mesh: Mesh, he: HalfEdges, patches: list[tuple[Hole, NDArray[np.int32]]]) -> set[int]:
     """The patches (by position) that another component comes close to: an island inside the
     hole, which a patch would cross (Liepa's method ignores islands).  Close: within the mean
     edge length at the rim plus a tenth of the hole's diameter of the (unrefined) patch."""
@@ -360,7 +376,8 @@ def _balanced_chord(points: np.ndarray, blocked: np.ndarray) -> tuple[int, int]:
     return pair
 
 
-def _build(mesh: Mesh, he, patches, *, refine: bool, density: float, fair, weights: str):
+def _build(mesh: Mesh, he: HalfEdges, patches: list[tuple[Hole, NDArray[np.int32]]], *, refine: bool, density: float, fair: str | None,
+           weights: str) -> tuple[Mesh, int, str]:
     """The output mesh: the original faces, then the refined and faired patches."""
     from ._refine import refine_patches
 
@@ -368,7 +385,7 @@ def _build(mesh: Mesh, he, patches, *, refine: bool, density: float, fair, weigh
     label = np.concatenate([np.full(len(t), k, INDEX_DTYPE) for k, (_, t) in enumerate(patches)])
     rounds = 0
     new_points = np.zeros((0, 3))
-    vertex_rows = {}
+    vertex_rows: dict[str, NDArray[Any]] = {}
     if refine:
         sigma = _boundary_sigma(mesh)
         triangles, label, new_points, vertex_rows, rounds = refine_patches(mesh, triangles, label, sigma, density)
@@ -409,7 +426,8 @@ def _boundary_sigma(mesh: Mesh) -> np.ndarray:
     return np.divide(total, count, out=np.zeros(mesh.n_vertices), where=count > 0)
 
 
-def _fair(mesh: Mesh, vertices, triangles, n_v: int, *, order: int, weights: str, name: str):
+def _fair(mesh: Mesh, vertices: NDArray[np.float64], triangles: NDArray[np.int32], n_v: int, *, order: int,
+          weights: str, name: str) -> tuple[NDArray[np.float64], str]:
     """Fair the new vertices on a local mesh: the patches and the faces at their rims (all that
     U² of a new vertex reaches).  Falls back to uniform weights if the cotangent system
     is singular (degenerate triangles around a hole)."""
@@ -439,7 +457,7 @@ def _fair(mesh: Mesh, vertices, triangles, n_v: int, *, order: int, weights: str
     return vertices, "none (the fairing system was singular)"
 
 
-def _faces_of(mesh: Mesh, faces) -> np.ndarray:
+def _faces_of(mesh: Mesh, faces: NDArray[np.intp]) -> NDArray[np.int32]:
     """(k, 3) triangles of the given faces (polygons fanned: fairing weights need triangles)."""
     tri = mesh.triangulate()
     if tri is mesh:
@@ -447,7 +465,8 @@ def _faces_of(mesh: Mesh, faces) -> np.ndarray:
     return tri.faces[np.isin(tri.face_attributes["source_face"], faces)]
 
 
-def _nearest_rim_vertex(vertices, n_v, patches, label, triangles) -> np.ndarray:
+def _nearest_rim_vertex(vertices: NDArray[np.float64], n_v: int, patches: list[tuple[Hole, NDArray[np.int32]]], label: NDArray[np.int32],
+                        triangles: NDArray[np.int32]) -> NDArray[np.int64]:
     """For each new vertex, the closest vertex of its hole's boundary loop."""
     n_new = len(vertices) - n_v
     if n_new == 0:
@@ -464,7 +483,8 @@ def _nearest_rim_vertex(vertices, n_v, patches, label, triangles) -> np.ndarray:
     return nearest
 
 
-def _corner_source(mesh, corner_vertex, vertices, n_v, patches, label, triangles) -> np.ndarray:
+def _corner_source(mesh: Mesh, corner_vertex: NDArray[np.int32], vertices: NDArray[np.float64], n_v: int,
+                   patches: list[tuple[Hole, NDArray[np.int32]]], label: NDArray[np.int32], triangles: NDArray[np.int32]) -> NDArray[np.int64]:
     """For each patch corner, an original corner whose values it takes: one at the same vertex for
     a rim vertex, one at the nearest rim vertex for a new vertex."""
     first_corner = np.full(mesh.n_vertices, 0, np.int64)

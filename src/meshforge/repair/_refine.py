@@ -12,7 +12,10 @@ P. Liepa, "Filling Holes in Meshes", Eurographics Symposium on Geometry Processi
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any, TypeVar
+
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..editing import (
@@ -28,6 +31,11 @@ from ..editing import (
 )
 from ..mesh import INDEX_DTYPE, Mesh
 
+if TYPE_CHECKING:
+    from ..editing._state import EditState
+
+_S = TypeVar("_S", bound=np.generic)
+
 __all__ = ["refine_patches", "MAX_ROUNDS"]
 
 MAX_ROUNDS = 30
@@ -37,7 +45,8 @@ _MAX_SWEEPS = 50
 """Flip sweeps per round at most: 3-D Delaunay flips on a curved patch can cycle."""
 
 
-def refine_patches(mesh: Mesh, triangles: np.ndarray, label: np.ndarray, sigma: np.ndarray, density: float):
+def refine_patches(mesh: Mesh, triangles: NDArray[np.int32], label: NDArray[np.int32], sigma: NDArray[np.float64],
+                   density: float) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.float64], dict[str, NDArray[Any]], int]:
     """Refine the patch ``triangles`` (labelled by hole) of holes in ``mesh``.
 
     The patches alone are edited (discs whose rims are the holes' loops); an edge of the mesh
@@ -62,8 +71,8 @@ def refine_patches(mesh: Mesh, triangles: np.ndarray, label: np.ndarray, sigma: 
     t = triangles.astype(np.int64)
     area = 0.5 * np.linalg.norm(np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]]), axis=1).sum()
     rim_sigma = sigma[rim]
-    rim_sigma = float(rim_sigma[rim_sigma > 0].mean()) if (rim_sigma > 0).any() else 1.0
-    estimate = int(min(4.0 * area / rim_sigma ** 2 * density ** 2, 1e7)) + 64
+    mean_sigma = float(rim_sigma[rim_sigma > 0].mean()) if (rim_sigma > 0).any() else 1.0
+    estimate = int(min(4.0 * area / mean_sigma ** 2 * density ** 2, 1e7)) + 64
     editable = EditableMesh.from_mesh(patch_mesh, extra_vertices=estimate, extra_faces=2 * estimate)
     rounds = np.zeros(1, np.int64)
     face_label = _resized(np.asarray(label, INDEX_DTYPE), len(editable.state.face_he), -1)
@@ -83,14 +92,14 @@ def refine_patches(mesh: Mesh, triangles: np.ndarray, label: np.ndarray, sigma: 
     # half-edge h runs into he_to[h]: the corners from(h0) = to(h2), to(h0), to(h1) keep the winding
     corners = np.stack([state.he_to[h2], state.he_to[h0], state.he_to[h1]], axis=1).astype(np.int64)
     to_global = np.concatenate([rim, n_v + np.arange(used_v - len(rim))])
-    attributes = {}
+    attributes: dict[str, NDArray[Any]] = {}
     if numeric and used_v > len(rim):
         attributes, _ = editable.attributes_of(np.arange(len(rim), used_v), np.zeros(0, np.int64))
     return (to_global[corners].astype(INDEX_DTYPE), face_label[patch], np.array(state.points[len(rim):used_v]),
             attributes, int(rounds[0]))
 
 
-def _resized(values: np.ndarray, n: int, fill) -> np.ndarray:
+def _resized(values: NDArray[_S], n: int, fill: float) -> NDArray[_S]:
     out = np.full(n, fill, values.dtype)
     out[:len(values)] = values
     return out
@@ -98,7 +107,7 @@ def _resized(values: np.ndarray, n: int, fill) -> np.ndarray:
 
 # ---------------------------------------------------------------------------------------- kernels
 @kernel(inner=True)
-def _inside_bounded_sphere(points, a, b, c, d):
+def _inside_bounded_sphere(points: NDArray[np.float64], a: int, b: int, c: int, d: int) -> bool:
     """d lies strictly inside the smallest sphere through a, b, c (centre in their plane)."""
     ux, uy, uz = points[a, 0] - points[c, 0], points[a, 1] - points[c, 1], points[a, 2] - points[c, 2]
     vx, vy, vz = points[b, 0] - points[c, 0], points[b, 1] - points[c, 1], points[b, 2] - points[c, 2]
@@ -117,21 +126,24 @@ def _inside_bounded_sphere(points, a, b, c, d):
     dx = points[d, 0] - points[c, 0] - ox
     dy = points[d, 1] - points[c, 1] - oy
     dz = points[d, 2] - points[c, 2] - oz
-    return dx * dx + dy * dy + dz * dz < r2 * (1.0 - 1e-10)
+    inside: bool = dx * dx + dy * dy + dz * dz < r2 * (1.0 - 1e-10)
+    return inside
 
 
 @kernel(inner=True)
-def _joined_outside(forbidden, n_rim, c, d):
+def _joined_outside(forbidden: NDArray[np.int64], n_rim: int, c: int, d: int) -> bool:
     """Rim vertices c and d are joined by an edge of the mesh around (sorted keys lo·n_rim + hi)."""
     if c >= n_rim or d >= n_rim:
         return False
     key = min(c, d) * n_rim + max(c, d)
     i = np.searchsorted(forbidden, key)
-    return i < forbidden.shape[0] and forbidden[i] == key
+    joined: bool = i < forbidden.shape[0] and forbidden[i] == key
+    return joined
 
 
 @kernel
-def _refine(state, label, sigma, alpha, max_rounds, max_sweeps, forbidden, n_rim, rounds):
+def _refine(state: EditState, label: NDArray[np.int32], sigma: NDArray[np.float64], alpha: float, max_rounds: int, max_sweeps: int,
+            forbidden: NDArray[np.int64], n_rim: int, rounds: NDArray[np.int64]) -> int:
     """Split rounds and flip sweeps of the module docstring; NO_CAPACITY when room ran out (the
     caller grows the state and calls again: what was done stays done)."""
     he_to, he_next, he_face, face_he = state.he_to, state.he_next, state.he_face, state.face_he

@@ -23,7 +23,7 @@ class RepairReport:
     split: SplitReport | None
     orientation: OrientationReport | None
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return {"vertices": self.vertices, "faces": self.faces, "clean": self.clean.to_dict(),
                 "split": None if self.split is None else self.split.to_dict(),
                 "orientation": None if self.orientation is None
@@ -56,7 +56,7 @@ def repair(mesh: Mesh, *, merge_distance: float = 0.0, split: bool = True, orien
         current, split_report = split_nonmanifold(current, cut_inconsistent=not orient)
     if orient:
         current, orientation_report = _orient(current, outward=outward)
-        if split and orientation_report.non_orientable_patches:
+        if split_report is not None and orientation_report.non_orientable_patches:  # split_report: set if split
             current, rest = split_nonmanifold(current, cut_inconsistent=True)
             split_report = split_report.then(rest)
     return current, RepairReport(vertices=current.n_vertices, faces=current.n_faces, clean=clean_report,

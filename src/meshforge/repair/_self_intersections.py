@@ -72,7 +72,7 @@ class SelfIntersectionResult:
     holes_filled: int
     holes_left: int
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return dict(self.__dict__)
 
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DegenerateFaceError, ParameterError
 from .._kernels import union_find
@@ -54,7 +55,7 @@ class SplitReport:
     added_vertices: int
     vertex_origin: np.ndarray = field(repr=False, compare=False)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, int]:
         return {"vertices": self.vertices, "faces": self.faces, "nonmanifold_edges": self.nonmanifold_edges,
                 "inconsistent_edges": self.inconsistent_edges, "split_vertices": self.split_vertices,
                 "added_vertices": self.added_vertices}
@@ -129,7 +130,7 @@ def split_nonmanifold(mesh: Mesh, *, cut_inconsistent: bool = True) -> tuple[Mes
     ), report
 
 
-def weld(mesh: Mesh, vertex_origin) -> Mesh:
+def weld(mesh: Mesh, vertex_origin: ArrayLike) -> Mesh:
     """Merge the vertices that copy the same vertex: the inverse of :func:`split_nonmanifold`.
 
     Output vertex j stands for the j-th smallest origin (so when the origins are 0..n−1, output
@@ -163,7 +164,8 @@ def weld(mesh: Mesh, vertex_origin) -> Mesh:
 
 
 # ---------------------------------------------------------------------------------------- steps
-def _fans(idx, corner_next, uphill, offsets, by_edge, joined) -> np.ndarray:
+def _fans(idx: NDArray[np.int32], corner_next: NDArray[np.int32], uphill: NDArray[np.bool_], offsets: NDArray[np.int64], by_edge: NDArray[np.int32],
+          joined: NDArray[np.bool_]) -> NDArray[np.int32]:
     """(C,) the fan of each corner ("vertex idx[c] in its face"), numbered by smallest corner.
 
     Across a joined edge {a, b} with sides c1, c2, the nodes of c1 and c2 at a are one fan, and
@@ -175,11 +177,12 @@ def _fans(idx, corner_next, uphill, offsets, by_edge, joined) -> np.ndarray:
     at_hi = np.where(uphill, corner_next, corners).astype(INDEX_DTYPE)
     first = offsets[:-1][joined]
     c1, c2 = by_edge[first], by_edge[first + 1]
+    fan: NDArray[np.int32]
     _, fan = union_find(len(idx), np.concatenate([at_lo[c1], at_hi[c1]]), np.concatenate([at_lo[c2], at_hi[c2]]))
     return fan
 
 
-def _number_fans(fan, idx, n_vertices):
+def _number_fans(fan: NDArray[np.int32], idx: NDArray[np.int32], n_vertices: int) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
     """Output vertex of every fan, and the origin of every output vertex.
 
     Fans are numbered by their smallest corner, so sorting them stably by vertex lists each
@@ -198,7 +201,8 @@ def _number_fans(fan, idx, n_vertices):
     return vertex_of_fan, vertex_origin
 
 
-def _report(n_vertices, n_faces, nonmanifold_edges, inconsistent_edges, vertex_origin) -> SplitReport:
+def _report(n_vertices: int, n_faces: int, nonmanifold_edges: int, inconsistent_edges: int,
+            vertex_origin: ArrayLike) -> SplitReport:
     copies = np.bincount(vertex_origin, minlength=n_vertices)
     vertex_origin = np.ascontiguousarray(vertex_origin, dtype=INDEX_DTYPE)
     vertex_origin.flags.writeable = False

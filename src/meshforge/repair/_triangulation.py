@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._numba import kernel
 from ..errors import ParameterError
@@ -46,7 +47,9 @@ ANGLE_TIE = 1e-9
 so that the area decides: rounding makes the angles of a flat patch differ by ~1e-16, not by 0."""
 
 
-def minimum_weight_triangulation(points, *, edge_normals=None, forbidden=None, exact: bool | None = None):
+def minimum_weight_triangulation(points: ArrayLike, *, edge_normals: ArrayLike | None = None,
+                                 forbidden: ArrayLike | None = None,
+                                 exact: bool | None = None) -> tuple[NDArray[np.int32] | None, float, float]:
     """Triangles (n−2, 3) of the minimum (max dihedral, area) triangulation of a closed polygon.
 
     Formula and citation in the module docstring.  Triangles (i, m, k) have i < m < k, so they
@@ -95,14 +98,14 @@ def minimum_weight_triangulation(points, *, edge_normals=None, forbidden=None, e
 
 # ---------------------------------------------------------------------------------------- kernels
 @kernel(inner=True)
-def _normal(p, a, b, c):
+def _normal(p: NDArray[np.float64], a: int, b: int, c: int) -> tuple[float, float, float]:
     ux, uy, uz = p[b, 0] - p[a, 0], p[b, 1] - p[a, 1], p[b, 2] - p[a, 2]
     vx, vy, vz = p[c, 0] - p[a, 0], p[c, 1] - p[a, 1], p[c, 2] - p[a, 2]
     return uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
 
 
 @kernel
-def _liepa_dp(p, edge_normals, forbidden, tie, triangles, weight):
+def _liepa_dp(p: NDArray[np.float64], edge_normals: NDArray[np.float64], forbidden: NDArray[np.bool_], tie: float, triangles: NDArray[np.int32], weight: NDArray[np.float64]) -> bool:
     """Liepa's O(n³) programme of the module docstring; writes the triangles and (angle, area);
     False if impossible.  Angles are compared as spreads |n₁ − n₂|² of unit normals (monotone),
     and the unit normal of the triangle chosen for each pair (i, k) is kept for its parent.  Every
@@ -201,16 +204,17 @@ def _liepa_dp(p, edge_normals, forbidden, tie, triangles, weight):
 
 
 @kernel(inner=True)
-def _unit_spread(ax, ay, az, bx, by, bz):
+def _unit_spread(ax: float, ay: float, az: float, bx: float, by: float, bz: float) -> float:
     """|a − b|² for a unit normal a and a unit normal or zero b (0: nothing to compare with)."""
     if bx == 0.0 and by == 0.0 and bz == 0.0:
         return 0.0
     dx, dy, dz = ax - bx, ay - by, az - bz
-    return dx * dx + dy * dy + dz * dz
+    spread: float = dx * dx + dy * dy + dz * dz
+    return spread
 
 
 @kernel(inner=True)
-def _spread(normals, s, t):
+def _spread(normals: NDArray[np.float64], s: int, t: int) -> float:
     """|n_s − n_t|² of unit normals = 4 sin²(θ/2): monotone in their angle θ and accurate near 0;
     4 (the largest) when either is zero (a degenerate triangle)."""
     ax, ay, az = normals[s, 0], normals[s, 1], normals[s, 2]
@@ -218,11 +222,12 @@ def _spread(normals, s, t):
     if (ax == 0.0 and ay == 0.0 and az == 0.0) or (bx == 0.0 and by == 0.0 and bz == 0.0):
         return 4.0
     dx, dy, dz = ax - bx, ay - by, az - bz
-    return dx * dx + dy * dy + dz * dz
+    spread: float = dx * dx + dy * dy + dz * dz
+    return spread
 
 
 @kernel(inner=True)
-def _spread_to(normals, s, ex, ey, ez):
+def _spread_to(normals: NDArray[np.float64], s: int, ex: float, ey: float, ez: float) -> float:
     """:func:`_spread` against a given unit normal (0 when it is zero: nothing beyond the edge)."""
     if ex == 0.0 and ey == 0.0 and ez == 0.0:
         return 0.0
@@ -230,11 +235,12 @@ def _spread_to(normals, s, ex, ey, ez):
     if ax == 0.0 and ay == 0.0 and az == 0.0:
         return 4.0
     dx, dy, dz = ax - ex, ay - ey, az - ez
-    return dx * dx + dy * dy + dz * dz
+    spread: float = dx * dx + dy * dy + dz * dz
+    return spread
 
 
 @kernel(inner=True)
-def _least_bottleneck(bottleneck, normals, s, first, count):
+def _least_bottleneck(bottleneck: NDArray[np.float64], normals: NDArray[np.float64], s: int, first: int, count: int) -> float:
     """min over the sub-polygon's apex states t = first … first + count − 1 of
     max(bottleneck[t], spread between triangle s and triangle t)."""
     best = np.inf
@@ -244,7 +250,8 @@ def _least_bottleneck(bottleneck, normals, s, first, count):
 
 
 @kernel(inner=True)
-def _least_area(best_area, normals, s, first, count, limit):
+def _least_area(best_area: NDArray[np.float64], normals: NDArray[np.float64], s: int, first: int, count: int,
+                limit: float) -> tuple[float, int]:
     """(least area, offset of its state) over the apex states t = first … first + count − 1 whose
     triangle meets triangle s within the spread limit; (inf, −1) when none does."""
     least = np.inf
@@ -257,7 +264,7 @@ def _least_area(best_area, normals, s, first, count, limit):
 
 
 @kernel
-def _exact_dp(p, edge_normals, forbidden, tie, triangles, weight):
+def _exact_dp(p: NDArray[np.float64], edge_normals: NDArray[np.float64], forbidden: NDArray[np.bool_], tie: float, triangles: NDArray[np.int32], weight: NDArray[np.float64]) -> bool:
     """The exact two-pass programme over (i, k, apex m) of the module docstring."""
     n = p.shape[0]
     base = np.full((n, n), -1, np.int64)
