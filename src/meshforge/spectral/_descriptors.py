@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, check_real
 from ..mesh import Mesh
@@ -30,8 +31,9 @@ def heat_kernel_times(eigenvalues: np.ndarray, count: int = 100) -> np.ndarray:
     return np.geomspace(t_min, t_max, int(count)) if t_max > t_min else np.array([t_min])
 
 
-def heat_kernel_signature(mesh: Mesh, *, times=None, modes: int = 300, harmonics: ManifoldHarmonics | None = None,
-                          scaled: bool = False, weights: str = "cotan", mass: str = "voronoi"):
+def heat_kernel_signature(mesh: Mesh, *, times: ArrayLike | None = None, modes: int = 300,
+                          harmonics: ManifoldHarmonics | None = None, scaled: bool = False, weights: str = "cotan",
+                          mass: str = "voronoi") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Heat kernel signature HKS(x, t) = k_t(x, x) = Σ_i e^{−λ_i t} φ_i(x)² at every vertex and time.
 
     J. Sun, M. Ovsjanikov, L. Guibas, "A concise and provably informative multi-scale signature

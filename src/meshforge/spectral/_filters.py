@@ -15,7 +15,11 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass, field
 
+from collections.abc import Callable, Iterable
+from typing import SupportsIndex, Union
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, check_real
 from ..mesh import Mesh
@@ -25,6 +29,11 @@ __all__ = ["SpectralReport", "spectral_filter", "low_pass", "band_gains", "REMAI
 
 REMAINDERS = ("drop", "keep")
 
+
+Gains = Union[ArrayLike, Callable[[NDArray[np.float64]], ArrayLike]]
+"""Per-mode gains: one number, one per mode, or a function of the eigenvalues."""
+Filtered = Union[Mesh, "tuple[Mesh, SpectralReport]"]
+"""What a spectral filter returns: the mesh, or the mesh and its report when ``return_report=True``."""
 
 @dataclass(frozen=True)
 class SpectralReport:
@@ -41,15 +50,15 @@ class SpectralReport:
     max_displacement: float
     """Largest vertex displacement ‖x'_v − x_v‖, in units of the bounding-box diagonal."""
     seconds: float
-    details: dict = field(default_factory=dict)
+    details: dict[str, object] = field(default_factory=dict)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return asdict(self)
 
 
-def spectral_filter(mesh: Mesh, *, gains, modes: int | None = None, remainder: str = "keep",
+def spectral_filter(mesh: Mesh, *, gains: Gains, modes: int | None = None, remainder: str = "keep",
                     harmonics: ManifoldHarmonics | None = None, weights: str = "cotan", mass: str = "voronoi",
-                    return_report: bool = False):
+                    return_report: bool = False) -> Filtered:
     """Scale each manifold-harmonic coefficient of the coordinates by its gain: x' = Σ g_i c_i φ_i (+ remainder).
 
     The formula is in the module docstring; B. Vallet, B. Lévy, "Spectral geometry processing
@@ -81,7 +90,7 @@ def spectral_filter(mesh: Mesh, *, gains, modes: int | None = None, remainder: s
 
 
 def low_pass(mesh: Mesh, *, modes: int = 100, harmonics: ManifoldHarmonics | None = None, weights: str = "cotan",
-             mass: str = "voronoi", return_report: bool = False):
+             mass: str = "voronoi", return_report: bool = False) -> Filtered:
     """Spectral low-pass reconstruction from the first ``modes`` manifold harmonics: x' = Σ_{i<k} c_i φ_i.
 
     Z. Karni, C. Gotsman, "Spectral compression of mesh geometry", SIGGRAPH 2000: the geometry
@@ -109,14 +118,15 @@ def band_gains(eigenvalue_count: int, *, band: tuple[int, int], gain: float) -> 
     return gains
 
 
-def _filter(mesh: Mesh, gains, *, modes, remainder: str, harmonics, weights: str, mass: str, return_report: bool,
-            name: str):
+def _filter(mesh: Mesh, gains: Gains, *, modes: int | None, remainder: str, harmonics: ManifoldHarmonics | None,
+            weights: str, mass: str, return_report: bool, name: str) -> Filtered:
     started = time.perf_counter()
     if remainder not in REMAINDERS:
         raise ParameterError(f"unknown remainder {remainder!r}; choose 'keep' or 'drop'")
     if harmonics is None:
         if modes is None:
-            modes = len(gains) if np.ndim(gains) == 1 else 100
+            # np.ndim of a callable is 0: len is taken of a 1-D sequence only
+            modes = len(gains) if np.ndim(gains) == 1 else 100  # type: ignore[arg-type]
         harmonics = manifold_harmonics(mesh, modes=modes, weights=weights, mass=mass)
     elif len(harmonics.areas) != mesh.n_vertices:
         raise ParameterError(f"harmonics were computed for {len(harmonics.areas)} vertices, "
@@ -136,7 +146,7 @@ def _filter(mesh: Mesh, gains, *, modes, remainder: str, harmonics, weights: str
     return result, _report(mesh, positions, harmonics, name, started, {"remainder": remainder})
 
 
-def _check_band(band, count: int) -> tuple[int, int]:
+def _check_band(band: Iterable[SupportsIndex | float], count: int) -> tuple[int, int]:
     try:
         first, last = (int(b) for b in band)
         exact = all(int(b) == b for b in band)
@@ -148,7 +158,7 @@ def _check_band(band, count: int) -> tuple[int, int]:
     return first, last
 
 
-def _check_truncation(modes, harmonics: ManifoldHarmonics) -> int:
+def _check_truncation(modes: int, harmonics: ManifoldHarmonics) -> int:
     if isinstance(modes, bool) or int(modes) != modes or not 1 <= modes <= harmonics.modes:
         raise ParameterError(f"modes must lie in 1..{harmonics.modes} (the modes of the given harmonics), got {modes!r}")
     return int(modes)
@@ -162,7 +172,7 @@ def _truncated(harmonics: ManifoldHarmonics, modes: int) -> ManifoldHarmonics:
                              method=harmonics.method, seconds=harmonics.seconds, details=harmonics.details)
 
 
-def _gains(gains, harmonics: ManifoldHarmonics) -> np.ndarray:
+def _gains(gains: Gains, harmonics: ManifoldHarmonics) -> NDArray[np.float64]:
     k = harmonics.modes
     if callable(gains):
         gains = gains(harmonics.eigenvalues.copy())
@@ -179,7 +189,7 @@ def _gains(gains, harmonics: ManifoldHarmonics) -> np.ndarray:
 
 
 def _report(mesh: Mesh, positions: np.ndarray, harmonics: ManifoldHarmonics, name: str, started: float,
-            details: dict) -> SpectralReport:
+            details: dict[str, object]) -> SpectralReport:
     x, a = mesh.vertices, harmonics.areas
     centred = x - (a @ x) / max(a.sum(), 1e-300)
     scale = np.sqrt(np.einsum("i,ij,ij->", a, centred, centred))

@@ -20,10 +20,16 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+from typing import TYPE_CHECKING, SupportsIndex
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, SolverError
 from ..mesh import Mesh
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 __all__ = ["ManifoldHarmonics", "manifold_harmonics", "OPERATORS", "MASSES", "METHODS", "DENSE_LIMIT",
            "MAX_BASIS_ENTRIES", "spectral_operators"]
@@ -53,42 +59,42 @@ class ManifoldHarmonics:
     component), and ``areas`` the diagonal of M, so that basisᵀ diag(areas) basis = I.
     """
 
-    eigenvalues: np.ndarray
-    basis: np.ndarray
-    areas: np.ndarray
+    eigenvalues: NDArray[np.float64]
+    basis: NDArray[np.float64]
+    areas: NDArray[np.float64]
     weights: str
     mass: str | None
     method: str
     """How the eigenpairs were found: "dense" (LAPACK) or "sparse" (shift-invert Lanczos)."""
     seconds: float
-    details: dict = field(default_factory=dict)
+    details: dict[str, object] = field(default_factory=dict)
 
     @property
     def modes(self) -> int:
         return len(self.eigenvalues)
 
     @property
-    def frequencies(self) -> np.ndarray:
+    def frequencies(self) -> NDArray[np.float64]:
         """ω_i = √λ_i, Vallet & Lévy's frequency of mode i (a length⁻¹ for cotan weights)."""
         return np.sqrt(np.maximum(self.eigenvalues, 0.0))
 
-    def coefficients(self, values: np.ndarray) -> np.ndarray:
+    def coefficients(self, values: ArrayLike) -> NDArray[np.float64]:
         """The manifold harmonic transform c_i = φ_iᵀ M f of per-vertex ``values`` (V,) or (V, d)."""
-        values = np.asarray(values, dtype=np.float64)
-        if values.shape[0] != len(self.areas):
-            raise ParameterError(f"values must have one row per vertex ({len(self.areas)}), got shape {values.shape}")
-        weighted = values * (self.areas if values.ndim == 1 else self.areas[:, None])
+        array = np.asarray(values, dtype=np.float64)
+        if array.shape[0] != len(self.areas):
+            raise ParameterError(f"values must have one row per vertex ({len(self.areas)}), got shape {array.shape}")
+        weighted = array * (self.areas if array.ndim == 1 else self.areas[:, None])
         return self.basis.T @ weighted
 
-    def reconstruct(self, coefficients: np.ndarray) -> np.ndarray:
+    def reconstruct(self, coefficients: ArrayLike) -> NDArray[np.float64]:
         """The inverse transform Σ_i c_i φ_i: (k,) or (k, d) coefficients to per-vertex values."""
-        coefficients = np.asarray(coefficients, dtype=np.float64)
-        if coefficients.shape[0] != self.modes:
+        array = np.asarray(coefficients, dtype=np.float64)
+        if array.shape[0] != self.modes:
             raise ParameterError(f"coefficients must have one row per mode ({self.modes}), "
-                                 f"got shape {coefficients.shape}")
-        return self.basis @ coefficients
+                                 f"got shape {array.shape}")
+        return self.basis @ array
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         positive = self.eigenvalues[self.eigenvalues > 1e-9 * max(abs(self.eigenvalues[-1]), 1e-300)]
         return {"modes": self.modes, "weights": self.weights, "mass": self.mass, "method": self.method,
                 "smallest_eigenvalue": float(self.eigenvalues[0]), "largest_eigenvalue": float(self.eigenvalues[-1]),
@@ -161,7 +167,7 @@ def manifold_harmonics(mesh: Mesh, *, modes: int = 100, weights: str = "cotan", 
                              details={"vertices_with_area": n})
 
 
-def spectral_operators(mesh: Mesh, *, weights: str = "cotan", mass: str = "voronoi"):
+def spectral_operators(mesh: Mesh, *, weights: str = "cotan", mass: str = "voronoi") -> tuple[sp.csr_array, NDArray[np.float64]]:
     """(−L as CSR, (V,) lumped masses): the positive semi-definite pair of :func:`manifold_harmonics`.
 
     Cotan: the unclamped cotangent stiffness matrix (clamping can make it indefinite) and
@@ -179,7 +185,7 @@ def spectral_operators(mesh: Mesh, *, weights: str = "cotan", mass: str = "voron
     return stiffness.tocsr(), vertex_areas(triangles, mass)
 
 
-def _check_modes(modes, n: int) -> int:
+def _check_modes(modes: SupportsIndex | float, n: int) -> int:
     if isinstance(modes, bool) or int(modes) != modes:
         raise ParameterError(f"modes must be a positive integer, got {modes!r}")
     modes = int(modes)
@@ -212,7 +218,7 @@ def _choose_method(method: str, n: int, k: int) -> str:
     return "sparse"
 
 
-def _dense_eigenpairs(A, areas: np.ndarray, k: int):
+def _dense_eigenpairs(A: sp.csr_array, areas: NDArray[np.float64], k: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The k smallest eigenpairs of the pencil (A, diag(areas)) by LAPACK, in the standard form.
 
     With M diagonal, A φ = λ M φ is S y = λ y for S = M^{-1/2} A M^{-1/2} and φ = M^{-1/2} y, so
@@ -236,7 +242,7 @@ def _dense_eigenpairs(A, areas: np.ndarray, k: int):
     return values, y * inverse_root[:, None]
 
 
-def _sparse_eigenpairs(A, areas: np.ndarray, k: int, *, mesh_area: float):
+def _sparse_eigenpairs(A: sp.csr_array, areas: NDArray[np.float64], k: int, *, mesh_area: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The k eigenpairs of smallest λ by shift-invert Lanczos about σ < 0 (−L − σM is positive definite).
 
     σ = −0.01 · 4π / area is a hundredth of the first non-zero eigenvalue of a sphere of the same
@@ -263,7 +269,7 @@ def _sparse_eigenpairs(A, areas: np.ndarray, k: int, *, mesh_area: float):
     return values, vectors
 
 
-def _rayleigh_ritz(A, areas: np.ndarray, _values: np.ndarray, vectors: np.ndarray):
+def _rayleigh_ritz(A: sp.csr_array, areas: NDArray[np.float64], _values: NDArray[np.float64], vectors: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Eigenpairs of the pencil restricted to span(vectors): an M-orthonormal basis to rounding.
 
     ARPACK's vectors are M-orthonormal only to its tolerance, and inside a repeated eigenvalue
@@ -283,7 +289,7 @@ def _rayleigh_ritz(A, areas: np.ndarray, _values: np.ndarray, vectors: np.ndarra
     return values, Q @ rotation
 
 
-def _fixed_signs(basis: np.ndarray) -> np.ndarray:
+def _fixed_signs(basis: NDArray[np.float64]) -> NDArray[np.float64]:
     """Each vector with its entry of largest magnitude positive (eigenvectors have no sign of their own)."""
     rows = np.abs(basis).argmax(axis=0)
     return basis * np.where(basis[rows, np.arange(basis.shape[1])] < 0, -1.0, 1.0)
