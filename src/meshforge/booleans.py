@@ -16,10 +16,17 @@ suggests ``meshforge repair --volumetric`` (or pass ``repair=True`` to repair th
 
 from __future__ import annotations
 
+from types import ModuleType
+from typing import TYPE_CHECKING, cast
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .errors import MissingDependencyError, NotSolidError, ParameterError
 from .mesh import Mesh
+
+if TYPE_CHECKING:
+    from manifold3d import Manifold, Mesh64  # no type information: Any to mypy
 
 __all__ = ["boolean", "union", "difference", "intersection", "crop", "OPERATIONS", "to_manifold", "from_manifold"]
 
@@ -71,7 +78,8 @@ def intersection(a: Mesh, b: Mesh, *, repair: bool = False) -> Mesh:
     return boolean(a, b, operation="intersection", repair=repair)
 
 
-def crop(mesh: Mesh, *, box=None, plane=None, repair: bool = False) -> Mesh:
+def crop(mesh: Mesh, *, box: ArrayLike | None = None, plane: tuple[ArrayLike, ArrayLike] | None = None,
+         repair: bool = False) -> Mesh:
     """The part of a solid inside an axis-aligned box, or on one side of a plane.
 
     Parameters
@@ -103,6 +111,7 @@ def crop(mesh: Mesh, *, box=None, plane=None, repair: bool = False) -> Mesh:
         cube = cube.as_original()
         result = solid ^ cube
     else:
+        assert plane is not None  # exactly one of box and plane was given
         try:
             point, normal = (np.asarray(part, np.float64).reshape(3) for part in plane)
         except (TypeError, ValueError):
@@ -120,7 +129,7 @@ def crop(mesh: Mesh, *, box=None, plane=None, repair: bool = False) -> Mesh:
 
 
 # ---------------------------------------------------------------------- conversions
-def to_manifold(mesh: Mesh, *, repair: bool = False, name: str = "mesh"):
+def to_manifold(mesh: Mesh, *, repair: bool = False, name: str = "mesh") -> Manifold:
     """A ``manifold3d.Manifold`` of a solid mesh (float64 positions, float vertex attributes as
     properties), with an original id of its own; raises :class:`NotSolidError` for a surface
     that bounds no solid."""
@@ -128,9 +137,9 @@ def to_manifold(mesh: Mesh, *, repair: bool = False, name: str = "mesh"):
     if not mesh.is_triangle_mesh:
         mesh = mesh.triangulate()
     names = _carried(mesh)
-    properties = [mesh.vertices] + [np.asarray(mesh.vertex_attributes[n], np.float64).reshape(mesh.n_vertices, -1)
+    columns = [mesh.vertices] + [np.asarray(mesh.vertex_attributes[n], np.float64).reshape(mesh.n_vertices, -1)
                                     for n in names]
-    properties = np.ascontiguousarray(np.concatenate(properties, axis=1)) if names else mesh.vertices
+    properties = np.ascontiguousarray(np.concatenate(columns, axis=1)) if names else mesh.vertices
     triangles = np.ascontiguousarray(mesh.triangles, dtype=np.uint64)
     try:  # manifold3d checks that the triangles form a closed oriented 2-manifold, fast
         solid = manifold3d.Manifold(manifold3d.Mesh64(vert_properties=properties, tri_verts=triangles))
@@ -145,7 +154,7 @@ def to_manifold(mesh: Mesh, *, repair: bool = False, name: str = "mesh"):
     return solid.as_original()
 
 
-def from_manifold(solid, *, like: Mesh | None = None, operands: dict | None = None) -> Mesh:
+def from_manifold(solid: Manifold, *, like: Mesh | None = None, operands: dict[int, int] | None = None) -> Mesh:
     """A welded :class:`Mesh` of a ``manifold3d.Manifold``: positions merged by manifold3d's merge
     vectors (it splits vertices whose properties differ), the carried vertex attributes of
     ``like`` restored, and the face attribute ``operand``: ``operands[original id]`` of the
@@ -165,8 +174,10 @@ def from_manifold(solid, *, like: Mesh | None = None, operands: dict | None = No
         triangles = renumber[target[triangles]]
         properties = properties[keep]
     triangles = triangles.astype(np.int32)
-    vertex_attributes, column = {}, 3
+    vertex_attributes: dict[str, NDArray[np.float64]] = {}
+    column = 3
     for n in _carried(like) if like is not None else ():
+        assert like is not None  # the loop runs over like's attributes only
         width = int(np.prod(like.vertex_attributes[n].shape[1:], dtype=np.int64))
         values = properties[:, column:column + width]
         vertex_attributes[n] = values.reshape((len(values),) + like.vertex_attributes[n].shape[1:])
@@ -176,7 +187,7 @@ def from_manifold(solid, *, like: Mesh | None = None, operands: dict | None = No
                 face_attributes={"operand": operand})
 
 
-def _face_operands(data, n_faces, operands: dict) -> np.ndarray:
+def _face_operands(data: Mesh64, n_faces: int, operands: dict[int, int]) -> NDArray[np.int32]:
     operand = np.full(n_faces, -1, np.int32)
     starts = np.asarray(data.run_index, np.int64) // 3
     originals = np.asarray(data.run_original_id, np.int64)
@@ -185,7 +196,7 @@ def _face_operands(data, n_faces, operands: dict) -> np.ndarray:
     return operand
 
 
-def _carried(mesh: Mesh) -> list:
+def _carried(mesh: Mesh) -> list[str]:
     return [n for n, values in mesh.vertex_attributes.items()
             if np.issubdtype(np.asarray(values).dtype, np.floating)]
 
@@ -218,10 +229,10 @@ def _solid(mesh: Mesh, *, repair: bool, name: str) -> Mesh:
                         f"(degenerate or coincident geometry?); run `meshforge repair IN -o OUT --volumetric` on it")
 
 
-def _manifold3d():
+def _manifold3d() -> ModuleType:
     try:
         import manifold3d
     except ImportError:
         raise MissingDependencyError("booleans need manifold3d: pip install 'meshforge[booleans]' "
                                      "(or pip install manifold3d)") from None
-    return manifold3d
+    return cast(ModuleType, manifold3d)  # a package without type information
