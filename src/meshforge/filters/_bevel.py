@@ -4,11 +4,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from typing import TYPE_CHECKING, Any, Union, cast
+
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import ParameterError, check_real
 from ..mesh import Mesh
 from ._polygons import Rings, build_mesh, corner_of_halfedge, drop_repeats, offsets_of
+
+if TYPE_CHECKING:
+    from ..halfedge import HalfEdges
 
 __all__ = ["bevel", "BevelReport"]
 
@@ -29,13 +35,13 @@ class BevelReport:
     clamped_corners: int = 0
     """With ``clamp=True``: the new corners placed closer than ``width`` (to stay clear of their neighbours)."""
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, float | int]:
         return {"width": self.width, "max_width": self.max_width, "beveled_edges": self.beveled_edges,
                 "clamped_corners": self.clamped_corners}
 
 
 def bevel(mesh: Mesh, *, width: float | None = None, feature_angle: float | None = None, clamp: bool = False,
-          return_report: bool = False):
+          return_report: bool = False) -> Union[Mesh, tuple[Mesh, BevelReport]]:
     """Chamfer edges: each beveled edge becomes a strip face of width ``width`` between its two shrunk faces.
 
     Every face keeps its degree, but its corners at the bevelled edges move inwards; each
@@ -121,24 +127,25 @@ def bevel(mesh: Mesh, *, width: float | None = None, feature_angle: float | None
     return result
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
+def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
     length = np.linalg.norm(v, axis=1, keepdims=True)
-    return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
+    return cast("NDArray[np.float64]",  # np.linalg.norm is typed as returning Any
+                np.divide(v, length, out=np.zeros_like(v), where=length > 0))
 
 
 class _Plan:
     """The sectors of the cut vertices, their corner directions, and the faces of the result."""
 
-    def __init__(self, mesh: Mesh, he, beveled: np.ndarray, boundary_edge: np.ndarray):
+    def __init__(self, mesh: Mesh, he: HalfEdges, beveled: NDArray[np.bool_], boundary_edge: NDArray[np.bool_]) -> None:
         self.mesh, self.he, self.beveled = mesh, he, beveled
         rings = self.rings = Rings(he)
         P = mesh.vertices
         self.frm = np.asarray(he.he_from_vertex, np.int64)
         self.to = np.asarray(he.he_to_vertex, np.int64)
         vectors = P[self.to] - P[self.frm]
-        self.length = np.linalg.norm(vectors, axis=1)
-        self.direction = np.divide(vectors, self.length[:, None], out=np.zeros_like(vectors),
-                                   where=self.length[:, None] > 0)
+        self.length: NDArray[np.float64] = np.linalg.norm(vectors, axis=1)
+        self.direction: NDArray[np.float64] = np.divide(vectors, self.length[:, None], out=np.zeros_like(vectors),
+                                                        where=self.length[:, None] > 0)
 
         edge = rings.halfedge >> 1
         cut = beveled[edge] | boundary_edge[edge]
@@ -159,7 +166,7 @@ class _Plan:
         vertex_start = rings.offsets[rings.owner]
         last = marker[np.maximum(rings.offsets[1:] - 1, 0)][rings.owner] if n_slots else marker
         own = np.where(marker >= vertex_start, marker, last)
-        self.slot_sector = np.where(slot_moving, sector_at[np.maximum(own, 0)], -1)
+        self.slot_sector: NDArray[np.int64] = np.where(slot_moving, sector_at[np.maximum(own, 0)], -1)
 
         # The sector's end: the next cut slot of its vertex, cyclically.
         cuts = np.flatnonzero(cut & slot_moving)
@@ -170,7 +177,8 @@ class _Plan:
         ends = np.where(same, following_slot, first_cut)
         self.delta = self._directions(starts, ends, boundary_edge)
 
-    def _directions(self, starts, ends, boundary_edge) -> np.ndarray:
+    def _directions(self, starts: NDArray[np.int64], ends: NDArray[np.int64],
+                    boundary_edge: NDArray[np.bool_]) -> NDArray[np.float64]:
         """(sectors, 3) corner displacement per unit width."""
         rings, beveled = self.rings, self.beveled
         hs, ht = rings.halfedge[starts], rings.halfedge[ends]
@@ -198,7 +206,7 @@ class _Plan:
         delta[slide] = sigma[:, None] * self.direction[d]
         return delta
 
-    def corner_delta(self, h: np.ndarray) -> np.ndarray:
+    def corner_delta(self, h: NDArray[np.int64]) -> NDArray[np.float64]:
         """(n, 3) displacement per unit width of the corner whose outgoing half-edge is h (0 if not cut)."""
         padded = np.concatenate([self.delta, np.zeros((1, 3))])  # sector −1 (not cut) reads the zero row
         return padded[self.slot_sector[self.rings.slot_of[h]]]
@@ -217,7 +225,7 @@ class _Plan:
         limits[bad] = 0.0
         return float(limits.min()) if len(limits) else np.inf
 
-    def corner_limits(self) -> np.ndarray:
+    def corner_limits(self) -> NDArray[np.float64]:
         """(sectors,) the largest width of each new corner for which, on every face side it ends,
         the positive parts of the two corners' moves along the side stay within it."""
         he = self.he
@@ -230,14 +238,14 @@ class _Plan:
             total = ahead + back
             side = np.where(total > 0, self.length[h] / np.where(total > 0, total, 1.0), np.inf)
         side[~np.isfinite(total)] = 0.0
-        limits = np.full(len(self.delta), np.inf)
+        limits: NDArray[np.float64] = np.full(len(self.delta), np.inf)
         for corner in (h, nxt):
             sector = self.slot_sector[self.rings.slot_of[corner]]
             cut = sector >= 0
             np.minimum.at(limits, sector[cut], side[cut])
         return limits * (1.0 - 1e-9)
 
-    def corner_vertex(self, h: np.ndarray) -> np.ndarray:
+    def corner_vertex(self, h: NDArray[np.int64]) -> NDArray[np.int64]:
         """The new vertex of the corner with outgoing half-edge h: its sector's, or the old vertex."""
         sector = self.slot_sector[self.rings.slot_of[h]]
         return np.where(sector >= 0, self.mesh.n_vertices + sector, self.frm[h])
@@ -295,7 +303,7 @@ class _Plan:
         return build_mesh(vertices, [old, edge_faces, vertex_faces], vertex_attributes=vertex,
                           face_attributes=dict(mesh.face_attributes))
 
-    def _corner_values(self, vertices: np.ndarray, corner_he: np.ndarray) -> dict:
+    def _corner_values(self, vertices: np.ndarray, corner_he: np.ndarray) -> dict[str, NDArray[Any]]:
         """Float corner attributes (UVs) at the old faces' moved corners: the move d of corner c
         written as α e₁ + β e₂ over its face's two edges (least squares), applied to the values."""
         mesh = self.mesh
@@ -315,7 +323,7 @@ class _Plan:
         ok = det > 1e-12 * a * c
         alpha = np.divide(c * r1 - b * r2, det, out=np.zeros_like(det), where=ok)
         beta = np.divide(a * r2 - b * r1, det, out=np.zeros_like(det), where=ok)
-        out = {}
+        out: dict[str, NDArray[Any]] = {}
         for name, values in floats.items():
             shape = (-1,) + (1,) * (values.ndim - 1)
             moved = (values + alpha.reshape(shape) * (values[nxt] - values)

@@ -8,15 +8,25 @@ a polygon listed in ring order faces outwards).
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..mesh import INDEX_DTYPE, Mesh
+
+if TYPE_CHECKING:
+    from ..halfedge import HalfEdges
+
+Piece = tuple[NDArray[Any], ArrayLike, NDArray[Any], Mapping[str, NDArray[Any]]]
+"""(flat corners, degrees, face attribute rows, corner attributes by name) of some faces."""
 
 
 class Rings:
     """The ring slots of a half-edge mesh: slot i is outgoing half-edge ``halfedge[i]`` of vertex ``owner[i]``."""
 
-    def __init__(self, he):
+    def __init__(self, he: HalfEdges) -> None:
         self.offsets, self.halfedge = (np.asarray(a, dtype=np.int64) for a in he.vertex_ring_halfedges())
         self.valence = np.diff(self.offsets)
         self.owner = np.repeat(np.arange(he.n_vertices, dtype=np.int64), self.valence)
@@ -38,14 +48,15 @@ def drop_repeats(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return rows[keep], keep.sum(axis=1), keep
 
 
-def corner_of_halfedge(he, n_corners: int) -> np.ndarray:
+def corner_of_halfedge(he: HalfEdges, n_corners: int) -> NDArray[np.int64]:
     """(H,) the corner whose side is each half-edge (the inverse of ``corner_halfedge``), −1 on the boundary."""
     corner = np.full(he.n_halfedges, -1, np.int64)
     corner[np.asarray(he.corner_halfedge, np.int64)] = np.arange(n_corners)
     return corner
 
 
-def build_mesh(vertices: np.ndarray, pieces, *, vertex_attributes: dict, face_attributes: dict) -> Mesh:
+def build_mesh(vertices: np.ndarray, pieces: Iterable[Piece], *, vertex_attributes: Mapping[str, NDArray[Any]],
+               face_attributes: Mapping[str, NDArray[Any]]) -> Mesh:
     """A mesh from face pieces ``(flat corners, degrees, face attribute rows, corner attributes)``,
     polygons of fewer than three corners dropped and unreferenced vertices removed (renumbered in
     order).  A corner attribute is kept when every piece has it."""

@@ -17,9 +17,17 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Union, cast
+
+from numpy.typing import ArrayLike
 
 from ..errors import ParameterError, check_real
 from ..mesh import Mesh
+
+if TYPE_CHECKING:
+    from ..smoothing import SmoothingReport
+    from ..spectral import ManifoldHarmonics, SpectralReport
 
 __all__ = ["sharpen", "spectral_sharpen", "MAX_STRENGTH", "MAX_GAIN"]
 
@@ -30,8 +38,9 @@ MAX_GAIN = 1_000.0
 
 
 def sharpen(mesh: Mesh, *, strength: float = 1.0, method: str = "laplacian", iterations: int = 1,
-            weights: str = "uniform", boundary: str = "fixed", keep=None, callback=None,
-            return_report: bool = False, **smoothing_options):
+            weights: str = "uniform", boundary: str = "fixed", keep: ArrayLike | None = None,
+            callback: Callable[[int], object] | None = None, return_report: bool = False,
+            **smoothing_options: object) -> Union[Mesh, tuple[Mesh, SmoothingReport]]:
     """Unsharp masking: x' = x + s (x − S(x)), S a smoother of :mod:`meshforge.smoothing`.
 
     The technique of photographic unsharp masking applied to the vertex positions: the
@@ -83,7 +92,8 @@ def sharpen(mesh: Mesh, *, strength: float = 1.0, method: str = "laplacian", ite
     if unknown:
         raise ParameterError(f"{', '.join(unknown)} do{'es' if len(unknown) == 1 else ''} not apply to "
                              f"sharpening with method={method!r}")
-    smoothed, smoothing_report = smoother(mesh, return_report=True, **options)
+    smoothed, smoothing_report = cast("tuple[Mesh, SmoothingReport]",  # what return_report=True returns
+                                      smoother(mesh, return_report=True, **options))
     x = mesh.vertices
     positions = x + strength * (x - smoothed.vertices)
     result = smoothed.copy_with(vertices=positions)   # the smoother dropped the stale normals
@@ -99,7 +109,8 @@ def sharpen(mesh: Mesh, *, strength: float = 1.0, method: str = "laplacian", ite
 
 
 def spectral_sharpen(mesh: Mesh, *, band: tuple[int, int] | None = None, gain: float = 2.0, modes: int = 100,
-                     harmonics=None, weights: str = "cotan", mass: str = "voronoi", return_report: bool = False):
+                     harmonics: ManifoldHarmonics | None = None, weights: str = "cotan", mass: str = "voronoi",
+                     return_report: bool = False) -> Union[Mesh, tuple[Mesh, SpectralReport]]:
     """Spectral enhancement: the manifold-harmonic coefficients of the modes in ``band`` scaled by ``gain``.
 
     x' = x + (g − 1) Σ_{i ∈ band} c_i φ_i, with c_i = φ_iᵀ M x the coefficients of the
@@ -139,6 +150,6 @@ def spectral_sharpen(mesh: Mesh, *, band: tuple[int, int] | None = None, gain: f
     result = spectral_filter(mesh, gains=gains, remainder="keep", harmonics=harmonics, return_report=return_report)
     if not return_report:
         return result
-    sharpened, report = result
+    sharpened, report = cast("tuple[Mesh, SpectralReport]", result)  # what return_report=True returns
     details = {"band": [int(b) for b in band], "gain": gain, **report.details}
     return sharpened, dataclasses.replace(report, filter="enhance", details=details)

@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import check_real
 from ..mesh import Mesh
 from ._polygons import Rings, build_mesh, corner_of_halfedge, offsets_of
+
+if TYPE_CHECKING:
+    from ..halfedge import HalfEdges
 
 __all__ = ["truncate"]
 
@@ -86,7 +92,7 @@ def truncate(mesh: Mesh, *, fraction: float = 1 / 3) -> Mesh:
     first_face[used] = rings.face[rings.offsets[:-1][used]]
     vertex_faces = (flat[np.repeat(keep, counts)], counts[keep], first_face[keep])
 
-    vertex = {}
+    vertex: dict[str, NDArray[Any]] = {}
     for name, values in mesh.vertex_attributes.items():
         a, b = values[ends[0]], values[ends[1]]
         moved = (a + tau * (b - a)).astype(values.dtype) if values.dtype.kind == "f" else a
@@ -98,7 +104,9 @@ def truncate(mesh: Mesh, *, fraction: float = 1 / 3) -> Mesh:
                       vertex_attributes=vertex, face_attributes=dict(mesh.face_attributes))
 
 
-def _corner_values(mesh, he, rings, tau, rectify, position, offsets, boundary, counts, keep):
+def _corner_values(mesh: Mesh, he: HalfEdges, rings: Rings, tau: float, rectify: bool, position: NDArray[np.int64], offsets: NDArray[np.int64],
+                   boundary: NDArray[np.intp], counts: NDArray[np.int64],
+                   keep: NDArray[np.bool_]) -> tuple[dict[str, NDArray[Any]], dict[str, NDArray[Any]]]:
     """Float corner attributes (UVs) of the old faces' and the vertex polygons' corners, each
     interpolated inside one old face: the point of half-edge h takes τ of the way along h in the
     face left of h (its twin's face for a boundary half-edge)."""
@@ -108,13 +116,16 @@ def _corner_values(mesh, he, rings, tau, rectify, position, offsets, boundary, c
     inside = own >= 0
     start, toward = np.where(inside, own, nxt[twin]), np.where(inside, nxt[own], twin)
     c = np.arange(mesh.n_corners)
-    faces, rings_out = {}, {}
+    faces: dict[str, NDArray[Any]] = {}
+    rings_out: dict[str, NDArray[Any]] = {}
     for name, values in mesh.corner_attributes.items():
         if values.dtype.kind != "f":
             continue
 
-        def along(a, b, values=values):
-            return (values[a] + tau * (values[b] - values[a])).astype(values.dtype)
+        def along(a: NDArray[np.integer[Any]], b: NDArray[np.integer[Any]],
+                  values: NDArray[Any] = values) -> NDArray[Any]:
+            moved: NDArray[Any] = (values[a] + tau * (values[b] - values[a])).astype(values.dtype)
+            return moved
 
         faces[name] = along(c, nxt) if rectify else \
             np.stack([along(c, nxt), along(nxt, c)], axis=1).reshape(-1, *values.shape[1:])

@@ -21,7 +21,9 @@ function                                    method
 ==========================================  =====================================================
 """
 
-from ._common import BOUNDARY_MODES, SmoothingReport
+from collections.abc import Callable
+
+from ._common import BOUNDARY_MODES, Smoothed, SmoothingReport
 from .bilateral import bilateral_denoising
 from .explicit import (
     hc_laplacian,
@@ -34,7 +36,7 @@ from .fairing import fair
 from .global_ls import global_laplacian_smoothing
 from .implicit import implicit_fairing
 
-METHODS = {
+METHODS: dict[str, Callable[..., Smoothed]] = {
     "laplacian": laplacian_smoothing,
     "taubin": taubin,
     "tangential": tangential_smoothing,
