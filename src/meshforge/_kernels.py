@@ -229,7 +229,7 @@ def _group_rows(rows: NDArray[np.int64], inverse: NDArray[np.int32], first: NDAr
 
 
 @kernel(inner=True)
-def sort_range(keys: NDArray[np.int64], start: int, end: int) -> None:
+def sort_range(keys: NDArray[np.int64] | NDArray[np.float64], start: int, end: int) -> None:
     """Sort ``keys[start:end]`` in place: insertion sort for the usual few keys (a bucket of a vertex's
     sides, a ray's crossings), heapsort (O(k log k)) for a big range (``np.sort`` of a slice inside a
     kernel would add seconds to its compile)."""
@@ -246,7 +246,7 @@ def sort_range(keys: NDArray[np.int64], start: int, end: int) -> None:
 
 
 @kernel(inner=True)
-def _heapsort(keys: NDArray[np.int64], start: int, end: int) -> None:
+def _heapsort(keys: NDArray[np.int64] | NDArray[np.float64], start: int, end: int) -> None:
     """Sort ``keys[start:end]`` in place (a max-heap, then repeated extraction)."""
     n = end - start
     for root in range(n // 2 - 1, -1, -1):
@@ -259,7 +259,7 @@ def _heapsort(keys: NDArray[np.int64], start: int, end: int) -> None:
 
 
 @kernel(inner=True)
-def _sift_down(keys: NDArray[np.int64], start: int, root: int, n: int) -> None:
+def _sift_down(keys: NDArray[np.int64] | NDArray[np.float64], start: int, root: int, n: int) -> None:
     """Move ``keys[start + root]`` down the heap of the first ``n`` keys from ``start``."""
     value = keys[start + root]
     while True:

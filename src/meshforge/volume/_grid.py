@@ -5,7 +5,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import os
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import MeshIOError, ParameterError
 
@@ -22,16 +26,16 @@ class VoxelGrid:
     clamped to ±``band · voxel_size`` beyond.  ``method`` names how the occupancy was decided.
     """
 
-    occupancy: np.ndarray
-    origin: np.ndarray
+    occupancy: NDArray[np.bool_]
+    origin: NDArray[np.float64]
     voxel_size: float
-    distance: np.ndarray | None = None
+    distance: NDArray[np.float32] | None = None
     band: float | None = None
     method: str = ""
-    details: dict = field(default_factory=dict, compare=False)
+    details: dict[str, object] = field(default_factory=dict, compare=False)
 
     @property
-    def shape(self) -> tuple:
+    def shape(self) -> tuple[int, ...]:
         return self.occupancy.shape
 
     @property
@@ -52,30 +56,31 @@ class VoxelGrid:
         matrix[:3, 3] = self.origin
         return matrix
 
-    def centres(self, index: slice | int = slice(None)) -> np.ndarray:
+    def centres(self, index: slice | int = slice(None)) -> NDArray[np.float64]:
         """World positions of the voxel centres of the planes ``index`` along the first axis, (M, 3)."""
         nx, ny, nz = self.shape
         i = np.arange(nx)[index]
         i = np.atleast_1d(i)
         grid = np.stack(np.meshgrid(i, np.arange(ny), np.arange(nz), indexing="ij"), axis=-1).reshape(-1, 3)
-        return self.origin + self.voxel_size * grid
+        centres: NDArray[np.float64] = self.origin + self.voxel_size * grid
+        return centres
 
-    def save(self, path) -> None:
+    def save(self, path: str | os.PathLike[str]) -> None:
         """Write the grid as ``.npz``: the occupancy bit-packed (one bit per voxel), the frame, the
         distances (float32) when present.  Written atomically."""
         from ..io import atomic_write
 
-        arrays = {"occupancy_bits": np.packbits(self.occupancy, axis=None), "shape": np.array(self.shape),
+        arrays: dict[str, NDArray[Any] | np.generic] = {"occupancy_bits": np.packbits(self.occupancy, axis=None), "shape": np.array(self.shape),
                   "origin": np.asarray(self.origin, np.float64), "voxel_size": np.float64(self.voxel_size),
                   "method": np.array(self.method)}
         if self.distance is not None:
             arrays["distance"] = self.distance.astype(np.float32)
             arrays["band"] = np.float64(self.band)
         with atomic_write(path) as stream:
-            np.savez_compressed(stream, **arrays)
+            np.savez_compressed(stream, **arrays)  # type: ignore[arg-type]  # the stub types **kwds as allow_pickle
 
     @classmethod
-    def load(cls, path) -> "VoxelGrid":
+    def load(cls, path: str | os.PathLike[str]) -> VoxelGrid:
         """Read a grid written by :meth:`save`."""
         try:
             data = np.load(path, allow_pickle=False)
@@ -105,7 +110,8 @@ class VoxelGrid:
         return cls(occupancy, origin, voxel_size, distance, band, method)
 
 
-def grid_frame(bounds, *, voxel_size=None, resolution=None, padding: int = 2):
+def grid_frame(bounds: ArrayLike, *, voxel_size: float | None = None, resolution: int | None = None,
+               padding: int = 2) -> tuple[NDArray[np.float64], float, tuple[int, ...]]:
     """``(origin, voxel_size, shape)`` of a grid of cubic voxels covering ``bounds`` (2, 3).
 
     With ``resolution`` N the longest side of the box holds N voxels; with ``voxel_size`` h the
@@ -125,6 +131,7 @@ def grid_frame(bounds, *, voxel_size=None, resolution=None, padding: int = 2):
             raise ParameterError(f"resolution must be an integer in [1, 4096], got {resolution!r}")
         longest = float(extent.max())
         voxel_size = longest / resolution if longest > 0 else 1.0
+    assert voxel_size is not None  # given, or set from resolution above
     voxel_size = float(voxel_size)
     if not (math.isfinite(voxel_size) and voxel_size > 0):
         raise ParameterError(f"voxel_size must be a positive length, got {voxel_size}")

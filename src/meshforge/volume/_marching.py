@@ -14,7 +14,10 @@ plus three int32 edge-number planes per slab plane, never the whole grid in floa
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._numba import kernel
 from ..errors import ParameterError
@@ -27,8 +30,9 @@ SLAB_VOXELS = 1 << 23
 """About this many samples per slab (bounds the working memory: ~64 MB per slab)."""
 
 
-def marching_cubes(values, *, level: float = 0.0, inside: str = "below", origin=(0.0, 0.0, 0.0),
-                   voxel_size: float = 1.0, progress=None) -> Mesh:
+def marching_cubes(values: ArrayLike, *, level: float = 0.0, inside: str = "below",
+                   origin: ArrayLike = (0.0, 0.0, 0.0), voxel_size: float = 1.0,
+                   progress: Callable[[int, int], object] | None = None) -> Mesh:
     """Triangulate the iso-surface ``values == level`` of a 3-D grid of samples.
 
     A cell (eight neighbouring samples) whose corners are not all on one side holds a piece of
@@ -78,7 +82,8 @@ def marching_cubes(values, *, level: float = 0.0, inside: str = "below", origin=
     planes = max(2, SLAB_VOXELS // max(ny * nz, 1))
     carry_y = np.full((ny - 1, nz), -1, np.int32)
     carry_z = np.full((ny, nz - 1), -1, np.int32)
-    vertex_parts, triangle_parts = [], []
+    vertex_parts: list[NDArray[np.float64]] = []
+    triangle_parts: list[NDArray[np.int32]] = []
     n_vertices = 0
     start = 0
     while start < nx - 1:
@@ -105,8 +110,9 @@ def marching_cubes(values, *, level: float = 0.0, inside: str = "below", origin=
 
 
 @kernel
-def _march_slab(values, level, below, first, carry_y, carry_z, vertex_base, i_offset, counts, edges,
-                edge_axis, edge_base):
+def _march_slab(values: NDArray[np.float32], level: np.float32, below: bool, first: bool, carry_y: NDArray[np.int32], carry_z: NDArray[np.int32],
+                vertex_base: np.int64, i_offset: float, counts: NDArray[np.int32], edges: NDArray[np.int32], edge_axis: NDArray[np.int32],
+                edge_base: NDArray[np.int32]) -> tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
     """One slab: vertices on its sign-changing edges (numbered from ``vertex_base``; plane 0
     comes numbered in ``carry_*`` unless ``first``), then the triangles of its cells."""
     m, ny, nz = values.shape
@@ -191,7 +197,7 @@ def _march_slab(values, level, below, first, carry_y, carry_z, vertex_base, i_of
 
 
 @kernel(inner=True)
-def _case(inside, i, j, k):
+def _case(inside: NDArray[np.bool_], i: int, j: int, k: int) -> int:
     case = 0
     for c in range(8):
         if inside[i + (c & 1), j + (c >> 1 & 1), k + (c >> 2 & 1)]:
@@ -200,6 +206,6 @@ def _case(inside, i, j, k):
 
 
 @kernel(inner=True)
-def _fraction(v0, v1, level):
+def _fraction(v0: float, v1: float, level: np.float32) -> float:
     t = (level - v0) / (v1 - v0)
-    return min(max(t, 0.0), 1.0)
+    return min(max(t, 0.0), 1.0)  # type: ignore[return-value]  # a float32 to numba, compared with floats

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
 
@@ -81,8 +82,8 @@ def gaussian_filter(occupancy: np.ndarray) -> np.ndarray:
     return values
 
 
-def _check(occupancy, radius) -> np.ndarray:
-    occupancy = np.asarray(occupancy, bool)
+def _check(values: ArrayLike, radius: float) -> NDArray[np.bool_]:
+    occupancy = np.asarray(values, bool)
     if occupancy.ndim != 3:
         raise ParameterError(f"occupancy must be a 3-D array, got shape {occupancy.shape}")
     if not (np.isfinite(radius) and radius >= 0):

@@ -5,6 +5,9 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass
 
+from collections.abc import Callable
+from typing import cast
+
 import numpy as np
 
 from ..errors import ParameterError
@@ -34,7 +37,7 @@ class VolumetricRepairResult:
     """What :func:`repair_volumetric` did and how far the result lies from the input."""
 
     voxel_size: float
-    grid_shape: tuple
+    grid_shape: tuple[int, ...]
     method: str
     filled_voxels: int
     marching_cubes_faces: int
@@ -49,7 +52,7 @@ class VolumetricRepairResult:
     """The symmetric Hausdorff distance (the larger of the two)."""
     seconds: float
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return asdict(self)
 
 
@@ -57,7 +60,8 @@ def repair_volumetric(mesh: Mesh, *, voxel_size: float | None = None, resolution
                       method: str = "winding", close: float = 1.0, open: float = 0.0,
                       shell: float | None = None, filter: bool = True, target_faces: int | None = None,
                       smoothing_iterations: int = 10, measure: bool = True,
-                      progress=None) -> tuple[Mesh, VolumetricRepairResult]:
+                      progress: Callable[[str, int, int], object] | None = None
+                      ) -> tuple[Mesh, VolumetricRepairResult]:
     """A watertight, manifold, outward-oriented surface of the solid a damaged mesh bounds.
 
     The steps of F. S. Nooruddin, G. Turk, "Simplification and Repair of Polygonal Models Using
@@ -147,7 +151,7 @@ def repair_volumetric(mesh: Mesh, *, voxel_size: float | None = None, resolution
                              f"voxel_size, a larger shell, or method='stabbing'")
     mc_faces = surface.n_faces
     if smoothing_iterations:
-        surface = taubin(surface, iterations=int(smoothing_iterations))
+        surface = cast(Mesh, taubin(surface, iterations=int(smoothing_iterations)))  # no report asked for
         report("smoothing", 1, 1)
     target = int(target_faces if target_faces is not None else mesh.n_faces)
     if surface.n_faces > target:
@@ -162,6 +166,7 @@ def repair_volumetric(mesh: Mesh, *, voxel_size: float | None = None, resolution
         from ..geometry.distance import surface_distance
 
         distances = surface_distance(mesh, surface)
+        assert distances.b_to_a is not None  # a symmetric measure
         forward, backward = distances.a_to_b.hausdorff, distances.b_to_a.hausdorff
     result = VolumetricRepairResult(
         voxel_size=grid.voxel_size, grid_shape=grid.shape, method=grid.method, filled_voxels=int(occupancy.sum()),
@@ -171,7 +176,8 @@ def repair_volumetric(mesh: Mesh, *, voxel_size: float | None = None, resolution
     return surface, result
 
 
-def isosurface(grid: VoxelGrid, *, level: float | None = None, filter: bool = True, progress=None) -> Mesh:
+def isosurface(grid: VoxelGrid, *, level: float | None = None, filter: bool = True,
+               progress: Callable[[int, int], object] | None = None) -> Mesh:
     """The surface of a :class:`VoxelGrid` by marching cubes, in world coordinates.
 
     With signed distances (``grid.distance``) the surface is their zero set (``level``,
@@ -183,7 +189,8 @@ def isosurface(grid: VoxelGrid, *, level: float | None = None, filter: bool = Tr
     The grid is padded by one empty voxel so the surface is closed.
     """
     if grid.distance is not None:
-        values = np.pad(grid.distance, 1, constant_values=np.float32(grid.band * grid.voxel_size))
+        values = np.pad(grid.distance, 1,  # a grid with distances has its band
+                        constant_values=np.float32(grid.band * grid.voxel_size))  # type: ignore[operator]
         return marching_cubes(values, level=0.0 if level is None else level, inside="below",
                               origin=grid.origin - grid.voxel_size, voxel_size=grid.voxel_size, progress=progress)
     occupancy = np.pad(grid.occupancy, 1)

@@ -24,12 +24,14 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from numpy.typing import NDArray
 
 __all__ = ["cell_tables", "EDGE_AXIS", "EDGE_BASE"]
 
 
-def _edges():
-    axis, base = [], []
+def _edges() -> tuple[NDArray[np.int32], NDArray[np.int32]]:
+    axis: list[int] = []
+    base: list[int] = []
     for a in range(3):
         for c in range(8):
             if not c >> a & 1:
@@ -53,13 +55,13 @@ def _edge_of(c0: int, c1: int) -> int:
     return next(e for e in range(12) if EDGE_AXIS[e] == a and _EDGE_CORNER[e] == low)
 
 
-def _faces():
+def _faces() -> list[tuple[NDArray[np.float64], list[int]]]:
     """The six faces: (outward normal, four corners in cyclic order)."""
-    faces = []
+    faces: list[tuple[NDArray[np.float64], list[int]]] = []
     for a in range(3):
         b, c = (a + 1) % 3, (a + 2) % 3
         for side in (0, 1):
-            ring = []
+            ring: list[int] = []
             for ub, uc in ((0, 0), (1, 0), (1, 1), (0, 1)):
                 ring.append((side << a) | (ub << b) | (uc << c))
             normal = np.zeros(3)
@@ -74,13 +76,13 @@ _EDGE_FACES = [frozenset(f for f, (_, ring) in enumerate(_FACES)
                for e in range(12)]
 
 
-def _segments(case: int) -> dict:
+def _segments(case: int) -> dict[int, int]:
     """Directed segments ``{from_edge: to_edge}`` of the surface's trace on the cell faces."""
     inside = [bool(case >> c & 1) for c in range(8)]
-    following = {}
+    following: dict[int, int] = {}
     for normal, ring in _FACES:
         crossings = [k for k in range(4) if inside[ring[k]] != inside[ring[(k + 1) % 4]]]
-        pairs = []  # (edge, edge, an inside corner on the side the segment cuts off)
+        pairs: list[tuple[int, int, int]] = []  # (edge, edge, an inside corner on the side the segment cuts off)
         if len(crossings) == 2:
             k0, k1 = crossings
             reference = next(ring[k] for k in range(4) if inside[ring[k]])
@@ -97,11 +99,12 @@ def _segments(case: int) -> dict:
     return following
 
 
-def _midpoint(e: int) -> np.ndarray:
-    return 0.5 * (_corner(_EDGE_CORNER[e]) + _corner(_EDGE_CORNER[e] | 1 << EDGE_AXIS[e]))
+def _midpoint(e: int) -> NDArray[np.float64]:
+    midpoint: NDArray[np.float64] = 0.5 * (_corner(_EDGE_CORNER[e]) + _corner(_EDGE_CORNER[e] | 1 << EDGE_AXIS[e]))
+    return midpoint
 
 
-def _fan(loop: list) -> list:
+def _fan(loop: list[int]) -> list[tuple[int, int, int]]:
     n = len(loop)
     for apex in range(n):
         order = loop[apex:] + loop[:apex]
@@ -111,13 +114,13 @@ def _fan(loop: list) -> list:
 
 
 @functools.lru_cache(maxsize=None)
-def cell_tables():
+def cell_tables() -> tuple[NDArray[np.int32], NDArray[np.int32]]:
     """``(counts, edges)``: triangles per case (256,) int32 and their edges (256, 12, 3) int32."""
     counts = np.zeros(256, np.int32)
     edges = np.full((256, 12, 3), -1, np.int32)
     for case in range(256):
         following = _segments(case)
-        triangles = []
+        triangles: list[tuple[int, int, int]] = []
         while following:
             start = min(following)
             loop = [start]

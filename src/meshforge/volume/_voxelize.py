@@ -14,7 +14,11 @@ uint8 vote grid and one slab of float64 queries.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import cast
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._kernels import sort_range
 from .._numba import kernel
@@ -39,8 +43,8 @@ _DIAGONALS = _DIAGONALS + 1e-4 * np.array([np.sqrt(2) - 1, np.sqrt(3) - 1.5, np.
 
 
 def voxelize(mesh: Mesh, *, voxel_size: float | None = None, resolution: int | None = None,
-             method: str = "winding", directions: int = 3, padding: int = 2, bounds=None,
-             distance: bool = False, band: float = 3.0, progress=None) -> VoxelGrid:
+             method: str = "winding", directions: int = 3, padding: int = 2, bounds: ArrayLike | None = None,
+             distance: bool = False, band: float = 3.0, progress: Callable[[int, int], object] | None = None) -> VoxelGrid:
     """Voxels whose centres lie inside the solid bounded by a triangle mesh.
 
     ``method``:
@@ -102,7 +106,7 @@ def voxelize(mesh: Mesh, *, voxel_size: float | None = None, resolution: int | N
     if bounds is None and mesh.n_faces == 0:
         raise ParameterError("the mesh has no faces: nothing to voxelize (give bounds= for an empty grid)")
     origin, h, shape = grid_frame(frame, voxel_size=voxel_size, resolution=resolution, padding=padding)
-    report = progress or (lambda done, total: None)
+    report: Callable[[int, int], object] = progress or (lambda done, total: None)
     if method == "winding":
         occupancy = _winding(mesh, origin, h, shape, report)
     else:
@@ -127,7 +131,7 @@ BLOCK = 4
 """Edge (in voxels) of the blocks whose winding numbers are interpolated when no surface is near."""
 
 
-def _winding(mesh, origin, h, shape, report) -> np.ndarray:
+def _winding(mesh: Mesh, origin: NDArray[np.float64], h: float, shape: tuple[int, ...], report: Callable[[int, int], object]) -> NDArray[np.bool_]:
     """|w| > ½ at every voxel centre.  w is harmonic off the surface, so in blocks of BLOCK³
     voxels that no part of the surface comes near it is interpolated (trilinearly) from the
     block corners; it is evaluated exactly in the blocks the surface touches and wherever the
@@ -147,7 +151,8 @@ def _winding(mesh, origin, h, shape, report) -> np.ndarray:
     near = ndimage.maximum_filter(near.view(np.uint8), size=2, origin=-1, mode="constant").view(bool)
     padded = np.zeros(tuple(b * s for b in blocks), bool)
     padded[:nx, :ny, :nz] = near
-    touched = padded.reshape(blocks[0], s, blocks[1], s, blocks[2], s).any(axis=(1, 3, 5))
+    touched = cast("NDArray[np.bool_]",  # numpy types any(axis=...) as maybe a scalar
+                   padded.reshape(blocks[0], s, blocks[1], s, blocks[2], s).any(axis=(1, 3, 5)))
     del padded, near
     lattice = np.stack(np.meshgrid(*(np.arange(b + 1) * s for b in blocks), indexing="ij"), axis=-1)
     corners = bvh.winding_number(lattice.reshape(-1, 3) * h + origin).reshape(lattice.shape[:3])
@@ -175,7 +180,7 @@ def _winding(mesh, origin, h, shape, report) -> np.ndarray:
     return occupancy
 
 
-def surface_voxels(mesh, origin, h, shape) -> np.ndarray:
+def surface_voxels(mesh: Mesh, origin: NDArray[np.float64], h: float, shape: tuple[int, ...]) -> NDArray[np.bool_]:
     """Voxels holding a point of the surface or a 6-neighbour of one (samples ≤ h/4 apart)."""
     from scipy import ndimage
 
@@ -190,11 +195,12 @@ def surface_voxels(mesh, origin, h, shape) -> np.ndarray:
         marked[index[:, 0], index[:, 1], index[:, 2]] = True
     index = np.clip(np.rint((mesh.vertices - origin) / h).astype(np.int64), 0, limit)
     marked[index[:, 0], index[:, 1], index[:, 2]] = True
-    return ndimage.binary_dilation(marked)
+    dilated: NDArray[np.bool_] = ndimage.binary_dilation(marked)  # scipy: Any to mypy
+    return dilated
 
 
 # ---------------------------------------------------------------------- rays along the axes
-def _scan_axis(units, triangles, shape, axis, parity, votes) -> None:
+def _scan_axis(units: NDArray[np.float64], triangles: NDArray[np.int32], shape: tuple[int, ...], axis: int, parity: bool, votes: NDArray[np.uint8]) -> None:
     """Add this axis's inside verdicts (0/1 per voxel) to ``votes``."""
     b, c = (axis + 1) % 3, (axis + 2) % 3
     n_b, n_c = shape[b], shape[c]
@@ -210,7 +216,8 @@ def _scan_axis(units, triangles, shape, axis, parity, votes) -> None:
 
 
 @kernel
-def _crossings(plane, triangles, n_b, n_c, counts, depths, offsets, fill):
+def _crossings(plane: NDArray[np.float64], triangles: NDArray[np.int32], n_b: int, n_c: int, counts: NDArray[np.int64], depths: NDArray[np.float64], offsets: NDArray[np.int64],
+               fill: bool) -> None:
     """Scan-convert every triangle onto the rays through the integer points of the (b, c)
     plane; count the crossings per ray (``fill`` False) or write their depths (``fill`` True)."""
     if fill:
@@ -247,7 +254,7 @@ def _crossings(plane, triangles, n_b, n_c, counts, depths, offsets, fill):
 
 
 @kernel(inner=True)
-def _edge_function(ax, ay, bx, by, px, py):
+def _edge_function(ax: float, ay: float, bx: float, by: float, px: float, py: float) -> float:
     """cross(b − a, p − a), evaluated from the lexicographically smaller end so that the same
     edge traversed the other way gives exactly the opposite value."""
     if ax < bx or (ax == bx and ay < by):
@@ -256,7 +263,7 @@ def _edge_function(ax, ay, bx, by, px, py):
 
 
 @kernel(inner=True)
-def _covers(w, ax, ay, bx, by, sign):
+def _covers(w: float, ax: float, ay: float, bx: float, by: float, sign: float) -> bool:
     """Inside of the edge a → b of a counter-clockwise (after ``sign``) triangle: w > 0, or w = 0
     on a top-left edge (exactly one of two triangles sharing the edge takes the point)."""
     if w > 0.0:
@@ -268,7 +275,7 @@ def _covers(w, ax, ay, bx, by, sign):
 
 
 @kernel
-def _fill_rays(depths, offsets, axis, parity, votes):
+def _fill_rays(depths: NDArray[np.float64], offsets: NDArray[np.int64], axis: np.int64, parity: bool, votes: NDArray[np.uint8]) -> None:
     """Sort each ray's crossings and add 1 to the votes of the voxels it finds inside."""
     shape = votes.shape
     n_a = shape[axis]
@@ -294,13 +301,13 @@ def _fill_rays(depths, offsets, axis, parity, votes):
 
 
 @kernel(inner=True)
-def _first_voxel(depth, n):
+def _first_voxel(depth: float, n: int) -> int:
     """The first voxel centre at or after ``depth`` (centres at integers), clamped to [0, n]."""
     return min(max(int(np.ceil(depth)), 0), n)
 
 
 @kernel(inner=True)
-def _add_vote(votes, axis, t, jb, kc):
+def _add_vote(votes: NDArray[np.uint8], axis: np.int64, t: int, jb: int, kc: int) -> None:
     if axis == 0:
         votes[t, jb, kc] += 1
     elif axis == 1:
@@ -310,7 +317,8 @@ def _add_vote(votes, axis, t, jb, kc):
 
 
 # ---------------------------------------------------------------------- diagonal rays
-def _vote_rays(mesh, origin, h, shape, parity, votes, report) -> None:
+def _vote_rays(mesh: Mesh, origin: NDArray[np.float64], h: float, shape: tuple[int, ...], parity: bool, votes: NDArray[np.uint8],
+               report: Callable[[int, int], object]) -> None:
     from ..geometry.spatial import BVH
 
     bvh = BVH.of(mesh)
@@ -332,7 +340,7 @@ def _vote_rays(mesh, origin, h, shape, parity, votes, report) -> None:
 
 
 # ---------------------------------------------------------------------- signed distances
-def _signed_distance(mesh, grid: VoxelGrid, band: float) -> np.ndarray:
+def _signed_distance(mesh: Mesh, grid: VoxelGrid, band: float) -> NDArray[np.float32]:
     from ..geometry.spatial import BVH
 
     occupancy = grid.occupancy
