@@ -11,7 +11,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from collections.abc import Mapping
+from typing import Any, cast
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
 from ..mesh import Mesh
@@ -34,10 +38,12 @@ def apply_point_map(mesh: Mesh, point_map: PointMap, *, reverses: bool | None = 
     needs_jacobian = reverses is None or _has_vectors(mesh)
     moved, jacobian = point_map(mesh.vertices, needs_jacobian)
     if reverses is None:
+        assert jacobian is not None  # asked for (needs_jacobian)
         det = _determinants(jacobian)
         reverses = bool(len(det)) and bool(np.all(det < 0))
     vertex = _moved_vectors(mesh.vertex_attributes, lambda: jacobian)
-    corner = _moved_vectors(mesh.corner_attributes, lambda: jacobian[mesh.face_indices])
+    corner = _moved_vectors(mesh.corner_attributes,  # jacobian was asked for when there are vectors to move
+                            lambda: jacobian[mesh.face_indices])  # type: ignore[index]
     face = _moved_vectors(mesh.face_attributes, lambda: point_map(_face_centroids(mesh), True)[1])
     if not (reverses and mesh.n_faces):  # the same faces: their checks and connectivity caches carry over
         return mesh.copy_with(vertices=moved, vertex_attributes=vertex, face_attributes=face,
@@ -49,14 +55,14 @@ def apply_point_map(mesh: Mesh, point_map: PointMap, *, reverses: bool | None = 
                 allow_degenerate_faces=True)  # reversed faces repeat a vertex only where the input's did
 
 
-def reversed_corners(mesh: Mesh) -> np.ndarray:
+def reversed_corners(mesh: Mesh) -> NDArray[np.int64]:
     """(C,) corner permutation that reverses every face's corner order in place, keeping its first
     corner first ((a, b, c, d) becomes (a, d, c, b)), so the CSR offsets stay valid."""
     starts = mesh.face_offsets[:-1].astype(np.int64)
     owner = mesh.corner_faces
     degrees = mesh.face_degrees.astype(np.int64)[owner]
     local = np.arange(mesh.n_corners, dtype=np.int64) - starts[owner]
-    return starts[owner] + np.mod(-local, degrees)
+    return cast("NDArray[np.int64]", starts[owner] + np.mod(-local, degrees))  # np.mod of int64: Any
 
 
 def _has_vectors(mesh: Mesh) -> bool:
@@ -64,7 +70,8 @@ def _has_vectors(mesh: Mesh) -> bool:
                for name in (_NORMAL, _TANGENT))
 
 
-def _moved_vectors(table, jacobians) -> dict:
+def _moved_vectors(table: Mapping[str, NDArray[Any]],
+                   jacobians: Callable[[], NDArray[np.float64] | None]) -> dict[str, NDArray[Any]]:
     """``table`` with its normal / tangent entries moved by the Jacobians (computed on demand)."""
     out = dict(table)
     for name in (_NORMAL, _TANGENT):
@@ -72,6 +79,7 @@ def _moved_vectors(table, jacobians) -> dict:
         if values is None or values.dtype.kind != "f" or values.ndim != 2 or values.shape[1] < 3:
             continue
         J = jacobians()
+        assert J is not None  # asked for whenever there are vectors to move
         vectors = values[:, :3].astype(np.float64)
         if name == _NORMAL:  # J⁻ᵀ n, as the cofactor matrix cof(J) n = det(J) J⁻ᵀ n times sign(det J)
             moved = np.einsum("nij,nj->ni", _cofactor(J), vectors) * np.sign(_determinants(J))[:, None]
@@ -83,9 +91,9 @@ def _moved_vectors(table, jacobians) -> dict:
     return out
 
 
-def _determinants(J: np.ndarray) -> np.ndarray:
+def _determinants(J: NDArray[np.float64]) -> NDArray[np.float64]:
     """(n,) det J = J₀ · (J₁ × J₂) of (n, 3, 3) matrices (a batched LAPACK call costs ~2 µs a matrix)."""
-    return np.einsum("ni,ni->n", J[:, :, 0], np.cross(J[:, :, 1], J[:, :, 2]))
+    return cast("NDArray[np.float64]", np.einsum("ni,ni->n", J[:, :, 0], np.cross(J[:, :, 1], J[:, :, 2])))  # einsum: Any
 
 
 def _cofactor(J: np.ndarray) -> np.ndarray:
@@ -103,7 +111,7 @@ def _face_centroids(mesh: Mesh) -> np.ndarray:
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
-def axis_index(name: str, value) -> int:
+def axis_index(name: str, value: str | int) -> int:
     """0, 1 or 2 for an axis given as "x"/"y"/"z" (any case) or 0/1/2."""
     if isinstance(value, str) and value.lower() in AXES:
         return AXES[value.lower()]
@@ -112,7 +120,7 @@ def axis_index(name: str, value) -> int:
     raise ParameterError(f"{name} must be 'x', 'y' or 'z', got {value!r}")
 
 
-def check_point(name: str, value, *, limit: float = 1e100) -> np.ndarray:
+def check_point(name: str, value: ArrayLike, *, limit: float = 1e100) -> NDArray[np.float64]:
     """A finite (3,) float point (or vector) with coordinates within ±``limit``."""
     try:
         point = np.asarray(value, dtype=np.float64)
@@ -125,8 +133,9 @@ def check_point(name: str, value, *, limit: float = 1e100) -> np.ndarray:
     return point
 
 
-def center_of(mesh: Mesh, name: str, center) -> np.ndarray:
+def center_of(mesh: Mesh, name: str, center: ArrayLike | None) -> NDArray[np.float64]:
     """``center`` checked, or the centre of the mesh's bounding box when ``None``."""
     if center is None:
-        return mesh.bounds.mean(axis=0)
+        centre: NDArray[np.float64] = mesh.bounds.mean(axis=0)
+        return centre
     return check_point(name, center)

@@ -13,7 +13,11 @@ from __future__ import annotations
 
 import math
 
+from collections.abc import Iterable
+from typing import SupportsFloat
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, check_interval, check_real
 from ..mesh import Mesh
@@ -24,7 +28,7 @@ __all__ = ["twist", "taper", "bend"]
 _NAMES = "xyz"
 
 
-def twist(mesh: Mesh, *, angle: float, axis="z", center=None) -> Mesh:
+def twist(mesh: Mesh, *, angle: float, axis: str | int = "z", center: ArrayLike | None = None) -> Mesh:
     """``mesh`` twisted about an axis: each cross-section turned by an angle growing along the axis.
 
     Barr's twist about z with θ = f(z) = k (z − z_c):
@@ -50,7 +54,7 @@ def twist(mesh: Mesh, *, angle: float, axis="z", center=None) -> Mesh:
     a, u, v, c, length = _frame(mesh, axis, center)
     k = math.radians(check_real("twist angle", angle)) / length if length > 0 else 0.0
 
-    def point_map(p, jacobian):
+    def point_map(p: NDArray[np.float64], jacobian: bool) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         du, dv, ds = p[:, u] - c[u], p[:, v] - c[v], p[:, a] - c[a]
         theta = k * ds
         S, C_1 = np.sin(theta), _cos_minus_one(theta)
@@ -68,7 +72,7 @@ def twist(mesh: Mesh, *, angle: float, axis="z", center=None) -> Mesh:
     return apply_point_map(mesh, point_map, reverses=False)
 
 
-def taper(mesh: Mesh, *, factor: float, axis="z", center=None) -> Mesh:
+def taper(mesh: Mesh, *, factor: float, axis: str | int = "z", center: ArrayLike | None = None) -> Mesh:
     """``mesh`` tapered along an axis: cross-sections scaled by a factor that changes linearly along it.
 
     Barr's taper along z with r = f(z) = 1 + a (z − z_c):
@@ -103,7 +107,7 @@ def taper(mesh: Mesh, *, factor: float, axis="z", center=None) -> Mesh:
             raise ParameterError(f"taper factor {factor} makes the scale 1 + factor·(s − s_c)/L reach zero on this "
                                  f"mesh (the cross-sections would collapse); accepted: {lo:.6g} < factor < {hi:.6g}")
 
-    def point_map(p, jacobian):
+    def point_map(p: NDArray[np.float64], jacobian: bool) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         du, dv, ds = p[:, u] - c[u], p[:, v] - c[v], p[:, a] - c[a]
         r_1 = rate * ds
         out = p.copy()
@@ -119,7 +123,8 @@ def taper(mesh: Mesh, *, factor: float, axis="z", center=None) -> Mesh:
     return apply_point_map(mesh, point_map, reverses=False)
 
 
-def bend(mesh: Mesh, *, angle: float, axis="z", toward=None, center=None, region=None) -> Mesh:
+def bend(mesh: Mesh, *, angle: float, axis: str | int = "z", toward: str | int | None = None,
+         center: ArrayLike | None = None, region: Iterable[SupportsFloat] | None = None) -> Mesh:
     """``mesh`` bent: the part of it in a region along ``axis`` curved into a circular arc toward ``toward``.
 
     Barr's bend of the y axis toward z (about an axis parallel to x), with bending rate k, centre
@@ -167,7 +172,7 @@ def bend(mesh: Mesh, *, angle: float, axis="z", toward=None, center=None, region
     if k and mesh.n_vertices:
         _check_bend_fold(mesh, k, angle, a, b, c, y_lo, y_hi, hi - lo)
 
-    def point_map(p, jacobian):
+    def point_map(p: NDArray[np.float64], jacobian: bool) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         y, z = p[:, a] - c[a], p[:, b] - c[b]
         y_hat = np.clip(y, y_lo, y_hi)
         theta = k * y_hat
@@ -189,7 +194,8 @@ def bend(mesh: Mesh, *, angle: float, axis="z", toward=None, center=None, region
     return apply_point_map(mesh, point_map, reverses=False)
 
 
-def _check_bend_fold(mesh, k, angle, a, b, c, y_lo, y_hi, length) -> None:
+def _check_bend_fold(mesh: Mesh, k: float, angle: float, a: int, b: int, c: NDArray[np.float64], y_lo: float, y_hi: float,
+                     length: float) -> None:
     """ParameterError when 1 − k z ≤ 0 at a vertex of the bent region (the bend would fold it)."""
     y = mesh.vertices[:, a] - c[a]
     z = mesh.vertices[(y >= y_lo) & (y <= y_hi), b] - c[b]
@@ -203,13 +209,13 @@ def _check_bend_fold(mesh, k, angle, a, b, c, y_lo, y_hi, length) -> None:
         f"fold; accepted for this mesh and region: {lo:.6g} < angle < {hi:.6g} degrees")
 
 
-def _frame(mesh: Mesh, axis, center):
+def _frame(mesh: Mesh, axis: str | int, center: ArrayLike | None) -> tuple[int, int, int, NDArray[np.float64], float]:
     """(a, u, v, centre, L): the axis, the two others in cyclic order, the checked centre and the extent."""
     a = axis_index("axis", axis)
     return a, (a + 1) % 3, (a + 2) % 3, center_of(mesh, "center", center), _extent(mesh, a)
 
 
-def _region(mesh: Mesh, a: int, region) -> tuple[float, float]:
+def _region(mesh: Mesh, a: int, region: Iterable[SupportsFloat] | None) -> tuple[float, float]:
     if region is None:
         if not mesh.n_vertices:
             return 0.0, 0.0
@@ -221,10 +227,11 @@ def _extent(mesh: Mesh, a: int) -> float:
     return float(mesh.bounds[1, a] - mesh.bounds[0, a]) if mesh.n_vertices else 0.0
 
 
-def _cos_minus_one(theta: np.ndarray) -> np.ndarray:
+def _cos_minus_one(theta: NDArray[np.float64]) -> NDArray[np.float64]:
     """cos θ − 1 = −2 sin²(θ/2), without the cancellation of ``cos(θ) - 1`` at small θ."""
     half = np.sin(0.5 * theta)
-    return -2.0 * half * half
+    cos_minus_one: NDArray[np.float64] = -2.0 * half * half
+    return cos_minus_one
 
 
 def _identity(n: int) -> np.ndarray:

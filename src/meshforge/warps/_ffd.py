@@ -5,7 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from math import comb
 
+from collections.abc import Sequence
+from typing import cast
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, check_real
 from ..mesh import Mesh
@@ -34,11 +38,11 @@ class FFDLattice:
         The control points P_ijk (the undisplaced ones for a new lattice).
     """
 
-    origin: np.ndarray
-    axes: np.ndarray
-    points: np.ndarray
+    origin: NDArray[np.float64]
+    axes: NDArray[np.float64]
+    points: NDArray[np.float64]
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         origin = check_point("lattice origin", self.origin)
         try:
             axes = np.array(self.axes, dtype=np.float64)
@@ -61,7 +65,7 @@ class FFDLattice:
             object.__setattr__(self, name, value)
 
     @classmethod
-    def box(cls, lower, upper, *, degree=(2, 2, 2)) -> "FFDLattice":
+    def box(cls, lower: ArrayLike, upper: ArrayLike, *, degree: Sequence[int] = (2, 2, 2)) -> FFDLattice:
         """The undisplaced lattice of the axis-aligned box [lower, upper] with (l, m, n) = ``degree``."""
         lower, upper = check_point("lower", lower), check_point("upper", upper)
         if not np.all(upper > lower):
@@ -69,7 +73,7 @@ class FFDLattice:
         return cls.parallelepiped(lower, np.diag(upper - lower), degree=degree)
 
     @classmethod
-    def around(cls, mesh: Mesh, *, degree=(2, 2, 2), margin: float = 0.05) -> "FFDLattice":
+    def around(cls, mesh: Mesh, *, degree: Sequence[int] = (2, 2, 2), margin: float = 0.05) -> FFDLattice:
         """The undisplaced box lattice around ``mesh``, grown by ``margin`` of its extent on each side."""
         margin = check_real("margin", margin, minimum=0.0, maximum=1e6)
         low, high = mesh.bounds
@@ -77,34 +81,36 @@ class FFDLattice:
         return cls.box(low - pad, high + pad, degree=degree)
 
     @classmethod
-    def parallelepiped(cls, origin, axes, *, degree=(2, 2, 2)) -> "FFDLattice":
+    def parallelepiped(cls, origin: ArrayLike, axes: ArrayLike, *, degree: Sequence[int] = (2, 2, 2)) -> FFDLattice:
         """The undisplaced lattice P⁰_ijk = X₀ + (i/l) S + (j/m) T + (k/n) U."""
         l, m, n = _degrees(degree)
-        axes = np.asarray(axes, dtype=np.float64)
+        rows = np.asarray(axes, dtype=np.float64)
         s, t, u = np.meshgrid(np.arange(l + 1) / l, np.arange(m + 1) / m, np.arange(n + 1) / n, indexing="ij")
         grid = np.stack([s, t, u], axis=-1)
-        return cls(np.asarray(origin, dtype=np.float64), axes, np.asarray(origin, dtype=np.float64) + grid @ axes)
+        return cls(np.asarray(origin, dtype=np.float64), rows, np.asarray(origin, dtype=np.float64) + grid @ rows)
 
     @property
     def degree(self) -> tuple[int, int, int]:
         """(l, m, n): the Bernstein degrees along S, T, U."""
-        return tuple(int(x) - 1 for x in self.points.shape[:3])
+        l, m, n = (int(x) - 1 for x in self.points.shape[:3])
+        return l, m, n
 
-    def rest_points(self) -> np.ndarray:
+    def rest_points(self) -> NDArray[np.float64]:
         """(l+1, m+1, n+1, 3) the undisplaced control points P⁰_ijk of this lattice."""
         return FFDLattice.parallelepiped(self.origin, self.axes, degree=self.degree).points
 
-    def with_points(self, points) -> "FFDLattice":
+    def with_points(self, points: ArrayLike) -> FFDLattice:
         """The same lattice with control points ``points``."""
-        return FFDLattice(self.origin, self.axes, points)
+        return FFDLattice(self.origin, self.axes, points)  # type: ignore[arg-type]  # __post_init__ converts it
 
-    def displaced(self, displacement) -> "FFDLattice":
+    def displaced(self, displacement: ArrayLike) -> FFDLattice:
         """The lattice with every control point moved by ``displacement`` ((l+1, m+1, n+1, 3), broadcast)."""
         return self.with_points(self.points + np.asarray(displacement, dtype=np.float64))
 
-    def local_coordinates(self, points) -> np.ndarray:
+    def local_coordinates(self, points: ArrayLike) -> NDArray[np.float64]:
         """(n, 3) lattice coordinates (s, t, u) of ``points``: X = X₀ + s S + t T + u U."""
-        return (np.asarray(points, dtype=np.float64) - self.origin) @ np.linalg.inv(self.axes)
+        return cast("NDArray[np.float64]",  # np.linalg.inv is typed Any
+                    (np.asarray(points, dtype=np.float64) - self.origin) @ np.linalg.inv(self.axes))
 
 
 def ffd(mesh: Mesh, lattice: FFDLattice) -> Mesh:
@@ -132,10 +138,10 @@ def ffd(mesh: Mesh, lattice: FFDLattice) -> Mesh:
     if not isinstance(lattice, FFDLattice):
         raise ParameterError(f"lattice must be an FFDLattice, got {type(lattice).__name__}")
     delta = lattice.points - lattice.rest_points()
-    inverse = np.linalg.inv(lattice.axes)  # rows of d(s, t, u)/dX: stu = (X − X₀) A⁻¹ with A's rows S, T, U
+    inverse = cast("NDArray[np.float64]", np.linalg.inv(lattice.axes))  # numpy types inv as any floating  # rows of d(s, t, u)/dX: stu = (X − X₀) A⁻¹ with A's rows S, T, U
     degree = lattice.degree
 
-    def point_map(p, jacobian):
+    def point_map(p: NDArray[np.float64], jacobian: bool) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         stu = (p - lattice.origin) @ inverse
         inside = np.flatnonzero(np.all((stu >= 0.0) & (stu <= 1.0), axis=1))
         out = p.copy()
@@ -144,7 +150,7 @@ def ffd(mesh: Mesh, lattice: FFDLattice) -> Mesh:
             rows = inside[start:start + _CHUNK]
             d, dd = _bernstein_sum(stu[rows], delta, degree, jacobian)
             out[rows] += d
-            if jacobian:
+            if J is not None and dd is not None:  # both when jacobian
                 # dX_ffd/dX = I + (dD/d(s,t,u)) · d(s,t,u)/dX
                 J[rows] += np.einsum("nda,ab->ndb", dd, inverse.T)
         return out, J
@@ -152,7 +158,8 @@ def ffd(mesh: Mesh, lattice: FFDLattice) -> Mesh:
     return apply_point_map(mesh, point_map, reverses=None)
 
 
-def _bernstein_sum(stu: np.ndarray, delta: np.ndarray, degree, jacobian: bool):
+def _bernstein_sum(stu: NDArray[np.float64], delta: NDArray[np.float64], degree: tuple[int, int, int],
+                   jacobian: bool) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
     """Σ B_i(s) B_j(t) B_k(u) Δ_ijk (n, 3) and, with ``jacobian``, its (n, 3, 3) derivative by (s, t, u).
 
     Contracted one axis at a time (u by a matrix product, then t, then s), as de Casteljau
@@ -162,14 +169,17 @@ def _bernstein_sum(stu: np.ndarray, delta: np.ndarray, degree, jacobian: bool):
     Bs, Bt, Bu = (_bernstein(stu[:, a], degree[a]) for a in range(3))
     by_k = delta.transpose(2, 0, 1, 3).reshape(K, I * J * 3)
 
-    def over_u(B):  # (n, I, J, 3)
-        return np.einsum("nk,kx->nx", B, by_k).reshape(n, I, J, 3)  # no BLAS threads for a 3..65-wide product
+    def over_u(B: NDArray[np.float64]) -> NDArray[np.float64]:  # (n, I, J, 3)
+        product: NDArray[np.float64] = np.einsum("nk,kx->nx", B, by_k).reshape(n, I, J, 3)  # no BLAS threads for a
+        return product  # 3..65-wide product
 
-    def over_t(B, A):  # (n, I, 3)
-        return np.einsum("nj,nijd->nid", B, A)
+    def over_t(B: NDArray[np.float64], A: NDArray[np.float64]) -> NDArray[np.float64]:  # (n, I, 3)
+        product: NDArray[np.float64] = np.einsum("nj,nijd->nid", B, A)
+        return product
 
-    def over_s(B, A):  # (n, 3)
-        return np.einsum("ni,nid->nd", B, A)
+    def over_s(B: NDArray[np.float64], A: NDArray[np.float64]) -> NDArray[np.float64]:  # (n, 3)
+        product: NDArray[np.float64] = np.einsum("ni,nid->nd", B, A)
+        return product
 
     A_u = over_u(Bu)
     A_tu = over_t(Bt, A_u)
@@ -183,14 +193,15 @@ def _bernstein_sum(stu: np.ndarray, delta: np.ndarray, degree, jacobian: bool):
     return total, np.stack([d_s, d_t, d_u], axis=2)
 
 
-def _bernstein(x: np.ndarray, degree: int) -> np.ndarray:
+def _bernstein(x: NDArray[np.float64], degree: int) -> NDArray[np.float64]:
     """(n, degree+1) B_i^degree(x)."""
     i = np.arange(degree + 1)
     coefficients = np.array([comb(degree, int(j)) for j in i], dtype=np.float64)
-    return coefficients * x[:, None] ** i * (1.0 - x[:, None]) ** (degree - i)
+    weights: NDArray[np.float64] = coefficients * x[:, None] ** i * (1.0 - x[:, None]) ** (degree - i)
+    return weights
 
 
-def _bernstein_derivative(x: np.ndarray, degree: int) -> np.ndarray:
+def _bernstein_derivative(x: NDArray[np.float64], degree: int) -> NDArray[np.float64]:
     """(n, degree+1) d/dx B_i^degree(x) = degree (B_{i−1}^{degree−1} − B_i^{degree−1})."""
     lower = _bernstein(x, degree - 1)
     out = np.zeros((len(x), degree + 1))
@@ -199,7 +210,7 @@ def _bernstein_derivative(x: np.ndarray, degree: int) -> np.ndarray:
     return degree * out
 
 
-def _degrees(degree) -> tuple[int, int, int]:
+def _degrees(degree: Sequence[int]) -> tuple[int, int, int]:
     try:
         values = tuple(int(d) for d in degree)
         exact = all(float(d) == int(d) for d in degree)
