@@ -21,10 +21,23 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from typing import TYPE_CHECKING, Union, cast
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
 from ..geometry.features import sharp_edges
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
+    from ._topology import Topology
+
+Creases = Union[ArrayLike, Mapping[tuple[int, int], float], tuple[ArrayLike, ArrayLike]]
+"""Crease edges: (k, 2) vertex pairs (infinitely sharp), (k, 3) rows (i, j, sharpness), {(i, j): sharpness} or
+(pairs, sharpness)."""
+Corners = Union[ArrayLike, Mapping[int, float], tuple[ArrayLike, ArrayLike]]
+"""Corner vertices: ids (infinitely sharp), {vertex: sharpness} or (ids, sharpness)."""
 
 __all__ = ["Sharpness", "SMOOTH", "CREASE", "CORNER"]
 
@@ -35,14 +48,15 @@ _BOUNDARY_MODES = ("crease", "corners")
 class Sharpness:
     """Edge and vertex sharpness of one level, with the decay to the next."""
 
-    def __init__(self, edge: np.ndarray, vertex: np.ndarray):
+    def __init__(self, edge: NDArray[np.float64], vertex: NDArray[np.float64]) -> None:
         self.edge = edge
         self.vertex = vertex
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_arguments(cls, mesh, topo, *, creases=None, feature_angle=None, corners=None,
-                       boundary: str = "crease") -> "Sharpness":
+    def from_arguments(cls, mesh: Mesh, topo: Topology, *, creases: Creases | None = None,
+                       feature_angle: float | None = None, corners: Corners | None = None,
+                       boundary: str = "crease") -> Sharpness:
         if boundary not in _BOUNDARY_MODES:
             raise ParameterError(f"boundary must be one of {', '.join(map(repr, _BOUNDARY_MODES))}, got {boundary!r}")
         edge = np.zeros(topo.n_edges)
@@ -93,12 +107,12 @@ class Sharpness:
             )
 
     # ------------------------------------------------------------------ rules
-    def edge_crease_weight(self) -> np.ndarray:
+    def edge_crease_weight(self) -> NDArray[np.float64]:
         """(E,) weight of the crease (midpoint) rule in each edge point: clamp(s, 0, 1)."""
         return np.clip(self.edge, 0.0, 1.0)
 
-    def vertex_masks(self, topo, smooth_diag, smooth_nbr, *, crease_diag=0.75, crease_nbr=0.125,
-                     limit: bool = False):
+    def vertex_masks(self, topo: Topology, smooth_diag: NDArray[np.float64], smooth_nbr: NDArray[np.float64], *, crease_diag: float = 0.75,
+                     crease_nbr: float = 0.125, limit: bool = False) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Blend the smooth / crease / corner vertex masks as the sharpness asks.
 
         ``smooth_diag`` (V,) and ``smooth_nbr`` (V,) are the smooth rule's weights on the
@@ -112,7 +126,7 @@ class Sharpness:
         sharp_p = self.edge > 0
         rule_p = _classify(topo, sharp_p, self.vertex > 0)
         if limit or not self.semi_sharp:
-            weights = [(1.0, rule_p, sharp_p)]
+            weights: list[tuple[NDArray[np.float64] | float, np.ndarray, NDArray[np.bool_]]] = [(1.0, rule_p, sharp_p)]
         else:
             sharp_c = self.edge > 1
             rule_c = _classify(topo, sharp_c, self.vertex > 1)
@@ -130,7 +144,7 @@ class Sharpness:
             nbr += smooth[rows] * smooth_nbr[rows] + crease[rows] * crease_nbr * sharp[edge_of_end]
         return diag, nbr, smooth_share
 
-    def _fractional_weight(self, topo) -> np.ndarray:
+    def _fractional_weight(self, topo: Topology) -> NDArray[np.float64]:
         """Mean parent sharpness of the edges and vertex that turn smooth now, clamped to 1."""
         e = self.edge
         turning = (e > 0) & (e <= 1)
@@ -141,10 +155,11 @@ class Sharpness:
         vt = (v > 0) & (v <= 1)
         total += np.where(vt, v, 0.0)
         count += vt
-        return np.minimum(np.divide(total, count, out=np.zeros_like(total), where=count > 0), 1.0)
+        return cast("NDArray[np.float64]",  # np.divide with out= and where= is typed Any
+                    np.minimum(np.divide(total, count, out=np.zeros_like(total), where=count > 0), 1.0))
 
 
-def _classify(topo, sharp_edges: np.ndarray, sharp_vertex: np.ndarray) -> np.ndarray:
+def _classify(topo: Topology, sharp_edges: np.ndarray, sharp_vertex: np.ndarray) -> np.ndarray:
     n_sharp = np.bincount(topo.edges[sharp_edges].ravel(), minlength=topo.n_vertices)
     rule = np.full(topo.n_vertices, SMOOTH, dtype=np.int8)
     rule[n_sharp == 2] = CREASE
@@ -153,7 +168,7 @@ def _classify(topo, sharp_edges: np.ndarray, sharp_vertex: np.ndarray) -> np.nda
 
 
 # ---------------------------------------------------------------------- parsing
-def _parse_pairs(creases):
+def _parse_pairs(creases: Creases) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """(k, 2) pairs → sharpness inf; (k, 3) rows (i, j, s); {(i, j): s}; or (pairs, values)."""
     if isinstance(creases, Mapping):
         pairs = np.array(list(creases.keys()), dtype=np.int64).reshape(-1, 2)
@@ -179,7 +194,7 @@ def _parse_pairs(creases):
     return pairs, values
 
 
-def _parse_vertices(corners, n_vertices):
+def _parse_vertices(corners: Corners, n_vertices: int) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     if isinstance(corners, Mapping):
         ids = np.array(list(corners.keys()), dtype=np.int64)
         values = np.array(list(corners.values()), dtype=float)
@@ -196,7 +211,7 @@ def _parse_vertices(corners, n_vertices):
     return ids, values
 
 
-def edge_ids(topo, pairs: np.ndarray) -> np.ndarray:
+def edge_ids(topo: Topology, pairs: np.ndarray) -> NDArray[np.intp]:
     """Level-0 edge ids (rows of ``mesh.edges``) of vertex pairs (either order); ValueError for non-edges."""
     n = max(topo.n_vertices, 1)
     edges = topo.edges.astype(np.int64)
@@ -211,7 +226,7 @@ def edge_ids(topo, pairs: np.ndarray) -> np.ndarray:
     if np.any(missing):
         bad = pairs[np.flatnonzero(missing)[:10]].tolist()
         raise ParameterError(f"{int(np.sum(missing))} crease pairs are not edges of the mesh (first: {bad})")
-    return pos
+    return cast("NDArray[np.intp]", pos)  # searchsorted of an untyped key array: Any
 
 
 def child_edge_sharpness(decayed_edge: np.ndarray, n_new_edges: int) -> np.ndarray:

@@ -16,17 +16,27 @@ carries the attributes through those steps:
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Union
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import NotTriangleMeshError, ParameterError
 from ..mesh import Mesh
 from ._stencil import Stencil, Step, chain_matrices
 from ._topology import Topology
 
-__all__ = ["Level", "run_levels", "check_levels", "require_triangles", "VertexData"]
+if TYPE_CHECKING:
+    import scipy.sparse as sp
+
+    from ._creases import Sharpness
+
+Subdivided = Union[Mesh, "tuple[Mesh, sp.csr_array]"]
+"""What a scheme returns: the mesh, or the mesh and its subdivision matrix S when ``return_matrix=True``."""
+
+__all__ = ["Level", "run_levels", "check_levels", "require_triangles", "VertexData", "Subdivided"]
 
 
 @dataclass
@@ -44,7 +54,7 @@ MAX_LEVELS = 12
 """The most levels one call applies: each multiplies the faces by 3 or 4 (4¹² ≈ 17 million faces from one)."""
 
 
-def check_levels(levels, *, minimum: int = 0) -> int:
+def check_levels(levels: int, *, minimum: int = 0) -> int:
     if isinstance(levels, bool) or not isinstance(levels, (int, np.integer)) or not minimum <= levels <= MAX_LEVELS:
         raise ParameterError(f"levels must be an integer in {minimum}..{MAX_LEVELS} (each level multiplies the "
                              f"faces by 3 or 4), got {levels!r}")
@@ -65,7 +75,7 @@ class VertexData:
 
     def __init__(self, mesh: Mesh):
         columns = [mesh.vertices]
-        self.layout: list[tuple[str, tuple, np.dtype, slice]] = []
+        self.layout: list[tuple[str, tuple[int, ...], np.dtype[Any], slice]] = []
         start = 3
         for name, values in mesh.vertex_attributes.items():
             if name == "normal" or values.dtype.kind not in "f":
@@ -76,19 +86,19 @@ class VertexData:
             start += flat.shape[1]
         self.array = np.concatenate(columns, axis=1) if len(columns) > 1 else mesh.vertices
 
-    def unpack(self, array: np.ndarray) -> tuple[np.ndarray, dict]:
+    def unpack(self, array: NDArray[np.float64]) -> tuple[NDArray[np.float64], dict[str, NDArray[Any]]]:
         attributes = {name: array[:, s].reshape((len(array),) + shape).astype(dtype)
                       for name, shape, dtype, s in self.layout}
         return np.ascontiguousarray(array[:, :3]), attributes
 
 
-def float_attributes(attributes) -> dict:
+def float_attributes(attributes: Mapping[str, NDArray[Any]]) -> dict[str, NDArray[Any]]:
     return {name: values for name, values in attributes.items() if values.dtype.kind == "f"}
 
 
 def run_levels(mesh: Mesh, levels: int, make_level: Callable[[Topology], Level], *,
                return_matrix: bool = False, topology: Topology | None = None,
-               finish: Callable[[Topology], Stencil] | None = None):
+               finish: Callable[[Topology], Stencil] | None = None) -> Subdivided:
     """Apply ``levels`` steps of a scheme; returns the new mesh, or ``(mesh, S)``.
 
     ``finish(topo)``, when given, returns a square :class:`Stencil` on the last level's vertices
@@ -103,7 +113,7 @@ def run_levels(mesh: Mesh, levels: int, make_level: Callable[[Topology], Level],
          if corner_attrs else None)
     corner_shapes = [(v.shape[1:], v.dtype, int(np.prod(v.shape[1:], dtype=int))) for v in corner_attrs.values()]
     face_source = np.arange(mesh.n_faces)
-    matrices = []
+    matrices: list[sp.csr_array] = []
     for _ in range(levels):
         level = make_level(topo)
         X = level.step.apply(X)
@@ -121,7 +131,7 @@ def run_levels(mesh: Mesh, levels: int, make_level: Callable[[Topology], Level],
             matrices.append(stencil.matrix())
 
     vertices, vertex_attributes = data.unpack(X)
-    corner_attributes = {}
+    corner_attributes: dict[str, NDArray[Any]] = {}
     if C is not None:
         col = 0
         for name, (shape, dtype, width) in zip(corner_names, corner_shapes):
@@ -138,7 +148,9 @@ def run_levels(mesh: Mesh, levels: int, make_level: Callable[[Topology], Level],
     return result, chain_matrices(matrices)
 
 
-def build_mesh(vertices, topo: Topology, vertex_attributes=None, face_attributes=None, corner_attributes=None) -> Mesh:
+def build_mesh(vertices: ArrayLike, topo: Topology, vertex_attributes: Mapping[str, ArrayLike] | None = None,
+               face_attributes: Mapping[str, ArrayLike] | None = None,
+               corner_attributes: Mapping[str, ArrayLike] | None = None) -> Mesh:
     faces, offsets = topo.face_arrays()
     return Mesh(vertices, faces, face_offsets=offsets, vertex_attributes=vertex_attributes,
                 face_attributes=face_attributes, corner_attributes=corner_attributes,
@@ -153,12 +165,14 @@ class CreasedLevels:
     creates, which the children's sharpness arrays are sized by.
     """
 
-    def __init__(self, sharp, step: Callable, split: Callable, new_edges: Callable):
+    def __init__(self, sharp: Sharpness | Callable[[], Sharpness], step: Callable[[Topology, Sharpness], Step],
+                 split: Callable[[Topology], tuple[Topology, Callable[[], NDArray[np.integer[Any]]], Callable[[], Stencil] | None]],
+                 new_edges: Callable[[Topology], int]) -> None:
         self._sharp = sharp
         self._step, self._split, self._new_edges = step, split, new_edges
 
     @property
-    def sharp(self):
+    def sharp(self) -> Sharpness:
         """The sharpness of the level about to be subdivided (the children's, built on demand)."""
         if callable(self._sharp):
             self._sharp = self._sharp()

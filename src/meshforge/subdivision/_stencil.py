@@ -15,7 +15,11 @@ the main one: ``new = main @ [old; pre @ old]``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import cast
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 import scipy.sparse as sp
 
 __all__ = ["Stencil", "Step", "chain_matrices"]
@@ -29,7 +33,8 @@ class Stencil:
         self.n_in = int(n_in)
         self._terms: list[tuple[np.ndarray, np.ndarray, np.ndarray | float]] = []
 
-    def dense(self, rows, cols, weights) -> "Stencil":
+    def dense(self, rows: ArrayLike, cols: ArrayLike | Sequence[ArrayLike],
+              weights: ArrayLike | Sequence[ArrayLike | float]) -> Stencil:
         """Rows ``rows`` (m,) get ``sum_j weights[j] * X[cols[j]]`` over k terms.
 
         ``cols`` is an (m, k) array or a sequence of k arrays of length m (no stacking
@@ -60,7 +65,7 @@ class Stencil:
             self._terms.append((rows, c, w))
         return self
 
-    def scattered(self, rows, cols, weights) -> "Stencil":
+    def scattered(self, rows: ArrayLike, cols: ArrayLike, weights: NDArray[np.float64] | float) -> Stencil:
         """Add ``weights[i] * X[cols[i]]`` to row ``rows[i]`` for every i (rows may repeat)."""
         rows = np.asarray(rows)
         if len(rows):
@@ -69,7 +74,7 @@ class Stencil:
 
     def apply(self, X: np.ndarray) -> np.ndarray:
         """``S @ X`` for ``X`` of shape (n_in,) or (n_in, d)."""
-        return self.coo() @ np.asarray(X, dtype=np.float64)
+        return cast("NDArray[np.float64]", self.coo() @ np.asarray(X, dtype=np.float64))  # scipy: Any
 
     def coo(self) -> sp.coo_array:
         """All terms as one COO matrix (duplicates not summed: scipy's COO product adds them)."""
@@ -109,7 +114,7 @@ class Step:
         return sp.csr_array(self.main.matrix() @ extend)
 
 
-def chain_matrices(matrices: list) -> sp.csr_array:
+def chain_matrices(matrices: list[sp.csr_array]) -> sp.csr_array:
     """``S_k @ … @ S_1`` for the per-level matrices ``[S_1, …, S_k]``."""
     total = matrices[0]
     for m in matrices[1:]:

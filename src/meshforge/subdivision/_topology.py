@@ -21,10 +21,17 @@ from __future__ import annotations
 
 from functools import cached_property
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING, cast
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InconsistentOrientationError, NonManifoldEdgeError, NonManifoldVertexError, ParameterError
 from ._stencil import Stencil
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 __all__ = ["Topology", "split_triangles", "split_polygons"]
 
@@ -35,8 +42,12 @@ _LIMIT = np.iinfo(INDEX).max
 class Topology:
     """Faces, edges and corner-edge incidence of one level (arrays only, no Python objects)."""
 
-    def __init__(self, n_vertices: int, corner_vertex, face_offsets, edges, corner_edges=None,
-                 degree: int | None = None):
+    edges: NDArray[np.int32]  # set in __init__, or on first use from the edge source
+    corner_edges: NDArray[np.int32]
+
+    def __init__(self, n_vertices: int, corner_vertex: ArrayLike, face_offsets: ArrayLike,
+                 edges: ArrayLike | Callable[[], tuple[ArrayLike, ArrayLike]], corner_edges: ArrayLike | None = None,
+                 degree: int | None = None) -> None:
         """``edges`` may be a callable returning ``(edges, corner_edges)``: a refinement's last
         level then never pays for an edge table nobody reads."""
         self.n_vertices = int(n_vertices)
@@ -54,7 +65,7 @@ class Topology:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def from_mesh(cls, mesh) -> "Topology":
+    def from_mesh(cls, mesh: Mesh) -> Topology:
         """Level 0: the mesh's own (cached) ``edges`` and ``corner_edges``; raises on edges in
         more than two faces."""
         topo = cls(mesh.n_vertices, mesh.face_indices, mesh.face_offsets, mesh.edges, mesh.corner_edges,
@@ -63,7 +74,7 @@ class Topology:
         return topo
 
     @classmethod
-    def from_faces(cls, n_vertices: int, corner_vertex, face_offsets) -> "Topology":
+    def from_faces(cls, n_vertices: int, corner_vertex: ArrayLike, face_offsets: ArrayLike) -> Topology:
         """Edges from scratch (one sort): unique ``(min, max)`` pairs sorted like ``Mesh.edges``."""
         corner_vertex = np.asarray(corner_vertex, dtype=INDEX)
         face_offsets = np.asarray(face_offsets, dtype=INDEX)
@@ -75,12 +86,12 @@ class Topology:
         edges = np.stack([unique // n, unique % n], axis=1)
         return cls(n_vertices, corner_vertex, face_offsets, edges, inverse.ravel())
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> NDArray[np.int32]:
         if name in ("edges", "corner_edges") and "_edge_source" in self.__dict__:
             edges, corner_edges = self.__dict__.pop("_edge_source")()
             self.edges = np.asarray(edges, dtype=INDEX)
             self.corner_edges = np.asarray(corner_edges, dtype=INDEX)
-            return self.__dict__[name]
+            return cast("NDArray[np.int32]", self.__dict__[name])  # one of the two just set
         raise AttributeError(name)
 
     # ------------------------------------------------------------------ sizes
@@ -120,7 +131,8 @@ class Topology:
     @cached_property
     def corner_side(self) -> np.ndarray:
         """(C,) 0 when the corner's vertex is ``edges[e, 0]`` of its outgoing edge e, else 1."""
-        return (self.edges[self.corner_edges, 1] == self.corner_vertex).astype(INDEX)
+        side: NDArray[np.int32] = (self.edges[self.corner_edges, 1] == self.corner_vertex).astype(INDEX)
+        return side
 
     # ------------------------------------------------------------------ edges
     @cached_property
@@ -128,8 +140,8 @@ class Topology:
         return np.bincount(self.corner_edges, minlength=self.n_edges)
 
     @cached_property
-    def boundary_edge(self) -> np.ndarray:
-        return self.edge_face_count == 1
+    def boundary_edge(self) -> NDArray[np.bool_]:
+        return cast("NDArray[np.bool_]", self.edge_face_count == 1)  # ndarray.__eq__ is typed Any
 
     @cached_property
     def edge_corners(self) -> np.ndarray:
@@ -257,7 +269,7 @@ class Topology:
             raise InconsistentOrientationError(self.edges[bad])
 
     # ------------------------------------------------------------------ output
-    def face_arrays(self):
+    def face_arrays(self) -> tuple[NDArray[np.int32], NDArray[np.int32] | None]:
         """(faces, face_offsets) for :class:`~meshforge.Mesh`: dense (F, k) when uniform."""
         if self.degree is not None:
             return self.corner_vertex.reshape(-1, self.degree), None
@@ -283,7 +295,7 @@ _TRI_FACES = np.array([0, 3, 5, 3, 1, 4, 5, 4, 2, 3, 4, 5])
 _TRI_CORNER_EDGES = np.array([0, 6, 5, 3, 1, 7, 8, 4, 2, 7, 8, 6])
 
 
-def split_triangles(topo: Topology):
+def split_triangles(topo: Topology) -> tuple[Topology, Callable[[], NDArray[np.int32]], Callable[[], Stencil]]:
     """1-to-4 split of a triangle mesh at the edge midpoints (Loop, butterfly, midpoint).
 
     Face ``(a, b, c)`` with edge vertices ``m0 = ab, m1 = bc, m2 = ca`` becomes
@@ -300,7 +312,7 @@ def split_triangles(topo: Topology):
     base = np.concatenate([topo.corner_vertex.reshape(F, 3), V + ce], axis=1)
     faces = np.take(base, _TRI_FACES, axis=1).ravel()
 
-    def edge_tables():
+    def edge_tables() -> tuple[NDArray[np.int32], NDArray[np.int32]]:
         side = topo.corner_side.reshape(F, 3)
         near = 2 * ce + side        # half of the outgoing edge at the corner's own vertex
         far = 2 * ce + 1 - side     # half at the next vertex
@@ -330,7 +342,7 @@ def _triangle_corner_stencil(F: int) -> Stencil:
     return Stencil(12 * F, 3 * F).dense(np.arange(12 * F), pairs, (0.5, 0.5))
 
 
-def split_polygons(topo: Topology):
+def split_polygons(topo: Topology) -> tuple[Topology, Callable[[], NDArray[np.int32]], Callable[[], Stencil]]:
     """Catmull-Clark split: an n-gon becomes n quads around its face point.
 
     Corner c of face f at vertex v becomes the quad ``(v, E(out), F(f), E(in))`` with
@@ -343,7 +355,7 @@ def split_polygons(topo: Topology):
     cv, ce, prev, cf = topo.corner_vertex, topo.corner_edges, topo.corner_prev, topo.corner_face
     faces = np.stack([cv, V + ce, V + E + cf, V + ce[prev]], axis=1).reshape(-1)
 
-    def edge_tables():
+    def edge_tables() -> tuple[NDArray[np.int32], NDArray[np.int32]]:
         side = topo.corner_side
         near = 2 * ce + side
         far = 2 * ce + 1 - side

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..mesh import Mesh
-from ._driver import Level, check_levels, require_triangles, run_levels
+from ._driver import Level, check_levels, require_triangles, run_levels, Subdivided
 from ._stencil import Stencil, Step
 from ._topology import INDEX, Topology, split_triangles
 from .curves import four_point_weights
@@ -13,7 +14,7 @@ from .curves import four_point_weights
 __all__ = ["butterfly", "butterfly_weights"]
 
 
-def butterfly(mesh: Mesh, *, levels: int = 1, tension: float = 1.0 / 16.0, return_matrix: bool = False):
+def butterfly(mesh: Mesh, *, levels: int = 1, tension: float = 1.0 / 16.0, return_matrix: bool = False) -> Subdivided:
     """Modified butterfly subdivision: interpolating (old vertices never move), 1-to-4 triangles.
 
     * regular edge (both ends interior, valence 6): the 8-point butterfly ``1/2`` on the ends,
@@ -57,9 +58,9 @@ def butterfly(mesh: Mesh, *, levels: int = 1, tension: float = 1.0 / 16.0, retur
 def butterfly_weights(K: int) -> np.ndarray:
     """Zorin's ring weights ``s_0 … s_{K-1}`` around an extraordinary vertex of valence K."""
     if K == 3:
-        return np.array([5.0, -1.0, -1.0]) / 12.0
+        return np.array([5.0, -1.0, -1.0]) / 12.0  # type: ignore[no-any-return]  # numpy: array / float is Any
     if K == 4:
-        return np.array([3.0, 0.0, -1.0, 0.0]) / 8.0
+        return np.array([3.0, 0.0, -1.0, 0.0]) / 8.0  # type: ignore[no-any-return]  # as above
     j = np.arange(K)
     return (0.25 + np.cos(2.0 * np.pi * j / K) + 0.5 * np.cos(4.0 * np.pi * j / K)) / K
 
@@ -108,12 +109,13 @@ def butterfly_step(topo: Topology, w: float) -> Step:
         before = np.where(bn[p, 0] == q, bn[p, 1], bn[p, 0])
         after = np.where(bn[q, 0] == p, bn[q, 1], bn[q, 0])
         has_before, has_after = (bn[p, 0] >= 0), (bn[q, 0] >= 0)
-        cols = np.stack([np.where(has_before, before, p), p, q, np.where(has_after, after, q)], axis=1)
-        stencil.dense(V + be, cols, four_point_weights(has_before, has_after, w))
+        boundary_cols = np.stack([np.where(has_before, before, p), p, q, np.where(has_after, after, q)], axis=1)
+        stencil.dense(V + be, boundary_cols, four_point_weights(has_before, has_after, w))
     return Step(stencil)
 
 
-def _ring_stencils(topo: Topology, stencil: Stencil, ex_a, ex_b, k1, k2) -> None:
+def _ring_stencils(topo: Topology, stencil: Stencil, ex_a: NDArray[np.bool_], ex_b: NDArray[np.bool_], k1: np.ndarray,
+                   k2: np.ndarray) -> None:
     if not (ex_a.any() or ex_b.any()):
         return
     V = topo.n_vertices

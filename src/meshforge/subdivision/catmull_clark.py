@@ -6,8 +6,8 @@ import numpy as np
 
 from .._deprecate import renamed_keyword
 from ..mesh import Mesh
-from ._creases import Sharpness
-from ._driver import CreasedLevels, check_levels, run_levels
+from ._creases import Corners, Creases, Sharpness
+from ._driver import CreasedLevels, check_levels, run_levels, Subdivided
 from ._stencil import Stencil, Step
 from ._topology import Topology, split_polygons
 from ..errors import ParameterError
@@ -16,8 +16,8 @@ __all__ = ["catmull_clark", "catmull_clark_limit"]
 
 
 @renamed_keyword("crease_angle", "feature_angle")
-def catmull_clark(mesh: Mesh, *, levels: int = 1, creases=None, feature_angle: float | None = None, corners=None,
-                  boundary: str = "crease", return_matrix: bool = False):
+def catmull_clark(mesh: Mesh, *, levels: int = 1, creases: Creases | None = None, feature_angle: float | None = None, corners: Corners | None = None,
+                  boundary: str = "crease", return_matrix: bool = False) -> Subdivided:
     """Catmull-Clark subdivision: each n-gon becomes n quads; the limit is a C² bicubic B-spline
     surface away from extraordinary vertices.
 
@@ -60,8 +60,8 @@ def catmull_clark(mesh: Mesh, *, levels: int = 1, creases=None, feature_angle: f
 
 
 @renamed_keyword("crease_angle", "feature_angle")
-def catmull_clark_limit(mesh: Mesh, *, levels: int | None = None, creases=None, feature_angle: float | None = None,
-                        corners=None, boundary: str = "crease", return_matrix: bool = False):
+def catmull_clark_limit(mesh: Mesh, *, levels: int | None = None, creases: Creases | None = None, feature_angle: float | None = None,
+                        corners: Corners | None = None, boundary: str = "crease", return_matrix: bool = False) -> Subdivided:
     """Positions on the Catmull-Clark limit surface: ``levels`` steps, then the limit masks.
 
     Interior vertex of valence n on a quad mesh: ``(n² v + 4 Σ e_j + Σ d_j) / (n (n + 5))`` with

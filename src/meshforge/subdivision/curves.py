@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Union
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 import scipy.sparse as sp
 
 from ._driver import check_levels
@@ -12,7 +16,8 @@ from ..errors import ParameterError
 __all__ = ["chaikin", "four_point", "four_point_weights"]
 
 
-def chaikin(points, *, closed: bool = False, levels: int = 1, return_matrix: bool = False):
+def chaikin(points: ArrayLike, *, closed: bool = False, levels: int = 1,
+            return_matrix: bool = False) -> Union[NDArray[np.float64], tuple[NDArray[np.float64], sp.csr_array]]:
     """Chaikin corner cutting: every edge ``(P_i, P_{i+1})`` gives ``3/4 P_i + 1/4 P_{i+1}`` and
     ``1/4 P_i + 3/4 P_{i+1}``; the old points are dropped.
 
@@ -38,8 +43,8 @@ def chaikin(points, *, closed: bool = False, levels: int = 1, return_matrix: boo
     return _curve(points, closed, levels, return_matrix, _chaikin_step, minimum=2)
 
 
-def four_point(points, *, closed: bool = False, levels: int = 1, tension: float = 1.0 / 16.0,
-               return_matrix: bool = False):
+def four_point(points: ArrayLike, *, closed: bool = False, levels: int = 1, tension: float = 1.0 / 16.0,
+               return_matrix: bool = False) -> Union[NDArray[np.float64], tuple[NDArray[np.float64], sp.csr_array]]:
     """The interpolating 4-point scheme: old points stay, each edge gets
     ``(1/2 + w)(P_i + P_{i+1}) - w (P_{i-1} + P_{i+2})`` — ``(-1, 9, 9, -1)/16`` at the default
     ``w = 1/16`` (C¹ limit for ``0 < w < (√5 - 1)/8``; cubic precision at 1/16).
@@ -53,7 +58,7 @@ def four_point(points, *, closed: bool = False, levels: int = 1, tension: float 
     return _curve(points, closed, levels, return_matrix, lambda n, c: _four_point_step(n, c, tension), minimum=2)
 
 
-def four_point_weights(prev_exists: np.ndarray, next_exists: np.ndarray, tension: float = 1.0 / 16.0):
+def four_point_weights(prev_exists: ArrayLike, next_exists: ArrayLike, tension: float = 1.0 / 16.0) -> NDArray[np.float64]:
     """(m, 4) weights on ``(prev, p0, p1, next)`` of the 4-point rule with quadratic end conditions.
 
     Where ``prev`` is missing its weight is 0 and the ghost ``3p0 - 3p1 + next`` is folded into
@@ -74,14 +79,15 @@ def four_point_weights(prev_exists: np.ndarray, next_exists: np.ndarray, tension
 
 
 # ---------------------------------------------------------------------- steps
-def _curve(points, closed, levels, return_matrix, step, *, minimum):
+def _curve(points: ArrayLike, closed: bool, levels: int, return_matrix: bool, step: Callable[[int, bool], Stencil], *,
+           minimum: int) -> Union[NDArray[np.float64], tuple[NDArray[np.float64], sp.csr_array]]:
     levels = check_levels(levels)
     P = np.asarray(points, dtype=np.float64)
     if P.ndim != 2:
         raise ParameterError(f"points must have shape (n, d), got {P.shape}")
     if len(P) < minimum + (1 if closed else 0):
         raise ParameterError(f"need at least {minimum + (1 if closed else 0)} points, got {len(P)}")
-    matrices = []
+    matrices: list[sp.csr_array] = []
     n = len(P)
     for _ in range(levels):
         stencil = step(n, bool(closed))
@@ -91,7 +97,7 @@ def _curve(points, closed, levels, return_matrix, step, *, minimum):
             matrices.append(stencil.matrix())
     if not return_matrix:
         return P
-    return P, (chain_matrices(matrices) if matrices else sp.identity(len(points), format="csr"))
+    return P, (chain_matrices(matrices) if matrices else sp.identity(len(P), format="csr"))
 
 
 def _chaikin_step(n: int, closed: bool) -> Stencil:

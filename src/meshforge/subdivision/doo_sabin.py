@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..mesh import Mesh
-from ._driver import Level, check_levels, run_levels
+from ._driver import Level, check_levels, run_levels, Subdivided
 from ._stencil import Stencil, Step
 from ._topology import INDEX, Topology, face_mean_entries
 
 __all__ = ["doo_sabin", "doo_sabin_weights"]
 
 
-def doo_sabin(mesh: Mesh, *, levels: int = 1, return_matrix: bool = False):
+def doo_sabin(mesh: Mesh, *, levels: int = 1, return_matrix: bool = False) -> Subdivided:
     """Doo-Sabin subdivision: one new vertex per face corner; the limit is C¹ (biquadratic
     B-spline on regular quad regions).
 
@@ -88,11 +89,11 @@ def _make_level(topo: Topology) -> Level:
     np.cumsum(degrees, out=face_offsets[1:])
     child = Topology.from_faces(C, corner_vertex, face_offsets)
 
-    def face_parent():
+    def face_parent() -> NDArray[np.int32]:
         first = v_corners[np.cumsum(v_counts) - v_counts]
         return np.concatenate([np.arange(topo.n_faces), cf[a], cf[first]]).astype(INDEX)
 
-    def corner_stencil():
+    def corner_stencil() -> Stencil:
         # a child corner sits on a new vertex = an old corner: it takes that corner's value,
         # smoothed inside the old face with the same weights as the position
         picked = Stencil(C, C).scattered(rows, cols, weights).matrix()[corner_vertex].tocoo()
@@ -101,7 +102,7 @@ def _make_level(topo: Topology) -> Level:
     return Level(step, child, face_parent, corner_stencil)
 
 
-def _corner_weights(topo: Topology):
+def _corner_weights(topo: Topology) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(new corner, old corner, weight) triplets: Doo-Sabin inside, Chaikin at the boundary."""
     cf, nxt, prv = topo.corner_face, topo.corner_next, topo.corner_prev
     rows, cols = face_mean_entries(topo)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..mesh import Mesh
-from ._driver import Level, check_levels, run_levels
+from ._driver import Level, check_levels, run_levels, Subdivided
 from ._stencil import Stencil, Step
 from ._topology import INDEX, Topology, split_polygons, split_triangles
 from .catmull_clark import face_point_stencil
@@ -14,7 +14,7 @@ from ..errors import ParameterError
 __all__ = ["midpoint", "tri_to_quad", "quad_to_tri"]
 
 
-def midpoint(mesh: Mesh, *, levels: int = 1, return_matrix: bool = False):
+def midpoint(mesh: Mesh, *, levels: int = 1, return_matrix: bool = False) -> Subdivided:
     """Linear subdivision: old vertices stay, new vertices at edge midpoints (and face centroids).
 
     Triangle meshes split 1-to-4 (Loop's topology, all weights ½); any other mesh gets the
@@ -27,7 +27,7 @@ def midpoint(mesh: Mesh, *, levels: int = 1, return_matrix: bool = False):
     return run_levels(mesh, levels, _midpoint_level, return_matrix=return_matrix)
 
 
-def tri_to_quad(mesh: Mesh, *, return_matrix: bool = False):
+def tri_to_quad(mesh: Mesh, *, return_matrix: bool = False) -> Subdivided:
     """One Catmull-Clark split without smoothing: each n-gon becomes n quads.
 
     New vertices are the edge midpoints (``V + e``) and face centroids (``V + E + f``); old
@@ -36,7 +36,7 @@ def tri_to_quad(mesh: Mesh, *, return_matrix: bool = False):
     return run_levels(mesh, 1, _polygon_level, return_matrix=return_matrix)
 
 
-def quad_to_tri(mesh: Mesh, *, method: str = "diagonal", return_matrix: bool = False):
+def quad_to_tri(mesh: Mesh, *, method: str = "diagonal", return_matrix: bool = False) -> Subdivided:
     """Split quads (and larger polygons) into triangles.
 
     ``method="diagonal"``: each quad is cut along its shorter diagonal (2 triangles), larger
@@ -98,7 +98,7 @@ def _center_level(topo: Topology) -> Level:
     child = Topology.from_faces(n_new, faces.ravel(), np.arange(0, faces.size + 1, 3, dtype=INDEX))
     parent = np.concatenate([tri_faces, cf[fan]])
 
-    def corner_stencil():
+    def corner_stencil() -> Stencil:
         n_tri = len(tri_corners) // 3
         stencil = Stencil(faces.size, topo.n_corners)
         stencil.dense(np.arange(3 * n_tri), tri_corners, 1.0)

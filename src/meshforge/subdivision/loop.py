@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._deprecate import renamed_keyword
 from ..mesh import Mesh
-from ._creases import Sharpness
-from ._driver import CreasedLevels, check_levels, require_triangles, run_levels
+from ._creases import Corners, Creases, Sharpness
+from ._driver import CreasedLevels, check_levels, require_triangles, run_levels, Subdivided
 from ._stencil import Stencil, Step
 from ._topology import Topology, split_triangles
 from ..errors import ParameterError
@@ -20,8 +21,8 @@ VERTEX_RULES = ("loop", "warren")
 
 @renamed_keyword("beta", "vertex_rule")
 @renamed_keyword("crease_angle", "feature_angle")
-def loop(mesh: Mesh, *, levels: int = 1, creases=None, feature_angle: float | None = None, corners=None,
-         boundary: str = "crease", vertex_rule: str = "loop", return_matrix: bool = False):
+def loop(mesh: Mesh, *, levels: int = 1, creases: Creases | None = None, feature_angle: float | None = None, corners: Corners | None = None,
+         boundary: str = "crease", vertex_rule: str = "loop", return_matrix: bool = False) -> Subdivided:
     """Loop subdivision: every triangle becomes four, the surface converges to a C² box spline.
 
     Edge point of an interior edge ``(a, b)`` with opposite vertices ``c, d``:
@@ -89,8 +90,8 @@ def loop(mesh: Mesh, *, levels: int = 1, creases=None, feature_angle: float | No
 
 @renamed_keyword("beta", "vertex_rule")
 @renamed_keyword("crease_angle", "feature_angle")
-def loop_limit(mesh: Mesh, *, levels: int = 0, creases=None, feature_angle: float | None = None, corners=None,
-               boundary: str = "crease", vertex_rule: str = "loop", return_matrix: bool = False):
+def loop_limit(mesh: Mesh, *, levels: int = 0, creases: Creases | None = None, feature_angle: float | None = None, corners: Corners | None = None,
+               boundary: str = "crease", vertex_rule: str = "loop", return_matrix: bool = False) -> Subdivided:
     """Positions on the Loop limit surface: ``levels`` Loop steps, then the limit masks.
 
     Interior vertex of valence n: ``(1 - nχ) v + χ Σ v_j`` with ``χ = 1 / (n + 3/(8β))``
@@ -131,7 +132,8 @@ def loop_beta(valence: np.ndarray, rule: str = "loop") -> np.ndarray:
         table = np.where(n > 3, 3.0 / (8.0 * n), 3.0 / 16.0)
     else:
         table = (5.0 / 8.0 - (3.0 / 8.0 + 0.25 * np.cos(2.0 * np.pi / n)) ** 2) / n
-    return table[np.maximum(valence, 1) - 1]
+    beta: NDArray[np.float64] = table[np.maximum(valence, 1) - 1]
+    return beta
 
 
 def loop_step(topo: Topology, sharp: Sharpness, vertex_rule: str) -> Step:

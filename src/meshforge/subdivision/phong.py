@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .._deprecate import renamed_keyword
 from ..geometry.normals import WEIGHTS, vertex_normals
@@ -16,7 +19,7 @@ __all__ = ["phong"]
 
 
 @renamed_keyword("alpha", "shape_factor")
-def phong(mesh: Mesh, *, levels: int = 1, shape_factor: float = 0.75, normals=None,
+def phong(mesh: Mesh, *, levels: int = 1, shape_factor: float = 0.75, normals: str | ArrayLike | None = None,
           segments: int | None = None) -> Mesh:
     """Phong tessellation: each triangle becomes a quadratic patch through its corners.
 
@@ -91,7 +94,7 @@ def phong(mesh: Mesh, *, levels: int = 1, shape_factor: float = 0.75, normals=No
                 corner_attributes=corner_attributes, allow_degenerate_faces=True)
 
 
-def _normals(mesh: Mesh, normals) -> np.ndarray:
+def _normals(mesh: Mesh, normals: str | ArrayLike | None) -> NDArray[np.float64]:
     if normals is None:
         if "normal" in mesh.vertex_attributes:
             normals = np.asarray(mesh.vertex_attributes["normal"], dtype=float)
@@ -106,10 +109,11 @@ def _normals(mesh: Mesh, normals) -> np.ndarray:
     if normals.shape != (mesh.n_vertices, 3):
         raise ParameterError(f"normals must have shape ({mesh.n_vertices}, 3), got {normals.shape}")
     length = np.linalg.norm(normals, axis=1, keepdims=True)
-    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
+    return cast("NDArray[np.float64]",  # np.linalg.norm is typed Any
+                np.divide(normals, length, out=np.zeros_like(normals), where=length > 0))
 
 
-def _tessellation(topo: Topology, n: int):
+def _tessellation(topo: Topology, n: int) -> tuple[Stencil, NDArray[np.int32], NDArray[np.float64]]:
     """Linear stencil of the new vertices, the (F·n², 3) triangles, and per-corner barycentrics."""
     V, E, F = topo.n_vertices, topo.n_edges, topo.n_faces
     cv = topo.corner_vertex.reshape(F, 3)

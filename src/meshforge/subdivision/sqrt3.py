@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..mesh import Mesh
-from ._driver import Level, check_levels, require_triangles, run_levels
+from ._driver import Level, check_levels, require_triangles, run_levels, Subdivided
 from ._stencil import Stencil, Step
 from ._topology import INDEX, Topology
 
 __all__ = ["sqrt3", "sqrt3_alpha"]
 
 
-def sqrt3(mesh: Mesh, *, levels: int = 1, return_matrix: bool = False):
+def sqrt3(mesh: Mesh, *, levels: int = 1, return_matrix: bool = False) -> Subdivided:
     """√3 subdivision: the face count triples per step, every second step refines the boundary.
 
     Each step inserts the centroid ``(a + b + c)/3`` of every triangle, moves every old vertex
@@ -61,10 +62,11 @@ def sqrt3(mesh: Mesh, *, levels: int = 1, return_matrix: bool = False):
     return run_levels(mesh, levels, make_level, return_matrix=return_matrix)
 
 
-def sqrt3_alpha(valence) -> np.ndarray:
+def sqrt3_alpha(valence: ArrayLike) -> NDArray[np.float64]:
     """Kobbelt's relaxation weight ``a_n = (4 - 2 cos(2π/n)) / 9``."""
     n = np.maximum(np.asarray(valence, dtype=float), 1.0)
-    return (4.0 - 2.0 * np.cos(2.0 * np.pi / n)) / 9.0
+    alpha: NDArray[np.float64] = (4.0 - 2.0 * np.cos(2.0 * np.pi / n)) / 9.0
+    return alpha
 
 
 def _level(topo: Topology, *, even: bool) -> Level:
@@ -146,7 +148,7 @@ def _level(topo: Topology, *, even: bool) -> Level:
     parents = np.concatenate(parent)
     sources = np.concatenate(src).ravel()
 
-    def corner_stencil():
+    def corner_stencil() -> Stencil:
         return _corner_stencil(topo, sources)
 
     return Level(Step(stencil), child, lambda: parents, corner_stencil)
@@ -154,7 +156,8 @@ def _level(topo: Topology, *, even: bool) -> Level:
 
 def _other_neighbour(bn: np.ndarray, v: np.ndarray, not_this: np.ndarray) -> np.ndarray:
     """The boundary neighbour of ``v`` other than ``not_this`` (-1 at corners)."""
-    return np.where(bn[v, 0] == not_this, bn[v, 1], bn[v, 0])
+    other: np.ndarray = np.where(bn[v, 0] == not_this, bn[v, 1], bn[v, 0])
+    return other
 
 
 def _corner_stencil(topo: Topology, sources: np.ndarray) -> Stencil:
