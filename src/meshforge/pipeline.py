@@ -31,9 +31,23 @@ import shlex
 import threading
 import time
 from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, NoReturn, Union
 
 from .errors import ParameterError
+
+if TYPE_CHECKING:
+    import os
+    from typing import TypeGuard
+
+    from .mesh import Mesh
+
+Operation = Callable[["Mesh"], "tuple[Mesh, dict[str, object]]"]
+"""A step's work: a mesh in, the new mesh and the command's own record out."""
+StepSpec = Union[str, "dict[str, object]", "Step"]
+"""A step as :func:`steps` accepts it: a command line, a table with ``command``, or a :class:`Step`."""
 
 __all__ = ["Step", "StepReport", "PipelineReport", "steps", "read", "run", "step_commands"]
 
@@ -54,11 +68,11 @@ class Step:
     index: int
     """1-based position in the pipeline (error messages say "step 2 (decimate)")."""
     command: str
-    options: dict
+    options: dict[str, object]
     argv: tuple[str, ...]
     """The options as command-line words (``("--ratio", "0.1")``)."""
     args: argparse.Namespace = field(repr=False, compare=False)
-    operation: object = field(repr=False, compare=False)
+    operation: Operation = field(repr=False, compare=False)
     in_memory: bool = True
     """False for a command without ``prepare``: it runs through a scratch file."""
 
@@ -70,7 +84,7 @@ class Step:
         """The step as a command line without ``meshforge`` (what :func:`steps` reads back)."""
         return shlex.join([self.command, *self.argv])
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return {"command": self.command, **self.options}
 
     def own_files(self) -> list[str]:
@@ -88,13 +102,13 @@ class StepReport:
 
     index: int
     command: str
-    options: dict
+    options: dict[str, object]
     seconds: float
     vertices: int
     faces: int
-    record: dict
+    record: dict[str, object]
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return {"step": self.index, "command": self.command, "options": self.options,
                 "seconds": round(self.seconds, 6), "vertices": self.vertices, "faces": self.faces,
                 "record": self.record}
@@ -112,12 +126,12 @@ class PipelineReport:
     def seconds(self) -> float:
         return sum(s.seconds for s in self.steps)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return {"vertices_before": self.vertices_before, "faces_before": self.faces_before,
                 "seconds": round(self.seconds, 6), "steps": [s.to_dict() for s in self.steps]}
 
 
-def read(path) -> tuple[Step, ...]:
+def read(path: str | os.PathLike[str]) -> tuple[Step, ...]:
     """The validated steps of a pipeline file (TOML, one ``[[step]]`` table a step)."""
     import tomllib
 
@@ -142,7 +156,7 @@ def read(path) -> tuple[Step, ...]:
     return steps(spec)
 
 
-def steps(spec) -> tuple[Step, ...]:
+def steps(spec: StepSpec | Iterable[StepSpec]) -> tuple[Step, ...]:
     """Validate a pipeline given inline: a list of steps, each a dict (``{"command": "decimate",
     "ratio": 0.1}``), a command line without ``meshforge`` (``"decimate --ratio 0.1"``) or a
     :class:`Step`.  Raises :class:`~meshforge.errors.ParameterError` naming the first bad step."""
@@ -151,9 +165,9 @@ def steps(spec) -> tuple[Step, ...]:
     items = list(spec)
     if not items:
         raise ParameterError("a pipeline needs at least one step")
-    out = []
+    out: list[Step] = []
     kind = "unknown"
-    made_by = None
+    made_by: Step | None = None
     for index, item in enumerate(items, start=1):
         step = _step(index, item)
         kind, made_by = _check_order(step, kind, made_by)
@@ -161,7 +175,8 @@ def steps(spec) -> tuple[Step, ...]:
     return tuple(out)
 
 
-def run(mesh, pipeline, *, progress=None):
+def run(mesh: Mesh, pipeline: StepSpec | Iterable[StepSpec], *,
+        progress: Callable[[StepReport], object] | None = None) -> tuple[Mesh, PipelineReport]:
     """Run the steps on ``mesh`` in memory; returns ``(mesh, PipelineReport)``.
 
     ``pipeline`` is what :func:`steps` accepts (or its result); ``progress``, if given, is called
@@ -169,7 +184,7 @@ def run(mesh, pipeline, *, progress=None):
     """
     chain = pipeline if _validated(pipeline) else steps(pipeline)
     before = (mesh.n_vertices, mesh.n_faces)
-    reports = []
+    reports: list[StepReport] = []
     for step in chain:
         start = time.perf_counter()
         mesh, record = step.operation(mesh)
@@ -190,11 +205,11 @@ def step_commands() -> tuple[str, ...]:
 
 # --- validation ---------------------------------------------------------------------------------
 
-def _validated(pipeline) -> bool:
+def _validated(pipeline: object) -> TypeGuard[tuple[Step, ...]]:
     return isinstance(pipeline, tuple) and all(isinstance(s, Step) for s in pipeline) and bool(pipeline)
 
 
-def _step(index: int, item) -> Step:
+def _step(index: int, item: object) -> Step:
     if isinstance(item, Step):
         item = str(item)
     if isinstance(item, str):
@@ -226,7 +241,7 @@ def _check_command(index: int, command: str) -> None:
                              f"step; a step is one of {', '.join(step_commands())}")
 
 
-def _from_argv(index: int, command: str, argv: list[str], options: dict | None = None) -> Step:
+def _from_argv(index: int, command: str, argv: list[str], options: dict[str, object] | None = None) -> Step:
     from . import cli
 
     name = f"step {index} ({command})"
@@ -248,7 +263,7 @@ def _from_argv(index: int, command: str, argv: list[str], options: dict | None =
     return Step(index, command, options, tuple(argv), args, operation, prepare is not None)
 
 
-def _check_order(step: Step, kind: str, made_by: Step | None):
+def _check_order(step: Step, kind: str, made_by: Step | None) -> tuple[str, Step | None]:
     """The kind of faces after ``step`` (a command module's optional ``faces(args, before)``)."""
     from . import cli
 
@@ -269,7 +284,7 @@ class _ParseError(Exception):
     pass
 
 
-_PARSERS: dict = {}
+_PARSERS: dict[str, argparse.ArgumentParser] = {}
 _PARSER_LOCK = threading.Lock()
 
 
@@ -282,15 +297,15 @@ def _parser(command: str) -> argparse.ArgumentParser:
 
             parser = command_parser(command)
 
-            def error(message):
+            def error(message: str) -> NoReturn:
                 raise _ParseError(message)
 
-            parser.error = error
+            parser.error = error  # type: ignore[method-assign]  # raise instead of exiting
             _PARSERS[command] = parser
         return parser
 
 
-def _writes(parser) -> bool:
+def _writes(parser: argparse.ArgumentParser) -> bool:
     return any("--output" in a.option_strings for a in parser._actions)
 
 
@@ -306,9 +321,9 @@ def _is_step(command: str) -> bool:
     return _writes(parser) and any(a.dest == "input" and not a.option_strings for a in parser._actions)
 
 
-def _long_options(parser) -> dict:
+def _long_options(parser: argparse.ArgumentParser) -> dict[str, tuple[argparse.Action, str | None]]:
     """TOML key -> argparse action: long options without dashes, extra positionals by name."""
-    keys = {}
+    keys: dict[str, tuple[argparse.Action, str | None]] = {}
     for action in parser._actions:
         if action.option_strings:
             for flag in action.option_strings:
@@ -319,10 +334,11 @@ def _long_options(parser) -> dict:
     return keys
 
 
-def _argv(options: dict, parser, name: str) -> list[str]:
+def _argv(options: dict[str, object], parser: argparse.ArgumentParser, name: str) -> list[str]:
     """The command-line words of a step's options (TOML keys are long options without dashes)."""
     keys = _long_options(parser)
-    words, positionals = [], []
+    words: list[str] = []
+    positionals: list[str] = []
     for key, value in options.items():
         key = str(key)
         spelled = key.replace("_", "-")
@@ -348,7 +364,7 @@ def _argv(options: dict, parser, name: str) -> list[str]:
     return positionals + words
 
 
-def _values(value, action, name: str, key: str) -> list[str]:
+def _values(value: object, action: argparse.Action, name: str, key: str) -> list[str]:
     many = action.nargs in ("+", "*") or (isinstance(action.nargs, int) and action.nargs > 1)
     if isinstance(value, list):
         if not many:
@@ -359,7 +375,7 @@ def _values(value, action, name: str, key: str) -> list[str]:
     return [_word(value, name, key)]
 
 
-def _word(value, name: str, key: str) -> str:
+def _word(value: object, name: str, key: str) -> str:
     if isinstance(value, bool):
         raise ParameterError(f"{name}: {key} = {str(value).lower()}; this option takes a value, not true/false")
     if isinstance(value, (dict, list)):
@@ -367,9 +383,10 @@ def _word(value, name: str, key: str) -> str:
     return str(value)
 
 
-def _options_of_argv(argv: list[str], parser, name: str) -> dict:
+def _options_of_argv(argv: list[str], parser: argparse.ArgumentParser, name: str) -> dict[str, object]:
     """The options of a command-line step as TOML keys (for reports), refusing reserved ones."""
-    options, key = {}, None
+    options: dict[str, Any] = {}  # str, True, or a list of str
+    key: str | None = None
     for word in argv:
         if word.startswith("--"):
             flag, _, inline = word[2:].partition("=")
@@ -401,13 +418,13 @@ def _number(word: str) -> bool:
 _STDOUT_LOCK = threading.Lock()
 
 
-def _through_files(module, args):
+def _through_files(module: ModuleType, args: argparse.Namespace) -> Operation:
     """An operation that runs ``module.run`` on a scratch copy of the mesh (binary PLY: positions as
     doubles, attributes kept) and reads its output and ``--json`` report back."""
     import copy
     import tempfile
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: object = None) -> tuple[Mesh, dict[str, object]]:
         from .io import load, save
 
         with tempfile.TemporaryDirectory(prefix="meshforge-step-", dir=_scratch_root()) as folder:
