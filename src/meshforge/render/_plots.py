@@ -6,7 +6,11 @@ Drawn straight into an image array (bars, axes, bitmap-font labels), so ``meshfo
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import SupportsFloat, cast
+
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import ParameterError
 from ..mesh import Mesh
@@ -19,7 +23,7 @@ _INK = (40, 40, 40)
 _GUIDE = np.array([214, 84, 64], dtype=np.uint8)
 
 
-def corner_angles(mesh: Mesh) -> np.ndarray:
+def corner_angles(mesh: Mesh) -> NDArray[np.float64]:
     """(C,) interior angle in degrees at every face corner (polygons too), atan2(|u × v|, u · v)."""
     faces_next = mesh.corner_next
     previous = np.empty_like(faces_next)
@@ -27,10 +31,11 @@ def corner_angles(mesh: Mesh) -> np.ndarray:
     points = mesh.vertices[mesh.face_indices]
     u = points[faces_next] - points
     v = points[previous] - points
-    return np.degrees(np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.einsum("ij,ij->i", u, v)))
+    return cast("NDArray[np.float64]",  # np.linalg.norm is typed Any
+                np.degrees(np.arctan2(np.linalg.norm(np.cross(u, v), axis=1), np.einsum("ij,ij->i", u, v))))
 
 
-def histograms(mesh: Mesh, *, size=(1200, 400)) -> np.ndarray:
+def histograms(mesh: Mesh, *, size: tuple[int, int] = (1200, 400)) -> NDArray[np.uint8]:
     """(H, W, 3) uint8: histograms of corner angles, triangle quality Q and vertex valence.
 
     Angles in 2° bins with a guide at the ideal angle (60° for triangles, 90° for quads);
@@ -66,7 +71,8 @@ def histograms(mesh: Mesh, *, size=(1200, 400)) -> np.ndarray:
     return image
 
 
-def _panel(image, values, bins, title, guide, ticks, scale, *, statistics=None) -> None:
+def _panel(image: NDArray[np.uint8], values: np.ndarray, bins: NDArray[np.float64], title: str, guide: float,
+           ticks: Sequence[float], scale: int, *, statistics: np.ndarray | None = None) -> None:
     height, width = image.shape[:2]
     counts, _ = np.histogram(values, bins=bins)
     shown = values if statistics is None else statistics
@@ -82,7 +88,7 @@ def _panel(image, values, bins, title, guide, ticks, scale, *, statistics=None) 
         return
     low, high = bins[0], bins[-1]
 
-    def x_of(value):
+    def x_of(value: float) -> int:
         return int(round(left + (value - low) / (high - low) * (right - left)))
 
     peak = max(int(counts.max()), 1)
@@ -105,5 +111,5 @@ def _panel(image, values, bins, title, guide, ticks, scale, *, statistics=None) 
         draw_text(image, label, x - text_size(label, scale)[0] // 2, bottom + 6 * scale, scale=scale, color=_INK)
 
 
-def _short(value) -> str:
+def _short(value: SupportsFloat) -> str:
     return f"{float(value):.3g}"

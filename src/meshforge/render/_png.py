@@ -13,7 +13,10 @@ from __future__ import annotations
 import struct
 import zlib
 
+import os
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ParameterError
 
@@ -23,7 +26,7 @@ _SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _SUB_FILTER = 1
 
 
-def encode_png(image, *, compression: int = 6) -> bytes:
+def encode_png(image: ArrayLike, *, compression: int = 6) -> bytes:
     """The PNG file bytes of ``image``: (H, W, 3) RGB or (H, W, 4) RGBA uint8 (or (H, W) grey)."""
     image = np.asarray(image)
     if image.ndim == 2:
@@ -43,7 +46,7 @@ def encode_png(image, *, compression: int = 6) -> bytes:
                      _chunk(b"IDAT", zlib.compress(filtered.tobytes(), compression)), _chunk(b"IEND", b"")])
 
 
-def save_png(image, path) -> None:
+def save_png(image: ArrayLike, path: str | os.PathLike[str]) -> None:
     """Write ``image`` ((H, W, 3|4) uint8) to ``path`` as PNG, atomically (no partial file on failure)."""
     from ..io import atomic_write
 

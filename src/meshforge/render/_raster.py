@@ -22,6 +22,7 @@ edges never show, and supersampling anti-aliases the lines with the surface.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from .surface import EDGE_FADE
@@ -33,7 +34,7 @@ COLOR_CONSTANT, COLOR_VERTEX_VALUE, COLOR_FACE_VALUE, COLOR_VERTEX_RGB, COLOR_FA
 
 
 @kernel
-def to_view(points, origin, frame, out):
+def to_view(points: NDArray[np.float64], origin: NDArray[np.float64], frame: NDArray[np.float64], out: NDArray[np.float64]) -> None:
     """``out[i] = frame · (points[i] − origin)``: coordinates in a camera frame (rows r, u, f).
 
     A loop rather than a matrix product: BLAS threads on a (V, 3) × (3, 3) product cost more
@@ -48,7 +49,8 @@ def to_view(points, origin, frame, out):
 
 
 @kernel
-def rasterize(column, row, screen_depth, triangles, width, height, depth, face):
+def rasterize(column: NDArray[np.float64], row: NDArray[np.float64], screen_depth: NDArray[np.float64], triangles: NDArray[np.int32], width: int, height: int, depth: NDArray[np.float64],
+              face: NDArray[np.int32]) -> None:
     """Nearest triangle per sample: ``depth`` (H·W,) starts at +inf, ``face`` (H·W,) at −1.
 
     Vertices with a NaN column (behind a perspective eye) drop their triangles.
@@ -98,7 +100,8 @@ _SPAN_FROM = 8
 
 
 @kernel(inner=True)
-def _span(xa, ya, xb, yb, py, inverse, low, high):
+def _span(xa: float, ya: float, xb: float, yb: float, py: float, inverse: float, low: float,
+          high: float) -> tuple[float, float]:
     """Narrow [low, high] to the columns px where ((xa − px)(yb − py) − (xb − px)(ya − py)) / area >= 0,
     a linear function of px: (ya − yb)·inverse·px + offset."""
     slope = (ya - yb) * inverse
@@ -113,9 +116,10 @@ def _span(xa, ya, xb, yb, py, inverse, low, high):
 
 
 @kernel
-def shade(face, column, row, view_depth, triangles, width, supersample, perspective, smooth, vertices,
-          vertex_normals, light, halfway, material, color_mode, values, rgb, lut, base, back, use_back,
-          edge_mask, edge_half_width, edge_color, out, coverage):
+def shade(face: NDArray[np.int32], column: NDArray[np.float64], row: NDArray[np.float64], view_depth: NDArray[np.float64], triangles: NDArray[np.int32], width: np.int64, supersample: np.int64,
+          perspective: bool, smooth: bool, vertices: NDArray[np.float64], vertex_normals: NDArray[np.float64], light: NDArray[np.float64], halfway: NDArray[np.float64],
+          material: NDArray[np.float64], color_mode: np.int64, values: NDArray[np.float64], rgb: NDArray[np.float64], lut: NDArray[np.float64], base: NDArray[np.float64], back: NDArray[np.float64], use_back: bool,
+          edge_mask: NDArray[np.uint8], edge_half_width: float, edge_color: NDArray[np.float64], out: NDArray[np.float32], coverage: NDArray[np.float32]) -> None:
     """Blinn-Phong colour of every covered sample, summed per pixel into ``out`` (h·w, 3) float32.
 
     Samples are (H·W,) = (h·s × w·s) with s = ``supersample``; ``coverage`` (h·w,) counts the
@@ -218,7 +222,7 @@ def shade(face, column, row, view_depth, triangles, width, supersample, perspect
 
 
 @kernel(inner=True)
-def _edge_ink(edge_function, length, half_width):
+def _edge_ink(edge_function: float, length: float, half_width: float) -> float:
     """Opacity of a side's line at a sample: 1 within half a line width (|E| / length), faded by length."""
     if abs(edge_function) > half_width * length:
         return 0.0
@@ -227,7 +231,7 @@ def _edge_ink(edge_function, length, half_width):
 
 
 @kernel(inner=True)
-def _power(x, exponent):
+def _power(x: float, exponent: int) -> float:
     """x ** exponent for a whole exponent >= 0, by squaring (a few multiplications instead of exp and log)."""
     result = 1.0
     while exponent > 0:

@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from collections.abc import Iterable, Sequence
+from typing import SupportsFloat
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
 from ..mesh import Mesh
@@ -26,10 +30,12 @@ class _Panel:
     coloring: Coloring
 
 
-def render(mesh: Mesh, *, size=(800, 600), view="iso", shading: str = "smooth", edges: bool = False, color=None,
-           compare=None, labels=None, projection: str = "perspective", up: str = "y", colormap: str | None = None,
-           value_range=None, background="white", back_color=None, supersample: int = 2,
-           edge_width: float = 1.0) -> np.ndarray:
+def render(mesh: Mesh, *, size: tuple[int, int] = (800, 600), view: str | Camera = "iso", shading: str = "smooth",
+           edges: bool = False, color: str | ArrayLike | None = None, compare: Mesh | Sequence[Mesh] | None = None,
+           labels: Sequence[str] | None = None, projection: str = "perspective", up: str = "y",
+           colormap: str | None = None, value_range: Iterable[SupportsFloat] | None = None,
+           background: str | ArrayLike | None = "white", back_color: str | ArrayLike | None = None,
+           supersample: int = 2, edge_width: float = 1.0) -> NDArray[np.uint8]:
     """Render ``mesh`` into an (H, W, 3) uint8 image (H, W, 4 with ``background=None``).
 
     A z-buffer software rasterizer (numba) with Blinn-Phong lighting from a headlight:
@@ -96,7 +102,7 @@ def render(mesh: Mesh, *, size=(800, 600), view="iso", shading: str = "smooth", 
     back = None if back_color is None else parse_color(back_color, "back_color")
     fill = None if background is None else parse_color(background, "background")
 
-    panels = []
+    panels: list[_Panel] = []
     for index, item in enumerate(meshes):
         triangulated = item.triangulate()
         other = meshes[1 - index] if len(meshes) == 2 else None
@@ -134,7 +140,7 @@ def render(mesh: Mesh, *, size=(800, 600), view="iso", shading: str = "smooth", 
     return image
 
 
-def _meshes(mesh, compare) -> list[Mesh]:
+def _meshes(mesh: Mesh, compare: Mesh | Sequence[Mesh] | None) -> list[Mesh]:
     meshes = [mesh]
     if compare is not None:
         meshes += [compare] if isinstance(compare, Mesh) else list(compare)
@@ -144,7 +150,7 @@ def _meshes(mesh, compare) -> list[Mesh]:
     return meshes
 
 
-def _size(size) -> tuple[int, int]:
+def _size(size: Iterable[int]) -> tuple[int, int]:
     try:
         width, height = (int(v) for v in size)
     except (TypeError, ValueError):
@@ -154,23 +160,25 @@ def _size(size) -> tuple[int, int]:
     return width, height
 
 
-def _labels(labels, count: int) -> list[str]:
+def _labels(labels: Sequence[str] | None, count: int) -> list[str]:
     if labels is None:
         return ["before", "after"] if count == 2 else ([str(k + 1) for k in range(count)] if count > 2 else [])
-    labels = [str(label) for label in labels]
-    if len(labels) != count:
-        raise ParameterError(f"labels must give one caption per mesh ({count}), got {len(labels)}")
-    return labels
+    captions = [str(label) for label in labels]
+    if len(captions) != count:
+        raise ParameterError(f"labels must give one caption per mesh ({count}), got {len(captions)}")
+    return captions
 
 
-def _background_pixel(fill) -> np.ndarray:
+def _background_pixel(fill: NDArray[np.float64] | None) -> NDArray[np.uint8]:
     if fill is None:
         return np.zeros(4, dtype=np.uint8)
-    return np.round(fill * 255.0).astype(np.uint8)
+    pixel: NDArray[np.uint8] = np.round(fill * 255.0).astype(np.uint8)
+    return pixel
 
 
 def _render_panel(panel: _Panel, camera: Camera, width: int, height: int, supersample: int, shading: str,
-                  edges: bool, edge_width: float, table, low: float, high: float, back):
+                  edges: bool, edge_width: float, table: NDArray[np.float64], low: float, high: float,
+                  back: NDArray[np.float64] | None) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
     """Shaded colours (H, W, 3) float and coverage (H, W) of one mesh, downsampled from the samples."""
     mesh, triangles = panel.mesh, panel.triangles
     sample_width, sample_height = width * supersample, height * supersample
@@ -202,7 +210,7 @@ def _render_panel(panel: _Panel, camera: Camera, width: int, height: int, supers
     return (out / samples).reshape(height, width, 3), (coverage / samples).reshape(height, width)
 
 
-def _color_arrays(coloring: Coloring, low: float, high: float):
+def _color_arrays(coloring: Coloring, low: float, high: float) -> tuple[int, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """(mode, values, rgb, base) arguments of the shading kernel."""
     empty_values, empty_rgb = np.zeros(1), np.zeros((1, 3))
     if coloring.kind == "constant":
@@ -213,11 +221,11 @@ def _color_arrays(coloring: Coloring, low: float, high: float):
         return mode, empty_values, np.ascontiguousarray(coloring.rgb, float), np.zeros(3)
     mode = _raster.COLOR_FACE_VALUE if face else _raster.COLOR_VERTEX_VALUE
     with np.errstate(invalid="ignore"):
-        t = np.clip((coloring.values - low) / (high - low), 0.0, 1.0)
+        t = np.clip((coloring.values - low) / (high - low), 0.0, 1.0)  # type: ignore[operator]  # kind "values"
     return mode, np.ascontiguousarray(t, float), empty_rgb, np.zeros(3)
 
 
-def _composite(target: np.ndarray, rgb: np.ndarray, coverage: np.ndarray, fill) -> None:
+def _composite(target: np.ndarray, rgb: np.ndarray, coverage: np.ndarray, fill: NDArray[np.float64] | None) -> None:
     if fill is None:
         # premultiplied samples: colour = sum over covered samples / covered count
         with np.errstate(invalid="ignore", divide="ignore"):

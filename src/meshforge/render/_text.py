@@ -135,7 +135,8 @@ def text_size(text: str, scale: int = 1) -> tuple[int, int]:
     return (len(text) * (GLYPH_WIDTH + 1) - 1) * scale, GLYPH_HEIGHT * scale
 
 
-def draw_text(image: np.ndarray, text: str, x: int, y: int, *, scale: int = 1, color=(0, 0, 0)) -> None:
+def draw_text(image: np.ndarray, text: str, x: int, y: int, *, scale: int = 1,
+              color: tuple[int, ...] | np.ndarray = (0, 0, 0)) -> None:
     """Draw ``text`` into ``image`` (H, W, 3|4) uint8 with its top-left corner at column x, row y.
 
     Pixels outside the image are clipped; with four channels the text is opaque.

@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
 
@@ -56,14 +57,14 @@ class Camera:
         Visible height in length units at the target (orthographic).
     """
 
-    eye: tuple
-    target: tuple
-    up: tuple = (0.0, 1.0, 0.0)
+    eye: tuple[float, ...]
+    target: tuple[float, ...]
+    up: tuple[float, ...] = (0.0, 1.0, 0.0)
     fov: float = 30.0
     projection: str = "perspective"
     height: float = 2.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("eye", "target", "up"):
             value = np.asarray(getattr(self, name), dtype=float)
             if value.shape != (3,) or not np.all(np.isfinite(value)):
@@ -89,11 +90,11 @@ class Camera:
         right /= np.linalg.norm(right)
         return np.stack([right, np.cross(right, forward), forward])
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return {"eye": list(self.eye), "target": list(self.target), "up": list(self.up), "fov": float(self.fov),
                 "projection": self.projection, "height": float(self.height)}
 
-    def project(self, points: np.ndarray, width: int, height: int):
+    def project(self, points: np.ndarray, width: int, height: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Pixel coordinates, depth along the view axis and the depth that is affine on screen.
 
         Returns ``(column, row, depth, screen_depth)``: ``depth`` d is the distance along the
@@ -117,13 +118,13 @@ class Camera:
         return (ndc_x + 1.0) * (0.5 * width), (1.0 - ndc_y) * (0.5 * height), depth, screen_depth
 
 
-def view_coordinates(points, origin, frame) -> np.ndarray:
+def view_coordinates(points: ArrayLike, origin: ArrayLike, frame: ArrayLike) -> NDArray[np.float64]:
     """(N, 3) coordinates of ``points`` relative to ``origin`` along the rows of ``frame``."""
     from ._raster import to_view
 
-    points = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
-    out = np.empty_like(points)
-    to_view(points, np.asarray(origin, dtype=float), np.ascontiguousarray(frame, dtype=float), out)
+    flat = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
+    out = np.empty_like(flat)
+    to_view(flat, np.asarray(origin, dtype=float), np.ascontiguousarray(frame, dtype=float), out)
     return out
 
 

@@ -17,10 +17,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from collections.abc import Iterable
+from typing import TYPE_CHECKING, Any, SupportsFloat
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, check_interval
 from .surface import SURFACE_COLOR
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 __all__ = ["COLORMAPS", "FIELDS", "colormap_table", "parse_color", "check_range", "Coloring", "resolve_coloring", "shared_range"]
 
@@ -61,7 +68,7 @@ def colormap_table(name: str, size: int = LUT_SIZE) -> np.ndarray:
     return np.ascontiguousarray(np.stack([np.interp(t, knots, points[:, c]) for c in range(3)], axis=1))
 
 
-def parse_color(value, what: str = "color") -> np.ndarray:
+def parse_color(value: str | ArrayLike, what: str = "color") -> NDArray[np.float64]:
     """An RGB triple in [0, 1] from ``(r, g, b)`` in [0, 1], ``"#rrggbb"`` or a few names."""
     if isinstance(value, str):
         text = value.strip().lower()
@@ -69,7 +76,8 @@ def parse_color(value, what: str = "color") -> np.ndarray:
             return np.array(_NAMED[text])
         if len(text) == 7 and text[0] == "#":
             try:
-                return np.array([int(text[k:k + 2], 16) for k in (1, 3, 5)], float) / 255.0
+                rgb: NDArray[np.float64] = np.array([int(text[k:k + 2], 16) for k in (1, 3, 5)], float) / 255.0
+                return rgb
             except ValueError:
                 pass
         raise ParameterError(f"{what} must be '#rrggbb', one of {', '.join(_NAMED)} or three numbers in [0, 1], "
@@ -97,7 +105,8 @@ class Coloring:
     range_rule: str = "min-max"
 
 
-def resolve_coloring(mesh, triangulated, color, *, other=None, base=SURFACE_COLOR) -> Coloring:
+def resolve_coloring(mesh: Mesh, triangulated: Mesh, color: str | ArrayLike | None, *, other: Mesh | None = None,
+                     base: str | ArrayLike = SURFACE_COLOR) -> Coloring:
     """The :class:`Coloring` of ``mesh`` for the ``color`` argument of :func:`~meshforge.render.render`.
 
     ``triangulated`` is ``mesh.triangulate()`` (face fields live on its triangles, with the
@@ -120,7 +129,7 @@ def resolve_coloring(mesh, triangulated, color, *, other=None, base=SURFACE_COLO
     return _array(mesh, triangulated, np.asarray(color), "values")
 
 
-def _field(mesh, triangulated, name, other) -> Coloring:
+def _field(mesh: Mesh, triangulated: Mesh, name: str, other: Mesh | None) -> Coloring:
     title, where, colormap, rule = FIELDS[name]
     if name == "curvature":
         from ..geometry.curvature import mean_curvature
@@ -148,7 +157,7 @@ def _field(mesh, triangulated, name, other) -> Coloring:
                     range_rule=rule)
 
 
-def _attribute(mesh, triangulated, name) -> Coloring:
+def _attribute(mesh: Mesh, triangulated: Mesh, name: str) -> Coloring:
     if name in mesh.vertex_attributes:
         values = np.asarray(mesh.vertex_attributes[name])
     else:
@@ -156,7 +165,7 @@ def _attribute(mesh, triangulated, name) -> Coloring:
     return _array(mesh, triangulated, values, name)
 
 
-def _array(mesh, triangulated, values, title) -> Coloring:
+def _array(mesh: Mesh, triangulated: Mesh, values: NDArray[Any], title: str) -> Coloring:
     values = np.asarray(values)
     if values.dtype == bool:
         values = values.astype(float)
@@ -184,16 +193,17 @@ def _array(mesh, triangulated, values, title) -> Coloring:
     raise ParameterError(f"color array must be scalars (N,) or RGB rows (N, 3), got shape {values.shape}")
 
 
-def check_range(value_range) -> tuple[float, float]:
+def check_range(value_range: Iterable[SupportsFloat]) -> tuple[float, float]:
     """``(low, high)`` as floats, or a ParameterError."""
     return check_interval("value_range", value_range)
 
 
-def shared_range(colorings: list[Coloring], value_range=None) -> tuple[float, float]:
+def shared_range(colorings: list[Coloring], value_range: Iterable[SupportsFloat] | None = None) -> tuple[float, float]:
     """One value range for every panel of a comparison, by the field's rule (or ``value_range``)."""
     if value_range is not None:
         return check_range(value_range)
-    values = np.concatenate([c.values[np.isfinite(c.values)] for c in colorings])
+    # called for scalar colorings only, whose values are set
+    values = np.concatenate([c.values[np.isfinite(c.values)] for c in colorings])  # type: ignore[index, arg-type]
     rule = colorings[0].range_rule
     if rule == "unit":
         return 0.0, 1.0

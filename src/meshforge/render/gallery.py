@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import html
 from dataclasses import dataclass, field
+import os
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from ..errors import ParameterError
 from ..mesh import Mesh
@@ -33,11 +36,11 @@ class Step:
     mesh: Mesh
     before: Mesh | None = None
     note: str = ""
-    options: dict = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)  # keyword arguments of render(), of their own types
 
 
-def write_gallery(path, steps, *, title: str = "meshforge", summary: dict | None = None,
-                  size=(960, 400)) -> list[str]:
+def write_gallery(path: str | os.PathLike[str], steps: Iterable[Step], *, title: str = "meshforge",
+                  summary: dict[str, object] | None = None, size: tuple[int, int] = (960, 400)) -> list[str]:
     """Write ``path`` (HTML) and one PNG per step beside it (``<stem>-<n>.png``); returns the files written.
 
     Each step is drawn with :func:`~meshforge.render.render` (before on the left, after on the
@@ -85,7 +88,7 @@ def _figure(image: str, caption: str, note: str, mesh: Mesh) -> str:
             f"<figcaption><strong>{html.escape(caption)}</strong> · {html.escape(detail)}</figcaption></figure>")
 
 
-def _value(value) -> str:
+def _value(value: object) -> str:
     return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 

@@ -8,6 +8,8 @@ the mesh's ``"normal"`` vertex attribute when it has one, else angle-weighted ve
 
 from __future__ import annotations
 
+from typing import TypedDict
+
 import numpy as np
 
 from ..mesh import Mesh
@@ -16,7 +18,17 @@ __all__ = ["edge_mask", "shading_normals", "ALL_SIDES", "LIGHTING", "SURFACE_COL
 
 ALL_SIDES = 7
 
-LIGHTING = {"ambient": 0.28, "diffuse": 0.72, "specular": 0.22, "shininess": 40.0, "light": (-0.35, 0.45, 1.0)}
+class Lighting(TypedDict):
+    """The Blinn-Phong material of :data:`LIGHTING`."""
+
+    ambient: float
+    diffuse: float
+    specular: float
+    shininess: float
+    light: tuple[float, float, float]
+
+
+LIGHTING: Lighting = {"ambient": 0.28, "diffuse": 0.72, "specular": 0.22, "shininess": 40.0, "light": (-0.35, 0.45, 1.0)}
 """Blinn-Phong material of both renderers: colour = base · (ambient + diffuse max(n·l, 0)) +
 specular max(n·h, 0)^shininess, with a headlight l along ``light`` in camera coordinates
 (right, up, towards the eye): above and left of the eye; h = (l + v)/|l + v|, v towards the eye."""
