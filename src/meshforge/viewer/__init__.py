@@ -20,10 +20,17 @@ from __future__ import annotations
 import base64
 import gzip
 from importlib import resources
+from typing import TYPE_CHECKING, Any
 
 from ..errors import MeshError, ParameterError
 from ._scene import TEXTURE_WIDTH, Scene, json_text
 from ._server import LOOPBACK, ViewerServer
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Sequence
+
+    from ..mesh import Mesh
 
 __all__ = ["Scene", "ViewerServer", "serve", "page_html", "static_html", "write_html", "notebook_html",
            "NOTEBOOK_FACE_LIMIT", "LOOPBACK", "TEXTURE_WIDTH"]
@@ -44,11 +51,12 @@ def page_html(data: str | None = None) -> str:
     return page.replace("<!--MESHFORGE-DATA-->", embedded)
 
 
-def _scene(mesh, other, labels, view, up, projection) -> Scene:
+def _scene(mesh: Mesh, other: Mesh | None, labels: Sequence[str] | None, view: str, up: str,
+           projection: str) -> Scene:
     return Scene([mesh] if other is None else [mesh, other], labels, view=view, up=up, projection=projection)
 
 
-def serve(mesh, other=None, *, labels=None, port: int = 0, view: str = "iso", up: str = "y",
+def serve(mesh: Mesh, other: Mesh | None = None, *, labels: Sequence[str] | None = None, port: int = 0, view: str = "iso", up: str = "y",
           projection: str = "perspective") -> ViewerServer:
     """Serve the viewer of ``mesh`` (and ``other``, shown as after) on 127.0.0.1; returns the started server.
 
@@ -60,7 +68,8 @@ def serve(mesh, other=None, *, labels=None, port: int = 0, view: str = "iso", up
     return ViewerServer(_scene(mesh, other, labels, view, up, projection), page_html(), port=port).start()
 
 
-def static_html(mesh, other=None, *, labels=None, view: str = "iso", up: str = "y",
+def static_html(mesh: Mesh, other: Mesh | None = None, *, labels: Sequence[str] | None = None, view: str = "iso",
+                up: str = "y",
                 projection: str = "perspective", fields: bool = True) -> str:
     """One self-contained HTML page with the meshes embedded (gzip, base64): open it from disk, share it.
 
@@ -88,7 +97,7 @@ def static_html(mesh, other=None, *, labels=None, view: str = "iso", up: str = "
     return page_html(json_text({"json": json_parts, "binary": binary}))
 
 
-def write_html(path, mesh, other=None, **options) -> None:
+def write_html(path: str | os.PathLike[str], mesh: Mesh, other: Mesh | None = None, **options: Any) -> None:
     """Write :func:`static_html` to ``path`` atomically (no partial file on failure)."""
     from ..io import atomic_write
 
@@ -97,7 +106,7 @@ def write_html(path, mesh, other=None, **options) -> None:
         handle.write(text.encode("utf-8"))
 
 
-def notebook_html(mesh, *, face_limit: int = NOTEBOOK_FACE_LIMIT, height: int = 480) -> str:
+def notebook_html(mesh: Mesh, *, face_limit: int = NOTEBOOK_FACE_LIMIT, height: int = 480) -> str:
     """HTML for a notebook cell: the viewer in an ``<iframe>`` up to ``face_limit`` faces, else a PNG render."""
     import html
 

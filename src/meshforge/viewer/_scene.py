@@ -25,7 +25,11 @@ import json
 import math
 import threading
 
+from collections.abc import Iterable, Sequence
+from typing import Any
+
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import ParameterError
 from ..mesh import Mesh
@@ -33,6 +37,9 @@ from ..render import LIGHTING
 from ..render.camera import PROJECTIONS, VIEWS
 from ..render.colors import COLORMAPS, FIELDS, Coloring, colormap_table, resolve_coloring, shared_range
 from ..render.surface import EDGE_COLOR, EDGE_FADE, SURFACE_COLOR, edge_mask, shading_normals
+
+JSONObject = dict[str, Any]
+"""A JSON object as the page reads it (values of any JSON type, numpy values made plain by :func:`json_text`)."""
 
 __all__ = ["Scene", "TEXTURE_WIDTH", "json_text"]
 
@@ -56,7 +63,8 @@ class Scene:
         own window, as ``render`` fits it to the image).
     """
 
-    def __init__(self, meshes, labels=None, *, view: str = "iso", up: str = "y", projection: str = "perspective"):
+    def __init__(self, meshes: Iterable[Mesh], labels: Sequence[str] | None = None, *, view: str = "iso", up: str = "y",
+                 projection: str = "perspective") -> None:
         self.meshes = [m for m in meshes]
         if not 1 <= len(self.meshes) <= 2 or not all(isinstance(m, Mesh) for m in self.meshes):
             raise ParameterError("the viewer shows one Mesh or a pair of them (before, after)")
@@ -76,12 +84,12 @@ class Scene:
         high = np.max([m.bounds[1] for m in self.meshes if m.n_vertices] or [np.zeros(3)], axis=0)
         self.origin = 0.5 * (low + high)
         self._lock = threading.Lock()
-        self._fields: dict[str, dict] = {}
+        self._fields: dict[str, JSONObject] = {}
         self._geometry: dict[tuple[int, str], bytes] = {}
-        self._infos: dict[int, dict] = {}
+        self._infos: dict[int, JSONObject] = {}
 
     # ---------------------------------------------------------------- what the page reads first
-    def meta(self) -> dict:
+    def meta(self) -> JSONObject:
         """Counts, buffer sizes, available fields, the starting view and the colour maps."""
         meshes = []
         for index, (mesh, triangulated) in enumerate(zip(self.meshes, self.triangulated)):
@@ -149,7 +157,7 @@ class Scene:
         return _rows(triangles, 4)
 
     # ---------------------------------------------------------------- fields, on demand
-    def field(self, name: str) -> dict:
+    def field(self, name: str) -> JSONObject:
         """``{"name", "title", "where", "kind", "colormap", "range", "buffers": [bytes per mesh]}``."""
         if name not in self.field_names():
             raise KeyError(name)
@@ -158,27 +166,28 @@ class Scene:
                 self._fields[name] = self._make_field(name)
             return self._fields[name]
 
-    def _make_field(self, name: str) -> dict:
+    def _make_field(self, name: str) -> JSONObject:
         colorings: list[Coloring] = []
         for index, (mesh, triangulated) in enumerate(zip(self.meshes, self.triangulated)):
             other = self.meshes[1 - index] if len(self.meshes) == 2 else None
             colorings.append(resolve_coloring(mesh, triangulated, name, other=other))
         first = colorings[0]
         if first.kind == "rgb":
-            buffers = [_rows(c.rgb.astype("<f4"), 3) for c in colorings]
+            buffers = [_rows(c.rgb.astype("<f4"), 3) for c in colorings]  # type: ignore[union-attr]  # kind "rgb"
             value_range = [0.0, 1.0]
         else:
-            buffers = [_rows(c.values.astype("<f4").reshape(-1, 1), 1) for c in colorings]
+            buffers = [_rows(c.values.astype("<f4").reshape(-1, 1), 1)  # type: ignore[union-attr]  # kind "values"
+                       for c in colorings]
             value_range = list(shared_range(colorings))
         return {"name": name, "title": first.title or name, "where": first.where, "kind": first.kind,
                 "colormap": first.colormap, "range": value_range, "buffers": buffers}
 
-    def field_meta(self, name: str) -> dict:
+    def field_meta(self, name: str) -> JSONObject:
         field = self.field(name)
         return {k: v for k, v in field.items() if k != "buffers"} | {"bytes": [len(b) for b in field["buffers"]]}
 
     # ---------------------------------------------------------------- the info panel
-    def info(self, index: int) -> dict:
+    def info(self, index: int) -> JSONObject:
         """The ``meshforge info`` summary of mesh ``index`` (topology, geometry, quality)."""
         with self._lock:
             if index not in self._infos:
@@ -186,7 +195,7 @@ class Scene:
             return self._infos[index]
 
 
-def summary(mesh: Mesh) -> dict:
+def summary(mesh: Mesh) -> JSONObject:
     """What the viewer's info panel lists: the topology report, geometry and quality of ``mesh``."""
     from ..analysis import analyze
     from ..geometry import geometry_summary
@@ -198,13 +207,13 @@ def summary(mesh: Mesh) -> dict:
             "quality": quality_section(mesh)}
 
 
-def json_text(value) -> str:
+def json_text(value: object) -> str:
     """JSON the page's ``JSON.parse`` accepts: numpy values as numbers and lists, NaN and ±inf as null,
     and ``<`` escaped so the text can sit inside a ``<script>`` element."""
     return json.dumps(_plain(value), allow_nan=False, separators=(",", ":")).replace("<", "\\u003c")
 
 
-def _plain(value):
+def _plain(value: object) -> object:
     if isinstance(value, dict):
         return {str(k): _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple, np.ndarray)):
@@ -232,5 +241,5 @@ def _rows(values: np.ndarray, channels: int) -> bytes:
 
 def _hex_table(name: str) -> str:
     """The 256 entries of a colour map as one hex string (6 digits per entry)."""
-    table = np.round(colormap_table(name) * 255.0).astype(np.uint8)
+    table: NDArray[np.uint8] = np.round(colormap_table(name) * 255.0).astype(np.uint8)
     return table.tobytes().hex()

@@ -69,7 +69,7 @@ class ViewerServer:
     def __enter__(self) -> "ViewerServer":
         return self.start() if self._thread is None else self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
 
@@ -77,10 +77,10 @@ class _Handler(BaseHTTPRequestHandler):
     viewer: ViewerServer
     protocol_version = "HTTP/1.1"
 
-    def log_message(self, format, *args):  # quiet: the command prints the address once
+    def log_message(self, format: str, *args: object) -> None:  # quiet: the command prints the address once
         pass
 
-    def do_GET(self):  # noqa: N802 (the name http.server calls)
+    def do_GET(self) -> None:  # noqa: N802 (the name http.server calls)
         host = (self.headers.get("Host") or "").rsplit(":", 1)[0]
         if host not in _LOCAL_HOSTS:
             return self._send(403, b"the meshforge viewer answers on the loopback address only", "text/plain")
@@ -106,7 +106,7 @@ class _Handler(BaseHTTPRequestHandler):
             return self._send(422, str(error).encode(), "text/plain; charset=utf-8")
         return self._send(404, b"not found", "text/plain")
 
-    def _json(self, value) -> None:
+    def _json(self, value: object) -> None:
         self._send(200, json_text(value).encode(), "application/json")
 
     def _send(self, status: int, body: bytes, kind: str) -> None:

@@ -19,6 +19,8 @@ import os
 import shutil
 import tempfile
 import time
+from collections.abc import Iterable
+from typing import Any, cast
 
 from ..errors import MeshError
 
@@ -50,7 +52,7 @@ def available() -> bool:
 class Browser:
     """One headless Chromium window of ``size`` CSS pixels (device scale 1)."""
 
-    def __init__(self, *, size=(1024, 768)):
+    def __init__(self, *, size: tuple[int, int] = (1024, 768)) -> None:
         chromium, driver = find_chromium()
         if chromium is None or driver is None:
             raise MeshError("headless screenshots need Chromium and ChromeDriver "
@@ -74,26 +76,27 @@ class Browser:
             raise
         self.resize(size)
 
-    def resize(self, size) -> None:
+    def resize(self, size: Iterable[int]) -> None:
         width, height = (int(v) for v in size)
         self.driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride",
                                     {"width": width, "height": height, "deviceScaleFactor": 1, "mobile": False})
 
-    def open(self, url: str, *, timeout: float = 120.0) -> dict:
+    def open(self, url: str, *, timeout: float = 120.0) -> dict[str, float]:
         """Load ``url`` and wait until a viewer page has drawn its first frame; returns its timings."""
         self.driver.get(url)
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             state = self.driver.execute_script("return document.documentElement.dataset.state")
             if state == "ready":
-                return self.driver.execute_script("return window.meshforge.timings")
+                return cast("dict[str, float]",  # JavaScript's value: Any to selenium
+                            self.driver.execute_script("return window.meshforge.timings"))
             if state == "error":
                 message = self.driver.execute_script("return document.getElementById('mf-error').textContent")
                 raise MeshError(f"the viewer page failed: {message}")
             time.sleep(0.05)
         raise MeshError(f"the viewer page did not draw within {timeout:.0f} s")
 
-    def run(self, script: str, *args):
+    def run(self, script: str, *args: object) -> Any:  # whatever the script returns
         """Run JavaScript in the page (``return …`` gives a value back)."""
         return self.driver.execute_script(script, *args)
 
@@ -109,9 +112,9 @@ class Browser:
         """The window as PNG bytes."""
         return self.driver.get_screenshot_as_png()
 
-    def console(self) -> list[dict]:
+    def console(self) -> list[dict[str, Any]]:
         """Console messages since the last call (``level`` "SEVERE" for errors)."""
-        return self.driver.get_log("browser")
+        return cast("list[dict[str, Any]]", self.driver.get_log("browser"))  # type: ignore[no-untyped-call]
 
     def close(self) -> None:
         try:
@@ -122,5 +125,5 @@ class Browser:
     def __enter__(self) -> "Browser":
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
