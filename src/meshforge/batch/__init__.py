@@ -34,11 +34,16 @@ import shutil
 import time
 import uuid
 from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import MeshError, ParameterError
 from ._table import columns, read_journal, write_tables, Journal
-from ._task import MEMORY_FACTOR, Task, checksum, process, warm
+from ._task import MEMORY_FACTOR, Task, checksum, process, warm, Row
+
+if TYPE_CHECKING:
+    from ..pipeline import Step, StepSpec
 
 __all__ = ["BatchResult", "run", "find_files", "MEMORY_FACTOR", "STATE_FOLDER"]
 
@@ -54,7 +59,7 @@ MAX_WORKERS = 1024
 class BatchResult:
     """The rows of a batch (one a file, in input order) and where its tables went."""
 
-    rows: tuple[dict, ...] = field(repr=False)
+    rows: tuple[Row, ...] = field(repr=False)
     columns: tuple[str, ...] = field(repr=False)
     tables: tuple[str, ...]
     seconds: float
@@ -63,21 +68,22 @@ class BatchResult:
     """``"serial"``, ``"pool"`` or the Dask scheduler's address."""
 
     @property
-    def counts(self) -> dict:
+    def counts(self) -> Row:
         out = {"ok": 0, "error": 0, "skipped": 0}
         for row in self.rows:
             out[row["status"]] = out.get(row["status"], 0) + 1
         return out
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> Row:
         return {"files": len(self.rows), **self.counts, "seconds": round(self.seconds, 6), "workers": self.workers,
                 "where": self.where, "tables": list(self.tables),
                 "errors": [{"path": r["path"], "error": r["error"]} for r in self.rows if r["status"] == "error"]}
 
 
-def run(pattern, pipeline, out, *, format: str | None = None, binary: bool = True, workers: int | None = None,
+def run(pattern: str | os.PathLike[str], pipeline: str | os.PathLike[str] | Iterable[StepSpec],
+        out: str | os.PathLike[str], *, format: str | None = None, binary: bool = True, workers: int | None = None,
         scheduler: str | None = None, resume: bool = False, memory_limit: int | None = None,
-        on_row=None) -> BatchResult:
+        on_row: Callable[[Row], None] | None = None) -> BatchResult:
     """Run ``pipeline`` on every file matched by ``pattern``; write outputs and the results table
     under ``out``.
 
@@ -126,15 +132,15 @@ def run(pattern, pipeline, out, *, format: str | None = None, binary: bool = Tru
     previous = read_journal(state) if resume else {}
     journal = Journal(state, append=resume)
     markers = state / f"run-{uuid.uuid4().hex}"
-    rows: dict[str, dict] = {}
+    rows: dict[str, Row] = {}
 
-    def emit(row):
+    def emit(row: Row) -> None:
         rows[row["path"]] = row
         journal.add(row)
         if on_row is not None:
             on_row(row)
 
-    tasks = []
+    tasks: list[Task] = []
     for path in files:
         key = str(path)
         skipped = _resumable(previous.get(key), key, outputs[key])
@@ -164,7 +170,8 @@ def run(pattern, pipeline, out, *, format: str | None = None, binary: bool = Tru
                        time.perf_counter() - start, workers, where)
 
 
-def find_files(pattern, *, exclude=None) -> tuple[list[Path], Path]:
+def find_files(pattern: str | os.PathLike[str], *,
+               exclude: str | os.PathLike[str] | None = None) -> tuple[list[Path], Path]:
     """The files a pattern matches (sorted) and the folder their output paths are relative to."""
     text = str(pattern)
     if Path(text).is_dir():
@@ -199,8 +206,8 @@ def _output_path(path: Path, root: Path, out: Path, extension: str | None) -> Pa
     return out / relative.with_suffix(suffix)
 
 
-def _check_collisions(outputs: dict) -> None:
-    seen = {}
+def _check_collisions(outputs: dict[str, str]) -> None:
+    seen: dict[str, str] = {}
     for source, target in outputs.items():
         if target in seen:
             raise ParameterError(f"{seen[target]} and {source} would both be written to {target}; "
@@ -208,7 +215,7 @@ def _check_collisions(outputs: dict) -> None:
         seen[target] = source
 
 
-def _check_batch_steps(steps) -> None:
+def _check_batch_steps(steps: Sequence[Step]) -> None:
     """Options naming one output file of their own would be overwritten by every file."""
     for step in steps:
         for flag in step.own_files():
@@ -216,7 +223,7 @@ def _check_batch_steps(steps) -> None:
                                  "would overwrite; run it with `meshforge run` per file")
 
 
-def _extension(format) -> str | None:
+def _extension(format: str | None) -> str | None:
     if format is None:
         return None
     ext = "." + str(format).lower().lstrip(".")
@@ -225,7 +232,7 @@ def _extension(format) -> str | None:
     return ext
 
 
-def _workers(workers) -> int:
+def _workers(workers: int | None) -> int:
     if workers is None:
         return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
@@ -233,7 +240,7 @@ def _workers(workers) -> int:
     return workers
 
 
-def _resumable(previous: dict | None, path: str, output: str) -> dict | None:
+def _resumable(previous: Row | None, path: str, output: str) -> Row | None:
     """The skipped row of ``path`` when its earlier run is done for the same input bytes."""
     if previous is None or previous.get("status") not in ("ok", "skipped") or previous.get("output") != output:
         return None
@@ -247,7 +254,7 @@ def _resumable(previous: dict | None, path: str, output: str) -> dict | None:
     return {**previous, "status": "skipped"}
 
 
-def dead_row(task: Task, detail: str) -> dict:
+def dead_row(task: Task, detail: str) -> Row:
     """The error row of a file on which workers died."""
     size = None
     try:
@@ -261,10 +268,11 @@ def dead_row(task: Task, detail: str) -> dict:
 
 # --- the local pool -------------------------------------------------------------------------------
 
-def _run_pool(tasks, workers, spec, emit) -> None:
+def _run_pool(tasks: Sequence[Task], workers: int, spec: tuple[str, ...], emit: Callable[[Row], None]) -> None:
     """Run ``tasks`` on a process pool; after a worker dies, the files it may have been running are
     run again one at a time (so the file that kills a worker is known), then the rest."""
-    pending, suspects = list(tasks), []
+    pending: list[Task] = list(tasks)
+    suspects: list[Task] = []
     while pending or suspects:
         group, width = (suspects, 1) if suspects else (pending, workers)
         before = {t.path: _attempts(t) for t in group}
@@ -284,12 +292,12 @@ def _run_pool(tasks, workers, spec, emit) -> None:
 
 def _attempts(task: Task) -> int:
     try:
-        return len(Path(task.marker).read_text().split())
+        return len(Path(task.marker).read_text().split())  # type: ignore[arg-type]  # pool tasks have markers
     except OSError:
         return 0
 
 
-def _pool_round(group, width, spec, emit) -> set:
+def _pool_round(group: Sequence[Task], width: int, spec: tuple[str, ...], emit: Callable[[Row], None]) -> set[str]:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool

@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import logging
 import uuid
+from collections.abc import Callable, Sequence
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 from ..errors import MeshError, ParameterError
+
+if TYPE_CHECKING:
+    from ._task import Row, Task
 
 EXTRA = "pip install 'meshforge[batch]'"
 
 
-def import_distributed():
+def import_distributed() -> ModuleType:
     """``distributed``, or a clear error naming the extra to install."""
     try:
         import distributed
@@ -20,7 +26,8 @@ def import_distributed():
     return distributed
 
 
-def run_dask(tasks, scheduler: str, workers: int, spec, emit, memory_limit=None) -> str:
+def run_dask(tasks: Sequence[Task], scheduler: str, workers: int, spec: tuple[str, ...], emit: Callable[[Row], None],
+             memory_limit: int | None = None) -> str:
     """Send ``tasks`` to the scheduler at ``scheduler`` (or a LocalCluster for ``"local"``), emit each
     row as it arrives, close what was opened; the scheduler's address."""
     distributed = import_distributed()
@@ -71,14 +78,14 @@ def run_dask(tasks, scheduler: str, workers: int, spec, emit, memory_limit=None)
             cluster.close()
 
 
-def _warm_plugin(distributed, spec):
+def _warm_plugin(distributed: ModuleType, spec: tuple[str, ...]) -> object:
     """A worker plugin warming every worker (also those joining later) once for this pipeline."""
 
-    class Warm(distributed.WorkerPlugin):
-        def __init__(self, spec):
+    class Warm(distributed.WorkerPlugin):  # type: ignore[name-defined, misc]  # distributed, imported on first use
+        def __init__(self, spec: tuple[str, ...]) -> None:
             self.spec = tuple(spec)
 
-        def setup(self, worker):
+        def setup(self, worker: object) -> None:
             from ._task import warm
 
             restore_malloc_thresholds()

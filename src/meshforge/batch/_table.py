@@ -5,9 +5,14 @@ from __future__ import annotations
 import csv
 import io
 import json
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from ._task import SUMMARY_KEYS, step_prefix
+from ._task import SUMMARY_KEYS, step_prefix, Row
+
+if TYPE_CHECKING:
+    from ..pipeline import Step
 
 JOURNAL = "rows.jsonl"
 """Rows as they arrive, one JSON object a line, in ``OUT/.meshforge-batch/`` (what ``--resume`` reads)."""
@@ -19,7 +24,7 @@ _SUMMARY_TYPES = {"vertices": "int64", "faces": "int64", "components": "int64", 
                   "manifold": "bool", "oriented": "bool", "closed": "bool"}
 
 
-def columns(steps) -> list[tuple[str, str]]:
+def columns(steps: Sequence[Step]) -> list[tuple[str, str]]:
     """(name, arrow type) of every column, for a pipeline of ``steps``."""
     out = list(_FIRST)
     out += [(f"in_{k}", _SUMMARY_TYPES[k]) for k in SUMMARY_KEYS]
@@ -31,9 +36,9 @@ def columns(steps) -> list[tuple[str, str]]:
     return out
 
 
-def read_journal(folder: Path) -> dict[str, dict]:
+def read_journal(folder: Path) -> dict[str, Row]:
     """The last row of every path in the journal (a cut-off last line is ignored)."""
-    rows = {}
+    rows: dict[str, Row] = {}
     path = folder / JOURNAL
     if not path.exists():
         return rows
@@ -55,7 +60,7 @@ class Journal:
         self.path = folder / JOURNAL
         self._handle = open(self.path, "a" if append else "w", encoding="utf-8")
 
-    def add(self, row: dict) -> None:
+    def add(self, row: Row) -> None:
         self._handle.write(json.dumps(row, allow_nan=False) + "\n")
         self._handle.flush()
 
@@ -63,7 +68,7 @@ class Journal:
         self._handle.close()
 
 
-def write_tables(rows: list[dict], schema: list[tuple[str, str]], folder: Path) -> list[str]:
+def write_tables(rows: list[Row], schema: list[tuple[str, str]], folder: Path) -> list[str]:
     """Write ``results.csv`` and (with pyarrow) ``results.parquet`` atomically; the paths written."""
     from ..io import atomic_write
 

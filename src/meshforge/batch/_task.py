@@ -12,6 +12,14 @@ import socket
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ..analysis import TopologyReport
+    from ..pipeline import Step
+
+Row = dict[str, Any]
+"""One file's row of the results table: column name to value (numbers, text, flags, None)."""
 
 SUMMARY_KEYS = ("vertices", "faces", "components", "boundary_loops", "manifold", "oriented", "closed")
 """The ``info`` figures kept of the input and the output (columns ``in_*`` and ``out_*``)."""
@@ -21,7 +29,7 @@ MEMORY_FACTOR = 40
 triangle in about 25 bytes; the mesh, its half-edges and a step's work arrays take about 40 times
 that).  A file whose estimate exceeds the worker's memory limit gets an error row unread."""
 
-_STEPS: dict = {}
+_STEPS: dict[tuple[str, ...], tuple[Step, ...]] = {}
 
 
 @dataclass(frozen=True)
@@ -39,7 +47,7 @@ class Task:
     memory_limit: int | None = None
 
 
-def checksum(path) -> str:
+def checksum(path: str | os.PathLike[str]) -> str:
     """BLAKE2b (128 bits) of the file's bytes, hex."""
     digest = hashlib.blake2b(digest_size=16)
     with open(path, "rb") as handle:
@@ -48,7 +56,7 @@ def checksum(path) -> str:
     return digest.hexdigest()
 
 
-def pipeline_steps(spec: tuple[str, ...]):
+def pipeline_steps(spec: tuple[str, ...]) -> tuple[Step, ...]:
     """The validated steps of ``spec``, made once per process."""
     steps = _STEPS.get(spec)
     if steps is None:
@@ -72,10 +80,10 @@ def warm(spec: tuple[str, ...]) -> None:
             pass
 
 
-def process(task: Task) -> dict:
+def process(task: Task) -> Row:
     """Run ``task``: the result row (status ``ok`` or ``error``, never an exception)."""
     started = time.perf_counter()
-    row = {"path": task.path, "output": task.output, "status": "error", "error": "", "size": None,
+    row: Row = {"path": task.path, "output": task.output, "status": "error", "error": "", "size": None,
            "checksum": None, "retried": False, "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
         row["retried"] = _mark(task.marker)
@@ -102,7 +110,7 @@ def error_text(error: BaseException) -> str:
     return f"internal error: {type(error).__name__}: {error}"
 
 
-def _run(task: Task, row: dict) -> None:
+def _run(task: Task, row: Row) -> None:
     import json
 
     from .. import pipeline
@@ -132,12 +140,12 @@ def step_prefix(index: int, command: str) -> str:
     return f"step{index}_{command.replace('-', '_')}"
 
 
-def _summary(prefix: str, topology) -> dict:
+def _summary(prefix: str, topology: TopologyReport) -> Row:
     values = topology.to_dict()
     return {f"{prefix}_{key}": values[key] for key in SUMMARY_KEYS}
 
 
-def _plain(value):
+def _plain(value: object) -> object:
     import math
 
     import numpy as np
