@@ -15,7 +15,7 @@ import time
 from collections.abc import Callable, Mapping
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from .._deprecate import renamed_keyword
 from ..geometry.normals import vertex_normals

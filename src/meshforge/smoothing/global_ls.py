@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import time
 
-from collections.abc import Callable
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 import scipy.sparse as sp

@@ -7,7 +7,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 import scipy.sparse as sp
 
 from ..geometry.laplacian import vertex_areas
