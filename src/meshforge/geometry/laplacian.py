@@ -240,13 +240,13 @@ class EdgeOperator:
     rows differ (fixed vertices, boundary curves) without rebuilding the pattern.
     """
 
-    def __init__(self, n_vertices: int, edge_pairs: ArrayLike) -> None:
-        edges = np.asarray(edge_pairs)
+    def __init__(self, n_vertices: int, edges: ArrayLike) -> None:
+        pairs = np.asarray(edges)
         self.n = int(n_vertices)
-        if 2 * len(edges) + self.n >= np.iinfo(np.int32).max:
+        if 2 * len(pairs) + self.n >= np.iinfo(np.int32).max:
             raise ParameterError("operator too large for 32-bit sparse indices")
-        self.lo = np.ascontiguousarray(edges[:, 0], dtype=np.int32)
-        self.hi = np.ascontiguousarray(edges[:, 1], dtype=np.int32)
+        self.lo = np.ascontiguousarray(pairs[:, 0], dtype=np.int32)
+        self.hi = np.ascontiguousarray(pairs[:, 1], dtype=np.int32)
         slots: tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]] = _edge_slots(self.lo, self.hi, self.n)
         self.indptr, self.indices, self.upper, self.lower, self.diagonal = slots
 
