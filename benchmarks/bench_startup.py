@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import re
 import shutil
 import statistics
@@ -33,18 +34,42 @@ from pathlib import Path
 
 from harness import shared_mesh
 
-COMMANDS = {  # name -> arguments after the input file ({out}: a file in a scratch folder)
-    "info": [],
-    "convert": ["-o", "{out}.ply"],
-    "distance": ["{input}"],
-    "normals": ["-o", "{out}.obj"],
-    "orient": ["-o", "{out}.ply"],
-    "repair": ["-o", "{out}.ply"],
-    "smooth": ["-o", "{out}.ply", "--method", "taubin"],
-    "subdivide": ["-o", "{out}.ply", "--scheme", "loop"],
-    "decimate": ["-o", "{out}.ply", "--ratio", "0.1"],
-    "lod": None,  # on a progressive mesh of the input, made first
+COMMANDS = {  # name -> arguments ({input}: the mesh, {out}: a path in a scratch folder, {x}: an input made first)
+    "info": ["{input}"],
+    "convert": ["{input}", "-o", "{out}.ply"],
+    "distance": ["{input}", "{input}"],
+    "normals": ["{input}", "-o", "{out}.obj"],
+    "orient": ["{input}", "-o", "{out}.ply"],
+    "repair": ["{input}", "-o", "{out}.ply"],
+    "holes": ["{input}"],
+    "smooth": ["{input}", "-o", "{out}.ply", "--method", "taubin"],
+    "subdivide": ["{input}", "-o", "{out}.ply", "--scheme", "loop"],
+    "sharpen": ["{input}", "-o", "{out}.ply"],
+    "spectral": ["{input}", "-o", "{out}.ply", "--modes", "20"],
+    "warp": ["{input}", "-o", "{out}.ply", "--twist", "30"],
+    "truncate": ["{input}", "-o", "{out}.ply"],
+    "bevel": ["{input}", "-o", "{out}.ply"],
+    "decimate": ["{input}", "-o", "{out}.ply", "--ratio", "0.1"],
+    "remesh": ["{input}", "-o", "{out}.ply", "--iterations", "2"],
+    "deform": ["{input}", "-o", "{out}.ply", "--handles", "{handles}"],
+    "lod": ["{pm}", "-o", "{out}.ply", "--target-faces", "1000"],
+    "voxelize": ["{input}", "-o", "{out}.npz", "--resolution", "32"],
+    "isosurface": ["{grid}", "-o", "{out}.ply"],
+    "boolean": ["{sphere}", "{sphere_moved}", "-o", "{out}.ply", "--op", "union"],
+    "crop": ["{input}", "-o", "{out}.ply", "--plane", "0", "0", "0", "1", "0", "0"],
+    "render": ["{input}", "-o", "{out}.png", "--size", "320x240"],
+    "view": ["{input}", "-o", "{out}.html"],
+    "run": ["{pipeline}", "{input}", "-o", "{out}.ply"],
+    "batch": ["{input}", "--pipeline", "{pipeline}", "-o", "{out}_batch", "--workers", "1"],
+    "demo": ["-o", "{out}_demo"],
+    "precompile": [],
 }
+"""Every command of ``meshforge.cli.COMMAND_NAMES`` with a valid command line.  ``boolean`` unites two
+overlapping icospheres (it needs closed inputs); ``demo`` works on the bundled Spot whatever ``--mesh``
+is; ``precompile`` compiles every kernel (its cold run is the whole cache)."""
+
+QUICK = ("info", "convert", "orient", "smooth", "subdivide", "decimate", "deform", "truncate")
+"""The commands ``--quick`` runs (cold once, warm twice): the common ones and the slowest first runs."""
 
 
 class Tree:
@@ -62,43 +87,99 @@ class Tree:
         return {**env, "PYTHONPATH": str(self.src), "NUMBA_CACHE_DIR": str(cache),
                 "PYTHONPYCACHEPREFIX": str(self.scratch / "pycache")}
 
-    def run(self, argv: list[str], cache: Path | None = None) -> float:
-        """Wall-clock seconds of ``python -m meshforge argv`` (the warm cache unless ``cache``)."""
+    def run(self, argv: list[str], cache: Path | None = None) -> tuple[float, float]:
+        """(CPU, wall-clock) seconds of ``python -m meshforge argv`` (the warm cache unless ``cache``).
+
+        CPU: user + system time of the process and its children (``resource.getrusage``)."""
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         done = subprocess.run([sys.executable, "-m", "meshforge", *argv], env=self.env(cache or self.warm_cache),
                               cwd=self.scratch, capture_output=True, text=True)
         seconds = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if done.returncode != 0:
             raise RuntimeError(f"meshforge {argv[0]} failed ({done.returncode}): {done.stderr.strip()}")
-        return seconds
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        return cpu, seconds
 
     def import_seconds(self) -> float:
-        """Cumulative time of ``import meshforge`` as ``-X importtime`` reports it."""
+        """Cumulative wall time of ``import meshforge`` as ``-X importtime`` reports it (meshforge's own
+        modules and whatever they import)."""
         done = subprocess.run([sys.executable, "-X", "importtime", "-c", "import meshforge"],
                               env=self.env(self.warm_cache), capture_output=True, text=True, check=True)
         line = [ln for ln in done.stderr.splitlines() if re.search(r"\|\s*meshforge$", ln)][-1]
         return int(line.split("|")[1]) / 1e6
 
     def argv(self, name: str, source: Path) -> list[str]:
+        """The command line of ``name`` on ``source``, with the inputs it needs made first (warm cache)."""
         out = self.scratch / name
-        if name != "lod":
-            return [name, str(source), *(a.format(out=out, input=source) for a in COMMANDS[name])]
-        pm = self.scratch / "input.pm"
-        if not pm.exists():
-            self.run(["decimate", str(source), "-o", f"{out}_pm.ply", "--ratio", "0.1", "--progressive", str(pm)])
-        help_text = subprocess.run([sys.executable, "-m", "meshforge", "lod", "--help"], env=self.env(self.warm_cache),
-                                   capture_output=True, text=True).stdout
-        flag = "--target-faces" if "--target-faces" in help_text else "--faces"
-        return ["lod", str(pm), "-o", f"{out}.ply", flag, "1000"]
+        fields = {"input": str(source), "out": str(out)}
+        words = COMMANDS[name]
+        if any("{pm}" in w for w in words):
+            fields["pm"] = str(self._made("input.pm", ["decimate", str(source), "-o", str(self.scratch / "pm.ply"),
+                                                       "--ratio", "0.1", "--progressive"]))
+        if any("{grid}" in w for w in words):
+            fields["grid"] = str(self._made("grid.npz", ["voxelize", str(source), "--resolution", "32", "-o"]))
+        if any("{handles}" in w for w in words):
+            fields["handles"] = str(self._handles(source))
+        if any("{pipeline}" in w for w in words):
+            fields["pipeline"] = str(self._pipeline())
+        if any("{sphere" in w for w in words):
+            fields["sphere"], fields["sphere_moved"] = (str(p) for p in self._spheres())
+        return [name, *(w.format(**fields) for w in words)]
+
+    def _made(self, name: str, argv: list[str]) -> Path:
+        """``scratch/name``, written by ``meshforge argv name`` unless it exists."""
+        target = self.scratch / name
+        if not target.exists():
+            self.run([*argv, str(target)])
+        return target
+
+    def _handles(self, source: Path) -> Path:
+        """A handles file for ``deform``: the vertex of largest y moves up by 5 % of the bounding box, the
+        ten of smallest y stay."""
+        target = self.scratch / "handles.json"
+        if not target.exists():
+            import json
+
+            import numpy as np
+            from meshforge import load
+
+            vertices = load(source).vertices
+            order = np.argsort(vertices[:, 1])
+            lift = 0.05 * float(np.ptp(vertices, axis=0).max())
+            target.write_text(json.dumps({"handles": {str(int(order[-1])): (vertices[order[-1]] + [0, lift, 0]).tolist()},
+                                          "anchors": [int(v) for v in order[:10]]}))
+        return target
+
+    def _pipeline(self) -> Path:
+        target = self.scratch / "pipeline.toml"
+        target.write_text('[[step]]\ncommand = "repair"\n\n[[step]]\ncommand = "decimate"\nratio = 0.5\n\n'
+                          '[[step]]\ncommand = "smooth"\n')
+        return target
+
+    def _spheres(self) -> tuple[Path, Path]:
+        first, second = self.scratch / "sphere.ply", self.scratch / "sphere_moved.ply"
+        if not first.exists():
+            from meshforge import save, shapes
+
+            sphere = shapes.icosphere(3)
+            save(sphere, first)
+            save(sphere.moved(vertices=sphere.vertices + [0.5, 0.2, 0.1]), second)
+        return first, second
 
 
-def measure(name: str, trees: list[Tree], source: Path, args) -> list:
-    """Per tree: (cold seconds or None, warm median seconds), or the error text."""
-    results = []
-    argvs = []
+Timing = tuple[float, float]  # (CPU seconds, wall-clock seconds) of one run
+
+
+def measure(name: str, trees: list[Tree], source: Path, args: argparse.Namespace,
+            argv_of: dict[str, list[str]] | None = None) -> list[tuple[Timing | None, Timing] | str]:
+    """Per tree: (cold (CPU, wall) or None, warm (median CPU, median wall)), or the error text."""
+    results: list = []
+    argvs: list[list[str] | None] = []
     for tree in trees:
         try:
-            argvs.append(tree.argv(name, source))
+            argvs.append(argv_of[tree.label] if argv_of else tree.argv(name, source))
             cold = None
             if not args.no_cold:
                 cache = tree.scratch / f"cold-{name}"
@@ -109,22 +190,33 @@ def measure(name: str, trees: list[Tree], source: Path, args) -> list:
         except RuntimeError as error:
             argvs.append(None)
             results.append(str(error))
+            print(error, file=sys.stderr)
     for _ in range(args.repeat):  # interleaved: every tree sees the same load
         for tree, argv, result in zip(trees, argvs, results):
-            if isinstance(result, list):
+            if isinstance(result, list) and argv is not None:
                 result[1].append(tree.run(argv))
-    return [(r[0], statistics.median(r[1])) if isinstance(r, list) else r for r in results]
+    return [(r[0], (statistics.median(c for c, _ in r[1]), statistics.median(w for _, w in r[1])))
+            if isinstance(r, list) else r for r in results]
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--mesh", help="mesh file (default: ../shared/meshes/bunny.obj, else bundled Spot)")
+    parser.add_argument("--info-mesh", help="a second mesh for a warm `info` row (default: "
+                                            "../shared/meshes/fandisk.off, 12,946 faces, if present)")
     parser.add_argument("--repeat", type=int, default=5, help="warm runs per command (median; default 5)")
-    parser.add_argument("--commands", nargs="+", choices=list(COMMANDS), default=list(COMMANDS))
+    parser.add_argument("--commands", nargs="+", choices=list(COMMANDS), default=None,
+                        help="commands to measure (default: all, or those of --quick)")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"only {', '.join(QUICK)}, warm runs repeated twice")
     parser.add_argument("--no-cold", action="store_true", help="skip the cold runs")
     parser.add_argument("--baseline", metavar="SRC", help="another meshforge source tree to measure beside this one")
     parser.add_argument("--out", help="write the markdown table here (default: standard output)")
     args = parser.parse_args()
+    if args.commands is None:
+        args.commands = list(QUICK if args.quick else COMMANDS)
+    if args.quick:
+        args.repeat = min(args.repeat, 2)
 
     import meshforge
 
@@ -135,10 +227,18 @@ def main() -> int:
             trees.append(Tree("baseline", Path(args.baseline).resolve(), scratch))
         source = _input_mesh(args.mesh, scratch)
         imports = [statistics.median(tree.import_seconds() for _ in range(args.repeat)) for tree in trees]
-        rows = [("import meshforge", [(None, s) for s in imports])]
+        rows: list = [("import meshforge", [(None, (s, s)) for s in imports])]
         for name in args.commands:
-            rows.append((name, measure(name, trees, source, args)))
-            print(f"{name:>12}: {rows[-1][1]}", file=sys.stderr)
+            rows.append((f"`meshforge {name}`", measure(name, trees, source, args)))
+            print(f"{name:>12}: {rows[-1][1]}", file=sys.stderr, flush=True)
+        info_mesh = Path(args.info_mesh) if args.info_mesh else shared_mesh("fandisk.off")
+        if info_mesh is not None:
+            cold = args.no_cold
+            args.no_cold = True
+            argv = ["info", str(Path(info_mesh).resolve())]
+            rows.append((f"`meshforge info {info_mesh.name}`",
+                         measure("info", trees, source, args, {tree.label: argv for tree in trees})))
+            args.no_cold = cold
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     text = _table(source, rows, args)
@@ -161,32 +261,40 @@ def _input_mesh(path: str | None, scratch: Path) -> Path:
     return target
 
 
-def _table(source: Path, rows, args) -> str:
+def _seconds(x: float) -> str:
+    return f"{x:.2f}" if x >= 0.1 else f"{x:.3f}"
+
+
+def _table(source: Path, rows: list, args: argparse.Namespace) -> str:
     from meshforge import load
 
     mesh = load(source)
     baseline = args.baseline is not None
-    lines = [f"Mesh `{source.name}` ({mesh.n_vertices} vertices, {mesh.n_faces} faces); warm: median of "
-             f"{args.repeat} runs; {os.cpu_count()} CPUs, shared machine.", ""]
-    head, rule = "| | cold (s) | warm (s) |", "|---|---:|---:|"
+    lines = [f"Mesh `{source.name}` ({mesh.n_vertices} vertices, {mesh.n_faces} faces); CPU: user + system seconds "
+             f"of the process; warm: median of {args.repeat} runs; `import meshforge`: its `-X importtime` figure; "
+             f"{os.cpu_count()} CPUs, shared machine.", ""]
+    head, rule = "| | cold CPU (s) | cold wall (s) | warm CPU (s) | warm wall (s) |", "|---|---:|---:|---:|---:|"
     if baseline:
-        head += " baseline cold (s) | baseline warm (s) | cold: baseline / this | warm: baseline / this |"
+        head += " baseline cold CPU (s) | baseline warm CPU (s) | cold CPU: baseline / this | warm CPU: baseline / this |"
         rule += "---:|---:|---:|---:|"
     lines += [head, rule]
-    for name, results in rows:
-        label = name if name == "import meshforge" else f"`meshforge {name}`"
+    for label, results in rows:
         cells = [label]
-        for result in results:
+        for k, result in enumerate(results):
             if isinstance(result, str):  # the error itself went to stderr
-                cells += ["failed", "failed"]
+                cells += ["failed"] * (4 if k == 0 else 2)
+                continue
+            cold, warm = result
+            if k == 0:
+                cells += ["" if cold is None else f"{cold[0]:.1f}", "" if cold is None else f"{cold[1]:.1f}",
+                          _seconds(warm[0]), _seconds(warm[1])]
             else:
-                cold, warm = result
-                cells += ["" if cold is None else f"{cold:.1f}", f"{warm:.2f}" if warm >= 0.1 else f"{warm:.3f}"]
+                cells += ["" if cold is None else f"{cold[0]:.1f}", _seconds(warm[0])]
         if baseline:
             a, b = results
             both = not isinstance(a, str) and not isinstance(b, str)
-            cells.append(f"{b[0] / a[0]:.1f}" if both and a[0] and b[0] else "")
-            cells.append(f"{b[1] / a[1]:.1f}" if both else "")
+            cells.append(f"{b[0][0] / a[0][0]:.1f}" if both and a[0] and b[0] else "")
+            cells.append(f"{b[1][0] / a[1][0]:.1f}" if both else "")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

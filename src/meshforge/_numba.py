@@ -133,6 +133,7 @@ def _import_numba():
         from numba.extending import typeof_impl
 
         event.register("numba:compile", _first_compile_listener(event.Listener))
+        _load_cached_kernels_lightly()
 
         @typeof_impl.register(LazyKernel)
         def _typeof_lazy_kernel(value, context):  # a kernel passed to or reached from another kernel
@@ -140,6 +141,41 @@ def _import_numba():
 
         _numba = numba
     return _numba
+
+
+def _load_cached_kernels_lightly() -> None:
+    """Load meshforge's cached kernels without initialising numba's whole CPU target first.
+
+    numba refreshes its target context before it loads any cached kernel: it imports every
+    implementation module it has (``numba.np.arraymath`` among them, which imports
+    ``scipy.linalg`` to check for BLAS) and installs their registries, about 0.4 s of CPU in
+    every process, although a cached kernel's machine code needs none of it: only numba's
+    runtime (NRT) must be initialised, for kernels that allocate arrays.  For the kernels
+    :func:`kernel` makes (their caches are marked when their dispatchers are made) the lookup therefore initialises the runtime alone; a kernel that does have
+    to compile still refreshes the whole context first (numba's compiler does, before typing),
+    and other packages' numba functions load as numba loads them.  If numba's internals are not
+    the ones this was written against (numba 0.5x-0.6x), numba's own loading is left in place.
+    """
+    try:
+        from numba.core.caching import Cache
+        from numba.core.runtime import rtsys
+    except ImportError:  # a numba without these internals: keep its own loading
+        return
+    standard = Cache.load_overload
+    if getattr(standard, "meshforge_light", False) or not all(
+            hasattr(Cache, name) for name in ("_load_overload", "_guard_against_spurious_io_errors")):
+        return
+
+    def load_overload(self: Cache, sig: object, target_context: object) -> object:
+        if not getattr(self, "meshforge_kernel", False):
+            return standard(self, sig, target_context)
+        rtsys.initialize(target_context)
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+        return None  # the guard swallowed a spurious I/O error: compile instead (as numba does)
+
+    load_overload.meshforge_light = True  # type: ignore[attr-defined]
+    Cache.load_overload = load_overload  # type: ignore[method-assign]
 
 
 NOTICE = "meshforge: compiling kernels for the first run (cached afterwards) …"
@@ -226,6 +262,9 @@ def _make_dispatcher(lazy: LazyKernel):
     try:
         _resolve_callees(function)
         dispatcher = _import_numba().njit(**lazy._options)(function)
+        cache = getattr(dispatcher, "_cache", None)
+        if cache is not None:
+            cache.meshforge_kernel = True  # loaded lightly (_load_cached_kernels_lightly)
     except BaseException:
         lazy._dispatcher = None
         raise
