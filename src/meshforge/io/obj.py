@@ -104,9 +104,10 @@ def _obj_scan(buf, fill, totals, v_out, color_out, vt_out, vn_out, fv, fvt, fvn,
     """Count (``fill`` false) or fill the OBJ arrays; see the slot names above for ``info``."""
     n = len(buf)
     i = 0
-    nv = 0
-    nvt = 0
-    nvn = 0
+    # Run-time zeros and kinds (np.int64): a literal 0 or kind reaching _resolve would compile it once more.
+    nv = np.int64(0)
+    nvt = np.int64(0)
+    nvn = np.int64(0)
     nf = 0
     nc = 0
     n_color = 0
@@ -276,13 +277,13 @@ def _obj_scan(buf, fill, totals, v_out, color_out, vt_out, vn_out, fv, fvt, fvn,
                     info[_ERR] = _E_INTERNAL
                     info[_ERR_AT] = at
                     return
-                r = _resolve(vi, nv, totals[0], 0, at, info)
+                r = _resolve(vi, nv, totals[0], np.int64(0), at, info)
                 if r < 0:
                     return
                 fv[nc + corners] = r
                 if keep_vt:
                     if has_t:
-                        r = _resolve(ti, nvt, totals[1], 1, at, info)
+                        r = _resolve(ti, nvt, totals[1], np.int64(1), at, info)
                         if r < 0:
                             return
                         fvt[nc + corners] = r
@@ -290,7 +291,7 @@ def _obj_scan(buf, fill, totals, v_out, color_out, vt_out, vn_out, fv, fvt, fvn,
                         fvt[nc + corners] = -1
                 if keep_vn:
                     if has_n:
-                        r = _resolve(ni, nvn, totals[2], 2, at, info)
+                        r = _resolve(ni, nvn, totals[2], np.int64(2), at, info)
                         if r < 0:
                             return
                         fvn[nc + corners] = r
