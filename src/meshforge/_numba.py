@@ -265,12 +265,22 @@ def _make_dispatcher(lazy: LazyKernel):
         cache = getattr(dispatcher, "_cache", None)
         if cache is not None:
             cache.meshforge_kernel = True  # loaded lightly (_load_cached_kernels_lightly)
+        # numba runs every installed numba extension's entry point before a dispatcher's first
+        # compile or cache load (importlib.metadata scans every installed package: 30 ms here, more
+        # with heavy extensions installed).  meshforge's kernels take and return plain numpy arrays
+        # and numbers, whose types need no extension: skip it for them (other numba functions of
+        # the process still run it on their first call).
+        dispatcher._compilation_chain_init_hook = _no_extensions
     except BaseException:
         lazy._dispatcher = None
         raise
     if function.__globals__.get(function.__name__) is lazy:
         function.__globals__[function.__name__] = dispatcher  # the module's own calls skip the wrapper
     return dispatcher
+
+
+def _no_extensions() -> None:
+    """Stands in for numba's extension loading on meshforge's dispatchers (see _make_dispatcher)."""
 
 
 def _resolve_callees(function) -> None:
