@@ -50,7 +50,7 @@ def _run(tmp_path: Path, code: str) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def test_cached_kernel_loads_without_importing_scipy_linalg_and_allocates(tmp_path):
+def test_cached_kernel_loads_without_importing_scipy_linalg_and_allocates(tmp_path: Path) -> None:
     (tmp_path / "startup_probe.py").write_text(PROBE)
     code = """
         import json, sys
@@ -67,7 +67,7 @@ def test_cached_kernel_loads_without_importing_scipy_linalg_and_allocates(tmp_pa
     assert second["linalg"] is False
 
 
-def test_kernel_compiled_after_a_lightly_loaded_one_calls_it_correctly(tmp_path):
+def test_kernel_compiled_after_a_lightly_loaded_one_calls_it_correctly(tmp_path: Path) -> None:
     (tmp_path / "startup_probe.py").write_text(PROBE)
     _run(tmp_path, "import json, startup_probe as p; print(json.dumps(p.triangular(4).tolist()))")
     # triangular comes from the cache (no target refresh); triangular_sum then compiles against it.
@@ -85,7 +85,7 @@ def test_kernel_compiled_after_a_lightly_loaded_one_calls_it_correctly(tmp_path)
     assert result["compiled"] == 1 and result["loaded"] == 1
 
 
-def test_mesh_analysis_from_a_warm_cache_matches_the_cold_run(tmp_path):
+def test_mesh_analysis_from_a_warm_cache_matches_the_cold_run(tmp_path: Path) -> None:
     code = """
         import json
         import meshforge as mf

@@ -32,6 +32,7 @@ import sys
 import tempfile
 import threading
 import types
+from typing import Any
 
 __all__ = ["kernel", "LazyKernel", "KERNELS", "cache_dir", "compile_notice"]
 
@@ -120,7 +121,7 @@ if cache_dir is not None:
 _numba = None  # the numba module, once the first kernel needed it
 
 
-def _import_numba():
+def _import_numba() -> types.ModuleType:
     """numba, imported on first use, pointed at the cache folder and listening for compilations."""
     global _numba
     if _numba is None:
@@ -256,7 +257,7 @@ class LazyKernel:
         return f"<meshforge kernel {self.py_func.__module__}.{self.py_func.__qualname__}: {state}>"
 
 
-def _make_dispatcher(lazy: LazyKernel):
+def _make_dispatcher(lazy: LazyKernel) -> Any:
     function = lazy.py_func
     lazy._dispatcher = _BEING_MADE  # a recursive reference to itself is left alone
     try:

@@ -10,6 +10,7 @@ when every vertex always uses the same ``vt`` (``vn``) index, otherwise corner a
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..errors import MeshIOError
@@ -100,7 +101,10 @@ def _resolve(index, defined, total, kind, at, info):
 
 
 @kernel
-def _obj_scan(buf, fill, totals, v_out, color_out, vt_out, vn_out, fv, fvt, fvn, face_offsets, ignored, fallbacks, info):
+def _obj_scan(buf: NDArray[np.uint8], fill: bool, totals: NDArray[np.int64], v_out: NDArray[np.float64],
+              color_out: NDArray[np.float64], vt_out: NDArray[np.float64], vn_out: NDArray[np.float64],
+              fv: NDArray[np.int32], fvt: NDArray[np.int32], fvn: NDArray[np.int32], face_offsets: NDArray[np.int32],
+              ignored: NDArray[np.int64], fallbacks: NDArray[np.int64], info: NDArray[np.int64]) -> None:
     """Count (``fill`` false) or fill the OBJ arrays; see the slot names above for ``info``."""
     n = len(buf)
     i = 0
