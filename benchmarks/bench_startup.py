@@ -4,9 +4,11 @@ Each command runs as a user runs it, in a new process (`python -m meshforge COMM
 mesh (default: ``../shared/meshes/bunny.obj``, 6,598 triangles; else the bundled Spot,
 triangulated).  *Cold*: with ``NUMBA_CACHE_DIR`` pointing to a new empty folder, so the command
 compiles every kernel it uses (a fresh install's first run).  *Warm*: the median of ``--repeat``
-runs once the cache holds the command's kernels.  Python's bytecode is cached (in a scratch folder)
-as for an installed package.  ``import meshforge``: the median of
-``python -X importtime -c "import meshforge"`` (its own cumulative figure) over ``--repeat`` runs.
+runs once the cache holds the command's kernels.  Each run is timed in CPU seconds (user + system of
+the process and its children, the figure to quote on a shared machine) and wall-clock seconds.
+Python's bytecode is cached (in a scratch folder) as for an installed package.  ``import meshforge``:
+the median of ``python -X importtime -c "import meshforge"`` (its own cumulative figure) over
+``--repeat`` runs.  ``--quick``: the common commands and the slowest first runs, warm runs twice.
 
 ``--baseline SRC`` also measures another source tree (e.g. an earlier release unpacked with
 ``git archive``), run for run interleaved with this one so both see the same load, and adds its
@@ -14,6 +16,7 @@ columns and the ratio.  Writes a markdown table (``--out FILE``, else standard o
 docs/startup.md.  The machines are shared and noisy: compare columns measured in the same run.
 
     python benchmarks/bench_startup.py --out /tmp/startup.md
+    python benchmarks/bench_startup.py --quick --baseline /tmp/meshforge-0.1/src
     python benchmarks/bench_startup.py --baseline /tmp/meshforge-0.1/src --commands info decimate
     python benchmarks/bench_startup.py --mesh ../shared/meshes/fandisk.off --no-cold --commands info
 """
