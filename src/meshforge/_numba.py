@@ -32,6 +32,7 @@ import sys
 import tempfile
 import threading
 import types
+from typing import Any
 
 __all__ = ["kernel", "LazyKernel", "KERNELS", "cache_dir", "compile_notice"]
 
@@ -120,7 +121,7 @@ if cache_dir is not None:
 _numba = None  # the numba module, once the first kernel needed it
 
 
-def _import_numba():
+def _import_numba() -> types.ModuleType:
     """numba, imported on first use, pointed at the cache folder and listening for compilations."""
     global _numba
     if _numba is None:
@@ -133,6 +134,7 @@ def _import_numba():
         from numba.extending import typeof_impl
 
         event.register("numba:compile", _first_compile_listener(event.Listener))
+        _load_cached_kernels_lightly()
 
         @typeof_impl.register(LazyKernel)
         def _typeof_lazy_kernel(value, context):  # a kernel passed to or reached from another kernel
@@ -140,6 +142,41 @@ def _import_numba():
 
         _numba = numba
     return _numba
+
+
+def _load_cached_kernels_lightly() -> None:
+    """Load meshforge's cached kernels without initialising numba's whole CPU target first.
+
+    numba refreshes its target context before it loads any cached kernel: it imports every
+    implementation module it has (``numba.np.arraymath`` among them, which imports
+    ``scipy.linalg`` to check for BLAS) and installs their registries, about 0.4 s of CPU in
+    every process, although a cached kernel's machine code needs none of it: only numba's
+    runtime (NRT) must be initialised, for kernels that allocate arrays.  For the kernels
+    :func:`kernel` makes (their caches are marked when their dispatchers are made) the lookup therefore initialises the runtime alone; a kernel that does have
+    to compile still refreshes the whole context first (numba's compiler does, before typing),
+    and other packages' numba functions load as numba loads them.  If numba's internals are not
+    the ones this was written against (numba 0.5x-0.6x), numba's own loading is left in place.
+    """
+    try:
+        from numba.core.caching import Cache
+        from numba.core.runtime import rtsys
+    except ImportError:  # a numba without these internals: keep its own loading
+        return
+    standard = Cache.load_overload
+    if getattr(standard, "meshforge_light", False) or not all(
+            hasattr(Cache, name) for name in ("_load_overload", "_guard_against_spurious_io_errors")):
+        return
+
+    def load_overload(self: Cache, sig: object, target_context: object) -> object:
+        if not getattr(self, "meshforge_kernel", False):
+            return standard(self, sig, target_context)
+        rtsys.initialize(target_context)
+        with self._guard_against_spurious_io_errors():
+            return self._load_overload(sig, target_context)
+        return None  # the guard swallowed a spurious I/O error: compile instead (as numba does)
+
+    load_overload.meshforge_light = True  # type: ignore[attr-defined]
+    Cache.load_overload = load_overload  # type: ignore[method-assign]
 
 
 NOTICE = "meshforge: compiling kernels for the first run (cached afterwards) …"
@@ -220,18 +257,31 @@ class LazyKernel:
         return f"<meshforge kernel {self.py_func.__module__}.{self.py_func.__qualname__}: {state}>"
 
 
-def _make_dispatcher(lazy: LazyKernel):
+def _make_dispatcher(lazy: LazyKernel) -> Any:
     function = lazy.py_func
     lazy._dispatcher = _BEING_MADE  # a recursive reference to itself is left alone
     try:
         _resolve_callees(function)
         dispatcher = _import_numba().njit(**lazy._options)(function)
+        cache = getattr(dispatcher, "_cache", None)
+        if cache is not None:
+            cache.meshforge_kernel = True  # loaded lightly (_load_cached_kernels_lightly)
+        # numba runs every installed numba extension's entry point before a dispatcher's first
+        # compile or cache load (importlib.metadata scans every installed package: 30 ms here, more
+        # with heavy extensions installed).  meshforge's kernels take and return plain numpy arrays
+        # and numbers, whose types need no extension: skip it for them (other numba functions of
+        # the process still run it on their first call).
+        dispatcher._compilation_chain_init_hook = _no_extensions
     except BaseException:
         lazy._dispatcher = None
         raise
     if function.__globals__.get(function.__name__) is lazy:
         function.__globals__[function.__name__] = dispatcher  # the module's own calls skip the wrapper
     return dispatcher
+
+
+def _no_extensions() -> None:
+    """Stands in for numba's extension loading on meshforge's dispatchers (see _make_dispatcher)."""
 
 
 def _resolve_callees(function) -> None:

@@ -10,6 +10,7 @@ when every vertex always uses the same ``vt`` (``vn``) index, otherwise corner a
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..errors import MeshIOError
@@ -100,13 +101,17 @@ def _resolve(index, defined, total, kind, at, info):
 
 
 @kernel
-def _obj_scan(buf, fill, totals, v_out, color_out, vt_out, vn_out, fv, fvt, fvn, face_offsets, ignored, fallbacks, info):
+def _obj_scan(buf: NDArray[np.uint8], fill: bool, totals: NDArray[np.int64], v_out: NDArray[np.float64],
+              color_out: NDArray[np.float64], vt_out: NDArray[np.float64], vn_out: NDArray[np.float64],
+              fv: NDArray[np.int32], fvt: NDArray[np.int32], fvn: NDArray[np.int32], face_offsets: NDArray[np.int32],
+              ignored: NDArray[np.int64], fallbacks: NDArray[np.int64], info: NDArray[np.int64]) -> None:
     """Count (``fill`` false) or fill the OBJ arrays; see the slot names above for ``info``."""
     n = len(buf)
     i = 0
-    nv = 0
-    nvt = 0
-    nvn = 0
+    # Run-time zeros and kinds (np.int64): a literal 0 or kind reaching _resolve would compile it once more.
+    nv = np.int64(0)
+    nvt = np.int64(0)
+    nvn = np.int64(0)
     nf = 0
     nc = 0
     n_color = 0
@@ -276,13 +281,13 @@ def _obj_scan(buf, fill, totals, v_out, color_out, vt_out, vn_out, fv, fvt, fvn,
                     info[_ERR] = _E_INTERNAL
                     info[_ERR_AT] = at
                     return
-                r = _resolve(vi, nv, totals[0], 0, at, info)
+                r = _resolve(vi, nv, totals[0], np.int64(0), at, info)
                 if r < 0:
                     return
                 fv[nc + corners] = r
                 if keep_vt:
                     if has_t:
-                        r = _resolve(ti, nvt, totals[1], 1, at, info)
+                        r = _resolve(ti, nvt, totals[1], np.int64(1), at, info)
                         if r < 0:
                             return
                         fvt[nc + corners] = r
@@ -290,7 +295,7 @@ def _obj_scan(buf, fill, totals, v_out, color_out, vt_out, vn_out, fv, fvt, fvn,
                         fvt[nc + corners] = -1
                 if keep_vn:
                     if has_n:
-                        r = _resolve(ni, nvn, totals[2], 2, at, info)
+                        r = _resolve(ni, nvn, totals[2], np.int64(2), at, info)
                         if r < 0:
                             return
                         fvn[nc + corners] = r
