@@ -20,8 +20,11 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import MeshError, MeshIOError, ParameterError
 from ..mesh import Mesh
@@ -58,13 +61,13 @@ _OBJ_LINE = re.compile(rb"^[ \t]*(v|vt|vn|f|o|g|s|usemtl|mtllib|l|p)[ \t]", re.M
 _OFF_LINE = re.compile(rb"^(?:ST|C|N|4|n)*OFF(?![A-Za-z0-9_])")
 
 
-def _format_module(name: str):
+def _format_module(name: str) -> ModuleType:
     """The module of format ``name`` (imported on first use: a command loads only its formats'
     kernels)."""
     return importlib.import_module(f".{name}", __name__)
 
 
-def __getattr__(name):
+def __getattr__(name: str) -> ModuleType:
     if name in _FORMATS:
         return _format_module(name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
@@ -75,7 +78,7 @@ def formats() -> dict[str, Format]:
     return dict(_FORMATS)
 
 
-def _normalise_format(path, name: str | None) -> str | None:
+def _normalise_format(path: str | os.PathLike[str], name: str | None) -> str | None:
     if name is None:
         return None
     key = str(name).lower().lstrip(".")
@@ -84,7 +87,7 @@ def _normalise_format(path, name: str | None) -> str | None:
     return key
 
 
-def _sniff(buf: np.ndarray) -> str | None:
+def _sniff(buf: NDArray[np.uint8]) -> str | None:
     head = buf[:8192].tobytes()
     if head.startswith(b"ply") and head[3:4] in (b"\n", b"\r"):
         return "ply"
@@ -107,7 +110,7 @@ def _sniff(buf: np.ndarray) -> str | None:
     return None
 
 
-def detect_format(path, buf: np.ndarray | None = None) -> str:
+def detect_format(path: str | os.PathLike[str], buf: NDArray[np.uint8] | None = None) -> str:
     """The format of ``path``: from its extension, else from its first bytes."""
     by_extension = _EXTENSIONS.get(Path(path).suffix.lower())
     if by_extension is not None:
@@ -122,7 +125,8 @@ def detect_format(path, buf: np.ndarray | None = None) -> str:
     return found
 
 
-def load_with_report(path, *, format: str | None = None, engine: str = "meshforge") -> tuple[Mesh, dict]:
+def load_with_report(path: str | os.PathLike[str], *, format: str | None = None,
+                     engine: str = "meshforge") -> tuple[Mesh, dict[str, Any]]:
     """Read a mesh file and a dict of facts about the read.
 
     The report always has ``"format"``, ``"binary"``, ``"vertices"`` and ``"faces"``, plus
@@ -161,7 +165,7 @@ def load_with_report(path, *, format: str | None = None, engine: str = "meshforg
     return mesh, report
 
 
-def load(path, *, format: str | None = None, engine: str = "meshforge") -> Mesh:
+def load(path: str | os.PathLike[str], *, format: str | None = None, engine: str = "meshforge") -> Mesh:
     """Read a mesh file (OBJ, OFF, PLY, STL, glTF; others with ``engine="meshio"``); see :func:`load_with_report`."""
     return load_with_report(path, format=format, engine=engine)[0]
 
@@ -172,7 +176,8 @@ def _use_meshio(engine: str) -> bool:
     return engine == "meshio"
 
 
-def save(mesh: Mesh, path, *, format: str | None = None, binary: bool = True, engine: str = "meshforge") -> None:
+def save(mesh: Mesh, path: str | os.PathLike[str], *, format: str | None = None, binary: bool = True,
+         engine: str = "meshforge") -> None:
     """Write ``mesh`` to ``path`` atomically; the format comes from ``format`` or the extension.
 
     ``binary`` selects binary little-endian PLY / binary STL (default) or their ASCII forms;

@@ -15,8 +15,10 @@ import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import IO, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidMeshError, MeshIOError
 from ..mesh import Mesh
@@ -24,13 +26,14 @@ from ..mesh import Mesh
 __all__ = ["read_file", "atomic_path", "atomic_write", "line_of", "token_at", "make_mesh", "as_rows"]
 
 
-def read_file(path) -> np.ndarray:
+def read_file(path: str | os.PathLike[str]) -> NDArray[np.uint8]:
     """The whole file as a writable, contiguous ``uint8`` array; ``MeshIOError`` if unreadable."""
     try:
         with open(path, "rb") as handle:
             size = os.fstat(handle.fileno()).st_size
             buf = np.empty(size, dtype=np.uint8)
-            view = memoryview(buf)
+            # numpy's stubs declare ndarray.__buffer__ only on Python >= 3.12
+            view = memoryview(buf)  # type: ignore[arg-type, unused-ignore]
             got = 0
             while got < size:
                 n = handle.readinto(view[got:])
@@ -53,13 +56,13 @@ def read_file(path) -> np.ndarray:
         raise MeshIOError(path, f"cannot read the file: {error.strerror or error}") from None
 
 
-def line_of(buf: np.ndarray, offset: int) -> int:
+def line_of(buf: NDArray[np.uint8], offset: int) -> int:
     """1-based line number of byte ``offset``."""
     offset = max(0, min(int(offset), len(buf)))
     return int(np.count_nonzero(buf[:offset] == 10)) + 1
 
 
-def token_at(buf: np.ndarray, offset: int, limit: int = 40) -> str:
+def token_at(buf: NDArray[np.uint8], offset: int, limit: int = 40) -> str:
     """The whitespace-delimited text at ``offset`` (for messages)."""
     chunk = bytes(buf[offset : offset + limit])
     match = re.match(rb"[^\s]*", chunk)
@@ -69,7 +72,8 @@ def token_at(buf: np.ndarray, offset: int, limit: int = 40) -> str:
     return repr(text.decode("latin-1"))
 
 
-def make_mesh(path, vertices, faces=None, **kwargs) -> Mesh:
+def make_mesh(path: str | os.PathLike[str], vertices: ArrayLike, faces: ArrayLike | None = None,
+              **kwargs: Any) -> Mesh:
     """``Mesh(..., allow_degenerate_faces=True)``, turning ``InvalidMeshError`` into ``MeshIOError``."""
     try:
         return Mesh(vertices, faces, allow_degenerate_faces=True, **kwargs)
@@ -77,12 +81,13 @@ def make_mesh(path, vertices, faces=None, **kwargs) -> Mesh:
         raise MeshIOError(path, f"the file does not describe a valid mesh: {error}") from None
 
 
-def as_rows(values, n: int) -> np.ndarray:
+def as_rows(values: ArrayLike, n: int) -> NDArray[Any]:
     """``values`` (an attribute array of n elements) as an (n, k) array, also for n = 0 (where
     ``reshape(n, -1)`` cannot infer k)."""
-    values = np.asarray(values)
-    width = int(np.prod(values.shape[1:])) if values.ndim > 1 else 1
-    return values.reshape(n, width)
+    array: NDArray[Any] = np.asarray(values)
+    width = int(np.prod(array.shape[1:])) if array.ndim > 1 else 1
+    rows: NDArray[Any] = array.reshape(n, width)
+    return rows
 
 
 def _target_mode(path: Path) -> int:
@@ -130,7 +135,7 @@ def atomic_path(path: str | os.PathLike[str], *, suffix: str = ".tmp") -> Iterat
 
 
 @contextmanager
-def atomic_write(path):
+def atomic_write(path: str | os.PathLike[str]) -> Iterator[IO[bytes]]:
     """Yield a binary file object; on success it replaces ``path`` atomically.
 
     The data go to a temporary file in the same folder (:func:`atomic_path`), which is flushed,

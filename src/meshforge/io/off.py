@@ -8,11 +8,15 @@ load as ``uint8``, others as ``float64``.
 
 from __future__ import annotations
 
+import os
 import re
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import MeshIOError
+from ..mesh import Mesh
 from . import _files, _numbers
 
 __all__ = ["read_off", "write_off"]
@@ -21,11 +25,11 @@ _INTEGER = re.compile(r"^[+-]?[0-9]+$", re.ASCII)
 _KEYWORD = re.compile(r"^((?:ST|C|N|4|n)*)OFF(?![A-Za-z0-9_])", re.ASCII)
 
 
-def _header(path, buf: np.ndarray):
+def _header(path: str | os.PathLike[str], buf: NDArray[np.uint8]) -> tuple[str, list[int], int, int]:
     """(keyword prefix, [counts], body byte offset, keyword line number)."""
     text = buf[: 1 << 14].tobytes()
     pos = 0
-    keyword = None
+    keyword: str | None = None
     counts: list[int] = []
     line_number = 0
     keyword_line = 1
@@ -67,14 +71,15 @@ def _header(path, buf: np.ndarray):
     raise MeshIOError(path, "the OFF header has no vertex and face counts", line=line_number or 1)
 
 
-def _colors(values: np.ndarray) -> np.ndarray:
+def _colors(values: NDArray[np.float64]) -> NDArray[np.uint8] | NDArray[np.float64]:
     """uint8 when the colours are integers 0..255 (and not all within 0..1), else float64."""
     if values.size and np.all(values == np.round(values)) and values.min() >= 0 and values.max() <= 255 and values.max() > 1:
         return values.astype(np.uint8)
     return values.astype(np.float64)
 
 
-def read_off(path, buf: np.ndarray | None = None):
+def read_off(path: str | os.PathLike[str],
+             buf: NDArray[np.uint8] | None = None) -> tuple[Mesh, dict[str, Any]]:
     """Read an OFF file: ``(Mesh, report)``."""
     if buf is None:
         buf = _files.read_file(path)
@@ -210,7 +215,7 @@ def read_off(path, buf: np.ndarray | None = None):
     return mesh, report
 
 
-def write_off(mesh, path) -> None:
+def write_off(mesh: Mesh, path: str | os.PathLike[str]) -> None:
     """Write ``mesh`` as OFF; ``"normal"``, ``"color"`` and ``"uv"`` vertex attributes give
     ``NOFF`` / ``COFF`` / ``STOFF`` (combined as ``STCNOFF``), a ``"color"`` face attribute
     goes after each face's indices.  Other attributes have no place in OFF."""

@@ -10,15 +10,23 @@ attribute word becomes face attribute ``"stl_attribute"`` (uint16).
 
 from __future__ import annotations
 
+import os
+from typing import Any, NoReturn
+
 import numpy as np
+from numpy.typing import NDArray
 
 from .._kernels import group_equal_rows
 from .._numba import kernel
 from ..errors import MeshIOError
+from ..mesh import Mesh
 from . import _files, _numbers
 from ._numbers import FALLBACK, OK, OUT_OF_RANGE, parse_float
 
 __all__ = ["read_stl", "write_stl", "is_binary_stl"]
+
+#: (vertices, triangles, face attributes, report) of one read, before the mesh is made.
+_Parts = tuple[NDArray[np.float64], NDArray[Any], dict[str, NDArray[Any]], dict[str, Any]]
 
 _RECORD = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
 
@@ -39,7 +47,8 @@ _E_NUMBER, _E_RANGE, _E_KEYWORD, _E_VERTICES, _E_OUTSIDE, _E_EOF, _E_COORDS, _E_
 
 
 @kernel
-def _stl_ascii_scan(buf, fill, corners, solid_of_face, solid_lines, fallbacks, info):
+def _stl_ascii_scan(buf: NDArray[np.uint8], fill: bool, corners: NDArray[np.float64], solid_of_face: NDArray[np.int32],
+                    solid_lines: NDArray[np.int64], fallbacks: NDArray[np.int64], info: NDArray[np.int64]) -> None:
     """Count or fill ASCII STL: corner coordinates (3 rows per facet), each facet's solid.
 
     ``info = [facets, solids, fallbacks, error, error offset, error value]``.
@@ -58,7 +67,7 @@ def _stl_ascii_scan(buf, fill, corners, solid_of_face, solid_lines, fallbacks, i
             i += 1
             continue
         start = i
-        word = np.int64(0)
+        word: np.int64 | int = np.int64(0)
         length = 0
         while i < n and not (buf[i] == 32 or buf[i] == 9 or buf[i] == 10 or buf[i] == 13 or buf[i] == 11 or buf[i] == 12):
             if length < 8:
@@ -187,7 +196,7 @@ def _starts_with_solid(buf: np.ndarray) -> bool:
     return head[:5].lower() == b"solid"
 
 
-def _read_binary(path, buf):
+def _read_binary(path: str | os.PathLike[str], buf: NDArray[np.uint8]) -> _Parts:
     if len(buf) < 84:
         raise MeshIOError(path, f"too short for a binary STL ({len(buf)} bytes; the header alone has 84)", offset=len(buf))
     n = int(buf[80:84].view("<u4")[0])
@@ -209,20 +218,20 @@ def _read_binary(path, buf):
             offset=84 + 50 * (corner // 3) + 12 + 12 * (corner % 3),
         )
     vertices, triangles = weld(corners)
-    report = {"format": "stl", "binary": True, "triangles": n}
+    report: dict[str, Any] = {"format": "stl", "binary": True, "triangles": n}
     header = buf[:80].tobytes().split(b"\0", 1)[0].decode("latin-1").strip()
     if header:
         report["header"] = header
     if need < len(buf):
         report["trailing_bytes"] = len(buf) - need
-    face_attributes = {}
+    face_attributes: dict[str, NDArray[Any]] = {}
     attribute = records["attribute"]
     if attribute.any():
         face_attributes["stl_attribute"] = attribute.astype(np.uint16)
     return vertices, triangles, face_attributes, report
 
 
-def _read_ascii(path, buf):
+def _read_ascii(path: str | os.PathLike[str], buf: NDArray[np.uint8]) -> _Parts:
     info = np.zeros(6, dtype=np.int64)
     empty2 = np.zeros((0, 3))
     empty_i = np.zeros(0, dtype=np.int32)
@@ -247,16 +256,16 @@ def _read_ascii(path, buf):
     if info[2]:
         _numbers.apply_fallbacks(buf, fallbacks[: int(info[2])], corners.reshape(-1), path)
     vertices, triangles = weld(corners)
-    names = []
+    names: list[str] = []
     for offset in solid_lines:
         line = buf[offset : offset + 300].tobytes().split(b"\n", 1)[0]
         names.append(line[5:].strip().decode("latin-1"))
-    report = {"format": "stl", "binary": False, "triangles": facets, "solids": solids, "solid_names": names}
-    face_attributes = {"solid": solid_of_face} if solids > 1 else {}
+    report: dict[str, Any] = {"format": "stl", "binary": False, "triangles": facets, "solids": solids, "solid_names": names}
+    face_attributes: dict[str, NDArray[Any]] = {"solid": solid_of_face} if solids > 1 else {}
     return vertices, triangles, face_attributes, report
 
 
-def _raise_ascii(path, buf, info):
+def _raise_ascii(path: str | os.PathLike[str], buf: NDArray[np.uint8], info: NDArray[np.int64]) -> NoReturn:
     code, at, value = int(info[3]), int(info[4]), int(info[5])
     token = _files.token_at(buf, at)
     messages = {
@@ -272,7 +281,8 @@ def _raise_ascii(path, buf, info):
     raise MeshIOError(path, message, line=_files.line_of(buf, at))
 
 
-def read_stl(path, buf: np.ndarray | None = None):
+def read_stl(path: str | os.PathLike[str],
+             buf: NDArray[np.uint8] | None = None) -> tuple[Mesh, dict[str, Any]]:
     """Read an STL file (binary or ASCII): ``(Mesh, report)``."""
     if buf is None:
         buf = _files.read_file(path)
@@ -299,7 +309,7 @@ def read_stl(path, buf: np.ndarray | None = None):
     return mesh, report
 
 
-def _triangles(mesh, path):
+def _triangles(mesh: Mesh, path: str | os.PathLike[str]) -> NDArray[np.int32]:
     if mesh.n_faces and not mesh.is_triangle_mesh:
         raise MeshIOError(
             path,
@@ -310,7 +320,7 @@ def _triangles(mesh, path):
     return mesh.faces.reshape(-1, 3)
 
 
-def write_stl(mesh, path, *, binary: bool = True) -> None:
+def write_stl(mesh: Mesh, path: str | os.PathLike[str], *, binary: bool = True) -> None:
     """Write a triangle mesh as binary STL (float32, the default) or ASCII STL (exact text).
 
     Polygon meshes raise :class:`MeshIOError` (triangulate first).  ASCII output writes one
