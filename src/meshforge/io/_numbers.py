@@ -26,10 +26,14 @@ parsing at a gigabyte per second", Software: Practice and Experience 51(8), 2021
 from __future__ import annotations
 
 import math
+import os
 import re
+from collections.abc import Sequence
 from fractions import Fraction
+from typing import Any, NoReturn
 
 import numpy as np
+from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from .._kernels import two_product
 from .._numba import kernel
@@ -116,7 +120,7 @@ INTERNAL = 9  # count and fill passes disagree (a bug): reported instead of writ
 
 
 @kernel(inner=True)
-def _mul128(a, b):
+def _mul128(a: np.uint64, b: np.uint64) -> tuple[np.uint64, np.uint64]:
     a_lo = a & _M32
     a_hi = a >> _U32
     b_lo = b & _M32
@@ -132,7 +136,7 @@ def _mul128(a, b):
 
 
 @kernel(inner=True)
-def _leading_zeros(w):
+def _leading_zeros(w: np.uint64) -> int:
     n = 0
     for bits in (32, 16, 8, 4, 2, 1):
         shift = np.uint64(64 - bits)
@@ -143,7 +147,7 @@ def _leading_zeros(w):
 
 
 @kernel(inner=True)
-def decimal_to_double(w, q):
+def decimal_to_double(w: np.uint64, q: int) -> tuple[float, bool]:
     """The double nearest to ``w * 10**q`` (w: uint64, q: int64) and whether it is certain."""
     if w == _U0 or q < -342:
         return 0.0, True
@@ -188,7 +192,7 @@ def decimal_to_double(w, q):
 
 
 @kernel(inner=True)
-def parse_float(buf, i, n):
+def parse_float(buf: NDArray[np.uint8], i: int, n: int) -> tuple[float, int, int]:
     """Parse ``[+-]digits[.digits][(e|E)[+-]digits]`` at ``buf[i]``.
 
     Returns ``(value, end, status)`` with status ``OK``, ``NOT_A_NUMBER`` (nothing numeric at
@@ -258,7 +262,7 @@ def parse_float(buf, i, n):
 
 
 @kernel(inner=True)
-def parse_int(buf, i, n):
+def parse_int(buf: NDArray[np.uint8], i: int, n: int) -> tuple[int, int, bool]:
     """Parse ``[+-]digits`` at ``buf[i]``: ``(value, end, ok)``; at most 18 digits."""
     neg = False
     if i < n and (buf[i] == 45 or buf[i] == 43):
@@ -275,7 +279,7 @@ def parse_int(buf, i, n):
 
 
 @kernel(inner=True)
-def _write_uint(out, pos, value):
+def _write_uint(out: NDArray[np.uint8], pos: int, value: int) -> int:
     """Decimal digits of ``value >= 0`` at ``out[pos:]``; returns the new position."""
     if value == 0:
         out[pos] = 48
@@ -295,15 +299,17 @@ def _write_uint(out, pos, value):
 
 
 @kernel(inner=True)
-def write_int(out, pos, value):
+def write_int(out: NDArray[np.uint8], pos: int, value: int) -> int:
     if value < 0:
         out[pos] = 45
-        return _write_uint(out, pos + 1, -value)
-    return _write_uint(out, pos, value)
+        end: int = _write_uint(out, pos + 1, -value)
+        return end
+    end = _write_uint(out, pos, value)
+    return end
 
 
 @kernel(inner=True)
-def format_float(out, pos, x):
+def format_float(out: NDArray[np.uint8], pos: int, x: float) -> int:
     """Write ``x`` as a decimal that parses back to exactly ``x``; new position or -1."""
     if x != x or x == np.inf or x == -np.inf:
         return -1
@@ -379,7 +385,7 @@ def format_float(out, pos, x):
             for _ in range(-e10 - 1):
                 out[pos] = 48
                 pos += 1
-            end = _write_uint(out, pos, best)
+            end: int = _write_uint(out, pos, best)
             return end
         end = _write_uint(out, pos, best)
         if ndigits <= e10 + 1:  # integer: pad zeros
@@ -414,19 +420,21 @@ def format_float(out, pos, x):
     if e10 < 10:
         out[end] = 48
         end += 1
-    return _write_uint(out, end, e10)
+    written: int = _write_uint(out, end, e10)
+    return written
 
 
 # ----------------------------------------------------------------------------------- tokenizer
 
 
 @kernel(inner=True)
-def _is_space(c):
+def _is_space(c: int) -> bool:
     return c == 32 or c == 9 or c == 11 or c == 12
 
 
 @kernel
-def tokenize_lines(buf, start, max_lines, comment, fill, values, line_first, line_offset, fallbacks, info):
+def tokenize_lines(buf: NDArray[np.uint8], start: int, max_lines: int, comment: int, fill: bool, values: NDArray[np.float64],
+                   line_first: NDArray[np.int64], line_offset: NDArray[np.int64], fallbacks: NDArray[np.int64], info: NDArray[np.int64]) -> None:
     """Numbers of the non-empty lines of ``buf[start:]`` (at most ``max_lines`` lines).
 
     Count pass (``fill == 0``): ``info = [lines, numbers, end, 0, 0, 0]``.  Fill pass: writes
@@ -504,7 +512,7 @@ def tokenize_lines(buf, start, max_lines, comment, fill, values, line_first, lin
 
 
 @kernel
-def write_float_rows(out, pos, texts, text_starts, rows):
+def write_float_rows(out: NDArray[np.uint8], pos: int, texts: NDArray[np.uint8], text_starts: NDArray[np.int64], rows: NDArray[np.float64]) -> int:
     """Rows of numbers, space separated, each wrapped in a prefix and a suffix text.
 
     ``texts[text_starts[2j]:text_starts[2j+1]]`` is the prefix and the next slice the suffix of
@@ -531,7 +539,8 @@ def write_float_rows(out, pos, texts, text_starts, rows):
 
 
 @kernel
-def write_index_rows(out, pos, prefix, indices, offsets, uv_indices, normal_indices, base, count_first, tail):
+def write_index_rows(out: NDArray[np.uint8], pos: int, prefix: NDArray[np.uint8], indices: NDArray[np.int32], offsets: NDArray[np.int32], uv_indices: NDArray[np.int32],
+                     normal_indices: NDArray[np.int32], base: int, count_first: bool, tail: NDArray[np.float64]) -> int:
     """One line per face: ``prefix`` [degree] then the corners, then the ``tail[f]`` numbers.
 
     Corners are ``v`` or OBJ's ``v/vt``, ``v//vn``, ``v/vt/vn`` when ``uv_indices`` /
@@ -582,9 +591,9 @@ def text_bytes(n_rows: int, prefix: bytes, n_floats: int = 0, n_ints: int = 0) -
     return np.empty(size, dtype=np.uint8)
 
 
-def kernel_array(values, dtype) -> np.ndarray:
+def kernel_array(values: ArrayLike, dtype: DTypeLike) -> NDArray[Any]:
     """C-contiguous, writable array of ``dtype``: kernels always see one array type (one compile)."""
-    array = np.ascontiguousarray(values, dtype=dtype)
+    array: NDArray[Any] = np.ascontiguousarray(values, dtype=dtype)
     return array if array.flags.writeable else array.copy()
 
 
@@ -613,7 +622,8 @@ def float_rows_bytes(prefix: bytes, rows: np.ndarray, *, cycle: list[tuple[bytes
             p, s = cycle[r % len(cycle)]
             parts.append(p + " ".join(repr(float(v)) for v in row).encode("ascii") + s)
         return b"".join(parts)
-    return memoryview(out[:end])
+    # numpy's stubs declare ndarray.__buffer__ only on Python >= 3.12
+    return memoryview(out[:end])  # type: ignore[arg-type, unused-ignore]
 
 
 _EMPTY_INT = np.zeros(0, dtype=np.int32)
@@ -650,10 +660,12 @@ def index_rows_bytes(
             parts += [repr(float(t)) for t in tail[f]]
             lines.append(prefix.decode("ascii") + " ".join(parts) + "\n")
         return "".join(lines).encode("ascii")
-    return memoryview(out[:end])
+    # numpy's stubs declare ndarray.__buffer__ only on Python >= 3.12
+    return memoryview(out[:end])  # type: ignore[arg-type, unused-ignore]
 
 
-def apply_fallbacks(buf: np.ndarray, fallbacks: np.ndarray, targets, path) -> None:
+def apply_fallbacks(buf: NDArray[np.uint8], fallbacks: NDArray[np.int64],
+                    targets: NDArray[Any] | Sequence[NDArray[Any]], path: str | os.PathLike[str]) -> None:
     """Parse the tokens the kernel left undecided with ``float()``.
 
     ``fallbacks`` rows are ``(byte offset, index[, target])``; ``targets`` is one flat array
@@ -664,7 +676,7 @@ def apply_fallbacks(buf: np.ndarray, fallbacks: np.ndarray, targets, path) -> No
         target = targets if isinstance(targets, np.ndarray) else targets[int(row[2])]
         match = re.match(rb"[+-]?[0-9.]+(?:[eE][+-]?[0-9]+)?", bytes(buf[offset : offset + 2000]))
         try:
-            value = float(match.group(0))
+            value = float(match.group(0))  # type: ignore[union-attr]  # no match: AttributeError, caught below
         except (AttributeError, ValueError):
             raise MeshIOError(path, "expected a number", line=line_of(buf, offset)) from None
         if not math.isfinite(value):
@@ -672,7 +684,7 @@ def apply_fallbacks(buf: np.ndarray, fallbacks: np.ndarray, targets, path) -> No
         target[index] = value
 
 
-def raise_tokenizer_error(path, buf: np.ndarray, info: np.ndarray) -> None:
+def raise_tokenizer_error(path: str | os.PathLike[str], buf: NDArray[np.uint8], info: NDArray[np.int64]) -> NoReturn:
     """The MeshIOError for a failed :func:`tokenize_lines` (``info[4]`` status, ``info[5]`` offset)."""
     status, at = int(info[4]), int(info[5])
     if status == INTERNAL:
