@@ -9,11 +9,15 @@ when every vertex always uses the same ``vt`` (``vn``) index, otherwise corner a
 
 from __future__ import annotations
 
+import os
+from typing import Any, NoReturn
+
 import numpy as np
 from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..errors import MeshIOError
+from ..mesh import Mesh
 from . import _files, _numbers
 from ._numbers import FALLBACK, OK, OUT_OF_RANGE, parse_float, parse_int
 
@@ -47,17 +51,17 @@ _KNOWN_STATEMENTS = {
 
 
 @kernel(inner=True)
-def _eol(c):
+def _eol(c: int) -> bool:
     return c == 10 or c == 13
 
 
 @kernel(inner=True)
-def _blank(c):
+def _blank(c: int) -> bool:
     return c == 32 or c == 9 or c == 11 or c == 12
 
 
 @kernel(inner=True)
-def _skip_blanks(buf, i, n):
+def _skip_blanks(buf: NDArray[np.uint8], i: int, n: int) -> int:
     """Skip spaces, tabs and backslash line continuations."""
     while i < n:
         c = buf[i]
@@ -73,7 +77,7 @@ def _skip_blanks(buf, i, n):
 
 
 @kernel(inner=True)
-def _resolve(index, defined, total, kind, at, info):
+def _resolve(index: int, defined: int, total: int, kind: int, at: int, info: NDArray[np.int64]) -> int:
     """0-based index of a 1-based/negative OBJ reference; -1 (and the error in info) if invalid."""
     if index > 0:
         if index > total:
@@ -180,7 +184,7 @@ def _obj_scan(buf: NDArray[np.uint8], fill: bool, totals: NDArray[np.int64], v_o
                             status = 1
                     if status == FALLBACK:
                         target = -1
-                        index = 0
+                        index: int | np.int64 = 0
                         if kind == 0 and k < 3:
                             target = 0
                             index = nv * 3 + k
@@ -331,7 +335,7 @@ _KIND_NAMES = ("vertex", "texture coordinate", "normal")
 _KIND_PLURAL = ("vertices", "texture coordinates", "normals")
 
 
-def _raise(path, buf, info):
+def _raise(path: str | os.PathLike[str], buf: NDArray[np.uint8], info: NDArray[np.int64]) -> NoReturn:
     code, at = int(info[_ERR]), int(info[_ERR_AT])
     a, b, kind = int(info[_ERR_A]), int(info[_ERR_B]), int(info[_ERR_C])
     token = _files.token_at(buf, at)
@@ -383,7 +387,8 @@ def _keywords(buf: np.ndarray, offsets: np.ndarray) -> dict[str, int]:
     return dict(sorted(result.items(), key=lambda kv: -kv[1]))
 
 
-def _per_vertex(indices: np.ndarray, attribute_indices: np.ndarray, values: np.ndarray, n_vertices: int):
+def _per_vertex(indices: NDArray[np.int32], attribute_indices: NDArray[np.int32], values: NDArray[np.float64],
+                n_vertices: int) -> NDArray[np.float64] | None:
     """Vertex attribute when each vertex always uses one attribute row, else ``None``."""
     if len(values) == n_vertices and np.array_equal(indices, attribute_indices):
         return values.copy()
@@ -397,7 +402,8 @@ def _per_vertex(indices: np.ndarray, attribute_indices: np.ndarray, values: np.n
     return result
 
 
-def read_obj(path, buf: np.ndarray | None = None):
+def read_obj(path: str | os.PathLike[str],
+             buf: NDArray[np.uint8] | None = None) -> tuple[Mesh, dict[str, Any]]:
     """Read an OBJ file: ``(Mesh, report)``."""
     if buf is None:
         buf = _files.read_file(path)
@@ -441,7 +447,7 @@ def read_obj(path, buf: np.ndarray | None = None):
         _numbers.apply_fallbacks(buf, fallbacks[:n_fallback], targets, path)
 
     kinds = _keywords(buf, ignored)
-    report = {
+    report: dict[str, Any] = {
         "format": "obj",
         "binary": False,
         "vertices": nv,
@@ -459,7 +465,8 @@ def read_obj(path, buf: np.ndarray | None = None):
                 f"not an OBJ file: no 'v' or 'f' statements, and it starts with {_files.token_at(buf, first)}",
                 line=_files.line_of(buf, first),
             )
-    vertex_attributes, corner_attributes = {}, {}
+    vertex_attributes: dict[str, NDArray[Any]] = {}
+    corner_attributes: dict[str, NDArray[Any]] = {}
     if keep_color:
         vertex_attributes["color"] = colors
     elif n_color:
@@ -518,7 +525,7 @@ def _colors_as_float(colors: np.ndarray) -> np.ndarray:
     return colors[:, :3].astype(np.float64)
 
 
-def _attribute_references(mesh, name: str, width: int):
+def _attribute_references(mesh: Mesh, name: str, width: int) -> tuple[NDArray[np.float64], NDArray[np.int32]] | tuple[None, None]:
     """(rows to write, per-corner 0-based references) for attribute ``name``, or (None, None)."""
     if name in mesh.corner_attributes:
         values = _files.as_rows(np.asarray(mesh.corner_attributes[name], dtype=np.float64), mesh.n_corners)
@@ -529,7 +536,7 @@ def _attribute_references(mesh, name: str, width: int):
     return None, None
 
 
-def write_obj(mesh, path) -> None:
+def write_obj(mesh: Mesh, path: str | os.PathLike[str]) -> None:
     """Write ``mesh`` as OBJ: ``v`` (with ``r g b`` from a ``"color"`` vertex attribute), ``vt`` and
     ``vn`` from ``"uv"`` / ``"normal"`` (per vertex, or deduplicated per corner), then ``f``.
 
