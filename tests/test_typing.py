@@ -22,7 +22,6 @@ PENDING = (
     "decimation/",
     "deformation/",
     "geometry/spatial/",
-    "io/",
     "__init__.py",
     "_lazy.py",
     "_numba.py",

@@ -16,10 +16,14 @@ skipped and reported.
 
 from __future__ import annotations
 
+import os
 import re
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..errors import InvalidMeshError, MeshIOError, ParameterError
@@ -39,6 +43,10 @@ _ENCODINGS = {"ascii": None, "binary_little_endian": "<", "binary_big_endian": "
 _UV_NAMES = (("s", "t"), ("u", "v"), ("texture_u", "texture_v"), ("texture_s", "texture_t"))
 _COLOR_NAMES = (("red", "green", "blue", "alpha"), ("diffuse_red", "diffuse_green", "diffuse_blue", "diffuse_alpha"))
 _FACE_LISTS = ("vertex_indices", "vertex_index")
+
+Array = NDArray[Any]
+#: The keyword arguments of :class:`MeshIOError` that locate record ``r`` (``line=`` or ``offset=``).
+Where = Callable[[int], dict[str, int]]
 
 
 @dataclass
@@ -63,41 +71,47 @@ class Element:
 class ListData:
     """A list property of all records: per-record counts and the items, flat or as (N, k) rows."""
 
-    def __init__(self, values: np.ndarray | None, counts: np.ndarray | None, rows: np.ndarray | None = None):
+    def __init__(self, values: Array | None, counts: NDArray[np.int64] | None, rows: Array | None = None) -> None:
         self._values = values
         self._counts = counts
         self._rows = rows  # (N, k) view when every record has k items
 
     @property
-    def values(self) -> np.ndarray:
+    def values(self) -> Array:
         if self._values is None:
-            self._values = np.ascontiguousarray(self._rows).reshape(-1)
+            self._values = np.ascontiguousarray(self._rows).reshape(-1)  # rows is set when values is not
         return self._values
 
     @property
-    def counts(self) -> np.ndarray:
-        if self._counts is None:
-            self._counts = np.full(len(self._rows), self._rows.shape[1], dtype=np.int64)
+    def counts(self) -> NDArray[np.int64]:
+        if self._counts is None:  # then rows is set
+            self._counts = np.full(len(self._rows), self._rows.shape[1], dtype=np.int64)  # type: ignore[arg-type, union-attr]
         return self._counts
 
     def uniform(self) -> int | None:
         if self._rows is not None:
-            return self._rows.shape[1]
-        if len(self._counts) == 0:
+            width: int = self._rows.shape[1]
+            return width
+        counts = self.counts  # set when rows is not
+        if len(counts) == 0:
             return 0
-        k = int(self._counts[0])
-        return k if np.all(self._counts == k) else None
+        k = int(counts[0])
+        return k if np.all(counts == k) else None
 
-    def rows(self) -> np.ndarray:
-        if self._rows is None:
-            self._rows = self.values.reshape(len(self.counts), self.uniform())
+    def rows(self) -> Array:
+        if self._rows is None:  # callers ask only when uniform() is an int
+            self._rows = self.values.reshape(len(self.counts), self.uniform())  # type: ignore[arg-type]
         return self._rows
+
+
+#: The decoded properties of one element by name: arrays for scalars, :class:`ListData` for lists.
+Columns = dict[str, Array | ListData]
 
 
 # ----------------------------------------------------------------------------------- header
 
 
-def _parse_header(path, buf: np.ndarray):
+def _parse_header(path: str | os.PathLike[str], buf: NDArray[np.uint8]) -> tuple[str, list[Element], list[str], int]:
     head = buf[: 1 << 16].tobytes()
     if not head.startswith(b"ply"):
         raise MeshIOError(path, "not a PLY file: it does not start with 'ply'", line=1)
@@ -110,7 +124,7 @@ def _parse_header(path, buf: np.ndarray):
     newline = head.find(b"\n", end)
     data_start = len(head) if newline < 0 else newline + 1
     text = head[:end].decode("latin-1")
-    encoding = None
+    encoding: str | None = None
     elements: list[Element] = []
     comments: list[str] = []
     for number, raw in enumerate(text.split("\n")[1:], start=2):
@@ -162,8 +176,8 @@ def _parse_header(path, buf: np.ndarray):
 
 
 @kernel(inner=True)
-def _read_uint(buf, pos, size, big):
-    value = 0
+def _read_uint(buf: NDArray[np.uint8], pos: int, size: int, big: bool) -> int | np.int64:
+    value: int | np.int64 = 0
     if big:
         for b in range(size):
             value = (value << 8) | np.int64(buf[pos + b])
@@ -174,7 +188,9 @@ def _read_uint(buf, pos, size, big):
 
 
 @kernel
-def _scan_records(buf, pos, n_records, kinds, sizes, item_sizes, signed, big, starts, info):
+def _scan_records(buf: NDArray[np.uint8], pos: np.int64, n_records: np.int64, kinds: NDArray[np.int64],
+                  sizes: NDArray[np.int64], item_sizes: NDArray[np.int64], signed: NDArray[np.bool_], big: bool,
+                  starts: NDArray[np.int64], info: NDArray[np.int64]) -> None:
     """Start offset of every record of a binary element with list properties.
 
     ``kinds[p]`` 0 scalar / 1 list, ``sizes[p]`` scalar or count size, ``item_sizes[p]`` list item
@@ -227,7 +243,8 @@ def _list_extent(element: Element, endian: str) -> int:
     return sum(np.dtype(p.count_dtype if p.is_list else p.dtype).itemsize for p in element.properties)
 
 
-def _read_binary_element(path, buf, pos, element: Element, endian: str):
+def _read_binary_element(path: str | os.PathLike[str], buf: NDArray[np.uint8], pos: int, element: Element,
+                         endian: str) -> tuple[Columns, Callable[[int], int], int]:
     """Decode one binary element at ``pos``: (columns, record_offsets_fn, new pos)."""
     n = element.count
     remaining = len(buf) - pos
@@ -243,7 +260,7 @@ def _read_binary_element(path, buf, pos, element: Element, endian: str):
                 offset=pos,
             )
         records = np.frombuffer(buf, dtype=dtype, count=n, offset=pos) if n else np.zeros(0, dtype)
-        columns = {p.name: _native(records[f"p{i}"]) for i, p in enumerate(props)}
+        columns: Columns = {p.name: _native(records[f"p{i}"]) for i, p in enumerate(props)}
         return columns, (lambda r, pos=pos, size=dtype.itemsize: pos + r * size), pos + need
     minimum = _list_extent(element, endian)
     if n * minimum > remaining:
@@ -260,22 +277,24 @@ def _read_binary_element(path, buf, pos, element: Element, endian: str):
         }
         return columns, (lambda r: pos), pos
     # Fast path: every record has the counts of the first one -> one structured view.
-    fields, cursor, first_counts = [], pos, []
+    fields: list[tuple[str, str] | tuple[str, str, tuple[int]]]
+    first_counts: list[int]
+    fields, first_end, first_counts = [], pos, []
     for i, p in enumerate(props):
         if p.is_list:
             size = np.dtype(p.count_dtype).itemsize
-            if cursor + size > len(buf):
+            if first_end + size > len(buf):
                 break
-            k = int(np.frombuffer(buf, endian + p.count_dtype, 1, cursor)[0])
-            if k < 0 or cursor + size + k * np.dtype(p.dtype).itemsize > len(buf):
+            k = int(np.frombuffer(buf, endian + p.count_dtype, 1, first_end)[0])  # type: ignore[operator]  # a list: count_dtype is set
+            if k < 0 or first_end + size + k * np.dtype(p.dtype).itemsize > len(buf):
                 break
             first_counts.append(k)
-            fields.append((f"c{i}", endian + p.count_dtype))
+            fields.append((f"c{i}", endian + p.count_dtype))  # type: ignore[operator]  # as above
             fields.append((f"p{i}", endian + p.dtype, (k,)))
-            cursor += size + k * np.dtype(p.dtype).itemsize
+            first_end += size + k * np.dtype(p.dtype).itemsize
         else:
             fields.append((f"p{i}", endian + p.dtype))
-            cursor += np.dtype(p.dtype).itemsize
+            first_end += np.dtype(p.dtype).itemsize
     else:
         dtype = np.dtype(fields)
         need = n * dtype.itemsize
@@ -312,7 +331,7 @@ def _read_binary_element(path, buf, pos, element: Element, endian: str):
     columns = {}
     for p in props:
         if p.is_list:
-            counts = _gather(buf, cursor, np.dtype(endian + p.count_dtype)).astype(np.int64)
+            counts = _gather(buf, cursor, np.dtype(endian + p.count_dtype)).astype(np.int64)  # type: ignore[operator]  # a list
             cursor += np.dtype(p.count_dtype).itemsize
             item = np.dtype(endian + p.dtype)
             total = int(counts.sum())
@@ -331,7 +350,7 @@ def _read_binary_element(path, buf, pos, element: Element, endian: str):
 # ----------------------------------------------------------------------------------- ascii
 
 
-def _typed(path, values: np.ndarray, code: str, where) -> np.ndarray:
+def _typed(path: str | os.PathLike[str], values: NDArray[np.float64], code: str, where: Where) -> Array:
     dtype = np.dtype(code)
     if dtype.kind == "f":
         return values.astype(dtype)
@@ -344,7 +363,8 @@ def _typed(path, values: np.ndarray, code: str, where) -> np.ndarray:
     return values.astype(dtype)
 
 
-def _read_ascii_elements(path, buf, start, elements: list[Element]):
+def _read_ascii_elements(path: str | os.PathLike[str], buf: NDArray[np.uint8], start: int,
+                         elements: list[Element]) -> list[tuple[Columns, Where]]:
     total_lines = sum(e.count for e in elements)
     minimum = sum(e.count * max(1, 2 * len(e.properties) - 1) for e in elements)
     if minimum > len(buf) - start + 1:
@@ -379,7 +399,7 @@ def _read_ascii_elements(path, buf, start, elements: list[Element]):
         raise MeshIOError(
             path, f"the file ends after {lines} records but the header declares {total_lines}", line=_files.line_of(buf, max(len(buf) - 1, 0))
         )
-    decoded = []
+    decoded: list[tuple[Columns, Where]] = []
     l0 = 0
     for element in elements:
         n = element.count
@@ -387,18 +407,18 @@ def _read_ascii_elements(path, buf, start, elements: list[Element]):
         rec_end = line_first[l0 + 1 : l0 + n + 1]
         offsets = line_offset[l0 : l0 + n]
 
-        def where(r, offsets=offsets):
+        def where(r: int, offsets: NDArray[np.int64] = offsets) -> dict[str, int]:
             return {"line": _files.line_of(buf, int(offsets[r]))}
 
         cursor = rec_start.copy()
-        columns = {}
+        columns: Columns = {}
         for p in element.properties:
             short = cursor >= rec_end
             if short.any():
                 r = int(np.flatnonzero(short)[0])
                 raise MeshIOError(path, f"{element.name} record {r} has too few numbers (property {p.name!r} missing)", **where(r))
             if p.is_list:
-                counts = _typed(path, values[cursor], p.count_dtype, where).astype(np.int64)
+                counts = _typed(path, values[cursor], p.count_dtype, where).astype(np.int64)  # type: ignore[arg-type]  # a list
                 over = cursor + 1 + counts > rec_end
                 if over.any() or (counts < 0).any():
                     r = int(np.flatnonzero(over | (counts < 0))[0])
@@ -453,7 +473,7 @@ def _decode_strips(strips: ListData) -> tuple[np.ndarray, int]:
     return tris[good], int((~good).sum())
 
 
-def _group(columns: dict, used: set, candidates) -> np.ndarray | None:
+def _group(columns: Columns, used: set[str], candidates: Iterable[Sequence[str]]) -> Array | None:
     """Stack the first complete group of scalar properties (e.g. red green blue [alpha])."""
     for names in candidates:
         required = names[:3] if len(names) >= 3 else names
@@ -463,14 +483,15 @@ def _group(columns: dict, used: set, candidates) -> np.ndarray | None:
             name for name in names[len(required) :] if name in columns and not isinstance(columns[name], ListData)
         ]
         used.update(chosen)
-        arrays = [columns[name] for name in chosen]
+        arrays: list[Array] = [columns[name] for name in chosen]  # type: ignore[misc]  # scalar properties (checked above)
         dtype = np.result_type(*arrays)
         return np.stack([a.astype(dtype) for a in arrays], axis=1)
     return None
 
 
-def _other_attributes(columns: dict, used: set, n: int, report_skips: list, element: str) -> dict:
-    attributes = {}
+def _other_attributes(columns: Columns, used: set[str], n: int, report_skips: list[str],
+                      element: str) -> dict[str, Array]:
+    attributes: dict[str, Array] = {}
     for name, data in columns.items():
         if name in used:
             continue
@@ -485,12 +506,14 @@ def _other_attributes(columns: dict, used: set, n: int, report_skips: list, elem
     return attributes
 
 
-def read_ply(path, buf: np.ndarray | None = None):
+def read_ply(path: str | os.PathLike[str], buf: NDArray[np.uint8] | None = None) -> tuple[Mesh, dict[str, Any]]:
     """Read a PLY file: ``(Mesh, report)``."""
     if buf is None:
         buf = _files.read_file(path)
     encoding, elements, comments, data_start = _parse_header(path, buf)
     endian = _ENCODINGS[encoding]
+    end: int | None
+    decoded: list[tuple[Columns, Where]]
     if endian is None:
         decoded = _read_ascii_elements(path, buf, data_start, elements)
         end = None
@@ -499,9 +522,13 @@ def read_ply(path, buf: np.ndarray | None = None):
         pos = data_start
         for element in elements:
             columns, locate, pos = _read_binary_element(path, buf, pos, element, endian)
-            decoded.append((columns, lambda r, locate=locate: {"offset": locate(r)}))
+
+            def by_offset(r: int, locate: Callable[[int], int] = locate) -> dict[str, int]:
+                return {"offset": locate(r)}
+
+            decoded.append((columns, by_offset))
         end = pos
-    report = {
+    report: dict[str, Any] = {
         "format": "ply",
         "binary": endian is not None,
         "encoding": encoding,
@@ -511,8 +538,9 @@ def read_ply(path, buf: np.ndarray | None = None):
         report["comments"] = comments
     if end is not None and end < len(buf):
         report["trailing_bytes"] = len(buf) - end
-    by_name = {}
-    skipped = {}
+    by_name: dict[str, tuple[Element, Columns, Where]] = {}
+    where: Where | None  # a face element's locator; None for decoded triangle strips (below)
+    skipped: dict[str, int] = {}
     for element, (columns, where) in zip(elements, decoded):
         if element.name in ("vertex", "face", "tristrips") and element.name not in by_name:
             by_name[element.name] = (element, columns, where)
@@ -528,9 +556,9 @@ def read_ply(path, buf: np.ndarray | None = None):
     if missing:
         raise MeshIOError(path, f"element 'vertex' lacks propert{'y' if len(missing) == 1 else 'ies'} {', '.join(missing)}", line=v_element.line)
     n_vertices = v_element.count
-    vertices = _stack_view([v_columns[c] for c in "xyz"])
+    vertices = _stack_view([v_columns[c] for c in "xyz"])  # type: ignore[misc]  # scalar properties (checked above)
     used = {"x", "y", "z"}
-    vertex_attributes = {}
+    vertex_attributes: dict[str, Array] = {}
     normal = _group(v_columns, used, (("nx", "ny", "nz"),))
     if normal is not None:
         vertex_attributes["normal"] = normal
@@ -543,14 +571,15 @@ def read_ply(path, buf: np.ndarray | None = None):
     for name, values in _other_attributes(v_columns, used, n_vertices, dropped, "vertex").items():
         vertex_attributes.setdefault(name, values)
 
-    face_lists: list[tuple[ListData, object]] = []  # (vertex lists, locate) of face and strip elements
-    face_attributes, corner_attributes = {}, {}
+    face_lists: list[tuple[ListData, Where | None]] = []  # (vertex lists, locate) of face and strip elements
+    face_attributes: dict[str, Array] = {}
+    corner_attributes: dict[str, Array] = {}
     if "face" in by_name:
         f_element, f_columns, f_where = by_name["face"]
         list_name = next((name for name in _FACE_LISTS if isinstance(f_columns.get(name), ListData)), None)
         if list_name is None:
             raise MeshIOError(path, "element 'face' has no list property 'vertex_indices'", line=f_element.line)
-        faces = f_columns[list_name]
+        faces: ListData = f_columns[list_name]  # type: ignore[assignment]  # a ListData (found above)
         face_lists.append((faces, f_where))
         used = {list_name}
         texcoord = f_columns.get("texcoord")
@@ -579,7 +608,7 @@ def read_ply(path, buf: np.ndarray | None = None):
             face_attributes.setdefault(name, values)
     if "tristrips" in by_name:
         s_element, s_columns, s_where = by_name["tristrips"]
-        strips = next((s_columns[name] for name in _FACE_LISTS if isinstance(s_columns.get(name), ListData)), None)
+        strips: ListData | None = next((s_columns[name] for name in _FACE_LISTS if isinstance(s_columns.get(name), ListData)), None)  # type: ignore[assignment]  # a ListData
         if strips is None:
             raise MeshIOError(path, "element 'tristrips' has no list property 'vertex_indices'", line=s_element.line)
         values = strips.values.astype(np.int64)
@@ -601,10 +630,12 @@ def read_ply(path, buf: np.ndarray | None = None):
         face_lists.append((ListData(None, None, rows=tris), None))
     if dropped:
         report["dropped"] = dropped
-    if len(face_lists) == 1 and face_lists[0][0].uniform() is not None and face_lists[0][0].uniform() >= 3:
+    faces_arg: Array | None
+    offsets_arg: Array | None
+    if len(face_lists) == 1 and face_lists[0][0].uniform() is not None and face_lists[0][0].uniform() >= 3:  # type: ignore[operator]  # not None: the same call just before
         faces_arg, offsets_arg = face_lists[0][0].rows(), None  # dense: Mesh makes the one copy
     elif face_lists:
-        counts = np.concatenate([lists.counts for lists, _ in face_lists])
+        counts: NDArray[np.int64] = np.concatenate([lists.counts for lists, _ in face_lists])
         offsets_arg = np.zeros(len(counts) + 1, dtype=np.int64)
         np.cumsum(counts, out=offsets_arg[1:])
         faces_arg = np.concatenate([lists.values.astype(np.int64, copy=False) for lists, _ in face_lists])
@@ -631,7 +662,7 @@ def read_ply(path, buf: np.ndarray | None = None):
     return mesh, report
 
 
-def _stack_view(columns: list[np.ndarray]) -> np.ndarray:
+def _stack_view(columns: list[Array]) -> Array:
     """(N, 3) array of three columns: a strided view when they sit side by side in one record."""
     first = columns[0]
     n = len(first)
@@ -650,7 +681,7 @@ def _stack_view(columns: list[np.ndarray]) -> np.ndarray:
     return np.stack([c.astype(np.float64) for c in columns], axis=1)
 
 
-def _diagnose_faces(path, lists: ListData, n_vertices: int, where) -> None:
+def _diagnose_faces(path: str | os.PathLike[str], lists: ListData, n_vertices: int, where: Where) -> None:
     """Raise a located MeshIOError for the first bad face of ``lists`` (if there is one)."""
     counts = lists.counts
     short = counts < 3
@@ -671,14 +702,20 @@ def _diagnose_faces(path, lists: ListData, n_vertices: int, where) -> None:
 
 # ----------------------------------------------------------------------------------- writing
 
-_GROUPS = {
+_GROUPS: dict[str, dict[int, tuple[str, ...]]] = {
     "normal": {3: ("nx", "ny", "nz")},
     "color": {3: ("red", "green", "blue"), 4: ("red", "green", "blue", "alpha")},
 }
+#: A property to write: (name, dtype, values (n,) or (n, k), whether it is a list).
+_Column = tuple[str, np.dtype[Any], Array, bool]
+#: A corner attribute to write as a face list: (property name, dtype, (corners, k) values).
+_CornerList = tuple[str, np.dtype[Any], Array]
+#: One field of binary records: (dtype, values (n,) or (n, k), per-record counts of a ragged list or None).
+_Part = tuple[np.dtype[Any], Array, NDArray[np.int64] | None]
 _PLY_NAMES = {"i1": "char", "u1": "uchar", "i2": "short", "u2": "ushort", "i4": "int", "u4": "uint", "f4": "float", "f8": "double"}
 
 
-def _ply_dtype(path, name: str, values: np.ndarray) -> np.dtype:
+def _ply_dtype(path: str | os.PathLike[str], name: str, values: Array) -> np.dtype[Any]:
     """The PLY-representable dtype for an attribute (ints narrowed when they fit)."""
     dtype = values.dtype
     if dtype.kind == "b":
@@ -697,14 +734,15 @@ def _ply_dtype(path, name: str, values: np.ndarray) -> np.dtype:
     raise MeshIOError(path, f"attribute {name!r} has dtype {dtype}, which PLY cannot store")
 
 
-def _check_name(path, name: str) -> None:
+def _check_name(path: str | os.PathLike[str], name: str) -> None:
     if not name or any(c.isspace() for c in name):
         raise MeshIOError(path, f"attribute name {name!r} cannot be a PLY property name (no spaces allowed)")
 
 
-def _columns_for(path, attributes: dict, n: int, names: dict) -> list:
+def _columns_for(path: str | os.PathLike[str], attributes: Mapping[str, Array], n: int,
+                 names: Mapping[str, Mapping[int, tuple[str, ...]]]) -> list[_Column]:
     """[(property name, dtype, values (n,) or (n, k) -> list)] for an element's attributes."""
-    columns = []
+    columns: list[_Column] = []
     for name, values in attributes.items():
         values = np.asarray(values)
         dtype = _ply_dtype(path, name, values)
@@ -724,10 +762,10 @@ def _columns_for(path, attributes: dict, n: int, names: dict) -> list:
     return columns
 
 
-def _pack_records(n: int, parts: list, endian: str):
+def _pack_records(n: int, parts: list[_Part], endian: Literal["<", ">"]) -> NDArray[np.uint8] | bytes:
     """Binary records from parts ``(dtype, values (n,) | (n, k), counts or None)``."""
     if all(counts is None for _, _, counts in parts):
-        fields = []
+        fields: list[tuple[str, str, tuple[int, ...]]] = []
         for i, (dtype, values, _) in enumerate(parts):
             shape = () if values.ndim == 1 else (values.shape[1],)
             fields.append((f"p{i}", endian + dtype.str[1:], shape))
@@ -737,7 +775,7 @@ def _pack_records(n: int, parts: list, endian: str):
         return records.view(np.uint8) if n else b""
     # ragged: scatter each part's bytes at per-record positions
     sizes = np.zeros(n, dtype=np.int64)
-    blobs = []
+    blobs: list[tuple[NDArray[np.uint8], NDArray[np.int64]]] = []
     for dtype, values, counts in parts:
         raw = np.ascontiguousarray(values.astype(dtype.newbyteorder(endian))).view(np.uint8)
         if counts is None:
@@ -758,22 +796,22 @@ def _pack_records(n: int, parts: list, endian: str):
     return out
 
 
-def write_ply(mesh, path, *, binary: bool = True, byteorder: str = "little") -> None:
+def write_ply(mesh: Mesh, path: str | os.PathLike[str], *, binary: bool = True, byteorder: str = "little") -> None:
     """Write ``mesh`` as PLY (binary little endian by default; ``binary=False`` for ASCII,
     ``byteorder="big"`` for big endian).  Positions are doubles; attributes become properties."""
     if byteorder not in ("little", "big"):
         raise ParameterError("byteorder must be 'little' or 'big'")
-    endian = "<" if byteorder == "little" else ">"
+    endian: Literal["<", ">"] = "<" if byteorder == "little" else ">"
     encoding = ("binary_little_endian" if endian == "<" else "binary_big_endian") if binary else "ascii"
     n_v, n_f = mesh.n_vertices, mesh.n_faces
-    v_columns = [("x", np.dtype("f8"), mesh.vertices[:, 0], False), ("y", np.dtype("f8"), mesh.vertices[:, 1], False),
+    v_columns: list[_Column] = [("x", np.dtype("f8"), mesh.vertices[:, 0], False), ("y", np.dtype("f8"), mesh.vertices[:, 1], False),
                  ("z", np.dtype("f8"), mesh.vertices[:, 2], False)]  # fmt: skip
     v_columns += _columns_for(path, dict(mesh.vertex_attributes), n_v, {**_GROUPS, "uv": {2: ("s", "t")}})
     degrees = mesh.face_degrees.astype(np.int64)
     max_degree = int(degrees.max(initial=0))
     count_type = np.dtype("u1") if max_degree <= 255 else np.dtype("i4")
     f_columns = _columns_for(path, dict(mesh.face_attributes), n_f, _GROUPS)
-    corner_lists = []
+    corner_lists: list[_CornerList] = []
     for name, values in mesh.corner_attributes.items():
         values = np.asarray(values)
         dtype = _ply_dtype(path, name, values)
@@ -798,12 +836,12 @@ def write_ply(mesh, path, *, binary: bool = True, byteorder: str = "little") -> 
     with _files.atomic_write(path) as handle:
         handle.write(header_bytes)
         if binary:
-            parts = []
+            parts: list[_Part] = []
             for _, dtype, values, is_list in v_columns:
                 if is_list:
                     parts.append((np.dtype("u1"), np.full(n_v, values.shape[1], dtype=np.uint8), None))
                 parts.append((dtype, values, None))
-            handle.write(_pack_records(n_v, parts, endian))
+            handle.write(_pack_records(n_v, parts, endian))  # type: ignore[arg-type, unused-ignore]  # ndarray.__buffer__: Python >= 3.12 stubs
             if n_f or not n_v:
                 parts = []
                 uniform = mesh.uniform_degree
@@ -821,28 +859,28 @@ def write_ply(mesh, path, *, binary: bool = True, byteorder: str = "little") -> 
                     if is_list:
                         parts.append((np.dtype("u1"), np.full(n_f, values.shape[1], dtype=np.uint8), None))
                     parts.append((dtype, values, None))
-                handle.write(_pack_records(n_f, parts, endian))
+                handle.write(_pack_records(n_f, parts, endian))  # type: ignore[arg-type, unused-ignore]  # as above
         else:
-            matrix = []
+            matrix: list[Array] = []
             for _, dtype, values, is_list in v_columns:
                 if is_list:
                     matrix.append(np.full((n_v, 1), values.shape[1], dtype=np.float64))
                 matrix.append(values.reshape(n_v, -1).astype(np.float64))
             handle.write(_numbers.float_rows_bytes(b"", np.hstack(matrix) if matrix else np.zeros((n_v, 0))))
             if n_f or not n_v:
-                tail = []
+                tail_columns: list[Array] = []
                 for _, dtype, values, is_list in f_columns:
                     if is_list:
-                        tail.append(np.full((n_f, 1), values.shape[1], dtype=np.float64))
-                    tail.append(values.reshape(n_f, -1).astype(np.float64))
-                tail = np.hstack(tail) if tail else None
+                        tail_columns.append(np.full((n_f, 1), values.shape[1], dtype=np.float64))
+                    tail_columns.append(values.reshape(n_f, -1).astype(np.float64))
+                tail = np.hstack(tail_columns) if tail_columns else None
                 if not corner_lists:
                     handle.write(_numbers.index_rows_bytes(b"", mesh.face_indices, mesh.face_offsets, count_first=True, tail=tail))
                 else:
                     handle.write(_ascii_faces_with_corners(mesh, corner_lists, tail))
 
 
-def _ascii_faces_with_corners(mesh, corner_lists, tail) -> bytes:
+def _ascii_faces_with_corners(mesh: Mesh, corner_lists: list[_CornerList], tail: Array | None) -> bytes:
     """ASCII face records with corner lists (exact ``repr`` text; not the fast path)."""
     lines = []
     offsets = mesh.face_offsets
