@@ -58,7 +58,7 @@ __all__ = [
 # ----------------------------------------------------------------------------------- tables
 
 
-def _power_of_five_table() -> tuple[np.ndarray, np.ndarray]:
+def _power_of_five_table() -> tuple[NDArray[np.uint64], NDArray[np.uint64]]:
     """128-bit normalised (truncated, or for 5^-q rounded up) powers of five, q in [-342, 308]."""
     values = []
     for q in range(-342, 0):
@@ -85,7 +85,7 @@ _EXACT_POW10 = np.array([10.0**k for k in range(23)])  # exactly representable
 _DD_MIN = -300
 
 
-def _double_double_powers_of_ten() -> tuple[np.ndarray, np.ndarray]:
+def _double_double_powers_of_ten() -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     hi, lo = [], []
     for k in range(_DD_MIN, -_DD_MIN + 1):
         exact = Fraction(10) ** k
@@ -585,7 +585,7 @@ FLOAT_WIDTH = 26  # upper bound of one formatted double plus its separator
 INT_WIDTH = 13
 
 
-def text_bytes(n_rows: int, prefix: bytes, n_floats: int = 0, n_ints: int = 0) -> np.ndarray:
+def text_bytes(n_rows: int, prefix: bytes, n_floats: int = 0, n_ints: int = 0) -> NDArray[np.uint8]:
     """An output buffer big enough for ``n_rows`` lines with the given numbers."""
     size = n_rows * (len(prefix) + 2 + INT_WIDTH) + n_floats * FLOAT_WIDTH + n_ints * INT_WIDTH + 16
     return np.empty(size, dtype=np.uint8)
@@ -597,11 +597,11 @@ def kernel_array(values: ArrayLike, dtype: DTypeLike) -> NDArray[Any]:
     return array if array.flags.writeable else array.copy()
 
 
-def as_prefix(prefix: bytes) -> np.ndarray:
+def as_prefix(prefix: bytes) -> NDArray[np.uint8]:
     return np.frombuffer(prefix, dtype=np.uint8).copy() if prefix else np.zeros(0, dtype=np.uint8)
 
 
-def float_rows_bytes(prefix: bytes, rows: np.ndarray, *, cycle: list[tuple[bytes, bytes]] | None = None) -> bytes | memoryview:
+def float_rows_bytes(prefix: bytes, rows: ArrayLike, *, cycle: list[tuple[bytes, bytes]] | None = None) -> bytes | memoryview:
     """Text of ``rows`` (float64, 2-D), one line each (``prefix`` first), exact.
 
     ``cycle`` instead gives (prefix, suffix) pairs used by rows in turn.  Kernel with a Python
@@ -631,14 +631,14 @@ _EMPTY_INT = np.zeros(0, dtype=np.int32)
 
 def index_rows_bytes(
     prefix: bytes,
-    indices: np.ndarray,
-    offsets: np.ndarray,
+    indices: ArrayLike,
+    offsets: ArrayLike,
     *,
-    uv_indices: np.ndarray | None = None,
-    normal_indices: np.ndarray | None = None,
+    uv_indices: ArrayLike | None = None,
+    normal_indices: ArrayLike | None = None,
     base: int = 0,
     count_first: bool = False,
-    tail: np.ndarray | None = None,
+    tail: ArrayLike | None = None,
 ) -> bytes | memoryview:
     indices = kernel_array(indices, np.int32)
     offsets = kernel_array(offsets, np.int32)

@@ -369,7 +369,7 @@ def _raise(path: str | os.PathLike[str], buf: NDArray[np.uint8], info: NDArray[n
     raise MeshIOError(path, message, line=_files.line_of(buf, at))
 
 
-def _keywords(buf: np.ndarray, offsets: np.ndarray) -> dict[str, int]:
+def _keywords(buf: NDArray[np.uint8], offsets: NDArray[np.int64]) -> dict[str, int]:
     """Count the first words of the lines starting at ``offsets`` (vectorised)."""
     if len(offsets) == 0:
         return {}
@@ -502,7 +502,7 @@ def read_obj(path: str | os.PathLike[str],
 # ----------------------------------------------------------------------------------- writing
 
 
-def _dedupe_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _dedupe_rows(rows: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
     """Unique rows (bitwise, in order of first use) and each row's index into them."""
     rows = np.ascontiguousarray(rows, dtype=np.float64)
     if len(rows) == 0:
@@ -515,7 +515,7 @@ def _dedupe_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return rows[first[order]], rank[inverse.ravel()].astype(np.int32)
 
 
-def _colors_as_float(colors: np.ndarray) -> np.ndarray:
+def _colors_as_float(colors: NDArray[Any]) -> NDArray[np.float64]:
     colors = np.asarray(colors)
     if colors.dtype.kind in "iu":
         top = 255.0 if colors.dtype.itemsize == 1 else float(np.iinfo(colors.dtype).max)

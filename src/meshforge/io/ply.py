@@ -227,14 +227,14 @@ def _scan_records(buf: NDArray[np.uint8], pos: np.int64, n_records: np.int64, ki
     starts[n_records] = pos
 
 
-def _gather(buf: np.ndarray, positions: np.ndarray, dtype: np.dtype) -> np.ndarray:
+def _gather(buf: NDArray[np.uint8], positions: NDArray[np.int64], dtype: np.dtype[Any]) -> Array:
     """Values of ``dtype`` at byte ``positions`` (vectorised, any alignment)."""
     size = dtype.itemsize
     raw = buf[positions[:, None] + np.arange(size)] if len(positions) else np.zeros((0, size), np.uint8)
     return np.ascontiguousarray(raw).view(dtype).ravel()
 
 
-def _native(values: np.ndarray) -> np.ndarray:
+def _native(values: Array) -> Array:
     return values.astype(values.dtype.newbyteorder("="), copy=False)
 
 
@@ -451,7 +451,7 @@ def _read_ascii_elements(path: str | os.PathLike[str], buf: NDArray[np.uint8], s
 # ----------------------------------------------------------------------------------- mesh
 
 
-def _decode_strips(strips: ListData) -> tuple[np.ndarray, int]:
+def _decode_strips(strips: ListData) -> tuple[NDArray[np.int64], int]:
     """Triangles of PLY triangle strips (-1 restarts a strip, so does every record)."""
     values = strips.values.astype(np.int64)
     if len(values) == 0:

@@ -177,13 +177,13 @@ def _stl_ascii_scan(buf: NDArray[np.uint8], fill: bool, corners: NDArray[np.floa
     info[2] = n_fallback
 
 
-def weld(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def weld(corners: NDArray[np.floating[Any]]) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
     """(vertices, triangles) from (3F, 3) corner coordinates by exact equality."""
     inverse, first = group_equal_rows(corners)  # compares -0.0 as 0.0
     return np.asarray(corners, dtype=np.float64)[first] + 0.0, inverse.reshape(-1, 3)
 
 
-def is_binary_stl(buf: np.ndarray) -> bool | None:
+def is_binary_stl(buf: NDArray[np.uint8]) -> bool | None:
     """True/False when the size check decides, None when it does not fit either way."""
     if len(buf) < 84:
         return None
@@ -191,7 +191,7 @@ def is_binary_stl(buf: np.ndarray) -> bool | None:
     return 84 + 50 * n == len(buf)
 
 
-def _starts_with_solid(buf: np.ndarray) -> bool:
+def _starts_with_solid(buf: NDArray[np.uint8]) -> bool:
     head = buf[:512].tobytes().lstrip()
     return head[:5].lower() == b"solid"
 
