@@ -14,6 +14,7 @@ Interactive Ray Tracing 2007.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..._numba import kernel
 
@@ -24,7 +25,8 @@ BINS = 16  # SAH bins per axis
 
 
 @kernel
-def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count, root, first_free, max_splits):
+def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: NDArray[np.int32], left: NDArray[np.int32], right: NDArray[np.int32],
+                start: NDArray[np.int32], count: NDArray[np.int32], root: int, first_free: int, max_splits: int) -> int:
     """Top-down binned-SAH build of the subtree at ``root`` over ``prims`` (F, 9) rows [box min,
     box max, box centre], its range ``start[root]``, ``count[root]`` set by the caller.
 
@@ -138,7 +140,7 @@ def _build_tree(prims, leaf_size, n_bins, order, left, right, start, count, root
 
 
 @kernel(inner=True)
-def _suffix_areas(bin_count, bin_box, n_bins, area):
+def _suffix_areas(bin_count: NDArray[np.int64], bin_box: NDArray[np.float64], n_bins: int, area: NDArray[np.float64]) -> None:
     """area[b] = half the surface area of the union of the boxes of bins b, b+1, … < n_bins"""
     lx, ly, lz, hx, hy, hz = np.inf, np.inf, np.inf, -np.inf, -np.inf, -np.inf
     for b in range(n_bins - 1, -1, -1):
@@ -150,7 +152,8 @@ def _suffix_areas(bin_count, bin_box, n_bins, area):
 
 
 @kernel
-def _fit_boxes(corners, left, right, start, count, box):
+def _fit_boxes(corners: NDArray[np.float64], left: NDArray[np.int32], right: NDArray[np.int32], start: NDArray[np.int32], count: NDArray[np.int32],
+               box: NDArray[np.float64]) -> None:
     for node in range(left.shape[0] - 1, -1, -1):
         if left[node] < 0:
             for k in range(3):
@@ -173,7 +176,8 @@ def _fit_boxes(corners, left, right, start, count, box):
 
 
 @kernel(inner=True)
-def _push_nearer_last(stack, key, top, a, key_a, b, key_b, bound):
+def _push_nearer_last(stack: NDArray[np.int32], key: NDArray[np.float64], top: int, a: int, key_a: float, b: int, key_b: float,
+                      bound: float) -> int:
     """Push the children whose key is below ``bound``, the farther first so that the nearer one is
     popped (visited) first; returns the new stack top."""
     if key_a > key_b:
@@ -190,7 +194,8 @@ def _push_nearer_last(stack, key, top, a, key_a, b, key_b, bound):
 
 
 @kernel
-def _pack_nodes(left, right, start, count, box, pad, child_ref, child_box):
+def _pack_nodes(left: NDArray[np.int32], right: NDArray[np.int32], start: NDArray[np.int32], count: NDArray[np.int32], box: NDArray[np.float64], pad: float,
+                child_ref: NDArray[np.int32], child_box: NDArray[np.float32]) -> int:
     """The ray layout: one row per internal node holding both children's boxes and references.
 
     Rows are numbered in pre-order (a node's left child, when internal, is the next row), so a
@@ -247,7 +252,7 @@ def _pack_nodes(left, right, start, count, box, pad, child_ref, child_box):
 
 
 @kernel(inner=True)
-def _outward(x, pad, lower):
+def _outward(x: float, pad: float, lower: bool) -> np.float32:
     """x − pad (``lower``) or x + pad as a float32 on the outer side of the exact value."""
     if lower:
         x -= pad
@@ -259,7 +264,7 @@ def _outward(x, pad, lower):
 
 
 @kernel
-def _box_centres(vertices, triangles, centre):
+def _box_centres(vertices: NDArray[np.float64], triangles: NDArray[np.int32], centre: NDArray[np.float64]) -> None:
     """centre[f] = the centre of triangle f's bounding box (one pass, no (F, 3, 3) temporary)."""
     for f in range(triangles.shape[0]):
         a, b, c = triangles[f, 0], triangles[f, 1], triangles[f, 2]
@@ -269,7 +274,7 @@ def _box_centres(vertices, triangles, centre):
 
 
 @kernel
-def _gather_prims(vertices, triangles, order, prims):
+def _gather_prims(vertices: NDArray[np.float64], triangles: NDArray[np.int32], order: NDArray[np.int32], prims: NDArray[np.float64]) -> None:
     """Row i of ``prims`` = [box min, box max, box centre] of triangle ``order[i]``."""
     for i in range(order.shape[0]):
         a, b, c = triangles[order[i], 0], triangles[order[i], 1], triangles[order[i], 2]
@@ -283,7 +288,8 @@ def _gather_prims(vertices, triangles, order, prims):
 
 
 @kernel
-def _gather_corners(vertices, triangles, order, corners, indices):
+def _gather_corners(vertices: NDArray[np.float64], triangles: NDArray[np.int32], order: NDArray[np.int32], corners: NDArray[np.float64],
+                    indices: NDArray[np.int32]) -> None:
     """Row i of ``corners`` = the three corners (9 coordinates) and of ``indices`` the vertex ids
     of triangle ``order[i]``."""
     for i in range(order.shape[0]):

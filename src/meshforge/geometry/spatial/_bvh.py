@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..._kernels import morton_codes
 from ...errors import MeshError, ParameterError
@@ -32,6 +34,9 @@ BOX_PAD = 1e-7
 """Ray-layout boxes are widened by this fraction of the mesh's bounding-box diagonal before they are
 rounded outwards to float32: the sheared ray frame moves vertices by rounding, never by that much."""
 
+_Moments = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+"""The far-field data of every node (``_winding._fit_moments``): normal, center, radius, first, second."""
+
 
 class BVH:
     """A bounding-volume hierarchy over the triangles of ``mesh``.
@@ -51,7 +56,7 @@ class BVH:
     leaves); ``node_start`` / ``node_count`` (N,) are the range of sorted slots of each node.
     """
 
-    def __init__(self, mesh: Mesh, *, leaf_size: int = 4):
+    def __init__(self, mesh: Mesh, *, leaf_size: int = 4) -> None:
         if leaf_size < 1:
             raise ParameterError("leaf_size must be at least 1")
         self.mesh = mesh
@@ -82,8 +87,8 @@ class BVH:
                                                           self.node_count, self.node_box)
         self._wide_rows, self._wide_refs = _wide_layout(self.node_left, self.node_right, self.node_start,
                                                         self.node_count, self.node_box)
-        self._moments = None
-        self._closed = None
+        self._moments: _Moments | None = None
+        self._closed: bool | None = None
         for array in (self.triangle_order, self.node_left, self.node_right, self.node_start,
                       self.node_count, self.node_box, self._corners, self._indices, self._child_ref,
                       self._child_box, self._wide_rows, self._wide_refs):
@@ -103,7 +108,8 @@ class BVH:
         return f"<BVH {self.n_faces} triangles, {self.n_nodes} nodes, {leaves} leaves>"
 
     # ------------------------------------------------------------------ closest point
-    def closest_point(self, points, *, workers: int | None = None):
+    def closest_point(self, points: ArrayLike, *, workers: int | None = None
+                      ) -> tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.float64], NDArray[np.float64]]:
         """Closest point on the surface to each query point.
 
         Parameters
@@ -137,7 +143,8 @@ class BVH:
         return np.sqrt(dist2), face, closest, bary
 
     # ------------------------------------------------------------------ rays
-    def ray_first_hit(self, origins, directions, *, workers: int | None = None):
+    def ray_first_hit(self, origins: ArrayLike, directions: ArrayLike, *, workers: int | None = None
+                      ) -> tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.float64]]:
         """First intersection of each ray ``origin + t·direction`` (t >= 0) with the surface.
 
         The ray–triangle test is watertight (Woop et al. 2013, with exact edge signs): a ray
@@ -168,8 +175,8 @@ class BVH:
             face[hit] = self.triangle_order[face[hit]]
         return t, face, bary
 
-    def ray_hit_count(self, origins, directions, *, signed: bool = False,
-                      workers: int | None = None) -> np.ndarray:
+    def ray_hit_count(self, origins: ArrayLike, directions: ArrayLike, *, signed: bool = False,
+                      workers: int | None = None) -> NDArray[np.int32]:
         """Number of triangles each ray ``origin + t·direction`` (t >= 0) crosses, as (R,) int32.
 
         With ``signed``, each crossing counts +1 where the ray leaves through the side the
@@ -189,8 +196,8 @@ class BVH:
         return counts
 
     # ------------------------------------------------------------------ winding numbers
-    def winding_number(self, points, *, exact: bool = False, beta: float = 2.0,
-                       workers: int | None = None) -> np.ndarray:
+    def winding_number(self, points: ArrayLike, *, exact: bool = False, beta: float = 2.0,
+                       workers: int | None = None) -> NDArray[np.float64]:
         """Generalized winding number w(q) = Σ_f Ω_f(q) / 4π of each query point.
 
         Ω_f is the signed solid angle of triangle f seen from q (Van Oosterom–Strackee):
@@ -219,7 +226,7 @@ class BVH:
                 self.node_count, normal, center, radius, first, second, threshold, winding))
         return winding
 
-    def contains(self, points, *, exact: bool = False, workers: int | None = None) -> np.ndarray:
+    def contains(self, points: ArrayLike, *, exact: bool = False, workers: int | None = None) -> NDArray[np.bool_]:
         """(Q,) bool: the winding number of each point is above 0.5 (inside a closed, outward-oriented surface).
 
         On a closed surface (every edge used as often in one direction as in the other: a
@@ -262,7 +269,7 @@ class BVH:
             self._closed = bool(self.n_faces) and not np.any(balance)
         return self._closed
 
-    def _winding_moments(self):
+    def _winding_moments(self) -> _Moments:
         if self._moments is None:
             n = self.n_nodes
             moments = (np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n), np.zeros((n, 9)), np.zeros((n, 18)))
@@ -275,7 +282,7 @@ class BVH:
         return self._moments
 
     # ------------------------------------------------------------------ triangle pairs
-    def overlapping_pairs(self, other: "BVH | None" = None, *, tolerance: float = 1e-10) -> np.ndarray:
+    def overlapping_pairs(self, other: BVH | None = None, *, tolerance: float = 1e-10) -> NDArray[np.int32]:
         """Pairs of intersecting triangles, as a (P, 2) int32 array of face ids sorted by row.
 
         Parameters
@@ -300,7 +307,7 @@ class BVH:
         shared.
         """
         same = other is None
-        other = self if same else other
+        other = self if other is None else other
         if not self.n_faces or not other.n_faces:
             return np.zeros((0, 2), np.int32)
         low = np.minimum(self._bbox[0], other._bbox[0])
@@ -326,7 +333,7 @@ class BVH:
         return pairs.astype(np.int32)
 
     # ------------------------------------------------------------------ helpers
-    def _rays(self, origins, directions):
+    def _rays(self, origins: ArrayLike, directions: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         origins = _as_points(origins)
         directions = _as_points(directions)
         if directions.shape != origins.shape:
@@ -334,7 +341,8 @@ class BVH:
         return origins, directions
 
     @staticmethod
-    def _run(order: np.ndarray, workers: int | None, job, *, threshold: int = PARALLEL_THRESHOLD) -> None:
+    def _run(order: NDArray[np.int32], workers: int | None, job: Callable[[NDArray[np.int32]], int], *,
+             threshold: int = PARALLEL_THRESHOLD) -> None:
         if workers is None:
             workers = (os.cpu_count() or 1) if len(order) >= threshold else 1
         workers = max(1, min(int(workers), len(order)))
@@ -348,7 +356,7 @@ class BVH:
             raise MeshError("BVH query: internal stack overflow (please report this mesh)")
 
 
-def _build(prims, order, leaf_size):
+def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
     """The node arrays (left, right, start, count) of the binned-SAH tree over ``prims``.
 
     From ``PARALLEL_BUILD`` triangles on, with two or more CPUs, the root is split first and its
@@ -385,7 +393,7 @@ def _build(prims, order, leaf_size):
     return left[:end], right[:end], start[:end], count[:end]
 
 
-def _aligned_rows(n_rows: int, width: int) -> np.ndarray:
+def _aligned_rows(n_rows: int, width: int) -> NDArray[np.float32]:
     """A zeroed (n_rows, width) float32 array whose rows start on 64-byte cache-line boundaries
     (``width`` a multiple of 16)."""
     raw = np.zeros(n_rows * width + 16, np.float32)
@@ -393,8 +401,8 @@ def _aligned_rows(n_rows: int, width: int) -> np.ndarray:
     return raw[skip:skip + n_rows * width].reshape(n_rows, width)
 
 
-def _packed_layout(left: np.ndarray, right: np.ndarray, start: np.ndarray, count: np.ndarray,
-                   box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _packed_layout(left: NDArray[np.int32], right: NDArray[np.int32], start: NDArray[np.int32], count: NDArray[np.int32],
+                   box: NDArray[np.float64]) -> tuple[NDArray[np.int32], NDArray[np.float32]]:
     """The rows the ray kernels read (``_build._pack_nodes``): both child boxes (float32, widened
     by ``BOX_PAD`` and rounded outwards) and the two child references (int32) of a node share one
     64-byte row, aligned to a cache line; returns the two views of it."""
@@ -412,8 +420,8 @@ def _packed_layout(left: np.ndarray, right: np.ndarray, start: np.ndarray, count
     return child_ref[:rows], child_box[:rows]
 
 
-def _wide_layout(left: np.ndarray, right: np.ndarray, start: np.ndarray, count: np.ndarray,
-                 box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _wide_layout(left: NDArray[np.int32], right: NDArray[np.int32], start: NDArray[np.int32], count: NDArray[np.int32],
+                 box: NDArray[np.float64]) -> tuple[NDArray[np.float32], NDArray[np.int32]]:
     """The 4-wide rows the ray kernels read (``_wide``): 128 bytes each, aligned to a cache
     line, as a float32 (R, 32) array and its int32 view."""
     n = len(left)
@@ -429,7 +437,7 @@ def _wide_layout(left: np.ndarray, right: np.ndarray, start: np.ndarray, count: 
     return rows[:used], refs[:used]
 
 
-def _as_points(points) -> np.ndarray:
+def _as_points(points: ArrayLike) -> NDArray[np.float64]:
     points = np.ascontiguousarray(points, dtype=np.float64)
     if points.ndim == 1 and points.shape == (3,):
         points = points.reshape(1, 3)
@@ -443,7 +451,7 @@ def _as_points(points) -> np.ndarray:
     return points
 
 
-def _query_order(points: np.ndarray) -> np.ndarray:
+def _query_order(points: NDArray[np.float64]) -> NDArray[np.int32]:
     """Query indices in Morton order of the points: neighbours in the batch are neighbours in space."""
     if len(points) < 2:
         return np.arange(len(points), dtype=np.int32)

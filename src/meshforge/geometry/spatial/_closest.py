@@ -11,13 +11,14 @@ C. Ericson, *Real-Time Collision Detection*, Morgan Kaufmann 2005, §5.1.5.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..._numba import kernel
 from ._build import OK, STACK, STACK_OVERFLOW, _push_nearer_last
 
 
 @kernel(inner=True)
-def _point_triangle(px, py, pz, t, slot, out):
+def _point_triangle(px: float, py: float, pz: float, t: NDArray[np.float64], slot: int, out: NDArray[np.float64]) -> float:
     """Ericson's region method: closest point of triangle ``slot`` to p.
 
     Writes (x, y, z, weight a, weight b, weight c) into ``out``; returns the squared distance.
@@ -76,11 +77,12 @@ def _point_triangle(px, py, pz, t, slot, out):
     out[4] = v
     out[5] = w
     dx, dy, dz = px - qx, py - qy, pz - qz
-    return dx * dx + dy * dy + dz * dz
+    distance2: float = dx * dx + dy * dy + dz * dz
+    return distance2
 
 
 @kernel(inner=True)
-def _box_distance2(box, node, px, py, pz):
+def _box_distance2(box: NDArray[np.float64], node: int, px: float, py: float, pz: float) -> float:
     d2 = 0.0
     for k, p in ((0, px), (1, py), (2, pz)):
         if p < box[node, k]:
@@ -93,7 +95,9 @@ def _box_distance2(box, node, px, py, pz):
 
 
 @kernel
-def _closest_points(points, order, corners, box, left, right, start, count, dist2, face, closest, bary):
+def _closest_points(points: NDArray[np.float64], order: NDArray[np.int32], corners: NDArray[np.float64], box: NDArray[np.float64], left: NDArray[np.int32],
+                    right: NDArray[np.int32], start: NDArray[np.int32], count: NDArray[np.int32], dist2: NDArray[np.float64],
+                    face: NDArray[np.int32], closest: NDArray[np.float64], bary: NDArray[np.float64]) -> int:
     stack = np.empty(STACK, np.int32)
     stack_d = np.empty(STACK)
     best_out = np.empty(6)

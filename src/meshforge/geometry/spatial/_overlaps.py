@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..._numba import kernel
 from ._build import PAIR_STACK
@@ -22,7 +23,8 @@ from ._closest import _point_triangle
 
 
 @kernel(inner=True)
-def _segment_segment2(px, py, pz, qx, qy, qz, ax, ay, az, bx, by, bz):
+def _segment_segment2(px: float, py: float, pz: float, qx: float, qy: float, qz: float, ax: float, ay: float,
+                      az: float, bx: float, by: float, bz: float) -> float:
     """Squared distance between segments pq and ab (Ericson §5.1.9, degenerate cases guarded)."""
     d1x, d1y, d1z = qx - px, qy - py, qz - pz
     d2x, d2y, d2z = bx - ax, by - ay, bz - az
@@ -55,11 +57,13 @@ def _segment_segment2(px, py, pz, qx, qy, qz, ax, ay, az, bx, by, bz):
     dx = px + d1x * s - (ax + d2x * t)
     dy = py + d1y * s - (ay + d2y * t)
     dz = pz + d1z * s - (az + d2z * t)
-    return dx * dx + dy * dy + dz * dz
+    distance2: float = dx * dx + dy * dy + dz * dz
+    return distance2
 
 
 @kernel(inner=True)
-def _edge_meets_triangle(t1, i, c0, c1, t2, j, eps, tmp):
+def _edge_meets_triangle(t1: NDArray[np.float64], i: int, c0: int, c1: int, t2: NDArray[np.float64], j: int, eps: float,
+                         tmp: NDArray[np.float64]) -> bool:
     """Whether the edge from corner c0 to corner c1 of triangle i comes within ``eps`` of triangle j.
 
     The segment–triangle distance is 0 when the segment crosses the plane inside the triangle,
@@ -82,13 +86,14 @@ def _edge_meets_triangle(t1, i, c0, c1, t2, j, eps, tmp):
             return True
     if _point_triangle(px, py, pz, t2, j, tmp) <= eps2 or _point_triangle(qx, qy, qz, t2, j, tmp) <= eps2:
         return True
-    return (_segment_segment2(px, py, pz, qx, qy, qz, ax, ay, az, bx, by, bz) <= eps2
-            or _segment_segment2(px, py, pz, qx, qy, qz, bx, by, bz, cx, cy, cz) <= eps2
-            or _segment_segment2(px, py, pz, qx, qy, qz, cx, cy, cz, ax, ay, az) <= eps2)
+    near: bool = (_segment_segment2(px, py, pz, qx, qy, qz, ax, ay, az, bx, by, bz) <= eps2
+                  or _segment_segment2(px, py, pz, qx, qy, qz, bx, by, bz, cx, cy, cz) <= eps2
+                  or _segment_segment2(px, py, pz, qx, qy, qz, cx, cy, cz, ax, ay, az) <= eps2)
+    return near
 
 
 @kernel(inner=True)
-def _separated_by_plane(t1, i, t2, j, eps, skip):
+def _separated_by_plane(t1: NDArray[np.float64], i: int, t2: NDArray[np.float64], j: int, eps: float, skip: int) -> bool:
     """The corners of triangle j (except those whose bit is set in ``skip``) all lie farther than
     ``eps`` on one side of the plane of triangle i."""
     ux, uy, uz = t1[i, 3] - t1[i, 0], t1[i, 4] - t1[i, 1], t1[i, 5] - t1[i, 2]
@@ -114,7 +119,8 @@ def _separated_by_plane(t1, i, t2, j, eps, skip):
 
 
 @kernel(inner=True)
-def _triangles_meet(t1, i, idx1, t2, j, idx2, check_shared, eps, tmp):
+def _triangles_meet(t1: NDArray[np.float64], i: int, idx1: NDArray[np.int32], t2: NDArray[np.float64], j: int, idx2: NDArray[np.int32],
+                    check_shared: bool, eps: float, tmp: NDArray[np.float64]) -> bool:
     """Whether triangles i (of t1) and j (of t2) intersect, judged beyond shared vertices when
     ``check_shared`` (see :meth:`BVH.overlapping_pairs`)."""
     shared = 0
@@ -143,15 +149,17 @@ def _triangles_meet(t1, i, idx1, t2, j, idx2, check_shared, eps, tmp):
         return False
     if shared == 1:
         # only the edges opposite the shared vertex can reach beyond it
-        return (_edge_meets_triangle(t1, i, (a + 1) % 3, (a + 2) % 3, t2, j, eps, tmp)
-                or _edge_meets_triangle(t2, j, (b + 1) % 3, (b + 2) % 3, t1, i, eps, tmp))
+        beyond: bool = (_edge_meets_triangle(t1, i, (a + 1) % 3, (a + 2) % 3, t2, j, eps, tmp)
+                        or _edge_meets_triangle(t2, j, (b + 1) % 3, (b + 2) % 3, t1, i, eps, tmp))
+        return beyond
     if shared == 2:
-        return _folded(t1, i, _free_corner(mask1), t2, j, _free_corner(mask2), eps)
+        folded: bool = _folded(t1, i, _free_corner(mask1), t2, j, _free_corner(mask2), eps)
+        return folded
     return True  # the same three vertices: coincident triangles
 
 
 @kernel(inner=True)
-def _free_corner(mask):
+def _free_corner(mask: int) -> int:
     """The corner (0, 1, 2) whose bit is not set in a mask with two bits set."""
     if not mask & 1:
         return 0
@@ -159,7 +167,7 @@ def _free_corner(mask):
 
 
 @kernel(inner=True)
-def _folded(t1, i, free1, t2, j, free2, eps):
+def _folded(t1: NDArray[np.float64], i: int, free1: int, t2: NDArray[np.float64], j: int, free2: int, eps: float) -> bool:
     """Triangles sharing an edge overlap when coplanar within ``eps`` with their free corners
     (``free1`` of i, ``free2`` of j) on the same side of the edge."""
     e0 = (free1 + 1) % 3
@@ -179,11 +187,12 @@ def _folded(t1, i, free1, t2, j, free2, eps):
         return False
     # same side: the components of f and g along the in-plane edge normal e × n agree in sign
     sx, sy, sz = ey * nz - ez * ny, ez * nx - ex * nz, ex * ny - ey * nx
-    return (sx * fx + sy * fy + sz * fz) * (sx * gx + sy * gy + sz * gz) > 0.0
+    same_side: bool = (sx * fx + sy * fy + sz * fz) * (sx * gx + sy * gy + sz * gz) > 0.0
+    return same_side
 
 
 @kernel(inner=True)
-def _boxes_overlap(box1, a, box2, b, eps):
+def _boxes_overlap(box1: NDArray[np.float64], a: int, box2: NDArray[np.float64], b: int, eps: float) -> bool:
     for k in range(3):
         if box1[a, k] > box2[b, 3 + k] + eps or box2[b, k] > box1[a, 3 + k] + eps:
             return False
@@ -191,8 +200,10 @@ def _boxes_overlap(box1, a, box2, b, eps):
 
 
 @kernel
-def _overlapping_pairs(t1, idx1, box1, left1, right1, start1, count1,
-                       t2, box2, left2, right2, start2, count2, same, eps, pairs):
+def _overlapping_pairs(t1: NDArray[np.float64], idx1: NDArray[np.int32], box1: NDArray[np.float64], left1: NDArray[np.int32], right1: NDArray[np.int32],
+                       start1: NDArray[np.int32], count1: NDArray[np.int32], t2: NDArray[np.float64], box2: NDArray[np.float64],
+                       left2: NDArray[np.int32], right2: NDArray[np.int32], start2: NDArray[np.int32], count2: NDArray[np.int32],
+                       same: bool, eps: float, pairs: NDArray[np.int32]) -> int:
     """Box-overlap traversal of two trees (or one tree against itself when ``same``).
 
     Writes up to ``len(pairs)`` (slot in tree 1, slot in tree 2) rows and returns how many pairs
@@ -247,7 +258,7 @@ def _overlapping_pairs(t1, idx1, box1, left1, right1, start1, count1,
 
 
 @kernel(inner=True)
-def _record(pairs, found, i, j):
+def _record(pairs: NDArray[np.int32], found: int, i: int, j: int) -> int:
     """Store pair (i, j) as row ``found`` if there is room; the count goes on regardless."""
     if found < pairs.shape[0]:
         pairs[found, 0] = i

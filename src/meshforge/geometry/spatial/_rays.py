@@ -39,14 +39,14 @@ test's own rounding (about 7e-16 relative, Ize 2013) never culls a box the ray t
 
 # ------------------------------------------------------------------ exact 2-D orientation
 @kernel(inner=True)
-def _two_sum(a, b):
+def _two_sum(a: float, b: float) -> tuple[float, float]:
     x = a + b
     b_virtual = x - a
     return x, (a - (x - b_virtual)) + (b - b_virtual)
 
 
 @kernel(inner=True)
-def _exact_sign(px, py, qx, qy):
+def _exact_sign(px: float, py: float, qx: float, qy: float) -> float:
     """Sign of px·qy − py·qx in exact arithmetic (Shewchuk's Two_Two_Diff of the two products)."""
     l1, l0 = two_product(px, qy)
     r1, r0 = two_product(py, qx)
@@ -63,7 +63,7 @@ def _exact_sign(px, py, qx, qy):
 
 
 @kernel(inner=True)
-def _edge_sign(px, py, qx, qy):
+def _edge_sign(px: float, py: float, qx: float, qy: float) -> float:
     """Sign of E(P, Q) = px·qy − py·qx at the origin moved to (ε, ε²): ±1, 0 only when P = Q.
 
     The float result decides unless it is within Shewchuk's error bound (3u + 16u²)(|l| + |r|);
@@ -77,7 +77,7 @@ def _edge_sign(px, py, qx, qy):
         return 1.0
     if d < -bound:
         return -1.0
-    s = _exact_sign(px, py, qx, qy)
+    s: float = _exact_sign(px, py, qx, qy)
     if s != 0.0:
         return s
     if py != qy:
@@ -89,7 +89,7 @@ def _edge_sign(px, py, qx, qy):
 
 # ------------------------------------------------------------------ the ray frame and the triangle test
 @kernel(inner=True)
-def _ray_frame(dx, dy, dz):
+def _ray_frame(dx: float, dy: float, dz: float) -> tuple[int, int, int, float, float, float]:
     """(kx, ky, kz, sx, sy, sz): the axes of the ray frame (right-handed) and the shear."""
     kz = 0
     if abs(dy) > abs(dx):
@@ -125,7 +125,8 @@ def _in_frame(t: npt.NDArray[np.float64], slot: int, okx: float, oky: float, okz
 
 
 @kernel(inner=True)
-def _watertight(t, slot, okx, oky, okz, kx, ky, kz, sx, sy, sz):
+def _watertight(t: npt.NDArray[np.float64], slot: int, okx: float, oky: float, okz: float, kx: int, ky: int, kz: int,
+                sx: float, sy: float, sz: float) -> tuple[float, float, float, float, float]:
     """Woop et al.'s test with exact, perturbed edge signs: (σ, t, u, v, w).
 
     σ = +1 when the ray leaves through the side the triangle's normal points to, −1 when it
@@ -184,7 +185,8 @@ def _watertight_depth(t: npt.NDArray[np.float64], slot: int, okx: float, oky: fl
 
 
 @kernel(inner=True)
-def _leaf_crossings(corners, first, n, okx, oky, okz, kx, ky, kz, sx, sy, sz, signed):
+def _leaf_crossings(corners: npt.NDArray[np.float64], first: int, n: int, okx: float, oky: float, okz: float, kx: int, ky: int,
+                    kz: int, sx: float, sy: float, sz: float, signed: bool) -> float:
     """Σσ (``signed``) or the number of crossings of the ray with the triangles of one leaf."""
     total = 0.0
     for slot in range(first, first + n):
@@ -194,12 +196,12 @@ def _leaf_crossings(corners, first, n, okx, oky, okz, kx, ky, kz, sx, sy, sz, si
 
 
 @kernel(inner=True)
-def _inverse(d):
+def _inverse(d: float) -> float:
     return 1.0 / d if d != 0.0 else math.copysign(1e300, d)
 
 
 @kernel(inner=True)
-def _ray_setup(directions, r):
+def _ray_setup(directions: npt.NDArray[np.float64], r: int) -> tuple[float, float, float, int, int, int, float, float, float]:
     """(1/dx, 1/dy, 1/dz, kx, ky, kz, sx, sy, sz) of ray r: the slab test's inverses (a zero
     component becomes ±1e300, so no 0·inf arises) and the frame; kz = −1 for a zero direction."""
     dx, dy, dz = directions[r, 0], directions[r, 1], directions[r, 2]

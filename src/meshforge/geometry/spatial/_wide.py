@@ -34,7 +34,8 @@ def _half_area(box: npt.NDArray[np.float64], node: int) -> float:
     dx = box[node, 3] - box[node, 0]
     dy = box[node, 4] - box[node, 1]
     dz = box[node, 5] - box[node, 2]
-    return dx * dy + dy * dz + dz * dx
+    area: float = dx * dy + dy * dz + dz * dx
+    return area
 
 
 @kernel

@@ -19,13 +19,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..._numba import kernel
 from ._build import OK, STACK, STACK_OVERFLOW
 
 
 @kernel
-def _fit_moments(corners, origin, left, right, start, count, normal, center, radius, first, second):
+def _fit_moments(corners: NDArray[np.float64], origin: NDArray[np.float64], left: NDArray[np.int32], right: NDArray[np.int32], start: NDArray[np.int32],
+                 count: NDArray[np.int32], normal: NDArray[np.float64], center: NDArray[np.float64], radius: NDArray[np.float64],
+                 first: NDArray[np.float64], second: NDArray[np.float64]) -> None:
     """Far-field data of every node (Barill et al. 2018, expansion up to second order).
 
     N = Σ A_f n_f; p̃ the area-weighted centroid; radius the farthest corner from p̃;
@@ -105,7 +108,7 @@ def _fit_moments(corners, origin, left, right, start, count, normal, center, rad
 
 
 @kernel(inner=True)
-def _solid_angle(px, py, pz, t, slot):
+def _solid_angle(px: float, py: float, pz: float, t: NDArray[np.float64], slot: int) -> float:
     """Signed solid angle of triangle ``slot`` seen from p (Van Oosterom–Strackee)."""
     ax, ay, az = t[slot, 0] - px, t[slot, 1] - py, t[slot, 2] - pz
     bx, by, bz = t[slot, 3] - px, t[slot, 4] - py, t[slot, 5] - pz
@@ -120,8 +123,10 @@ def _solid_angle(px, py, pz, t, slot):
 
 
 @kernel
-def _winding_numbers(points, order, corners, left, right, start, count, normal, center, radius, first, second,
-                     beta, winding):
+def _winding_numbers(points: NDArray[np.float64], order: NDArray[np.int32], corners: NDArray[np.float64], left: NDArray[np.int32], right: NDArray[np.int32],
+                     start: NDArray[np.int32], count: NDArray[np.int32], normal: NDArray[np.float64], center: NDArray[np.float64],
+                     radius: NDArray[np.float64], first: NDArray[np.float64], second: NDArray[np.float64], beta: float,
+                     winding: NDArray[np.float64]) -> int:
     stack = np.empty(STACK, np.int32)
     inv4pi = 1.0 / (4.0 * math.pi)
     for i in range(order.shape[0]):
@@ -153,7 +158,8 @@ def _winding_numbers(points, order, corners, left, right, start, count, normal, 
 
 
 @kernel(inner=True)
-def _far_field(normal, first, second, node, r, r2):
+def _far_field(normal: NDArray[np.float64], first: NDArray[np.float64], second: NDArray[np.float64], node: int, r: tuple[float, float, float],
+               r2: float) -> float:
     """Σ_f ∫ n·(x − q)/|x − q|³ dA of a node, Taylor-expanded about its centroid (r = p̃ − q).
 
     With K(r) = r/|r|³ and d = x − p̃: K(r + d) ≈ K + ∂_j K d_j + ½ ∂_j∂_k K d_j d_k, where
@@ -163,7 +169,7 @@ def _far_field(normal, first, second, node, r, r2):
     d = math.sqrt(r2)
     inv3 = 1.0 / (r2 * d)
     inv5 = inv3 / r2
-    total = (normal[node, 0] * r[0] + normal[node, 1] * r[1] + normal[node, 2] * r[2]) * inv3
+    total: float = (normal[node, 0] * r[0] + normal[node, 1] * r[1] + normal[node, 2] * r[2]) * inv3
     trace = 0.0
     rmr = 0.0
     for i in range(3):
