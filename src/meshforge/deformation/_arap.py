@@ -44,8 +44,8 @@ class ArapSystem:
     added to each owner; a right-hand side term uses the sum of the owners' rotations.
     """
 
-    def __init__(self, mesh: Mesh, weights: str, energy: str, unknown: np.ndarray, known: np.ndarray,
-                 soft: np.ndarray, omega: float):
+    def __init__(self, mesh: Mesh, weights: str, energy: str, unknown: NDArray[np.int64], known: NDArray[np.int64],
+                 soft: NDArray[np.int64], omega: float) -> None:
         if energy not in ENERGIES:
             raise ParameterError(f"unknown energy {energy!r}; choose one of {', '.join(ENERGIES)}")
         if energy == "spokes-and-rims" and (weights != "cotan" or (mesh.n_faces and not mesh.is_triangle_mesh)):
@@ -111,7 +111,7 @@ class ArapSystem:
         return self._coupling @ known_positions, self.omega2 * soft_targets
 
 
-def _half_cotangents(rest: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+def _half_cotangents(rest: NDArray[np.float64], triangles: NDArray[np.int32]) -> NDArray[np.float64]:
     """(F, 3) ½ cot of each corner's angle, raw (libigl's cotmatrix_entries)."""
     p = rest[triangles]
     out = np.empty((len(p), 3))
@@ -191,7 +191,8 @@ def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.
 
 
 @kernel(inner=True)
-def _rotation_of(s, out, a, v, vs, u):
+def _rotation_of(s: NDArray[np.float64], out: NDArray[np.float64], a: NDArray[np.float64], v: NDArray[np.float64],
+                vs: NDArray[np.float64], u: NDArray[np.float64]) -> None:
     """The rotation V Uᵀ nearest the 3×3 ``s`` = U Σ Vᵀ (signed SVD: det U = det V = +1, the sign on
     the smallest singular value), from the cyclic Jacobi eigenvectors V of sᵀ s and U by
     Gram–Schmidt of s V (McAdams et al. 2011's route, without its quaternion tricks).  ``a``, ``v``,

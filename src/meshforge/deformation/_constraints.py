@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError
 from ..mesh import Mesh
@@ -11,7 +14,8 @@ from ..mesh import Mesh
 __all__ = ["region_of_interest", "handle_arrays", "vertex_ids", "Constraints"]
 
 
-def region_of_interest(mesh: Mesh, vertices, *, rings: int | None = None, distance: float | None = None) -> np.ndarray:
+def region_of_interest(mesh: Mesh, vertices: ArrayLike, *, rings: int | None = None,
+                       distance: float | None = None) -> NDArray[np.bool_]:
     """(V,) bool mask of the vertices within ``rings`` edges or a ``distance`` of ``vertices``.
 
     ``rings=k``: the k-ring neighbourhood (breadth-first over the edges).  ``distance=r``: the
@@ -41,6 +45,7 @@ def region_of_interest(mesh: Mesh, vertices, *, rings: int | None = None, distan
     else:
         from ..errors import check_real
 
+        assert distance is not None  # exactly one of rings= and distance= is given (checked above)
         limit = check_real("distance", distance, minimum=0.0)
         lengths = np.maximum(mesh.edge_lengths, np.finfo(float).tiny)   # csgraph drops explicit zeros
     mask = np.zeros(mesh.n_vertices, dtype=bool)
@@ -54,7 +59,7 @@ def region_of_interest(mesh: Mesh, vertices, *, rings: int | None = None, distan
     return mask
 
 
-def vertex_ids(mesh: Mesh, values, what: str) -> np.ndarray:
+def vertex_ids(mesh: Mesh, values: ArrayLike | None, what: str) -> NDArray[np.int64]:
     """``values`` (indices or a (V,) bool mask) as sorted unique int64 vertex indices, checked."""
     if values is None:
         return np.zeros(0, dtype=np.int64)
@@ -77,7 +82,7 @@ def vertex_ids(mesh: Mesh, values, what: str) -> np.ndarray:
     return np.unique(ids)
 
 
-def handle_arrays(mesh: Mesh, handles) -> tuple[np.ndarray, np.ndarray | None]:
+def handle_arrays(mesh: Mesh, handles: Any) -> tuple[NDArray[np.int64], NDArray[np.float64] | None]:
     """``handles`` as (ids (H,) int64, positions (H, 3) or None).
 
     Accepts a mapping {vertex: position} or a sequence of vertex ids (positions given later).
@@ -107,7 +112,7 @@ def handle_arrays(mesh: Mesh, handles) -> tuple[np.ndarray, np.ndarray | None]:
     return ids, handle_positions(positions, ids)
 
 
-def handle_positions(positions, ids: np.ndarray) -> np.ndarray:
+def handle_positions(positions: Any, ids: NDArray[np.int64]) -> NDArray[np.float64]:
     """(H, 3) finite float64 positions for the handle ``ids``, or a ParameterError naming the bad entry."""
     if isinstance(positions, dict):
         missing = [int(v) for v in ids if int(v) not in {int(k) for k in positions}]
@@ -144,7 +149,8 @@ class Constraints:
     only; then they are unknowns too).
     """
 
-    def __init__(self, mesh: Mesh, handles: np.ndarray, anchors, region, *, constraint: str, degree: np.ndarray):
+    def __init__(self, mesh: Mesh, handles: NDArray[np.int64], anchors: ArrayLike | None, region: ArrayLike | None, *,
+                 constraint: str, degree: NDArray[np.float64]) -> None:
         n = mesh.n_vertices
         self.n = n
         self.handles = handles
@@ -173,11 +179,11 @@ class Constraints:
         self._known_handle = _positions_in(self.known, handles)   # -1 where the known vertex is no handle
         self._soft_handle = _positions_in(self.soft, handles)     # -1 where the soft vertex is an anchor
 
-    def known_positions(self, positions: np.ndarray) -> np.ndarray:
+    def known_positions(self, positions: NDArray[np.float64]) -> NDArray[np.float64]:
         """(K, 3) positions of the known vertices with the handles at ``positions``."""
         return _with_handles(self.rest[self.known], self._known_handle, positions)
 
-    def soft_targets(self, positions: np.ndarray) -> np.ndarray:
+    def soft_targets(self, positions: NDArray[np.float64]) -> NDArray[np.float64]:
         """(S, 3) target positions of the soft-constrained vertices."""
         return _with_handles(self.rest[self.soft], self._soft_handle, positions)
 
@@ -210,7 +216,7 @@ class Constraints:
                     f"(handles, anchors or vertices outside the region) but needs {need}; add anchors")
 
 
-def _positions_in(values: np.ndarray, table: np.ndarray) -> np.ndarray:
+def _positions_in(values: NDArray[np.int64], table: NDArray[np.int64]) -> NDArray[np.int64]:
     """For each of ``values``, its index in ``table`` (-1 where absent)."""
     out = np.full(len(values), -1, dtype=np.int64)
     if len(table) == 0 or len(values) == 0:
@@ -222,7 +228,7 @@ def _positions_in(values: np.ndarray, table: np.ndarray) -> np.ndarray:
     return out
 
 
-def _with_handles(points: np.ndarray, handle_index: np.ndarray, positions: np.ndarray) -> np.ndarray:
+def _with_handles(points: NDArray[np.float64], handle_index: NDArray[np.int64], positions: NDArray[np.float64]) -> NDArray[np.float64]:
     points = points.copy()
     is_handle = handle_index >= 0
     points[is_handle] = positions[handle_index[is_handle]]

@@ -5,12 +5,12 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NoReturn
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, check_real
 from ..geometry.laplacian import WEIGHTS
@@ -39,16 +39,16 @@ class DeformationReport:
     anchors: int
     iterations: int
     """ARAP: global steps done (0 for the linear methods, which solve once)."""
-    energies: tuple = ()
+    energies: tuple[float, ...] = ()
     """ARAP: the energy (plus the soft-constraint term) after each local step, non-increasing."""
     handle_error: float = 0.0
     """Largest distance of a handle vertex from its target (0 with hard constraints)."""
     factorizations: int = 0
     """Sparse factorisations the :class:`Deformer` has made so far (1 after any number of solves)."""
     seconds: float = 0.0
-    details: dict = field(default_factory=dict)
+    details: dict[str, Any] = field(default_factory=dict)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         record = asdict(self)
         record["energies"] = list(self.energies)
         return record
@@ -336,7 +336,7 @@ def laplacian_edit(mesh: Mesh, *, handles: dict[Any, Any], anchors: Any = None, 
     return deformer.deform(positions, return_report=return_report, callback=callback)
 
 
-def _no_mapping(handles):
+def _no_mapping(handles: object) -> NoReturn:
     raise ParameterError(f"handles must be a mapping {{vertex: (x, y, z)}}, got {type(handles).__name__}")
 
 
@@ -358,7 +358,7 @@ def _check_iterations(iterations: Any, name: str = "iterations") -> int:
     return int(iterations)
 
 
-def _coordinates(vertices: np.ndarray) -> np.ndarray:
+def _coordinates(vertices: ArrayLike) -> NDArray[np.int64]:
     """The interleaved coordinate indices 3v, 3v+1, 3v+2 of ``vertices``."""
     return (3 * np.asarray(vertices, dtype=np.int64)[:, None] + np.arange(3)).ravel()
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..geometry.laplacian import EdgeOperator, edge_weights
@@ -20,7 +21,7 @@ from ..mesh import Mesh
 __all__ = ["delta_operator", "similarity_operator", "LeastSquares"]
 
 
-def delta_operator(mesh: Mesh, weights: str) -> tuple[sp.csr_array, np.ndarray]:
+def delta_operator(mesh: Mesh, weights: str) -> tuple[sp.csr_array, NDArray[np.float64]]:
     """(L, degree): the row-normalised Laplacian L = D⁻¹W − I, so (L V)_i = Σ_j w_ij (v_j − v_i) / Σ_j w_ij.
 
     Cotangent weights are clamped as PMP does and negative ones set to 0, which keeps every row a
@@ -35,7 +36,8 @@ def delta_operator(mesh: Mesh, weights: str) -> tuple[sp.csr_array, np.ndarray]:
     return op.matrix(w, w, -has.astype(float), row_scale=inverse), degree
 
 
-def similarity_operator(laplacian: sp.csr_array, rest: np.ndarray, deltas: np.ndarray):
+def similarity_operator(laplacian: sp.csr_array, rest: NDArray[np.float64], deltas: NDArray[np.float64]
+                        ) -> tuple[sp.csr_array, NDArray[np.bool_]]:
     """(3n, 3n) sparse T with (T vec(V'))_i = T_i(V') δ_i, and the (n,) bool mask of degenerate 1-rings.
 
     T_i = s I + [h]× (+ t) is the linearised similarity that best maps the closed 1-ring of
@@ -68,8 +70,8 @@ class LeastSquares:
     back-substitution.
     """
 
-    def __init__(self, matrix: sp.csr_array, rhs: np.ndarray, unknown: np.ndarray, known: np.ndarray,
-                 soft: np.ndarray, omega: float, *, what: str):
+    def __init__(self, matrix: sp.csr_array, rhs: NDArray[np.float64], unknown: NDArray[np.int64], known: NDArray[np.int64],
+                 soft: NDArray[np.int64], omega: float, *, what: str) -> None:
         matrix = sp.csc_array(matrix)
         a_unknown = matrix[:, unknown]
         self._a_unknown_t = sp.csr_array(a_unknown.T)
@@ -82,7 +84,7 @@ class LeastSquares:
             normal = normal + sp.csc_array((np.full(len(soft), self._omega2), (soft, soft)), shape=normal.shape)
         self._solve = factorize(normal, symmetric=True, what=what)
 
-    def solve(self, known_values: np.ndarray, soft_targets: np.ndarray) -> np.ndarray:
+    def solve(self, known_values: NDArray[np.float64], soft_targets: NDArray[np.float64]) -> NDArray[np.float64]:
         residual = self._rhs - self._a_known @ known_values
         rhs = self._a_unknown_t @ residual
         if len(self._soft):
@@ -91,7 +93,8 @@ class LeastSquares:
 
 
 @kernel
-def _similarity_blocks(indptr, indices, points, deltas):
+def _similarity_blocks(indptr: NDArray[np.int32], indices: NDArray[np.int32], points: NDArray[np.float64],
+                       deltas: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.int8]]:
     """The 3×3 blocks D(δ̂_i) (A_iᵀA_i)⁻¹ A_kᵀ for every (i, k) of the pattern; status 1 where degenerate."""
     n = indptr.shape[0] - 1
     blocks = np.zeros((indices.shape[0], 3, 3))
@@ -157,7 +160,7 @@ def _similarity_blocks(indptr, indices, points, deltas):
 
 
 @kernel(inner=True)
-def _similarity_rows(p, a):
+def _similarity_rows(p: NDArray[np.float64], a: NDArray[np.float64]) -> None:
     """The three rows of A for point p: T p = s p + h × p + t with unknowns (s, h1, h2, h3, tx, ty, tz)."""
     x, y, z = p[0], p[1], p[2]
     a[0, 0], a[0, 1], a[0, 2], a[0, 3], a[0, 4], a[0, 5], a[0, 6] = x, 0.0, z, -y, 1.0, 0.0, 0.0
@@ -166,7 +169,7 @@ def _similarity_rows(p, a):
 
 
 @kernel(inner=True)
-def _spd_inverse(matrix, inverse, pivot_floor):
+def _spd_inverse(matrix: NDArray[np.float64], inverse: NDArray[np.float64], pivot_floor: float) -> bool:
     """Inverse of a small SPD matrix by Cholesky; False if a pivot is not above ``pivot_floor``."""
     size = matrix.shape[0]
     lower = np.zeros((size, size))

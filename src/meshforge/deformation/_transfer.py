@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ParameterError, check_real
 from ..linalg import factorize
@@ -69,7 +70,7 @@ def detail_transfer(mesh: Mesh, *, base: Mesh, target: Mesh, weights: str = "cot
     return target.moved(solve(target_l.T @ rhs_delta + omega * omega * (t + displacement)))
 
 
-def blend(first: Mesh, second: Mesh, *, weight=0.5, region=None, method: str = "naive",
+def blend(first: Mesh, second: Mesh, *, weight: ArrayLike = 0.5, region: ArrayLike | None = None, method: str = "naive",
           weights: str = "cotan") -> Mesh:
     """Blend two shapes of the same connectivity through their differential coordinates.
 
@@ -131,7 +132,7 @@ def blend(first: Mesh, second: Mesh, *, weight=0.5, region=None, method: str = "
     return first.moved(x)
 
 
-def local_frames(mesh: Mesh) -> np.ndarray:
+def local_frames(mesh: Mesh) -> NDArray[np.float64]:
     """(V, 3, 3) orthonormal frames [t, b, n] as columns: n the vertex normal, t the direction to
     the vertex's first neighbour (lowest index) projected on the tangent plane, b = n × t.
     Vertices where either is undefined get the identity."""
