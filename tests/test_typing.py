@@ -20,11 +20,7 @@ PACKAGE = ROOT / "src" / "meshforge"
 PENDING = (
     "cli/",
     "decimation/",
-    "deformation/",
-    "geometry/spatial/",
     "io/",
-    "__init__.py",
-    "_lazy.py",
     "_numba.py",
     "progressive.py",
 )

@@ -13,21 +13,66 @@ command loads only what it runs.
 from __future__ import annotations
 
 from ._lazy import attach
-from .errors import (
-    DegenerateFaceError,
-    InconsistentOrientationError,
-    InvalidMeshError,
-    MeshError,
-    MeshIOError,
-    MissingDependencyError,
-    NonManifoldEdgeError,
-    NonManifoldError,
-    NonManifoldVertexError,
-    NotSolidError,
-    NotTriangleMeshError,
-    ParameterError,
-    SolverError,
+from .errors import (  # ``X as X``: re-exported to type checkers too (``__all__`` below is built, not listed)
+    DegenerateFaceError as DegenerateFaceError,
+    InconsistentOrientationError as InconsistentOrientationError,
+    InvalidMeshError as InvalidMeshError,
+    MeshError as MeshError,
+    MeshIOError as MeshIOError,
+    MissingDependencyError as MissingDependencyError,
+    NonManifoldEdgeError as NonManifoldEdgeError,
+    NonManifoldError as NonManifoldError,
+    NonManifoldVertexError as NonManifoldVertexError,
+    NotSolidError as NotSolidError,
+    NotTriangleMeshError as NotTriangleMeshError,
+    ParameterError as ParameterError,
+    SolverError as SolverError,
 )
+
+TYPE_CHECKING = False  # typing's flag without importing typing: the import stays as cheap as it is
+if TYPE_CHECKING:  # what __getattr__ imports on first use, spelled out for type checkers (never run)
+    from . import (
+        analysis as analysis,
+        batch as batch,
+        booleans as booleans,
+        cli as cli,
+        data as data,
+        decimation as decimation,
+        deformation as deformation,
+        editing as editing,
+        errors as errors,
+        filters as filters,
+        geometry as geometry,
+        halfedge as halfedge,
+        interop as interop,
+        io as io,
+        linalg as linalg,
+        mesh as mesh,
+        orientation as orientation,
+        pipeline as pipeline,
+        progressive as progressive,
+        remeshing as remeshing,
+        render as render,
+        repair as repair,
+        shapes as shapes,
+        smoothing as smoothing,
+        spectral as spectral,
+        subdivision as subdivision,
+        viewer as viewer,
+        volume as volume,
+        warps as warps,
+    )
+    from ._numba import compile_notice as compile_notice
+    from .analysis import TopologyReport as TopologyReport
+    from .analysis import analyze as analyze
+    from .halfedge import HalfEdges as HalfEdges
+    from .io import load as load
+    from .io import save as save
+    from .mesh import Mesh as Mesh
+    from .orientation import orient as orient
+    from .progressive import ProgressiveMesh as ProgressiveMesh
+
+    __version__: str
 
 SUBPACKAGES = (
     "analysis", "cli", "data", "decimation", "deformation", "editing", "errors", "geometry", "halfedge", "io", "mesh",
@@ -91,8 +136,12 @@ def _version() -> str:
         return "0+unknown"
 
 
-def __getattr__(name: str):  # no return annotation: importing typing would double the import time
+def _lazy_getattr(name: str) -> object:
     if name == "__version__":  # read on first use: importlib.metadata costs more than the rest of the import
         globals()["__version__"] = value = _version()
         return value
     return _getattr(name)
+
+
+if not TYPE_CHECKING:  # at run time only: to a type checker a name not imported above does not exist
+    __getattr__ = _lazy_getattr

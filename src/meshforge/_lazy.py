@@ -11,16 +11,22 @@ from __future__ import annotations
 import importlib
 import sys
 
+TYPE_CHECKING = False  # typing's flag without importing typing: ``import meshforge`` stays light
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable, Mapping
 
-def attach(package: str, submodules=(), names=None):
+
+def attach(package: str, submodules: Iterable[str] = (), names: Mapping[str, str] | None = None
+           ) -> tuple[Callable[[str], object], Callable[[], list[str]]]:
     """``(__getattr__, __dir__)`` for the package ``package`` (its ``__name__``)."""
-    submodules = frozenset(submodules)
-    names = dict(names or {})
+    modules = frozenset(submodules)
+    defined_in = dict(names or {})
 
-    def __getattr__(name: str):
-        if name in names:
-            value = getattr(importlib.import_module(f".{names[name]}", package), name)
-        elif name in submodules:
+    def __getattr__(name: str) -> object:
+        value: object
+        if name in defined_in:
+            value = getattr(importlib.import_module(f".{defined_in[name]}", package), name)
+        elif name in modules:
             value = importlib.import_module(f".{name}", package)
         else:
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
@@ -28,6 +34,6 @@ def attach(package: str, submodules=(), names=None):
         return value
 
     def __dir__() -> list[str]:
-        return sorted(set(vars(sys.modules[package])) | submodules | set(names))
+        return sorted(set(vars(sys.modules[package])) | modules | set(defined_in))
 
     return __getattr__, __dir__
