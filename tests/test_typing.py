@@ -20,10 +20,6 @@ PACKAGE = ROOT / "src" / "meshforge"
 PENDING = (
     "cli/",
     "decimation/",
-    "deformation/",
-    "geometry/spatial/",
-    "__init__.py",
-    "_lazy.py",
     "_numba.py",
     "progressive.py",
 )
