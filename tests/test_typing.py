@@ -25,7 +25,6 @@ PENDING = (
     "io/",
     "__init__.py",
     "_lazy.py",
-    "_numba.py",
     "progressive.py",
 )
 

@@ -32,7 +32,8 @@ import sys
 import tempfile
 import threading
 import types
-from typing import Any
+from collections.abc import Callable, Iterator
+from typing import Any, TypeVar, overload
 
 __all__ = ["kernel", "LazyKernel", "KERNELS", "cache_dir", "compile_notice"]
 
@@ -118,7 +119,9 @@ cache_dir = _versioned(_choose_cache_dir())
 if cache_dir is not None:
     os.environ["NUMBA_CACHE_DIR"] = cache_dir
 
-_numba = None  # the numba module, once the first kernel needed it
+_numba: types.ModuleType | None = None  # the numba module, once the first kernel needed it
+
+_F = TypeVar("_F", bound=Callable[..., Any])
 
 
 def _import_numba() -> types.ModuleType:
@@ -130,14 +133,14 @@ def _import_numba() -> types.ModuleType:
 
         if cache_dir is not None:
             # numba may have been imported before meshforge and read its config already.
-            numba.config.CACHE_DIR = cache_dir
+            numba.config.CACHE_DIR = cache_dir  # type: ignore[attr-defined]  # numba ships no type information
         from numba.extending import typeof_impl
 
-        event.register("numba:compile", _first_compile_listener(event.Listener))
+        event.register("numba:compile", _first_compile_listener(event.Listener))  # type: ignore[no-untyped-call]  # numba is unannotated
         _load_cached_kernels_lightly()
 
         @typeof_impl.register(LazyKernel)
-        def _typeof_lazy_kernel(value, context):  # a kernel passed to or reached from another kernel
+        def _typeof_lazy_kernel(value: LazyKernel, context: Any) -> Any:  # a kernel passed to or reached from another kernel
             return typeof_impl(value.dispatcher, context)
 
         _numba = numba
@@ -159,7 +162,7 @@ def _load_cached_kernels_lightly() -> None:
     """
     try:
         from numba.core.caching import Cache
-        from numba.core.runtime import rtsys
+        from numba.core.runtime import rtsys  # type: ignore[attr-defined]  # numba ships no type information
     except ImportError:  # a numba without these internals: keep its own loading
         return
     standard = Cache.load_overload
@@ -169,10 +172,10 @@ def _load_cached_kernels_lightly() -> None:
 
     def load_overload(self: Cache, sig: object, target_context: object) -> object:
         if not getattr(self, "meshforge_kernel", False):
-            return standard(self, sig, target_context)
+            return standard(self, sig, target_context)  # type: ignore[no-untyped-call]  # numba is unannotated
         rtsys.initialize(target_context)
         with self._guard_against_spurious_io_errors():
-            return self._load_overload(sig, target_context)
+            return self._load_overload(sig, target_context)  # type: ignore[no-untyped-call]  # numba is unannotated
         return None  # the guard swallowed a spurious I/O error: compile instead (as numba does)
 
     load_overload.meshforge_light = True  # type: ignore[attr-defined]
@@ -198,20 +201,20 @@ def compile_notice(enabled: bool = True) -> bool:
     return previous
 
 
-def _first_compile_listener(listener_base):
-    class FirstCompile(listener_base):
-        def on_start(self, event):
+def _first_compile_listener(listener_base: Any) -> Any:
+    class FirstCompile(listener_base):  # type: ignore[misc]  # numba's Listener, known at run time
+        def on_start(self, event: Any) -> None:
             if _notice["enabled"] and not _notice["shown"]:
                 _notice["shown"] = True
                 print(NOTICE if cache_dir is not None else NOTICE_NO_CACHE, file=sys.stderr, flush=True)
 
-        def on_end(self, event):
+        def on_end(self, event: Any) -> None:
             pass
 
     return FirstCompile()
 
 
-KERNELS: list = []
+KERNELS: list[LazyKernel] = []
 """Every entry-point kernel made by :func:`kernel`, so ``meshforge precompile`` can check it compiled all."""
 
 _MAKING = threading.RLock()
@@ -227,14 +230,14 @@ class LazyKernel:
     compiles ``function`` against real dispatchers (and inlines ``inline=True`` ones).
     """
 
-    def __init__(self, function, options: dict):
+    def __init__(self, function: Callable[..., Any], options: dict[str, Any]):
         functools.update_wrapper(self, function)
         self.py_func = function
         self._options = options
-        self._dispatcher = None
+        self._dispatcher: Any = None
 
     @property
-    def dispatcher(self):
+    def dispatcher(self) -> Any:
         """numba's dispatcher of this kernel (made now if it was not)."""
         dispatcher = self._dispatcher
         if dispatcher is None or dispatcher is _BEING_MADE:
@@ -244,10 +247,10 @@ class LazyKernel:
                 dispatcher = self._dispatcher
         return dispatcher
 
-    def __call__(self, *args, **kwargs):
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
         return self.dispatcher(*args, **kwargs)
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> Any:
         if name.startswith("__") or name in ("_dispatcher", "_options", "py_func"):
             raise AttributeError(name)
         return getattr(self.dispatcher, name)
@@ -284,7 +287,7 @@ def _no_extensions() -> None:
     """Stands in for numba's extension loading on meshforge's dispatchers (see _make_dispatcher)."""
 
 
-def _resolve_callees(function) -> None:
+def _resolve_callees(function: Callable[..., Any]) -> None:
     """Replace the LazyKernels ``function`` refers to by their dispatchers."""
     namespace = function.__globals__
     names = set(_code_names(function.__code__))
@@ -307,14 +310,22 @@ def _resolve_callees(function) -> None:
             cell.cell_contents = value.dispatcher
 
 
-def _code_names(code):
+def _code_names(code: types.CodeType) -> Iterator[str]:
     yield from code.co_names
     for constant in code.co_consts:
         if isinstance(constant, types.CodeType):
             yield from _code_names(constant)
 
 
-def kernel(function=None, *, inner: bool = False, refcount: bool = True, inline: bool = False):
+@overload
+def kernel(function: _F, *, inner: bool = ..., refcount: bool = ..., inline: bool = ...) -> _F: ...
+
+
+@overload
+def kernel(function: None = None, *, inner: bool = ..., refcount: bool = ..., inline: bool = ...) -> Callable[[_F], _F]: ...
+
+
+def kernel(function: Any = None, *, inner: bool = False, refcount: bool = True, inline: bool = False) -> Any:
     """Compile ``function`` as a meshforge kernel: ``@kernel``, or ``@kernel(inner=..., refcount=..., inline=...)``.
 
     ``njit(cache=True, nogil=True, error_model="numpy")``: cached on disk, releases the GIL,
@@ -339,7 +350,7 @@ def kernel(function=None, *, inner: bool = False, refcount: bool = True, inline:
     # cached: numba would find its entry again in the next process but not the module to load it in.
     source = function.__code__.co_filename
     cacheable = cache_dir is not None and source.endswith(".py") and os.path.isfile(source)
-    options = dict(cache=cacheable, nogil=True, error_model="numpy")
+    options: dict[str, Any] = dict(cache=cacheable, nogil=True, error_model="numpy")
     if not refcount:
         options["_nrt"] = False
     if inline:

@@ -185,7 +185,7 @@ def _render_panel(panel: _Panel, camera: Camera, width: int, height: int, supers
     column, row, depth, screen_depth = camera.project(mesh.vertices, sample_width, sample_height)
     nearest = np.full(sample_width * sample_height, np.inf)
     face = np.full(sample_width * sample_height, -1, dtype=np.int32)
-    _raster.rasterize(column, row, screen_depth, triangles, np.int64(sample_width), np.int64(sample_height),
+    _raster.rasterize(column, row, screen_depth, triangles, int(sample_width), int(sample_height),
                       nearest, face)
 
     right, true_up, forward = camera.frame()

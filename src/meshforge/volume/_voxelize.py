@@ -207,11 +207,11 @@ def _scan_axis(units: NDArray[np.float64], triangles: NDArray[np.int32], shape: 
     plane = np.ascontiguousarray(units[:, [b, c, axis]])
     tris = np.ascontiguousarray(triangles, dtype=np.int32)
     counts = np.zeros(n_b * n_c, np.int64)
-    _crossings(plane, tris, np.int64(n_b), np.int64(n_c), counts, np.zeros(0), np.zeros(0, np.int64), False)
+    _crossings(plane, tris, int(n_b), int(n_c), counts, np.zeros(0), np.zeros(0, np.int64), False)
     offsets = np.zeros(n_b * n_c + 1, np.int64)
     np.cumsum(counts, out=offsets[1:])
     depths = np.empty(int(offsets[-1]))
-    _crossings(plane, tris, np.int64(n_b), np.int64(n_c), counts, depths, offsets, True)
+    _crossings(plane, tris, int(n_b), int(n_c), counts, depths, offsets, True)
     _fill_rays(depths, offsets, np.int64(axis), parity, votes)
 
 
