@@ -20,7 +20,6 @@ PACKAGE = ROOT / "src" / "meshforge"
 PENDING = (
     "cli/",
     "decimation/",
-    "_numba.py",
     "progressive.py",
 )
 
