@@ -19,14 +19,12 @@ PACKAGE = ROOT / "src" / "meshforge"
 #: Remove an entry once ``mypy src/meshforge/<entry>`` (from the repository root) reports none for it.
 PENDING = (
     "cli/",
-    "decimation/",
     "deformation/",
     "geometry/spatial/",
     "io/",
     "__init__.py",
     "_lazy.py",
     "_numba.py",
-    "progressive.py",
 )
 
 #: Error codes whose cause lies in a pending part: ``meshforge._numba.kernel`` is not annotated yet, so mypy

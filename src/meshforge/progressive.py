@@ -27,7 +27,12 @@ check again and return the first bad record rather than write past an array's en
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterable, Mapping
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ._numba import kernel
 from .errors import ParameterError
@@ -40,7 +45,9 @@ _entry = kernel
 
 
 @_entry
-def _coarsen(faces, alive, points, collapses, positions, offsets, face_list, start, stop):
+def _coarsen(faces: NDArray[np.int32], alive: NDArray[np.bool_], points: NDArray[np.float64],
+             collapses: NDArray[np.int32], positions: NDArray[np.float64], offsets: NDArray[np.int64],
+             face_list: NDArray[np.int32], start: int, stop: int) -> int:
     """Apply records start .. stop − 1; returns −1, or the first record naming an id out of range (nothing of it applied)."""
     n_v, n_f = len(points), len(faces)
     for k in range(start, stop):
@@ -62,7 +69,9 @@ def _coarsen(faces, alive, points, collapses, positions, offsets, face_list, sta
 
 
 @_entry
-def _refine(faces, alive, points, collapses, positions, offsets, face_list, start, stop):
+def _refine(faces: NDArray[np.int32], alive: NDArray[np.bool_], points: NDArray[np.float64],
+            collapses: NDArray[np.int32], positions: NDArray[np.float64], offsets: NDArray[np.int64],
+            face_list: NDArray[np.int32], start: int, stop: int) -> int:
     """Undo records start − 1 down to stop; returns −1, or the first record naming an id out of range."""
     n_v, n_f = len(points), len(faces)
     for k in range(start - 1, stop - 1, -1):
@@ -85,7 +94,8 @@ def _refine(faces, alive, points, collapses, positions, offsets, face_list, star
 
 
 @kernel(inner=True, refcount=False)
-def _record_in_range(v0, v1, fa, fb, first, last, face_list, n_vertices, n_faces):
+def _record_in_range(v0: int, v1: int, fa: int, fb: int, first: int, last: int, face_list: NDArray[np.int32],
+                     n_vertices: int, n_faces: int) -> bool:
     if not (0 <= v0 < n_vertices and 0 <= v1 < n_vertices and -1 <= fa < n_faces and -1 <= fb < n_faces):
         return False
     if not 0 <= first <= last <= len(face_list):
@@ -113,11 +123,12 @@ class ProgressiveMesh:
         cut whose faces are not the input's.
     """
 
-    def __init__(self, vertices, faces, records: dict):
+    def __init__(self, vertices: ArrayLike, faces: ArrayLike, records: Mapping[str, ArrayLike]) -> None:
         vertices = np.array(vertices, dtype=np.float64).reshape(-1, 3)
         faces = np.array(faces, dtype=np.int32).reshape(-1, 3)
         self._input_vertices, self._input_faces = vertices, faces
         origin = records.get("vertex_origin")
+        self._origin: NDArray[np.int32] | None
         if origin is None:
             self._origin = None
             work_faces = faces
@@ -127,10 +138,11 @@ class ProgressiveMesh:
             _check_cut(self._origin, work_faces, vertices, faces)
         self._vertices0 = vertices if self._origin is None else vertices[self._origin]
         self._faces0 = work_faces
-        self.collapses = np.ascontiguousarray(records["collapses"], dtype=np.int32).reshape(-1, 4)
-        self.positions = np.ascontiguousarray(records["positions"], dtype=np.float64).reshape(-1, 9)
-        self.offsets = np.ascontiguousarray(records["offsets"], dtype=np.int64).reshape(-1)
-        self.faces_changed = np.ascontiguousarray(records["faces"], dtype=np.int32).reshape(-1)
+        self.collapses: NDArray[np.int32] = np.ascontiguousarray(records["collapses"], dtype=np.int32).reshape(-1, 4)
+        self.positions: NDArray[np.float64] = np.ascontiguousarray(records["positions"],
+                                                                   dtype=np.float64).reshape(-1, 9)
+        self.offsets: NDArray[np.int64] = np.ascontiguousarray(records["offsets"], dtype=np.int64).reshape(-1)
+        self.faces_changed: NDArray[np.int32] = np.ascontiguousarray(records["faces"], dtype=np.int32).reshape(-1)
         _check_records(self.collapses, self.positions, self.offsets, self.faces_changed, len(self._vertices0),
                        len(self._faces0))
         self._removed_at = np.full(len(self._vertices0), self.n_levels + 1, np.int64)  # level a vertex goes at
@@ -144,7 +156,7 @@ class ProgressiveMesh:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def build(cls, mesh: Mesh, **options) -> ProgressiveMesh:
+    def build(cls, mesh: Mesh, **options: Any) -> ProgressiveMesh:
         """Decimate ``mesh`` while recording (options as :func:`~meshforge.decimation.decimate`;
         default: as far as the valid collapses go), starting at the full level."""
         from .decimation import decimate
@@ -152,6 +164,7 @@ class ProgressiveMesh:
         if "target_faces" not in options and "ratio" not in options and "max_error" not in options:
             options["target_faces"] = 0
         _, result = decimate(mesh, record=True, **options)
+        assert result.records is not None  # record=True
         return cls(mesh.vertices, mesh.triangles, result.records)
 
     # ------------------------------------------------------------------ levels
@@ -208,28 +221,29 @@ class ProgressiveMesh:
         # The vertices no collapse up to this level removed (all of them at level 0, unused ones
         # too, as decimate keeps them), welded back through the cut's origins.
         kept = np.flatnonzero(self._removed_at > self._level)
-        ids = kept if self._origin is None else self._origin[kept]
+        ids: NDArray[np.integer[Any]] = kept if self._origin is None else self._origin[kept]
         vertices, first = np.unique(ids, return_index=True)
         remap = np.full(len(self._input_vertices), -1, np.int64)
         remap[vertices] = np.arange(len(vertices))
         tris = self._faces[self._alive]
         return Mesh(self._points[kept[first]], remap[tris if self._origin is None else self._origin[tris]])
 
-    def lods(self, face_counts) -> list[Mesh]:
+    def lods(self, face_counts: Iterable[int]) -> list[Mesh]:
         """A chain of levels of detail, one mesh per requested face count."""
         return [self.mesh(faces=int(n)) for n in face_counts]
 
     # ------------------------------------------------------------------ files
-    def save(self, path) -> None:
+    def save(self, path: str | os.PathLike[str]) -> None:
         """Write the input and the records to an ``.npz`` file (any extension; ``.pm`` by convention)."""
-        cut = {} if self._origin is None else {"vertex_origin": self._origin, "cut_faces": self._faces0}
+        # (Any: numpy's stub of savez_compressed would match a typed ** mapping against its allow_pickle keyword)
+        cut: dict[str, Any] = {} if self._origin is None else {"vertex_origin": self._origin, "cut_faces": self._faces0}
         with open(path, "wb") as handle:
             np.savez_compressed(handle, vertices=self._input_vertices, faces=self._input_faces,
                                 collapses=self.collapses, positions=self.positions, offsets=self.offsets,
                                 faces_changed=self.faces_changed, **cut)
 
     @classmethod
-    def load(cls, path) -> ProgressiveMesh:
+    def load(cls, path: str | os.PathLike[str]) -> ProgressiveMesh:
         """Read a file written by :meth:`save` (``ParameterError`` when its records do not fit its mesh)."""
         with np.load(path) as data:
             records = {"collapses": data["collapses"], "positions": data["positions"], "offsets": data["offsets"],
@@ -243,7 +257,8 @@ class ProgressiveMesh:
                 f"at level {self.level} ({self.faces_at(self.level)} faces)>")
 
 
-def _check_cut(origin, work_faces, vertices, faces) -> None:
+def _check_cut(origin: NDArray[np.int32], work_faces: NDArray[np.int32], vertices: NDArray[np.float64],
+               faces: NDArray[np.int32]) -> None:
     """The cut of ``decimate``'s records fits the input: origins in range, the cut faces on the
     copy's vertices and, welded back, the input's faces."""
     if len(origin) and not (origin.min() >= 0 and origin.max() < len(vertices)):
@@ -256,7 +271,8 @@ def _check_cut(origin, work_faces, vertices, faces) -> None:
         raise ParameterError("records: the cut's faces, welded back, are not the mesh's faces (records of another mesh?)")
 
 
-def _check_records(collapses, positions, offsets, faces_changed, n_vertices: int, n_faces: int) -> None:
+def _check_records(collapses: NDArray[np.int32], positions: NDArray[np.float64], offsets: NDArray[np.int64],
+                   faces_changed: NDArray[np.int32], n_vertices: int, n_faces: int) -> None:
     """Every id of the collapse records lies in the arrays it indexes (ParameterError otherwise)."""
     k = len(collapses)
     if positions.shape != (k, 9) or offsets.shape != (k + 1,):

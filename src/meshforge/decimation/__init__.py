@@ -15,9 +15,12 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..editing import EditableMesh
 from ..errors import DegenerateFaceError, NonManifoldError, ParameterError
@@ -75,6 +78,9 @@ from ._parts import (
 from ._targets import check_triangles, face_target, sharp_edges
 from ._vertex_removal import vertex_decimation
 
+if TYPE_CHECKING:
+    from ._engine import _Records
+
 __all__ = ["COST_NAMES", "FEATURE_MODES", "LEAF_SHARE", "MAX_QUADRIC_ATTRIBUTES", "NONMANIFOLD_MODES",
            "PARTS_MIN_FACES", "PART_FACES", "DecimationResult", "DecimationSettings", "decimate", "precompile_tour",
            "vertex_decimation"]
@@ -115,29 +121,20 @@ class DecimationResult:
     locked_cut_vertices: int = 0
     seam_corners: int = 0
     """Vertices locked because one, or three or more, seam (or sliding feature) edges meet there."""
-    records: dict | None = field(default=None, repr=False, compare=False)
+    records: dict[str, NDArray[Any]] | None = field(default=None, repr=False, compare=False)
     """With ``record=True``: the collapse records as arrays (see :mod:`meshforge.progressive`)."""
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         out = asdict(self)
         out.pop("records")
         return out
 
 
-def decimate(
-    mesh: Mesh,
-    *,
-    target_faces: int | None = None,
-    ratio: float | None = None,
-    target_vertices: int | None = None,
-    max_error: float | None = None,
-    cost: str = "qem",
-    keep_boundary: bool = False,
-    feature_angle: float | None = None,
-    settings: DecimationSettings | None = None,
-    progress=None,
-    **options,
-) -> tuple[Mesh, DecimationResult]:
+def decimate(mesh: Mesh, *, target_faces: int | None = None, ratio: float | None = None,
+             target_vertices: int | None = None, max_error: float | None = None, cost: str = 'qem',
+             keep_boundary: bool = False, feature_angle: float | None = None,
+             settings: DecimationSettings | None = None, progress: Callable[[int], object] | None = None,
+             **options: Any) -> tuple[Mesh, DecimationResult]:
     """Simplify a triangle mesh by greedy edge collapses, cheapest first.
 
     Each candidate collapse of an edge costs what the chosen ``cost`` says; the cheapest is
@@ -209,6 +206,7 @@ def decimate(
                                         attribute_weight=s.attribute_weight, corner_names=plan.corner_names)
     n_parts = plan.parts
     records = None
+    source: NDArray[np.integer[Any]]  # the slot (of the work mesh) of each output vertex
     seam_corners = 0
     if n_parts > 1:
         out, stats, worst, source = decimate_in_parts(carried.mesh, plan.fparams, plan.iparams, n_parts=n_parts,
@@ -244,6 +242,7 @@ def decimate(
     if origin is not None:  # glue the cut copies back: the input's non-manifold spots come back as they were
         from ..repair import weld
 
+        assert locked is not None  # the cut copies come with their origins
         out = weld(out, np.where(locked[source], origin[source], len(origin) + np.arange(out.n_vertices)))
     status = int(stats[S_STATUS])
     reached = status == STOP_TARGET or (status == STOP_MAX_ERROR and target_faces is None and ratio is None
@@ -258,7 +257,8 @@ def decimate(
         refused_quality=int(stats[S_REFUSED_QUALITY]), refused_valence=int(stats[S_REFUSED_VALENCE]),
         max_cost=worst, max_error=math.sqrt(worst) if plan.code in _SQUARED_COSTS else worst,
         seconds=time.perf_counter() - start, parts=n_parts,
-        locked_cut_vertices=0 if locked is None else int(np.count_nonzero(np.bincount(origin) > 1)),
+        locked_cut_vertices=0 if locked is None else  # the origins come with the locked cut copies
+        int(np.count_nonzero(np.bincount(origin) > 1)),  # type: ignore[arg-type]
         seam_corners=seam_corners,
         records=_records(records, work, origin) if s.record else None,
     )
@@ -277,14 +277,16 @@ class _Plan:
     settings: DecimationSettings
     target: int
     code: int
-    quadric_attributes: tuple | None
-    corner_names: tuple
-    fparams: np.ndarray
-    iparams: np.ndarray
+    quadric_attributes: tuple[str, ...] | None
+    corner_names: tuple[str, ...]
+    fparams: NDArray[np.float64]
+    iparams: NDArray[np.int64]
     parts: int
 
 
-def _plan(mesh, *, target_faces, ratio, target_vertices, max_error, cost, feature_angle, settings, options) -> _Plan:
+def _plan(mesh: Mesh, *, target_faces: int | None, ratio: float | None, target_vertices: int | None,
+          max_error: float | None, cost: str, feature_angle: float | None, settings: DecimationSettings | None,
+          options: dict[str, Any]) -> _Plan:
     """Every check of :func:`decimate`'s parameters (the settings record checks its own fields)."""
     if settings is None:
         settings = DecimationSettings(**_known(options))
@@ -320,7 +322,7 @@ def _plan(mesh, *, target_faces, ratio, target_vertices, max_error, cost, featur
     return _Plan(settings, target, code, quadric_attributes, corner_names, fparams, iparams, parts)
 
 
-def _known(options: dict) -> dict:
+def _known(options: dict[str, Any]) -> dict[str, Any]:
     """``options`` if every name is a field of DecimationSettings (TypeError naming the others)."""
     unknown = sorted(set(options) - SETTINGS_FIELDS)
     if unknown:
@@ -329,16 +331,18 @@ def _known(options: dict) -> dict:
     return options
 
 
-def _records(records, work: Mesh, origin) -> dict:
+def _records(records: _Records | None, work: Mesh, origin: NDArray[Any] | None) -> dict[str, NDArray[Any]]:
     """The engine's collapse records, in the work mesh's numbering; for a cut input with the cut
     (``vertex_origin``, ``cut_faces``) that :class:`meshforge.progressive.ProgressiveMesh` welds back."""
+    assert records is not None  # a recording run has one engine (no parts)
     out = records.result()
     if origin is not None:
         out.update(vertex_origin=np.asarray(origin, np.int32), cut_faces=np.asarray(work.triangles, np.int32))
     return out
 
 
-def _parameters(*, code, target, target_vertices, max_error, settings):
+def _parameters(*, code: int, target: int, target_vertices: int | None, max_error: float | None,
+                settings: DecimationSettings) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """The engine's float and integer parameter arrays."""
     fparams = np.zeros(N_FLOAT_PARAMS)
     fparams[P_MIN_COS] = math.cos(math.radians(settings.max_normal_angle))
@@ -360,7 +364,7 @@ def _parameters(*, code, target, target_vertices, max_error, settings):
     return fparams, iparams
 
 
-def _corner_names(mesh: Mesh, corner_attributes) -> tuple:
+def _corner_names(mesh: Mesh, corner_attributes: bool | Sequence[str] | None) -> tuple[str, ...]:
     """The names of the corner attributes to carry (ValueError for unknown or non-numeric ones)."""
     if corner_attributes is None or corner_attributes is False:
         return ()
@@ -375,7 +379,7 @@ def _corner_names(mesh: Mesh, corner_attributes) -> tuple:
     return names
 
 
-def _manifold_work_mesh(mesh: Mesh, *, refuse: bool):
+def _manifold_work_mesh(mesh: Mesh, *, refuse: bool) -> tuple[Mesh, NDArray[Any] | None, NDArray[np.bool_] | None]:
     """(work mesh, origin, locked): ``mesh`` itself when it is an oriented manifold (origin and
     locked None); else (unless ``refuse``) ``mesh`` cut along its non-manifold and inconsistent
     edges and vertices (:func:`meshforge.repair.split_nonmanifold`), the origin of each of its

@@ -20,9 +20,12 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..editing._editable import nearest_columns, unpack_columns
@@ -37,6 +40,11 @@ SEAM_TOLERANCE = 1e-6
 CORNER_RECORDS = "__decimation_corner_records__"
 """The work mesh's face attribute holding the corner records (removed from the output)."""
 
+QuadricColumn = tuple[str, np.dtype[Any], tuple[int, ...], int, int, float]
+"""How a quadric attribute sits in the coordinates: (name, dtype, tail shape, first column, columns, scale)."""
+CornerColumn = tuple[str, np.dtype[Any], tuple[int, ...], bool]
+"""How a corner attribute is packed: (name, dtype, tail shape, copied from the nearer end)."""
+
 
 @dataclass
 class CarriedAttributes:
@@ -50,22 +58,25 @@ class CarriedAttributes:
     """
 
     mesh: Mesh
-    order: tuple
-    coords: np.ndarray | None = None
-    values: np.ndarray | None = None
-    quadric_layout: tuple = ()
-    corner_values: np.ndarray | None = None
-    corner_nearest: np.ndarray | None = None
-    corner_layout: tuple = ()
+    order: tuple[str, ...]
+    coords: NDArray[np.float64] | None = None
+    values: NDArray[np.float64] | None = None
+    quadric_layout: tuple[QuadricColumn, ...] = ()
+    corner_values: NDArray[np.float64] | None = None
+    corner_nearest: NDArray[np.bool_] | None = None
+    corner_layout: tuple[CornerColumn, ...] = ()
 
     @classmethod
-    def prepare(cls, mesh: Mesh, *, quadric_attributes, attribute_weight: float,
-                corner_names=()) -> "CarriedAttributes":
+    def prepare(cls, mesh: Mesh, *, quadric_attributes: Sequence[str] | None, attribute_weight: float,
+                corner_names: Sequence[str] = ()) -> CarriedAttributes:
         """Split ``mesh``'s attributes into what the engine carries and how (see the module docstring)."""
         vertex_attributes = dict(mesh.vertex_attributes)
         plan = cls(mesh=mesh, order=tuple(vertex_attributes))
         if quadric_attributes is not None:
-            blocks, unscaled, layout, start = [], [], [], 0
+            blocks: list[NDArray[np.float64]] = []
+            unscaled: list[NDArray[np.float64]] = []
+            layout: list[QuadricColumn] = []
+            start = 0
             for name in quadric_attributes:
                 values = vertex_attributes.pop(name)
                 block = np.asarray(values, np.float64).reshape(mesh.n_vertices, math.prod(values.shape[1:]))
@@ -82,14 +93,15 @@ class CarriedAttributes:
             plan.quadric_layout = tuple(layout)
         face_attributes = dict(mesh.face_attributes)
         if corner_names and mesh.n_faces:  # (zero-row face attributes trip the editing core's packing)
-            columns, layout = [], []
+            columns: list[NDArray[np.float64]] = []
+            corner_layout: list[CornerColumn] = []
             for name in corner_names:
                 values = np.asarray(mesh.corner_attributes[name])
                 columns.append(values.reshape(mesh.n_corners, math.prod(values.shape[1:])).astype(np.float64))
-                layout.append((name, values.dtype, values.shape[1:], values.dtype.kind != "f"))
+                corner_layout.append((name, values.dtype, values.shape[1:], values.dtype.kind != "f"))
             plan.corner_values = np.ascontiguousarray(np.concatenate(columns, axis=1))
-            plan.corner_nearest = nearest_columns(layout)
-            plan.corner_layout = tuple(layout)
+            plan.corner_nearest = nearest_columns(corner_layout)
+            plan.corner_layout = tuple(corner_layout)
             records = np.empty((mesh.n_faces, 3, 1 + plan.corner_values.shape[1]))
             records[:, :, 0] = mesh.triangles
             records[:, :, 1:] = plan.corner_values.reshape(mesh.n_faces, 3, plan.corner_values.shape[1])
@@ -102,18 +114,22 @@ class CarriedAttributes:
     def corner_mode(self) -> bool:
         return self.corner_values is not None
 
-    def seam_edges(self) -> np.ndarray:
+    def seam_edges(self) -> NDArray[np.bool_]:
         """(E,) bool per edge of ``mesh.halfedges``: corner values differ at either end, or a boundary edge."""
         he = self.mesh.halfedges
         values = self.corner_values
+        assert values is not None  # called in corner mode only
         spread = values.max(axis=0) - values.min(axis=0) if len(values) else np.zeros(values.shape[1])
-        return _seam_edges(he.he_to_vertex, he.he_face, self.mesh.triangles, values, SEAM_TOLERANCE * spread)
+        seam: NDArray[np.bool_] = _seam_edges(he.he_to_vertex, he.he_face, self.mesh.triangles, values,
+                                              SEAM_TOLERANCE * spread)
+        return seam
 
-    def finish(self, out: Mesh, source: np.ndarray, coords: np.ndarray | None) -> Mesh:
+    def finish(self, out: Mesh, source: NDArray[np.integer[Any]], coords: NDArray[np.float64] | None) -> Mesh:
         """The output mesh: quadric attributes from the engine's ``coords`` (per vertex slot; ``source``
         maps output vertices to slots), corner attributes from the records, the input's attribute order."""
         vertex_attributes = dict(out.vertex_attributes)
         if self.coords is not None:
+            assert coords is not None and self.values is not None  # given with the attribute quadric
             moved = coords[source]
             original = self.coords[source]
             unmoved = moved == original
@@ -132,7 +148,8 @@ class CarriedAttributes:
                              corner_attributes=corner_attributes)
 
 
-def _corner_attributes(records, triangles, source, layout) -> dict:
+def _corner_attributes(records: NDArray[np.float64], triangles: NDArray[np.int32], source: NDArray[np.integer[Any]],
+                       layout: Sequence[CornerColumn]) -> dict[str, NDArray[Any]]:
     """Per output corner (face j, corner i at output vertex u) the values of face j's record of
     vertex ``source[u]``."""
     slots = source[triangles]  # (F, 3): the state's vertex of each output corner
@@ -144,13 +161,13 @@ def _corner_attributes(records, triangles, source, layout) -> dict:
     return unpack_columns(values.reshape(len(triangles) * 3, records.shape[2] - 1), layout)
 
 
-def seam_valence(he_to, seam_edge, n_vertices: int) -> np.ndarray:
+def seam_valence(he_to: NDArray[np.int32], seam_edge: NDArray[np.bool_], n_vertices: int) -> NDArray[np.intp]:
     """(V,) the number of seam edges at each vertex."""
     ends = he_to[: 2 * len(seam_edge)].reshape(-1, 2)[seam_edge]
     return np.bincount(ends.ravel(), minlength=n_vertices)
 
 
-def check_quadric_attributes(mesh: Mesh, names: tuple) -> None:
+def check_quadric_attributes(mesh: Mesh, names: Sequence[str]) -> None:
     """``names`` (checked by ``DecimationSettings``) are float vertex attributes of ``mesh``,
     finite, of at most MAX_QUADRIC_ATTRIBUTES columns in all (ParameterError otherwise)."""
     columns = 0
@@ -173,7 +190,8 @@ def check_quadric_attributes(mesh: Mesh, names: tuple) -> None:
 
 # ---------------------------------------------------------------------- kernels
 @kernel
-def _seam_edges(he_to, he_face, triangles, values, tolerance):
+def _seam_edges(he_to: NDArray[np.int32], he_face: NDArray[np.int32], triangles: NDArray[np.int32],
+                values: NDArray[np.float64], tolerance: NDArray[np.float64]) -> NDArray[np.bool_]:
     n_e = len(he_to) // 2
     seam = np.zeros(n_e, np.bool_)
     for e in range(n_e):
@@ -192,7 +210,7 @@ def _seam_edges(he_to, he_face, triangles, values, tolerance):
 
 
 @kernel(inner=True)
-def _corner_of(triangles, f, v):
+def _corner_of(triangles: NDArray[np.int32], f: int, v: int) -> int:
     if triangles[f, 0] == v:
         return 0
     return 1 if triangles[f, 1] == v else 2

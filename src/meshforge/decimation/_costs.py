@@ -32,6 +32,7 @@ edge, and a collapse along a seam edge stays on the input seam.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 
@@ -58,14 +59,14 @@ vertex quadric is then 91 floats; colour + UV + normal is 3 + 2 + 3 = 8)."""
 
 
 @kernel  # an entry too: the engine's set-up sizes its buffers with it
-def generalized_size(n):
+def generalized_size(n: int) -> int:
     """Floats of a quadric in R^n: the n(n+1)/2 upper-triangle entries of A, then b (n), then c."""
     return n * (n + 1) // 2 + n + 1
 
 
 # ---------------------------------------------------------------------- quadrics
 @_inner
-def add_plane(q, v, a, b, c, d, w):
+def add_plane(q: NDArray[np.float64], v: int, a: float, b: float, c: float, d: float, w: float) -> None:
     """Q[v] += w · p pᵀ for the plane p = (a, b, c, d)."""
     q[v, 0] += w * a * a
     q[v, 1] += w * a * b
@@ -80,8 +81,10 @@ def add_plane(q, v, a, b, c, d, w):
 
 
 @_inner
-def vertex_quadrics(he_to, he_next, he_face, face_he, face_deleted, edge_deleted, points, n_faces, n_edges,
-                    area_weighted, boundary_planes, boundary_weight, quadrics):
+def vertex_quadrics(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+                    face_he: NDArray[np.int32], face_deleted: NDArray[np.bool_], edge_deleted: NDArray[np.bool_],
+                    points: NDArray[np.float64], n_faces: int, n_edges: int, area_weighted: bool, boundary_planes: bool,
+                    boundary_weight: float, quadrics: NDArray[np.float64]) -> None:
     """Q_v += Σ K_p over the planes of v's triangles (and, with ``boundary_planes``, of the planes
     through each boundary edge perpendicular to its face, weighted ``boundary_weight``)."""
     for f in range(n_faces):
@@ -113,7 +116,8 @@ def vertex_quadrics(he_to, he_next, he_face, face_he, face_deleted, edge_deleted
 
 
 @_small
-def boundary_plane(he_to, he_next, points, h):
+def boundary_plane(he_to: NDArray[np.int32], he_next: NDArray[np.int32], points: NDArray[np.float64],
+                   h: int) -> tuple[bool, float, float, float, float, float]:
     """(ok, a, b, c, d, edge length²): the unit plane through the boundary half-edge h perpendicular
     to the face on its other side (ok False when degenerate)."""
     g = h ^ 1  # the interior side, from b to a
@@ -133,15 +137,16 @@ def boundary_plane(he_to, he_next, points, h):
 
 
 @_inner
-def quadric_value(q, x, y, z):
+def quadric_value(q: NDArray[np.float64], x: float, y: float, z: float) -> float:
     """vᵀ Q v for v = (x, y, z, 1); Q given as its 10 upper-triangle entries."""
-    return (q[0] * x * x + 2.0 * q[1] * x * y + 2.0 * q[2] * x * z + 2.0 * q[3] * x
-            + q[4] * y * y + 2.0 * q[5] * y * z + 2.0 * q[6] * y
-            + q[7] * z * z + 2.0 * q[8] * z + q[9])
+    value: float = (q[0] * x * x + 2.0 * q[1] * x * y + 2.0 * q[2] * x * z + 2.0 * q[3] * x
+                    + q[4] * y * y + 2.0 * q[5] * y * z + 2.0 * q[6] * y
+                    + q[7] * z * z + 2.0 * q[8] * z + q[9])
+    return value
 
 
 @_small
-def quadric_optimum(q):
+def quadric_optimum(q: NDArray[np.float64]) -> tuple[bool, float, float, float]:
     """(ok, x, y, z): the minimiser of vᵀQv, solving A v = −b (Cramer); ok False when ill-conditioned."""
     a00, a01, a02, a11, a12, a22 = q[0], q[1], q[2], q[4], q[5], q[7]
     b0, b1, b2 = -q[3], -q[6], -q[8]
@@ -163,7 +168,8 @@ def quadric_optimum(q):
 
 
 @_inner
-def qem_place(q, ax, ay, az, bx, by, bz, segment_only):
+def qem_place(q: NDArray[np.float64], ax: float, ay: float, az: float, bx: float, by: float, bz: float,
+              segment_only: bool) -> tuple[float, float, float, float]:
     """(cost, x, y, z) of the best QEM point for the merged quadric q on the edge a–b (on the
     segment a–b when ``segment_only``: a collapse along a seam)."""
     if not segment_only:
@@ -172,11 +178,13 @@ def qem_place(q, ax, ay, az, bx, by, bz, segment_only):
             far2 = (x - 0.5 * (ax + bx)) ** 2 + (y - 0.5 * (ay + by)) ** 2 + (z - 0.5 * (az + bz)) ** 2
             if far2 <= FAR * FAR * ((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2):
                 return max(quadric_value(q, x, y, z), 0.0), x, y, z
-    return _segment_place(q, ax, ay, az, bx, by, bz)
+    placed: tuple[float, float, float, float] = _segment_place(q, ax, ay, az, bx, by, bz)
+    return placed
 
 
 @_small
-def _segment_place(q, ax, ay, az, bx, by, bz):
+def _segment_place(q: NDArray[np.float64], ax: float, ay: float, az: float, bx: float, by: float,
+                   bz: float) -> tuple[float, float, float, float]:
     """(cost, x, y, z): the best point of the segment a–b for the quadric q — the closed-form 1D
     minimum q(a + t d) = q(a) + 2 t g + t² h clamped to [0, 1], compared with both endpoints and
     the midpoint."""
@@ -213,7 +221,7 @@ def _segment_place(q, ax, ay, az, bx, by, bz):
 
 
 @kernel  # an entry too: the engine's set-up sizes its buffers with it
-def attribute_columns(width):
+def attribute_columns(width: int) -> int:
     """m for a row of ``width`` floats holding a quadric in R^(3+m) and then m attribute coordinates."""
     m = 0
     while generalized_size(3 + m) + m < width:
@@ -222,19 +230,20 @@ def attribute_columns(width):
 
 
 @kernel  # an entry too: the engine's set-up sizes its buffers with it
-def generalized_scratch(n):
+def generalized_scratch(n: int) -> int:
     """Floats of the attribute cost's scratch for R^n (the merged quadric, 5 points, the n × (n+1) system)."""
-    return generalized_size(n) + 5 * n + n * (n + 1)
+    floats: int = generalized_size(n) + 5 * n + n * (n + 1)
+    return floats
 
 
 @_inner
-def _copy(w, source, target, n):
+def _copy(w: NDArray[np.float64], source: int, target: int, n: int) -> None:
     for i in range(n):
         w[target + i] = w[source + i]
 
 
 @_inner
-def _upper(n, i, j):
+def _upper(n: int, i: int, j: int) -> int:
     """Index of A_ij in the packed upper triangle (any order of i, j)."""
     if i > j:
         i, j = j, i
@@ -242,7 +251,8 @@ def _upper(n, i, j):
 
 
 @_inner
-def add_generalized_face(q, v, n, w, p, e1, e2, weight):
+def add_generalized_face(q: NDArray[np.float64], v: int, n: int, w: NDArray[np.float64], p: int, e1: int, e2: int,
+                         weight: float) -> None:
     """Q_v += weight · (A, b, c) of the plane through p spanned by the orthonormal e1, e2 (all in R^n,
     at offsets of ``w``): A = I − e1e1ᵀ − e2e2ᵀ, b = (p·e1)e1 + (p·e2)e2 − p,
     c = p·p − (p·e1)² − (p·e2)² — Q(v) is the squared distance of v from that plane."""
@@ -267,7 +277,8 @@ def add_generalized_face(q, v, n, w, p, e1, e2, weight):
 
 
 @_inner
-def add_generalized_plane(q, v, n, a, b, c, d, weight):
+def add_generalized_plane(q: NDArray[np.float64], v: int, n: int, a: float, b: float, c: float, d: float,
+                          weight: float) -> None:
     """Q_v += weight · K_p for the 3D plane p = (a, b, c, d), acting on the position only (the
     attributes are free): A_xyz += n nᵀ, b_xyz += d n, c += d²."""
     normal = (a, b, c)
@@ -281,8 +292,10 @@ def add_generalized_plane(q, v, n, a, b, c, d, weight):
 
 
 @kernel(inner=True)
-def generalized_quadrics(he_to, he_next, he_face, face_he, face_deleted, edge_deleted, points, n_faces, n_edges,
-                         area_weighted, boundary_planes, boundary_weight, quadrics):
+def generalized_quadrics(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+                         face_he: NDArray[np.int32], face_deleted: NDArray[np.bool_], edge_deleted: NDArray[np.bool_],
+                         points: NDArray[np.float64], n_faces: int, n_edges: int, area_weighted: bool,
+                         boundary_planes: bool, boundary_weight: float, quadrics: NDArray[np.float64]) -> None:
     """The vertex quadrics in R^n, n = 3 + m, into the first columns of the rows of ``quadrics``
     (generalized_size(n) + m columns: the quadric, then the vertex's m scaled attributes).
 
@@ -349,10 +362,10 @@ def generalized_quadrics(he_to, he_next, he_face, face_he, face_deleted, edge_de
 
 
 @_inner
-def generalized_value(w, n, x):
+def generalized_value(w: NDArray[np.float64], n: int, x: int) -> float:
     """Q(v) = vᵀAv + 2bᵀv + c for the quadric w[0:K] and v = w[x:x+n]."""
     t = n * (n + 1) // 2
-    s = w[t + n]
+    s: float = w[t + n]
     k = 0
     for i in range(n):
         vi = w[x + i]
@@ -365,7 +378,7 @@ def generalized_value(w, n, x):
 
 
 @_inner
-def generalized_optimum(w, n, x, mat):
+def generalized_optimum(w: NDArray[np.float64], n: int, x: int, mat: int) -> bool:
     """Solve A v = −b for the quadric w[0:K] into w[x:x+n]: Gaussian elimination with partial
     pivoting on the n × (n+1) matrix at w[mat:].  False when ill-conditioned: |det A| ≤ SINGULAR ×
     max|A_ij|^n (for n = 3 the test of :func:`quadric_optimum`), or a zero pivot."""
@@ -416,7 +429,7 @@ def generalized_optimum(w, n, x, mat):
 
 
 @_inner
-def _generalized_place(w, n, segment_only):
+def _generalized_place(w: NDArray[np.float64], n: int, segment_only: bool) -> float:
     """The cost of the best point in R^n for the merged quadric w[0:K] on the edge a–b (points at
     w[K:K+n], w[K+n:K+2n]); the point goes to w[K+2n:K+3n].  As :func:`qem_place`: the
     minimiser unless ill-conditioned, farther than FAR edge lengths from the midpoint or
@@ -470,7 +483,8 @@ def _generalized_place(w, n, segment_only):
 
 # ---------------------------------------------------------------------- Melax
 @_small
-def face_cross(he_to, he_next, points, g):
+def face_cross(he_to: NDArray[np.int32], he_next: NDArray[np.int32], points: NDArray[np.float64],
+               g: int) -> tuple[float, float, float]:
     """(p_b − p_a) × (p_c − p_a) for the triangle a → b → c of half-edge g (a = its tail): twice the
     vector area."""
     a = he_to[g ^ 1]
@@ -482,7 +496,8 @@ def face_cross(he_to, he_next, points, g):
 
 
 @_inner
-def _face_unit_normal(he_to, he_next, points, g):
+def _face_unit_normal(he_to: NDArray[np.int32], he_next: NDArray[np.int32], points: NDArray[np.float64],
+                      g: int) -> tuple[float, float, float]:
     """Unit normal of the triangle of half-edge g (zero vector when degenerate)."""
     nx, ny, nz = face_cross(he_to, he_next, points, g)
     n = np.sqrt(nx * nx + ny * ny + nz * nz)
@@ -492,7 +507,8 @@ def _face_unit_normal(he_to, he_next, points, g):
 
 
 @_inner
-def melax_curvature(he_to, he_next, he_face, vertex_he, points, h):
+def melax_curvature(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+                    vertex_he: NDArray[np.int32], points: NDArray[np.float64], h: int) -> float:
     """max_{f ∈ T_u} min_{g ∈ T_uv} (1 − n_f · n_g) / 2 for u = from(h), v = to(h).
 
     A boundary u on an interior edge counts 1 (the collapse would pull the boundary inwards).
@@ -540,17 +556,22 @@ along it is placed at the best point of the segment."""
 
 
 @_inner
-def merges_seam(he_next, he_face, seams, h):
+def merges_seam(he_next: NDArray[np.int32], he_face: NDArray[np.int32], seams: NDArray[np.uint8], h: int) -> bool:
     """Collapsing h (from(h) removed) deletes a seam edge besides its own: a side of a triangle
     beside h at from(h) (the collapse merges it into the side at to(h)).  PMP's feature rule."""
     if he_face[h] >= 0 and seams[he_next[he_next[h]] >> 1] != NOT_SEAM:
         return True
-    return he_face[h ^ 1] >= 0 and seams[he_next[h ^ 1] >> 1] != NOT_SEAM
+    merges: bool = he_face[h ^ 1] >= 0 and seams[he_next[h ^ 1] >> 1] != NOT_SEAM
+    return merges
 
 
 @_inner
-def edge_cost(e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, attribute_quadrics,
-              ring, melax, merged, place, best_h, seams):
+def edge_cost(e: int, he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+              vertex_he: NDArray[np.int32], points: NDArray[np.float64], locked_vertex: NDArray[np.bool_],
+              locked_edge: NDArray[np.bool_], quadrics: NDArray[np.float64] | None,
+              attribute_quadrics: NDArray[np.float64] | None, ring: NDArray[np.float64] | None, melax: bool | None,
+              merged: NDArray[np.float64], place: NDArray[np.float64], best_h: NDArray[np.int32],
+              seams: NDArray[np.uint8] | None) -> float:
     """Cost of collapsing edge e (inf when it cannot be collapsed); writes place[e] and best_h[e].
 
     The cost is chosen by its data: ``quadrics`` (QEM), ``attribute_quadrics`` (the attribute
@@ -591,22 +612,29 @@ def edge_cost(e, he_to, he_next, he_face, vertex_he, points, locked_vertex, lock
             lock_b = lock_b or seams[len(best_h) + b] != 0
     if lock_a and lock_b:
         return np.inf
+    cost: float
     if quadrics is not None:
-        return _qem_cost(e, h, a, b, lock_a, lock_b, along, chord, points, quadrics, merged, place, best_h)
+        cost = _qem_cost(e, h, a, b, lock_a, lock_b, along, chord, points, quadrics, merged, place, best_h)
+        return cost
     if attribute_quadrics is not None:
-        return _attribute_cost(e, h, a, b, lock_a, lock_b, along, chord, points, attribute_quadrics, merged, place,
+        cost = _attribute_cost(e, h, a, b, lock_a, lock_b, along, chord, points, attribute_quadrics, merged, place,
                                best_h)
+        return cost
     if ring is not None:
-        return _ring_cost(e, h, a, b, lock_a, lock_b, along, chord, points, ring, merged, place, best_h)
+        cost = _ring_cost(e, h, a, b, lock_a, lock_b, along, chord, points, ring, merged, place, best_h)
+        return cost
     if melax is not None:
-        return _melax_cost(e, h, a, b, lock_a, lock_b, he_to, he_next, he_face, vertex_he, points, place, best_h)
-    return _length_cost(e, h, a, b, lock_a, lock_b, chord, points, place, best_h)
+        cost = _melax_cost(e, h, a, b, lock_a, lock_b, he_to, he_next, he_face, vertex_he, points, place, best_h)
+        return cost
+    cost = _length_cost(e, h, a, b, lock_a, lock_b, chord, points, place, best_h)
+    return cost
 
 
 # Symmetric costs (all but Melax's): the placement does not depend on the direction; a locked end
 # is kept (and on a chord of a seam the cheaper end).
 @_small
-def _length_cost(e, h, a, b, lock_a, lock_b, chord, points, place, best_h):
+def _length_cost(e: int, h: int, a: int, b: int, lock_a: bool, lock_b: bool, chord: bool, points: NDArray[np.float64],
+                 place: NDArray[np.float64], best_h: NDArray[np.int32]) -> float:
     """The edge length, collapsed to the midpoint."""
     ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
     bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
@@ -619,11 +647,14 @@ def _length_cost(e, h, a, b, lock_a, lock_b, chord, points, place, best_h):
     else:
         x, y, z = 0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)
     place[e, 0], place[e, 1], place[e, 2] = x, y, z
-    return np.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
+    length: float = np.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
+    return length
 
 
 @_small
-def _melax_cost(e, h, a, b, lock_a, lock_b, he_to, he_next, he_face, vertex_he, points, place, best_h):
+def _melax_cost(e: int, h: int, a: int, b: int, lock_a: bool, lock_b: bool, he_to: NDArray[np.int32],
+                he_next: NDArray[np.int32], he_face: NDArray[np.int32], vertex_he: NDArray[np.int32],
+                points: NDArray[np.float64], place: NDArray[np.float64], best_h: NDArray[np.int32]) -> float:
     """Melax's cost in the cheaper direction: a half-edge collapse, the kept end stays where it is."""
     ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
     bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
@@ -640,7 +671,9 @@ def _melax_cost(e, h, a, b, lock_a, lock_b, he_to, he_next, he_face, vertex_he, 
 
 
 @_small
-def _qem_cost(e, h, a, b, lock_a, lock_b, along, chord, points, quadrics, merged, place, best_h):
+def _qem_cost(e: int, h: int, a: int, b: int, lock_a: bool, lock_b: bool, along: bool, chord: bool,
+              points: NDArray[np.float64], quadrics: NDArray[np.float64], merged: NDArray[np.float64],
+              place: NDArray[np.float64], best_h: NDArray[np.int32]) -> float:
     """The QEM cost of the merged quadric at the optimal point (on the segment along a seam)."""
     ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
     bx, by, bz = points[b, 0], points[b, 1], points[b, 2]
@@ -662,7 +695,9 @@ def _qem_cost(e, h, a, b, lock_a, lock_b, along, chord, points, quadrics, merged
 
 
 @_small
-def _ring_cost(e, h, a, b, lock_a, lock_b, along, chord, points, ring, merged, place, best_h):
+def _ring_cost(e: int, h: int, a: int, b: int, lock_a: bool, lock_b: bool, along: bool, chord: bool,
+               points: NDArray[np.float64], ring: NDArray[np.float64], merged: NDArray[np.float64],
+               place: NDArray[np.float64], best_h: NDArray[np.int32]) -> float:
     """The 1-ring distance from the merged sums (n, Σx, Σy, Σz, Σ|v|²):
     d(v) = n|v|² − 2v·Σv_i + Σ|v_i|² = n|v − centroid|² + const, at the merged centroid."""
     ax, ay, az = points[a, 0], points[a, 1], points[a, 2]
@@ -692,7 +727,9 @@ def _ring_cost(e, h, a, b, lock_a, lock_b, along, chord, points, ring, merged, p
 
 
 @_small
-def _attribute_cost(e, h, a, b, lock_a, lock_b, along, chord, points, quadrics, merged, place, best_h):
+def _attribute_cost(e: int, h: int, a: int, b: int, lock_a: bool, lock_b: bool, along: bool, chord: bool,
+                    points: NDArray[np.float64], quadrics: NDArray[np.float64], merged: NDArray[np.float64],
+                    place: NDArray[np.float64], best_h: NDArray[np.int32]) -> float:
     """The attribute quadric's cost of edge e = (a, b) = edge of h; place[e, :n] gets the point in
     R^n (position, then the scaled attributes)."""
     m = attribute_columns(quadrics.shape[1])

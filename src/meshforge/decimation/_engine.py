@@ -35,7 +35,11 @@ each face keeps its three (vertex, corner values) records in the first columns o
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..editing import (
@@ -71,6 +75,9 @@ from ._costs import (
     vertex_quadrics,
 )
 from ._heap import LOW, entry_of, heap_pop, heap_remove, heap_set, item_of
+
+if TYPE_CHECKING:
+    from ..editing import EditableMesh, EditState
 
 _inner = kernel(inner=True, refcount=False)
 # Kernels with one call site are inlined into it at numba's level: a kernel of its own costs a
@@ -124,22 +131,33 @@ N_STATS = 8
 
 
 @_inner
-def _recost(e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics, attribute_quadrics,
-            ring, melax, merged, place, best_h, cur, heap, pos, size, f32, u32, seams):
+def _recost(e: int, he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+            vertex_he: NDArray[np.int32], points: NDArray[np.float64], locked_vertex: NDArray[np.bool_],
+            locked_edge: NDArray[np.bool_], quadrics: NDArray[np.float64] | None,
+            attribute_quadrics: NDArray[np.float64] | None, ring: NDArray[np.float64] | None, melax: bool | None,
+            merged: NDArray[np.float64], place: NDArray[np.float64], best_h: NDArray[np.int32],
+            cur: NDArray[np.float64], heap: NDArray[np.uint64], pos: NDArray[np.int32], size: int,
+            f32: NDArray[np.float32], u32: NDArray[np.uint32], seams: NDArray[np.uint8] | None) -> int:
     """Re-cost edge e and move (or insert, or remove) its heap entry; returns the new heap size."""
     c = edge_cost(e, he_to, he_next, he_face, vertex_he, points, locked_vertex, locked_edge, quadrics,
                   attribute_quadrics, ring, melax, merged, place, best_h, seams)
     if not c < np.inf:
         cur[e] = np.inf
-        return heap_remove(heap, pos, size, e)
+        removed: int = heap_remove(heap, pos, size, e)
+        return removed
     cur[e] = c
-    return heap_set(heap, pos, size, entry_of(c, e, f32, u32))
+    new_size: int = heap_set(heap, pos, size, entry_of(c, e, f32, u32))
+    return new_size
 
 
 # ---------------------------------------------------------------------- set-up
 @_single
-def _set_up(state, fparams, iparams, quadrics, attribute_quadrics, ring, melax, merged, place, best_h, cur, heap,
-            pos, f32, u32, stats, seams, recost):
+def _set_up(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[np.int64],
+            quadrics: NDArray[np.float64] | None, attribute_quadrics: NDArray[np.float64] | None,
+            ring: NDArray[np.float64] | None, melax: bool | None, merged: NDArray[np.float64],
+            place: NDArray[np.float64], best_h: NDArray[np.int32], cur: NDArray[np.float64], heap: NDArray[np.uint64],
+            pos: NDArray[np.int32], f32: NDArray[np.float32], u32: NDArray[np.uint32], stats: NDArray[np.int64],
+            seams: NDArray[np.uint8] | None, recost: NDArray[np.bool_]) -> None:
     """The cost's vertex data (quadrics or 1-ring sums), every edge's first cost, and the heap.
 
     ``recost`` non-empty (one flag per edge slot): the costs are given (``cur``, ``place``,
@@ -179,7 +197,9 @@ def _set_up(state, fparams, iparams, quadrics, attribute_quadrics, ring, melax, 
 
 
 @_inner
-def _ring_sums(he_to, he_next, vertex_he, vertex_deleted, points, n_v, ring):
+def _ring_sums(he_to: NDArray[np.int32], he_next: NDArray[np.int32], vertex_he: NDArray[np.int32],
+               vertex_deleted: NDArray[np.bool_], points: NDArray[np.float64], n_v: int,
+               ring: NDArray[np.float64]) -> None:
     """(n, Σx, Σy, Σz, Σ|v|²) over each vertex's 1-ring."""
     for v in range(n_v):
         g0 = vertex_he[v]
@@ -202,13 +222,15 @@ def scratch_size(code: int, quadric_width: int) -> int:
     """Floats of the engine's scratch for the merged data of an edge (``quadric_width``: the
     floats of a row of the attribute quadric)."""
     if code == COST_QEM_ATTRIBUTES:
-        return generalized_scratch(3 + attribute_columns(quadric_width))
+        floats: int = generalized_scratch(3 + attribute_columns(quadric_width))
+        return floats
     return 10
 
 
 # ---------------------------------------------------------------------- the loop
 @_single
-def _joins_seam_vertices(he_to, he_next, vertex_he, seam, stamp, mark, v0, v1):
+def _joins_seam_vertices(he_to: NDArray[np.int32], he_next: NDArray[np.int32], vertex_he: NDArray[np.int32],
+                         seam: NDArray[np.bool_], stamp: NDArray[np.int64], mark: int, v0: int, v1: int) -> bool:
     """Collapsing v0 into the seam vertex v1 makes a new edge from v1 to another seam vertex
     (``stamp[w] == mark`` on the neighbours w of v1, as ``is_collapse_ok`` leaves them)."""
     g0 = vertex_he[v0]
@@ -224,9 +246,15 @@ def _joins_seam_vertices(he_to, he_next, vertex_he, seam, stamp, mark, v0, v1):
 
 
 @_entry
-def run_engine(state, fparams, iparams, quadrics, attribute_quadrics, ring, melax, merged, place, best_h, cur, heap,
-               pos, f32, u32, stats, seams, max_cost_done, chunk, rec_int, rec_float, rec_off, rec_faces, rec_count,
-               seam, corner_nearest, dirty):
+def run_engine(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[np.int64],
+               quadrics: NDArray[np.float64] | None, attribute_quadrics: NDArray[np.float64] | None,
+               ring: NDArray[np.float64] | None, melax: bool | None, merged: NDArray[np.float64],
+               place: NDArray[np.float64], best_h: NDArray[np.int32], cur: NDArray[np.float64],
+               heap: NDArray[np.uint64], pos: NDArray[np.int32], f32: NDArray[np.float32], u32: NDArray[np.uint32],
+               stats: NDArray[np.int64], seams: NDArray[np.uint8] | None, max_cost_done: NDArray[np.float64],
+               chunk: int, rec_int: NDArray[np.int32], rec_float: NDArray[np.float64], rec_off: NDArray[np.int64],
+               rec_faces: NDArray[np.int32], rec_count: NDArray[np.int64], seam: NDArray[np.bool_],
+               corner_nearest: NDArray[np.bool_] | None, dirty: NDArray[np.bool_]) -> None:
     """Collapse until the target, the error bound, an empty heap, or ``chunk`` collapses (then STOP_CHUNK).
 
     ``chunk = −1``: the set-up instead (:func:`_set_up`, with ``dirty`` as its ``recost`` flags).
@@ -266,8 +294,9 @@ def run_engine(state, fparams, iparams, quadrics, attribute_quadrics, ring, mela
     if seams is not None:
         check_quality = min_angle > 0.0 or max_aspect < np.inf
         has_seams = len(seams) > 0
-        corners = len(corner_nearest) > 0
-        wedge_values = np.zeros((2, len(corner_nearest)))
+        # corner_nearest is an array whenever seams is one (Engine passes both or neither)
+        corners = len(corner_nearest) > 0  # type: ignore[arg-type]
+        wedge_values = np.zeros((2, len(corner_nearest)))  # type: ignore[arg-type]
     n_edge_slots = len(best_h)  # where the vertex flags of ``seams`` start
     carry_data = state.vertex_data.shape[1] > 0 or corners
     p = np.zeros(3)
@@ -420,7 +449,9 @@ once, about 2 s of a first run's compilation)."""
 
 
 @_inner
-def _carry_corners(he_next, he_face, face_data, seams, nearest, sides, h, v0, v1, t):
+def _carry_corners(he_next: NDArray[np.int32], he_face: NDArray[np.int32], face_data: NDArray[np.float64],
+                   seams: NDArray[np.uint8], nearest: NDArray[np.bool_], sides: NDArray[np.float64], h: int, v0: int,
+                   v1: int, t: float) -> None:
     """Update the corner records for the collapse of h (v0 → v1 at parameter t along v0 → v1).
 
     Each side of the edge (the face beside h, the face beside its twin) gives its wedge's new
@@ -455,20 +486,22 @@ def _carry_corners(he_next, he_face, face_data, seams, nearest, sides, h, v0, v1
 
 
 @_inner
-def _other_seam_edge(he_next, vertex_he, seams, v, e):
+def _other_seam_edge(he_next: NDArray[np.int32], vertex_he: NDArray[np.int32], seams: NDArray[np.uint8], v: int,
+                     e: int) -> int:
     """The seam edge at v other than e (−1 if none)."""
     g0 = vertex_he[v]
     g = g0
     while True:
         if seams[g >> 1] != NOT_SEAM and g >> 1 != e:
-            return g >> 1
+            other: int = g >> 1
+            return other
         g = he_next[g ^ 1]
         if g == g0:
             return -1
 
 
 @_inner
-def _seam_chords(he_next, vertex_he, seams, v):
+def _seam_chords(he_next: NDArray[np.int32], vertex_he: NDArray[np.int32], seams: NDArray[np.uint8], v: int) -> None:
     """The seam segments at v become chords (SEAM_SEGMENT → SEAM)."""
     g0 = vertex_he[v]
     g = g0
@@ -481,7 +514,9 @@ def _seam_chords(he_next, vertex_he, seams, v):
 
 
 @_inner
-def _write_wedges(he_next, he_face, face_data, seams, sides, stride, g0, side, v, new_v, fh, fo):
+def _write_wedges(he_next: NDArray[np.int32], he_face: NDArray[np.int32], face_data: NDArray[np.float64],
+                  seams: NDArray[np.uint8], sides: NDArray[np.float64], stride: int, g0: int, side: int, v: int,
+                  new_v: int, fh: int, fo: int) -> None:
     """Walk the faces around from(g0) starting with the face of g0 (on ``side``), flipping sides at
     seam edges; set each face's record of v (other than fh and fo) to (new_v, its side's values)."""
     g = g0
@@ -500,7 +535,7 @@ def _write_wedges(he_next, he_face, face_data, seams, sides, stride, g0, side, v
 
 
 @_inner
-def _record_of(face_data, f, v, stride):
+def _record_of(face_data: NDArray[np.float64], f: int, v: int, stride: int) -> int:
     """Column of face f's corner record of vertex v (the faces' records always hold their vertices)."""
     if face_data[f, stride] == v:
         return stride
@@ -510,7 +545,10 @@ def _record_of(face_data, f, v, stride):
 
 
 @_single
-def _record(he_next, he_face, vertex_he, points, h, v0, v1, p, rec_int, rec_float, rec_off, rec_faces, rec_count):
+def _record(he_next: NDArray[np.int32], he_face: NDArray[np.int32], vertex_he: NDArray[np.int32],
+            points: NDArray[np.float64], h: int, v0: int, v1: int, p: NDArray[np.float64], rec_int: NDArray[np.int32],
+            rec_float: NDArray[np.float64], rec_off: NDArray[np.int64], rec_faces: NDArray[np.int32],
+            rec_count: NDArray[np.int64]) -> bool:
     """Append the collapse of h (v0 → v1 at p) to the records; False when the face buffer is full."""
     k = rec_count[0]
     n_fe = rec_count[1]
@@ -540,6 +578,10 @@ def _record(he_next, he_face, vertex_he, points, h, v0, v1, p, rec_int, rec_floa
 
 
 # ---------------------------------------------------------------------- the driver
+CarriedCosts = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int32], NDArray[np.bool_], NDArray[np.bool_]]
+"""``Engine``'s ``costs``: (cost, place, best_h, dirty, recost) per edge slot in use."""
+
+
 class Engine:
     """The engine's buffers for one editable mesh (changed in place), resumable with new bounds.
 
@@ -554,8 +596,12 @@ class Engine:
     and quality bounds the plain engine runs (see the module docstring).
     """
 
-    def __init__(self, em, fparams, iparams, *, quadrics=None, seam=None, record=False, coords=None, seam_edge=None,
-                 on_seam=None, corner_nearest=None, costs=None):
+    def __init__(self, em: EditableMesh, fparams: NDArray[np.float64], iparams: NDArray[np.int64], *,
+                 quadrics: NDArray[np.float64] | None = None, seam: NDArray[np.bool_] | None = None,
+                 record: bool = False, coords: NDArray[np.float64] | None = None,
+                 seam_edge: NDArray[np.bool_] | None = None, on_seam: NDArray[np.bool_] | None = None,
+                 corner_nearest: NDArray[np.bool_] | None = None,
+                 costs: CarriedCosts | None = None) -> None:
         """``costs``: None, or (cost, place, best_h, dirty, recost) per edge slot in use — the
         candidates carried over (QEM with given ``quadrics``), of which only the ``recost``
         edges are costed anew (``dirty``: the lazy re-costing flags, as in :func:`run_engine`)."""
@@ -589,7 +635,8 @@ class Engine:
             if seam_edge is not None:  # every seam edge starts as a segment of the input seam
                 seams = np.zeros(cap_e + cap_v, np.uint8)
                 seams[:len(seam_edge)] = np.where(seam_edge, SEAM_SEGMENT, NOT_SEAM)
-                seams[cap_e:cap_e + len(on_seam)] = on_seam
+                # on_seam is given with seam_edge
+                seams[cap_e:cap_e + len(on_seam)] = on_seam  # type: ignore[arg-type, assignment]
             corner_nearest = np.zeros(0, np.bool_) if corner_nearest is None else \
                 np.ascontiguousarray(corner_nearest, np.bool_)
         self._corner_nearest = corner_nearest
@@ -623,11 +670,12 @@ class Engine:
         return float(self.cost[int(self._heap[0] & LOW)])
 
     @property
-    def candidates(self):
+    def candidates(self) -> tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.bool_]]:
         """(place, best_h, dirty) of every edge slot: with ``cost``, what ``costs`` carries over."""
         return self._place, self._best_h, self._dirty
 
-    def run(self, *, target_faces=None, max_cost=None, progress=None) -> int:
+    def run(self, *, target_faces: int | None = None, max_cost: float | None = None,
+            progress: Callable[[int], object] | None = None) -> int:
         """Collapse until a stop (the given bounds replace the parameters'); returns the stop code."""
         if target_faces is not None:
             self.iparams[I_TARGET_FACES] = target_faces
@@ -647,7 +695,7 @@ class Engine:
                 return int(self.stats[S_STATUS])
 
 
-def _padded(flags, n: int) -> np.ndarray:
+def _padded(flags: NDArray[np.bool_] | None, n: int) -> NDArray[np.bool_]:
     """``flags`` (one per slot in use) as a bool array of the capacity ``n``; empty when None."""
     if flags is None:
         return np.zeros(0, np.bool_)
@@ -659,7 +707,7 @@ def _padded(flags, n: int) -> np.ndarray:
 class _Records:
     """Growable buffers for the engine's collapse records (empty when not recording)."""
 
-    def __init__(self, n_faces: int):
+    def __init__(self, n_faces: int) -> None:
         n = max(n_faces // 2, 16) if n_faces else 0
         self.rec_int = np.zeros((n, 4), np.int32)
         self.rec_float = np.zeros((n, 9))
@@ -667,7 +715,8 @@ class _Records:
         self.rec_faces = np.zeros(6 * n, np.int32)
         self.rec_count = np.zeros(2, np.int64)
 
-    def arrays(self):
+    def arrays(self) -> tuple[NDArray[np.int32], NDArray[np.float64], NDArray[np.int64], NDArray[np.int32],
+                              NDArray[np.int64]]:
         return self.rec_int, self.rec_float, self.rec_off, self.rec_faces, self.rec_count
 
     def grow(self) -> None:
@@ -681,7 +730,7 @@ class _Records:
             self.rec_faces = np.concatenate([self.rec_faces, np.zeros(max(len(self.rec_faces), 1024), np.int32)])
         assert n_fe <= len(self.rec_faces)
 
-    def result(self) -> dict:
+    def result(self) -> dict[str, NDArray[Any]]:
         k, n_fe = int(self.rec_count[0]), int(self.rec_count[1])
         return {"collapses": self.rec_int[:k].copy(), "positions": self.rec_float[:k].copy(),
                 "offsets": self.rec_off[:k + 1].copy(), "faces": self.rec_faces[:n_fe].copy()}

@@ -21,6 +21,7 @@ than float32's precision falls back to the item ids.  The caller keeps the exact
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 
@@ -32,19 +33,19 @@ SHIFT = np.uint64(32)
 
 
 @_small
-def entry_of(key, item, f32, u32):
+def entry_of(key: float, item: int, f32: NDArray[np.float32], u32: NDArray[np.uint32]) -> np.uint64:
     """The entry of ``item`` with ``key`` (>= 0).  ``f32`` is a (1,) float32 scratch, ``u32`` its uint32 view."""
     f32[0] = key
     return (np.uint64(u32[0]) << SHIFT) | np.uint64(item)
 
 
 @_small
-def item_of(entry):
+def item_of(entry: np.uint64) -> np.int64:
     return np.int64(entry & LOW)
 
 
 @_inner
-def _sift_up(heap, pos, i):
+def _sift_up(heap: NDArray[np.uint64], pos: NDArray[np.int32], i: int) -> None:
     x = heap[i]
     while i > 0:
         parent = (i - 1) >> 2
@@ -59,7 +60,7 @@ def _sift_up(heap, pos, i):
 
 
 @_inner
-def _sift_down(heap, pos, i, size):
+def _sift_down(heap: NDArray[np.uint64], pos: NDArray[np.int32], i: int, size: int) -> None:
     x = heap[i]
     while True:
         first = 4 * i + 1
@@ -82,7 +83,7 @@ def _sift_down(heap, pos, i, size):
 
 
 @_inner
-def heap_build(heap, pos, size):
+def heap_build(heap: NDArray[np.uint64], pos: NDArray[np.int32], size: int) -> None:
     """Heap order for ``heap[:size]`` (Floyd's bottom-up construction, O(size)); sets ``pos``."""
     for i in range(size):
         pos[heap[i] & LOW] = i
@@ -91,7 +92,7 @@ def heap_build(heap, pos, size):
 
 
 @_inner
-def _replace(heap, pos, i, entry, size):
+def _replace(heap: NDArray[np.uint64], pos: NDArray[np.int32], i: int, entry: np.uint64, size: int) -> None:
     """Put ``entry`` in slot i (of a heap of ``size``) and restore the order around it."""
     old = heap[i]
     heap[i] = entry
@@ -102,7 +103,7 @@ def _replace(heap, pos, i, entry, size):
 
 
 @_inner
-def heap_set(heap, pos, size, entry):
+def heap_set(heap: NDArray[np.uint64], pos: NDArray[np.int32], size: int, entry: np.uint64) -> int:
     """Insert ``entry``, or move its item's entry to the new key; returns the new size."""
     i = np.int64(pos[entry & LOW])
     if i < 0:
@@ -114,7 +115,7 @@ def heap_set(heap, pos, size, entry):
 
 
 @_inner
-def heap_remove(heap, pos, size, item):
+def heap_remove(heap: NDArray[np.uint64], pos: NDArray[np.int32], size: int, item: int) -> int:
     """Remove ``item``'s entry if it has one; returns the new size."""
     i = np.int64(pos[item])
     if i < 0:
@@ -127,6 +128,7 @@ def heap_remove(heap, pos, size, item):
 
 
 @_small
-def heap_pop(heap, pos, size):
+def heap_pop(heap: NDArray[np.uint64], pos: NDArray[np.int32], size: int) -> int:
     """Remove the top entry; returns the new size (read the top as ``heap[0]`` before)."""
-    return heap_remove(heap, pos, size, np.int64(heap[0] & LOW))
+    new_size: int = heap_remove(heap, pos, size, np.int64(heap[0] & LOW))
+    return new_size

@@ -32,10 +32,13 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from functools import partial
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from .._kernels import counting_sort
@@ -57,9 +60,14 @@ from ._engine import (
     S_REFUSED_VALENCE,
     S_STATUS,
     STOP_MAX_ERROR,
+    CarriedCosts,
     Engine,
 )
 from ..errors import ParameterError
+
+if TYPE_CHECKING:
+    from ..editing import EditableMesh
+    from ..halfedge import HalfEdges
 
 PARTS_MIN_FACES = 50_000
 """Meshes with fewer faces are decimated in one piece (unless ``parts`` is given)."""
@@ -82,11 +90,15 @@ bounds have measured it: 0.23–0.28 on igea and its 1M-face subdivision from 10
 (a smooth surface decimated evenly would give 1/3: QEM cost ∝ h⁶, faces ∝ h⁻²).  A steeper
 true slope makes the first step overshoot the level's goal a little, which the levels above absorb."""
 
+_Piece = tuple[Engine, NDArray[np.int32], int]
+"""A part at work: its engine, the leaf fan of each of its vertices, its floor (its share of the target)."""
+_Scalar = TypeVar("_Scalar", bound=np.generic)
+
 _COUNTED = (S_COLLAPSES, S_POPPED, S_REFUSED_TOPOLOGY, S_REFUSED_NORMAL, S_REFUSED_QUALITY, S_REFUSED_VALENCE)
 
 
-def parts_for(mesh: Mesh, *, cost: str, parts, record: bool, feature_angle, target_vertices, target=0,
-              attributes=False) -> int:
+def parts_for(mesh: Mesh, *, cost: str, parts: int | None, record: bool, feature_angle: float | None,
+              target_vertices: int | None, target: int = 0, attributes: bool = False) -> int:
     """How many (leaf) parts ``decimate`` uses: ``parts`` if given, else 1 below ``PARTS_MIN_FACES``
     faces, else one per ``PART_FACES`` faces but at most one per ``LEAF_SHARE`` faces of a face
     ``target`` (> 0): a leaf whose share of the target is small is mostly seam, and decimating
@@ -112,7 +124,10 @@ def level_sizes(n_parts: int) -> list[int]:
     return sizes + [n_parts] if n_parts > 1 else sizes
 
 
-def decimate_in_parts(mesh: Mesh, fparams, iparams, *, n_parts: int, keep_boundary: bool, locked, threads, progress):
+def decimate_in_parts(mesh: Mesh, fparams: NDArray[np.float64], iparams: NDArray[np.int64], *, n_parts: int,
+                      keep_boundary: bool, locked: NDArray[np.bool_] | None, threads: int | None,
+                      progress: Callable[[int], object] | None
+                      ) -> tuple[Mesh, NDArray[np.int64], float, NDArray[np.int32]]:
     """Decimate ``mesh`` in ``n_parts`` leaf parts, level by level up to the whole (see the module docstring).
 
     ``locked``: None or a flag per vertex of ``mesh``: cut copies of one input vertex, never
@@ -163,7 +178,8 @@ class _Cut:
     are computed in ``pool`` while the cut is made.
     """
 
-    def __init__(self, mesh, he, fparams, iparams, n_parts, keep_boundary, locked, pool):
+    def __init__(self, mesh: Mesh, he: HalfEdges, fparams: NDArray[np.float64], iparams: NDArray[np.int64],
+                 n_parts: int, keep_boundary: bool, locked: NDArray[np.bool_] | None, pool: ThreadPoolExecutor) -> None:
         self.mesh, self.he, self.fparams, self.iparams = mesh, he, fparams, iparams
         self.keep_boundary, self.locked, self.n_parts = keep_boundary, locked, n_parts
         points = mesh.vertices
@@ -180,33 +196,35 @@ class _Cut:
         self._new_of_label = np.full((len(self.sizes), len(self.fan_vertex)), -1, np.int32)
         quadrics_done.result()
 
-    def enough(self, level, target) -> float:
+    def enough(self, level: int, target: int) -> float:
         """The parts of ``level`` stop at this many faces: PART_SLACK times the target, and the
         faces their locked seams keep (about two per seam vertex, which the next level frees)."""
         return PART_SLACK * target + 2 * int(self.seam_vertices[level])
 
-    def next_level(self, level, target, faces) -> int:
+    def next_level(self, level: int, target: int, faces: int) -> int:
         """The next level up whose parts have work to do with ``faces`` faces (the last, global one always has)."""
         last = len(self.sizes) - 1
         return next((k for k in range(level + 1, last) if self.enough(k, target) < faces), last)
 
-    def start_leaf(self, tau, p):
+    def start_leaf(self, tau: float, p: int) -> tuple[_Piece, int]:
         """The engine of leaf part p, its state cut straight from the whole mesh's half-edges, run to ``tau``."""
         em, fans = self.cut.part(p), self.cut.fans_of(p)
         return self._start(0, tau, em, fans, self.quadrics[self.fan_vertex[fans]] * self.first_fan[fans, None], p)
 
-    def start_group(self, level, tau, g, pieces):
+    def start_group(self, level: int, tau: float, g: int, pieces: Sequence[_Piece]) -> tuple[_Piece, int]:
         """The engine of part g of ``level`` (the finished ``pieces`` of the level below, glued), run to ``tau``."""
         em, fans, quadrics, costs = self.glued(level, pieces)
         return self._start(level, tau, em, fans, quadrics, g * self.sizes[level], costs)
 
-    def glued(self, level, pieces):
+    def glued(self, level: int,
+              pieces: Sequence[_Piece]) -> tuple[EditableMesh, NDArray[np.int32], NDArray[np.float64], CarriedCosts]:
         """(EditableMesh, leaf fan per vertex, quadrics, carried candidates) of the finished
         ``pieces`` glued into one part of ``level``: see :func:`_glue`."""
         return _glue([engine for engine, _, _ in pieces], [fans for _, fans, _ in pieces], self.labels[level],
                      self._new_of_label[level])
 
-    def engine(self, level, em, fans, quadrics, costs=None) -> Engine:
+    def engine(self, level: int, em: EditableMesh, fans: NDArray[np.int32], quadrics: NDArray[np.float64],
+               costs: CarriedCosts | None = None) -> Engine:
         """The engine of a part of ``level``: the level's seam vertices and the cut copies locked."""
         if self.keep_boundary:
             em.lock_boundary()
@@ -216,7 +234,8 @@ class _Cut:
         em.locked_vertex[seam] = True
         return Engine(em, self.fparams, self.iparams, quadrics=quadrics, seam=seam, costs=costs)
 
-    def _start(self, level, tau, em, fans, quadrics, first_leaf, costs=None):
+    def _start(self, level: int, tau: float, em: EditableMesh, fans: NDArray[np.int32], quadrics: NDArray[np.float64],
+               first_leaf: int, costs: CarriedCosts | None = None) -> tuple[_Piece, int]:
         """((engine, fans, floor), the stop code of its first run, to ``tau`` while its arrays are in the cache)."""
         engine = self.engine(level, em, fans, quadrics, costs)
         starts = self.cut.face_starts
@@ -226,7 +245,8 @@ class _Cut:
         return piece, _run_part(tau, piece)
 
 
-def _advance(pool, pieces, tau, bound, enough, progress, statuses) -> float:
+def _advance(pool: ThreadPoolExecutor, pieces: Sequence[_Piece], tau: float, bound: float, enough: float,
+             progress: Callable[[int], object] | None, statuses: list[int] | None) -> float:
     """Run the parts through growing cost bounds until they have at most ``enough`` faces
     together, the bound is reached or no part can go on; returns the last bound.
 
@@ -256,25 +276,26 @@ def _advance(pool, pieces, tau, bound, enough, progress, statuses) -> float:
         statuses = None
 
 
-def _run_part(tau, piece) -> int:
+def _run_part(tau: float, piece: _Piece) -> int:
     engine, _, floor = piece
     return engine.run(max_cost=tau, target_faces=floor)
 
 
-def _first_level(he, quadrics, points) -> float:
+def _first_level(he: HalfEdges, quadrics: NDArray[np.float64], points: NDArray[np.float64]) -> float:
     """The first cost bound of the parts: the median QEM cost of every 64th edge of the whole mesh."""
     sample = _sample_costs(he.he_to_vertex, quadrics, points, 64)
     sample = sample[np.isfinite(sample)]
     return float(np.median(sample)) if len(sample) else np.inf
 
 
-def surviving_slots(vertex_map):
+def surviving_slots(vertex_map: NDArray[np.int32]) -> NDArray[np.intp]:
     """The inverse of a compaction's old → new vertex map (−1: deleted): the old slot of each new vertex."""
     kept = np.flatnonzero(vertex_map >= 0)
     return kept[np.argsort(vertex_map[kept])]
 
 
-def _glue(engines, fans, label_of_fan, new_of_label):
+def _glue(engines: Sequence[Engine], fans: Sequence[NDArray[np.int32]], label_of_fan: NDArray[np.int32],
+          new_of_label: NDArray[np.int32]) -> tuple[EditableMesh, NDArray[np.int32], NDArray[np.float64], CarriedCosts]:
     """One editable part from finished parts (:func:`meshforge.editing.glue`): the vertices whose
     leaf fans have one label (the copies of a vertex in one fan of the level) become one vertex
     again, and the part-boundary edges of two parts between two such vertices one edge.
@@ -288,7 +309,7 @@ def _glue(engines, fans, label_of_fan, new_of_label):
     glued = glue([engine.em for engine in engines], [label_of_fan[f] for f in fans], new_of_label)
     starts, n_v, n_e = glued.starts, np.diff(glued.starts[:, 0]), np.diff(glued.starts[:, 1])
 
-    def side_by_side(arrays, counts):
+    def side_by_side(arrays: Sequence[NDArray[_Scalar]], counts: NDArray[np.int64]) -> NDArray[_Scalar]:
         """The first counts[i] rows of arrays[i], one part after the other (slot numbers unchanged)."""
         return np.concatenate([x[:c] for x, c in zip(arrays, counts, strict=True)])
 
@@ -297,8 +318,8 @@ def _glue(engines, fans, label_of_fan, new_of_label):
                          len(glued.first_slot))
     carried = glued.edge_old >= 0
     old = np.where(carried, glued.edge_old, 0)
-    place, best_h, dirty = zip(*(engine.candidates for engine in engines), strict=True)
-    best_h = side_by_side([b + 2 * o for b, o in zip(best_h, starts[:-1, 1], strict=True)], n_e)
+    place, part_best_h, dirty = zip(*(engine.candidates for engine in engines), strict=True)
+    best_h = side_by_side([b + 2 * o for b, o in zip(part_best_h, starts[:-1, 1], strict=True)], n_e)
     cost, ends = side_by_side([e.cost for e in engines], n_e)[old], glued.mesh.state.he_to[:2 * len(old)]
     copies = glued.copies
     recost = ~carried | ~np.isfinite(cost) | (copies[ends[0::2]] > 1) | (copies[ends[1::2]] > 1)
@@ -308,7 +329,7 @@ def _glue(engines, fans, label_of_fan, new_of_label):
 
 
 @kernel
-def _group(labels, n_groups):
+def _group(labels: NDArray[np.int32], n_groups: int) -> tuple[NDArray[np.int32], NDArray[np.int64], NDArray[np.int32]]:
     """(order, starts, rank): the indices sorted by label (a stable counting sort), where each
     label's run starts, and each index's position within its label's run."""
     starts = np.zeros(n_groups + 1, np.int64)
@@ -325,8 +346,9 @@ def _group(labels, n_groups):
 
 # ---------------------------------------------------------------------- kernels
 @kernel
-def global_quadrics(he_to, he_next, he_face, face_he, points, area_weighted, boundary_planes, boundary_weight,
-                    quadrics):
+def global_quadrics(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+                    face_he: NDArray[np.int32], points: NDArray[np.float64], area_weighted: bool, boundary_planes: bool,
+                    boundary_weight: float, quadrics: NDArray[np.float64]) -> None:
     """The vertex quadrics of a whole (immutable) half-edge mesh, as the engine computes them."""
     none_deleted_f = np.zeros(len(face_he), np.bool_)
     none_deleted_e = np.zeros(len(he_to) // 2, np.bool_)
@@ -335,13 +357,15 @@ def global_quadrics(he_to, he_next, he_face, face_he, points, area_weighted, bou
 
 
 @kernel(inner=True)
-def _runs_on(joined, fan_part, size, i, after):
+def _runs_on(joined: NDArray[np.bool_], fan_part: NDArray[np.int32], size: int, i: int, after: int) -> bool:
     """Leaf fan i runs on into the fan ``after`` (the next of its vertex) at the level of parts of ``size`` leaves."""
-    return joined[i] and fan_part[i] // size == fan_part[after] // size
+    runs_on: bool = joined[i] and fan_part[i] // size == fan_part[after] // size
+    return runs_on
 
 
 @kernel
-def _sample_costs(he_to, quadrics, points, stride):
+def _sample_costs(he_to: NDArray[np.int32], quadrics: NDArray[np.float64], points: NDArray[np.float64],
+                  stride: int) -> NDArray[np.float64]:
     """The QEM costs (optimal placement) of the edges 0, stride, 2·stride, … from the vertex quadrics."""
     n = (len(he_to) // 2 + stride - 1) // stride
     costs = np.empty(n)
@@ -357,7 +381,7 @@ def _sample_costs(he_to, quadrics, points, stride):
 
 
 @kernel
-def _sum_rows(rows, into, n):
+def _sum_rows(rows: NDArray[np.float64], into: NDArray[np.intp], n: int) -> NDArray[np.float64]:
     """(n, columns): the sum of the ``rows`` that go to each of n rows (``into``: the target row of each)."""
     out = np.zeros((n, rows.shape[1]))
     for i in range(len(rows)):
@@ -366,16 +390,18 @@ def _sum_rows(rows, into, n):
     return out
 
 
-def _morton_parts(points, faces, n_parts):
+def _morton_parts(points: NDArray[np.float64], faces: NDArray[np.integer[Any]], n_parts: int) -> NDArray[np.int32]:
     """Part of each face: ``n_parts`` runs of about equal length along the Z-order curve of the
     centroids (10 bits per axis in the vertices' bounding cube, as ``morton_codes(bits=10,
     cube=True)``; a counting sort on the codes' top 16 bits: O(F), one kernel — the numpy
     version's temporaries took 0.3 s of serial set-up on 1M faces)."""
-    return _face_parts(np.ascontiguousarray(points, np.float64), np.ascontiguousarray(faces, np.int32), n_parts)
+    parts: NDArray[np.int32] = _face_parts(np.ascontiguousarray(points, np.float64),
+                                           np.ascontiguousarray(faces, np.int32), n_parts)
+    return parts
 
 
 @kernel(inner=True)
-def _spread10(x):
+def _spread10(x: int) -> int:
     """The low 10 bits of x moved to bits 0, 3, 6, …, 27."""
     x = (x | (x << 16)) & 0x030000FF
     x = (x | (x << 8)) & 0x0300F00F
@@ -384,7 +410,7 @@ def _spread10(x):
 
 
 @kernel
-def _face_parts(points, faces, n_parts):
+def _face_parts(points: NDArray[np.float64], faces: NDArray[np.int32], n_parts: int) -> NDArray[np.int32]:
     """The kernel of :func:`_morton_parts`."""
     n = len(faces)
     low = np.zeros(3)
@@ -418,7 +444,8 @@ def _face_parts(points, faces, n_parts):
 
 
 @kernel
-def _level_fans(fan_vertex, fan_part, joined, sizes):
+def _level_fans(fan_vertex: NDArray[np.int32], fan_part: NDArray[np.int32], joined: NDArray[np.bool_],
+                sizes: NDArray[np.int64]) -> tuple[NDArray[np.int32], NDArray[np.bool_], NDArray[np.int64]]:
     """The fans of each level: the leaf fans of a vertex that follow each other in its ring with
     their parts in one part of the level (``sizes[level]`` consecutive leaf parts) are one fan.
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from ..errors import ParameterError
 
@@ -91,9 +92,9 @@ class DecimationSettings:
     max_aspect: float | None = None
     max_valence: int | None = None
     features: str = "lock"
-    quadric_attributes: tuple | None = None
+    quadric_attributes: tuple[str, ...] | None = None
     attribute_weight: float = 1.0
-    corner_attributes: bool | tuple | None = None
+    corner_attributes: bool | tuple[str, ...] | None = None
     area_weighted: bool = False
     boundary_quadrics: bool = True
     boundary_weight: float = DEFAULT_BOUNDARY_WEIGHT
@@ -102,8 +103,10 @@ class DecimationSettings:
     threads: int | None = None
     nonmanifold: str = "keep"
 
-    def __post_init__(self):
-        fix = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen: normalise once)
+    def __post_init__(self) -> None:
+        def fix(name: str, value: object) -> None:  # frozen: normalise once
+            object.__setattr__(self, name, value)
+
         fix("max_normal_angle", _number("max_normal_angle", self.max_normal_angle, low=0.0, high=180.0,
                                         low_open=True, what="in (0, 180] degrees"))
         if self.min_angle is not None:
@@ -140,7 +143,7 @@ class DecimationSettings:
             fix("threads", _integer("threads", self.threads, low=1))
         _choice("nonmanifold", self.nonmanifold, NONMANIFOLD_MODES)
 
-    def replace(self, **changes) -> DecimationSettings:
+    def replace(self, **changes: Any) -> DecimationSettings:
         """A copy with the given fields changed (checked as a new record)."""
         unknown = sorted(set(changes) - FIELDS)
         if unknown:
@@ -152,7 +155,8 @@ class DecimationSettings:
 FIELDS = frozenset(field.name for field in dataclasses.fields(DecimationSettings))
 
 
-def _number(name, value, *, low=None, high=None, low_open=False, what="") -> float:
+def _number(name: str, value: Any, *, low: float | None = None, high: float | None = None, low_open: bool = False,
+            what: str = "") -> float:
     try:
         number = float(value)
     except (TypeError, ValueError):
@@ -163,7 +167,7 @@ def _number(name, value, *, low=None, high=None, low_open=False, what="") -> flo
     return number
 
 
-def _integer(name, value, *, low) -> int:
+def _integer(name: str, value: Any, *, low: int) -> int:
     try:
         number = int(value)
     except (TypeError, ValueError):
@@ -173,6 +177,6 @@ def _integer(name, value, *, low) -> int:
     return number
 
 
-def _choice(name, value, choices) -> None:
+def _choice(name: str, value: object, choices: tuple[str, ...]) -> None:
     if value not in choices:
         raise ParameterError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")

@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import NotTriangleMeshError, ParameterError
 
+if TYPE_CHECKING:
+    from ..editing import EditableMesh
+    from ..mesh import Mesh
 
-def check_triangles(mesh, what: str) -> None:
+
+def check_triangles(mesh: Mesh, what: str) -> None:
     """Raise ``NotTriangleMeshError`` (saying to triangulate) unless every face of ``mesh`` is a triangle."""
     if mesh.n_faces and not mesh.is_triangle_mesh:
         raise NotTriangleMeshError(
@@ -15,7 +22,8 @@ def check_triangles(mesh, what: str) -> None:
             f"{sorted(set(mesh.face_degrees.tolist()))}; triangulate it first")
 
 
-def face_target(n_faces: int, *, target_faces, ratio, max_error, max_normal_angle) -> int:
+def face_target(n_faces: int, *, target_faces: int | None, ratio: float | None, max_error: float | None,
+                max_normal_angle: float) -> int:
     """The face count to stop at (``round(ratio × n_faces)``, ``target_faces`` or 0), after
     checking the stop rules and the normal-angle bound; raises ``ValueError`` for bad values."""
     if max_error is not None and not float(max_error) >= 0.0:
@@ -35,7 +43,7 @@ def face_target(n_faces: int, *, target_faces, ratio, max_error, max_normal_angl
     return 0
 
 
-def sharp_edges(em, mesh, feature_angle: float) -> np.ndarray:
+def sharp_edges(em: EditableMesh, mesh: Mesh, feature_angle: float) -> NDArray[np.bool_]:
     """(edge slots,) bool: the interior edges whose two faces meet at a dihedral angle above
     ``feature_angle`` degrees (``em`` an editable copy of ``mesh`` made by ``EditableMesh.from_mesh``,
     whose edge slots are the rows of ``mesh.edges``)."""

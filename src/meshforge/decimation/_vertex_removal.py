@@ -44,8 +44,11 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .._numba import kernel
 from ..editing import (
@@ -67,6 +70,10 @@ from ._engine import STOP_CHUNK, STOP_EXHAUSTED, STOP_MAX_ERROR, STOP_TARGET
 from ._heap import entry_of, heap_build, heap_pop, heap_remove, heap_set, item_of
 from ._targets import check_triangles, face_target, sharp_edges
 from ..errors import ParameterError
+
+if TYPE_CHECKING:
+    from ..editing import EditState
+    from . import DecimationResult
 
 __all__ = ["MAX_LOOP", "VERTEX_CLASSES", "precompile_tour", "vertex_decimation"]
 
@@ -131,17 +138,10 @@ _GROWTH = 0.5
 """When the triangulations run out of edge or face slots, grow by this fraction of the capacity."""
 
 
-def vertex_decimation(
-    mesh: Mesh,
-    *,
-    target_faces: int | None = None,
-    ratio: float | None = None,
-    max_error: float | None = None,
-    keep_boundary: bool = False,
-    feature_angle: float | None = None,
-    max_normal_angle: float = 90.0,
-    progress=None,
-):
+def vertex_decimation(mesh: Mesh, *, target_faces: int | None = None, ratio: float | None = None,
+                      max_error: float | None = None, keep_boundary: bool = False, feature_angle: float | None = None,
+                      max_normal_angle: float = 90.0,
+                      progress: Callable[[int], object] | None = None) -> tuple[Mesh, DecimationResult]:
     """Simplify a triangle mesh by vertex removal (Schroeder, Zarge & Lorensen 1992), cheapest first.
 
     A vertex's error is its distance to the average plane of its triangles, or, on the
@@ -279,7 +279,7 @@ def precompile_tour() -> None:
 
 # ---------------------------------------------------------------------- classification and error
 @_inner
-def _distance_to_line(points, v, a, b):
+def _distance_to_line(points: NDArray[np.float64], v: int, a: int, b: int) -> float:
     """Distance from vertex v to the line through vertices a and b (inf when a and b coincide)."""
     dx, dy, dz = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
     wx, wy, wz = points[v, 0] - points[a, 0], points[v, 1] - points[a, 1], points[v, 2] - points[a, 2]
@@ -287,11 +287,15 @@ def _distance_to_line(points, v, a, b):
     if not length2 > 0.0:
         return np.inf
     cx, cy, cz = dy * wz - dz * wy, dz * wx - dx * wz, dx * wy - dy * wx
-    return np.sqrt((cx * cx + cy * cy + cz * cz) / length2)
+    distance: float = np.sqrt((cx * cx + cy * cy + cz * cz) / length2)
+    return distance
 
 
 @_inner
-def _classify(he_to, he_next, he_prev, he_face, vertex_he, points, locked_vertex, locked_edge, feature, v):
+def _classify(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_prev: NDArray[np.int32],
+              he_face: NDArray[np.int32], vertex_he: NDArray[np.int32], points: NDArray[np.float64],
+              locked_vertex: NDArray[np.bool_], locked_edge: NDArray[np.bool_], feature: NDArray[np.bool_],
+              v: int) -> tuple[int, float, int, int, float, float, float]:
     """(class, error, a, b, nx, ny, nz) of vertex v (triangles around it).
 
     (a, b): the two boundary or feature neighbours whose line measures a boundary or
@@ -356,20 +360,27 @@ def _classify(he_to, he_next, he_prev, he_face, vertex_he, points, locked_vertex
 
 
 @_inner
-def _recost(he_to, he_next, he_prev, he_face, vertex_he, points, locked_vertex, locked_edge, feature, v, cur, heap,
-            pos, size, f32, u32):
+def _recost(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_prev: NDArray[np.int32],
+            he_face: NDArray[np.int32], vertex_he: NDArray[np.int32], points: NDArray[np.float64],
+            locked_vertex: NDArray[np.bool_], locked_edge: NDArray[np.bool_], feature: NDArray[np.bool_], v: int,
+            cur: NDArray[np.float64], heap: NDArray[np.uint64], pos: NDArray[np.int32], size: int,
+            f32: NDArray[np.float32], u32: NDArray[np.uint32]) -> int:
     """Re-classify vertex v and move (or insert, or remove) its heap entry; returns the new heap size."""
     _, error, _, _, _, _, _ = _classify(he_to, he_next, he_prev, he_face, vertex_he, points, locked_vertex,
                                         locked_edge, feature, v)
     if not error < np.inf:
         cur[v] = np.inf
-        return heap_remove(heap, pos, size, v)
+        removed: int = heap_remove(heap, pos, size, v)
+        return removed
     cur[v] = error
-    return heap_set(heap, pos, size, entry_of(error, v, f32, u32))
+    new_size: int = heap_set(heap, pos, size, entry_of(error, v, f32, u32))
+    return new_size
 
 
 @_entry
-def init_vertex_removal(state, feature, cur, heap, pos, f32, u32, stats):
+def init_vertex_removal(state: EditState, feature: NDArray[np.bool_], cur: NDArray[np.float64],
+                        heap: NDArray[np.uint64], pos: NDArray[np.int32], f32: NDArray[np.float32],
+                        u32: NDArray[np.uint32], stats: NDArray[np.int64]) -> None:
     """Every vertex's class and error, and the heap of the removable ones."""
     he_to, he_next, he_prev, he_face = state.he_to, state.he_next, state.he_prev, state.he_face
     vertex_he, points = state.vertex_he, state.points
@@ -391,7 +402,8 @@ def init_vertex_removal(state, feature, cur, heap, pos, f32, u32, stats):
 
 # ---------------------------------------------------------------------- recursive loop splitting
 @_inner
-def _split_aspect(points, ring, loop, o, m, i, j, nx, ny, nz):
+def _split_aspect(points: NDArray[np.float64], ring: NDArray[np.int32], loop: NDArray[np.int32], o: int, m: int, i: int,
+                  j: int, nx: float, ny: float, nz: float) -> float:
     """Aspect ratio of splitting the loop ``ring[loop[o:o + m]]`` between its corners i < j, or −1.
 
     The split plane holds corners i and j and the average-plane normal n: its normal is
@@ -422,11 +434,13 @@ def _split_aspect(points, ring, loop, o, m, i, j, nx, ny, nz):
         elif not side < -tolerance:
             return -1.0
         nearest = min(nearest, abs(side))
-    return nearest / length
+    aspect: float = nearest / length
+    return aspect
 
 
 @_inner
-def _triangle_folds(points, a, b, c, nx, ny, nz, min_cos):
+def _triangle_folds(points: NDArray[np.float64], a: int, b: int, c: int, nx: float, ny: float, nz: float,
+                    min_cos: float) -> bool:
     """Triangle (a, b, c) is degenerate or its normal deviates from n by more than acos(min_cos)."""
     ux, uy, uz = points[b, 0] - points[a, 0], points[b, 1] - points[a, 1], points[b, 2] - points[a, 2]
     wx, wy, wz = points[c, 0] - points[a, 0], points[c, 1] - points[a, 1], points[c, 2] - points[a, 2]
@@ -436,11 +450,14 @@ def _triangle_folds(points, a, b, c, nx, ny, nz, min_cos):
     longest = max(ux * ux + uy * uy + uz * uz, max(wx * wx + wy * wy + wz * wz, ex * ex + ey * ey + ez * ez))
     if double_area <= DEGENERATE_AREA * longest:
         return True
-    return tx * nx + ty * ny + tz * nz < min_cos * double_area
+    folds: bool = tx * nx + ty * ny + tz * nz < min_cos * double_area
+    return folds
 
 
 @_inner
-def _plan(state, ring, n, nx, ny, nz, forced_i, forced_j, min_cos, loop, offset, size, split_i, split_j):
+def _plan(state: EditState, ring: NDArray[np.int32], n: int, nx: float, ny: float, nz: float, forced_i: int,
+          forced_j: int, min_cos: float, loop: NDArray[np.int32], offset: NDArray[np.int32], size: NDArray[np.int32],
+          split_i: NDArray[np.int32], split_j: NDArray[np.int32]) -> tuple[int, int]:
     """Plan the triangulation of the hole ``ring[0:n]`` by recursive loop splitting; returns (outcome, loops).
 
     Loop k is ``ring[loop[offset[k]:offset[k] + size[k]]]``; a loop of more than three corners
@@ -507,7 +524,9 @@ def _plan(state, ring, n, nx, ny, nz, forced_i, forced_j, min_cos, loop, offset,
 
 
 @_inner
-def _apply(state, feature, v, ring, n_loops, loop, offset, split_i, split_j, face_of, forced):
+def _apply(state: EditState, feature: NDArray[np.bool_], v: int, ring: NDArray[np.int32], n_loops: int,
+           loop: NDArray[np.int32], offset: NDArray[np.int32], split_i: NDArray[np.int32], split_j: NDArray[np.int32],
+           face_of: NDArray[np.int32], forced: bool) -> None:
     """Remove v and cut its hole along the planned splits (loops in plan order); the first split is a
     feature edge when ``forced``."""
     he_face = state.he_face
@@ -527,7 +546,7 @@ def _apply(state, feature, v, ring, n_loops, loop, offset, split_i, split_j, fac
 
 
 @_inner
-def _gather(state, v, ring):
+def _gather(state: EditState, v: int, ring: NDArray[np.int32]) -> int:
     """The hole loop of v in order (``remove_vertex``'s corner order, triangles around v): its size, or −1
     when it exceeds ``len(ring)``."""
     he_to, he_prev, he_face = state.he_to, state.he_prev, state.he_face
@@ -552,7 +571,10 @@ def _gather(state, v, ring):
 
 # ---------------------------------------------------------------------- the loop
 @_entry
-def run_vertex_removal(state, fparams, iparams, feature, cur, heap, pos, f32, u32, stats, max_cost_done, chunk):
+def run_vertex_removal(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[np.int64],
+                       feature: NDArray[np.bool_], cur: NDArray[np.float64], heap: NDArray[np.uint64],
+                       pos: NDArray[np.int32], f32: NDArray[np.float32], u32: NDArray[np.uint32],
+                       stats: NDArray[np.int64], max_cost_done: NDArray[np.float64], chunk: int) -> None:
     """Remove vertices until the target, the error bound, an empty heap, ``chunk`` removals (STOP_CHUNK) or a
     full state (STOP_NO_CAPACITY: the candidate goes back, grow and call again)."""
     he_to, he_next, he_prev, he_face = state.he_to, state.he_next, state.he_prev, state.he_face
