@@ -236,7 +236,8 @@ class ProgressiveMesh:
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the input and the records to an ``.npz`` file (any extension; ``.pm`` by convention)."""
         # (Any: numpy's stub of savez_compressed would match a typed ** mapping against its allow_pickle keyword)
-        cut: dict[str, Any] = {} if self._origin is None else {"vertex_origin": self._origin, "cut_faces": self._faces0}
+        cut: dict[str, Any] = {} if self._origin is None else {"vertex_origin": self._origin,
+                                                                "cut_faces": self._faces0}
         with open(path, "wb") as handle:
             np.savez_compressed(handle, vertices=self._input_vertices, faces=self._input_faces,
                                 collapses=self.collapses, positions=self.positions, offsets=self.offsets,

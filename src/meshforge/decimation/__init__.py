@@ -130,11 +130,20 @@ class DecimationResult:
         return out
 
 
-def decimate(mesh: Mesh, *, target_faces: int | None = None, ratio: float | None = None,
-             target_vertices: int | None = None, max_error: float | None = None, cost: str = 'qem',
-             keep_boundary: bool = False, feature_angle: float | None = None,
-             settings: DecimationSettings | None = None, progress: Callable[[int], object] | None = None,
-             **options: Any) -> tuple[Mesh, DecimationResult]:
+def decimate(
+    mesh: Mesh,
+    *,
+    target_faces: int | None = None,
+    ratio: float | None = None,
+    target_vertices: int | None = None,
+    max_error: float | None = None,
+    cost: str = "qem",
+    keep_boundary: bool = False,
+    feature_angle: float | None = None,
+    settings: DecimationSettings | None = None,
+    progress: Callable[[int], object] | None = None,
+    **options: Any,
+) -> tuple[Mesh, DecimationResult]:
     """Simplify a triangle mesh by greedy edge collapses, cheapest first.
 
     Each candidate collapse of an edge costs what the chosen ``cost`` says; the cheapest is
@@ -257,8 +266,9 @@ def decimate(mesh: Mesh, *, target_faces: int | None = None, ratio: float | None
         refused_quality=int(stats[S_REFUSED_QUALITY]), refused_valence=int(stats[S_REFUSED_VALENCE]),
         max_cost=worst, max_error=math.sqrt(worst) if plan.code in _SQUARED_COSTS else worst,
         seconds=time.perf_counter() - start, parts=n_parts,
-        locked_cut_vertices=0 if locked is None else  # the origins come with the locked cut copies
-        int(np.count_nonzero(np.bincount(origin) > 1)),  # type: ignore[arg-type]
+        # (origin is given whenever locked is: the cut copies come with their origins)
+        locked_cut_vertices=0 if locked is None else int(np.count_nonzero(
+            np.bincount(origin) > 1)),  # type: ignore[arg-type]
         seam_corners=seam_corners,
         records=_records(records, work, origin) if s.record else None,
     )
