@@ -377,7 +377,9 @@ def run_engine(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
         v0_seam = -1
         if seams is not None and has_seams:
             if corners:  # on the rings before the collapse (it cannot fail after is_collapse_ok)
-                _carry_corners(he_next, he_face, state.face_data, seams, corner_nearest, wedge_values, h, v0, v1, t)
+                # corner_nearest is an array whenever seams is (unused-ignore: while _numba.kernel is untyped)
+                _carry_corners(he_next, he_face, state.face_data, seams,
+                               corner_nearest, wedge_values, h, v0, v1, t)  # type: ignore[arg-type, unused-ignore]
             if seams[e] != NOT_SEAM:
                 v0_seam = _other_seam_edge(he_next, vertex_he, seams, v0, e)
         if collapse(state, h) < 0:  # cannot happen after is_collapse_ok; be safe

@@ -381,7 +381,7 @@ def _sample_costs(he_to: NDArray[np.int32], quadrics: NDArray[np.float64], point
 
 
 @kernel
-def _sum_rows(rows: NDArray[np.float64], into: NDArray[np.intp], n: int) -> NDArray[np.float64]:
+def _sum_rows(rows: NDArray[np.float64], into: NDArray[np.int32], n: int) -> NDArray[np.float64]:
     """(n, columns): the sum of the ``rows`` that go to each of n rows (``into``: the target row of each)."""
     out = np.zeros((n, rows.shape[1]))
     for i in range(len(rows)):
