@@ -19,10 +19,9 @@ PACKAGE = ROOT / "src" / "meshforge"
 #: Remove an entry once ``mypy src/meshforge/<entry>`` (from the repository root) reports none for it.
 PENDING = (
     "cli/",
-    "decimation/",
-    "progressive.py",
     # Annotated, but some kernels take numpy integer scalars (np.int32 / np.int64, passed to fix their compiled
     # signature) where their parameters say int: the kernel-scalar convention is not settled yet.
+    "decimation/",
     "geometry/spatial/",
     "io/",
 )
