@@ -49,3 +49,82 @@ def test_package_passes_mypy_strict(monkeypatch: pytest.MonkeyPatch) -> None:
     errors = [match.group(0) for match in _ERROR.finditer(stdout)
               if not _relative(match.group("path")).startswith(PENDING)]
     assert not errors, f"{len(errors)} mypy --strict errors:\n" + "\n".join(errors)
+
+
+def _public_callables():
+    """(qualified name, function) for every function a user imports and every public method of the
+    classes a user imports: the names in each public subpackage's ``__all__`` (not the command line)."""
+    import inspect
+
+    import meshforge as mf
+    from meshforge._numba import LazyKernel
+
+    for package in mf.SUBPACKAGES:
+        if package == "cli":
+            continue
+        module = getattr(mf, package)
+        for name in getattr(module, "__all__", ()):
+            value = getattr(module, name)
+            if isinstance(value, LazyKernel):
+                value = value.py_func
+            if inspect.isfunction(value):
+                yield f"meshforge.{package}.{name}", value
+            elif inspect.isclass(value) and value.__module__.startswith("meshforge"):
+                for attribute, member in vars(value).items():
+                    if attribute.startswith("_") and attribute != "__init__":
+                        continue
+                    member = member.fget if isinstance(member, property) else member
+                    if isinstance(member, (staticmethod, classmethod)):
+                        member = member.__func__
+                    if inspect.isfunction(member):
+                        yield f"meshforge.{package}.{name}.{attribute}", member
+
+
+def test_every_public_function_and_method_is_fully_annotated() -> None:
+    """What mypy --strict needs of the public API: every parameter and every return annotated."""
+    import inspect
+
+    missing = []
+    for qualified, function in _public_callables():
+        signature = inspect.signature(function)
+        parameters = [p for p in signature.parameters.values() if p.name not in ("self", "cls")]
+        bare = [p.name for p in parameters if p.annotation is inspect.Parameter.empty]
+        returns = signature.return_annotation is not inspect.Signature.empty or function.__name__ == "__init__"
+        if bare or not returns:
+            missing.append(f"{qualified}: " + ", ".join(bare + ([] if returns else ["return"])))
+    assert not missing, f"{len(missing)} public functions with missing annotations:\n" + "\n".join(missing)
+
+
+USER_SCRIPT = '''
+import numpy as np
+from numpy.typing import NDArray
+
+import meshforge as mf
+from meshforge.decimation import decimate
+from meshforge.geometry.spatial import BVH
+from meshforge.remeshing import isotropic
+
+mesh: mf.Mesh = mf.load("bunny.ply")
+smoothed = mf.smoothing.taubin(mesh, iterations=10)
+assert isinstance(smoothed, mf.Mesh)  # Mesh | (Mesh, SmoothingReport): return_report=False gives the Mesh
+remeshed, report = isotropic(mesh, edge_length=0.01)
+faces: int = report.faces_after
+coarse = decimate(mesh, target_faces=1000)
+distance, face, closest, bary = BVH.of(mesh).closest_point(mesh.vertices)
+points: NDArray[np.float64] = mesh.vertices
+mf.save(remeshed, "out.ply")
+version: str = mf.__version__
+'''
+
+
+def test_a_user_script_of_the_public_api_passes_mypy_strict(tmp_path: Path) -> None:
+    """The public API as a user's type checker sees it: calls checked against typed signatures."""
+    api = pytest.importorskip("mypy.api", reason="mypy is not installed (pip install 'meshforge[test]')")
+    if not PACKAGE.is_dir():
+        pytest.skip("needs the source tree (src/meshforge)")
+    script = tmp_path / "user.py"
+    script.write_text(USER_SCRIPT)
+    cache = Path(tempfile.gettempdir()) / "meshforge-mypy-cache-user"
+    stdout, stderr, status = api.run(["--strict", "--cache-dir", str(cache), "--no-error-summary",
+                                      "--ignore-missing-imports", str(script)])
+    assert status == 0, f"mypy --strict on a user script:\n{stdout}{stderr}"
