@@ -133,7 +133,12 @@ class PipelineReport:
 
 def read(path: str | os.PathLike[str]) -> tuple[Step, ...]:
     """The validated steps of a pipeline file (TOML, one ``[[step]]`` table a step)."""
-    import tomllib
+    import sys
+
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # Python 3.10: the same parser, as the tomli package
+        import tomli as tomllib
 
     from .errors import MeshIOError
 
