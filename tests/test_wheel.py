@@ -113,9 +113,13 @@ def test_the_wheel_holds_every_file_of_the_package_and_its_entry_point(wheel):
     entry_points = zipfile.ZipFile(wheel).read(f"{info}/entry_points.txt").decode()
     assert re.search(r"^meshforge\s*=\s*meshforge\.cli:main$", entry_points, re.M)
     metadata = zipfile.ZipFile(wheel).read(f"{info}/METADATA").decode()
-    required = {re.split(r"[<>=!~; ]", line.split(":", 1)[1].strip())[0]
-                for line in metadata.splitlines() if line.startswith("Requires-Dist:") and "extra ==" not in line}
+    core = [line.split(":", 1)[1].strip() for line in metadata.splitlines()
+            if line.startswith("Requires-Dist:") and "extra ==" not in line]
+    required = {re.split(r"[<>=!~; ]", line)[0] for line in core if ";" not in line}
+    conditional = {re.split(r"[<>=!~; ]", line)[0]: line.split(";", 1)[1].strip() for line in core if ";" in line}
     assert required == {"numpy", "scipy", "numba", "rich"}
+    # tomllib's parser for Python 3.10 only (pipeline files are TOML).
+    assert set(conditional) == {"tomli"} and "3.11" in conditional["tomli"]
 
 
 @pytest.mark.wheel
