@@ -414,24 +414,23 @@ def _is_wall(he_face: NDArray[np.int32], locked_edge: NDArray[np.bool_], g: int)
 
 
 @_inner
-def _sector_deviation(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
-                      locked_edge: NDArray[np.bool_], points: NDArray[np.float64], v: int, g: int,
-                      change: int) -> float:
-    """(n − 1 − θ/60°)² for the sector of ``v`` holding face ``he_face[g]`` (``g`` leaves ``v``),
-    after ``change`` edges are added to it: n its edges (both walls included), θ the sum of its
-    corner angles at ``v``.  A sector is the fan between two walls (feature or boundary edges);
-    the ideal fan of θ has θ/60° equilateral triangles — 3 on each side of a straight crease, as
-    on a straight boundary, where the total valence alone would accept 2 on one side and 4 on the
-    other.  −1 when ``v`` has no wall (the caller uses the valence)."""
+def _sector_excess(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+                   locked_edge: NDArray[np.bool_], points: NDArray[np.float64], v: int, g: int) -> float:
+    """n − 1 − θ/60° for the sector of ``v`` holding face ``he_face[g]`` (``g`` leaves ``v``): n its
+    edges (both walls included), θ the sum of its corner angles at ``v``.  A sector is the fan
+    between two walls (feature or boundary edges); the ideal fan of θ has θ/60° equilateral
+    triangles — 3 on each side of a straight crease, as on a straight boundary, where the total
+    valence alone would accept 2 on one side and 4 on the other.  NaN when ``v`` has no wall
+    (the caller uses the valence)."""
     h = g
     for _ in range(1024):
         h = he_next[he_next[h]] ^ 1  # the outgoing edge before h, across he_face[h]
         if _is_wall(he_face, locked_edge, h):
             break
         if h == g:
-            return -1.0
+            return np.nan
     else:
-        return -1.0
+        return np.nan
     n = 1
     angle = 0.0
     for _ in range(1024):
@@ -444,22 +443,21 @@ def _sector_deviation(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_f
         n += 1
         if _is_wall(he_face, locked_edge, h):
             break
-    deviation = n + change - 1 - angle / (np.pi / 3.0)
-    return deviation * deviation
+    excess: float = n - 1 - angle / (np.pi / 3.0)
+    return excess
 
 
 @_inner
-def _valence_deviation(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
-                       locked_edge: NDArray[np.bool_], points: NDArray[np.float64], valence: NDArray[np.int64],
-                       walled: NDArray[np.bool_], v: int, g: int, change: int) -> float:
-    """Squared deviation of ``v`` from its ideal after ``change`` edges: the sector's
-    (:func:`_sector_deviation`) at a vertex with walls, (valence − 6)² elsewhere."""
+def _valence_excess(he_to: NDArray[np.int32], he_next: NDArray[np.int32], he_face: NDArray[np.int32],
+                    locked_edge: NDArray[np.bool_], points: NDArray[np.float64], valence: NDArray[np.int64],
+                    walled: NDArray[np.bool_], v: int, g: int) -> float:
+    """How many edges ``v`` has beyond its ideal: the sector's excess (:func:`_sector_excess`) at
+    a vertex with walls, valence − 6 elsewhere."""
     if walled[v]:
-        deviation: float = _sector_deviation(he_to, he_next, he_face, locked_edge, points, v, g, change)
-
-        if deviation >= 0.0:
-            return deviation
-    return float((valence[v] + change - 6) ** 2)
+        excess: float = _sector_excess(he_to, he_next, he_face, locked_edge, points, v, g)
+        if not np.isnan(excess):
+            return excess
+    return float(valence[v] - 6)
 
 
 @kernel
@@ -469,7 +467,7 @@ def flip_edges(state: EditState, valence: NDArray[np.int64], walled: NDArray[np.
 
     The deviation summed over the four is (valence − 6)² at a vertex without feature or
     boundary edges (Botsch & Kobbelt 2004), and at a vertex with some, the deviation of each
-    sector (the fan between two of them) from θ/60° triangles (:func:`_sector_deviation`):
+    sector (the fan between two of them) from θ/60° triangles (:func:`_sector_excess`):
     on a straight boundary that is Botsch & Kobbelt's target 4.  Ties are flipped when the edge
     is not locally Delaunay; with ``delaunay`` every edge that is not locally Delaunay is
     flipped, whatever the valences (the final sweep).  One sweep over the edges; the editing
@@ -504,10 +502,13 @@ def flip_edges(state: EditState, valence: NDArray[np.int64], walled: NDArray[np.
             gc = he_next[he_next[h0]]
             gd = he_next[he_next[h1]]
             args = (he_to, he_next, he_face, locked_edge, points, valence, walled)
-            before = (_valence_deviation(*args, a, h1, 0) + _valence_deviation(*args, b, h0, 0)
-                      + _valence_deviation(*args, c, gc, 0) + _valence_deviation(*args, d, gd, 0))
-            after = (_valence_deviation(*args, a, h1, -1) + _valence_deviation(*args, b, h0, -1)
-                     + _valence_deviation(*args, c, gc, 1) + _valence_deviation(*args, d, gd, 1))
+            ea = _valence_excess(*args, a, h1)
+            eb = _valence_excess(*args, b, h0)
+            ec = _valence_excess(*args, c, gc)
+            ed = _valence_excess(*args, d, gd)
+            # The flip takes an edge from a and b and gives one to c and d.
+            before = ea * ea + eb * eb + ec * ec + ed * ed
+            after = (ea - 1) ** 2 + (eb - 1) ** 2 + (ec + 1) ** 2 + (ed + 1) ** 2
             if after > before + 1e-9 or (after >= before - 1e-9 and not _opposite_angles_exceed_pi(points, a, b, c, d)):
                 continue
         # A new triangle between two feature sides would span the feature line at their common
