@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from ..errors import MeshError, NonManifoldError, ParameterError
 from ..mesh import Mesh
+from ._sizing import curvature_sizing, line_turns
 
 if TYPE_CHECKING:
     from ..editing import EditState
@@ -167,8 +168,6 @@ def adaptive(mesh: Mesh, *, min_length: float | None = None, max_length: float |
     -------
     (Mesh, RemeshingResult)
     """
-    from ._sizing import curvature_sizing
-
     prepared = _checked(mesh, iterations, feature_angle)
     base = prepared.mesh
     mean_edge = float(base.edge_lengths.mean()) if len(base.edges) else 0.0
@@ -424,28 +423,9 @@ def _corners(mesh: Mesh, feature: NDArray[np.bool_], feature_angle: float) -> ND
     crease, which would otherwise be cut off by sliding along the line."""
     count = np.bincount(mesh.edges[feature].ravel(), minlength=mesh.n_vertices)
     corners = cast("NDArray[np.bool_]", (count != 0) & (count != 2))  # ndarray.__ne__ is typed as returning Any
-    v, other = _line_neighbours(mesh, feature)
-    points = mesh.vertices
-    incoming = points[v] - points[other[:, 0]]
-    outgoing = points[other[:, 1]] - points[v]
-    norms = np.linalg.norm(incoming, axis=1) * np.linalg.norm(outgoing, axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cosine = np.einsum("ij,ij->i", incoming, outgoing) / norms
-    turn = np.degrees(np.arccos(np.clip(np.where(norms > 0, cosine, 1.0), -1.0, 1.0)))
-    corners[v[turn > feature_angle]] = True
+    v, turn, _ = line_turns(mesh, feature)
+    corners[v[np.degrees(turn) > feature_angle]] = True
     return corners
-
-
-def _line_neighbours(mesh: Mesh, feature: NDArray[np.bool_]) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
-    """The vertices on exactly two feature edges (V',) and their two neighbours along the line (V', 2)."""
-    ends = mesh.edges[feature]
-    count = np.bincount(ends.ravel(), minlength=mesh.n_vertices)
-    vertex = ends.ravel()
-    other = ends[:, ::-1].ravel()
-    on_line = count[vertex] == 2
-    vertex, other = vertex[on_line], other[on_line]
-    order = np.argsort(vertex, kind="stable")
-    return vertex[order][::2], other[order].reshape(-1, 2)
 
 
 def _curve_bvh(mesh: Mesh, feature: NDArray[np.bool_]) -> tuple[BVH, NDArray[np.int32]]:

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from ..mesh import Mesh
 
-__all__ = ["curvature_sizing", "graded"]
+__all__ = ["curvature_sizing", "graded", "line_turns"]
 
 GRADATION = 0.5
 """The sizing grows by at most this times the distance: h(u) ≤ h(v) + g · |u − v|."""
@@ -51,14 +51,12 @@ def curvature_sizing(mesh: Mesh, feature: NDArray[np.bool_], error: float, low: 
     return graded(mesh, np.clip(sizing, low, high), gradation=gradation)
 
 
-def _on_lines(mesh: Mesh, feature: NDArray[np.bool_], error: float, sizing: NDArray[np.float64],
-              high: float) -> NDArray[np.float64]:
-    """Line vertices sized by the line's curvature (turning angle / mean segment length)."""
+def line_turns(mesh: Mesh, feature: NDArray[np.bool_]) -> tuple[NDArray[np.int32], NDArray[np.float64],
+                                                                  NDArray[np.float64]]:
+    """The vertices on exactly two feature edges (V',), the angle in radians by which the line turns
+    there (0 where a segment has no length), and the mean length of their two segments."""
     ends = mesh.edges[feature]
     count = np.bincount(ends.ravel(), minlength=mesh.n_vertices)
-    on_line = count > 0
-    out = sizing.copy()
-    out[on_line] = high
     vertex = ends.ravel()
     other = ends[:, ::-1].ravel()
     two = count[vertex] == 2
@@ -70,9 +68,24 @@ def _on_lines(mesh: Mesh, feature: NDArray[np.bool_], error: float, sizing: NDAr
     outgoing = points[neighbours[:, 1]] - points[v]
     a = np.linalg.norm(incoming, axis=1)
     b = np.linalg.norm(outgoing, axis=1)
+    norms = a * b
     with np.errstate(divide="ignore", invalid="ignore"):
-        cosine = np.clip(np.einsum("ij,ij->i", incoming, outgoing) / (a * b), -1.0, 1.0)
-        kappa = np.arccos(np.where(np.isfinite(cosine), cosine, 1.0)) / (0.5 * (a + b))
+        cosine = np.einsum("ij,ij->i", incoming, outgoing) / norms
+    turn = np.arccos(np.clip(np.where(norms > 0, cosine, 1.0), -1.0, 1.0))
+    return v, turn, 0.5 * (a + b)
+
+
+def _on_lines(mesh: Mesh, feature: NDArray[np.bool_], error: float, sizing: NDArray[np.float64],
+              high: float) -> NDArray[np.float64]:
+    """Line vertices sized by the line's curvature (turning angle / mean segment length)."""
+    ends = mesh.edges[feature]
+    count = np.bincount(ends.ravel(), minlength=mesh.n_vertices)
+    on_line = count > 0
+    out = sizing.copy()
+    out[on_line] = high
+    v, turn, segment = line_turns(mesh, feature)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = turn / segment
         length = np.sqrt(np.maximum(8.0 * error / kappa - 4.0 * error * error, 0.0))
     out[v] = np.where(np.isfinite(length), length, high)
     # Corners (on ≠ 2 line edges): the smallest sizing of the line vertices next to them.
