@@ -411,12 +411,8 @@ def _packed_layout(left: NDArray[np.int32], right: NDArray[np.int32], start: NDA
     rows_buffer = _aligned_rows(capacity, 16)
     child_box = rows_buffer[:, :12]
     child_ref = rows_buffer.view(np.int32)[:, 12:]
-    rows = 0
-    if n:
-        pad = BOX_PAD * float(np.linalg.norm(box[0, 3:] - box[0, :3]))
-        rows = _pack_nodes(left, right, start, count, box, pad, child_ref, child_box)
-    if rows < 0:
-        raise MeshError("BVH build: internal stack overflow (please report this mesh)")
+    rows = _pack_nodes(left, right, start, count, box, _root_pad(box), child_ref, child_box) if n else 0
+    _check_rows(rows)
     return child_ref[:rows], child_box[:rows]
 
 
@@ -428,13 +424,20 @@ def _wide_layout(left: NDArray[np.int32], right: NDArray[np.int32], start: NDArr
     capacity = max(n // 2, 1)
     rows = _aligned_rows(capacity, ROW)
     refs = rows.view(np.int32)
-    used = 0
-    if n:
-        pad = BOX_PAD * float(np.linalg.norm(box[0, 3:] - box[0, :3]))
-        used = _collapse_wide(left, right, start, count, box, pad, rows, refs)
+    used = _collapse_wide(left, right, start, count, box, _root_pad(box), rows, refs) if n else 0
+    _check_rows(used)
+    return rows[:used], refs[:used]
+
+
+def _root_pad(box: NDArray[np.float64]) -> float:
+    """How far the float32 child boxes are widened: ``BOX_PAD`` times the root box's diagonal."""
+    return BOX_PAD * float(np.linalg.norm(box[0, 3:] - box[0, :3]))
+
+
+def _check_rows(used: int) -> None:
+    """A layout kernel's row count, −1 when its traversal stack overflowed."""
     if used < 0:
         raise MeshError("BVH build: internal stack overflow (please report this mesh)")
-    return rows[:used], refs[:used]
 
 
 def _as_points(points: ArrayLike) -> NDArray[np.float64]:
