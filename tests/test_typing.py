@@ -23,7 +23,6 @@ PENDING = (
     # signature) where their parameters say int: the kernel-scalar convention is not settled yet.
     "decimation/",
     "geometry/spatial/",
-    "io/",
 )
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Iterable
 
 from . import COMMAND_NAMES, command, command_parser
 
@@ -56,11 +57,11 @@ def _command_section(name: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _usage(name: str, actions) -> str:
+def _usage(name: str, actions: Iterable[argparse.Action]) -> str:
     words = [f"meshforge {name}"]
     for action in actions:
         if not action.option_strings:
-            words.append(action.metavar or action.dest.upper())
+            words.append(str(action.metavar or action.dest.upper()))
             continue
         flag = min(action.option_strings, key=len)
         argument = "" if action.nargs == 0 else f" {_metavar(action)}"
@@ -75,25 +76,25 @@ def _usage(name: str, actions) -> str:
     return "\n".join(lines + [line])
 
 
-def _metavar(action) -> str:
+def _metavar(action: argparse.Action) -> str:
     if action.metavar:
-        return action.metavar
+        return str(action.metavar)
     if action.choices:
         return "{" + ",".join(map(str, action.choices)) + "}"
     return action.dest.upper()
 
 
-def _names(action) -> str:
+def _names(action: argparse.Action) -> str:
     if not action.option_strings:
         return f"`{action.metavar or action.dest.upper()}`"
     return ", ".join(f"`{s}`" for s in action.option_strings)
 
 
-def _old_name(action) -> str:
+def _old_name(action: argparse.Action) -> str:
     return action.option_strings[0] if action.option_strings else f"{action.metavar or action.dest.upper()} (positional)"
 
 
-def _argument(action) -> str:
+def _argument(action: argparse.Action) -> str:
     if action.nargs == 0 or not action.option_strings:
         return ""
     if action.choices:
@@ -104,7 +105,7 @@ def _argument(action) -> str:
     return text
 
 
-def _default(action) -> str:
+def _default(action: argparse.Action) -> str:
     if action.nargs == 0 or action.default in (None, argparse.SUPPRESS) or action.required:
         return ""
     return f"`{action.default}`"

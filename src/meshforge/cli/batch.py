@@ -21,8 +21,10 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import math
 from pathlib import Path
+from typing import Any
 
 from ..errors import ParameterError
 from ._common import add_ascii_flag, add_json_flag, print_json, progress
@@ -32,7 +34,7 @@ STEP = False  # a batch is not a step of a pipeline
 HELP = "run a pipeline on many files (local process pool or a Dask cluster), with a results table"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("pattern", metavar="GLOB",
                         help="files to process: a glob (quote it; ** matches folders at any depth) or a folder "
                              "(every .obj .off .ply .stl under it)")
@@ -57,7 +59,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from .. import batch
 
     memory = None
@@ -68,7 +70,7 @@ def run(args) -> int:
     failed = 0
 
     with progress("files", total=_count(args.pattern, args.output), enabled=not args.json) as advance:
-        def on_row(row):
+        def on_row(row: dict[str, Any]) -> None:
             nonlocal failed
             failed += row["status"] == "error"
             advance(f"{failed} failed" if failed else Path(row["path"]).name)
@@ -91,7 +93,7 @@ def run(args) -> int:
     return 0
 
 
-def _count(pattern, output) -> int:
+def _count(pattern: str, output: str | None) -> int:
     """How many files the bar counts (the batch itself reports a pattern matching none)."""
     from ..batch import find_files
 

@@ -14,16 +14,22 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
+from typing import TYPE_CHECKING
 
 from ..errors import check_real
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
+from ._common import (Advance, Operation, Report, add_ascii_flag, add_input, add_json_flag, add_output, run_step,
+                      with_report)
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 NAME = "bevel"
 HELP = "chamfer every edge, or the edges above a dihedral angle (polygon output)"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input(parser)
     add_output(parser)
     parser.add_argument("--width", type=float, metavar="W",
@@ -38,22 +44,22 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     return run_step(args, prepare(args), description="bevelling", summary=lambda mesh, out, record: (
         f"{out.n_vertices} vertices, {out.n_faces} faces ({record['beveled_edges']} edges beveled at width "
         f"{record['width']:.6g} in {record['seconds']:.3f} s)"))
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Operation:
     """The options as one operation ``(mesh, advance=None) -> (beveled mesh, record)``."""
     from ..filters import bevel
 
     width = None if args.width is None else check_real("--width", args.width, minimum=0.0, exclusive=True)
     angle = None if args.feature_angle is None else check_real("--feature-angle", args.feature_angle, minimum=0.0)
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         start = time.perf_counter()
-        out, report = bevel(mesh, width=width, feature_angle=angle, clamp=args.clamp, return_report=True)
+        out, report = with_report(bevel(mesh, width=width, feature_angle=angle, clamp=args.clamp, return_report=True))
         seconds = time.perf_counter() - start
         if advance is not None:
             advance()
@@ -64,6 +70,6 @@ def prepare(args):
     return operation
 
 
-def faces(args, before: str) -> str:
+def faces(args: argparse.Namespace, before: str) -> str:
     """Pipeline order check: bevelling makes polygons."""
     return "polygons"

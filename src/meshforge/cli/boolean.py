@@ -12,6 +12,7 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
 
 from ._common import FORMATS, add_ascii_flag, add_json_flag, add_output, print_json
@@ -20,7 +21,7 @@ NAME = "boolean"
 HELP = "union, difference or intersection of two closed meshes (manifold3d)"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", metavar="A", help=f"first solid ({FORMATS})")
     parser.add_argument("other", metavar="B", help=f"second solid ({FORMATS})")
     add_output(parser)
@@ -32,7 +33,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from ..booleans import boolean
     from ..io import load, save
 

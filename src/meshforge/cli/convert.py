@@ -11,19 +11,24 @@ Examples:
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from ..errors import ParameterError
-from ._common import add_ascii_flag, add_input, add_json_flag, deprecation_notice, print_json
+from ._common import (Advance, Operation, Report, add_ascii_flag, add_input, add_json_flag, deprecation_notice,
+                      print_json)
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 NAME = "convert"
 HELP = "convert a mesh file to another format"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input(parser)
     # `convert IN OUT` (before 0.2): the positional OUT is still read, with a deprecation notice.
     old = parser.add_argument("old_output", nargs="?", metavar="OUT", help=argparse.SUPPRESS)
-    old.replacement = "-o OUT"  # listed in docs/cli.md
+    old.replacement = "-o OUT"  # type: ignore[attr-defined]  # an attribute of our own, listed in docs/cli.md
     parser.add_argument("-o", "--output", metavar="OUT",
                         help="mesh file to write; its extension picks the format (.obj .off .ply .stl)")
     add_ascii_flag(parser)
@@ -31,7 +36,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from ..io import load, save
 
     output = _output(args)
@@ -44,10 +49,10 @@ def run(args) -> int:
     return 0
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Operation:
     """The options as one operation ``(mesh, advance=None) -> (mesh, record)`` (with --triangulate: the
     triangulated mesh); the command and pipeline steps (:mod:`meshforge.pipeline`) both run it."""
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         if args.triangulate:
             mesh = mesh.triangulate()
         return mesh, {"vertices": mesh.n_vertices, "faces": mesh.n_faces}
@@ -55,17 +60,17 @@ def prepare(args):
     return operation
 
 
-def faces(args, before: str) -> str:
+def faces(args: argparse.Namespace, before: str) -> str:
     """Pipeline order check: the kind of faces after this step."""
     return "triangles" if args.triangulate else before
 
 
-def _output(args) -> str:
+def _output(args: argparse.Namespace) -> str:
     if args.old_output is not None:
         if args.output is not None:
             raise ParameterError(f"give the output once: -o {args.output} or the positional {args.old_output}")
         deprecation_notice("meshforge convert", "the positional OUT", "-o OUT")
-        return args.old_output
+        return str(args.old_output)
     if args.output is None:
         raise ParameterError("give the file to write with -o OUT")
-    return args.output
+    return str(args.output)

@@ -10,6 +10,7 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
 
 from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json
@@ -18,7 +19,7 @@ NAME = "crop"
 HELP = "cut a closed mesh by a box or a plane and cap the cut (manifold3d)"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input(parser)
     add_output(parser)
     where = parser.add_mutually_exclusive_group(required=True)
@@ -32,7 +33,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from ..booleans import crop
     from ..io import load, save
 

@@ -17,17 +17,23 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
+from typing import TYPE_CHECKING
 
 from ..decimation import LEAF_SHARE, PART_FACES, PARTS_MIN_FACES
-from ._common import add_json_flag, run_step
+from ._common import Advance, Operation, Report, add_json_flag, run_step
 from ..errors import ParameterError
+
+if TYPE_CHECKING:
+    from ..decimation import DecimationSettings
+    from ..mesh import Mesh
 
 NAME = "decimate"
 HELP = "simplify a triangle mesh by edge collapse (qem, length, melax, ring)"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..decimation import COST_NAMES, DEFAULT_MAX_NORMAL_ANGLE
 
     parser.add_argument("input", metavar="IN", help="mesh file to read (.obj .off .ply .stl)")
@@ -84,11 +90,11 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     operation = prepare(args)  # every option checked before the mesh is read
     label = args.cost if args.operator == "edge-collapse" else "vertex removal"
 
-    def summary(mesh, out, record) -> str:
+    def summary(mesh: Mesh, out: Mesh, record: Report) -> str:
         why = "" if record["reached"] else f" (target not reached: {record['stop_reason']})"
         return (f"{record['faces_before']} -> {record['faces_after']} faces, {record['collapses']} "
                 f"{'collapses' if args.operator == 'edge-collapse' else 'vertices removed'} ({label}) in "
@@ -98,7 +104,7 @@ def run(args) -> int:
     return run_step(args, operation, description=f"decimating ({label})", total=100, summary=summary)
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Operation:
     """The options as one operation ``(mesh, advance=None) -> (decimated mesh, record)``, checked here
     (before any mesh is read); the command and pipeline steps (:mod:`meshforge.pipeline`) both run it."""
     from ..decimation import decimate, vertex_decimation
@@ -109,7 +115,7 @@ def prepare(args):
         raise ParameterError("--operator vertex-removal takes no --target-vertices or --progressive")
     settings = _settings(args) if args.operator == "edge-collapse" else None
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         report = None if advance is None else (lambda faces_now: advance(f"{faces_now} faces"))
         start = time.perf_counter()
         if args.operator == "vertex-removal":
@@ -126,6 +132,7 @@ def prepare(args):
         if args.progressive is not None:
             from ..progressive import ProgressiveMesh
 
+            assert result.records is not None  # settings.record is set when --progressive is given
             ProgressiveMesh(mesh.vertices, mesh.triangles, result.records).save(args.progressive)
             record["progressive"] = args.progressive
         return result_mesh, record
@@ -133,7 +140,7 @@ def prepare(args):
     return operation
 
 
-def faces(args, before: str) -> str:
+def faces(args: argparse.Namespace, before: str) -> str:
     """Pipeline order check: the kind of faces after this step (``before`` is "triangles",
     "polygons" or "unknown"); decimation takes triangles only."""
     if before == "polygons":
@@ -141,7 +148,7 @@ def faces(args, before: str) -> str:
     return "triangles"
 
 
-def _settings(args):
+def _settings(args: argparse.Namespace) -> DecimationSettings:
     """The command's options as a :class:`~meshforge.decimation.DecimationSettings` (checked there)."""
     from ..decimation import DecimationSettings
 
@@ -153,7 +160,7 @@ def _settings(args):
         threads=args.threads, nonmanifold=args.nonmanifold)
 
 
-def _corner_choice(names):
+def _corner_choice(names: list[str] | None) -> bool | tuple[str, ...] | None:
     """--corner-attributes: absent → None (dropped), given bare → True (all), else the names."""
     if names is None:
         return None

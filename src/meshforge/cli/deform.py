@@ -17,15 +17,21 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
+from typing import TYPE_CHECKING
 
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
+from ._common import (Advance, Report, Ticked, add_ascii_flag, add_input, add_json_flag, add_output, run_step,
+                      with_report, with_ticks)
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 NAME = "deform"
 HELP = "move handle vertices and let the surface follow (Laplacian editing: lse, naive, arap)"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input(parser)
     add_output(parser)
     parser.add_argument("--handles", required=True, metavar="HANDLES.json",
@@ -57,10 +63,10 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     operation = prepare(args)
 
-    def summary(mesh, out, record) -> str:
+    def summary(mesh: Mesh, out: Mesh, record: Report) -> str:
         steps = f", {record['iterations']} iterations" if args.method == "arap" else ""
         return (f"{args.method} with {record['handles']} handles and {record['anchors']} anchors, "
                 f"{record['moved_vertices']} of {mesh.n_vertices} vertices moved{steps} in {record['seconds']:.3f} s")
@@ -69,7 +75,7 @@ def run(args) -> int:
                     summary=summary)
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Ticked:
     """The options as one operation ``(mesh, advance=None) -> (deformed mesh, record)``, checked here
     (the handles file is read and its shape checked before any mesh is read)."""
     from ..errors import ParameterError, check_real
@@ -89,7 +95,7 @@ def prepare(args):
     if getattr(args, "radius", None) is not None:
         check_real("--radius", args.radius, minimum=0.0)
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         from ..deformation import laplacian_edit, region_of_interest
 
         _check_ids(args.handles, mesh, handles, anchors)
@@ -99,18 +105,17 @@ def prepare(args):
                                         distance=getattr(args, "radius", None))
         callback = (lambda i: advance(f"iteration {i}")) if advance is not None else None
         start = time.perf_counter()
-        result, report = laplacian_edit(mesh, handles=handles, anchors=anchors, region=region, return_report=True,
-                                        callback=callback, **options)
+        result, report = with_report(laplacian_edit(mesh, handles=handles, anchors=anchors, region=region,
+                                                    return_report=True, callback=callback, **options))
         record = report.to_dict()
         record["seconds"] = round(time.perf_counter() - start, 6)
         record["energies"] = [round(e, 12) for e in record["energies"]]
         return result, {"vertices": mesh.n_vertices, "faces": mesh.n_faces, **record}
 
-    operation.iterations = options.get("iterations", 10) if args.method == "arap" else 1
-    return operation
+    return with_ticks(operation, options.get("iterations", 10) if args.method == "arap" else 1)
 
 
-def read_handles(path: str):
+def read_handles(path: str) -> tuple[dict[int, list[float]], list[int]]:
     """({vertex: [x, y, z]}, [anchor ids]) from a handles JSON file; errors name the file and the entry."""
     import json
     import math
@@ -133,7 +138,7 @@ def read_handles(path: str):
     entries = data["handles"]
     if not isinstance(entries, dict) or not entries:
         raise ParameterError(f'{path}: "handles" must be a non-empty object {{"<vertex id>": [x, y, z], ...}}')
-    handles = {}
+    handles: dict[int, list[float]] = {}
     for key, value in entries.items():
         vertex = _vertex_id(key)
         if vertex is None:
@@ -160,12 +165,12 @@ def read_handles(path: str):
     return handles, sorted(set(anchors))
 
 
-def _vertex_id(key: str):
+def _vertex_id(key: str) -> int | None:
     text = key.strip()
     return int(text) if text.isdigit() else None
 
 
-def _check_ids(path: str, mesh, handles: dict, anchors: list) -> None:
+def _check_ids(path: str, mesh: Mesh, handles: dict[int, list[float]], anchors: list[int]) -> None:
     from ..errors import ParameterError
 
     for vertex in handles:

@@ -10,11 +10,17 @@ inspection report as ``info.json`` and a summary of every step as ``summary.json
 
 from __future__ import annotations
 
+import argparse
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from .. import data
 from ._common import add_ascii_flag, add_json_flag, print_json, progress, to_json
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 NAME = "demo"
 HELP = "run the main job on a bundled sample mesh, results in ./meshforge-demo/"
@@ -22,7 +28,7 @@ HELP = "run the main job on a bundled sample mesh, results in ./meshforge-demo/"
 _STEPS = 9
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--output", default="meshforge-demo", metavar="FOLDER",
                         help="folder for the results (default: %(default)s)")
     parser.add_argument("--mesh", default="spot", choices=data.names(), help="bundled mesh to use (default: %(default)s)")
@@ -30,7 +36,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .. import decimation, smoothing, subdivision
@@ -42,10 +48,10 @@ def run(args) -> int:
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     source = data.path(args.mesh)
-    steps = []
+    steps: list[dict[str, Any]] = []
     with progress("demo", total=_STEPS, enabled=not args.json) as advance:
 
-        def step(what, function, path=None):
+        def step(what: str, function: Callable[[], Any], path: str | None = None) -> Any:
             start = time.perf_counter()
             value = function()
             mesh = value[0] if isinstance(value, tuple) else value
@@ -107,7 +113,8 @@ def run(args) -> int:
     return 0
 
 
-def _gallery(out, name, mesh, fine, triangles, noisy, smooth, coarse, summary) -> list[str]:
+def _gallery(out: Path, name: str, mesh: Mesh, fine: Mesh, triangles: Mesh, noisy: Mesh, smooth: Mesh, coarse: Mesh,
+             summary: dict[str, Any]) -> list[str]:
     """index.html: a before/after render of every step that makes a mesh, and the histograms."""
     from ..render.gallery import Step, write_gallery
 
@@ -121,7 +128,7 @@ def _gallery(out, name, mesh, fine, triangles, noisy, smooth, coarse, summary) -
     ], title=f"meshforge demo on {name}", summary=summary)
 
 
-def _noisy(mesh):
+def _noisy(mesh: Mesh) -> Mesh:
     import numpy as np
 
     from ..geometry.normals import vertex_normals
@@ -132,7 +139,7 @@ def _noisy(mesh):
     return mesh.copy_with(vertices=mesh.vertices + offsets)
 
 
-def _rms_offset(mesh, reference) -> float:
+def _rms_offset(mesh: Mesh, reference: Mesh) -> float:
     import numpy as np
 
     return float(np.sqrt(np.mean(np.sum((mesh.vertices - reference.vertices) ** 2, axis=1))))

@@ -10,6 +10,7 @@ distance to its triangles).
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from ._common import add_json_flag, fmt, print_json
 
@@ -17,7 +18,7 @@ NAME = "distance"
 HELP = "Hausdorff, mean and RMS distance between two surfaces (Metro)"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("a", metavar="A", help="first mesh file (its bounding-box diagonal scales the %% figures)")
     parser.add_argument("b", metavar="B", help="second mesh file")
     parser.add_argument("--samples", type=_count, default=None, metavar="N",
@@ -28,7 +29,8 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def report(path_a, path_b, *, samples=None, symmetric=True, include_vertices=True, seed=0) -> dict:
+def report(path_a: str, path_b: str, *, samples: int | None = None, symmetric: bool = True,
+           include_vertices: bool = True, seed: int = 0) -> dict[str, Any]:
     """The distance report as a plain dict (what ``--json`` prints)."""
     from ..geometry.distance import surface_distance
     from ..io import load
@@ -40,7 +42,7 @@ def report(path_a, path_b, *, samples=None, symmetric=True, include_vertices=Tru
     return {"a": str(path_a), "b": str(path_b), **result.to_dict()}
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     r = report(args.a, args.b, samples=args.samples, symmetric=not args.one_sided,
                include_vertices=not args.no_vertices, seed=args.seed)
     if args.json:

@@ -13,18 +13,20 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
+
 from ._common import FORMATS, add_json_flag, fmt, print_json
 
 NAME = "holes"
 HELP = "list the holes (boundary loops) of a mesh with their size"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", metavar="IN", help=f"mesh file to inspect ({FORMATS})")
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from ..io import load
     from ..repair import holes
 

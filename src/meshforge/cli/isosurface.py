@@ -11,6 +11,7 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
 
 from ._common import add_ascii_flag, add_json_flag, add_output, print_json, progress
@@ -19,7 +20,7 @@ NAME = "isosurface"
 HELP = "marching cubes on a .npz voxel grid: a closed manifold mesh"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", metavar="IN.npz", help="voxel grid written by `meshforge voxelize`")
     add_output(parser)
     parser.add_argument("--level", type=float, metavar="L",
@@ -30,7 +31,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from ..analysis import analyze
     from ..io import save
     from ..volume import VoxelGrid, isosurface
@@ -40,7 +41,7 @@ def run(args) -> int:
     with progress("marching cubes", total=grid.shape[0], enabled=not args.json) as advance:
         done = [0]
 
-        def report(planes, total):
+        def report(planes: int, total: int) -> None:
             for _ in range(planes - done[0]):
                 advance()
             done[0] = planes

@@ -13,39 +13,28 @@ Examples:
 from __future__ import annotations
 
 import argparse
-import sys
 
 from ..errors import MeshIOError, ParameterError
 from ..io import save
-from ._common import add_json_flag, print_json
+from ._common import add_ascii_flag, add_deprecated_alias, add_json_flag, add_output, print_json
 
 NAME = "lod"
 STEP = False  # writes no mesh: not a pipeline step (meshforge.pipeline)
 HELP = "extract a level of detail (a face count) from a progressive mesh (.pm)"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", metavar="IN", help="progressive mesh written by `meshforge decimate --progressive OUT.pm`")
-    parser.add_argument("-o", "--output", metavar="OUT", required=True,
-                        help="mesh file to write; its extension picks the format (.obj .off .ply .stl)")
+    add_output(parser)
     parser.add_argument("--target-faces", type=int, metavar="N", dest="target_faces",
                         help="face count wanted: the finest level with at most N faces (clamped to the range "
                              "the progressive mesh holds)")
-    parser.add_argument("--faces", type=int, dest="target_faces", action=_DeprecatedFaces, help=argparse.SUPPRESS)
-    parser.add_argument("--ascii", action="store_true",
-                        help="write text PLY or STL instead of binary (OBJ and OFF are always text)")
+    add_deprecated_alias(parser, "--faces", "--target-faces", dest="target_faces", type=int)
+    add_ascii_flag(parser)
     add_json_flag(parser)
 
 
-class _DeprecatedFaces(argparse.Action):
-    """``--faces`` N: the old spelling of ``--target-faces`` (a one-line notice on standard error)."""
-
-    def __call__(self, parser, namespace, values, option_string=None):
-        print(f"{parser.prog}: {option_string} is deprecated since meshforge 0.2, use --target-faces", file=sys.stderr)
-        setattr(namespace, self.dest, values)
-
-
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from ..progressive import ProgressiveMesh
 
     if args.target_faces is None:

@@ -12,13 +12,20 @@ Examples:
 
 from __future__ import annotations
 
-from ._common import add_ascii_flag, add_deprecated_alias, add_input, add_json_flag, add_output, run_step
+import argparse
+from typing import TYPE_CHECKING
+
+from ._common import (Advance, Operation, Report, add_ascii_flag, add_deprecated_alias, add_input, add_json_flag,
+                      add_output, run_step)
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 NAME = "normals"
 HELP = "compute vertex or corner normals and store them in the output file"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..geometry.normals import WEIGHTS
 
     add_input(parser)
@@ -33,8 +40,8 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
-    def summary(mesh, out, record) -> str:
+def run(args: argparse.Namespace) -> int:
+    def summary(mesh: Mesh, out: Mesh, record: Report) -> str:
         kind = (f"corner normals (feature angle {args.feature_angle:g} deg)" if args.feature_angle is not None
                 else "vertex normals")
         return f"{kind}, {args.weights} weighting"
@@ -42,12 +49,12 @@ def run(args) -> int:
     return run_step(args, prepare(args), summary=summary)
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Operation:
     """The options as one operation ``(mesh, advance=None) -> (mesh with normals, record)``; the
     command and pipeline steps (:mod:`meshforge.pipeline`) both run it."""
     from ..geometry.normals import corner_normals, vertex_normals
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         if args.feature_angle is None:
             out = mesh.copy_with(vertex_attributes={**mesh.vertex_attributes,
                                                     "normal": vertex_normals(mesh, weights=args.weights)})

@@ -12,13 +12,19 @@ Examples:
 
 from __future__ import annotations
 
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
+import argparse
+from typing import TYPE_CHECKING
+
+from ._common import Advance, Operation, Report, add_ascii_flag, add_input, add_json_flag, add_output, run_step
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 NAME = "orient"
 HELP = "make face orientation consistent and outward"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input(parser)
     add_output(parser)
     parser.add_argument("--consistent-only", action="store_true",
@@ -30,8 +36,8 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
-    def summary(mesh, out, r) -> str:
+def run(args: argparse.Namespace) -> int:
+    def summary(mesh: Mesh, out: Mesh, r: Report) -> str:
         lines = [f"flipped {r['flipped_faces']} of {r['faces']} faces ({r['patches']} patches, {r['groups']} groups: "
                  f"{r['closed_groups']} closed, {r['open_groups']} open)"]
         if r["undecided_groups"]:
@@ -44,12 +50,12 @@ def run(args) -> int:
     return run_step(args, prepare(args), summary=summary)
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Operation:
     """The options as one operation ``(mesh, advance=None) -> (oriented mesh, record)``; the command
     and pipeline steps (:mod:`meshforge.pipeline`) both run it."""
     from ..orientation import orient
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         out, report = orient(mesh, outward=not args.consistent_only, gap=args.gap)
         return out, report.to_dict()
 

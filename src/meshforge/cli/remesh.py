@@ -16,6 +16,7 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
 
 from ..errors import ParameterError
@@ -25,7 +26,7 @@ NAME = "remesh"
 HELP = "remesh toward equilateral triangles (isotropic or curvature-adaptive), keeping sharp features"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input(parser)
     add_output(parser)
     length = parser.add_mutually_exclusive_group()
@@ -57,7 +58,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from ..io import load, save
     from ..remeshing import adaptive, isotropic
 

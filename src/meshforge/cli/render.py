@@ -14,6 +14,7 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import re
 import time
 
@@ -27,7 +28,7 @@ STEP = False  # writes no mesh: not a pipeline step (meshforge.pipeline)
 HELP = "render a mesh (or a before/after pair) to a PNG image"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", help="mesh file to read (.obj .off .ply .stl)")
     parser.add_argument("-o", "--output", required=True, help="PNG file to write")
     parser.add_argument("--compare", metavar="B", help="a second mesh file, drawn to the right under the same camera")
@@ -60,7 +61,7 @@ def parse_size(text: str) -> tuple[int, int]:
     return int(match.group(1)), int(match.group(2))
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     size = parse_size(args.size)
     if not str(args.output).lower().endswith(".png"):
         raise ParameterError(f"-o/--output must name a .png file, got {args.output!r}")

@@ -17,7 +17,9 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
+from typing import Any
 
 from ._common import add_ascii_flag, add_input, add_json_flag, add_output, print_json
 
@@ -25,7 +27,7 @@ NAME = "repair"
 HELP = "clean, cut non-manifold edges/vertices and orient: a manifold mesh"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input(parser)
     add_output(parser)
     parser.add_argument("--merge-distance", type=float, default=0.0, metavar="D",
@@ -69,7 +71,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from ..analysis import analyze
     from ..errors import ParameterError
     from ..io import load, save
@@ -88,26 +90,26 @@ def run(args) -> int:
         from ._common import progress
 
         with progress("volumetric repair", total=5, enabled=not args.json) as advance:
-            seen = set()
+            seen: set[str] = set()
 
-            def report(step, done, total):
+            def on_step(step: str, done: int, total: int) -> None:
                 if done >= total and step not in seen:
                     seen.add(step)
                     advance(step)
 
-            out, result = repair_volumetric(mesh, voxel_size=args.voxel_size, resolution=args.resolution,
-                                            close=args.close, open=args.open, target_faces=args.target_faces,
-                                            progress=report)
+            out, volumetric = repair_volumetric(mesh, voxel_size=args.voxel_size, resolution=args.resolution,
+                                               close=args.close, open=args.open, target_faces=args.target_faces,
+                                               progress=on_step)
         save(out, args.output, binary=not args.ascii)
         if args.json:
-            print_json({"input": args.input, "output": args.output, "volumetric": result.to_dict()})
+            print_json({"input": args.input, "output": args.output, "volumetric": volumetric.to_dict()})
         else:
-            print(f"wrote {args.output}: volumetric repair at voxel size {result.voxel_size:.6g} "
-                  f"({'x'.join(map(str, result.grid_shape))} voxels), {result.faces} faces, "
-                  f"{'closed' if result.closed else 'NOT closed'}, {'manifold' if result.manifold else 'NOT manifold'}; "
-                  f"Hausdorff input->result {result.hausdorff_input_to_result:.4g} "
-                  f"({result.hausdorff_input_to_result / result.voxel_size:.2f} voxels), "
-                  f"result->input {result.hausdorff_result_to_input:.4g} in {result.seconds:.2f} s")
+            print(f"wrote {args.output}: volumetric repair at voxel size {volumetric.voxel_size:.6g} "
+                  f"({'x'.join(map(str, volumetric.grid_shape))} voxels), {volumetric.faces} faces, "
+                  f"{'closed' if volumetric.closed else 'NOT closed'}, {'manifold' if volumetric.manifold else 'NOT manifold'}; "
+                  f"Hausdorff input->result {volumetric.hausdorff_input_to_result:.4g} "
+                  f"({volumetric.hausdorff_input_to_result / volumetric.voxel_size:.2f} voxels), "
+                  f"result->input {volumetric.hausdorff_result_to_input:.4g} in {volumetric.seconds:.2f} s")
         return 0
     for flag, value, default in (("--voxel-size", args.voxel_size, None), ("--resolution", args.resolution, None),
                                  ("--close", args.close, 1.0), ("--open", args.open, 0.0),
@@ -117,7 +119,8 @@ def run(args) -> int:
     # ---- end of volumetric repair ----
     out, report = repair(mesh, merge_distance=args.merge_distance, split=not args.no_split,
                          orient=not args.no_orient, outward=not args.consistent_only)
-    extra, steps_after = {}, []
+    extra: dict[str, Any] = {}
+    steps_after: list[str] = []
     if args.fill_holes is not None:
         out, filled = fill_holes(out, max_edges=args.fill_holes or None)
         extra["fill_holes"] = filled.to_dict()

@@ -27,6 +27,8 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
+
 from ._common import add_ascii_flag, add_json_flag, add_output, print_json, progress
 
 NAME = "run"
@@ -34,7 +36,7 @@ STEP = False  # a pipeline is not a step of a pipeline
 HELP = "run a pipeline of commands (a TOML file) on one mesh in memory"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("pipeline", metavar="PIPELINE", help="pipeline file (.toml, one [[step]] table a step)")
     parser.add_argument("input", metavar="IN", help="mesh file to read (.obj .off .ply .stl)")
     add_output(parser)
@@ -42,7 +44,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     import time
 
     from .. import pipeline

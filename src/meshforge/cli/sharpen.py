@@ -13,10 +13,16 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
+from typing import TYPE_CHECKING, Any, cast
 
 from ..errors import ParameterError
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step, volume_change
+from ._common import (Advance, Report, Ticked, add_ascii_flag, add_input, add_json_flag, add_output, run_step,
+                      volume_change, with_report, with_ticks)
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 NAME = "sharpen"
 HELP = "sharpen a mesh by unsharp masking on a smoother (x + S·(x − smooth(x)))"
@@ -30,7 +36,7 @@ _OPTIONS = {  # argparse destination -> (flag, keyword of the smoothing function
 }
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..geometry.laplacian import WEIGHTS
     from ..smoothing import BOUNDARY_MODES, METHODS
 
@@ -56,10 +62,10 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     operation = prepare(args)
 
-    def summary(mesh, out, record) -> str:
+    def summary(mesh: Mesh, out: Mesh, record: Report) -> str:
         return (f"unsharp masking x{record['strength']:g} on {args.method} x{record['iterations']} "
                 f"({record['moved_vertices']} moved{volume_change(record)}) in {record['seconds']:.3f} s")
 
@@ -67,7 +73,7 @@ def run(args) -> int:
                     summary=summary)
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Ticked:
     """The options as ``operation(mesh, advance=None) -> (mesh, record)``, checked before any mesh is read."""
     import inspect
 
@@ -87,20 +93,19 @@ def prepare(args):
             raise ParameterError(f"{flag} does not apply to --method {args.method}")
         options[keyword] = value
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         from ..filters import sharpen
 
         callback = None if advance is None else (lambda i: advance(f"iteration {i}"))
         start = time.perf_counter()
-        result, report = sharpen(mesh, strength=args.strength, method=args.method, iterations=args.iterations,
-                                 weights=args.weights, boundary=args.boundary, callback=callback,
-                                 return_report=True, **options)
+        result, report = with_report(sharpen(mesh, strength=args.strength, method=args.method,
+                                             iterations=args.iterations, weights=args.weights, boundary=args.boundary,
+                                             callback=callback, return_report=True, **options))
         record = report.to_dict()
-        details = record.pop("details")
+        details = cast(dict[str, Any], record.pop("details"))  # to_dict() is typed dict[str, object]
         return result, {"method": args.method, "vertices": mesh.n_vertices, "faces": mesh.n_faces,
                         "seconds": round(time.perf_counter() - start, 6),
                         **{k: v for k, v in record.items() if k not in ("method", "seconds")},
                         "strength": details.pop("strength"), "smoothing": details}
 
-    operation.iterations = max(args.iterations, 1)
-    return operation
+    return with_ticks(operation, max(args.iterations, 1))

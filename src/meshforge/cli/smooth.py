@@ -15,11 +15,16 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
+from typing import TYPE_CHECKING
 
 from ..errors import ParameterError
-from ._common import (add_ascii_flag, add_input, add_json_flag, add_output, deprecation_notice, run_step,
-                      volume_change)
+from ._common import (Advance, Report, Ticked, add_ascii_flag, add_input, add_json_flag, add_output,
+                      deprecation_notice, run_step, volume_change, with_report, with_ticks)
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 NAME = "smooth"
 HELP = "smooth a mesh (laplacian, taubin, tangential, hc, pushback, implicit, global, bilateral)"
@@ -45,7 +50,7 @@ _RENAMED = {  # method -> {old destination: new destination}: old meanings kept 
 }
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..geometry.laplacian import WEIGHTS
     from ..smoothing import BOUNDARY_MODES, METHODS
 
@@ -79,10 +84,10 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     operation = prepare(args)  # every option checked before the mesh is read
 
-    def summary(mesh, out, record) -> str:
+    def summary(mesh: Mesh, out: Mesh, record: Report) -> str:
         return (f"{args.method} x{record['iterations']} on {mesh.n_vertices} vertices "
                 f"({record['moved_vertices']} moved{volume_change(record)}) in {record['seconds']:.3f} s")
 
@@ -90,7 +95,7 @@ def run(args) -> int:
                     summary=summary)
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Ticked:
     """The options as one operation ``(mesh, advance=None) -> (smoothed mesh, record)``, checked here
     (before any mesh is read); the command and pipeline steps (:mod:`meshforge.pipeline`) both run it.
     ``operation.iterations`` is the number of progress ticks it makes."""
@@ -117,12 +122,12 @@ def prepare(args):
             raise ParameterError(f"{flag} does not apply to --method {args.method}")
         options[keyword] = value
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         call = dict(options)
         if advance is not None and "callback" in accepted:
             call["callback"] = lambda i: advance(f"iteration {i}")
         start = time.perf_counter()
-        result, report = function(mesh, return_report=True, **call)
+        result, report = with_report(function(mesh, return_report=True, **call))
         seconds = time.perf_counter() - start
         return result, {
             "method": args.method,
@@ -132,6 +137,5 @@ def prepare(args):
             **{k: v for k, v in report.to_dict().items() if k not in ("method", "seconds")},
         }
 
-    operation.iterations = options.get("iterations",
-                                       accepted["iterations"].default if "iterations" in accepted else 1)
-    return operation
+    return with_ticks(operation, options.get("iterations",
+                                       accepted["iterations"].default if "iterations" in accepted else 1))

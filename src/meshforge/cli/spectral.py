@@ -20,17 +20,23 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
+from typing import TYPE_CHECKING
 
 from ..errors import ParameterError
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
+from ._common import (Advance, Report, Ticked, add_ascii_flag, add_input, add_json_flag, add_output, run_step,
+                      with_report, with_ticks)
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 NAME = "spectral"
 HELP = "spectral low-pass (compression) or band enhancement on the manifold harmonics"
 FILTERS = ("low-pass", "enhance")
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input(parser)
     add_output(parser)
     parser.add_argument("--modes", type=int, metavar="K", required=True,
@@ -52,7 +58,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     operation = prepare(args)
     return run_step(args, operation, description=f"spectral {args.filter}", total=operation.iterations,
                     summary=lambda mesh, out, record: (
@@ -60,7 +66,7 @@ def run(args) -> int:
                         f"vertices, relative change {record['error']:.3g} in {record['seconds']:.3f} s"))
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Ticked:
     """The options as ``operation(mesh, advance=None) -> (mesh, record)``, checked before any mesh is read."""
     from ..errors import check_real
 
@@ -75,7 +81,7 @@ def prepare(args):
         raise ParameterError(f"--band must be FIRST LAST with 0 <= FIRST <= LAST < --modes ({args.modes}), "
                              f"got {args.band[0]} {args.band[1]}")
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         from ..filters import spectral_sharpen
         from ..spectral import low_pass, manifold_harmonics
 
@@ -84,10 +90,11 @@ def prepare(args):
         harmonics = manifold_harmonics(mesh, modes=args.modes, weights=args.weights, mass=args.mass)
         tick("eigenpairs")
         if args.filter == "low-pass":
-            result, report = low_pass(mesh, modes=args.modes, harmonics=harmonics, return_report=True)
+            result, report = with_report(low_pass(mesh, modes=args.modes, harmonics=harmonics, return_report=True))
         else:
-            result, report = spectral_sharpen(mesh, band=None if args.band is None else tuple(args.band), gain=gain,
-                                              harmonics=harmonics, return_report=True)
+            result, report = with_report(spectral_sharpen(
+                mesh, band=None if args.band is None else tuple(args.band), gain=gain, harmonics=harmonics,
+                return_report=True))
         tick("filter")
         record = {"filter": args.filter, "vertices": mesh.n_vertices, "faces": mesh.n_faces,
                   "seconds": round(time.perf_counter() - start, 6),
@@ -96,5 +103,4 @@ def prepare(args):
                   "mass": harmonics.mass, "eigenvalues": [float(v) for v in harmonics.eigenvalues]}
         return result, record
 
-    operation.iterations = 2
-    return operation
+    return with_ticks(operation, 2)

@@ -14,11 +14,21 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
 from pathlib import Path
+from collections.abc import Iterator
+from typing import TYPE_CHECKING, Any
 
 from ..errors import MeshIOError, ParameterError
-from ._common import add_ascii_flag, add_deprecated_alias, add_input, add_json_flag, add_output, run_step
+from ._common import (Advance, Operation, Report, add_ascii_flag, add_deprecated_alias, add_input, add_json_flag,
+                      add_output, run_step)
+
+if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
+    from ..mesh import Mesh
 
 NAME = "subdivide"
 HELP = "subdivide a mesh (loop, catmull-clark, doo-sabin, sqrt3, butterfly, midpoint, phong)"
@@ -26,7 +36,7 @@ HELP = "subdivide a mesh (loop, catmull-clark, doo-sabin, sqrt3, butterfly, midp
 _CREASE_SCHEMES = ("loop", "catmull-clark")
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..subdivision import SCHEMES
 
     add_input(parser)
@@ -54,19 +64,19 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     operation = prepare(args)  # every option checked (crease files read) before the mesh is read
     return run_step(args, operation, summary=lambda mesh, out, record: (
         f"{out.n_vertices} vertices, {out.n_faces} faces ({args.scheme} x{args.levels} of {record['input_faces']} "
         f"faces in {record['seconds']:.3f} s)"))
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Operation:
     """The options as one operation ``(mesh, advance=None) -> (subdivided mesh, record)``, checked here
     (before any mesh is read); the command and pipeline steps (:mod:`meshforge.pipeline`) both run it."""
     options = _options(args)
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         source = mesh.triangulate() if args.triangulate else mesh
         start = time.perf_counter()
         result = subdivide(source, args.scheme, levels=args.levels, **options)
@@ -82,7 +92,7 @@ _POLYGON_SCHEMES = ("catmull-clark", "doo-sabin", "midpoint")
 """Schemes that take any polygons; the others need triangles."""
 
 
-def faces(args, before: str) -> str:
+def faces(args: argparse.Namespace, before: str) -> str:
     """Pipeline order check: the kind of faces after this step (``before`` is "triangles",
     "polygons" or "unknown")."""
     if args.triangulate:
@@ -96,7 +106,7 @@ def faces(args, before: str) -> str:
     return "polygons"  # Catmull-Clark makes quads, Doo-Sabin n-gons
 
 
-def subdivide(mesh, scheme: str, *, levels: int = 1, **options):
+def subdivide(mesh: Mesh, scheme: str, *, levels: int = 1, **options: Any) -> Mesh:
     """Run the scheme named as on the command line; ``options`` go to the scheme function."""
     from ..subdivision import SCHEMES
 
@@ -104,11 +114,13 @@ def subdivide(mesh, scheme: str, *, levels: int = 1, **options):
         function = SCHEMES[scheme]
     except KeyError:
         raise ParameterError(f"unknown scheme {scheme!r}; choose one of {', '.join(sorted(SCHEMES))}") from None
-    return function(mesh, levels=levels, **options)
+    result = function(mesh, levels=levels, **options)
+    assert not isinstance(result, tuple)  # without return_matrix=True
+    return result
 
 
-def _options(args) -> dict:
-    options: dict = {}
+def _options(args: argparse.Namespace) -> dict[str, Any]:
+    options: dict[str, Any] = {}
     wants_creases = args.creases or args.feature_angle is not None or args.corners or args.boundary != "crease"
     if wants_creases and args.scheme not in _CREASE_SCHEMES:
         schemes = " and ".join(_CREASE_SCHEMES)
@@ -132,7 +144,7 @@ def _options(args) -> dict:
     return options
 
 
-def read_creases(path):
+def read_creases(path: str) -> NDArray[np.float64]:
     """(k, 3) rows ``i j sharpness`` from a text file ("i j" lines are infinitely sharp)."""
     import numpy as np
 
@@ -152,11 +164,11 @@ def read_creases(path):
     return np.array(rows, dtype=float).reshape(-1, 3)
 
 
-def read_corners(path):
+def read_corners(path: str) -> NDArray[np.int64]:
     """Vertex ids from a text file (any number per line, blank- or comma-separated)."""
     import numpy as np
 
-    ids = []
+    ids: list[int] = []
     for number, line in enumerate(_lines(path), start=1):
         if line is None:
             continue
@@ -167,7 +179,7 @@ def read_corners(path):
     return np.array(ids, dtype=np.int64)
 
 
-def _lines(path):
+def _lines(path: str) -> Iterator[str | None]:
     try:
         text = Path(path).read_text()
     except OSError as error:

@@ -13,16 +13,21 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
+from typing import TYPE_CHECKING
 
 from ..errors import check_real
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
+from ._common import Advance, Operation, Report, add_ascii_flag, add_input, add_json_flag, add_output, run_step
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 NAME = "truncate"
 HELP = "cut every vertex off at a fraction of its edges (polygon output)"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input(parser)
     add_output(parser)
     parser.add_argument("--fraction", type=float, default=1 / 3, metavar="F",
@@ -32,19 +37,19 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     return run_step(args, prepare(args), description="truncating", summary=lambda mesh, out, record: (
         f"{out.n_vertices} vertices, {out.n_faces} faces (truncated at {record['fraction']:.6g} of "
         f"{record['input_faces']} faces in {record['seconds']:.3f} s)"))
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Operation:
     """The options as one operation ``(mesh, advance=None) -> (truncated mesh, record)``."""
     from ..filters import truncate
 
     fraction = check_real("--fraction", args.fraction, minimum=0.0, exclusive=True, maximum=0.5)
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         start = time.perf_counter()
         out = truncate(mesh, fraction=fraction)
         seconds = time.perf_counter() - start
@@ -56,6 +61,6 @@ def prepare(args):
     return operation
 
 
-def faces(args, before: str) -> str:
+def faces(args: argparse.Namespace, before: str) -> str:
     """Pipeline order check: truncation makes polygons."""
     return "polygons"

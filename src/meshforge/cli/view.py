@@ -17,6 +17,7 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import webbrowser
 from pathlib import Path
 
@@ -31,7 +32,7 @@ STEP = False  # writes no mesh: not a pipeline step (meshforge.pipeline)
 HELP = "look at a mesh (or a before/after pair) in the browser, or write a self-contained HTML page"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", help="mesh file to read (.obj .off .ply .stl)")
     parser.add_argument("after", nargs="?", help="a second mesh file, shown as 'after'")
     parser.add_argument("-o", "--output", "--static", dest="output", metavar="OUT.html",
@@ -45,7 +46,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     if not 0 <= args.port <= 65535:
         raise ParameterError(f"--port must be from 0 to 65535 (0: any free port), got {args.port}")
     mesh = load(args.input)

@@ -14,6 +14,7 @@ Examples:
 
 from __future__ import annotations
 
+import argparse
 import time
 
 from ..errors import ParameterError
@@ -23,7 +24,7 @@ NAME = "voxelize"
 HELP = "voxelize a mesh (winding number, parity, ray stabbing) into a .npz occupancy grid"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input(parser)
     parser.add_argument("-o", "--output", metavar="OUT.npz", required=True,
                         help="voxel grid to write (.npz: occupancy bit-packed, origin, voxel size)")
@@ -43,7 +44,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from ..io import load
     from ..volume import voxelize
 
@@ -54,7 +55,7 @@ def run(args) -> int:
     with progress("voxelizing", total=100, enabled=not args.json) as advance:
         done = [0]
 
-        def report(step, total):
+        def report(step: int, total: int) -> None:
             percent = int(100 * step / max(total, 1))
             for _ in range(percent - done[0]):
                 advance(args.method)

@@ -19,9 +19,13 @@ from __future__ import annotations
 
 import argparse
 import time
+from typing import TYPE_CHECKING, Any
 
 from ..errors import ParameterError, check_real
-from ._common import add_ascii_flag, add_input, add_json_flag, add_output, run_step
+from ._common import Advance, Operation, Report, add_ascii_flag, add_input, add_json_flag, add_output, run_step
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 NAME = "warp"
 HELP = "rotate, scale, translate, mirror, twist, taper or bend a mesh"
@@ -32,13 +36,14 @@ _OPERATIONS = ("rotate", "scale", "translate", "mirror", "twist", "taper", "bend
 class _Operation(argparse.Action):
     """Appends (operation, values) to ``namespace.operations``, keeping the command-line order."""
 
-    def __call__(self, parser, namespace, values, option_string=None):
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any,
+                 option_string: str | None = None) -> None:
         done = list(getattr(namespace, "operations", None) or [])
         done.append((self.const, values))
         setattr(namespace, "operations", done)
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_input(parser)
     add_output(parser)
     ops = parser.add_argument_group("operations (applied in the order given)")
@@ -72,8 +77,8 @@ def add_arguments(parser) -> None:
     parser.set_defaults(operations=None)
 
 
-def run(args) -> int:
-    def summary(mesh, out, record) -> str:
+def run(args: argparse.Namespace) -> int:
+    def summary(mesh: Mesh, out: Mesh, record: Report) -> str:
         steps = ", ".join(f"{op['operation']} {op['value']}" if op["value"] is not None else op["operation"]
                           for op in record["operations"])
         return f"{steps} on {mesh.n_vertices} vertices in {record['seconds']:.3f} s"
@@ -81,7 +86,7 @@ def run(args) -> int:
     return run_step(args, prepare(args), description="warping", total=len(args.operations), summary=summary)
 
 
-def prepare(args):
+def prepare(args: argparse.Namespace) -> Operation:
     """The options as one operation ``(mesh, advance=None) -> (warped mesh, record)``, checked here
     (before any mesh is read); the command and pipeline steps both run it."""
     from .. import warps
@@ -89,7 +94,7 @@ def prepare(args):
     steps = _checked_steps(args)
     center = list(args.center) if args.center is not None else None
 
-    def call(mesh, name, value):
+    def call(mesh: Mesh, name: str, value: Any) -> Mesh:
         if name == "rotate":
             return warps.rotate(mesh, angle=value, axis=args.axis, center=center)
         if name == "scale":
@@ -104,7 +109,7 @@ def prepare(args):
             return warps.taper(mesh, factor=value, axis=args.axis, center=center)
         return warps.bend(mesh, angle=value, axis=args.axis, toward=args.toward, center=center, region=args.region)
 
-    def operation(mesh, advance=None):
+    def operation(mesh: Mesh, advance: Advance | None = None) -> tuple[Mesh, Report]:
         start = time.perf_counter()
         out = mesh
         for name, value in steps:
@@ -119,7 +124,7 @@ def prepare(args):
     return operation
 
 
-def _checked_steps(args) -> list:
+def _checked_steps(args: argparse.Namespace) -> list[tuple[str, Any]]:
     if not args.operations:
         raise ParameterError("give at least one operation: " + ", ".join(f"--{name}" for name in _OPERATIONS))
     names = [name for name, _ in args.operations]

@@ -188,7 +188,7 @@ def decimal_to_double(w: np.uint64, q: int) -> tuple[float, bool]:
         power2 += 1
     if power2 >= 0x7FF:
         return np.inf, True
-    return math.ldexp(float(mantissa), power2 - 1075), True
+    return math.ldexp(float(mantissa), int(power2) - 1075), True
 
 
 @kernel(inner=True)
@@ -385,9 +385,9 @@ def format_float(out: NDArray[np.uint8], pos: int, x: float) -> int:
             for _ in range(-e10 - 1):
                 out[pos] = 48
                 pos += 1
-            end: int = _write_uint(out, pos, best)
+            end: int = _write_uint(out, pos, int(best))
             return end
-        end = _write_uint(out, pos, best)
+        end = _write_uint(out, pos, int(best))
         if ndigits <= e10 + 1:  # integer: pad zeros
             for _ in range(e10 + 1 - ndigits):
                 out[end] = 48
@@ -401,7 +401,7 @@ def format_float(out: NDArray[np.uint8], pos: int, x: float) -> int:
             k -= 1
         out[point] = 46
         return end + 1
-    end = _write_uint(out, pos, best)
+    end = _write_uint(out, pos, int(best))
     if ndigits > 1:
         k = end
         while k > start + 1:
@@ -560,16 +560,16 @@ def write_index_rows(out: NDArray[np.uint8], pos: int, prefix: NDArray[np.uint8]
             if c > offsets[f]:
                 out[pos] = 32
                 pos += 1
-            pos = write_int(out, pos, np.int64(indices[c]) + base)
+            pos = write_int(out, pos, int(indices[c]) + base)
             if with_uv or with_normal:
                 out[pos] = 47
                 pos += 1
                 if with_uv:
-                    pos = write_int(out, pos, np.int64(uv_indices[c]) + base)
+                    pos = write_int(out, pos, int(uv_indices[c]) + base)
                 if with_normal:
                     out[pos] = 47
                     pos += 1
-                    pos = write_int(out, pos, np.int64(normal_indices[c]) + base)
+                    pos = write_int(out, pos, int(normal_indices[c]) + base)
         for t in range(tail.shape[1]):
             out[pos] = 32
             pos += 1
@@ -615,7 +615,7 @@ def float_rows_bytes(prefix: bytes, rows: ArrayLike, *, cycle: list[tuple[bytes,
     starts = np.cumsum([0] + [len(t) for pair in cycle for t in pair]).astype(np.int64)
     longest = max(len(p) + len(s) for p, s in cycle)
     out = np.empty(rows.shape[0] * (longest + 1) + rows.size * FLOAT_WIDTH + 16, dtype=np.uint8)
-    end = write_float_rows(out, np.int64(0), as_prefix(texts), starts, rows)
+    end = write_float_rows(out, 0, as_prefix(texts), starts, rows)
     if end < 0:
         parts = []
         for r, row in enumerate(rows):
@@ -649,7 +649,7 @@ def index_rows_bytes(
     per_corner = 1 + (len(uv) > 0) + (len(nrm) > 0)
     out = text_bytes(n_faces, prefix, n_floats=tail.size, n_ints=len(indices) * per_corner)
     end = write_index_rows(
-        out, np.int64(0), as_prefix(prefix), indices, offsets, uv, nrm, np.int64(base), bool(count_first), tail
+        out, 0, as_prefix(prefix), indices, offsets, uv, nrm, int(base), bool(count_first), tail
     )
     if end < 0:  # only a non-finite or extreme value in tail can get here
         lines = []

@@ -112,10 +112,11 @@ def _obj_scan(buf: NDArray[np.uint8], fill: bool, totals: NDArray[np.int64], v_o
     """Count (``fill`` false) or fill the OBJ arrays; see the slot names above for ``info``."""
     n = len(buf)
     i = 0
-    # Run-time zeros and kinds (np.int64): a literal 0 or kind reaching _resolve would compile it once more.
-    nv = np.int64(0)
-    nvt = np.int64(0)
-    nvn = np.int64(0)
+    # Run-time zeros and kinds (int(...): numba types it as a plain int64, where a literal 0 or kind
+    # reaching _resolve would compile it once more, for each literal).
+    nv = int(0)
+    nvt = int(0)
+    nvn = int(0)
     nf = 0
     nc = 0
     n_color = 0
@@ -285,13 +286,13 @@ def _obj_scan(buf: NDArray[np.uint8], fill: bool, totals: NDArray[np.int64], v_o
                     info[_ERR] = _E_INTERNAL
                     info[_ERR_AT] = at
                     return
-                r = _resolve(vi, nv, totals[0], np.int64(0), at, info)
+                r = _resolve(vi, nv, totals[0], int(0), at, info)
                 if r < 0:
                     return
                 fv[nc + corners] = r
                 if keep_vt:
                     if has_t:
-                        r = _resolve(ti, nvt, totals[1], np.int64(1), at, info)
+                        r = _resolve(ti, nvt, totals[1], int(1), at, info)
                         if r < 0:
                             return
                         fvt[nc + corners] = r
@@ -299,7 +300,7 @@ def _obj_scan(buf: NDArray[np.uint8], fill: bool, totals: NDArray[np.int64], v_o
                         fvt[nc + corners] = -1
                 if keep_vn:
                     if has_n:
-                        r = _resolve(ni, nvn, totals[2], np.int64(2), at, info)
+                        r = _resolve(ni, nvn, totals[2], int(2), at, info)
                         if r < 0:
                             return
                         fvn[nc + corners] = r

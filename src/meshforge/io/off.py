@@ -99,8 +99,8 @@ def read_off(path: str | os.PathLike[str],
     empty_f = np.zeros(0)
     empty_i = np.zeros(0, dtype=np.int64)
     empty_fb = np.zeros((0, 2), dtype=np.int64)
-    lines_wanted = np.int64(nv + nf)
-    _numbers.tokenize_lines(buf, np.int64(body), lines_wanted, np.int64(35), False, empty_f, empty_i, empty_i, empty_fb, info)
+    lines_wanted = int(nv + nf)
+    _numbers.tokenize_lines(buf, int(body), lines_wanted, 35, False, empty_f, empty_i, empty_i, empty_fb, info)
     lines, count = int(info[0]), int(info[1])
     if lines < nv + nf:
         got_v, got_f = min(lines, nv), max(0, lines - nv)
@@ -115,7 +115,7 @@ def read_off(path: str | os.PathLike[str],
     fallbacks = np.zeros((64, 2), dtype=np.int64)
     while True:
         info[:] = 0
-        _numbers.tokenize_lines(buf, np.int64(body), lines_wanted, np.int64(35), True, values, line_first, line_offset, fallbacks, info)
+        _numbers.tokenize_lines(buf, int(body), lines_wanted, 35, True, values, line_first, line_offset, fallbacks, info)
         if info[4]:
             _numbers.raise_tokenizer_error(path, buf, info)
         if info[3] <= len(fallbacks):

@@ -188,7 +188,7 @@ def _read_uint(buf: NDArray[np.uint8], pos: int, size: int, big: bool) -> int | 
 
 
 @kernel
-def _scan_records(buf: NDArray[np.uint8], pos: np.int64, n_records: np.int64, kinds: NDArray[np.int64],
+def _scan_records(buf: NDArray[np.uint8], pos: int, n_records: int, kinds: NDArray[np.int64],
                   sizes: NDArray[np.int64], item_sizes: NDArray[np.int64], signed: NDArray[np.bool_], big: bool,
                   starts: NDArray[np.int64], info: NDArray[np.int64]) -> None:
     """Start offset of every record of a binary element with list properties.
@@ -319,7 +319,7 @@ def _read_binary_element(path: str | os.PathLike[str], buf: NDArray[np.uint8], p
     signed = np.array([p.is_list and np.dtype(p.count_dtype).kind == "i" for p in props], dtype=np.bool_)
     starts = np.empty(n + 1, dtype=np.int64)
     info = np.zeros(3, dtype=np.int64)
-    _scan_records(buf, np.int64(pos), np.int64(n), kinds, sizes, item_sizes, signed, endian == ">", starts, info)
+    _scan_records(buf, int(pos), int(n), kinds, sizes, item_sizes, signed, endian == ">", starts, info)
     if info[0] == 1:
         raise MeshIOError(
             path, f"file ends inside record {int(info[2])} of element {element.name!r} ({n} records declared)",
@@ -377,7 +377,7 @@ def _read_ascii_elements(path: str | os.PathLike[str], buf: NDArray[np.uint8], s
     dummy_f = np.zeros(0)
     dummy_i = np.zeros(0, dtype=np.int64)
     dummy_fb = np.zeros((0, 2), dtype=np.int64)
-    _numbers.tokenize_lines(buf, np.int64(start), np.int64(total_lines), np.int64(-1), False, dummy_f, dummy_i, dummy_i, dummy_fb, info)
+    _numbers.tokenize_lines(buf, int(start), int(total_lines), -1, False, dummy_f, dummy_i, dummy_i, dummy_fb, info)
     lines, count = int(info[0]), int(info[1])
     values = np.empty(count)
     line_first = np.empty(lines + 1, dtype=np.int64)
@@ -386,7 +386,7 @@ def _read_ascii_elements(path: str | os.PathLike[str], buf: NDArray[np.uint8], s
     while True:
         info[:] = 0
         _numbers.tokenize_lines(
-            buf, np.int64(start), np.int64(total_lines), np.int64(-1), True, values, line_first, line_offset, fallbacks, info
+            buf, int(start), int(total_lines), -1, True, values, line_first, line_offset, fallbacks, info
         )
         if info[4]:
             _numbers.raise_tokenizer_error(path, buf, info)

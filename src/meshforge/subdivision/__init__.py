@@ -29,6 +29,10 @@ the per-level matrices).  Float vertex attributes go through the same masks, cor
 See ``docs/subdivision.md`` for masks, rules, defaults, citations and benchmarks.
 """
 
+from collections.abc import Callable
+from typing import Any
+
+from ..mesh import Mesh
 from .butterfly import butterfly
 from .catmull_clark import catmull_clark, catmull_clark_limit
 from .curves import chaikin, four_point
@@ -38,7 +42,7 @@ from .loop import loop, loop_limit
 from .phong import phong
 from .sqrt3 import sqrt3
 
-SCHEMES = {
+SCHEMES: dict[str, Callable[..., Mesh | tuple[Mesh, Any]]] = {
     "loop": loop,
     "catmull-clark": catmull_clark,
     "doo-sabin": doo_sabin,
