@@ -514,35 +514,23 @@ def _attribute_values(semantic: str, values: Array, spec: Json) -> Array:
 def transform(mesh: Mesh, matrix: npt.ArrayLike) -> Mesh:
     """``mesh`` moved by the 4 x 4 ``matrix``: positions, normals and tangents, face order kept upright.
 
-    Positions ``p' = M p``; normals by the inverse transpose and renormalized; tangents' xyz by
-    ``M`` and renormalized.  A mirroring matrix (negative determinant) also reverses every
-    triangle, as glTF renderers do, so faces keep facing outwards.  The identity returns
-    ``mesh`` itself (bit-identical).
+    Positions ``p' = M p``, normals by the inverse transpose (the cofactor matrix, so a singular
+    matrix — a node scaled to zero — still gives a result), tangents' xyz by ``M``, both
+    renormalized (:func:`meshforge.warps.apply_point_map`).  A mirroring matrix (negative
+    determinant) also reverses every face, as glTF renderers do, so faces keep facing outwards.
+    The identity returns ``mesh`` itself (bit-identical).
     """
+    from ..warps import apply_point_map
+
     m = np.asarray(matrix, dtype=np.float64)
     if np.array_equal(m, np.eye(4)):
         return mesh
-    linear = m[:3, :3]
-    vertices = mesh.vertices @ linear.T + m[:3, 3]
-    vertex = dict(mesh.vertex_attributes)
-    corner = dict(mesh.corner_attributes)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inverse_transpose = np.linalg.inv(linear).T if np.linalg.det(linear) != 0 else linear
-        for table in (vertex, corner):
-            for name in ("normal", "tangent"):
-                values = table.get(name)
-                if values is None or values.dtype.kind != "f" or values.ndim != 2 or values.shape[1] < 3:
-                    continue
-                moved = values[:, :3].astype(np.float64) @ (inverse_transpose if name == "normal" else linear).T
-                length = np.linalg.norm(moved, axis=1, keepdims=True)
-                moved = np.where(length > 0, moved / np.where(length > 0, length, 1), 0.0)
-                table[name] = np.concatenate([moved, values[:, 3:]], axis=1).astype(values.dtype)
-    faces = mesh.faces
-    if np.linalg.det(linear) < 0 and mesh.n_faces:
-        faces = faces[:, ::-1]
-        corner = {k: v.reshape((mesh.n_faces, 3) + v.shape[1:])[:, ::-1].reshape(v.shape) for k, v in corner.items()}
-    return Mesh(vertices, faces, vertex_attributes=vertex, face_attributes=mesh.face_attributes,
-                corner_attributes=corner, allow_degenerate_faces=True)
+    linear, offset = m[:3, :3], m[:3, 3]
+
+    def point_map(points: Array, jacobian: bool) -> tuple[Array, Array | None]:
+        return points @ linear.T + offset, (np.broadcast_to(linear, (len(points), 3, 3)) if jacobian else None)
+
+    return apply_point_map(mesh, point_map, reverses=bool(np.linalg.det(linear) < 0))
 
 
 def _join(meshes: list[Mesh], dropped: list[str], path: str | os.PathLike[str]) -> Mesh:

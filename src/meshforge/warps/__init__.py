@@ -23,14 +23,16 @@ stay outward.  A zero amount (twist, taper, bend by 0; an undisplaced lattice) i
 ``taper``                   Barr 1984: cross-sections scaled by r = 1 + a (z − z₀)
 ``bend``                    Barr 1984: a region bent into a circular arc, rigid beyond it
 ``FFDLattice``, ``ffd``     Sederberg & Parry 1986: trivariate Bernstein lattice
+``apply_point_map``         any map with its Jacobian: positions, normals, tangents, orientation
 ==========================  ================================================================
 
 See ``docs/warps.md`` for the formulas, parameters, defaults and benchmarks.
 """
 
 from ._affine import affine, mirror, rotate, rotation_matrix, scale, translate
+from ._apply import PointMap, apply_point_map
 from ._barr import bend, taper, twist
 from ._ffd import FFDLattice, ffd
 
 __all__ = ["affine", "rotate", "scale", "translate", "mirror", "rotation_matrix", "twist", "taper", "bend",
-           "FFDLattice", "ffd"]
+           "FFDLattice", "ffd", "apply_point_map", "PointMap"]
