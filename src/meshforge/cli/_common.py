@@ -136,18 +136,23 @@ def run_step(args: argparse.Namespace, operation: Operation, *,
     write ``args.output`` (atomically; binary unless ``--ascii``) and report: the record as JSON
     with ``--json``, else ``wrote OUT: <summary(mesh, result, record)>``.
 
-    With a ``description`` the operation runs under a progress bar of ``total`` steps (silent
-    with ``--json``) and gets its ``advance``; without one it is called with the mesh alone.
+    A progress bar (silent with ``--json``) ticks after reading, through the operation and after
+    writing.  With a ``description`` the operation gets the bar's ``advance`` and makes ``total``
+    ticks itself; without one it is called with the mesh alone and counts as one tick.
     """
     from ..io import load, save
 
-    mesh = load(args.input)
-    if description is None:
-        result, record = operation(mesh)
-    else:
-        with progress(description, total=total, enabled=not args.json) as advance:
+    label = description or str(getattr(args, "command", None) or "working")
+    with progress(label, total=total + 2, enabled=not args.json) as advance:
+        mesh = load(args.input)
+        advance(f"read {mesh.n_faces} faces")
+        if description is None:
+            result, record = operation(mesh)
+            advance("done")
+        else:
             result, record = operation(mesh, advance)
-    save(result, args.output, binary=not args.ascii)
+        save(result, args.output, binary=not args.ascii)
+        advance(f"wrote {args.output}")
     if args.json:
         print_json({"input": args.input, "output": args.output, **record})
     else:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from ._common import FORMATS, add_ascii_flag, add_json_flag, add_output, print_json
+from ._common import FORMATS, add_ascii_flag, add_json_flag, add_output, print_json, progress
 
 NAME = "boolean"
 HELP = "union, difference or intersection of two closed meshes (manifold3d)"
@@ -37,11 +37,17 @@ def run(args: argparse.Namespace) -> int:
     from ..booleans import boolean
     from ..io import load, save
 
-    a, b = load(args.input), load(args.other)
-    start = time.perf_counter()
-    result = boolean(a, b, operation=args.op, repair=args.repair)
-    seconds = time.perf_counter() - start
-    save(result, args.output, binary=not args.ascii)
+    with progress(f"boolean {args.op}", total=4, enabled=not args.json) as advance:
+        a = load(args.input)
+        advance(f"read {a.n_faces} faces")
+        b = load(args.other)
+        advance(f"read {b.n_faces} faces")
+        start = time.perf_counter()
+        result = boolean(a, b, operation=args.op, repair=args.repair)
+        seconds = time.perf_counter() - start
+        advance("done")
+        save(result, args.output, binary=not args.ascii)
+        advance(f"wrote {args.output}")
     summary = {"inputs": [args.input, args.other], "output": args.output, "operation": args.op,
                "vertices": result.n_vertices, "faces": result.n_faces, "volume": result.volume,
                "volume_a": a.volume if a.is_triangle_mesh else None,

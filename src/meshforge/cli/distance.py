@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ._common import add_json_flag, fmt, print_json
+from ._common import Advance, add_json_flag, fmt, print_json, progress
 
 NAME = "distance"
 HELP = "Hausdorff, mean and RMS distance between two surfaces (Metro)"
@@ -30,21 +30,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def report(path_a: str, path_b: str, *, samples: int | None = None, symmetric: bool = True,
-           include_vertices: bool = True, seed: int = 0) -> dict[str, Any]:
-    """The distance report as a plain dict (what ``--json`` prints)."""
+           include_vertices: bool = True, seed: int = 0, advance: Advance | None = None) -> dict[str, Any]:
+    """The distance report as a plain dict (what ``--json`` prints); ``advance`` ticks 3 times."""
     from ..geometry.distance import surface_distance
     from ..io import load
 
+    tick = advance or (lambda name=None: None)
     a = load(path_a).triangulate()
+    tick(f"read {a.n_faces} faces")
     b = load(path_b).triangulate()
+    tick(f"read {b.n_faces} faces")
     result = surface_distance(a, b, samples=samples, symmetric=symmetric, include_vertices=include_vertices,
                               seed=seed)
+    tick("done")
     return {"a": str(path_a), "b": str(path_b), **result.to_dict()}
 
 
 def run(args: argparse.Namespace) -> int:
-    r = report(args.a, args.b, samples=args.samples, symmetric=not args.one_sided,
-               include_vertices=not args.no_vertices, seed=args.seed)
+    with progress("distance", total=3, enabled=not args.json) as advance:
+        r = report(args.a, args.b, samples=args.samples, symmetric=not args.one_sided,
+                   include_vertices=not args.no_vertices, seed=args.seed, advance=advance)
     if args.json:
         print_json(r)
         return 0
