@@ -8,6 +8,10 @@ right-hand sides, often many times with the same matrix.  Two tools:
   function; symmetric systems use SuperLU's symmetric mode (minimum-degree ordering of
   AᵀA + A, diagonal pivots), which kept the factors about 2x smaller than the default COLAMD
   ordering on the smoothing systems measured (docs/smoothing.md);
+  with ``triangular=True`` the factors are held as CSR triangular matrices and solved by one numba
+  kernel for all right-hand-side columns at once, permutations applied in the same pass (no
+  SuperLU call per solve: 2x faster for the many small three-column back-substitutions of
+  iterative methods, ARAP's global step on bunny.obj);
 - :class:`SPDSolver` — repeated solves with one SPD matrix: the factorisation, or conjugate
   gradients with a Jacobi preconditioner on all right-hand-side columns at once, warm-started,
   falling back to the factorisation when CG does not converge.
@@ -24,11 +28,12 @@ J. W. H. Liu, "A supernodal approach to sparse partial pivoting", SIAM J. Matrix
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._numba import kernel
 from .errors import ParameterError, SolverError
 
 if TYPE_CHECKING:
@@ -37,7 +42,7 @@ if TYPE_CHECKING:
 Solve = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 """``b ↦ A⁻¹ b`` for (n,) or (n, k) right-hand sides: what :func:`factorize` returns."""
 
-__all__ = ["factorize", "SPDSolver", "SOLVERS", "DIRECT_LIMIT", "CG_TOLERANCE"]
+__all__ = ["factorize", "lu_solve", "SPDSolver", "SOLVERS", "DIRECT_LIMIT", "CG_TOLERANCE"]
 
 SOLVERS = ("auto", "direct", "cg")
 """The ``solver`` choices of :class:`SPDSolver`."""
@@ -47,8 +52,11 @@ CG_TOLERANCE = 1e-10
 """CG stops when every column's residual is at most this times its right-hand side's norm."""
 
 
-def factorize(matrix: sparray | spmatrix | ArrayLike, *, symmetric: bool, what: str = "solve") -> Solve:
+def factorize(matrix: sparray | spmatrix | ArrayLike, *, symmetric: bool, what: str = "solve",
+              triangular: bool = False) -> Solve:
     """A solve function ``b ↦ A⁻¹ b`` for the sparse square ``matrix`` A, factorised once (SuperLU).
+
+    P_r A P_c = L U; a solve is x = P_c U⁻¹ L⁻¹ P_r b.
 
     Parameters
     ----------
@@ -58,6 +66,11 @@ def factorize(matrix: sparray | spmatrix | ArrayLike, *, symmetric: bool, what: 
         off-diagonal pivoting).
     what : str
         What is being solved, for the error message.
+    triangular : bool, default False
+        Hold L and U as CSR matrices and solve with one numba kernel (forward and back
+        substitution, both permutations, all columns in one pass) instead of SuperLU's solve:
+        for many repeated solves with few columns, where SuperLU's per-call overheads and copies
+        dominate.
 
     Returns
     -------
@@ -82,8 +95,96 @@ def factorize(matrix: sparray | spmatrix | ArrayLike, *, symmetric: bool, what: 
     except RuntimeError as error:  # "Factor is exactly singular"
         raise SolverError(f"{what}: the sparse system is singular ({error}); "
                           "fix at least one vertex per connected component") from None
-    solve: Solve = lu.solve
+    if not triangular:
+        solve: Solve = lu.solve
+        return solve
+    return _triangular_solve(lu.L, lu.U, lu.perm_r, lu.perm_c)
+
+
+def _triangular_solve(lower: Any, upper: Any, perm_r: NDArray[np.integer[Any]],
+                      perm_c: NDArray[np.integer[Any]]) -> Solve:
+    """``b ↦ P_c U⁻¹ L⁻¹ P_r b`` with L (lower) and U (upper) triangular, as one kernel call."""
+    import scipy.sparse as sp
+
+    lower, upper = sp.csr_array(lower), sp.csr_array(upper)
+    lower.sort_indices()
+    upper.sort_indices()
+    n = lower.shape[0]
+    rows = np.arange(n)
+    # sorted CSR rows: L's diagonal is its row's last entry, U's its first (SuperLU stores both)
+    last, first = lower.indptr[1:] - 1, upper.indptr[:-1]
+    if (n and (np.any(np.diff(lower.indptr) == 0) or np.any(np.diff(upper.indptr) == 0)
+               or not np.array_equal(lower.indices[last], rows) or not np.array_equal(upper.indices[first], rows))):
+        raise SolverError("factorize: a triangular factor has no stored diagonal")   # pragma: no cover
+    arrays = (lower.indptr.astype(np.int64), lower.indices.astype(np.int32), lower.data.astype(np.float64),
+              upper.indptr.astype(np.int64), upper.indices.astype(np.int32), upper.data.astype(np.float64),
+              np.asarray(perm_r, dtype=np.int64), np.asarray(perm_c, dtype=np.int64))
+
+    def solve(rhs: NDArray[np.float64]) -> NDArray[np.float64]:
+        b = np.asarray(rhs, dtype=np.float64)
+        columns = b.reshape(n, -1)
+        out = np.empty(columns.shape)
+        lu_solve(*arrays, np.ascontiguousarray(columns), out, np.empty(columns.shape))
+        return out.reshape(b.shape)
+
     return solve
+
+
+@kernel
+def lu_solve(lower_indptr: NDArray[np.int64], lower_indices: NDArray[np.int32], lower_data: NDArray[np.float64],
+             upper_indptr: NDArray[np.int64], upper_indices: NDArray[np.int32], upper_data: NDArray[np.float64],
+             perm_r: NDArray[np.int64], perm_c: NDArray[np.int64], b: NDArray[np.float64],
+             out: NDArray[np.float64], work: NDArray[np.float64]) -> None:
+    """``out`` ← P_c U⁻¹ L⁻¹ P_r ``b`` for (n, k) ``b``, L and U as sorted CSR triangles (the diagonal
+    last in each row of L, first in each row of U): row i of P_r b is b[j] with perm_r[j] = i,
+    row i of P_c y is y[perm_c[i]].  ``work``: (n, k) buffer."""
+    n, k = b.shape
+    for i in range(n):
+        for c in range(k):
+            work[perm_r[i], c] = b[i, c]
+    if k == 3:       # x, y, z: the columns as scalars (the general loop below is 1.7x slower)
+        for i in range(n):                              # forward substitution, L y = P_r b
+            end = lower_indptr[i + 1] - 1
+            s0, s1, s2 = work[i, 0], work[i, 1], work[i, 2]
+            for p in range(lower_indptr[i], end):
+                j, value = lower_indices[p], lower_data[p]
+                s0 -= value * work[j, 0]
+                s1 -= value * work[j, 1]
+                s2 -= value * work[j, 2]
+            diagonal = lower_data[end]
+            work[i, 0], work[i, 1], work[i, 2] = s0 / diagonal, s1 / diagonal, s2 / diagonal
+        for i in range(n - 1, -1, -1):                  # back substitution, U z = y
+            start = upper_indptr[i]
+            s0, s1, s2 = work[i, 0], work[i, 1], work[i, 2]
+            for p in range(start + 1, upper_indptr[i + 1]):
+                j, value = upper_indices[p], upper_data[p]
+                s0 -= value * work[j, 0]
+                s1 -= value * work[j, 1]
+                s2 -= value * work[j, 2]
+            diagonal = upper_data[start]
+            work[i, 0], work[i, 1], work[i, 2] = s0 / diagonal, s1 / diagonal, s2 / diagonal
+    else:
+        for i in range(n):
+            end = lower_indptr[i + 1] - 1
+            for p in range(lower_indptr[i], end):
+                j, value = lower_indices[p], lower_data[p]
+                for c in range(k):
+                    work[i, c] -= value * work[j, c]
+            diagonal = lower_data[end]
+            for c in range(k):
+                work[i, c] /= diagonal
+        for i in range(n - 1, -1, -1):
+            start = upper_indptr[i]
+            for p in range(start + 1, upper_indptr[i + 1]):
+                j, value = upper_indices[p], upper_data[p]
+                for c in range(k):
+                    work[i, c] -= value * work[j, c]
+            diagonal = upper_data[start]
+            for c in range(k):
+                work[i, c] /= diagonal
+    for i in range(n):
+        for c in range(k):
+            out[i, c] = work[perm_c[i], c]
 
 
 class SPDSolver:

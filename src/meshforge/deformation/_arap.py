@@ -80,18 +80,24 @@ class ArapSystem:
         if len(soft):
             system = system + sp.csc_array((np.full(len(soft), self.omega2), (soft, soft)), shape=system.shape)
         self._coupling = sp.csr_array(stiffness[unknown][:, known])
-        self._solve = factorize(system, symmetric=True, what="ARAP global step")
+        # many three-column back-substitutions: the factors solved by one kernel, not SuperLU's solve
+        self._solve = factorize(system, symmetric=True, what="ARAP global step", triangular=True)
         # b for R_i = I: the harmonic (Poisson) edit's right-hand side
         self.rest_rhs: NDArray[np.float64] = np.asarray(stiffness @ rest)
         self.rotations = np.empty((self.n, 3, 3))
         self.rhs = np.zeros((self.n, 3))
         self._covariance = np.empty((self.n, 3, 3))
+        self._eigenvectors = np.empty((self.n, 3, 3))   # each vertex's last Jacobi eigenvectors: the next start
+        self._warm = False
 
     def local_step(self, x: NDArray[np.float64]) -> float:
         """Fit the rotations R_i to positions ``x`` (into :attr:`rotations`), form the next global step's
         right-hand side b(R) (into :attr:`rhs`) and return E(x, R), without the soft-constraint term."""
-        return float(_arap_iteration(self.owners, self.per_group, self.tail, self.head, self.w, self.rest_edges,
-                                     x, self.c, self._covariance, self.rotations, self.rhs))
+        energy = float(_arap_iteration(self.owners, self.per_group, self.tail, self.head, self.w, self.rest_edges,
+                                       x, self.c, self._covariance, self.rotations, self.rhs, self._eigenvectors,
+                                       self._warm))
+        self._warm = True
+        return energy
 
     def global_step(self, rhs: NDArray[np.float64], known_term: NDArray[np.float64],
                     soft_term: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -128,11 +134,12 @@ def _half_cotangents(rest: NDArray[np.float64], triangles: NDArray[np.int32]) ->
 def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.int32], head: NDArray[np.int32],
                     w: NDArray[np.float64], rest_edges: NDArray[np.float64], x: NDArray[np.float64], c: float,
                     covariance: NDArray[np.float64], rotations: NDArray[np.float64],
-                    rhs: NDArray[np.float64]) -> float:
+                    rhs: NDArray[np.float64], eigenvectors: NDArray[np.float64], warm: bool) -> float:
     """One local step and the next global step's right-hand side, in one pass, into preallocated arrays.
 
     ``covariance`` (V, 3, 3) ← S_i = Σ w e e'ᵀ; ``rotations`` (V, 3, 3) ← R_i = V Uᵀ of S_i = U Σ Vᵀ
-    (det R = +1); ``rhs`` (V, 3) ← b_j = c Σ ±w (Σ_owners R) e (+ at an edge's tail, − at its head).
+    (det R = +1), the Jacobi iterations started from ``eigenvectors`` (V, 3, 3: the previous call's V
+    of each vertex, where ``warm``) and leaving the new V there; ``rhs`` (V, 3) ← b_j = c Σ ±w (Σ_owners R) e (+ at an edge's tail, − at its head).
     Returns E(x, R) = c Σ w Σ_owners ‖e' − R e‖², from
     ‖e' − R e‖² = ‖e'‖² + ‖e‖² − 2 tr(R e e'ᵀ).
     """
@@ -167,7 +174,7 @@ def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.
     a, v, vs, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     trace = 0.0
     for i in range(n):
-        _rotation_of(covariance[i], rotations[i], a, v, vs, u)
+        _rotation_of(covariance[i], rotations[i], a, v, vs, u, eigenvectors[i], warm)
         for r in range(3):
             for q in range(3):
                 trace += rotations[i, r, q] * covariance[i, q, r]
@@ -192,23 +199,39 @@ def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.
 
 @kernel(inner=True)
 def _rotation_of(s: NDArray[np.float64], out: NDArray[np.float64], a: NDArray[np.float64], v: NDArray[np.float64],
-                vs: NDArray[np.float64], u: NDArray[np.float64]) -> None:
+                vs: NDArray[np.float64], u: NDArray[np.float64], guess: NDArray[np.float64], warm: bool) -> None:
     """The rotation V Uᵀ nearest the 3×3 ``s`` = U Σ Vᵀ (signed SVD: det U = det V = +1, the sign on
     the smallest singular value), from the cyclic Jacobi eigenvectors V of sᵀ s and U by
     Gram–Schmidt of s V (McAdams et al. 2011's route, without its quaternion tricks).  ``a``, ``v``,
-    ``vs``, ``u``: 3×3 work buffers (no allocation per call)."""
+    ``vs``, ``u``: 3×3 work buffers (no allocation per call).  With ``warm`` the Jacobi sweeps start
+    from the orthonormal ``guess`` (Jacobi on guessᵀ sᵀs guess, nearly diagonal when s changed little
+    since the guess was made: one or two sweeps instead of four to six, to the same threshold);
+    ``guess`` ← the eigenvectors found."""
     for r in range(3):
         for q in range(3):
-            a[r, q] = s[0, r] * s[0, q] + s[1, r] * s[1, q] + s[2, r] * s[2, q]
-    scale = a[0, 0] + a[1, 1] + a[2, 2]
+            u[r, q] = s[0, r] * s[0, q] + s[1, r] * s[1, q] + s[2, r] * s[2, q]
+    scale = u[0, 0] + u[1, 1] + u[2, 2]
     if not scale > 0.0:
         for r in range(3):
             for q in range(3):
                 out[r, q] = 1.0 if r == q else 0.0
+                guess[r, q] = out[r, q]
         return
-    for r in range(3):
-        for q in range(3):
-            v[r, q] = 1.0 if r == q else 0.0
+    if warm:
+        for r in range(3):
+            for q in range(3):
+                v[r, q] = guess[r, q]
+        for r in range(3):          # vs ← (sᵀs) guess, a ← guessᵀ vs
+            for q in range(3):
+                vs[r, q] = u[r, 0] * v[0, q] + u[r, 1] * v[1, q] + u[r, 2] * v[2, q]
+        for r in range(3):
+            for q in range(3):
+                a[r, q] = v[0, r] * vs[0, q] + v[1, r] * vs[1, q] + v[2, r] * vs[2, q]
+    else:
+        for r in range(3):
+            for q in range(3):
+                v[r, q] = 1.0 if r == q else 0.0
+                a[r, q] = u[r, q]
     for sweep in range(12):
         off = a[0, 1] * a[0, 1] + a[0, 2] * a[0, 2] + a[1, 2] * a[1, 2]
         if off <= 1e-32 * scale * scale:
@@ -271,3 +294,4 @@ def _rotation_of(s: NDArray[np.float64], out: NDArray[np.float64], a: NDArray[np
     for r in range(3):
         for q in range(3):
             out[r, q] = vs[r, 0] * u[q, 0] + vs[r, 1] * u[q, 1] + vs[r, 2] * u[q, 2]
+            guess[r, q] = vs[r, q]

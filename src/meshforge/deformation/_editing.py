@@ -110,6 +110,7 @@ class Deformer:
         self._previous_rhs: NDArray[np.float64] | None = None       # ARAP: b(R) of the last two solves …
         self._before_rhs: NDArray[np.float64] | None = None
         self._previous_positions = self._before_positions = np.zeros((len(self.handles), 3))  # … and their handles
+        self._anderson: _Anderson | None = None
         if not len(c.unknown):
             return
         rest = np.asarray(mesh.vertices, dtype=np.float64)
@@ -221,7 +222,10 @@ class Deformer:
             return x, energies, 0
         accepted = x[unknown].copy()
         image = system.global_step(system.rhs, known_term, soft_term)     # G(accepted): one plain iteration
-        anderson = _Anderson(self.anderson, accepted.size)
+        if self._anderson is None:
+            self._anderson = _Anderson(self.anderson, accepted.size)
+        anderson = self._anderson
+        anderson.new_map()
         window = self.anderson + 1     # accelerated energies fall unevenly: test their mean fall over a window
         steps = 0
         for steps in range(1, iterations + 1):
@@ -383,6 +387,10 @@ class _Anderson:
         self._count = 0
         self._last = None
 
+    def new_map(self) -> None:
+        """Keep the stored differences but not the last pair: the map changed by a constant only."""
+        self._last = None
+
     def record(self, image: NDArray[np.float64], residual: NDArray[np.float64]) -> None:
         """Store the differences to the previous (image, residual) pair."""
         if not self.window:
@@ -400,7 +408,6 @@ class _Anderson:
             return None
         if self._last is None:          # the first pair after a reset: start the history
             self._last = (image.copy(), residual.copy())
-            return None
         m = min(self._count, self.window)
         if m == 0:
             return None
