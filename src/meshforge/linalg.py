@@ -123,9 +123,22 @@ def _triangular_solve(lower: Any, upper: Any, perm_r: NDArray[np.integer[Any]],
     def solve(rhs: NDArray[np.float64]) -> NDArray[np.float64]:
         b = np.asarray(rhs, dtype=np.float64)
         columns = b.reshape(n, -1)
-        out = np.empty(columns.shape)
-        lu_solve(*arrays, np.ascontiguousarray(columns), out, np.empty(columns.shape))
-        return out.reshape(b.shape)
+        k = columns.shape[1]
+        if k == 3:
+            out = np.empty((n, 3))
+            lu_solve(*arrays, np.ascontiguousarray(columns), out, np.empty((n, 3)))
+            return out.reshape(b.shape)
+        padded = np.zeros((n, -(-k // 3) * 3))          # other counts: three columns at a time
+        padded[:, :k] = columns
+        result = np.empty_like(padded)
+        work = np.empty((n, 3))
+        for start in range(0, padded.shape[1], 3):
+            block = np.ascontiguousarray(padded[:, start:start + 3])
+            out = np.empty((n, 3))
+            lu_solve(*arrays, block, out, work)
+            result[:, start:start + 3] = out
+        solved: NDArray[np.float64] = result[:, :k].reshape(b.shape)
+        return solved
 
     return solve
 
@@ -135,56 +148,36 @@ def lu_solve(lower_indptr: NDArray[np.int64], lower_indices: NDArray[np.int32], 
              upper_indptr: NDArray[np.int64], upper_indices: NDArray[np.int32], upper_data: NDArray[np.float64],
              perm_r: NDArray[np.int64], perm_c: NDArray[np.int64], b: NDArray[np.float64],
              out: NDArray[np.float64], work: NDArray[np.float64]) -> None:
-    """``out`` ← P_c U⁻¹ L⁻¹ P_r ``b`` for (n, k) ``b``, L and U as sorted CSR triangles (the diagonal
+    """``out`` ← P_c U⁻¹ L⁻¹ P_r ``b`` for (n, 3) ``b``, L and U as sorted CSR triangles (the diagonal
     last in each row of L, first in each row of U): row i of P_r b is b[j] with perm_r[j] = i,
-    row i of P_c y is y[perm_c[i]].  ``work``: (n, k) buffer."""
-    n, k = b.shape
+    row i of P_c y is y[perm_c[i]].  ``work``: (n, 3) buffer.  Three columns (x, y, z) held as
+    scalars in the inner loops: 1.7x faster than a loop over k columns; other column counts are
+    solved three at a time."""
+    n = b.shape[0]
     for i in range(n):
-        for c in range(k):
-            work[perm_r[i], c] = b[i, c]
-    if k == 3:       # x, y, z: the columns as scalars (the general loop below is 1.7x slower)
-        for i in range(n):                              # forward substitution, L y = P_r b
-            end = lower_indptr[i + 1] - 1
-            s0, s1, s2 = work[i, 0], work[i, 1], work[i, 2]
-            for p in range(lower_indptr[i], end):
-                j, value = lower_indices[p], lower_data[p]
-                s0 -= value * work[j, 0]
-                s1 -= value * work[j, 1]
-                s2 -= value * work[j, 2]
-            diagonal = lower_data[end]
-            work[i, 0], work[i, 1], work[i, 2] = s0 / diagonal, s1 / diagonal, s2 / diagonal
-        for i in range(n - 1, -1, -1):                  # back substitution, U z = y
-            start = upper_indptr[i]
-            s0, s1, s2 = work[i, 0], work[i, 1], work[i, 2]
-            for p in range(start + 1, upper_indptr[i + 1]):
-                j, value = upper_indices[p], upper_data[p]
-                s0 -= value * work[j, 0]
-                s1 -= value * work[j, 1]
-                s2 -= value * work[j, 2]
-            diagonal = upper_data[start]
-            work[i, 0], work[i, 1], work[i, 2] = s0 / diagonal, s1 / diagonal, s2 / diagonal
-    else:
-        for i in range(n):
-            end = lower_indptr[i + 1] - 1
-            for p in range(lower_indptr[i], end):
-                j, value = lower_indices[p], lower_data[p]
-                for c in range(k):
-                    work[i, c] -= value * work[j, c]
-            diagonal = lower_data[end]
-            for c in range(k):
-                work[i, c] /= diagonal
-        for i in range(n - 1, -1, -1):
-            start = upper_indptr[i]
-            for p in range(start + 1, upper_indptr[i + 1]):
-                j, value = upper_indices[p], upper_data[p]
-                for c in range(k):
-                    work[i, c] -= value * work[j, c]
-            diagonal = upper_data[start]
-            for c in range(k):
-                work[i, c] /= diagonal
+        work[perm_r[i], 0], work[perm_r[i], 1], work[perm_r[i], 2] = b[i, 0], b[i, 1], b[i, 2]
+    for i in range(n):                              # forward substitution, L y = P_r b
+        end = lower_indptr[i + 1] - 1
+        s0, s1, s2 = work[i, 0], work[i, 1], work[i, 2]
+        for p in range(lower_indptr[i], end):
+            j, value = lower_indices[p], lower_data[p]
+            s0 -= value * work[j, 0]
+            s1 -= value * work[j, 1]
+            s2 -= value * work[j, 2]
+        diagonal = lower_data[end]
+        work[i, 0], work[i, 1], work[i, 2] = s0 / diagonal, s1 / diagonal, s2 / diagonal
+    for i in range(n - 1, -1, -1):                  # back substitution, U z = y
+        start = upper_indptr[i]
+        s0, s1, s2 = work[i, 0], work[i, 1], work[i, 2]
+        for p in range(start + 1, upper_indptr[i + 1]):
+            j, value = upper_indices[p], upper_data[p]
+            s0 -= value * work[j, 0]
+            s1 -= value * work[j, 1]
+            s2 -= value * work[j, 2]
+        diagonal = upper_data[start]
+        work[i, 0], work[i, 1], work[i, 2] = s0 / diagonal, s1 / diagonal, s2 / diagonal
     for i in range(n):
-        for c in range(k):
-            out[i, c] = work[perm_c[i], c]
+        out[i, 0], out[i, 1], out[i, 2] = work[perm_c[i], 0], work[perm_c[i], 1], work[perm_c[i], 2]
 
 
 class SPDSolver:

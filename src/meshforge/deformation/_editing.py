@@ -344,11 +344,21 @@ def _no_mapping(handles: object) -> NoReturn:
     raise ParameterError(f"handles must be a mapping {{vertex: (x, y, z)}}, got {type(handles).__name__}")
 
 
+_MINIMUM_FALLS = 3
+"""The relative energy test waits for this many falls (or the whole window, if shorter)."""
+
+
 def _converged(energies: list[float], tolerance: float, window: int) -> bool:
     """The relative energy test: E fell by at most ``tolerance`` × E per iteration, on average over the
     last ``window`` iterations (all of them while there are fewer), (E_{k−w} − E_k) ≤ w · tolerance ·
-    E_{k−w}; with ``window`` 1 the plain test (E_{k−1} − E_k) ≤ tolerance · E_{k−1}."""
-    w = min(window, len(energies) - 1)
+    E_{k−w}; with ``window`` 1 the plain test (E_{k−1} − E_k) ≤ tolerance · E_{k−1}.  Not before
+    min(``window``, 3) falls: a warm start (a Deformer dragged) begins near the answer, where a first
+    small fall says little about the slow modes left (one fall stopped drag frames 1e-4 to 4e-4 of
+    the diagonal from the answer on bunny.obj, 3–10x farther than the cold solve that preceded them)."""
+    falls = len(energies) - 1
+    if falls < min(window, _MINIMUM_FALLS):
+        return False
+    w = min(window, falls)
     return energies[-1 - w] - energies[-1] <= w * tolerance * energies[-1 - w]
 
 
