@@ -359,3 +359,60 @@ def test_lse_reproduces_any_similarity_of_a_planar_mesh_in_its_plane(scale, shif
     edited = laplacian_edit(mesh, handles=handles, method="lse")
     expected = mesh.vertices @ motion.T + np.array(shift)
     assert np.abs(edited.vertices - expected).max() < 1e-9 * max(1.0, scale, np.abs(shift).max())
+
+
+def signed_svd_rotation(s):
+    """The rotation R maximising tr(R s) (det R = +1): V diag(1, 1, ±1) Uᵀ for s = U Σ Vᵀ."""
+    u, _, vt = np.linalg.svd(s)
+    d = np.sign(np.linalg.det(vt.T @ u.T))
+    return vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+
+
+def test_rotation_fit_matches_the_signed_svd_cold_and_warm_started():
+    """The local step's Jacobi rotation fit against numpy's SVD: generic, reflected (det < 0),
+    planar (rank 2), rank 1 and zero covariances, from the identity and from warm guesses (the
+    eigenvectors of a perturbed matrix, and an arbitrary rotation): the same rotation, the best
+    trace Σσ (with the sign on the smallest), det +1."""
+    from meshforge.deformation._arap import _fit_rotations
+
+    rng = np.random.default_rng(7)
+    s = rng.normal(size=(200, 3, 3))
+    s[50:70, :, 2] = 0.0                                      # planar 1-rings: rank 2
+    s[70:80] = np.einsum("ni,nj->nij", rng.normal(size=(10, 3)), rng.normal(size=(10, 3)))     # rank 1
+    s[80:85] = 0.0
+    generic = np.r_[0:50, 85:200]
+    expected = np.array([signed_svd_rotation(m) for m in s])
+    best_trace = np.array([np.linalg.svd(m, compute_uv=False) @ [1, 1, np.sign(np.linalg.det(m)) or 1] for m in s])
+    cold, eigenvectors = np.empty_like(s), np.empty_like(s)
+    _fit_rotations(s, cold, eigenvectors, False)
+    warm_stale, guesses = np.empty_like(s), np.empty_like(s)
+    _fit_rotations(s + 1e-3 * rng.normal(size=s.shape), np.empty_like(s), guesses, False)
+    _fit_rotations(s, warm_stale, guesses, True)
+    arbitrary = np.array([signed_svd_rotation(m) for m in rng.normal(size=(200, 3, 3))])
+    warm_arbitrary = np.empty_like(s)
+    _fit_rotations(s, warm_arbitrary, arbitrary, True)
+    for rotations in (cold, warm_stale, warm_arbitrary):
+        assert np.abs(rotations[generic] - expected[generic]).max() < 1e-9
+        assert np.abs(np.einsum("nij,nkj->nik", rotations, rotations) - np.eye(3)).max() < 1e-12
+        assert np.allclose(np.linalg.det(rotations), 1.0, atol=1e-12)
+        assert np.allclose(np.einsum("nij,nji->n", rotations, s), best_trace, atol=1e-10)
+        assert np.array_equal(rotations[80:85], np.broadcast_to(np.eye(3), (5, 3, 3)))
+
+
+def test_arap_drag_frames_are_as_close_to_convergence_as_the_cold_first_solve():
+    """Handles dragged by 0.2% of the diagonal per frame: every warm-started frame, stopped by the same
+    relative energy tolerance, lands within 2x the cold first solve's distance from its own converged
+    answer (cold solves until E stops falling); the energy test waits for min(window, 3) falls."""
+    tube, bottom, top = bar(n_along=12, n_around=12)
+    diagonal = tube.bbox_diagonal
+    for window in (5, 0):
+        deformer = Deformer(tube, handles=top, anchors=bottom, method="arap", iterations=3000, anderson=window)
+        distances = []
+        for frame in range(5):
+            targets = tube.vertices[top] + (0.3 + 0.002 * diagonal * frame, 0.0, 0.0)
+            warm, report = deformer.deform(targets, return_report=True)
+            converged = laplacian_edit(tube, handles={int(v): p for v, p in zip(top, targets)}, anchors=bottom,
+                                       method="arap", iterations=3000, tolerance=0.0, anderson=window)
+            distances.append(np.linalg.norm(warm.vertices - converged.vertices, axis=1).max() / diagonal)
+            assert report.iterations >= min(window + 1, 3)
+        assert max(distances[1:]) <= 2.0 * distances[0]

@@ -390,6 +390,7 @@ class _Anderson:
         self.window = window
         self._df = np.empty((window, size)) if window else np.empty((0, size))
         self._dg = np.empty_like(self._df)
+        self._gram = np.zeros((window, window))      # ⟨Δf_a, Δf_b⟩, updated one row per record
         self._count = 0
         self._last: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
@@ -407,9 +408,13 @@ class _Anderson:
             return
         if self._last is not None:
             slot = self._count % self.window
-            self._dg[slot] = image - self._last[0]
-            self._df[slot] = residual - self._last[1]
+            np.subtract(image, self._last[0], out=self._dg[slot])
+            np.subtract(residual, self._last[1], out=self._df[slot])
             self._count += 1
+            m = min(self._count, self.window)
+            row = self._df[:m] @ self._df[slot]
+            self._gram[slot, :m] = row
+            self._gram[:m, slot] = row
         self._last = (image.copy(), residual.copy())
 
     def extrapolate(self, image: NDArray[np.float64], residual: NDArray[np.float64]) -> NDArray[np.float64] | None:
@@ -421,14 +426,13 @@ class _Anderson:
         m = min(self._count, self.window)
         if m == 0:
             return None
-        df, dg = self._df[:m], self._dg[:m]
-        gram = df @ df.T
+        gram = self._gram[:m, :m].copy()
         scale = float(np.trace(gram)) / m
         if not scale > 0.0:
             return None
         gram[np.diag_indices(m)] += 1e-10 * scale
         try:
-            theta = np.linalg.solve(gram, df @ residual)
+            theta = np.linalg.solve(gram, self._df[:m] @ residual)
         except np.linalg.LinAlgError:
             return None
-        return image - theta @ dg
+        return image - theta @ self._dg[:m]
