@@ -72,6 +72,8 @@ class ArapSystem:
         self.w = np.ascontiguousarray(item_w, dtype=np.float64)
         self.per_group = per_group
         self.rest_edges = np.ascontiguousarray(rest[self.tail] - rest[self.head])
+        self._weighted_edges = np.ascontiguousarray(self.w[:, None] * self.rest_edges)
+        self._rest_squares = float(np.sum(self.w * np.einsum("ij,ij->i", self.rest_edges, self.rest_edges)))
         op = EdgeOperator(mesh.n_vertices, mesh.edges)
         stiffness = sp.csc_array(op.matrix(-w, -w, op.row_sums(w, w)))     # K = D − W
         self.unknown, self.known, self.soft = unknown, known, soft
@@ -93,8 +95,8 @@ class ArapSystem:
     def local_step(self, x: NDArray[np.float64]) -> float:
         """Fit the rotations R_i to positions ``x`` (into :attr:`rotations`), form the next global step's
         right-hand side b(R) (into :attr:`rhs`) and return E(x, R), without the soft-constraint term."""
-        energy = float(_arap_iteration(self.owners, self.per_group, self.tail, self.head, self.w, self.rest_edges,
-                                       x, self.c, self._covariance, self.rotations, self.rhs, self._eigenvectors,
+        energy = float(_arap_iteration(self.owners, self.per_group, self.tail, self.head, self.w,
+                                       self._weighted_edges, self._rest_squares, x, self.c, self._covariance, self.rotations, self.rhs, self._eigenvectors,
                                        self._warm))
         self._warm = True
         return energy
@@ -132,10 +134,13 @@ def _half_cotangents(rest: NDArray[np.float64], triangles: NDArray[np.int32]) ->
 
 @kernel
 def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.int32], head: NDArray[np.int32],
-                    w: NDArray[np.float64], rest_edges: NDArray[np.float64], x: NDArray[np.float64], c: float,
+                    w: NDArray[np.float64], weighted_edges: NDArray[np.float64], rest_squares: float,
+                    x: NDArray[np.float64], c: float,
                     covariance: NDArray[np.float64], rotations: NDArray[np.float64],
                     rhs: NDArray[np.float64], eigenvectors: NDArray[np.float64], warm: bool) -> float:
     """One local step and the next global step's right-hand side, in one pass, into preallocated arrays.
+
+    ``weighted_edges`` (T, 3): w e for each rest edge e; ``rest_squares``: Σ w ‖e‖².
 
     ``covariance`` (V, 3, 3) ← S_i = Σ w e e'ᵀ; ``rotations`` (V, 3, 3) ← R_i = V Uᵀ of S_i = U Σ Vᵀ
     (det R = +1), the Jacobi iterations started from ``eigenvectors`` (V, 3, 3: the previous call's V
@@ -154,9 +159,8 @@ def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.
             d0 = x[tail[t], 0] - x[head[t], 0]
             d1 = x[tail[t], 1] - x[head[t], 1]
             d2 = x[tail[t], 2] - x[head[t], 2]
-            e0, e1, e2 = rest_edges[t, 0], rest_edges[t, 1], rest_edges[t, 2]
-            squares += n_owners * w[t] * (d0 * d0 + d1 * d1 + d2 * d2 + e0 * e0 + e1 * e1 + e2 * e2)
-            e0, e1, e2 = w[t] * e0, w[t] * e1, w[t] * e2
+            squares += w[t] * (d0 * d0 + d1 * d1 + d2 * d2)
+            e0, e1, e2 = weighted_edges[t, 0], weighted_edges[t, 1], weighted_edges[t, 2]
             group[0, 0] += e0 * d0
             group[0, 1] += e0 * d1
             group[0, 2] += e0 * d2
@@ -187,13 +191,12 @@ def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.
                 for q in range(3):
                     total[r, q] += rotations[i, r, q]
         for t in range(g * per_group, (g + 1) * per_group):
-            cw = c * w[t]
-            e0, e1, e2 = rest_edges[t, 0], rest_edges[t, 1], rest_edges[t, 2]
+            e0, e1, e2 = c * weighted_edges[t, 0], c * weighted_edges[t, 1], c * weighted_edges[t, 2]
             for r in range(3):
-                value = cw * (total[r, 0] * e0 + total[r, 1] * e1 + total[r, 2] * e2)
+                value = total[r, 0] * e0 + total[r, 1] * e1 + total[r, 2] * e2
                 rhs[tail[t], r] += value
                 rhs[head[t], r] -= value
-    return c * (squares - 2.0 * trace)
+    return c * (n_owners * (squares + rest_squares) - 2.0 * trace)
 
 
 @kernel(inner=True)
@@ -204,7 +207,9 @@ def _fit_rotations(covariance: NDArray[np.float64], rotations: NDArray[np.float6
     eigenvectors V of sᵀ s and U by Gram–Schmidt of s V (McAdams et al. 2011's route, without its
     quaternion tricks).  With ``warm`` the Jacobi sweeps of vertex i start from ``eigenvectors[i]``
     (Jacobi on gᵀ sᵀs g, nearly diagonal when s changed little since g was found: one or two sweeps
-    instead of four to six, to the same threshold); ``eigenvectors[i]`` ← the V found.  One loop
+    instead of four to six); ``eigenvectors[i]`` ← the V found.  The sweeps stop when the
+    off-diagonal entries are below 1e-12 of the trace (the rotation to about 1e-12: its energy
+    error is second order, 1e-24; 1e-16 took one sweep more for nothing the iterations can see).  One loop
     over the vertices with the matrices indexed in place (no per-vertex call or array view: 1.4x
     faster than a per-vertex function)."""
     a, v, vs, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
@@ -235,7 +240,7 @@ def _fit_rotations(covariance: NDArray[np.float64], rotations: NDArray[np.float6
             continue
         for sweep in range(12):
             off = a[0, 1] * a[0, 1] + a[0, 2] * a[0, 2] + a[1, 2] * a[1, 2]
-            if off <= 1e-32 * scale * scale:
+            if off <= 1e-24 * scale * scale:
                 break
             for pair in range(3):
                 p = 0 if pair < 2 else 1
