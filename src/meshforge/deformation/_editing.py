@@ -228,26 +228,28 @@ class Deformer:
         anderson.new_map()
         window = self.anderson + 1     # accelerated energies fall unevenly: test their mean fall over a window
         steps = 0
+        residual = image - accepted
         for steps in range(1, iterations + 1):
-            residual = (image - accepted).ravel()
-            candidate = anderson.extrapolate(image.ravel(), residual)
+            candidate = anderson.extrapolate(image.ravel(), residual.ravel())
             if candidate is not None:
-                x[unknown] = candidate.reshape(-1, 3)
+                candidate = candidate.reshape(-1, 3)
+                x[unknown] = candidate
                 value = energy()
                 if not value < energies[-1]:   # the extrapolation did not lower E: forget it, take the plain step
                     anderson.reset()
                     candidate = None
             if candidate is None:
-                x[unknown] = image
+                x[unknown] = candidate = image
                 value = energy()
             energies.append(value)
             if callback is not None:
                 callback(steps)
             if steps == iterations or _converged(energies, self.tolerance, window):
                 break
-            accepted = x[unknown].copy()
+            accepted = candidate          # x[unknown] (fresh arrays, never written to again)
             image = system.global_step(system.rhs, known_term, soft_term)
-            anderson.record(image.ravel(), (image - accepted).ravel())
+            residual = image - accepted
+            anderson.record(image.ravel(), residual.ravel())
         self._remember(positions)
         return x, energies, steps
 
