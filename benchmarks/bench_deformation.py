@@ -120,17 +120,19 @@ def converged(mesh, handles, anchors, targets):
     return result.vertices, report.energies[-1]
 
 
-def drag_table(name, mesh, *, step=0.002, frames=8, rounds=3, tolerance=1e-6):
+def drag_table(name, mesh, *, step=0.002, frames=8, rounds=3, tolerance=1e-6, check_every_frame=True):
     """A Deformer as an interactive tool uses it: the first solve places the handles 0.1 × diag away
     (set-up + a cold solve to ``tolerance``), then the handles are dragged on by ``step`` × diag per
-    frame along x (each frame warm-started).  CPU seconds (process time), medians over ``rounds``
-    drags; distances over the diagonal to converged answers (the first target, the last frame)."""
+    frame along x (each frame warm-started).  CPU seconds (process time); each round's ratio is its
+    first solve over its median frame, the table gives the median over ``rounds`` drags.
+    Distances over the diagonal to converged answers: the first target and every frame
+    (``check_every_frame``) or the last frame only (a fine mesh's converged solves take minutes)."""
     import time
 
     handles, anchors, targets = problem(mesh)
     diagonal = mesh.bbox_diagonal
     frame_targets = [targets + (k * step * diagonal, 0.0, 0.0) for k in range(1, frames + 1)]
-    setups, firsts, frame_times, iterations, first_iterations = [], [], [], [], []
+    setups, firsts, frame_times, iterations, first_iterations, ratios, mean_ratios = [], [], [], [], [], [], []
     for _ in range(rounds):
         started = time.process_time()
         deformer = Deformer(mesh, handles=handles, anchors=anchors, method="arap", iterations=3000,
@@ -142,30 +144,42 @@ def drag_table(name, mesh, *, step=0.002, frames=8, rounds=3, tolerance=1e-6):
         setups.append(built - started)
         firsts.append(done - started)
         first_iterations.append(report.iterations)
+        this_round, results, energies = [], [], []
         for target in frame_targets:
             started = time.process_time()
             last, report = deformer.deform(target, return_report=True)
-            frame_times.append(time.process_time() - started)
+            this_round.append(time.process_time() - started)
             iterations.append(report.iterations)
-            last_energy = report.energies[-1]
+            results.append(last.vertices)
+            energies.append(report.energies[-1])
+        frame_times += this_round
+        ratios.append(firsts[-1] / float(np.median(this_round)))
+        mean_ratios.append(firsts[-1] / float(np.mean(this_round)))
     reference, reference_energy = converged(mesh, handles, anchors, targets)
     first_error = np.linalg.norm(first.vertices - reference, axis=1).max()
     first_gap = first_energy / reference_energy - 1.0
-    reference, reference_energy = converged(mesh, handles, anchors, frame_targets[-1])
-    last_error = np.linalg.norm(last.vertices - reference, axis=1).max()
-    last_gap = last_energy / reference_energy - 1.0
+    checked = range(frames) if check_every_frame else [frames - 1]
+    frame_errors, frame_gaps = [], []
+    for k in checked:
+        reference, reference_energy = converged(mesh, handles, anchors, frame_targets[k])
+        frame_errors.append(np.linalg.norm(results[k] - reference, axis=1).max())
+        frame_gaps.append(energies[k] / reference_energy - 1.0)
+    which = "worst frame" if check_every_frame else "last frame"
     first_time, frame_time = float(np.median(firsts)), float(np.median(frame_times))
     print(f"\n**ARAP Deformer, first solve and a drag, {name} ({mesh.n_vertices:,} V): tolerance {tolerance:g}, "
-          f"{frames} frames of {step:g} × diag, CPU s, median of {rounds} drags**\n")
-    print("| solve | CPU | iterations (median) | max ‖x − converged‖ / diag | E / E_converged − 1 |")
+          f"{frames} frames of {step:g} × diag, CPU s, {rounds} drags**\n")
+    print("| solve | CPU (median) | iterations (median) | max ‖x − converged‖ / diag | E / E_converged − 1 |")
     print("|---|---|---|---|---|")
     print(f"| first: set-up (weights, factorisation) | {np.median(setups):.3f} s | | | |")
     print(f"| first: set-up + cold solve | {first_time:.3f} s | {int(np.median(first_iterations))} | "
           f"{first_error / diagonal:.1e} | {first_gap:.1e} |")
     print(f"| drag frame (warm, reused factorisation) | {frame_time:.4f} s | {int(np.median(iterations))} | "
-          f"{last_error / diagonal:.1e} (last frame) | {last_gap:.1e} (last frame) |")
-    print(f"\nsecond solve over first: **{first_time / frame_time:.1f}x faster**")
-    return first_time / frame_time
+          f"{max(frame_errors) / diagonal:.1e} ({which}), {np.median(frame_errors) / diagonal:.1e} (median) | "
+          f"{max(frame_gaps):.1e} ({which}) |")
+    print(f"\nfirst solve over a drag frame: **{np.median(ratios):.1f}x** (median frame; rounds: "
+          f"{', '.join(f'{r:.1f}' for r in ratios)}), {np.median(mean_ratios):.1f}x over the mean frame; "
+          f"frame iterations {iterations[:frames]}")
+    return float(np.median(ratios))
 
 
 def converged_agreement(name, mesh, iterations=500):
@@ -221,7 +235,7 @@ def main() -> None:
             continue
         mesh = referenced(mesh)
         big = mesh.n_vertices > 10_000
-        drag_table(name, mesh, rounds=1 if big else 3)
+        drag_table(name, mesh, rounds=1 if big else 5, check_every_frame=not big)
         arap_table(name, mesh, repeat=5)
         if not big:
             converged_agreement(name, mesh)

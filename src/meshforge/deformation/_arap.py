@@ -196,7 +196,8 @@ def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.
                 value = total[r, 0] * e0 + total[r, 1] * e1 + total[r, 2] * e2
                 rhs[tail[t], r] += value
                 rhs[head[t], r] -= value
-    return c * (n_owners * (squares + rest_squares) - 2.0 * trace)
+    energy: float = c * (n_owners * (squares + rest_squares) - 2.0 * trace)
+    return energy
 
 
 @kernel(inner=True)
