@@ -310,7 +310,7 @@ def laplacian_edit(mesh: Mesh, *, handles: dict[Any, Any], anchors: Any = None, 
     tolerance : float, default 1e-6
         ARAP only: stop when the energy falls by less than this fraction of it per iteration, on
         average over the last w = ``anderson`` + 1 iterations, (E_{k−w} − E_k) ≤ w · tolerance ·
-        E_{k−w}; 0 runs until it stops falling.
+        E_{k−w}, tested from the min(w, 3)-th iteration on; 0 runs until it stops falling.
     anderson : int, default 5
         ARAP only: Anderson acceleration of the local/global iterations over this many past
         iterates (Peng et al. 2018), kept only where it lowers the energy; 0 gives Sorkine &
