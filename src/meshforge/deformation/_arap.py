@@ -239,28 +239,23 @@ def _fit_rotations(covariance: NDArray[np.float64], rotations: NDArray[np.float6
                     rotations[i, r, q] = 1.0 if r == q else 0.0
                     eigenvectors[i, r, q] = rotations[i, r, q]
             continue
-        for sweep in range(12):
-            off = a[0, 1] * a[0, 1] + a[0, 2] * a[0, 2] + a[1, 2] * a[1, 2]
-            if off <= 1e-24 * scale * scale:
+        a00, a11, a22, a01, a02, a12 = a[0, 0], a[1, 1], a[2, 2], a[0, 1], a[0, 2], a[1, 2]
+        for sweep in range(12):     # cyclic Jacobi on the symmetric a, its six entries as scalars
+            if a01 * a01 + a02 * a02 + a12 * a12 <= 1e-24 * scale * scale:
                 break
-            for pair in range(3):
-                p = 0 if pair < 2 else 1
-                q = 1 if pair == 0 else 2
-                if a[p, q] == 0.0:
-                    continue
-                theta = (a[q, q] - a[p, p]) / (2.0 * a[p, q])
-                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + np.sqrt(theta * theta + 1.0))
-                cos = 1.0 / np.sqrt(t * t + 1.0)
-                sin = t * cos
-                for k in range(3):          # a ← Jᵀ a J, v ← v J
-                    akp, akq = a[k, p], a[k, q]
-                    a[k, p], a[k, q] = cos * akp - sin * akq, sin * akp + cos * akq
-                for k in range(3):
-                    apk, aqk = a[p, k], a[q, k]
-                    a[p, k], a[q, k] = cos * apk - sin * aqk, sin * apk + cos * aqk
-                for k in range(3):
-                    vkp, vkq = v[k, p], v[k, q]
-                    v[k, p], v[k, q] = cos * vkp - sin * vkq, sin * vkp + cos * vkq
+            if a01 != 0.0:          # pair (0, 1), third index 2
+                a00, a11, a02, a12, cos, sin = _jacobi_pair(a00, a11, a01, a02, a12)
+                a01 = 0.0
+                _rotate_columns(v, 0, 1, cos, sin)
+            if a02 != 0.0:          # pair (0, 2), third index 1
+                a00, a22, a01, a12, cos, sin = _jacobi_pair(a00, a22, a02, a01, a12)
+                a02 = 0.0
+                _rotate_columns(v, 0, 2, cos, sin)
+            if a12 != 0.0:          # pair (1, 2), third index 0
+                a11, a22, a01, a02, cos, sin = _jacobi_pair(a11, a22, a12, a01, a02)
+                a12 = 0.0
+                _rotate_columns(v, 1, 2, cos, sin)
+        a[0, 0], a[1, 1], a[2, 2] = a00, a11, a22
         # order the eigenvectors by decreasing eigenvalue (the smallest singular value last)
         first, second, third = 0, 1, 2
         if a[first, first] < a[second, second]:
@@ -302,3 +297,24 @@ def _fit_rotations(covariance: NDArray[np.float64], rotations: NDArray[np.float6
             for q in range(3):
                 rotations[i, r, q] = vs[r, 0] * u[q, 0] + vs[r, 1] * u[q, 1] + vs[r, 2] * u[q, 2]
                 eigenvectors[i, r, q] = vs[r, q]
+
+
+@kernel(inner=True)
+def _jacobi_pair(app: float, aqq: float, apq: float, arp: float,
+                 arq: float) -> tuple[float, float, float, float, float, float]:
+    """One Jacobi rotation J = [[c, s], [−s, c]] in the (p, q) plane of a symmetric 3×3 a, zeroing
+    a_pq (Golub & Van Loan's symmetric Schur step): the new a_pp, a_qq, a_rp, a_rq (r the third
+    index) and (c, s)."""
+    theta = (aqq - app) / (2.0 * apq)
+    t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + np.sqrt(theta * theta + 1.0))
+    cos = 1.0 / np.sqrt(t * t + 1.0)
+    sin = t * cos
+    return app - t * apq, aqq + t * apq, cos * arp - sin * arq, sin * arp + cos * arq, cos, sin
+
+
+@kernel(inner=True)
+def _rotate_columns(v: NDArray[np.float64], p: int, q: int, cos: float, sin: float) -> None:
+    """v ← v J for the Jacobi rotation J in the (p, q) plane."""
+    for k in range(3):
+        vkp, vkq = v[k, p], v[k, q]
+        v[k, p], v[k, q] = cos * vkp - sin * vkq, sin * vkp + cos * vkq
