@@ -133,6 +133,8 @@ def drag_table(name, mesh, *, step=0.002, frames=8, rounds=3, tolerance=1e-6, ch
     diagonal = mesh.bbox_diagonal
     frame_targets = [targets + (k * step * diagonal, 0.0, 0.0) for k in range(1, frames + 1)]
     setups, firsts, frame_times, iterations, first_iterations, ratios, mean_ratios = [], [], [], [], [], [], []
+    Deformer(mesh, handles=handles, anchors=anchors, method="arap", iterations=3000,
+             tolerance=tolerance).deform(targets)          # untimed: the kernels loaded (or compiled) once
     for _ in range(rounds):
         started = time.process_time()
         deformer = Deformer(mesh, handles=handles, anchors=anchors, method="arap", iterations=3000,
