@@ -158,26 +158,26 @@ def lu_solve(lower_indptr: NDArray[np.int64], lower_indices: NDArray[np.int32], 
         work[perm_r[i], 0], work[perm_r[i], 1], work[perm_r[i], 2] = b[i, 0], b[i, 1], b[i, 2]
     for i in range(n):                              # forward substitution, L y = P_r b
         end = lower_indptr[i + 1] - 1
-        s0, s1, s2 = work[i, 0], work[i, 1], work[i, 2]
-        for p in range(lower_indptr[i], end):
-            j, value = lower_indices[p], lower_data[p]
-            s0 -= value * work[j, 0]
-            s1 -= value * work[j, 1]
-            s2 -= value * work[j, 2]
-        diagonal = lower_data[end]
-        work[i, 0], work[i, 1], work[i, 2] = s0 / diagonal, s1 / diagonal, s2 / diagonal
+        _eliminate(lower_indices, lower_data, lower_indptr[i], end, work, i, lower_data[end])
     for i in range(n - 1, -1, -1):                  # back substitution, U z = y
         start = upper_indptr[i]
-        s0, s1, s2 = work[i, 0], work[i, 1], work[i, 2]
-        for p in range(start + 1, upper_indptr[i + 1]):
-            j, value = upper_indices[p], upper_data[p]
-            s0 -= value * work[j, 0]
-            s1 -= value * work[j, 1]
-            s2 -= value * work[j, 2]
-        diagonal = upper_data[start]
-        work[i, 0], work[i, 1], work[i, 2] = s0 / diagonal, s1 / diagonal, s2 / diagonal
+        _eliminate(upper_indices, upper_data, start + 1, upper_indptr[i + 1], work, i, upper_data[start])
     for i in range(n):
         out[i, 0], out[i, 1], out[i, 2] = work[perm_c[i], 0], work[perm_c[i], 1], work[perm_c[i], 2]
+
+
+@kernel(inner=True)
+def _eliminate(indices: NDArray[np.int32], data: NDArray[np.float64], start: int, end: int,
+               work: NDArray[np.float64], i: int, diagonal: float) -> None:
+    """Row i of a triangular solve: work[i] ← (work[i] − Σ_p data[p] work[indices[p]]) / diagonal over
+    the entries start ≤ p < end (the row's off-diagonal part), the three columns as scalars."""
+    s0, s1, s2 = work[i, 0], work[i, 1], work[i, 2]
+    for p in range(start, end):
+        j, value = indices[p], data[p]
+        s0 -= value * work[j, 0]
+        s1 -= value * work[j, 1]
+        s2 -= value * work[j, 2]
+    work[i, 0], work[i, 1], work[i, 2] = s0 / diagonal, s1 / diagonal, s2 / diagonal
 
 
 class SPDSolver:
