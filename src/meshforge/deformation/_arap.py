@@ -72,6 +72,8 @@ class ArapSystem:
         self.w = np.ascontiguousarray(item_w, dtype=np.float64)
         self.per_group = per_group
         self.rest_edges = np.ascontiguousarray(rest[self.tail] - rest[self.head])
+        self._weighted_edges = np.ascontiguousarray(self.w[:, None] * self.rest_edges)
+        self._rest_squares = float(np.sum(self.w * np.einsum("ij,ij->i", self.rest_edges, self.rest_edges)))
         op = EdgeOperator(mesh.n_vertices, mesh.edges)
         stiffness = sp.csc_array(op.matrix(-w, -w, op.row_sums(w, w)))     # K = D − W
         self.unknown, self.known, self.soft = unknown, known, soft
@@ -80,18 +82,24 @@ class ArapSystem:
         if len(soft):
             system = system + sp.csc_array((np.full(len(soft), self.omega2), (soft, soft)), shape=system.shape)
         self._coupling = sp.csr_array(stiffness[unknown][:, known])
-        self._solve = factorize(system, symmetric=True, what="ARAP global step")
+        # many three-column back-substitutions: the factors solved by one kernel, not SuperLU's solve
+        self._solve = factorize(system, symmetric=True, what="ARAP global step", triangular=True)
         # b for R_i = I: the harmonic (Poisson) edit's right-hand side
         self.rest_rhs: NDArray[np.float64] = np.asarray(stiffness @ rest)
         self.rotations = np.empty((self.n, 3, 3))
         self.rhs = np.zeros((self.n, 3))
         self._covariance = np.empty((self.n, 3, 3))
+        self._eigenvectors = np.empty((self.n, 3, 3))   # each vertex's last Jacobi eigenvectors: the next start
+        self._warm = False
 
     def local_step(self, x: NDArray[np.float64]) -> float:
         """Fit the rotations R_i to positions ``x`` (into :attr:`rotations`), form the next global step's
         right-hand side b(R) (into :attr:`rhs`) and return E(x, R), without the soft-constraint term."""
-        return float(_arap_iteration(self.owners, self.per_group, self.tail, self.head, self.w, self.rest_edges,
-                                     x, self.c, self._covariance, self.rotations, self.rhs))
+        energy = float(_arap_iteration(self.owners, self.per_group, self.tail, self.head, self.w,
+                                       self._weighted_edges, self._rest_squares, x, self.c, self._covariance, self.rotations, self.rhs, self._eigenvectors,
+                                       self._warm))
+        self._warm = True
+        return energy
 
     def global_step(self, rhs: NDArray[np.float64], known_term: NDArray[np.float64],
                     soft_term: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -99,7 +107,7 @@ class ArapSystem:
         b is ``rhs`` ((V, 3)): K_UU x_U = b_U − K_UK x_K (+ ω² u on soft vertices), one back-substitution
         of the reused factorisation for the three columns at once.  ``known_term`` = K_UK x_K and
         ``soft_term`` = ω² u come from :meth:`constant_terms`."""
-        b = rhs[self.unknown] - known_term
+        b = np.subtract(np.take(rhs, self.unknown, axis=0), known_term)    # take: 3x faster than rhs[unknown]
         if len(self.soft):
             b[self.soft] += soft_term
         solution: NDArray[np.float64] = self._solve(b)
@@ -126,13 +134,17 @@ def _half_cotangents(rest: NDArray[np.float64], triangles: NDArray[np.int32]) ->
 
 @kernel
 def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.int32], head: NDArray[np.int32],
-                    w: NDArray[np.float64], rest_edges: NDArray[np.float64], x: NDArray[np.float64], c: float,
+                    w: NDArray[np.float64], weighted_edges: NDArray[np.float64], rest_squares: float,
+                    x: NDArray[np.float64], c: float,
                     covariance: NDArray[np.float64], rotations: NDArray[np.float64],
-                    rhs: NDArray[np.float64]) -> float:
+                    rhs: NDArray[np.float64], eigenvectors: NDArray[np.float64], warm: bool) -> float:
     """One local step and the next global step's right-hand side, in one pass, into preallocated arrays.
 
+    ``weighted_edges`` (T, 3): w e for each rest edge e; ``rest_squares``: Σ w ‖e‖².
+
     ``covariance`` (V, 3, 3) ← S_i = Σ w e e'ᵀ; ``rotations`` (V, 3, 3) ← R_i = V Uᵀ of S_i = U Σ Vᵀ
-    (det R = +1); ``rhs`` (V, 3) ← b_j = c Σ ±w (Σ_owners R) e (+ at an edge's tail, − at its head).
+    (det R = +1), the Jacobi iterations started from ``eigenvectors`` (V, 3, 3: the previous call's V
+    of each vertex, where ``warm``) and leaving the new V there; ``rhs`` (V, 3) ← b_j = c Σ ±w (Σ_owners R) e (+ at an edge's tail, − at its head).
     Returns E(x, R) = c Σ w Σ_owners ‖e' − R e‖², from
     ‖e' − R e‖² = ‖e'‖² + ‖e‖² − 2 tr(R e e'ᵀ).
     """
@@ -147,9 +159,8 @@ def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.
             d0 = x[tail[t], 0] - x[head[t], 0]
             d1 = x[tail[t], 1] - x[head[t], 1]
             d2 = x[tail[t], 2] - x[head[t], 2]
-            e0, e1, e2 = rest_edges[t, 0], rest_edges[t, 1], rest_edges[t, 2]
-            squares += n_owners * w[t] * (d0 * d0 + d1 * d1 + d2 * d2 + e0 * e0 + e1 * e1 + e2 * e2)
-            e0, e1, e2 = w[t] * e0, w[t] * e1, w[t] * e2
+            squares += w[t] * (d0 * d0 + d1 * d1 + d2 * d2)
+            e0, e1, e2 = weighted_edges[t, 0], weighted_edges[t, 1], weighted_edges[t, 2]
             group[0, 0] += e0 * d0
             group[0, 1] += e0 * d1
             group[0, 2] += e0 * d2
@@ -164,10 +175,9 @@ def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.
             for row in range(3):
                 for col in range(3):
                     covariance[i, row, col] += group[row, col]
-    a, v, vs, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    _fit_rotations(covariance, rotations, eigenvectors, warm)
     trace = 0.0
     for i in range(n):
-        _rotation_of(covariance[i], rotations[i], a, v, vs, u)
         for r in range(3):
             for q in range(3):
                 trace += rotations[i, r, q] * covariance[i, q, r]
@@ -181,93 +191,130 @@ def _arap_iteration(owners: NDArray[np.int32], per_group: int, tail: NDArray[np.
                 for q in range(3):
                     total[r, q] += rotations[i, r, q]
         for t in range(g * per_group, (g + 1) * per_group):
-            cw = c * w[t]
-            e0, e1, e2 = rest_edges[t, 0], rest_edges[t, 1], rest_edges[t, 2]
+            e0, e1, e2 = c * weighted_edges[t, 0], c * weighted_edges[t, 1], c * weighted_edges[t, 2]
             for r in range(3):
-                value = cw * (total[r, 0] * e0 + total[r, 1] * e1 + total[r, 2] * e2)
+                value = total[r, 0] * e0 + total[r, 1] * e1 + total[r, 2] * e2
                 rhs[tail[t], r] += value
                 rhs[head[t], r] -= value
-    return c * (squares - 2.0 * trace)
+    energy: float = c * (n_owners * (squares + rest_squares) - 2.0 * trace)
+    return energy
 
 
 @kernel(inner=True)
-def _rotation_of(s: NDArray[np.float64], out: NDArray[np.float64], a: NDArray[np.float64], v: NDArray[np.float64],
-                vs: NDArray[np.float64], u: NDArray[np.float64]) -> None:
-    """The rotation V Uᵀ nearest the 3×3 ``s`` = U Σ Vᵀ (signed SVD: det U = det V = +1, the sign on
-    the smallest singular value), from the cyclic Jacobi eigenvectors V of sᵀ s and U by
-    Gram–Schmidt of s V (McAdams et al. 2011's route, without its quaternion tricks).  ``a``, ``v``,
-    ``vs``, ``u``: 3×3 work buffers (no allocation per call)."""
-    for r in range(3):
-        for q in range(3):
-            a[r, q] = s[0, r] * s[0, q] + s[1, r] * s[1, q] + s[2, r] * s[2, q]
-    scale = a[0, 0] + a[1, 1] + a[2, 2]
-    if not scale > 0.0:
+def _fit_rotations(covariance: NDArray[np.float64], rotations: NDArray[np.float64],
+                   eigenvectors: NDArray[np.float64], warm: bool) -> None:
+    """``rotations[i]`` ← the rotation V Uᵀ nearest each 3×3 ``covariance[i]`` = U Σ Vᵀ (signed SVD:
+    det U = det V = +1, the sign on the smallest singular value), from the cyclic Jacobi
+    eigenvectors V of sᵀ s and U by Gram–Schmidt of s V (McAdams et al. 2011's route, without its
+    quaternion tricks).  With ``warm`` the Jacobi sweeps of vertex i start from ``eigenvectors[i]``
+    (Jacobi on gᵀ sᵀs g, nearly diagonal when s changed little since g was found: one or two sweeps
+    instead of four to six); ``eigenvectors[i]`` ← the V found.  The sweeps stop when the
+    off-diagonal entries are below 1e-12 of the trace (the rotation to about 1e-12: its energy
+    error is second order, 1e-24; 1e-16 took one sweep more for nothing the iterations can see).  One loop
+    over the vertices with the matrices indexed in place (no per-vertex call or array view: 1.4x
+    faster than a per-vertex function)."""
+    a, v, vs, u = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    for i in range(covariance.shape[0]):
+        if warm:                        # a ← (s g)ᵀ (s g) = gᵀ sᵀs g for the guess g
+            for r in range(3):
+                for q in range(3):
+                    v[r, q] = eigenvectors[i, r, q]
+            for r in range(3):
+                for q in range(3):
+                    vs[r, q] = covariance[i, r, 0] * v[0, q] + covariance[i, r, 1] * v[1, q] + covariance[i, r, 2] * v[2, q]
+            for r in range(3):
+                for q in range(r, 3):
+                    a[r, q] = vs[0, r] * vs[0, q] + vs[1, r] * vs[1, q] + vs[2, r] * vs[2, q]
+                    a[q, r] = a[r, q]
+        else:
+            for r in range(3):
+                for q in range(r, 3):
+                    a[r, q] = covariance[i, 0, r] * covariance[i, 0, q] + covariance[i, 1, r] * covariance[i, 1, q] + covariance[i, 2, r] * covariance[i, 2, q]
+                    a[q, r] = a[r, q]
+                    v[r, q] = v[q, r] = 1.0 if r == q else 0.0
+        scale = a[0, 0] + a[1, 1] + a[2, 2]
+        if not scale > 0.0:
+            for r in range(3):
+                for q in range(3):
+                    rotations[i, r, q] = 1.0 if r == q else 0.0
+                    eigenvectors[i, r, q] = rotations[i, r, q]
+            continue
+        a00, a11, a22, a01, a02, a12 = a[0, 0], a[1, 1], a[2, 2], a[0, 1], a[0, 2], a[1, 2]
+        for sweep in range(12):     # cyclic Jacobi on the symmetric a, its six entries as scalars
+            if a01 * a01 + a02 * a02 + a12 * a12 <= 1e-24 * scale * scale:
+                break
+            if a01 != 0.0:          # pair (0, 1), third index 2
+                a00, a11, a02, a12, cos, sin = _jacobi_pair(a00, a11, a01, a02, a12)
+                a01 = 0.0
+                _rotate_columns(v, 0, 1, cos, sin)
+            if a02 != 0.0:          # pair (0, 2), third index 1
+                a00, a22, a01, a12, cos, sin = _jacobi_pair(a00, a22, a02, a01, a12)
+                a02 = 0.0
+                _rotate_columns(v, 0, 2, cos, sin)
+            if a12 != 0.0:          # pair (1, 2), third index 0
+                a11, a22, a01, a02, cos, sin = _jacobi_pair(a11, a22, a12, a01, a02)
+                a12 = 0.0
+                _rotate_columns(v, 1, 2, cos, sin)
+        a[0, 0], a[1, 1], a[2, 2] = a00, a11, a22
+        # order the eigenvectors by decreasing eigenvalue (the smallest singular value last)
+        first, second, third = 0, 1, 2
+        if a[first, first] < a[second, second]:
+            first, second = second, first
+        if a[second, second] < a[third, third]:
+            second, third = third, second
+        if a[first, first] < a[second, second]:
+            first, second = second, first
+        for r in range(3):
+            vs[r, 0], vs[r, 1], vs[r, 2] = v[r, first], v[r, second], v[r, third]
+        # det V = +1
+        det = (vs[0, 0] * (vs[1, 1] * vs[2, 2] - vs[1, 2] * vs[2, 1]) - vs[0, 1] * (vs[1, 0] * vs[2, 2] - vs[1, 2] * vs[2, 0])
+               + vs[0, 2] * (vs[1, 0] * vs[2, 1] - vs[1, 1] * vs[2, 0]))
+        if det < 0.0:
+            for r in range(3):
+                vs[r, 2] = -vs[r, 2]
+        for r in range(3):     # columns s v_1, s v_2
+            u[r, 0] = covariance[i, r, 0] * vs[0, 0] + covariance[i, r, 1] * vs[1, 0] + covariance[i, r, 2] * vs[2, 0]
+            u[r, 1] = covariance[i, r, 0] * vs[0, 1] + covariance[i, r, 1] * vs[1, 1] + covariance[i, r, 2] * vs[2, 1]
+        norm = np.sqrt(u[0, 0] ** 2 + u[1, 0] ** 2 + u[2, 0] ** 2)
+        for r in range(3):
+            u[r, 0] /= norm
+        dot = u[0, 0] * u[0, 1] + u[1, 0] * u[1, 1] + u[2, 0] * u[2, 1]
+        for r in range(3):
+            u[r, 1] -= dot * u[r, 0]
+        norm = np.sqrt(u[0, 1] ** 2 + u[1, 1] ** 2 + u[2, 1] ** 2)
+        if norm <= 1e-12 * np.sqrt(scale):        # rank one: any unit vector perpendicular to u_1
+            k = 0 if abs(u[0, 0]) < 0.6 else 1
+            dot = u[k, 0]
+            for r in range(3):
+                u[r, 1] = (1.0 if r == k else 0.0) - dot * u[r, 0]
+            norm = np.sqrt(u[0, 1] ** 2 + u[1, 1] ** 2 + u[2, 1] ** 2)
+        for r in range(3):
+            u[r, 1] /= norm
+        u[0, 2] = u[1, 0] * u[2, 1] - u[2, 0] * u[1, 1]
+        u[1, 2] = u[2, 0] * u[0, 1] - u[0, 0] * u[2, 1]
+        u[2, 2] = u[0, 0] * u[1, 1] - u[1, 0] * u[0, 1]
         for r in range(3):
             for q in range(3):
-                out[r, q] = 1.0 if r == q else 0.0
-        return
-    for r in range(3):
-        for q in range(3):
-            v[r, q] = 1.0 if r == q else 0.0
-    for sweep in range(12):
-        off = a[0, 1] * a[0, 1] + a[0, 2] * a[0, 2] + a[1, 2] * a[1, 2]
-        if off <= 1e-32 * scale * scale:
-            break
-        for pair in range(3):
-            p = 0 if pair < 2 else 1
-            q = 1 if pair == 0 else 2
-            if a[p, q] == 0.0:
-                continue
-            theta = (a[q, q] - a[p, p]) / (2.0 * a[p, q])
-            t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + np.sqrt(theta * theta + 1.0))
-            cos = 1.0 / np.sqrt(t * t + 1.0)
-            sin = t * cos
-            for k in range(3):          # a ← Jᵀ a J, v ← v J
-                akp, akq = a[k, p], a[k, q]
-                a[k, p], a[k, q] = cos * akp - sin * akq, sin * akp + cos * akq
-            for k in range(3):
-                apk, aqk = a[p, k], a[q, k]
-                a[p, k], a[q, k] = cos * apk - sin * aqk, sin * apk + cos * aqk
-            for k in range(3):
-                vkp, vkq = v[k, p], v[k, q]
-                v[k, p], v[k, q] = cos * vkp - sin * vkq, sin * vkp + cos * vkq
-    # order the eigenvectors by decreasing eigenvalue (the smallest singular value last)
-    first, second, third = 0, 1, 2
-    if a[first, first] < a[second, second]:
-        first, second = second, first
-    if a[second, second] < a[third, third]:
-        second, third = third, second
-    if a[first, first] < a[second, second]:
-        first, second = second, first
-    for r in range(3):
-        vs[r, 0], vs[r, 1], vs[r, 2] = v[r, first], v[r, second], v[r, third]
-    # det V = +1
-    det = (vs[0, 0] * (vs[1, 1] * vs[2, 2] - vs[1, 2] * vs[2, 1]) - vs[0, 1] * (vs[1, 0] * vs[2, 2] - vs[1, 2] * vs[2, 0])
-           + vs[0, 2] * (vs[1, 0] * vs[2, 1] - vs[1, 1] * vs[2, 0]))
-    if det < 0.0:
-        for r in range(3):
-            vs[r, 2] = -vs[r, 2]
-    for r in range(3):     # columns s v_1, s v_2
-        u[r, 0] = s[r, 0] * vs[0, 0] + s[r, 1] * vs[1, 0] + s[r, 2] * vs[2, 0]
-        u[r, 1] = s[r, 0] * vs[0, 1] + s[r, 1] * vs[1, 1] + s[r, 2] * vs[2, 1]
-    norm = np.sqrt(u[0, 0] ** 2 + u[1, 0] ** 2 + u[2, 0] ** 2)
-    for r in range(3):
-        u[r, 0] /= norm
-    dot = u[0, 0] * u[0, 1] + u[1, 0] * u[1, 1] + u[2, 0] * u[2, 1]
-    for r in range(3):
-        u[r, 1] -= dot * u[r, 0]
-    norm = np.sqrt(u[0, 1] ** 2 + u[1, 1] ** 2 + u[2, 1] ** 2)
-    if norm <= 1e-12 * np.sqrt(scale):        # rank one: any unit vector perpendicular to u_1
-        k = 0 if abs(u[0, 0]) < 0.6 else 1
-        dot = u[k, 0]
-        for r in range(3):
-            u[r, 1] = (1.0 if r == k else 0.0) - dot * u[r, 0]
-        norm = np.sqrt(u[0, 1] ** 2 + u[1, 1] ** 2 + u[2, 1] ** 2)
-    for r in range(3):
-        u[r, 1] /= norm
-    u[0, 2] = u[1, 0] * u[2, 1] - u[2, 0] * u[1, 1]
-    u[1, 2] = u[2, 0] * u[0, 1] - u[0, 0] * u[2, 1]
-    u[2, 2] = u[0, 0] * u[1, 1] - u[1, 0] * u[0, 1]
-    for r in range(3):
-        for q in range(3):
-            out[r, q] = vs[r, 0] * u[q, 0] + vs[r, 1] * u[q, 1] + vs[r, 2] * u[q, 2]
+                rotations[i, r, q] = vs[r, 0] * u[q, 0] + vs[r, 1] * u[q, 1] + vs[r, 2] * u[q, 2]
+                eigenvectors[i, r, q] = vs[r, q]
+
+
+@kernel(inner=True)
+def _jacobi_pair(app: float, aqq: float, apq: float, arp: float,
+                 arq: float) -> tuple[float, float, float, float, float, float]:
+    """One Jacobi rotation J = [[c, s], [−s, c]] in the (p, q) plane of a symmetric 3×3 a, zeroing
+    a_pq (Golub & Van Loan's symmetric Schur step): the new a_pp, a_qq, a_rp, a_rq (r the third
+    index) and (c, s)."""
+    theta = (aqq - app) / (2.0 * apq)
+    t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + np.sqrt(theta * theta + 1.0))
+    cos = 1.0 / np.sqrt(t * t + 1.0)
+    sin = t * cos
+    return app - t * apq, aqq + t * apq, cos * arp - sin * arq, sin * arp + cos * arq, cos, sin
+
+
+@kernel(inner=True)
+def _rotate_columns(v: NDArray[np.float64], p: int, q: int, cos: float, sin: float) -> None:
+    """v ← v J for the Jacobi rotation J in the (p, q) plane."""
+    for k in range(3):
+        vkp, vkq = v[k, p], v[k, q]
+        v[k, p], v[k, q] = cos * vkp - sin * vkq, sin * vkp + cos * vkq

@@ -110,6 +110,7 @@ class Deformer:
         self._previous_rhs: NDArray[np.float64] | None = None       # ARAP: b(R) of the last two solves …
         self._before_rhs: NDArray[np.float64] | None = None
         self._previous_positions = self._before_positions = np.zeros((len(self.handles), 3))  # … and their handles
+        self._anderson: _Anderson | None = None
         if not len(c.unknown):
             return
         rest = np.asarray(mesh.vertices, dtype=np.float64)
@@ -221,29 +222,34 @@ class Deformer:
             return x, energies, 0
         accepted = x[unknown].copy()
         image = system.global_step(system.rhs, known_term, soft_term)     # G(accepted): one plain iteration
-        anderson = _Anderson(self.anderson, accepted.size)
+        if self._anderson is None:
+            self._anderson = _Anderson(self.anderson, accepted.size)
+        anderson = self._anderson
+        anderson.new_map()
         window = self.anderson + 1     # accelerated energies fall unevenly: test their mean fall over a window
         steps = 0
+        residual = image - accepted
         for steps in range(1, iterations + 1):
-            residual = (image - accepted).ravel()
-            candidate = anderson.extrapolate(image.ravel(), residual)
+            candidate = anderson.extrapolate(image.ravel(), residual.ravel())
             if candidate is not None:
-                x[unknown] = candidate.reshape(-1, 3)
+                candidate = candidate.reshape(-1, 3)
+                x[unknown] = candidate
                 value = energy()
                 if not value < energies[-1]:   # the extrapolation did not lower E: forget it, take the plain step
                     anderson.reset()
                     candidate = None
             if candidate is None:
-                x[unknown] = image
+                x[unknown] = candidate = image
                 value = energy()
             energies.append(value)
             if callback is not None:
                 callback(steps)
             if steps == iterations or _converged(energies, self.tolerance, window):
                 break
-            accepted = x[unknown].copy()
+            accepted = candidate          # x[unknown] (fresh arrays, never written to again)
             image = system.global_step(system.rhs, known_term, soft_term)
-            anderson.record(image.ravel(), (image - accepted).ravel())
+            residual = image - accepted
+            anderson.record(image.ravel(), residual.ravel())
         self._remember(positions)
         return x, energies, steps
 
@@ -304,7 +310,7 @@ def laplacian_edit(mesh: Mesh, *, handles: dict[Any, Any], anchors: Any = None, 
     tolerance : float, default 1e-6
         ARAP only: stop when the energy falls by less than this fraction of it per iteration, on
         average over the last w = ``anderson`` + 1 iterations, (E_{k−w} − E_k) ≤ w · tolerance ·
-        E_{k−w}; 0 runs until it stops falling.
+        E_{k−w}, tested from the min(w, 3)-th iteration on; 0 runs until it stops falling.
     anderson : int, default 5
         ARAP only: Anderson acceleration of the local/global iterations over this many past
         iterates (Peng et al. 2018), kept only where it lowers the energy; 0 gives Sorkine &
@@ -340,11 +346,21 @@ def _no_mapping(handles: object) -> NoReturn:
     raise ParameterError(f"handles must be a mapping {{vertex: (x, y, z)}}, got {type(handles).__name__}")
 
 
+_MINIMUM_FALLS = 3
+"""The relative energy test waits for this many falls (or the whole window, if shorter)."""
+
+
 def _converged(energies: list[float], tolerance: float, window: int) -> bool:
     """The relative energy test: E fell by at most ``tolerance`` × E per iteration, on average over the
     last ``window`` iterations (all of them while there are fewer), (E_{k−w} − E_k) ≤ w · tolerance ·
-    E_{k−w}; with ``window`` 1 the plain test (E_{k−1} − E_k) ≤ tolerance · E_{k−1}."""
-    w = min(window, len(energies) - 1)
+    E_{k−w}; with ``window`` 1 the plain test (E_{k−1} − E_k) ≤ tolerance · E_{k−1}.  Not before
+    min(``window``, 3) falls: a warm start (a Deformer dragged) begins near the answer, where a first
+    small fall says little about the slow modes left (one fall stopped drag frames 1e-4 to 4e-4 of
+    the diagonal from the answer on bunny.obj, 3–10x farther than the cold solve that preceded them)."""
+    falls = len(energies) - 1
+    if falls < min(window, _MINIMUM_FALLS):
+        return False
+    w = min(window, falls)
     return energies[-1 - w] - energies[-1] <= w * tolerance * energies[-1 - w]
 
 
@@ -376,11 +392,16 @@ class _Anderson:
         self.window = window
         self._df = np.empty((window, size)) if window else np.empty((0, size))
         self._dg = np.empty_like(self._df)
+        self._gram = np.zeros((window, window))      # ⟨Δf_a, Δf_b⟩, updated one row per record
         self._count = 0
         self._last: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     def reset(self) -> None:
         self._count = 0
+        self._last = None
+
+    def new_map(self) -> None:
+        """Keep the stored differences but not the last pair: the map changed by a constant only."""
         self._last = None
 
     def record(self, image: NDArray[np.float64], residual: NDArray[np.float64]) -> None:
@@ -389,9 +410,13 @@ class _Anderson:
             return
         if self._last is not None:
             slot = self._count % self.window
-            self._dg[slot] = image - self._last[0]
-            self._df[slot] = residual - self._last[1]
+            np.subtract(image, self._last[0], out=self._dg[slot])
+            np.subtract(residual, self._last[1], out=self._df[slot])
             self._count += 1
+            m = min(self._count, self.window)
+            row = self._df[:m] @ self._df[slot]
+            self._gram[slot, :m] = row
+            self._gram[:m, slot] = row
         self._last = (image.copy(), residual.copy())
 
     def extrapolate(self, image: NDArray[np.float64], residual: NDArray[np.float64]) -> NDArray[np.float64] | None:
@@ -400,18 +425,16 @@ class _Anderson:
             return None
         if self._last is None:          # the first pair after a reset: start the history
             self._last = (image.copy(), residual.copy())
-            return None
         m = min(self._count, self.window)
         if m == 0:
             return None
-        df, dg = self._df[:m], self._dg[:m]
-        gram = df @ df.T
+        gram = self._gram[:m, :m].copy()
         scale = float(np.trace(gram)) / m
         if not scale > 0.0:
             return None
         gram[np.diag_indices(m)] += 1e-10 * scale
         try:
-            theta = np.linalg.solve(gram, df @ residual)
+            theta = np.linalg.solve(gram, self._df[:m] @ residual)
         except np.linalg.LinAlgError:
             return None
-        return image - theta @ dg
+        return image - theta @ self._dg[:m]
