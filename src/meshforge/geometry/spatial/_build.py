@@ -2,7 +2,7 @@
 
 The triangles are split top-down with the binned surface-area heuristic (16 bins of the
 triangles' box centres per axis, Wald 2007) into leaves of at most ``leaf_size`` triangles,
-partitioning one index array in place, and the node boxes are fitted bottom-up: O(F log F).
+partitioning the triangle rows in place; each node's box is the union of its bins: O(F log F).
 Every node covers a contiguous range of the reordered triangles.  Queries walk the tree with an
 explicit stack of ``STACK`` entries (``PAIR_STACK`` for pairs of nodes) and report
 ``STACK_OVERFLOW`` instead of overrunning it.
@@ -26,7 +26,8 @@ BINS = 16  # SAH bins per axis
 
 @kernel
 def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: NDArray[np.int32], left: NDArray[np.int32], right: NDArray[np.int32],
-                start: NDArray[np.int32], count: NDArray[np.int32], root: int, first_free: int, max_splits: int) -> int:
+                start: NDArray[np.int32], count: NDArray[np.int32], box: NDArray[np.float64], root: int, first_free: int,
+                max_splits: int) -> int:
     """Top-down binned-SAH build of the subtree at ``root`` over ``prims`` (F, 9) rows [box min,
     box max, box centre], its range ``start[root]``, ``count[root]`` set by the caller.
 
@@ -38,6 +39,12 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
     split (−1: no limit).  A subtree over c triangles takes at most 2c − 2 new nodes and touches
     only its own rows, so two subtrees can be built at once.  Returns the next free node
     number, −1 on overflow.
+
+    ``box[node]`` (min xyz, max xyz) of every new node is the union of its triangles' boxes,
+    taken from the bins of the split that made it (the caller sets the root's): the same
+    float64 values a fit over the corners gives.  Binning reads the triangles in runs: while
+    consecutive rows fall into the same three bins (the usual case in Morton order) their box is
+    gathered in registers and merged into the bins once per run, not once per triangle.
     """
     stack = np.empty(STACK, np.int32)
     bin_count = np.zeros((3, n_bins), np.int64)
@@ -46,6 +53,7 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
     low = np.empty(3)
     high = np.empty(3)
     scale = np.empty(3)
+    child_box = np.empty((2, 6))
     stack[0] = root
     top = 1
     n_nodes = first_free
@@ -73,13 +81,36 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
                 for j in range(3):
                     bin_box[k, b, j] = np.inf
                     bin_box[k, b, 3 + j] = -np.inf
-        for i in range(s, s + c):  # one pass bins all three axes
-            for k in range(3):
-                b = min(int((prims[i, 6 + k] - low[k]) * scale[k]), nb - 1)
-                bin_count[k, b] += 1
-                for j in range(3):
-                    bin_box[k, b, j] = min(bin_box[k, b, j], prims[i, j])
-                    bin_box[k, b, 3 + j] = max(bin_box[k, b, 3 + j], prims[i, 3 + j])
+        l0, l1, l2, s0, s1, s2 = low[0], low[1], low[2], scale[0], scale[1], scale[2]
+        c0 = c1 = c2 = -1
+        run = 0
+        rx = ry = rz = np.inf
+        hx = hy = hz = -np.inf
+        for i in range(s, s + c + 1):  # one pass bins all three axes, a run of rows at a time
+            if i < s + c:
+                b0 = min(int((prims[i, 6] - l0) * s0), nb - 1)
+                b1 = min(int((prims[i, 7] - l1) * s1), nb - 1)
+                b2 = min(int((prims[i, 8] - l2) * s2), nb - 1)
+                if b0 == c0 and b1 == c1 and b2 == c2:
+                    run += 1
+                    rx, ry, rz = min(rx, prims[i, 0]), min(ry, prims[i, 1]), min(rz, prims[i, 2])
+                    hx, hy, hz = max(hx, prims[i, 3]), max(hy, prims[i, 4]), max(hz, prims[i, 5])
+                    continue
+            if run:
+                for k in range(3):
+                    b = c0 if k == 0 else (c1 if k == 1 else c2)
+                    bin_count[k, b] += run
+                    bin_box[k, b, 0] = min(bin_box[k, b, 0], rx)
+                    bin_box[k, b, 1] = min(bin_box[k, b, 1], ry)
+                    bin_box[k, b, 2] = min(bin_box[k, b, 2], rz)
+                    bin_box[k, b, 3] = max(bin_box[k, b, 3], hx)
+                    bin_box[k, b, 4] = max(bin_box[k, b, 4], hy)
+                    bin_box[k, b, 5] = max(bin_box[k, b, 5], hz)
+            if i < s + c:
+                c0, c1, c2 = b0, b1, b2
+                run = 1
+                rx, ry, rz = prims[i, 0], prims[i, 1], prims[i, 2]
+                hx, hy, hz = prims[i, 3], prims[i, 4], prims[i, 5]
         best_cost = np.inf
         best_axis = -1
         best_bin = -1
@@ -105,7 +136,11 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
                     best_bin = b
         if best_axis < 0:
             split = s + c // 2
+            _range_box(prims, s, split, child_box, 0)
+            _range_box(prims, split, s + c, child_box, 1)
         else:
+            _bins_box(bin_count[best_axis], bin_box[best_axis], 0, best_bin + 1, child_box, 0)
+            _bins_box(bin_count[best_axis], bin_box[best_axis], best_bin + 1, nb, child_box, 1)
             k = best_axis
             i = s
             j = s + c - 1
@@ -129,14 +164,43 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
         n_nodes += 2
         left[node] = a
         right[node] = b
+        left[a] = right[a] = left[b] = right[b] = -1
         start[a] = s
         count[a] = split - s
         start[b] = split
         count[b] = s + c - split
+        for m in range(6):
+            box[a, m] = child_box[0, m]
+            box[b, m] = child_box[1, m]
         stack[top] = b
         stack[top + 1] = a
         top += 2
     return n_nodes
+
+
+@kernel(inner=True)
+def _bins_box(bin_count: NDArray[np.int64], bin_box: NDArray[np.float64], first: int, end: int, out: NDArray[np.float64], row: int) -> None:
+    """out[row] = the union of the boxes of the non-empty bins first, …, end − 1."""
+    for m in range(3):
+        out[row, m] = np.inf
+        out[row, 3 + m] = -np.inf
+    for b in range(first, end):
+        if bin_count[b]:
+            for m in range(3):
+                out[row, m] = min(out[row, m], bin_box[b, m])
+                out[row, 3 + m] = max(out[row, 3 + m], bin_box[b, 3 + m])
+
+
+@kernel(inner=True)
+def _range_box(prims: NDArray[np.float64], first: int, end: int, out: NDArray[np.float64], row: int) -> None:
+    """out[row] = the union of the boxes of prims rows first, …, end − 1."""
+    for m in range(3):
+        out[row, m] = np.inf
+        out[row, 3 + m] = -np.inf
+    for i in range(first, end):
+        for m in range(3):
+            out[row, m] = min(out[row, m], prims[i, m])
+            out[row, 3 + m] = max(out[row, 3 + m], prims[i, 3 + m])
 
 
 @kernel(inner=True)
@@ -149,30 +213,6 @@ def _suffix_areas(bin_count: NDArray[np.int64], bin_box: NDArray[np.float64], n_
             hx, hy, hz = max(hx, bin_box[b, 3]), max(hy, bin_box[b, 4]), max(hz, bin_box[b, 5])
         dx, dy, dz = hx - lx, hy - ly, hz - lz
         area[b] = dx * dy + dy * dz + dz * dx if dx >= 0.0 else 0.0
-
-
-@kernel
-def _fit_boxes(corners: NDArray[np.float64], left: NDArray[np.int32], right: NDArray[np.int32], start: NDArray[np.int32], count: NDArray[np.int32],
-               box: NDArray[np.float64]) -> None:
-    for node in range(left.shape[0] - 1, -1, -1):
-        if left[node] < 0:
-            for k in range(3):
-                box[node, k] = np.inf
-                box[node, 3 + k] = -np.inf
-            for slot in range(start[node], start[node] + count[node]):
-                for corner in range(3):
-                    for k in range(3):
-                        x = corners[slot, 3 * corner + k]
-                        if x < box[node, k]:
-                            box[node, k] = x
-                        if x > box[node, 3 + k]:
-                            box[node, 3 + k] = x
-        else:
-            a = left[node]
-            b = right[node]
-            for k in range(3):
-                box[node, k] = min(box[a, k], box[b, k])
-                box[node, 3 + k] = max(box[a, 3 + k], box[b, 3 + k])
 
 
 @kernel(inner=True)
@@ -261,16 +301,6 @@ def _outward(x: float, pad: float, lower: bool) -> np.float32:
     x += pad
     y = np.float32(x)
     return np.nextafter(y, np.float32(np.inf)) if y < x else y
-
-
-@kernel
-def _box_centres(vertices: NDArray[np.float64], triangles: NDArray[np.int32], centre: NDArray[np.float64]) -> None:
-    """centre[f] = the centre of triangle f's bounding box (one pass, no (F, 3, 3) temporary)."""
-    for f in range(triangles.shape[0]):
-        a, b, c = triangles[f, 0], triangles[f, 1], triangles[f, 2]
-        for k in range(3):
-            x, y, z = vertices[a, k], vertices[b, k], vertices[c, k]
-            centre[f, k] = 0.5 * (min(x, y, z) + max(x, y, z))
 
 
 @kernel

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from typing import Any, TypeVar
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -12,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..._kernels import morton_codes
 from ...errors import MeshError, ParameterError
 from ...mesh import Mesh
-from ._build import BINS, OK, _box_centres, _build_tree, _fit_boxes, _gather_corners, _gather_prims, _pack_nodes
+from ._build import BINS, OK, _build_tree, _gather_corners, _gather_prims, _pack_nodes
 from ._closest import _closest_points
 from ._overlaps import _overlapping_pairs
 from ._rays import _axis_crossings, _crossings, _first_hits
@@ -33,6 +34,8 @@ RAY_PARALLEL_THRESHOLD = 10_000
 BOX_PAD = 1e-7
 """Ray-layout boxes are widened by this fraction of the mesh's bounding-box diagonal before they are
 rounded outwards to float32: the sheared ray frame moves vertices by rounding, never by that much."""
+
+_T = TypeVar("_T", bound=tuple[NDArray[Any], ...])
 
 _Moments = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 """The far-field data of every node (``_winding._fit_moments``): normal, center, radius, first, second."""
@@ -65,34 +68,53 @@ class BVH:
         self._bbox = (mesh.bounds if self.n_faces else np.zeros((2, 3))).copy()
         vertices = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
         triangles = np.ascontiguousarray(triangles, dtype=np.int32)
-        centre = np.empty((self.n_faces, 3))
-        _box_centres(vertices, triangles, centre)
-        # Starting from Morton order keeps the rows each node scans near each other in memory.
-        order = np.argsort(morton_codes(centre, self._bbox)).astype(np.int32)
+        # The build starts from the input order: a Morton pre-sort of the triangles (for locality
+        # of the rows each node scans) cost more than it saved, up to 1.3M triangles even shuffled.
+        order = np.arange(self.n_faces, dtype=np.int32)
         prims = np.empty((self.n_faces, 9))
         _gather_prims(vertices, triangles, order, prims)
-        left, right, start, count = _build(prims, order, leaf_size)
-        n_nodes = len(left)
+        self.node_left, self.node_right, self.node_start, self.node_count, self.node_box = _build(prims, order, leaf_size)
         self.triangle_order = order
         self._corners = np.empty((self.n_faces, 9))
         self._indices = np.empty((self.n_faces, 3), np.int32)
         _gather_corners(vertices, triangles, order, self._corners, self._indices)
-        self.node_left, self.node_right = left[:n_nodes], right[:n_nodes]
-        self.node_start, self.node_count = start[:n_nodes], count[:n_nodes]
-        self.node_box = np.zeros((n_nodes, 6))
-        if n_nodes:
-            _fit_boxes(self._corners, self.node_left, self.node_right, self.node_start, self.node_count,
-                       self.node_box)
-        self._child_ref, self._child_box = _packed_layout(self.node_left, self.node_right, self.node_start,
-                                                          self.node_count, self.node_box)
-        self._wide_rows, self._wide_refs = _wide_layout(self.node_left, self.node_right, self.node_start,
-                                                        self.node_count, self.node_box)
         self._moments: _Moments | None = None
         self._closed: bool | None = None
+        self._wide: tuple[NDArray[np.float32], NDArray[np.int32]] | None = None
+        self._packed: tuple[NDArray[np.int32], NDArray[np.float32]] | None = None
         for array in (self.triangle_order, self.node_left, self.node_right, self.node_start,
-                      self.node_count, self.node_box, self._corners, self._indices, self._child_ref,
-                      self._child_box, self._wide_rows, self._wide_refs):
+                      self.node_count, self.node_box, self._corners, self._indices):
             array.flags.writeable = False
+
+    # The ray layouts are made on the first query that reads them (closest points, winding
+    # numbers and triangle pairs read the binary node arrays only).
+    @property
+    def _wide_rows(self) -> NDArray[np.float32]:
+        return self._wide_layout()[0]
+
+    @property
+    def _wide_refs(self) -> NDArray[np.int32]:
+        return self._wide_layout()[1]
+
+    @property
+    def _child_ref(self) -> NDArray[np.int32]:
+        return self._packed_layout()[0]
+
+    @property
+    def _child_box(self) -> NDArray[np.float32]:
+        return self._packed_layout()[1]
+
+    def _wide_layout(self) -> tuple[NDArray[np.float32], NDArray[np.int32]]:
+        if self._wide is None:
+            self._wide = _read_only(_wide_layout(self.node_left, self.node_right, self.node_start, self.node_count,
+                                                 self.node_box))
+        return self._wide
+
+    def _packed_layout(self) -> tuple[NDArray[np.int32], NDArray[np.float32]]:
+        if self._packed is None:
+            self._packed = _read_only(_packed_layout(self.node_left, self.node_right, self.node_start,
+                                                     self.node_count, self.node_box))
+        return self._packed
 
     @classmethod
     def of(cls, mesh: Mesh) -> "BVH":
@@ -356,8 +378,9 @@ class BVH:
             raise MeshError("BVH query: internal stack overflow (please report this mesh)")
 
 
-def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
-    """The node arrays (left, right, start, count) of the binned-SAH tree over ``prims``.
+def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int
+           ) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.float64]]:
+    """The node arrays (left, right, start, count, box) of the binned-SAH tree over ``prims``.
 
     From ``PARALLEL_BUILD`` triangles on, with two or more CPUs, the root is split first and its
     two subtrees are built on two threads into separate blocks of node numbers; the gap between
@@ -365,14 +388,20 @@ def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int)
     child after its parent)."""
     n = len(order)
     capacity = max(2 * n - 1, 1)
-    left = np.full(capacity, -1, np.int32)
-    right = np.full(capacity, -1, np.int32)
-    start = np.zeros(capacity, np.int32)
-    count = np.zeros(capacity, np.int32)
+    # Up to 2n − 1 nodes, about 2n / leaf_size used: left empty, the kernel writes only what it uses.
+    left = np.empty(capacity, np.int32)
+    right = np.empty(capacity, np.int32)
+    start = np.empty(capacity, np.int32)
+    count = np.empty(capacity, np.int32)
+    box = np.empty((capacity, 6))
     if not n:
-        return left[:0], right[:0], start[:0], count[:0]
+        return left[:0], right[:0], start[:0], count[:0], box[:0]
+    left[0] = right[0] = -1
+    start[0] = 0
     count[0] = n
-    args = (prims, np.int32(leaf_size), np.int32(BINS), order, left, right, start, count)
+    box[0, :3] = prims[:, :3].min(axis=0)
+    box[0, 3:] = prims[:, 3:6].max(axis=0)
+    args = (prims, np.int32(leaf_size), np.int32(BINS), order, left, right, start, count, box)
     two = n >= PARALLEL_BUILD and (os.cpu_count() or 1) > 1
     end = _build_tree(*args, np.int32(0), np.int32(1), np.int32(1 if two else -1))
     if two and end == 3:  # the root was split: one subtree per thread
@@ -384,13 +413,19 @@ def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int)
             raise MeshError("BVH build: internal stack overflow (please report this mesh)")
         keep = np.concatenate([np.arange(end_a), np.arange(base_b, end_b)])
         gap = np.int32(base_b - end_a)
-        left, right, start, count = left[keep], right[keep], start[keep], count[keep]
+        left, right, start, count, box = left[keep], right[keep], start[keep], count[keep], box[keep]
         for child in (left, right):
             child[child >= base_b] -= gap
-        return left, right, start, count
+        return left, right, start, count, box
     if end < 0:
         raise MeshError("BVH build: internal stack overflow (please report this mesh)")
-    return left[:end], right[:end], start[:end], count[:end]
+    return left[:end], right[:end], start[:end], count[:end], box[:end]
+
+
+def _read_only(arrays: _T) -> _T:
+    for array in arrays:
+        array.flags.writeable = False
+    return arrays
 
 
 def _aligned_rows(n_rows: int, width: int) -> NDArray[np.float32]:
