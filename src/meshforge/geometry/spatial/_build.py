@@ -28,8 +28,10 @@ BINS = 16  # SAH bins per axis
 def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: NDArray[np.int32], left: NDArray[np.int32], right: NDArray[np.int32],
                 start: NDArray[np.int32], count: NDArray[np.int32], box: NDArray[np.float64], root: int, first_free: int,
                 max_splits: int) -> int:
-    """Top-down binned-SAH build of the subtree at ``root`` over ``prims`` (F, 9) rows [box min,
-    box max, box centre], its range ``start[root]``, ``count[root]`` set by the caller.
+    """Top-down binned-SAH build of the subtree at ``root`` over ``prims`` (F, 6) rows [box min,
+    box max] of the triangles, its range ``start[root]``, ``count[root]`` set by the caller.
+    Bins are taken over min + max of each axis (twice the box centre: the same bins, one
+    column fewer to store and swap).
 
     New nodes are numbered from ``first_free`` in depth-first order (children after their
     parent) and each covers a contiguous range of ``order``; ``prims`` rows are swapped along
@@ -43,7 +45,7 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
     ``box[node]`` (min xyz, max xyz) of every new node is the union of its triangles' boxes,
     taken from the bins of the split that made it (the caller sets the root's): the same
     float64 values a fit over the corners gives.  Binning reads the triangles in runs: while
-    consecutive rows fall into the same three bins (the usual case in Morton order) their box is
+    consecutive rows fall into the same three bins (usual for meshes stored in a coherent order) their box is
     gathered in registers and merged into the bins once per run, not once per triangle.
     """
     stack = np.empty(STACK, np.int32)
@@ -72,8 +74,9 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
             high[k] = -np.inf
         for i in range(s, s + c):
             for k in range(3):
-                low[k] = min(low[k], prims[i, 6 + k])
-                high[k] = max(high[k], prims[i, 6 + k])
+                x = prims[i, k] + prims[i, 3 + k]
+                low[k] = min(low[k], x)
+                high[k] = max(high[k], x)
         for k in range(3):
             scale[k] = nb / (high[k] - low[k]) if high[k] > low[k] else 0.0
             for b in range(nb):
@@ -88,9 +91,9 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
         hx = hy = hz = -np.inf
         for i in range(s, s + c + 1):  # one pass bins all three axes, a run of rows at a time
             if i < s + c:
-                b0 = min(int((prims[i, 6] - l0) * s0), nb - 1)
-                b1 = min(int((prims[i, 7] - l1) * s1), nb - 1)
-                b2 = min(int((prims[i, 8] - l2) * s2), nb - 1)
+                b0 = min(int((prims[i, 0] + prims[i, 3] - l0) * s0), nb - 1)
+                b1 = min(int((prims[i, 1] + prims[i, 4] - l1) * s1), nb - 1)
+                b2 = min(int((prims[i, 2] + prims[i, 5] - l2) * s2), nb - 1)
                 if b0 == c0 and b1 == c1 and b2 == c2:
                     run += 1
                     rx, ry, rz = min(rx, prims[i, 0]), min(ry, prims[i, 1]), min(rz, prims[i, 2])
@@ -145,13 +148,13 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
             i = s
             j = s + c - 1
             while i <= j:
-                if min(int((prims[i, 6 + k] - low[k]) * scale[k]), nb - 1) <= best_bin:
+                if min(int((prims[i, k] + prims[i, 3 + k] - low[k]) * scale[k]), nb - 1) <= best_bin:
                     i += 1
                 else:
                     f = order[i]
                     order[i] = order[j]
                     order[j] = f
-                    for m in range(9):
+                    for m in range(6):
                         x = prims[i, m]
                         prims[i, m] = prims[j, m]
                         prims[j, m] = x
@@ -305,7 +308,7 @@ def _outward(x: float, pad: float, lower: bool) -> np.float32:
 
 @kernel
 def _gather_prims(vertices: NDArray[np.float64], triangles: NDArray[np.int32], order: NDArray[np.int32], prims: NDArray[np.float64]) -> None:
-    """Row i of ``prims`` = [box min, box max, box centre] of triangle ``order[i]``."""
+    """Row i of ``prims`` = [box min, box max] of triangle ``order[i]``."""
     for i in range(order.shape[0]):
         a, b, c = triangles[order[i], 0], triangles[order[i], 1], triangles[order[i], 2]
         for k in range(3):
@@ -314,7 +317,6 @@ def _gather_prims(vertices: NDArray[np.float64], triangles: NDArray[np.int32], o
             high = max(x, y, z)
             prims[i, k] = low
             prims[i, 3 + k] = high
-            prims[i, 6 + k] = 0.5 * (low + high)
 
 
 @kernel

@@ -71,13 +71,17 @@ class BVH:
         # The build starts from the input order: a Morton pre-sort of the triangles (for locality
         # of the rows each node scans) cost more than it saved, up to 1.3M triangles even shuffled.
         order = np.arange(self.n_faces, dtype=np.int32)
-        prims = np.empty((self.n_faces, 9))
+        prims = np.empty((self.n_faces, 6))
         _gather_prims(vertices, triangles, order, prims)
-        self.node_left, self.node_right, self.node_start, self.node_count, self.node_box = _build(prims, order, leaf_size)
-        self.triangle_order = order
         self._corners = np.empty((self.n_faces, 9))
         self._indices = np.empty((self.n_faces, 3), np.int32)
-        _gather_corners(vertices, triangles, order, self._corners, self._indices)
+
+        def gather(first: int, end: int) -> None:  # the corners of the sorted slots first, …, end − 1
+            _gather_corners(vertices, triangles, order[first:end], self._corners[first:end], self._indices[first:end])
+
+        self.node_left, self.node_right, self.node_start, self.node_count, self.node_box = _build(
+            prims, order, leaf_size, gather)
+        self.triangle_order = order
         self._moments: _Moments | None = None
         self._closed: bool | None = None
         self._wide: tuple[NDArray[np.float32], NDArray[np.int32]] | None = None
@@ -378,14 +382,15 @@ class BVH:
             raise MeshError("BVH query: internal stack overflow (please report this mesh)")
 
 
-def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int
+def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int, gather: Callable[[int, int], None]
            ) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.float64]]:
-    """The node arrays (left, right, start, count, box) of the binned-SAH tree over ``prims``.
+    """The node arrays (left, right, start, count, box) of the binned-SAH tree over ``prims``;
+    ``gather(first, end)`` is then called on sorted slot ranges covering all triangles.
 
     From ``PARALLEL_BUILD`` triangles on, with two or more CPUs, the root is split first and its
-    two subtrees are built on two threads into separate blocks of node numbers; the gap between
-    the blocks is then closed (the numbers of the second block shift down, which keeps every
-    child after its parent)."""
+    two subtrees are built on two threads into separate blocks of node numbers, each thread
+    gathering its subtree's slots after it; the gap between the blocks is then closed (the
+    numbers of the second block shift down, which keeps every child after its parent)."""
     n = len(order)
     capacity = max(2 * n - 1, 1)
     # Up to 2n − 1 nodes, about 2n / leaf_size used: left empty, the kernel writes only what it uses.
@@ -406,9 +411,13 @@ def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int
     end = _build_tree(*args, np.int32(0), np.int32(1), np.int32(1 if two else -1))
     if two and end == 3:  # the root was split: one subtree per thread
         base_b = 3 + max(2 * int(count[1]) - 2, 0)
+        def subtree(root: int, first_free: int) -> int:
+            end = int(_build_tree(*args, np.int32(root), np.int32(first_free), np.int32(-1)))
+            gather(int(start[root]), int(start[root] + count[root]))
+            return end
+
         with ThreadPoolExecutor(2) as pool:
-            end_a, end_b = pool.map(lambda job: _build_tree(*args, np.int32(job[0]), np.int32(job[1]), np.int32(-1)),
-                                    [(1, 3), (2, base_b)])
+            end_a, end_b = pool.map(subtree, (1, 2), (3, base_b))
         if min(end_a, end_b) < 0:
             raise MeshError("BVH build: internal stack overflow (please report this mesh)")
         keep = np.concatenate([np.arange(end_a), np.arange(base_b, end_b)])
@@ -419,6 +428,7 @@ def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int
         return left, right, start, count, box
     if end < 0:
         raise MeshError("BVH build: internal stack overflow (please report this mesh)")
+    gather(0, n)
     return left[:end], right[:end], start[:end], count[:end], box[:end]
 
 
