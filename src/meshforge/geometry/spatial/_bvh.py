@@ -15,6 +15,7 @@ from ...errors import MeshError, ParameterError
 from ...mesh import Mesh
 from ._build import BINS, OK, _build_tree, _gather_corners, _gather_prims, _pack_nodes
 from ._closest import _closest_points
+from ._occupancy import INSIDE, MARK_BUDGET, NEAR, OUTSIDE, _cell_crossings, _components, _look_up, _mark_cells, _stops, grid_shape
 from ._overlaps import _overlapping_pairs
 from ._rays import _axis_crossings, _crossings, _first_hits
 from ._wide import ROW, _collapse_wide
@@ -36,6 +37,10 @@ BOX_PAD = 1e-7
 rounded outwards to float32: the sheared ray frame moves vertices by rounding, never by that much."""
 
 _T = TypeVar("_T", bound=tuple[NDArray[Any], ...])
+
+_Grid = tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.uint8], NDArray[np.int32], NDArray[np.int32],
+              NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]
+"""The occupancy grid of ``contains`` (``BVH._occupancy``)."""
 
 _Moments = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 """The far-field data of every node (``_winding._fit_moments``): normal, center, radius, first, second."""
@@ -86,6 +91,7 @@ class BVH:
         self._closed: bool | None = None
         self._wide: tuple[NDArray[np.float32], NDArray[np.int32]] | None = None
         self._packed: tuple[NDArray[np.int32], NDArray[np.float32]] | None = None
+        self._grid: _Grid | tuple[()] | None = None
         for array in (self.triangle_order, self.node_left, self.node_right, self.node_start,
                       self.node_count, self.node_box, self._corners, self._indices):
             array.flags.writeable = False
@@ -269,20 +275,77 @@ class BVH:
         if exact or not self.is_closed:
             return self.winding_number(points, exact=exact, workers=workers) > 0.5
         low, high = self._bbox
-        inside = np.all((points >= low) & (points <= high), axis=1)
-        candidates = np.flatnonzero(inside).astype(np.int32)
-        result = np.zeros(len(points), bool)
-        if len(candidates):
-            query = np.ascontiguousarray(points[candidates])
-            gaps = np.concatenate([high - query, query - low], axis=1)  # +x, +y, +z, −x, −y, −z
-            side = np.argmin(gaps, axis=1)
-            axes = (2 * (side % 3) + side // 3).astype(np.int32)
-            winding = np.zeros(len(query), np.int32)
-            self._run(np.arange(len(query), dtype=np.int32), workers, lambda part: _axis_crossings(
-                query, axes, part, self._corners, self._child_ref, self._child_box, winding),
-                threshold=RAY_PARALLEL_THRESHOLD)
-            result[candidates] = winding > 0
+        grid = self._occupancy()
+        if grid is None:
+            inside = np.all((points >= low) & (points <= high), axis=1)
+            candidates = np.flatnonzero(inside).astype(np.int32)
+            result = np.zeros(len(points), bool)
+            if len(candidates):
+                result[candidates] = self._axis_winding(np.ascontiguousarray(points[candidates]), workers) > 0
+            return result
+        # The grid answers every point away from the surface; the others cast a short ray.
+        scale, dims, state, axis, stop, base, cell_start, cell_faces = grid
+        result = np.empty(len(points), bool)
+        near = np.empty(len(points), np.int32)
+        cells = np.empty(len(points), np.int32)
+        m = _look_up(points, low, high, scale, dims, state, result, near, cells)
+        if m:
+            near, cells = near[:m], cells[:m]
+            order = np.arange(m, dtype=np.int32)
+            self._run(order, workers, lambda part: _cell_crossings(
+                points, near[part], cells[part], self._corners, cell_start, cell_faces, low, scale, dims, axis, stop,
+                base, result) or OK, threshold=RAY_PARALLEL_THRESHOLD)
         return result
+
+    def _axis_winding(self, query: NDArray[np.float64], workers: int | None) -> NDArray[np.int32]:
+        """The exact winding numbers (closed mesh) of points inside the bounding box, each by the
+        signed crossings of the axis ray towards the nearest side of the box."""
+        low, high = self._bbox
+        gaps = np.concatenate([high - query, query - low], axis=1)  # +x, +y, +z, −x, −y, −z
+        side = np.argmin(gaps, axis=1)
+        axes = (2 * (side % 3) + side // 3).astype(np.int32)
+        winding = np.zeros(len(query), np.int32)
+        self._run(np.arange(len(query), dtype=np.int32), workers, lambda part: _axis_crossings(
+            query, axes, part, self._corners, self._child_ref, self._child_box, winding),
+            threshold=RAY_PARALLEL_THRESHOLD)
+        return winding
+
+    def _occupancy(self) -> _Grid | None:
+        """The occupancy grid of ``contains`` on a closed mesh (``_occupancy``), made on first use:
+        (scale, cells per axis, then per cell: state, ray axis, stop cell, base winding, and the
+        cells' triangle lists), or None where the mesh gets none."""
+        if self._grid is None:
+            self._grid = self._make_occupancy() or ()
+        return self._grid or None
+
+    def _make_occupancy(self) -> _Grid | None:
+        low, high = self._bbox
+        shape = grid_shape(low, high, self.n_faces)
+        if shape is None:
+            return None
+        dims, scale = shape
+        n_cells = int(np.prod(dims.astype(np.int64)))
+        cell_start = np.empty(n_cells + 1, np.int32)
+        cell_faces = _mark_cells(self._corners, low, scale, dims, MARK_BUDGET * max(n_cells, self.n_faces), cell_start)
+        if not len(cell_faces):
+            return None
+        labels = np.empty(n_cells, np.int32)
+        points = np.empty((n_cells, 3))
+        found = np.empty(n_cells, bool)
+        n_labels = int(_components(cell_start, dims, low, scale, labels, points, found))
+        points, found = points[:n_labels], found[:n_labels]
+        answer = np.full(n_labels + 1, NEAR, np.uint8)
+        component_winding = np.zeros(n_labels + 1, np.int32)
+        if n_labels:
+            component_winding[1:] = self._axis_winding(points, 1)
+            answer[1:] = np.where(~found, NEAR, np.where(component_winding[1:] > 0, INSIDE, OUTSIDE))
+        state = answer[labels]
+        winding = component_winding[labels]
+        axis = np.zeros(n_cells, np.int32)
+        stop = np.full(n_cells, -1, np.int32)
+        base = np.zeros(n_cells, np.int32)
+        _stops(state, winding, dims, axis, stop, base)
+        return _read_only((scale, dims, state, axis, stop, base, cell_start, cell_faces))
 
     @property
     def is_closed(self) -> bool:
