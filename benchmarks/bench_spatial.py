@@ -269,9 +269,11 @@ def open3d_rounds(rounds: int = 5) -> None:
         scene = _open3d_scene(v, f)
         label = f"{name} ({mesh.n_faces:,} F)"
         Interleaved(f"BVH build vs Open3D, {label}", rounds=rounds).add(
-            "meshforge BVH", lambda _: BVH(mesh),
+            "meshforge BVH + 1 closest point", lambda _: BVH(mesh).closest_point(points[:1]),
         ).add(
             "open3d RaycastingScene + 1 query", lambda _: _open3d_scene(v, f).compute_distance(_o3d_points(points[:1])),
+        ).add(  # the 4-wide ray layout is made on the first ray query
+            "meshforge BVH + 1 ray (4-wide layout made)", lambda _: BVH(mesh).ray_first_hit(points[:1], directions[:1]),
         ).print()
         hits = bvh.ray_first_hit(points, directions)[1]
         same = lambda face: {"same first face": float(np.mean(np.asarray(face) == hits))}  # noqa: E731
@@ -289,6 +291,11 @@ def open3d_rounds(rounds: int = 5) -> None:
             "meshforge contains (auto threads)", lambda _: bvh.contains(points), quality=agree,
         ).add(
             "open3d compute_occupancy", lambda _: _o3d_occupancy(scene, points), quality=agree,
+        ).add(
+            "meshforge contains, workers=1", lambda _: bvh.contains(points, workers=1), quality=agree,
+        ).add(  # a fresh BVH (built untimed): the first call makes the contains layout and the occupancy grid
+            "meshforge contains, first call (grid made)", lambda fresh: fresh.contains(points), prepare=lambda: BVH(mesh),
+            quality=agree,
         ).print()
         near = points[:100_000]
         distance = bvh.closest_point(near)[0]

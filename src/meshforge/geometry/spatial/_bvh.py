@@ -469,13 +469,18 @@ def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int,
     count[0] = n
     box[0, :3] = prims[:, :3].min(axis=0)
     box[0, 3:] = prims[:, 3:6].max(axis=0)
-    args = (prims, np.int32(leaf_size), np.int32(BINS), order, left, right, start, count, box)
+
+    def split(root: int, first_free: int, max_splits: int) -> int:
+        return int(_build_tree(prims, int(leaf_size), BINS, order, left, right, start, count, box, root, first_free,
+                               max_splits))
+
     two = n >= PARALLEL_BUILD and (os.cpu_count() or 1) > 1
-    end = _build_tree(*args, np.int32(0), np.int32(1), np.int32(1 if two else -1))
+    end = split(0, 1, 1 if two else -1)
     if two and end == 3:  # the root was split: one subtree per thread
         base_b = 3 + max(2 * int(count[1]) - 2, 0)
+
         def subtree(root: int, first_free: int) -> int:
-            end = int(_build_tree(*args, np.int32(root), np.int32(first_free), np.int32(-1)))
+            end = split(root, first_free, -1)
             gather(int(start[root]), int(start[root] + count[root]))
             return end
 
