@@ -11,6 +11,8 @@ each with one numba kernel.  One module per idea:
                     :meth:`BVH.contains`: watertight tests with exact edge signs (Woop et al. 2013)
 ``_winding``        :meth:`BVH.winding_number`, :meth:`BVH.contains`: generalized winding numbers
                     (Jacobson et al. 2013) with the far-field expansion of Barill et al. 2018
+``_occupancy``      the occupancy grid of :meth:`BVH.contains` on closed meshes: cells no
+                    triangle's box reaches take their component's exact winding number
 ``_overlaps``       :meth:`BVH.overlapping_pairs`: intersecting triangle pairs, one tree or two
 ``_bvh``            the :class:`BVH` object that ties them together
 ==================  ===========================================================================
@@ -26,7 +28,8 @@ Every node covers a contiguous range of the reordered triangles, which the queri
 winding-number moments use.  The ray kernels read a 4-wide copy: one 128-byte row per wide node
 with its four children's float32 boxes (rounded outwards, structure of arrays) and references, in
 pre-order; ``contains`` reads a binary one (one 64-byte row per internal node), which its
-comparison-only axis rays walk faster.  (A linear BVH, split at the highest differing Morton bit, built a little faster on
+comparison-only axis rays walk faster, and its occupancy grid.  Each is made by the first query
+that reads it (closest points, winding numbers and triangle pairs need none).  (A linear BVH, split at the highest differing Morton bit, built a little faster on
 ``skull.obj`` but answered closest-point queries ~12% slower; queries dominate.)
 """
 

@@ -56,7 +56,9 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
     high = np.empty(3)
     scale = np.empty(3)
     child_box = np.empty((2, 6))
+    bounds = np.empty((STACK, 6))  # the centre bounds (min, max of min + max per axis) of each stacked node
     stack[0] = root
+    _centre_bounds(prims, start[root], start[root] + count[root], bounds, 0)
     top = 1
     n_nodes = first_free
     splits = 0
@@ -70,13 +72,8 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
             continue
         nb = min(n_bins, c)  # small ranges: as many bins as triangles (clearing 16 bins cost more)
         for k in range(3):
-            low[k] = np.inf
-            high[k] = -np.inf
-        for i in range(s, s + c):
-            for k in range(3):
-                x = prims[i, k] + prims[i, 3 + k]
-                low[k] = min(low[k], x)
-                high[k] = max(high[k], x)
+            low[k] = bounds[top, k]
+            high[k] = bounds[top, 3 + k]
         for k in range(3):
             scale[k] = nb / (high[k] - low[k]) if high[k] > low[k] else 0.0
             for b in range(nb):
@@ -137,20 +134,36 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
                     best_cost = cost
                     best_axis = k
                     best_bin = b
+        if top + 2 > STACK:
+            return -1
         if best_axis < 0:
             split = s + c // 2
             _range_box(prims, s, split, child_box, 0)
             _range_box(prims, split, s + c, child_box, 1)
+            _centre_bounds(prims, s, split, bounds, top + 1)
+            _centre_bounds(prims, split, s + c, bounds, top)
         else:
             _bins_box(bin_count[best_axis], bin_box[best_axis], 0, best_bin + 1, child_box, 0)
             _bins_box(bin_count[best_axis], bin_box[best_axis], best_bin + 1, nb, child_box, 1)
             k = best_axis
+            lk, sk = low[k], scale[k]
+            # the partition also gathers both sides' centre bounds: each row is classified once
+            la0 = la1 = la2 = lb0 = lb1 = lb2 = np.inf
+            ha0 = ha1 = ha2 = hb0 = hb1 = hb2 = -np.inf
             i = s
             j = s + c - 1
             while i <= j:
-                if min(int((prims[i, k] + prims[i, 3 + k] - low[k]) * scale[k]), nb - 1) <= best_bin:
+                x0 = prims[i, 0] + prims[i, 3]
+                x1 = prims[i, 1] + prims[i, 4]
+                x2 = prims[i, 2] + prims[i, 5]
+                xk = x0 if k == 0 else (x1 if k == 1 else x2)
+                if min(int((xk - lk) * sk), nb - 1) <= best_bin:
+                    la0, la1, la2 = min(la0, x0), min(la1, x1), min(la2, x2)
+                    ha0, ha1, ha2 = max(ha0, x0), max(ha1, x1), max(ha2, x2)
                     i += 1
                 else:
+                    lb0, lb1, lb2 = min(lb0, x0), min(lb1, x1), min(lb2, x2)
+                    hb0, hb1, hb2 = max(hb0, x0), max(hb1, x1), max(hb2, x2)
                     f = order[i]
                     order[i] = order[j]
                     order[j] = f
@@ -160,8 +173,10 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
                         prims[j, m] = x
                     j -= 1
             split = i
-        if top + 2 > STACK:
-            return -1
+            bounds[top + 1, 0], bounds[top + 1, 1], bounds[top + 1, 2] = la0, la1, la2
+            bounds[top + 1, 3], bounds[top + 1, 4], bounds[top + 1, 5] = ha0, ha1, ha2
+            bounds[top, 0], bounds[top, 1], bounds[top, 2] = lb0, lb1, lb2
+            bounds[top, 3], bounds[top, 4], bounds[top, 5] = hb0, hb1, hb2
         a = n_nodes
         b = n_nodes + 1
         n_nodes += 2
@@ -179,6 +194,19 @@ def _build_tree(prims: NDArray[np.float64], leaf_size: int, n_bins: int, order: 
         stack[top + 1] = a
         top += 2
     return n_nodes
+
+
+@kernel(inner=True)
+def _centre_bounds(prims: NDArray[np.float64], first: int, end: int, out: NDArray[np.float64], row: int) -> None:
+    """out[row] = (min, max) over prims rows first, …, end − 1 of min + max per axis (twice the box centre)."""
+    for m in range(3):
+        out[row, m] = np.inf
+        out[row, 3 + m] = -np.inf
+    for i in range(first, end):
+        for m in range(3):
+            x = prims[i, m] + prims[i, 3 + m]
+            out[row, m] = min(out[row, m], x)
+            out[row, 3 + m] = max(out[row, 3 + m], x)
 
 
 @kernel(inner=True)

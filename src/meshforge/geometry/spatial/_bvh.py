@@ -263,11 +263,16 @@ class BVH:
 
         On a closed surface (every edge used as often in one direction as in the other: a
         watertight, consistently oriented mesh, self-intersecting or not) the winding number is
-        the signed count of crossings along one ray, here the axis-parallel ray towards the
-        nearest side of the bounding box, counted with the watertight test and exact edge signs
-        (``ray_hit_count(signed=True)``): exact for points not within rounding distance of the
-        surface.  On any other mesh (holes, soups) it is the generalized winding number
-        (:meth:`winding_number`, fast far-field unless ``exact``).
+        the signed count of crossings along one ray, counted with the watertight test and exact
+        edge signs (``ray_hit_count(signed=True)``): exact for points not within rounding
+        distance of the surface.  An occupancy grid (made on the first call, about two cells per
+        triangle) answers the points in cells that no triangle's box reaches from the winding
+        number of their connected region of such cells (one axis ray each); a point near the
+        surface counts the crossings of its axis ray up to the nearest such cell along one of
+        the six axis directions, and adds that cell's winding number.  Without a grid (a flat
+        box, or triangles whose boxes would fill it many times over), the axis ray towards the
+        nearest side of the bounding box.  On any other mesh (holes, soups) it is the
+        generalized winding number (:meth:`winding_number`, fast far-field unless ``exact``).
         """
         points = _as_points(points)
         if not len(points) or not self.n_faces:
