@@ -115,9 +115,9 @@ def test_contains_without_a_grid_when_the_triangle_boxes_would_mark_too_many_cel
     monkeypatch.setattr(_bvh, "MARK_BUDGET", 0)
     mesh = shapes.torus(n_major=24, n_minor=12)
     bvh = BVH(mesh)
+    assert bvh._occupancy() is None
     points = RNG.uniform(-1.5, 1.5, (2000, 3))
     inside = bvh.contains(points)
-    assert bvh._occupancy() is None
     np.testing.assert_array_equal(inside, bvh.winding_number(points, exact=True) > 0.5)
 
 
@@ -155,3 +155,16 @@ def test_node_boxes_are_the_bounds_of_their_triangles(n, leaf_size, seed):
         assert a > node and b > node
         assert bvh.node_start[a] == s and bvh.node_start[b] == s + bvh.node_count[a]
         assert bvh.node_count[a] + bvh.node_count[b] == c and min(bvh.node_count[a], bvh.node_count[b]) >= 1
+
+
+def test_the_grid_is_made_once_enough_points_were_asked_about():
+    from meshforge.geometry.spatial import _bvh
+
+    bvh = BVH(shapes.icosphere(2))
+    small = RNG.uniform(-1.2, 1.2, (_bvh.GRID_QUERIES // 2, 3))
+    first = bvh.contains(small)
+    assert bvh._grid is None  # few points: the plain axis rays
+    second = bvh.contains(small)
+    assert bvh._grid is not None and len(bvh._grid)
+    np.testing.assert_array_equal(first, second)
+    np.testing.assert_array_equal(bvh.contains(small), bvh.winding_number(small, exact=True) > 0.5)

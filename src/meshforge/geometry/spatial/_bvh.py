@@ -15,7 +15,7 @@ from ...errors import MeshError, ParameterError
 from ...mesh import Mesh
 from ._build import BINS, OK, _build_tree, _gather_corners, _gather_prims, _pack_nodes
 from ._closest import _closest_points
-from ._occupancy import INSIDE, MARK_BUDGET, NEAR, OUTSIDE, _cell_crossings, _components, _look_up, _mark_cells, _stops, grid_shape
+from ._occupancy import INSIDE, MARK_BUDGET, NEAR, OUTSIDE, _components, _face_cells, _grid_contains, _mark_cells, _stops, grid_shape
 from ._overlaps import _overlapping_pairs
 from ._rays import _axis_crossings, _crossings, _first_hits
 from ._wide import ROW, _collapse_wide
@@ -32,6 +32,10 @@ PARALLEL_BUILD = 50_000
 RAY_PARALLEL_THRESHOLD = 10_000
 """The same for rays and ``contains`` (cheaper per query than a closest point, so threads pay sooner)."""
 
+GRID_QUERIES = 10_000
+"""``contains`` on a closed mesh makes its occupancy grid once this many points were asked about
+(in one call or several): below, the plain axis rays cost less than making the grid."""
+
 BOX_PAD = 1e-7
 """Ray-layout boxes are widened by this fraction of the mesh's bounding-box diagonal before they are
 rounded outwards to float32: the sheared ray frame moves vertices by rounding, never by that much."""
@@ -39,7 +43,7 @@ rounded outwards to float32: the sheared ray frame moves vertices by rounding, n
 _T = TypeVar("_T", bound=tuple[NDArray[Any], ...])
 
 _Grid = tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.uint8], NDArray[np.int32], NDArray[np.int32],
-              NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]
+              NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]
 """The occupancy grid of ``contains`` (``BVH._occupancy``)."""
 
 _Moments = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
@@ -92,6 +96,7 @@ class BVH:
         self._wide: tuple[NDArray[np.float32], NDArray[np.int32]] | None = None
         self._packed: tuple[NDArray[np.int32], NDArray[np.float32]] | None = None
         self._grid: _Grid | tuple[()] | None = None
+        self._contains_queries = 0
         for array in (self.triangle_order, self.node_left, self.node_right, self.node_start,
                       self.node_count, self.node_box, self._corners, self._indices):
             array.flags.writeable = False
@@ -269,7 +274,8 @@ class BVH:
         triangle) answers the points in cells that no triangle's box reaches from the winding
         number of their connected region of such cells (one axis ray each); a point near the
         surface counts the crossings of its axis ray up to the nearest such cell along one of
-        the six axis directions, and adds that cell's winding number.  Without a grid (a flat
+        the six axis directions, and adds that cell's winding number.  The grid is made once
+        :data:`GRID_QUERIES` points were asked about.  Without a grid (fewer points, a flat
         box, or triangles whose boxes would fill it many times over), the axis ray towards the
         nearest side of the bounding box.  On any other mesh (holes, soups) it is the
         generalized winding number (:meth:`winding_number`, fast far-field unless ``exact``).
@@ -280,7 +286,9 @@ class BVH:
         if exact or not self.is_closed:
             return self.winding_number(points, exact=exact, workers=workers) > 0.5
         low, high = self._bbox
-        grid = self._occupancy()
+        self._contains_queries += len(points)
+        # the grid is made once enough points were asked about for it to pay (it costs tens of rays per cell row)
+        grid = self._occupancy() if self._grid is not None or self._contains_queries >= GRID_QUERIES else None
         if grid is None:
             inside = np.all((points >= low) & (points <= high), axis=1)
             candidates = np.flatnonzero(inside).astype(np.int32)
@@ -288,18 +296,12 @@ class BVH:
             if len(candidates):
                 result[candidates] = self._axis_winding(np.ascontiguousarray(points[candidates]), workers) > 0
             return result
-        # The grid answers every point away from the surface; the others cast a short ray.
-        scale, dims, state, axis, stop, base, cell_start, cell_faces = grid
+        # The grid answers every point away from the surface; the others walk a few cells.
+        scale, dims, state, axis, stop, base, cell_start, cell_faces, ranges = grid
         result = np.empty(len(points), bool)
-        near = np.empty(len(points), np.int32)
-        cells = np.empty(len(points), np.int32)
-        m = _look_up(points, low, high, scale, dims, state, result, near, cells)
-        if m:
-            near, cells = near[:m], cells[:m]
-            order = np.arange(m, dtype=np.int32)
-            self._run(order, workers, lambda part: _cell_crossings(
-                points, near[part], cells[part], self._corners, cell_start, cell_faces, low, scale, dims, axis, stop,
-                base, result) or OK, threshold=RAY_PARALLEL_THRESHOLD)
+        self._run(np.arange(len(points), dtype=np.int32), workers, lambda part: _grid_contains(
+            points, part, self._corners, ranges, cell_start, cell_faces, low, high, scale, dims, state, axis, stop, base,
+            result), threshold=RAY_PARALLEL_THRESHOLD)
         return result
 
     def _axis_winding(self, query: NDArray[np.float64], workers: int | None) -> NDArray[np.int32]:
@@ -330,10 +332,14 @@ class BVH:
             return None
         dims, scale = shape
         n_cells = int(np.prod(dims.astype(np.int64)))
-        cell_start = np.empty(n_cells + 1, np.int32)
-        cell_faces = _mark_cells(self._corners, low, scale, dims, MARK_BUDGET * max(n_cells, self.n_faces), cell_start)
-        if not len(cell_faces):
+        ranges = np.empty((self.n_faces, 6), np.int32)
+        _face_cells(self._corners, low, scale, dims, ranges)
+        marks = int(np.prod((ranges[:, 3:] - ranges[:, :3] + 1).astype(np.int64), axis=1).sum())
+        if marks > MARK_BUDGET * max(n_cells, self.n_faces):
             return None
+        cell_start = np.empty(n_cells + 1, np.int32)
+        cell_faces = np.empty(marks, np.int32)
+        _mark_cells(ranges, dims, cell_faces, cell_start)
         labels = np.empty(n_cells, np.int32)
         points = np.empty((n_cells, 3))
         found = np.empty(n_cells, bool)
@@ -350,7 +356,7 @@ class BVH:
         stop = np.full(n_cells, -1, np.int32)
         base = np.zeros(n_cells, np.int32)
         _stops(state, winding, dims, axis, stop, base)
-        return _read_only((scale, dims, state, axis, stop, base, cell_start, cell_faces))
+        return _read_only((scale, dims, state, axis, stop, base, cell_start, cell_faces, ranges))
 
     @property
     def is_closed(self) -> bool:

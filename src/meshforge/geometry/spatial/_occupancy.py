@@ -59,41 +59,30 @@ def _cell(x: float, low: float, scale: float, n: int) -> int:
     return min(int((x - low) * scale), n - 1)
 
 
-@kernel(inner=True)
-def _cell_range(corners: NDArray[np.float64], f: int, k: int, low: NDArray[np.float64], scale: NDArray[np.float64],
-                dims: NDArray[np.int32]) -> tuple[int, int]:
-    """The cells along axis k spanned by the bounding box of triangle (sorted slot) f."""
-    lo = min(corners[f, k], corners[f, 3 + k], corners[f, 6 + k])
-    hi = max(corners[f, k], corners[f, 3 + k], corners[f, 6 + k])
-    return _cell(lo, low[k], scale[k], dims[k]), _cell(hi, low[k], scale[k], dims[k])
+@kernel
+def _face_cells(corners: NDArray[np.float64], low: NDArray[np.float64], scale: NDArray[np.float64], dims: NDArray[np.int32],
+                ranges: NDArray[np.int32]) -> None:
+    """``ranges[f]`` = (first x, y, z cell, last x, y, z cell) of the bounding box of triangle (sorted slot) f."""
+    for f in range(corners.shape[0]):
+        for k in range(3):
+            lo = min(corners[f, k], corners[f, 3 + k], corners[f, 6 + k])
+            hi = max(corners[f, k], corners[f, 3 + k], corners[f, 6 + k])
+            ranges[f, k] = _cell(lo, low[k], scale[k], dims[k])
+            ranges[f, 3 + k] = _cell(hi, low[k], scale[k], dims[k])
 
 
 @kernel
-def _mark_cells(corners: NDArray[np.float64], low: NDArray[np.float64], scale: NDArray[np.float64], dims: NDArray[np.int32],
-                budget: int, cell_start: NDArray[np.int32]) -> NDArray[np.int32]:
-    """The triangles (sorted slots) whose bounding box spans each cell of the flat C-order grid:
-    those of cell c are ``cell_faces[cell_start[c]:cell_start[c + 1]]`` (returned); an empty
-    array, and ``cell_start`` untouched, when there would be more than ``budget`` of them."""
+def _mark_cells(ranges: NDArray[np.int32], dims: NDArray[np.int32], cell_faces: NDArray[np.int32], cell_start: NDArray[np.int32]) -> None:
+    """The triangles (sorted slots) whose box spans each cell of the flat C-order grid: those of
+    cell c become ``cell_faces[cell_start[c]:cell_start[c + 1]]``."""
     n1, n2 = dims[1], dims[2]
-    total = 0
-    for f in range(corners.shape[0]):
-        lo0, hi0 = _cell_range(corners, f, 0, low, scale, dims)
-        lo1, hi1 = _cell_range(corners, f, 1, low, scale, dims)
-        lo2, hi2 = _cell_range(corners, f, 2, low, scale, dims)
-        total += (hi0 - lo0 + 1) * (hi1 - lo1 + 1) * (hi2 - lo2 + 1)
-        if total > budget:
-            return np.empty(0, np.int32)
-    cell_faces = np.empty(total, np.int32)
     cell_start[:] = 0
     for fill in range(2):  # count per cell, then place
-        for f in range(corners.shape[0]):
-            lo0, hi0 = _cell_range(corners, f, 0, low, scale, dims)
-            lo1, hi1 = _cell_range(corners, f, 1, low, scale, dims)
-            lo2, hi2 = _cell_range(corners, f, 2, low, scale, dims)
-            for a in range(lo0, hi0 + 1):
-                for b in range(lo1, hi1 + 1):
+        for f in range(ranges.shape[0]):
+            for a in range(ranges[f, 0], ranges[f, 3] + 1):
+                for b in range(ranges[f, 1], ranges[f, 4] + 1):
                     row = (a * n1 + b) * n2
-                    for c in range(lo2, hi2 + 1):
+                    for c in range(ranges[f, 2], ranges[f, 5] + 1):
                         if fill:
                             cell_faces[cell_start[row + c]] = f
                         cell_start[row + c + 1 - fill] += 1
@@ -103,7 +92,6 @@ def _mark_cells(corners: NDArray[np.float64], low: NDArray[np.float64], scale: N
     for c in range(cell_start.shape[0] - 1, 0, -1):  # placing moved each start to its cell's end
         cell_start[c] = cell_start[c - 1]
     cell_start[0] = 0
-    return cell_faces
 
 
 @kernel
@@ -203,44 +191,28 @@ def _stops(state: NDArray[np.uint8], winding: NDArray[np.int32], dims: NDArray[n
 
 
 @kernel
-def _look_up(points: NDArray[np.float64], low: NDArray[np.float64], high: NDArray[np.float64], scale: NDArray[np.float64],
-             dims: NDArray[np.int32], state: NDArray[np.uint8], inside: NDArray[np.bool_], near: NDArray[np.int32],
-             near_cell: NDArray[np.int32]) -> int:
-    """``inside[q]`` from the grid where the cell of point q is unmarked (False outside the box);
-    the indices of the points in marked cells and their cells go to ``near``, ``near_cell``;
-    returns how many."""
-    n0, n1, n2 = dims[0], dims[1], dims[2]
-    m = 0
-    for q in range(points.shape[0]):
-        x, y, z = points[q, 0], points[q, 1], points[q, 2]
+def _grid_contains(points: NDArray[np.float64], order: NDArray[np.int32], corners: NDArray[np.float64], ranges: NDArray[np.int32],
+                   cell_start: NDArray[np.int32], cell_faces: NDArray[np.int32], low: NDArray[np.float64],
+                   high: NDArray[np.float64], scale: NDArray[np.float64], dims: NDArray[np.int32], state: NDArray[np.uint8],
+                   axis: NDArray[np.int32], stop: NDArray[np.int32], base: NDArray[np.int32], inside: NDArray[np.bool_]) -> int:
+    """``inside[q]`` for the points ``order``: False outside the box; in an unmarked cell, its
+    component's answer; in a marked cell, whether the cell's ``base`` winding number plus the
+    signed crossings (watertight test, exact signs) of its axis ray ``axis`` with the triangles
+    listed in the cells it passes before cell ``stop`` is positive.  A triangle is counted in the
+    first of those cells its box spans, and only if its box ends before the stop cell (none
+    straddles it: the stop cell is unmarked)."""
+    n1, n2 = dims[1], dims[2]
+    stride = np.array([n1 * n2, n2, 1], np.int64)
+    for i in range(order.shape[0]):
+        p = order[i]
+        x, y, z = points[p, 0], points[p, 1], points[p, 2]
         if not (low[0] <= x <= high[0] and low[1] <= y <= high[1] and low[2] <= z <= high[2]):
-            inside[q] = False
+            inside[p] = False
             continue
-        cell = (_cell(x, low[0], scale[0], n0) * n1 + _cell(y, low[1], scale[1], n1)) * n2 + _cell(z, low[2], scale[2], n2)
-        s = state[cell]
-        if s == NEAR:
-            near[m] = q
-            near_cell[m] = cell
-            m += 1
-        else:
-            inside[q] = s == INSIDE
-    return m
-
-
-@kernel
-def _cell_crossings(points: NDArray[np.float64], near: NDArray[np.int32], near_cell: NDArray[np.int32], corners: NDArray[np.float64],
-                    cell_start: NDArray[np.int32], cell_faces: NDArray[np.int32], low: NDArray[np.float64],
-                    scale: NDArray[np.float64], dims: NDArray[np.int32], axis: NDArray[np.int32], stop: NDArray[np.int32],
-                    base: NDArray[np.int32], inside: NDArray[np.bool_]) -> None:
-    """``inside[near[q]]``: the winding number of point near[q] (in marked cell near_cell[q]) is
-    positive, as the cell's ``base`` plus the signed crossings (watertight test, exact signs) of
-    its axis ray ``axis`` with the triangles listed in the cells it passes before cell ``stop``.
-    A triangle is counted in the first of those cells its box spans, and only if its box ends
-    before the stop cell (none straddles it: the stop cell is unmarked)."""
-    stride = np.array([dims[1] * dims[2], dims[2], 1], np.int64)
-    for q in range(near.shape[0]):
-        p = near[q]
-        cell = near_cell[q]
+        cell = (_cell(x, low[0], scale[0], dims[0]) * n1 + _cell(y, low[1], scale[1], n1)) * n2 + _cell(z, low[2], scale[2], n2)
+        if state[cell] != NEAR:
+            inside[p] = state[cell] == INSIDE
+            continue
         code = axis[cell]
         kz = code // 2
         forward = code % 2 == 0
@@ -261,7 +233,7 @@ def _cell_crossings(points: NDArray[np.float64], near: NDArray[np.int32], near_c
             c = cell + (j - here) * stride[kz]
             for e in range(cell_start[c], cell_start[c + 1]):
                 f = cell_faces[e]
-                lo, hi = _cell_range(corners, f, kz, low, scale, dims)
+                lo, hi = ranges[f, kz], ranges[f, 3 + kz]
                 if forward:
                     if hi >= end or max(lo, here) != j:
                         continue
@@ -275,3 +247,4 @@ def _cell_crossings(points: NDArray[np.float64], near: NDArray[np.int32], near_c
                 total += _watertight(corners, f, okx, oky, okz, kx, ky, kz, 0.0, 0.0, sz)[0]
             j += step
         inside[p] = base[cell] + total > 0.0
+    return 0
