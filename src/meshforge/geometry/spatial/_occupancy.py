@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..._numba import kernel
-from ._rays import _watertight
+from ._rays import _axis_frame, _watertight
 
 CELLS_PER_TRIANGLE = 2.0
 """The grid has about this many cells per triangle (at least ``MIN_CELLS``, at most ``MAX_CELLS``)."""
@@ -213,14 +213,7 @@ def _grid_contains(points: NDArray[np.float64], order: NDArray[np.int32], corner
         if state[cell] != NEAR:
             inside[p] = state[cell] == INSIDE
             continue
-        code = axis[cell]
-        kz = code // 2
-        forward = code % 2 == 0
-        kx = (kz + 1) % 3
-        ky = (kx + 1) % 3
-        if not forward:
-            kx, ky = ky, kx
-        sz = 1.0 if forward else -1.0
+        kx, ky, kz, forward, sz = _axis_frame(axis[cell])
         okx, oky, okz = points[p, kx], points[p, ky], points[p, kz]
         here = (cell // stride[kz]) % dims[kz]
         end = stop[cell]

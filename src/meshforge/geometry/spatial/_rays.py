@@ -341,6 +341,18 @@ def _crossings(origins: npt.NDArray[np.float64], directions: npt.NDArray[np.floa
     return OK
 
 
+@kernel(inner=True)
+def _axis_frame(code: int) -> tuple[int, int, int, bool, float]:
+    """(kx, ky, kz, forward, sz): the frame of the axis ray ``code`` (2k for +e_k, 2k + 1 for −e_k), right-handed."""
+    kz = code // 2
+    forward = code % 2 == 0
+    kx = (kz + 1) % 3
+    ky = (kx + 1) % 3
+    if not forward:
+        kx, ky = ky, kx
+    return kx, ky, kz, forward, 1.0 if forward else -1.0
+
+
 @kernel
 def _axis_crossings(origins: npt.NDArray[np.float64], axes: npt.NDArray[np.int32], order: npt.NDArray[np.int32], corners: npt.NDArray[np.float64],
                     child_ref: npt.NDArray[np.int32], child_box: npt.NDArray[np.float32], counts: npt.NDArray[np.int32]) -> int:
@@ -353,13 +365,7 @@ def _axis_crossings(origins: npt.NDArray[np.float64], axes: npt.NDArray[np.int32
     stack = np.empty(STACK, np.int32)
     for i in range(order.shape[0]):
         r = order[i]
-        kz = axes[r] // 2
-        forward = axes[r] % 2 == 0
-        kx = (kz + 1) % 3
-        ky = (kx + 1) % 3
-        if not forward:
-            kx, ky = ky, kx
-        sz = 1.0 if forward else -1.0
+        kx, ky, kz, forward, sz = _axis_frame(axes[r])
         okx, oky, okz = origins[r, kx], origins[r, ky], origins[r, kz]
         total = 0.0
         stack[0] = 0
