@@ -205,8 +205,9 @@ class BVH:
         bary = np.full((n, 3), np.nan)
         if n and self.n_faces:
             order = np.arange(n, dtype=np.int32)  # (Morton order did not pay for incoherent rays)
+            rows, refs = self._wide_layout()  # made here, not by each thread
             self._run(order, workers, lambda part: _first_hits(
-                origins, directions, part, self._corners, self._wide_rows, self._wide_refs, t, face, bary),
+                origins, directions, part, self._corners, rows, refs, t, face, bary),
                 threshold=RAY_PARALLEL_THRESHOLD)
             hit = face >= 0
             face[hit] = self.triangle_order[face[hit]]
@@ -227,8 +228,9 @@ class BVH:
         counts = np.zeros(len(origins), np.int32)
         if len(origins) and self.n_faces:
             order = np.arange(len(origins), dtype=np.int32)
+            rows, refs = self._wide_layout()
             self._run(order, workers, lambda part: _crossings(
-                origins, directions, part, self._corners, self._wide_rows, self._wide_refs, bool(signed), counts),
+                origins, directions, part, self._corners, rows, refs, bool(signed), counts),
                 threshold=RAY_PARALLEL_THRESHOLD)
         return counts
 
@@ -312,8 +314,9 @@ class BVH:
         side = np.argmin(gaps, axis=1)
         axes = (2 * (side % 3) + side // 3).astype(np.int32)
         winding = np.zeros(len(query), np.int32)
+        child_ref, child_box = self._packed_layout()
         self._run(np.arange(len(query), dtype=np.int32), workers, lambda part: _axis_crossings(
-            query, axes, part, self._corners, self._child_ref, self._child_box, winding),
+            query, axes, part, self._corners, child_ref, child_box, winding),
             threshold=RAY_PARALLEL_THRESHOLD)
         return winding
 
