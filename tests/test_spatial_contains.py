@@ -168,3 +168,14 @@ def test_the_grid_is_made_once_enough_points_were_asked_about():
     assert bvh._grid is not None and len(bvh._grid)
     np.testing.assert_array_equal(first, second)
     np.testing.assert_array_equal(bvh.contains(small), bvh.winding_number(small, exact=True) > 0.5)
+
+
+def test_a_very_thin_box_gets_no_grid_and_contains_stays_exact():
+    """A closed box 1 × 1 × 1e-9 thin: near-cubic cells would number billions, so no grid."""
+    cube = lattice_cube(1)
+    thin = Mesh(cube.vertices * np.array([1.0, 1.0, 1e-9]), cube.triangles)
+    bvh = BVH(thin)
+    assert bvh._occupancy() is None
+    points = np.concatenate([RNG.uniform(0, 1, (500, 3)) * [1, 1, 1e-9], RNG.uniform(-1, 2, (500, 3))])
+    points = points[bvh.closest_point(points)[0] > 1e-12]
+    np.testing.assert_array_equal(bvh.contains(points), bvh.winding_number(points, exact=True) > 0.5)

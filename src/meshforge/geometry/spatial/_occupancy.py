@@ -43,13 +43,16 @@ NEAR, INSIDE, OUTSIDE = 0, 1, 2
 
 def grid_shape(low: NDArray[np.float64], high: NDArray[np.float64], n_faces: int) -> tuple[NDArray[np.int32], NDArray[np.float64]] | None:
     """Cells per axis and the scale n / extent of each, about ``CELLS_PER_TRIANGLE`` cells per
-    triangle in near-cubic cells; None for a box that is flat along an axis."""
+    triangle in near-cubic cells; None for a box that is flat along an axis or so thin that
+    near-cubic cells would number more than ``MAX_CELLS``."""
     extent = high - low
     if not np.all(extent > 0) or not np.all(np.isfinite(extent)):
         return None
     target = min(max(CELLS_PER_TRIANGLE * n_faces, MIN_CELLS), MAX_CELLS)
     h = float(np.prod(extent) / target) ** (1.0 / 3.0)
     dims = np.clip(np.round(extent / h), 1, 4096).astype(np.int32)
+    if np.prod(dims.astype(np.int64)) > MAX_CELLS:  # a box thin along an axis: cells there would be flat
+        return None
     return dims, dims / extent
 
 
