@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from typing import Any, TypeVar
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -12,8 +13,9 @@ from numpy.typing import ArrayLike, NDArray
 from ..._kernels import morton_codes
 from ...errors import MeshError, ParameterError
 from ...mesh import Mesh
-from ._build import BINS, OK, _box_centres, _build_tree, _fit_boxes, _gather_corners, _gather_prims, _pack_nodes
+from ._build import BINS, OK, _build_tree, _gather_corners, _gather_prims, _pack_nodes
 from ._closest import _closest_points
+from ._occupancy import INSIDE, MARK_BUDGET, NEAR, OUTSIDE, _components, _face_cells, _grid_contains, _mark_cells, _stops, grid_shape
 from ._overlaps import _overlapping_pairs
 from ._rays import _axis_crossings, _crossings, _first_hits
 from ._wide import ROW, _collapse_wide
@@ -30,9 +32,19 @@ PARALLEL_BUILD = 50_000
 RAY_PARALLEL_THRESHOLD = 10_000
 """The same for rays and ``contains`` (cheaper per query than a closest point, so threads pay sooner)."""
 
+GRID_QUERIES = 10_000
+"""``contains`` on a closed mesh makes its occupancy grid once this many points were asked about
+(in one call or several): below, the plain axis rays cost less than making the grid."""
+
 BOX_PAD = 1e-7
 """Ray-layout boxes are widened by this fraction of the mesh's bounding-box diagonal before they are
 rounded outwards to float32: the sheared ray frame moves vertices by rounding, never by that much."""
+
+_T = TypeVar("_T", bound=tuple[NDArray[Any], ...])
+
+_Grid = tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.uint8], NDArray[np.int32], NDArray[np.int32],
+              NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]
+"""The occupancy grid of ``contains`` (``BVH._occupancy``)."""
 
 _Moments = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 """The far-field data of every node (``_winding._fit_moments``): normal, center, radius, first, second."""
@@ -65,34 +77,59 @@ class BVH:
         self._bbox = (mesh.bounds if self.n_faces else np.zeros((2, 3))).copy()
         vertices = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
         triangles = np.ascontiguousarray(triangles, dtype=np.int32)
-        centre = np.empty((self.n_faces, 3))
-        _box_centres(vertices, triangles, centre)
-        # Starting from Morton order keeps the rows each node scans near each other in memory.
-        order = np.argsort(morton_codes(centre, self._bbox)).astype(np.int32)
-        prims = np.empty((self.n_faces, 9))
+        # The build starts from the input order: a Morton pre-sort of the triangles (for locality
+        # of the rows each node scans) cost more than it saved, up to 1.3M triangles even shuffled.
+        order = np.arange(self.n_faces, dtype=np.int32)
+        prims = np.empty((self.n_faces, 6))
         _gather_prims(vertices, triangles, order, prims)
-        left, right, start, count = _build(prims, order, leaf_size)
-        n_nodes = len(left)
-        self.triangle_order = order
         self._corners = np.empty((self.n_faces, 9))
         self._indices = np.empty((self.n_faces, 3), np.int32)
-        _gather_corners(vertices, triangles, order, self._corners, self._indices)
-        self.node_left, self.node_right = left[:n_nodes], right[:n_nodes]
-        self.node_start, self.node_count = start[:n_nodes], count[:n_nodes]
-        self.node_box = np.zeros((n_nodes, 6))
-        if n_nodes:
-            _fit_boxes(self._corners, self.node_left, self.node_right, self.node_start, self.node_count,
-                       self.node_box)
-        self._child_ref, self._child_box = _packed_layout(self.node_left, self.node_right, self.node_start,
-                                                          self.node_count, self.node_box)
-        self._wide_rows, self._wide_refs = _wide_layout(self.node_left, self.node_right, self.node_start,
-                                                        self.node_count, self.node_box)
+
+        def gather(first: int, end: int) -> None:  # the corners of the sorted slots first, …, end − 1
+            _gather_corners(vertices, triangles, order[first:end], self._corners[first:end], self._indices[first:end])
+
+        self.node_left, self.node_right, self.node_start, self.node_count, self.node_box = _build(
+            prims, order, leaf_size, gather)
+        self.triangle_order = order
         self._moments: _Moments | None = None
         self._closed: bool | None = None
+        self._wide: tuple[NDArray[np.float32], NDArray[np.int32]] | None = None
+        self._packed: tuple[NDArray[np.int32], NDArray[np.float32]] | None = None
+        self._grid: _Grid | tuple[()] | None = None
+        self._contains_queries = 0
         for array in (self.triangle_order, self.node_left, self.node_right, self.node_start,
-                      self.node_count, self.node_box, self._corners, self._indices, self._child_ref,
-                      self._child_box, self._wide_rows, self._wide_refs):
+                      self.node_count, self.node_box, self._corners, self._indices):
             array.flags.writeable = False
+
+    # The ray layouts are made on the first query that reads them (closest points, winding
+    # numbers and triangle pairs read the binary node arrays only).
+    @property
+    def _wide_rows(self) -> NDArray[np.float32]:
+        return self._wide_layout()[0]
+
+    @property
+    def _wide_refs(self) -> NDArray[np.int32]:
+        return self._wide_layout()[1]
+
+    @property
+    def _child_ref(self) -> NDArray[np.int32]:
+        return self._packed_layout()[0]
+
+    @property
+    def _child_box(self) -> NDArray[np.float32]:
+        return self._packed_layout()[1]
+
+    def _wide_layout(self) -> tuple[NDArray[np.float32], NDArray[np.int32]]:
+        if self._wide is None:
+            self._wide = _read_only(_wide_layout(self.node_left, self.node_right, self.node_start, self.node_count,
+                                                 self.node_box))
+        return self._wide
+
+    def _packed_layout(self) -> tuple[NDArray[np.int32], NDArray[np.float32]]:
+        if self._packed is None:
+            self._packed = _read_only(_packed_layout(self.node_left, self.node_right, self.node_start,
+                                                     self.node_count, self.node_box))
+        return self._packed
 
     @classmethod
     def of(cls, mesh: Mesh) -> "BVH":
@@ -168,8 +205,9 @@ class BVH:
         bary = np.full((n, 3), np.nan)
         if n and self.n_faces:
             order = np.arange(n, dtype=np.int32)  # (Morton order did not pay for incoherent rays)
+            rows, refs = self._wide_layout()  # made here, not by each thread
             self._run(order, workers, lambda part: _first_hits(
-                origins, directions, part, self._corners, self._wide_rows, self._wide_refs, t, face, bary),
+                origins, directions, part, self._corners, rows, refs, t, face, bary),
                 threshold=RAY_PARALLEL_THRESHOLD)
             hit = face >= 0
             face[hit] = self.triangle_order[face[hit]]
@@ -190,8 +228,9 @@ class BVH:
         counts = np.zeros(len(origins), np.int32)
         if len(origins) and self.n_faces:
             order = np.arange(len(origins), dtype=np.int32)
+            rows, refs = self._wide_layout()
             self._run(order, workers, lambda part: _crossings(
-                origins, directions, part, self._corners, self._wide_rows, self._wide_refs, bool(signed), counts),
+                origins, directions, part, self._corners, rows, refs, bool(signed), counts),
                 threshold=RAY_PARALLEL_THRESHOLD)
         return counts
 
@@ -231,11 +270,17 @@ class BVH:
 
         On a closed surface (every edge used as often in one direction as in the other: a
         watertight, consistently oriented mesh, self-intersecting or not) the winding number is
-        the signed count of crossings along one ray, here the axis-parallel ray towards the
-        nearest side of the bounding box, counted with the watertight test and exact edge signs
-        (``ray_hit_count(signed=True)``): exact for points not within rounding distance of the
-        surface.  On any other mesh (holes, soups) it is the generalized winding number
-        (:meth:`winding_number`, fast far-field unless ``exact``).
+        the signed count of crossings along one ray, counted with the watertight test and exact
+        edge signs (``ray_hit_count(signed=True)``): exact for points not within rounding
+        distance of the surface.  An occupancy grid (made on the first call, about two cells per
+        triangle) answers the points in cells that no triangle's box reaches from the winding
+        number of their connected region of such cells (one axis ray each); a point near the
+        surface counts the crossings of its axis ray up to the nearest such cell along one of
+        the six axis directions, and adds that cell's winding number.  The grid is made once
+        :data:`GRID_QUERIES` points were asked about.  Without a grid (fewer points, a flat
+        box, or triangles whose boxes would fill it many times over), the axis ray towards the
+        nearest side of the bounding box.  On any other mesh (holes, soups) it is the
+        generalized winding number (:meth:`winding_number`, fast far-field unless ``exact``).
         """
         points = _as_points(points)
         if not len(points) or not self.n_faces:
@@ -243,20 +288,78 @@ class BVH:
         if exact or not self.is_closed:
             return self.winding_number(points, exact=exact, workers=workers) > 0.5
         low, high = self._bbox
-        inside = np.all((points >= low) & (points <= high), axis=1)
-        candidates = np.flatnonzero(inside).astype(np.int32)
-        result = np.zeros(len(points), bool)
-        if len(candidates):
-            query = np.ascontiguousarray(points[candidates])
-            gaps = np.concatenate([high - query, query - low], axis=1)  # +x, +y, +z, −x, −y, −z
-            side = np.argmin(gaps, axis=1)
-            axes = (2 * (side % 3) + side // 3).astype(np.int32)
-            winding = np.zeros(len(query), np.int32)
-            self._run(np.arange(len(query), dtype=np.int32), workers, lambda part: _axis_crossings(
-                query, axes, part, self._corners, self._child_ref, self._child_box, winding),
-                threshold=RAY_PARALLEL_THRESHOLD)
-            result[candidates] = winding > 0
+        self._contains_queries += len(points)
+        # the grid is made once enough points were asked about for it to pay (it costs tens of rays per cell row)
+        grid = self._occupancy() if self._grid is not None or self._contains_queries >= GRID_QUERIES else None
+        if grid is None:
+            inside = np.all((points >= low) & (points <= high), axis=1)
+            candidates = np.flatnonzero(inside).astype(np.int32)
+            result = np.zeros(len(points), bool)
+            if len(candidates):
+                result[candidates] = self._axis_winding(np.ascontiguousarray(points[candidates]), workers) > 0
+            return result
+        # The grid answers every point away from the surface; the others walk a few cells.
+        scale, dims, state, axis, stop, base, cell_start, cell_faces, ranges = grid
+        result = np.empty(len(points), bool)
+        self._run(np.arange(len(points), dtype=np.int32), workers, lambda part: _grid_contains(
+            points, part, self._corners, ranges, cell_start, cell_faces, low, high, scale, dims, state, axis, stop, base,
+            result), threshold=RAY_PARALLEL_THRESHOLD)
         return result
+
+    def _axis_winding(self, query: NDArray[np.float64], workers: int | None) -> NDArray[np.int32]:
+        """The exact winding numbers (closed mesh) of points inside the bounding box, each by the
+        signed crossings of the axis ray towards the nearest side of the box."""
+        low, high = self._bbox
+        gaps = np.concatenate([high - query, query - low], axis=1)  # +x, +y, +z, −x, −y, −z
+        side = np.argmin(gaps, axis=1)
+        axes = (2 * (side % 3) + side // 3).astype(np.int32)
+        winding = np.zeros(len(query), np.int32)
+        child_ref, child_box = self._packed_layout()
+        self._run(np.arange(len(query), dtype=np.int32), workers, lambda part: _axis_crossings(
+            query, axes, part, self._corners, child_ref, child_box, winding),
+            threshold=RAY_PARALLEL_THRESHOLD)
+        return winding
+
+    def _occupancy(self) -> _Grid | None:
+        """The occupancy grid of ``contains`` on a closed mesh (``_occupancy``), made on first use:
+        (scale, cells per axis, then per cell: state, ray axis, stop cell, base winding, and the
+        cells' triangle lists), or None where the mesh gets none."""
+        if self._grid is None:
+            self._grid = self._make_occupancy() or ()
+        return self._grid or None
+
+    def _make_occupancy(self) -> _Grid | None:
+        low, high = self._bbox
+        shape = grid_shape(low, high, self.n_faces)
+        if shape is None:
+            return None
+        dims, scale = shape
+        n_cells = int(np.prod(dims.astype(np.int64)))
+        ranges = np.empty((self.n_faces, 6), np.int32)
+        _face_cells(self._corners, low, scale, dims, ranges)
+        marks = int(np.prod((ranges[:, 3:] - ranges[:, :3] + 1).astype(np.int64), axis=1).sum())
+        if marks > MARK_BUDGET * max(n_cells, self.n_faces):
+            return None
+        cell_start = np.empty(n_cells + 1, np.int32)
+        cell_faces = np.empty(marks, np.int32)
+        _mark_cells(ranges, dims, cell_faces, cell_start)
+        labels = np.empty(n_cells, np.int32)
+        points = np.empty((n_cells, 3))
+        found = np.empty(n_cells, bool)
+        n_labels = int(_components(cell_start, dims, low, scale, labels, points, found))
+        points, found = points[:n_labels], found[:n_labels]
+        answer = np.full(n_labels + 1, NEAR, np.uint8)
+        component_winding = np.zeros(n_labels + 1, np.int32)
+        if n_labels:
+            component_winding[1:] = self._axis_winding(points, 1)
+            answer[1:] = np.where(~found, NEAR, np.where(component_winding[1:] > 0, INSIDE, OUTSIDE))
+        state = answer[labels]
+        winding = component_winding[labels]
+        axis = np.zeros(n_cells, np.int32)
+        stop = np.full(n_cells, -1, np.int32)
+        base = np.zeros(n_cells, np.int32)
+        _stops(state, winding, dims, axis, stop, base)
+        return _read_only((scale, dims, state, axis, stop, base, cell_start, cell_faces, ranges))
 
     @property
     def is_closed(self) -> bool:
@@ -356,41 +459,65 @@ class BVH:
             raise MeshError("BVH query: internal stack overflow (please report this mesh)")
 
 
-def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
-    """The node arrays (left, right, start, count) of the binned-SAH tree over ``prims``.
+def _build(prims: NDArray[np.float64], order: NDArray[np.int32], leaf_size: int, gather: Callable[[int, int], None]
+           ) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.int32], NDArray[np.float64]]:
+    """The node arrays (left, right, start, count, box) of the binned-SAH tree over ``prims``;
+    ``gather(first, end)`` is then called on sorted slot ranges covering all triangles.
 
     From ``PARALLEL_BUILD`` triangles on, with two or more CPUs, the root is split first and its
-    two subtrees are built on two threads into separate blocks of node numbers; the gap between
-    the blocks is then closed (the numbers of the second block shift down, which keeps every
-    child after its parent)."""
+    two subtrees are built on two threads into separate blocks of node numbers, each thread
+    gathering its subtree's slots after it; the gap between the blocks is then closed (the
+    numbers of the second block shift down, which keeps every child after its parent)."""
     n = len(order)
     capacity = max(2 * n - 1, 1)
-    left = np.full(capacity, -1, np.int32)
-    right = np.full(capacity, -1, np.int32)
-    start = np.zeros(capacity, np.int32)
-    count = np.zeros(capacity, np.int32)
+    # Up to 2n − 1 nodes, about 2n / leaf_size used: left empty, the kernel writes only what it uses.
+    left = np.empty(capacity, np.int32)
+    right = np.empty(capacity, np.int32)
+    start = np.empty(capacity, np.int32)
+    count = np.empty(capacity, np.int32)
+    box = np.empty((capacity, 6))
     if not n:
-        return left[:0], right[:0], start[:0], count[:0]
+        return left[:0], right[:0], start[:0], count[:0], box[:0]
+    left[0] = right[0] = -1
+    start[0] = 0
     count[0] = n
-    args = (prims, np.int32(leaf_size), np.int32(BINS), order, left, right, start, count)
+    box[0, :3] = prims[:, :3].min(axis=0)
+    box[0, 3:] = prims[:, 3:6].max(axis=0)
+
+    def split(root: int, first_free: int, max_splits: int) -> int:
+        return int(_build_tree(prims, int(leaf_size), BINS, order, left, right, start, count, box, root, first_free,
+                               max_splits))
+
     two = n >= PARALLEL_BUILD and (os.cpu_count() or 1) > 1
-    end = _build_tree(*args, np.int32(0), np.int32(1), np.int32(1 if two else -1))
+    end = split(0, 1, 1 if two else -1)
     if two and end == 3:  # the root was split: one subtree per thread
         base_b = 3 + max(2 * int(count[1]) - 2, 0)
+
+        def subtree(root: int, first_free: int) -> int:
+            end = split(root, first_free, -1)
+            gather(int(start[root]), int(start[root] + count[root]))
+            return end
+
         with ThreadPoolExecutor(2) as pool:
-            end_a, end_b = pool.map(lambda job: _build_tree(*args, np.int32(job[0]), np.int32(job[1]), np.int32(-1)),
-                                    [(1, 3), (2, base_b)])
+            end_a, end_b = pool.map(subtree, (1, 2), (3, base_b))
         if min(end_a, end_b) < 0:
             raise MeshError("BVH build: internal stack overflow (please report this mesh)")
         keep = np.concatenate([np.arange(end_a), np.arange(base_b, end_b)])
         gap = np.int32(base_b - end_a)
-        left, right, start, count = left[keep], right[keep], start[keep], count[keep]
+        left, right, start, count, box = left[keep], right[keep], start[keep], count[keep], box[keep]
         for child in (left, right):
             child[child >= base_b] -= gap
-        return left, right, start, count
+        return left, right, start, count, box
     if end < 0:
         raise MeshError("BVH build: internal stack overflow (please report this mesh)")
-    return left[:end], right[:end], start[:end], count[:end]
+    gather(0, n)
+    return left[:end], right[:end], start[:end], count[:end], box[:end]
+
+
+def _read_only(arrays: _T) -> _T:
+    for array in arrays:
+        array.flags.writeable = False
+    return arrays
 
 
 def _aligned_rows(n_rows: int, width: int) -> NDArray[np.float32]:
