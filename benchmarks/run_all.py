@@ -49,12 +49,14 @@ NOTES = {
         "visited: memory latency, not arithmetic (one cache line per row changed nothing); Embree "
         "fetches fewer, wider (4/8) SIMD nodes and tests triangles in float32"),
     "inside/outside, 100,000 points": (
-        "one axis ray per point with exact signed crossings (closed mesh), 4-6x faster than the fast "
-        "winding number it replaced; within noise of Embree on this loaded machine"),
+        "occupancy grid (about two cells per triangle): points in cells no triangle's box reaches take the "
+        "winding number of their connected region (one exact axis ray each), the rest walk ~1.2 cells "
+        "counting exact crossings; exact"),
     "BVH build": (
-        "set-up in two gather kernels (52 -> ~18 ms CPU), the root's two subtrees on two threads; "
-        "~70 ms CPU remain in the binning and partition passes of the top levels, which Embree "
-        "runs SIMD-wide on all cores"),
+        "the same tree without a box fit or a Morton pre-sort (boxes from the SAH bins), ray layouts made "
+        "on first use, the root's two subtrees on two threads; on one thread about Open3D's CPU when "
+        "quiet; what remains is the binning and partition passes (scalar box updates where Embree "
+        "runs SIMD-wide on all cores)"),
 }
 
 
