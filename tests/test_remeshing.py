@@ -145,21 +145,40 @@ def test_chamfer_cube_keeps_every_feature_line_and_corner():
     assert topology(out) == topology(cube)
 
 
+def _kinks(mesh: mf.Mesh, sharp: np.ndarray, feature_angle: float = 45.0) -> np.ndarray:
+    """Vertices on exactly two sharp edges where the line turns by more than ``feature_angle``."""
+    ends = mesh.edges[sharp]
+    count = np.bincount(ends.ravel(), minlength=mesh.n_vertices)
+    kinks = []
+    for v in np.flatnonzero(count == 2):
+        beside = ends[(ends == v).any(axis=1)]
+        a, b = beside[beside != v]
+        incoming = mesh.vertices[v] - mesh.vertices[a]
+        outgoing = mesh.vertices[b] - mesh.vertices[v]
+        cosine = incoming @ outgoing / (np.linalg.norm(incoming) * np.linalg.norm(outgoing))
+        if math.degrees(math.acos(min(1.0, max(-1.0, cosine)))) > feature_angle:
+            kinks.append(v)
+    return np.array(kinks, dtype=np.int64)
+
+
 def test_fandisk_keeps_features_and_corners_with_good_angles_away_from_corners():
     fandisk = mf.load(shared_mesh("fandisk.off"))
     out, _ = isotropic(fandisk)
     corners = _feature_checks(fandisk, out)
     assert len(corners) > 0
-    # Smallest angle of the triangles not touching a corner.
+    # A crease that turns by more than the feature angle is a corner too (its wedge of 19.4°
+    # bounds the angle of any triangle there), pinned in place like the others.
+    kinks = fandisk.vertices[_kinks(fandisk, sharp_edges(fandisk, feature_angle=45.0))]
+    assert len(kinks) > 0
+    points = BVH(mf.Mesh(out.vertices, np.column_stack([np.arange(out.n_vertices)] * 3),
+                         allow_degenerate_faces=True))
+    assert points.closest_point(kinks)[0].max() == 0.0
+    # Smallest angle of the triangles not touching a corner: the papers' 30°.
     at_corner = np.zeros(out.n_vertices, bool)
-    _, index, _, _ = BVH(mf.Mesh(out.vertices, np.column_stack([np.arange(out.n_vertices)] * 3),
-                                 allow_degenerate_faces=True)).closest_point(corners)
-    at_corner[index] = True
+    at_corner[points.closest_point(np.vstack([corners, kinks]))[1]] = True
     away = ~at_corner[out.triangles].any(axis=1)
     angles = triangle_angles(out, degrees=True).min(axis=1)
-    assert angles[away].min() >= 15.0  # the papers' 30° is not reached next to feature lines yet
-    # Fans between feature lines filled with ~60° triangles and rows beside lines kept at height: 0.13 %.
-    assert np.mean(angles[away] < 30) <= 0.003
+    assert angles[away].min() >= 30.0
     assert topology(out) == topology(fandisk)
 
 

@@ -40,6 +40,13 @@ more than the old pair's (a limit of 60° instead cost 2.4 % of the valence-6 ve
 it refuses the flips that clear slivers)."""
 MAX_REVERT_ROUNDS = 8
 """Rounds of putting back the vertices of faces that relaxation and projection folded over."""
+CLEANUP_ANGLE = 30.0
+"""The final clean-up works on the triangles with a corner angle below this (degrees)."""
+CLEANUP_ROUNDS = 3
+"""Sweeps of the final clean-up (it stops earlier once a sweep changes nothing)."""
+CLEANUP_LONGEST_EDGE = 1.5
+"""A clean-up collapse may leave edges up to this times L (the loop's bound is 4/3: on fandisk.off
+that bound left 11 of the triangles below 30° away from corners, 1.4 left 6, 1.5 none)."""
 
 
 @dataclass(frozen=True)
@@ -312,8 +319,8 @@ def _remesh(prepared: _Prepared, sizing_in: NDArray[np.float64], method: str, le
             adaptive_sizing: NDArray[np.float64] | None) -> tuple[Mesh, RemeshingResult]:
     from ..editing import NO_CAPACITY, EditableMesh
     from ..geometry.spatial import BVH
-    from ._passes import (collapse_short_edges, feature_degrees, flip_edges, revert_folds, split_long_edges,
-                          tangential_relaxation)
+    from ._passes import (collapse_short_edges, feature_degrees, flip_edges, improve_small_angles, revert_folds,
+                          split_long_edges, tangential_relaxation)
 
     start = time.perf_counter()
     mesh = prepared.mesh
@@ -385,6 +392,22 @@ def _remesh(prepared: _Prepared, sizing_in: NDArray[np.float64], method: str, le
         # (an obtuse triangle beside a feature line, whose vertices cannot flip it themselves).
         # The last iteration's scratch arrays still fit: nothing grows the state after its splits.
         flip_edges(state, valence, walled, flip_cos, True, flips)
+        # A last clean-up of the triangles still below 30° (flip, collapse, move or split,
+        # whichever raises the smallest angle there), then one more projection.
+        for _ in range(CLEANUP_ROUNDS):
+            if improve_small_angles(state, sizing, math.radians(CLEANUP_ANGLE), min_cos, flip_cos,
+                                    CLEANUP_LONGEST_EDGE, splits, collapses, flips) == 0:
+                break
+        if projection:
+            n_slots = int(em.vertex_slots)
+            degree = np.empty(len(state.vertex_he), np.int32)
+            feature_degrees(state, degree)
+            reference = np.zeros_like(state.points)
+            old = state.points.copy()
+            _project(state, degree[:n_slots], surface, curves, sizing, adaptive_values, mesh, reference)
+            for _ in range(MAX_REVERT_ROUNDS):
+                if revert_folds(state, old, reference) == 0:
+                    break
     out, _, _ = em.compact()
     out = _resample_attributes(_without_unreferenced(out), mesh, surface)
     seconds = time.perf_counter() - start

@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 from .._numba import kernel
 from ..editing import (
     EDGE_SLOTS,
+    FACE_SLOTS,
     LIVE_FACES,
     NO_CAPACITY,
     OK,
@@ -50,12 +51,16 @@ from ..editing import (
     VERTEX_SLOTS,
     collapse,
     collapse_flips_triangle_normals,
+    collapse_quality,
     edge_parameter,
+    face_quality,
     flip,
     interpolate_vertex_data,
     is_collapse_ok,
     is_flip_ok,
     split_edge,
+    triangle_min_angle,
+    vertex_quality,
 )
 
 if TYPE_CHECKING:
@@ -299,9 +304,9 @@ def collapse_short_edges(state: EditState, sizing: NDArray[np.float64], min_cos:
     kept vertex moves to :func:`_collapse_point`; its carried data are interpolated there and
     feature flags of the sides that merge are kept.  ``stats[0]`` counts the collapses.
     """
-    he_to, he_next, he_prev, he_face, vertex_he, points = state.he_to, state.he_next, state.he_prev, state.he_face, \
-        state.vertex_he, state.points
-    edge_deleted, locked_edge, counts = state.edge_deleted, state.locked_edge, state.counts
+    he_to, he_next, he_face, vertex_he, points = state.he_to, state.he_next, state.he_face, state.vertex_he, \
+        state.points
+    edge_deleted, counts = state.edge_deleted, state.counts
     p = np.empty(3)
     q = np.empty(3)
     saved = np.empty(2, np.int64)
@@ -330,30 +335,39 @@ def collapse_short_edges(state: EditState, sizing: NDArray[np.float64], min_cos:
                 break
         if h < 0:
             continue
-        v0 = he_to[h ^ 1]
-        v1 = he_to[h]
-        t = edge_parameter(points, v0, v1, p)
-        interpolate_vertex_data(state, v1, v0, 1.0 - t, v1, t, -1, 0.0)
-        sizing[v1] = (1.0 - t) * sizing[v0] + t * sizing[v1]
-        # The sides at v0 of the vanishing triangles merge into the sides at v1.
-        merge_a = -1
-        keep_a = -1
-        merge_b = -1
-        keep_b = -1
-        if he_face[h] >= 0:
-            merge_a = he_prev[h] >> 1
-            keep_a = he_next[h] >> 1
-        if he_face[h ^ 1] >= 0:
-            merge_b = he_next[h ^ 1] >> 1
-            keep_b = he_prev[h ^ 1] >> 1
-        collapse(state, h)
-        for k in range(3):
-            points[v1, k] = p[k]
-        if merge_a >= 0 and locked_edge[merge_a]:
-            locked_edge[keep_a] = True
-        if merge_b >= 0 and locked_edge[merge_b]:
-            locked_edge[keep_b] = True
+        _collapse_into(state, sizing, h, p)
         stats[0] += 1
+
+
+@_inner
+def _collapse_into(state: EditState, sizing: NDArray[np.float64], h: int, p: NDArray[np.float64]) -> None:
+    """Collapse ``h`` (its from-vertex removed) with the kept vertex at ``p``: carried data and
+    sizing interpolated there, the feature flags of the sides that merge kept."""
+    he_to, he_next, he_prev, he_face, points, locked_edge = state.he_to, state.he_next, state.he_prev, \
+        state.he_face, state.points, state.locked_edge
+    v0 = he_to[h ^ 1]
+    v1 = he_to[h]
+    t = edge_parameter(points, v0, v1, p)
+    interpolate_vertex_data(state, v1, v0, 1.0 - t, v1, t, -1, 0.0)
+    sizing[v1] = (1.0 - t) * sizing[v0] + t * sizing[v1]
+    # The sides at v0 of the vanishing triangles merge into the sides at v1.
+    merge_a = -1
+    keep_a = -1
+    merge_b = -1
+    keep_b = -1
+    if he_face[h] >= 0:
+        merge_a = he_prev[h] >> 1
+        keep_a = he_next[h] >> 1
+    if he_face[h ^ 1] >= 0:
+        merge_b = he_next[h ^ 1] >> 1
+        keep_b = he_prev[h ^ 1] >> 1
+    collapse(state, h)
+    for k in range(3):
+        points[v1, k] = p[k]
+    if merge_a >= 0 and locked_edge[merge_a]:
+        locked_edge[keep_a] = True
+    if merge_b >= 0 and locked_edge[merge_b]:
+        locked_edge[keep_b] = True
 
 
 # ---------------------------------------------------------------------- flip
@@ -513,10 +527,7 @@ def flip_edges(state: EditState, valence: NDArray[np.int64], walled: NDArray[np.
                 continue
         # A new triangle between two feature sides would span the feature line at their common
         # corner: flat once that corner slides onto the line.
-        g1 = he_next[h0]
-        g2 = he_next[h1]
-        if (locked_edge[g1 >> 1] and locked_edge[he_next[g2] >> 1]) or \
-                (locked_edge[g2 >> 1] and locked_edge[he_next[g1] >> 1]):
+        if _spans_two_features(he_next, locked_edge, e):
             continue
         if not _flip_keeps_side(points, a, b, c, d, min_cos):
             continue
@@ -526,6 +537,264 @@ def flip_edges(state: EditState, valence: NDArray[np.int64], walled: NDArray[np.
         valence[c] += 1
         valence[d] += 1
         stats[0] += 1
+
+
+# ---------------------------------------------------------------------- clean-up of small angles
+@_inner
+def _min_angle(points: NDArray[np.float64], a: int, b: int, c: int) -> float:
+    angle: float = triangle_min_angle(points[a, 0], points[a, 1], points[a, 2], points[b, 0], points[b, 1],
+                                      points[b, 2], points[c, 0], points[c, 1], points[c, 2])
+    return angle
+
+
+@_inner
+def _spans_two_features(he_next: NDArray[np.int32], locked_edge: NDArray[np.bool_], e: int) -> bool:
+    """Flipping ``e`` would make a triangle out of two feature sides (it would span the line)."""
+    g1 = he_next[2 * e]
+    g2 = he_next[2 * e + 1]
+    spans: bool = (locked_edge[g1 >> 1] and locked_edge[he_next[g2] >> 1]) or \
+        (locked_edge[g2 >> 1] and locked_edge[he_next[g1] >> 1])
+    return spans
+
+
+@_inner
+def _best_flip(state: EditState, f: int, angle: float, flip_cos: float) -> int:
+    """The edge of face ``f`` whose flip raises the smallest angle of its two triangles the most
+    (−1 if none does); ``angle`` is f's smallest angle."""
+    he_to, he_next, he_face, points = state.he_to, state.he_next, state.he_face, state.points
+    best = -1
+    best_gain = 1e-9
+    g = state.face_he[f]
+    for _ in range(3):
+        e = g >> 1
+        g = he_next[g]
+        if not is_flip_ok(state, e) or _spans_two_features(he_next, state.locked_edge, e):
+            continue
+        h0 = 2 * e
+        h1 = h0 + 1
+        a, b = he_to[h0], he_to[h1]
+        c, d = he_to[he_next[h0]], he_to[he_next[h1]]
+        other = he_face[h1] if he_face[h0] == f else he_face[h0]
+        before = min(angle, face_quality(state, other)[0])
+        after = min(_min_angle(points, a, c, d), _min_angle(points, c, b, d))
+        if after - before > best_gain and _flip_keeps_side(points, a, b, c, d, flip_cos):
+            best = e
+            best_gain = after - before
+    return best
+
+
+@_inner
+def _best_collapse(state: EditState, sizing: NDArray[np.float64], f: int, min_cos: float, longest: float,
+                   p: NDArray[np.float64], q: NDArray[np.float64], saved: NDArray[np.int64]) -> int:
+    """The half-edge of face ``f`` whose collapse (every guard of :func:`_collapse_allowed`) raises the
+    smallest angle around its two ends the most (−1 if none does); its kept point into ``p``."""
+    he_to, he_next = state.he_to, state.he_next
+    best = -1
+    best_gain = 1e-9
+    g = state.face_he[f]
+    for _ in range(3):
+        for side in range(2):
+            h = g ^ side
+            v0 = he_to[h ^ 1]
+            v1 = he_to[h]
+            size = min(sizing[v0], sizing[v1])
+            _collapse_point(state, h, q)
+            if not _collapse_allowed(state, h, q, (longest * size) ** 2, min_cos, saved):
+                continue
+            before = min(vertex_quality(state, v0)[0], vertex_quality(state, v1)[0])
+            gain = collapse_quality(state, h, q)[0] - before
+            if gain > best_gain:
+                best = h
+                best_gain = gain
+                for k in range(3):
+                    p[k] = q[k]
+        g = he_next[g]
+    return best
+
+
+@_inner
+def _split_gain(state: EditState, e: int, p: NDArray[np.float64]) -> float:
+    """How much splitting ``e`` at ``p`` raises the smallest angle of the triangles beside it."""
+    he_to, he_next, he_face, points = state.he_to, state.he_next, state.he_face, state.points
+    before = np.inf
+    after = np.inf
+    for h in (2 * e, 2 * e + 1):
+        if he_face[h] < 0:
+            continue
+        a = he_to[h ^ 1]
+        b = he_to[h]
+        c = he_to[he_next[h]]
+        before = min(before, _min_angle(points, a, b, c))
+        for u, w in ((a, c), (c, b)):
+            after = min(after, triangle_min_angle(p[0], p[1], p[2], points[u, 0], points[u, 1], points[u, 2],
+                                                  points[w, 0], points[w, 1], points[w, 2]))
+    gain: float = after - before
+    return gain
+
+
+@_inner
+def _ring_min_angle(state: EditState, v: int, p: NDArray[np.float64]) -> float:
+    """The smallest angle of the triangles around ``v`` with ``v`` placed at ``p`` (−1 when that
+    turns a triangle over: its normal against the one it has now)."""
+    he_to, he_next, he_face, points = state.he_to, state.he_next, state.he_face, state.points
+    best = np.inf
+    h0 = state.vertex_he[v]
+    h = h0
+    while True:
+        if he_face[h] >= 0:
+            b = he_to[h]
+            c = he_to[he_next[h]]
+            nx, ny, nz, _ = _normal(points, v, b, c)
+            ux, uy, uz = points[b, 0] - p[0], points[b, 1] - p[1], points[b, 2] - p[2]
+            wx, wy, wz = points[c, 0] - p[0], points[c, 1] - p[1], points[c, 2] - p[2]
+            if nx * (uy * wz - uz * wy) + ny * (uz * wx - ux * wz) + nz * (ux * wy - uy * wx) <= 0.0:
+                return -1.0
+            best = min(best, triangle_min_angle(p[0], p[1], p[2], points[b, 0], points[b, 1], points[b, 2],
+                                                points[c, 0], points[c, 1], points[c, 2]))
+        h = he_next[h ^ 1]
+        if h == h0:
+            return best
+
+
+@_inner
+def _equilateral_apexes(state: EditState, v: int, p: NDArray[np.float64]) -> bool:
+    """``p`` ← the mean over the faces (v, b, c) around ``v`` of the apex of the equilateral
+    triangle on b–c, in the face's plane on v's side (False when a face has no area)."""
+    he_to, he_next, he_face, points = state.he_to, state.he_next, state.he_face, state.points
+    for k in range(3):
+        p[k] = 0.0
+    count = 0
+    h0 = state.vertex_he[v]
+    h = h0
+    while True:
+        if he_face[h] >= 0:
+            b = he_to[h]
+            c = he_to[he_next[h]]
+            ex, ey, ez = points[c, 0] - points[b, 0], points[c, 1] - points[b, 1], points[c, 2] - points[b, 2]
+            mx, my, mz = 0.5 * (points[b, 0] + points[c, 0]), 0.5 * (points[b, 1] + points[c, 1]), \
+                0.5 * (points[b, 2] + points[c, 2])
+            # The direction in the face's plane, perpendicular to b–c, toward v.
+            wx, wy, wz = points[v, 0] - mx, points[v, 1] - my, points[v, 2] - mz
+            e2 = ex * ex + ey * ey + ez * ez
+            if not e2 > 0.0:
+                return False
+            s = (wx * ex + wy * ey + wz * ez) / e2
+            wx, wy, wz = wx - s * ex, wy - s * ey, wz - s * ez
+            w = np.sqrt(wx * wx + wy * wy + wz * wz)
+            if not w > 0.0:
+                return False
+            height = 0.5 * np.sqrt(3.0 * e2) / w
+            p[0] += mx + height * wx
+            p[1] += my + height * wy
+            p[2] += mz + height * wz
+            count += 1
+        h = he_next[h ^ 1]
+        if h == h0:
+            break
+    if count == 0:
+        return False
+    for k in range(3):
+        p[k] /= count
+    return True
+
+
+@_inner
+def _best_move(state: EditState, f: int, p: NDArray[np.float64], q: NDArray[np.float64]) -> int:
+    """The corner of face ``f`` off the features whose move to :func:`_equilateral_apexes` raises the
+    smallest angle around it the most (−1 if none does); its new position into ``p``."""
+    he_to, he_next, vertex_he, locked_edge = state.he_to, state.he_next, state.vertex_he, state.locked_edge
+    best = -1
+    best_gain = 1e-9
+    g = state.face_he[f]
+    for _ in range(3):
+        v = he_to[g]
+        g = he_next[g]
+        if state.locked_vertex[v] or _feature_degree(he_next, vertex_he, locked_edge, v) > 0:
+            continue
+        if not _equilateral_apexes(state, v, q):
+            continue
+        gain = _ring_min_angle(state, v, q) - _ring_min_angle(state, v, state.points[v])
+        if gain > best_gain:
+            best = v
+            best_gain = gain
+            for k in range(3):
+                p[k] = q[k]
+    return best
+
+
+@kernel
+def improve_small_angles(state: EditState, sizing: NDArray[np.float64], min_angle: float, min_cos: float,
+                         flip_cos: float, longest_edge: float, splits: NDArray[np.int64], collapses: NDArray[np.int64],
+                         flips: NDArray[np.int64]) -> int:
+    """One sweep over the faces with a corner angle below ``min_angle`` (radians), each improved
+    locally by the first of these that raises the smallest angle where it acts:
+
+    1. flip the edge of the face that raises the smallest angle of its pair the most (the flip
+       pass's guards: no feature edge, no triangle spanning a feature line, no fold);
+    2. collapse the edge that raises the smallest angle around its two ends the most, with the
+       collapse pass's guards (link condition, features, no fold) but edges of up to
+       ``longest_edge`` · L at the kept vertex;
+    3. move a corner off the features to the mean of the apexes of the equilateral triangles on
+       its ring edges (Vartziotis & Wipper's regularising transformation, one vertex at a
+       time), kept only if the smallest angle around it rises and no triangle turns over;
+    4. split the face's longest edge at its midpoint (not a boundary edge).
+
+    Returns the number of operations.  Moved and new vertices are off the input until the
+    caller projects them."""
+    he_to, he_next, points, face_deleted, counts = state.he_to, state.he_next, state.points, state.face_deleted, \
+        state.counts
+    p = np.empty(3)
+    q = np.empty(3)
+    saved = np.empty(2, np.int64)
+    done = 0
+    n_faces = counts[FACE_SLOTS]
+    for f in range(n_faces):
+        if face_deleted[f]:
+            continue
+        angle = face_quality(state, f)[0]
+        if not angle < min_angle:
+            continue
+        e = _best_flip(state, f, angle, flip_cos)
+        if e >= 0:
+            flip(state, e)
+            flips[0] += 1
+            done += 1
+            continue
+        h = _best_collapse(state, sizing, f, min_cos, longest_edge, p, q, saved)
+        if h >= 0:
+            _collapse_into(state, sizing, h, p)
+            collapses[0] += 1
+            done += 1
+            continue
+        v = _best_move(state, f, p, q)
+        if v >= 0:
+            for k in range(3):
+                points[v, k] = p[k]
+            done += 1
+            continue
+        g = state.face_he[f]
+        longest = -1
+        length2 = 0.0
+        for _ in range(3):
+            d2 = _distance2(points, he_to[g], he_to[g ^ 1])
+            if d2 > length2:
+                length2 = d2
+                longest = g >> 1
+            g = he_next[g]
+        a = he_to[2 * longest + 1]
+        b = he_to[2 * longest]
+        for k in range(3):
+            p[k] = 0.5 * (points[a, k] + points[b, k])
+        if min(state.he_face[2 * longest], state.he_face[2 * longest + 1]) >= 0 and \
+                _split_gain(state, longest, p) > 1e-9:
+            v = split_edge(state, longest, p)
+            if v == NO_CAPACITY:
+                return done
+            if v >= 0:
+                sizing[v] = 0.5 * (sizing[a] + sizing[b])
+                splits[0] += 1
+                done += 1
+    return done
 
 
 # ---------------------------------------------------------------------- relaxation
