@@ -42,7 +42,7 @@ MAX_REVERT_ROUNDS = 8
 """Rounds of putting back the vertices of faces that relaxation and projection folded over."""
 CLEANUP_ANGLE = 30.0
 """The final clean-up works on the triangles with a corner angle below this (degrees)."""
-CLEANUP_ROUNDS = 3
+CLEANUP_ROUNDS = 5
 """Sweeps of the final clean-up (it stops earlier once a sweep changes nothing)."""
 CLEANUP_LONGEST_EDGE = 1.5
 """A clean-up collapse may leave edges up to this times L (the loop's bound is 4/3: on fandisk.off
@@ -393,21 +393,20 @@ def _remesh(prepared: _Prepared, sizing_in: NDArray[np.float64], method: str, le
         # The last iteration's scratch arrays still fit: nothing grows the state after its splits.
         flip_edges(state, valence, walled, flip_cos, True, flips)
         # A last clean-up of the triangles still below 30° (flip, collapse, move or split,
-        # whichever raises the smallest angle there), then one more projection.
+        # whichever raises the smallest angle there), each sweep followed by a projection.
         for _ in range(CLEANUP_ROUNDS):
             if improve_small_angles(state, sizing, math.radians(CLEANUP_ANGLE), min_cos, flip_cos,
                                     CLEANUP_LONGEST_EDGE, splits, collapses, flips) == 0:
                 break
-        if projection:
-            n_slots = int(em.vertex_slots)
-            degree = np.empty(len(state.vertex_he), np.int32)
-            feature_degrees(state, degree)
-            reference = np.zeros_like(state.points)
-            old = state.points.copy()
-            _project(state, degree[:n_slots], surface, curves, sizing, adaptive_values, mesh, reference)
-            for _ in range(MAX_REVERT_ROUNDS):
-                if revert_folds(state, old, reference) == 0:
-                    break
+            if projection:
+                n_slots = int(em.vertex_slots)
+                feature_degrees(state, degree)
+                reference = np.zeros_like(state.points)
+                old = state.points.copy()
+                _project(state, degree[:n_slots], surface, curves, sizing, adaptive_values, mesh, reference)
+                for _ in range(MAX_REVERT_ROUNDS):
+                    if revert_folds(state, old, reference) == 0:
+                        break
     out, _, _ = em.compact()
     out = _resample_attributes(_without_unreferenced(out), mesh, surface)
     seconds = time.perf_counter() - start

@@ -72,6 +72,9 @@ SPLIT_FACTOR = 4.0 / 3.0
 """Botsch & Kobbelt's upper bound: edges longer than 4/3 · L are split."""
 COLLAPSE_FACTOR = 4.0 / 5.0
 """Botsch & Kobbelt's lower bound: edges shorter than 4/5 · L are collapsed."""
+SLIDE_STEPS = (0.05, 0.1)
+"""The clean-up tries moving a feature vertex these fractions of the way to either feature neighbour
+(on fandisk.off steps up to 0.3 left more triangles below 30°: a long slide shortens the next edge)."""
 UNPRODUCTIVE_SPOKE = 1.0
 """A split is refused when a new spoke (from the edge's midpoint to an opposite vertex) would be at
 least this fraction of the edge's length: the split would not shorten that face's edges.  It
@@ -700,8 +703,10 @@ def _equilateral_apexes(state: EditState, v: int, p: NDArray[np.float64]) -> boo
 
 @_inner
 def _best_move(state: EditState, f: int, p: NDArray[np.float64], q: NDArray[np.float64]) -> int:
-    """The corner of face ``f`` off the features whose move to :func:`_equilateral_apexes` raises the
-    smallest angle around it the most (−1 if none does); its new position into ``p``."""
+    """The corner of face ``f`` whose move raises the smallest angle around it the most (−1 if
+    none does), its new position into ``p``: a vertex off the features goes to
+    :func:`_equilateral_apexes`, a vertex on a feature line slides :data:`SLIDE_STEPS` of the way
+    toward either feature neighbour; corners stay."""
     he_to, he_next, vertex_he, locked_edge = state.he_to, state.he_next, state.vertex_he, state.locked_edge
     best = -1
     best_gain = 1e-9
@@ -709,16 +714,38 @@ def _best_move(state: EditState, f: int, p: NDArray[np.float64], q: NDArray[np.f
     for _ in range(3):
         v = he_to[g]
         g = he_next[g]
-        if state.locked_vertex[v] or _feature_degree(he_next, vertex_he, locked_edge, v) > 0:
+        if state.locked_vertex[v]:
             continue
-        if not _equilateral_apexes(state, v, q):
-            continue
-        gain = _ring_min_angle(state, v, q) - _ring_min_angle(state, v, state.points[v])
-        if gain > best_gain:
-            best = v
-            best_gain = gain
-            for k in range(3):
-                p[k] = q[k]
+        now = _ring_min_angle(state, v, state.points[v])
+        degree = _feature_degree(he_next, vertex_he, locked_edge, v)
+        if degree == 0:
+            if not _equilateral_apexes(state, v, q):
+                continue
+            gain = _ring_min_angle(state, v, q) - now
+            if gain > best_gain:
+                best = v
+                best_gain = gain
+                for k in range(3):
+                    p[k] = q[k]
+        elif degree == 2:
+            # Slide along the line: a few steps toward either feature neighbour.
+            h0 = vertex_he[v]
+            h = h0
+            while True:
+                if locked_edge[h >> 1]:
+                    w = he_to[h]
+                    for step in SLIDE_STEPS:
+                        for k in range(3):
+                            q[k] = state.points[v, k] + step * (state.points[w, k] - state.points[v, k])
+                        gain = _ring_min_angle(state, v, q) - now
+                        if gain > best_gain:
+                            best = v
+                            best_gain = gain
+                            for k in range(3):
+                                p[k] = q[k]
+                h = he_next[h ^ 1]
+                if h == h0:
+                    break
     return best
 
 
@@ -734,9 +761,11 @@ def improve_small_angles(state: EditState, sizing: NDArray[np.float64], min_angl
     2. collapse the edge that raises the smallest angle around its two ends the most, with the
        collapse pass's guards (link condition, features, no fold) but edges of up to
        ``longest_edge`` · L at the kept vertex;
-    3. move a corner off the features to the mean of the apexes of the equilateral triangles on
-       its ring edges (Vartziotis & Wipper's regularising transformation, one vertex at a
-       time), kept only if the smallest angle around it rises and no triangle turns over;
+    3. move a corner of the face: one off the features to the mean of the apexes of the
+       equilateral triangles on its ring edges, one on a feature line 5 % or 10 % of the way
+       toward either feature neighbour (the caller projects it back onto the line); the move
+       that raises the smallest angle around it the most, if one does without turning a
+       triangle over;
     4. split the face's longest edge at its midpoint (not a boundary edge).
 
     Returns the number of operations.  Moved and new vertices are off the input until the
