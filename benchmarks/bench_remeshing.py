@@ -146,7 +146,7 @@ def main(argv: list[str]) -> None:
     # Warm the kernels (first compilation, or loading them from the cache) outside the timings.
     isotropic(mf.shapes.icosphere(2), iterations=2)
     meshes = [("stretched torus", stretched_torus())]
-    for name in (["bunny.obj"] if quick else ["bunny.obj", "fandisk.off", "stanford-bunny.obj"]):
+    for name in (["bunny.obj", "fandisk.off"] if quick else ["bunny.obj", "fandisk.off", "stanford-bunny.obj"]):
         mesh = shared_triangles(name)
         if mesh is not None:
             meshes.append((name, mesh))

@@ -166,8 +166,9 @@ def test_fandisk_keeps_features_and_corners_with_good_angles_away_from_corners()
     out, _ = isotropic(fandisk)
     corners = _feature_checks(fandisk, out)
     assert len(corners) > 0
-    # A crease that turns by more than the feature angle is a corner too (its wedge of 19.4°
-    # bounds the angle of any triangle there), pinned in place like the others.
+    # A crease that turns by more than the feature angle is a corner too, pinned in place like
+    # the others (one of fandisk's turns by 160.6°: the triangles in the 19.4° wedge between its
+    # two creases are thin whatever the remeshing does).
     kinks = fandisk.vertices[_kinks(fandisk, sharp_edges(fandisk, feature_angle=45.0))]
     assert len(kinks) > 0
     points = BVH(mf.Mesh(out.vertices, np.column_stack([np.arange(out.n_vertices)] * 3),

@@ -393,14 +393,18 @@ def _remesh(prepared: _Prepared, sizing_in: NDArray[np.float64], method: str, le
         # The last iteration's scratch arrays still fit: nothing grows the state after its splits.
         flip_edges(state, valence, walled, flip_cos, True, flips)
         # A last clean-up of the triangles still below 30° (flip, collapse, move or split,
-        # whichever raises the smallest angle there), each sweep followed by a projection.
+        # whichever raises the smallest angle there), each sweep followed by a projection of
+        # the vertices it moved or made.
+        touched = np.zeros(len(state.vertex_he), np.bool_)
         for _ in range(CLEANUP_ROUNDS):
+            touched[:] = False
             if improve_small_angles(state, sizing, math.radians(CLEANUP_ANGLE), min_cos, flip_cos,
-                                    CLEANUP_LONGEST_EDGE, splits, collapses, flips) == 0:
+                                    CLEANUP_LONGEST_EDGE, touched, splits, collapses, flips) == 0:
                 break
             if projection:
                 n_slots = int(em.vertex_slots)
                 feature_degrees(state, degree)
+                degree[~touched] = -1  # only the touched vertices are projected
                 reference = np.zeros_like(state.points)
                 old = state.points.copy()
                 _project(state, degree[:n_slots], surface, curves, sizing, adaptive_values, mesh, reference)

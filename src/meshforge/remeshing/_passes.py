@@ -751,8 +751,8 @@ def _best_move(state: EditState, f: int, p: NDArray[np.float64], q: NDArray[np.f
 
 @kernel
 def improve_small_angles(state: EditState, sizing: NDArray[np.float64], min_angle: float, min_cos: float,
-                         flip_cos: float, longest_edge: float, splits: NDArray[np.int64], collapses: NDArray[np.int64],
-                         flips: NDArray[np.int64]) -> int:
+                         flip_cos: float, longest_edge: float, touched: NDArray[np.bool_], splits: NDArray[np.int64],
+                         collapses: NDArray[np.int64], flips: NDArray[np.int64]) -> int:
     """One sweep over the faces with a corner angle below ``min_angle`` (radians), each improved
     locally by the first of these that raises the smallest angle where it acts:
 
@@ -769,7 +769,7 @@ def improve_small_angles(state: EditState, sizing: NDArray[np.float64], min_angl
     4. split the face's longest edge at its midpoint (not a boundary edge).
 
     Returns the number of operations.  Moved and new vertices are off the input until the
-    caller projects them."""
+    caller projects them: ``touched[v]`` is set for each (the kept vertex of a collapse too)."""
     he_to, he_next, points, face_deleted, counts = state.he_to, state.he_next, state.points, state.face_deleted, \
         state.counts
     p = np.empty(3)
@@ -791,6 +791,7 @@ def improve_small_angles(state: EditState, sizing: NDArray[np.float64], min_angl
             continue
         h = _best_collapse(state, sizing, f, min_cos, longest_edge, p, q, saved)
         if h >= 0:
+            touched[he_to[h]] = True
             _collapse_into(state, sizing, h, p)
             collapses[0] += 1
             done += 1
@@ -799,6 +800,7 @@ def improve_small_angles(state: EditState, sizing: NDArray[np.float64], min_angl
         if v >= 0:
             for k in range(3):
                 points[v, k] = p[k]
+            touched[v] = True
             done += 1
             continue
         g = state.face_he[f]
@@ -821,6 +823,7 @@ def improve_small_angles(state: EditState, sizing: NDArray[np.float64], min_angl
                 return done
             if v >= 0:
                 sizing[v] = 0.5 * (sizing[a] + sizing[b])
+                touched[v] = True
                 splits[0] += 1
                 done += 1
     return done
