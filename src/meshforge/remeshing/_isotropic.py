@@ -94,7 +94,10 @@ def isotropic(mesh: Mesh, *, edge_length: float | None = None, relative_length: 
     a straight boundary); move each vertex to the barycenter c of its neighbours (beside a
     feature line: the area-weighted centroid of its faces) projected into its tangent plane,
     p ← p + (I − n nᵀ)(c − p); project onto the input.
-    After the last iteration one sweep flips every edge that is not locally Delaunay (Lawson).
+    After the last iteration one sweep flips every edge that is not locally Delaunay (Lawson),
+    then each triangle still below 30° gets the first local change that raises its smallest
+    angle: a flip, a collapse, a vertex move (checked as in L. A. Freitag's "smart" smoothing,
+    1997) or a split, followed by a projection of the vertices it moved.
     The bounds 4/3 and 4/5 make a split or collapse land closest to L: |4/3 L − L| = |2/3 L − L|
     and |4/5 L − L| = |6/5 L − L|.
 

@@ -660,45 +660,65 @@ def _ring_min_angle(state: EditState, v: int, p: NDArray[np.float64]) -> float:
 
 
 @_inner
+def _add_apex(points: NDArray[np.float64], v: int, b: int, c: int, p: NDArray[np.float64]) -> bool:
+    """``p`` += the apex of the equilateral triangle on b–c in the plane of (v, b, c), on v's side
+    (False when that triangle has no area)."""
+    ex, ey, ez = points[c, 0] - points[b, 0], points[c, 1] - points[b, 1], points[c, 2] - points[b, 2]
+    mx, my, mz = 0.5 * (points[b, 0] + points[c, 0]), 0.5 * (points[b, 1] + points[c, 1]), \
+        0.5 * (points[b, 2] + points[c, 2])
+    # The direction in the face's plane, perpendicular to b–c, toward v.
+    wx, wy, wz = points[v, 0] - mx, points[v, 1] - my, points[v, 2] - mz
+    e2 = ex * ex + ey * ey + ez * ez
+    if not e2 > 0.0:
+        return False
+    s = (wx * ex + wy * ey + wz * ez) / e2
+    wx, wy, wz = wx - s * ex, wy - s * ey, wz - s * ez
+    w = np.sqrt(wx * wx + wy * wy + wz * wz)
+    if not w > 0.0:
+        return False
+    height = 0.5 * np.sqrt(3.0 * e2) / w
+    p[0] += mx + height * wx
+    p[1] += my + height * wy
+    p[2] += mz + height * wz
+    return True
+
+
+@_inner
 def _equilateral_apexes(state: EditState, v: int, p: NDArray[np.float64]) -> bool:
     """``p`` ← the mean over the faces (v, b, c) around ``v`` of the apex of the equilateral
     triangle on b–c, in the face's plane on v's side (False when a face has no area)."""
-    he_to, he_next, he_face, points = state.he_to, state.he_next, state.he_face, state.points
+    he_to, he_next, he_face = state.he_to, state.he_next, state.he_face
     for k in range(3):
         p[k] = 0.0
     count = 0
-    h0 = state.vertex_he[v]
-    h = h0
+    g0 = state.vertex_he[v]
+    g = g0
     while True:
-        if he_face[h] >= 0:
-            b = he_to[h]
-            c = he_to[he_next[h]]
-            ex, ey, ez = points[c, 0] - points[b, 0], points[c, 1] - points[b, 1], points[c, 2] - points[b, 2]
-            mx, my, mz = 0.5 * (points[b, 0] + points[c, 0]), 0.5 * (points[b, 1] + points[c, 1]), \
-                0.5 * (points[b, 2] + points[c, 2])
-            # The direction in the face's plane, perpendicular to b–c, toward v.
-            wx, wy, wz = points[v, 0] - mx, points[v, 1] - my, points[v, 2] - mz
-            e2 = ex * ex + ey * ey + ez * ez
-            if not e2 > 0.0:
+        if he_face[g] >= 0:
+            if not _add_apex(state.points, v, he_to[g], he_to[he_next[g]], p):
                 return False
-            s = (wx * ex + wy * ey + wz * ez) / e2
-            wx, wy, wz = wx - s * ex, wy - s * ey, wz - s * ez
-            w = np.sqrt(wx * wx + wy * wy + wz * wz)
-            if not w > 0.0:
-                return False
-            height = 0.5 * np.sqrt(3.0 * e2) / w
-            p[0] += mx + height * wx
-            p[1] += my + height * wy
-            p[2] += mz + height * wz
             count += 1
-        h = he_next[h ^ 1]
-        if h == h0:
+        g = he_next[g ^ 1]
+        if g == g0:
             break
     if count == 0:
         return False
     for k in range(3):
         p[k] /= count
     return True
+
+
+@_inner
+def _better_move(state: EditState, v: int, q: NDArray[np.float64], now: float, best_gain: float,
+                 p: NDArray[np.float64]) -> float:
+    """The gain in the smallest angle around ``v`` (``now``) of moving it to ``q`` if it exceeds
+    ``best_gain`` (then ``q`` is copied into ``p``), else ``best_gain``."""
+    gain: float = _ring_min_angle(state, v, q) - now
+    if gain > best_gain:
+        for k in range(3):
+            p[k] = q[k]
+        return gain
+    return best_gain
 
 
 @_inner
@@ -718,15 +738,10 @@ def _best_move(state: EditState, f: int, p: NDArray[np.float64], q: NDArray[np.f
             continue
         now = _ring_min_angle(state, v, state.points[v])
         degree = _feature_degree(he_next, vertex_he, locked_edge, v)
+        gain = best_gain
         if degree == 0:
-            if not _equilateral_apexes(state, v, q):
-                continue
-            gain = _ring_min_angle(state, v, q) - now
-            if gain > best_gain:
-                best = v
-                best_gain = gain
-                for k in range(3):
-                    p[k] = q[k]
+            if _equilateral_apexes(state, v, q):
+                gain = _better_move(state, v, q, now, gain, p)
         elif degree == 2:
             # Slide along the line: a few steps toward either feature neighbour.
             h0 = vertex_he[v]
@@ -737,15 +752,13 @@ def _best_move(state: EditState, f: int, p: NDArray[np.float64], q: NDArray[np.f
                     for step in SLIDE_STEPS:
                         for k in range(3):
                             q[k] = state.points[v, k] + step * (state.points[w, k] - state.points[v, k])
-                        gain = _ring_min_angle(state, v, q) - now
-                        if gain > best_gain:
-                            best = v
-                            best_gain = gain
-                            for k in range(3):
-                                p[k] = q[k]
+                        gain = _better_move(state, v, q, now, gain, p)
                 h = he_next[h ^ 1]
                 if h == h0:
                     break
+        if gain > best_gain:
+            best = v
+            best_gain = gain
     return best
 
 
