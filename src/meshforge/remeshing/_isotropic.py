@@ -46,7 +46,7 @@ CLEANUP_ROUNDS = 5
 """Sweeps of the final clean-up (it stops earlier once a sweep changes nothing)."""
 CLEANUP_LONGEST_EDGE = 1.5
 """A clean-up collapse may leave edges up to this times L (the loop's bound is 4/3: on fandisk.off
-that bound left 11 of the triangles below 30° away from corners, 1.4 left 6, 1.5 none)."""
+that bound left 8 of the triangles below 30° away from corners, 1.4 left 3, 1.5 none)."""
 
 
 @dataclass(frozen=True)
