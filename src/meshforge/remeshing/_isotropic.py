@@ -40,6 +40,13 @@ more than the old pair's (a limit of 60° instead cost 2.4 % of the valence-6 ve
 it refuses the flips that clear slivers)."""
 MAX_REVERT_ROUNDS = 8
 """Rounds of putting back the vertices of faces that relaxation and projection folded over."""
+CLEANUP_ANGLE = 30.0
+"""The final clean-up works on the triangles with a corner angle below this (degrees)."""
+CLEANUP_ROUNDS = 5
+"""Sweeps of the final clean-up (it stops earlier once a sweep changes nothing)."""
+CLEANUP_LONGEST_EDGE = 1.5
+"""A clean-up collapse may leave edges up to this times L (the loop's bound is 4/3: on fandisk.off
+that bound left 8 of the triangles below 30° away from corners, 1.4 left 3, 1.5 none)."""
 
 
 @dataclass(frozen=True)
@@ -87,7 +94,10 @@ def isotropic(mesh: Mesh, *, edge_length: float | None = None, relative_length: 
     a straight boundary); move each vertex to the barycenter c of its neighbours (beside a
     feature line: the area-weighted centroid of its faces) projected into its tangent plane,
     p ← p + (I − n nᵀ)(c − p); project onto the input.
-    After the last iteration one sweep flips every edge that is not locally Delaunay (Lawson).
+    After the last iteration one sweep flips every edge that is not locally Delaunay (Lawson),
+    then each triangle still below 30° gets the first local change that raises its smallest
+    angle: a flip, a collapse, a vertex move (checked as in L. A. Freitag's "smart" smoothing,
+    1997) or a split, followed by a projection of the vertices it moved.
     The bounds 4/3 and 4/5 make a split or collapse land closest to L: |4/3 L − L| = |2/3 L − L|
     and |4/5 L − L| = |6/5 L − L|.
 
@@ -312,8 +322,8 @@ def _remesh(prepared: _Prepared, sizing_in: NDArray[np.float64], method: str, le
             adaptive_sizing: NDArray[np.float64] | None) -> tuple[Mesh, RemeshingResult]:
     from ..editing import NO_CAPACITY, EditableMesh
     from ..geometry.spatial import BVH
-    from ._passes import (collapse_short_edges, feature_degrees, flip_edges, revert_folds, split_long_edges,
-                          tangential_relaxation)
+    from ._passes import (collapse_short_edges, feature_degrees, flip_edges, improve_small_angles, revert_folds,
+                          split_long_edges, tangential_relaxation)
 
     start = time.perf_counter()
     mesh = prepared.mesh
@@ -385,6 +395,25 @@ def _remesh(prepared: _Prepared, sizing_in: NDArray[np.float64], method: str, le
         # (an obtuse triangle beside a feature line, whose vertices cannot flip it themselves).
         # The last iteration's scratch arrays still fit: nothing grows the state after its splits.
         flip_edges(state, valence, walled, flip_cos, True, flips)
+        # A last clean-up of the triangles still below 30° (flip, collapse, move or split,
+        # whichever raises the smallest angle there), each sweep followed by a projection of
+        # the vertices it moved or made.
+        touched = np.zeros(len(state.vertex_he), np.bool_)
+        for _ in range(CLEANUP_ROUNDS):
+            touched[:] = False
+            if improve_small_angles(state, sizing, math.radians(CLEANUP_ANGLE), min_cos, flip_cos,
+                                    CLEANUP_LONGEST_EDGE, touched, splits, collapses, flips) == 0:
+                break
+            if projection:
+                n_slots = int(em.vertex_slots)
+                feature_degrees(state, degree)
+                degree[~touched] = -1  # only the touched vertices are projected
+                reference = np.zeros_like(state.points)
+                old = state.points.copy()
+                _project(state, degree[:n_slots], surface, curves, sizing, adaptive_values, mesh, reference)
+                for _ in range(MAX_REVERT_ROUNDS):
+                    if revert_folds(state, old, reference) == 0:
+                        break
     out, _, _ = em.compact()
     out = _resample_attributes(_without_unreferenced(out), mesh, surface)
     seconds = time.perf_counter() - start
