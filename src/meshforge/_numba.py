@@ -70,33 +70,158 @@ def _choose_cache_dir() -> str | None:
     return None
 
 
-def _source_fingerprint() -> str:
-    package = os.path.dirname(os.path.abspath(__file__))
+PACKAGE = os.path.dirname(os.path.abspath(__file__))
+"""The folder of the meshforge package (its source files and, in a built wheel, its shipped kernels)."""
+
+SHIPPED = os.path.join(PACKAGE, "_kernels")
+"""Kernels compiled when the wheel was built (``setup.py``), adopted by a fresh cache folder."""
+
+SHIPPED_MANIFEST = "MANIFEST.json"  # in SHIPPED: the fingerprint and the versions they were compiled with
+_ADOPTED = ".shipped"  # in a versioned cache folder: the shipped kernels were considered (the verdict inside)
+_MEMO = "fingerprints"  # in the cache folder: (file stamps -> content fingerprint) of recent sources
+
+
+def _source_files() -> list[tuple[str, str]]:
+    """(path relative to the package, absolute path) of every source file of meshforge, sorted."""
+    found = []
+    for folder, subfolders, files in os.walk(PACKAGE):
+        subfolders[:] = [d for d in subfolders if d != "__pycache__" and not (folder == PACKAGE and d == "_kernels")]
+        for name in files:
+            if name.endswith(".py"):
+                path = os.path.join(folder, name)
+                found.append((os.path.relpath(path, PACKAGE).replace(os.sep, "/"), path))
+    return sorted(found)
+
+
+def _content_fingerprint(files: list[tuple[str, str]]) -> str:
+    """A digest of the names and contents of ``files`` (what pip installs: it does not keep mtimes)."""
     digest = hashlib.sha1()
-    for folder, subfolders, files in sorted(os.walk(package)):
-        subfolders[:] = sorted(d for d in subfolders if d != "__pycache__")
-        for name in sorted(f for f in files if f.endswith(".py")):
-            stat = os.stat(os.path.join(folder, name))
-            digest.update(f"{os.path.relpath(os.path.join(folder, name), package)}:{stat.st_size}:"
-                          f"{stat.st_mtime_ns}\n".encode())
+    for relative, path in files:
+        with open(path, "rb") as source:
+            content = source.read()
+        digest.update(f"{relative}\0{len(content)}\0".encode())
+        digest.update(content)
     return digest.hexdigest()[:12]
 
 
+def _source_fingerprint(memo_folder: str | None = None) -> str:
+    """A fingerprint of the contents of all of meshforge's source files.
+
+    Hashing the contents (1.7 MB) costs about 8 ms; the files' stamps (names, sizes, modification
+    times) about 1.5 ms.  With ``memo_folder``, the content fingerprint of recently seen stamps is
+    kept there, so a warm process stats the files and reads the memo only.
+    """
+    files = _source_files()
+    stamps = hashlib.sha1()
+    for relative, path in files:
+        stat = os.stat(path)
+        stamps.update(f"{relative}:{stat.st_size}:{stat.st_mtime_ns}\n".encode())
+    key = stamps.hexdigest()[:16]
+    memo = os.path.join(memo_folder, _MEMO) if memo_folder else None
+    lines: list[str] = []
+    if memo is not None:
+        try:
+            with open(memo, encoding="ascii") as remembered:
+                lines = remembered.read().splitlines()
+        except (OSError, ValueError):
+            lines = []
+        for line in lines:
+            stamp, _, fingerprint = line.partition(" ")
+            if stamp == key and len(fingerprint) == 12:
+                return fingerprint
+    fingerprint = _content_fingerprint(files)
+    if memo is not None:
+        try:
+            temporary = f"{memo}.{os.getpid()}.tmp"
+            with open(temporary, "w", encoding="ascii") as remembered:
+                remembered.write("\n".join([*lines[-15:], f"{key} {fingerprint}"]) + "\n")
+            os.replace(temporary, memo)
+        except OSError:
+            pass
+    return fingerprint
+
+
 def _versioned(folder: str | None) -> str | None:
+    global fingerprint
     if folder is None:
+        fingerprint = _source_fingerprint()
         return None
     if os.path.basename(os.path.normpath(folder)).startswith("src-"):
         # $NUMBA_CACHE_DIR set to a versioned folder by a parent meshforge process (pool and Dask
         # workers inherit it): version its parent again, not a folder inside it (an empty cache:
         # every kernel compiled again in every worker).
         folder = os.path.dirname(os.path.normpath(folder))
-    versioned = os.path.join(folder, f"src-{_source_fingerprint()}")
+    fingerprint = _source_fingerprint(folder)
+    versioned = os.path.join(folder, f"src-{fingerprint}")
     fresh = not os.path.isdir(versioned)
     if not _writable(versioned):
         return None
     if fresh:
         _prune_old_caches(folder, keep=versioned)
+    if os.path.isdir(SHIPPED) and not os.path.exists(os.path.join(versioned, _ADOPTED)):
+        _adopt_shipped(versioned)
     return versioned
+
+
+def shipped_manifest() -> dict[str, str]:
+    """What shipped kernels must match to be used: meshforge's source fingerprint, Python, the
+    machine, numpy and numba (numba's own index also keys each kernel on numba's version and the
+    CPU's name and features, so a different CPU compiles as without shipped kernels)."""
+    import platform
+    from importlib.metadata import version
+
+    import numpy
+
+    return {"fingerprint": fingerprint, "python": f"{sys.implementation.cache_tag}{getattr(sys, 'abiflags', '')}",
+            "machine": platform.machine(), "numpy": numpy.__version__, "numba": version("numba")}
+
+
+def _adopt_shipped(versioned: str) -> str:
+    """Put the kernels shipped in the wheel into the fresh cache folder ``versioned`` if they were
+    compiled for this source, Python, machine, numpy and numba (hard links, else copies; files of
+    the folder are kept); returns the verdict, also written to ``versioned/.shipped``."""
+    import json
+
+    try:
+        with open(os.path.join(SHIPPED, SHIPPED_MANIFEST), encoding="utf-8") as manifest_file:
+            manifest = json.load(manifest_file)
+        here = shipped_manifest()
+        differ = [name for name in here if manifest.get(name) != here[name]]
+        verdict = "used" if not differ else "not used: built for another " + ", ".join(differ)
+        if not differ:
+            _link_tree(SHIPPED, versioned)
+    except (OSError, ValueError, ImportError) as error:
+        verdict = f"not used: {error}"
+    try:
+        with open(os.path.join(versioned, _ADOPTED), "w", encoding="utf-8") as mark:
+            mark.write(verdict + "\n")
+    except OSError:
+        pass
+    return verdict
+
+
+def _link_tree(source: str, target: str) -> None:
+    """Every file under ``source`` (but its manifest) at the same place under ``target`` unless one is
+    there: data files before index files, each put in place atomically, so that a process reading the
+    cache meanwhile finds either nothing or a complete kernel."""
+    files = []
+    for folder, _, names in os.walk(source):
+        for name in names:
+            if folder != source or name != SHIPPED_MANIFEST:
+                files.append(os.path.relpath(os.path.join(folder, name), source))
+    for relative in sorted(files, key=lambda f: (f.endswith(".nbi"), f)):
+        destination = os.path.join(target, relative)
+        if os.path.exists(destination):
+            continue
+        os.makedirs(os.path.dirname(destination), exist_ok=True)
+        temporary = f"{destination}.{os.getpid()}.tmp"
+        try:
+            os.link(os.path.join(source, relative), temporary)  # numba replaces files, never writes into them
+        except OSError:
+            import shutil
+
+            shutil.copyfile(os.path.join(source, relative), temporary)
+        os.replace(temporary, destination)
 
 
 def _prune_old_caches(folder: str, *, keep: str, newest: int = 3, older_than: float = 3600.0) -> None:
@@ -114,6 +239,9 @@ def _prune_old_caches(folder: str, *, keep: str, newest: int = 3, older_than: fl
     except OSError:
         pass
 
+
+fingerprint = ""
+"""The fingerprint of meshforge's source files: the cache sub-folder ``src-<fingerprint>``."""
 
 cache_dir = _versioned(_choose_cache_dir())
 if cache_dir is not None:
@@ -137,6 +265,7 @@ def _import_numba() -> types.ModuleType:
         from numba.extending import typeof_impl
 
         event.register("numba:compile", _first_compile_listener(event.Listener))  # type: ignore[no-untyped-call]  # numba is unannotated
+        _locate_kernels_by_package_path()
         _load_cached_kernels_lightly()
 
         @typeof_impl.register(LazyKernel)
@@ -145,6 +274,71 @@ def _import_numba() -> types.ModuleType:
 
         _numba = numba
     return _numba
+
+
+_ENSURED: set[str] = set()  # cache sub-folders found writable in this process
+
+
+def _locate_kernels_by_package_path() -> None:
+    """Cache meshforge's kernels under their package-relative path, stamped with the source fingerprint.
+
+    numba's own locators put a kernel's cache in a folder named after the absolute folder of its
+    source file and stamp it with that file's modification time and size (its contents too, from
+    numba 0.61): a wheel's kernels, compiled in a build folder, would never be found in
+    site-packages, and pip does not keep modification times.  For kernels of meshforge's own
+    files this locator (tried before numba's) uses ``<cache>/meshforge/<sub-package>`` and the
+    content fingerprint of the whole source (which the versioned folder is named after already),
+    so the cache is the same wherever the package is installed.  numba still keys every compiled
+    signature on numba's version, the CPU's name and features and the function's bytecode: a
+    different machine or numba compiles as without the cache.
+    """
+    try:
+        from numba.core import caching
+    except ImportError:
+        return
+    implementation = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl", None)
+    base = getattr(caching, "_CacheLocator", None)
+    locators = getattr(implementation, "_locator_classes", None)
+    if base is None or not isinstance(locators, list) or any(
+            getattr(locator, "meshforge_locator", False) for locator in locators):
+        return
+
+    class PackageLocator(base):  # type: ignore[misc, valid-type]  # numba's class, known at run time
+        meshforge_locator = True
+
+        def __init__(self, py_func: Callable[..., Any], py_file: str, root: str):
+            self._lineno = py_func.__code__.co_firstlineno
+            relative = os.path.relpath(os.path.dirname(os.path.abspath(py_file)), PACKAGE)
+            self._cache_path = os.path.normpath(os.path.join(root, "meshforge", relative))
+
+        def ensure_cache_path(self) -> None:
+            if self._cache_path not in _ENSURED:
+                super().ensure_cache_path()
+                _ENSURED.add(self._cache_path)
+
+        def get_cache_path(self) -> str:
+            return self._cache_path
+
+        def get_source_stamp(self) -> str:
+            return f"meshforge-source-{fingerprint}"
+
+        def get_disambiguator(self) -> str:
+            return str(self._lineno)
+
+        @classmethod
+        def from_function(cls, py_func: Callable[..., Any], py_file: str) -> PackageLocator | None:
+            root = cache_dir
+            path = os.path.abspath(py_file)
+            if root is None or not path.startswith(PACKAGE + os.sep) or not os.path.isfile(path):
+                return None
+            locator = cls(py_func, path, root)
+            try:
+                locator.ensure_cache_path()
+            except OSError:
+                return None
+            return locator
+
+    locators.insert(0, PackageLocator)
 
 
 def _load_cached_kernels_lightly() -> None:

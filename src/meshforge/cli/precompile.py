@@ -10,6 +10,7 @@ from __future__ import annotations
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from .._numba import KERNELS, cache_dir
 from ._common import add_json_flag, print_json, progress
@@ -203,26 +204,129 @@ def _tour_volume():
     volume.isosurface(grid)
 
 
-def run(args) -> int:
+def compile_steps(names: list[str] | None = None, *, enabled: bool = False) -> dict[str, Any]:
+    """Run the tour's steps (``names``, default all; a progress bar when ``enabled``); returns the report
+    (kernels, compiled, not_reached, cache_dir, seconds, and each step's seconds)."""
     start = time.perf_counter()
-    steps = tour_steps()
-    with progress("compiling kernels (first run only)", total=len(steps), enabled=not args.json) as advance:
+    steps = [(name, function) for name, function in tour_steps() if names is None or name in names]
+    seconds: dict[str, float] = {}
+    with progress("compiling kernels (first run only)", total=len(steps), enabled=enabled) as advance:
         for name, function in steps:
+            began = time.perf_counter()
             function()
+            seconds[name] = round(time.perf_counter() - began, 2)
             advance(name)
     missing = [f"{k.py_func.__module__}.{k.py_func.__name__}" for k in KERNELS if not k.signatures]
-    result = {
+    return {
         "kernels": len(KERNELS),
         "compiled": len(KERNELS) - len(missing),
         "not_reached": missing,
         "cache_dir": cache_dir,
         "seconds": round(time.perf_counter() - start, 2),
+        "steps": seconds,
     }
+
+
+SHARES = (("decimation", "spatial index and distances", "editing", "deformation", "rendering"),)
+"""The tour's steps compiled in a second process when the wheel is built (the rest in the first):
+about half the compile time each."""
+
+
+def ship(target: str, *, jobs: int = 2) -> int:
+    """Compile every kernel and put the cache in ``target`` with its manifest: the kernels a wheel
+    ships (``setup.py`` calls this in the build environment, on the built package).
+
+    With ``jobs=2`` the tour runs in two processes with their own cache folders (numba's cache is
+    not safe for two processes adding signatures of one kernel at once), which are then merged;
+    a last pass of the whole tour in this process loads them all and compiles whatever is missing.
+    Returns 0, or 1 if some kernel was not reached.
+    """
+    import json
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    from .. import _numba
+
+    if cache_dir is None:
+        raise RuntimeError("no writable kernel cache folder to compile the shipped kernels in")
+    children = []
+    if jobs > 1:
+        shares = [[name for name, _ in tour_steps() if name not in SHARES[0]], list(SHARES[0])]
+        for share in shares:
+            root = tempfile.mkdtemp(prefix="meshforge-kernels-")
+            env = {**os.environ, "NUMBA_CACHE_DIR": root}
+            code = ("import sys; from meshforge.cli.precompile import compile_steps; r = compile_steps(sys.argv[1:]); "
+                    "print('meshforge: compiled', r['steps'], 'in', r['seconds'], 's', file=sys.stderr)")
+            children.append((root, subprocess.Popen([sys.executable, "-c", code, *share], env=env)))
+        failed = [process.wait() for _, process in children]
+        for root, _ in children:
+            if not any(failed):
+                merge_caches(os.path.join(root, f"src-{_numba.fingerprint}"), cache_dir)
+            shutil.rmtree(root, ignore_errors=True)
+        if any(failed):
+            raise RuntimeError(f"compiling the kernels failed (exit codes {failed})")
+    report = compile_steps()
+    if os.path.exists(target):
+        shutil.rmtree(target)
+    shutil.copytree(cache_dir, target, ignore=shutil.ignore_patterns("*.tmp", _numba._ADOPTED))
+    with open(os.path.join(target, _numba.SHIPPED_MANIFEST), "w", encoding="utf-8") as manifest:
+        json.dump({**_numba.shipped_manifest(), "kernels": report["compiled"]}, manifest, indent=1)
+    print(f"meshforge: {report['compiled']} of {report['kernels']} kernels compiled into {target}", file=sys.stderr)
+    return 0 if not report["not_reached"] else 1
+
+
+def merge_caches(source: str, target: str) -> None:
+    """Add the compiled signatures of numba's cache folder ``source`` to ``target`` (same layout):
+    an index of both gets the union of their entries, each data file renumbered as needed."""
+    import os
+    import pickle
+    import shutil
+
+    from numba.core.serialize import dumps
+
+    for folder, _, names in os.walk(source):
+        for name in names:
+            if not name.endswith(".nbi"):
+                continue
+            relative = os.path.relpath(folder, source)
+            into = os.path.join(target, relative)
+            os.makedirs(into, exist_ok=True)
+            base = name[:-len(".nbi")]
+            with open(os.path.join(folder, name), "rb") as index:
+                version = pickle.load(index)
+                stamp, overloads = pickle.loads(index.read())
+            merged: dict[Any, str] = {}
+            if os.path.exists(os.path.join(into, name)):
+                with open(os.path.join(into, name), "rb") as index:
+                    if pickle.load(index) != version:
+                        continue
+                    their_stamp, merged = pickle.loads(index.read())
+                    if their_stamp != stamp:
+                        continue
+            used = set(merged.values())
+            for key, data in overloads.items():
+                if key in merged:
+                    continue
+                number = 1
+                while f"{base}.{number}.nbc" in used:
+                    number += 1
+                merged[key] = f"{base}.{number}.nbc"
+                used.add(merged[key])
+                shutil.copyfile(os.path.join(folder, data), os.path.join(into, merged[key]))
+            with open(os.path.join(into, name), "wb") as index:
+                pickle.dump(version, index, protocol=-1)
+                index.write(dumps((stamp, merged)))
+
+
+def run(args) -> int:
+    result = compile_steps(enabled=not args.json)
     if args.json:
         print_json(result)
     else:
         print(f"compiled {result['compiled']} of {result['kernels']} kernels in {result['seconds']} s "
               f"(cache: {cache_dir or 'none: no writable folder, kernels compile in every process'})")
-        for name in missing:
+        for name in result["not_reached"]:
             print(f"  not reached by the tour: {name}")
-    return 0 if not missing else 1
+    return 0 if not result["not_reached"] else 1
