@@ -36,9 +36,12 @@ class build_py_with_kernels(build_py):
         shutil.rmtree(shipped, ignore_errors=True)  # a previous build's, left in build/lib
         if getattr(self, "editable_mode", False) or not build_kernels_requested():
             return
-        jobs = int(os.environ.get("MESHFORGE_BUILD_JOBS", "2"))
+        jobs = int(os.environ.get("MESHFORGE_BUILD_JOBS", "2" if (os.cpu_count() or 1) > 1 else "1"))
         with tempfile.TemporaryDirectory(prefix="meshforge-build-kernels-") as cache:
-            env = {key: value for key, value in os.environ.items() if key not in ("PYTHONHOME", "PYTHONSTARTUP")}
+            # numba's settings from the environment (NUMBA_BOUNDSCHECK, NUMBA_OPT …) change the machine code:
+            # the shipped kernels are compiled with none, and used only where none is set
+            env = {key: value for key, value in os.environ.items()
+                   if key not in ("PYTHONHOME", "PYTHONSTARTUP") and not key.startswith("NUMBA_")}
             # pip's isolated build environment reaches the interpreter through PYTHONPATH (its sitecustomize): keep it
             path = [os.path.abspath(self.build_lib), *filter(None, os.environ.get("PYTHONPATH", "").split(os.pathsep))]
             env.update(PYTHONPATH=os.pathsep.join(path), NUMBA_CACHE_DIR=cache, PYTHONDONTWRITEBYTECODE="1")

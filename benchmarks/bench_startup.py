@@ -1,23 +1,35 @@
-"""Start-up of the command line: every command cold (a fresh kernel cache) and warm, and `import meshforge`.
+"""Start-up of the command line: every command's first run on a fresh install, and warm, and `import meshforge`.
 
 Each command runs as a user runs it, in a new process (`python -m meshforge COMMAND ...`), on one
 mesh (default: ``../shared/meshes/bunny.obj``, 6,598 triangles; else the bundled Spot,
-triangulated).  *Cold*: with ``NUMBA_CACHE_DIR`` pointing to a new empty folder, so the command
-compiles every kernel it uses (a fresh install's first run).  *Warm*: the median of ``--repeat``
-runs once the cache holds the command's kernels.  Each run is timed in CPU seconds (user + system of
-the process and its children, the figure to quote on a shared machine) and wall-clock seconds.
-Python's bytecode is cached (in a scratch folder) as for an installed package.  ``import meshforge``:
-the median of ``python -X importtime -c "import meshforge"`` (its own cumulative figure) over
-``--repeat`` runs.  ``--quick``: the common commands and the slowest first runs, warm runs twice.
+triangulated).
+
+- *Fresh install* (the cold column): the package installed from a wheel built from this tree as
+  ``pip install .`` builds it (``setup.py`` compiles the kernels into the wheel: ``--wheel`` gives
+  one already built, else it is built first and its build time reported), unpacked with
+  ``pip install --no-deps --target`` (bytecode compiled, as pip does), and a new empty kernel
+  cache folder for each command: what a user's first run of that command after ``pip install``
+  costs, the shipped kernels' adoption included.
+- *No shipped kernels*: the source tree with a new empty cache folder, so the command compiles every
+  kernel it uses (a wheel built with ``MESHFORGE_BUILD_KERNELS=0``, or one copied to another
+  machine, numpy or numba).  ``--no-compile`` skips it (minutes of CPU for all the commands).
+- *Warm*: the median of ``--repeat`` runs once the cache holds the command's kernels.
+
+Each run is timed in CPU seconds (user + system of the process and its children, the figure to
+quote on a shared machine) and wall-clock seconds.  Python's bytecode is cached (in a scratch
+folder) as for an installed package.  ``import meshforge``: the median of ``python -X importtime -c
+"import meshforge"`` (its own cumulative figure) over ``--repeat`` runs.  ``--quick``: the common
+commands and the slowest first runs, warm runs twice.
 
 ``--baseline SRC`` also measures another source tree (e.g. an earlier release unpacked with
 ``git archive``), run for run interleaved with this one so both see the same load, and adds its
-columns and the ratio.  Writes a markdown table (``--out FILE``, else standard output) for
-docs/startup.md.  The machines are shared and noisy: compare columns measured in the same run.
+columns and the ratio (its cold column: no shipped kernels).  Writes a markdown table
+(``--out FILE``, else standard output) for docs/startup.md.  The machines are shared and noisy:
+compare columns measured in the same run.
 
     python benchmarks/bench_startup.py --out /tmp/startup.md
+    python benchmarks/bench_startup.py --wheel dist/meshforge-0.2.0-py3-none-any.whl --no-compile
     python benchmarks/bench_startup.py --quick --baseline /tmp/meshforge-0.1/src
-    python benchmarks/bench_startup.py --baseline /tmp/meshforge-0.1/src --commands info decimate
     python benchmarks/bench_startup.py --mesh ../shared/meshes/fandisk.off --no-cold --commands info
 """
 
@@ -78,25 +90,30 @@ QUICK = ("info", "convert", "orient", "smooth", "subdivide", "decimate", "deform
 class Tree:
     """One meshforge source tree: where it is imported from and its own warm kernel cache."""
 
-    def __init__(self, label: str, src: Path, scratch: Path):
-        self.label, self.src = label, src
+    def __init__(self, label: str, src: Path, scratch: Path, installed: Path | None = None):
+        self.label, self.src, self.installed = label, src, installed
         self.scratch = scratch / label
         self.scratch.mkdir()
         self.warm_cache = self.scratch / "warm-cache"
 
-    def env(self, cache: Path) -> dict:
-        # Bytecode cached as an installed package has it (in a scratch folder, not in the source tree).
-        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    def env(self, cache: Path, installed: bool = False) -> dict:
+        # Bytecode cached as an installed package has it (in a scratch folder, not in the source tree;
+        # pip compiled the installed copy's).
+        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONDONTWRITEBYTECODE", "XDG_CACHE_HOME")}
+        if installed:
+            return {**env, "PYTHONPATH": str(self.installed), "NUMBA_CACHE_DIR": str(cache)}
         return {**env, "PYTHONPATH": str(self.src), "NUMBA_CACHE_DIR": str(cache),
                 "PYTHONPYCACHEPREFIX": str(self.scratch / "pycache")}
 
-    def run(self, argv: list[str], cache: Path | None = None) -> tuple[float, float]:
-        """(CPU, wall-clock) seconds of ``python -m meshforge argv`` (the warm cache unless ``cache``).
+    def run(self, argv: list[str], cache: Path | None = None, installed: bool = False) -> tuple[float, float]:
+        """(CPU, wall-clock) seconds of ``python -m meshforge argv`` (the warm cache unless ``cache``; the
+        installed wheel if ``installed``).
 
         CPU: user + system time of the process and its children (``resource.getrusage``)."""
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
-        done = subprocess.run([sys.executable, "-m", "meshforge", *argv], env=self.env(cache or self.warm_cache),
+        done = subprocess.run([sys.executable, "-m", "meshforge", *argv],
+                              env=self.env(cache or self.warm_cache, installed),
                               cwd=self.scratch, capture_output=True, text=True)
         seconds = time.perf_counter() - start
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -176,20 +193,25 @@ Timing = tuple[float, float]  # (CPU seconds, wall-clock seconds) of one run
 
 
 def measure(name: str, trees: list[Tree], source: Path, args: argparse.Namespace,
-            argv_of: dict[str, list[str]] | None = None) -> list[tuple[Timing | None, Timing] | str]:
-    """Per tree: (cold (CPU, wall) or None, warm (median CPU, median wall)), or the error text."""
+            argv_of: dict[str, list[str]] | None = None) -> list[tuple[tuple[Timing | None, Timing | None], Timing] | str]:
+    """Per tree: ((fresh install, no shipped kernels: (CPU, wall) or None), warm (median CPU, median wall)), or
+    the error text."""
     results: list = []
     argvs: list[list[str] | None] = []
     for tree in trees:
         try:
             argvs.append(argv_of[tree.label] if argv_of else tree.argv(name, source))
-            cold = None
-            if not args.no_cold:
+            fresh = cold = None
+            if not args.no_cold and tree.installed is not None:
+                cache = tree.scratch / f"fresh-{name}"
+                fresh = tree.run(argvs[-1], cache, installed=True)
+                shutil.rmtree(cache, ignore_errors=True)
+            if not args.no_cold and not args.no_compile:
                 cache = tree.scratch / f"cold-{name}"
                 cold = tree.run(argvs[-1], cache)
                 shutil.rmtree(cache, ignore_errors=True)
             tree.run(argvs[-1])  # fill the warm cache
-            results.append([cold, []])
+            results.append([(fresh, cold), []])
         except RuntimeError as error:
             argvs.append(None)
             results.append(str(error))
@@ -212,7 +234,9 @@ def main() -> int:
                         help="commands to measure (default: all, or those of --quick)")
     parser.add_argument("--quick", action="store_true",
                         help=f"only {', '.join(QUICK)}, warm runs repeated twice")
-    parser.add_argument("--no-cold", action="store_true", help="skip the cold runs")
+    parser.add_argument("--no-cold", action="store_true", help="skip the first runs (fresh install and no shipped kernels)")
+    parser.add_argument("--no-compile", action="store_true", help="skip the first runs without shipped kernels")
+    parser.add_argument("--wheel", help="a wheel built from this tree with its kernels (default: build one)")
     parser.add_argument("--baseline", metavar="SRC", help="another meshforge source tree to measure beside this one")
     parser.add_argument("--out", help="write the markdown table here (default: standard output)")
     args = parser.parse_args()
@@ -225,12 +249,13 @@ def main() -> int:
 
     scratch = Path(tempfile.mkdtemp(prefix="meshforge-startup-"))
     try:
-        trees = [Tree("this", Path(meshforge.__file__).resolve().parents[1], scratch)]
+        installed = None if args.no_cold else _install(args.wheel, scratch)
+        trees = [Tree("this", Path(meshforge.__file__).resolve().parents[1], scratch, installed)]
         if args.baseline:
             trees.append(Tree("baseline", Path(args.baseline).resolve(), scratch))
         source = _input_mesh(args.mesh, scratch)
         imports = [statistics.median(tree.import_seconds() for _ in range(args.repeat)) for tree in trees]
-        rows: list = [("import meshforge", [(None, (s, s)) for s in imports])]
+        rows: list = [("import meshforge", [((None, None), (s, s)) for s in imports])]
         for name in args.commands:
             rows.append((f"`meshforge {name}`", measure(name, trees, source, args)))
             print(f"{name:>12}: {rows[-1][1]}", file=sys.stderr, flush=True)
@@ -249,6 +274,26 @@ def main() -> int:
         Path(args.out).write_text(text)
     sys.stdout.write(text)
     return 0
+
+
+def _install(wheel: str | None, scratch: Path) -> Path:
+    """The site folder of a wheel with compiled kernels installed (``--target``, bytecode compiled)."""
+    if wheel is None:
+        root = Path(__file__).resolve().parents[1]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(scratch / "dist"), str(root)],
+                       check=True, env={**os.environ, "MESHFORGE_BUILD_KERNELS": "1"})
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+        print(f"wheel with kernels built in {cpu:.0f} s of CPU, {time.perf_counter() - start:.0f} s wall",
+              file=sys.stderr, flush=True)
+        (wheel,) = (str(w) for w in (scratch / "dist").glob("meshforge-*.whl"))
+    site = scratch / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), wheel], check=True)
+    if not (site / "meshforge" / "_kernels").is_dir():
+        raise SystemExit(f"{wheel} holds no compiled kernels (built with MESHFORGE_BUILD_KERNELS=0?)")
+    return site
 
 
 def _input_mesh(path: str | None, scratch: Path) -> Path:
@@ -274,29 +319,36 @@ def _table(source: Path, rows: list, args: argparse.Namespace) -> str:
     mesh = load(source)
     baseline = args.baseline is not None
     lines = [f"Mesh `{source.name}` ({mesh.n_vertices} vertices, {mesh.n_faces} faces); CPU: user + system seconds "
-             f"of the process; warm: median of {args.repeat} runs; `import meshforge`: its `-X importtime` figure; "
-             f"{os.cpu_count()} CPUs, shared machine.", ""]
-    head, rule = "| | cold CPU (s) | cold wall (s) | warm CPU (s) | warm wall (s) |", "|---|---:|---:|---:|---:|"
+             f"of the process; fresh install: the wheel with its kernels, a new cache folder; no shipped kernels: a "
+             f"new cache folder, every kernel compiled; warm: median of {args.repeat} runs; `import meshforge`: its "
+             f"`-X importtime` figure; {os.cpu_count()} CPUs, shared machine.", ""]
+    head = ("| | fresh install CPU (s) | fresh install wall (s) | no shipped kernels CPU (s) | no shipped kernels wall (s) "
+            "| warm CPU (s) | warm wall (s) |")
+    rule = "|---|---:|---:|---:|---:|---:|---:|"
     if baseline:
         head += " baseline cold CPU (s) | baseline warm CPU (s) | cold CPU: baseline / this | warm CPU: baseline / this |"
         rule += "---:|---:|---:|---:|"
     lines += [head, rule]
+
+    def first(t: Timing | None, k: int) -> str:
+        return "" if t is None else f"{t[k]:.1f}"
+
     for label, results in rows:
         cells = [label]
         for k, result in enumerate(results):
             if isinstance(result, str):  # the error itself went to stderr
-                cells += ["failed"] * (4 if k == 0 else 2)
+                cells += ["failed"] * (6 if k == 0 else 2)
                 continue
-            cold, warm = result
+            (fresh, cold), warm = result
             if k == 0:
-                cells += ["" if cold is None else f"{cold[0]:.1f}", "" if cold is None else f"{cold[1]:.1f}",
+                cells += [first(fresh, 0), first(fresh, 1), first(cold, 0), first(cold, 1),
                           _seconds(warm[0]), _seconds(warm[1])]
             else:
-                cells += ["" if cold is None else f"{cold[0]:.1f}", _seconds(warm[0])]
+                cells += [first(cold, 0), _seconds(warm[0])]
         if baseline:
             a, b = results
             both = not isinstance(a, str) and not isinstance(b, str)
-            cells.append(f"{b[0][0] / a[0][0]:.1f}" if both and a[0] and b[0] else "")
+            cells.append(f"{b[0][1][0] / a[0][1][0]:.1f}" if both and a[0][1] and b[0][1] else "")
             cells.append(f"{b[1][0] / a[1][0]:.1f}" if both else "")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

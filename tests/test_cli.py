@@ -169,7 +169,8 @@ def test_decimate_carries_corner_uvs_and_colour_quadrics(capsys, tmp_path):
 
 
 def _fresh_cache_run(cache, *argv):
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    # an installed wheel's shipped kernels would load instead of compiling: a fresh cache without them
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "MESHFORGE_SHIPPED_KERNELS": "0"}
     return subprocess.run([sys.executable, "-m", "meshforge", *map(str, argv)], capture_output=True, text=True,
                           env=env, timeout=600)
 

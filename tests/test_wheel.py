@@ -81,6 +81,19 @@ def test_the_command_line_prints_the_version():
     assert exit_.value.code == 0
 
 
+def test_the_build_backend_asks_for_the_core_dependencies_to_compile_the_kernels():
+    """build_support/backend.py asks for them when a wheel is built with its kernels, not otherwise."""
+    text = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    project = re.search(r"^\[project\]$(.*?)(?=^\[|\Z)", text, re.M | re.S).group(1)
+    dependencies = re.findall(r'"([^"]+)"', re.search(r"^dependencies = \[(.*?)\]", project, re.M | re.S).group(1))
+    sys.path.insert(0, str(ROOT / "build_support"))
+    try:
+        import backend
+    finally:
+        sys.path.remove(str(ROOT / "build_support"))
+    assert backend.KERNEL_BUILD_REQUIRES == dependencies
+
+
 # --------------------------------------------------------------------------------------- wheel
 
 
@@ -90,11 +103,14 @@ def wheel(tmp_path_factory) -> Path:
     work = tmp_path_factory.mktemp("wheel")
     project = work / "project"
     project.mkdir()
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
+    for name in ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "LICENSE"):
         shutil.copy2(ROOT / name, project / name)
+    shutil.copytree(ROOT / "build_support", project / "build_support", ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copytree(ROOT / "src", project / "src", ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.egg-info"))
+    # Without compiling the kernels into it (minutes): the installed wheel then compiles them on first use, as a
+    # wheel built on another machine does.  CI's own install (.ci/run) builds them: see test_kernel_cache.py.
     run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--disable-pip-version-check", "--no-input", "-q",
-         "-w", str(work / "dist"), str(project)], timeout=600)
+         "-w", str(work / "dist"), str(project)], timeout=600, env=clean_environment(MESHFORGE_BUILD_KERNELS="0"))
     (built,) = (work / "dist").glob("meshforge-*.whl")
     return built
 
@@ -109,6 +125,7 @@ def test_the_wheel_holds_every_file_of_the_package_and_its_entry_point(wheel):
     # what users need beyond the code, named: bundled meshes, the viewer's page, the type-hint marker
     assert {"meshforge/py.typed", "meshforge/viewer/page.html", "meshforge/viewer/viewer.js",
             "meshforge/data/SOURCES.md", "meshforge/data/spot_quadrangulated.obj"} <= names
+    assert not any(name.startswith("meshforge/_kernels/") for name in names), "MESHFORGE_BUILD_KERNELS=0 shipped kernels"
     info = f"meshforge-{pyproject_version()}.dist-info"
     entry_points = zipfile.ZipFile(wheel).read(f"{info}/entry_points.txt").decode()
     assert re.search(r"^meshforge\s*=\s*meshforge\.cli:main$", entry_points, re.M)

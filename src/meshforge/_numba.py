@@ -9,8 +9,15 @@ loaded from that folder by every later process (about 0.4 s instead of tens of s
 
 numba invalidates a cached kernel only when *its own* source file changes, not when an inner
 kernel it inlined from another file does.  The kernels therefore live in a sub-folder named
-after a fingerprint of all of meshforge's source files (names, sizes, modification times): an
-upgrade or an edit anywhere gives a fresh cache instead of stale machine code.
+after a fingerprint of the contents of all of meshforge's source files: an upgrade or an edit
+anywhere gives a fresh cache instead of stale machine code.  Inside it a kernel's cache is found
+by its package-relative path (not, as numba's own locators do, by the absolute folder of its
+source and that file's modification time), so kernels compiled in one copy of the package load
+in another.  A wheel built from the source tree ships the kernels compiled at build time
+(``setup.py``, in ``meshforge/_kernels``); a fresh cache folder adopts them when they were
+compiled for this source, Python, machine, numpy, numba and numba settings
+(``MESHFORGE_SHIPPED_KERNELS=0``: never), so a fresh install's first run loads instead of
+compiling.
 
 numba itself (0.2-0.3 s to import) is imported by the first kernel *call*, not by this module or
 by a kernel's definition, and each kernel's numba dispatcher (about 1-3 ms to make, with its disk
@@ -158,22 +165,28 @@ def _versioned(folder: str | None) -> str | None:
         return None
     if fresh:
         _prune_old_caches(folder, keep=versioned)
-    if os.path.isdir(SHIPPED) and not os.path.exists(os.path.join(versioned, _ADOPTED)):
+    if (os.path.isdir(SHIPPED) and os.environ.get("MESHFORGE_SHIPPED_KERNELS", "1") != "0"
+            and not os.path.exists(os.path.join(versioned, _ADOPTED))):
         _adopt_shipped(versioned)
     return versioned
 
 
 def shipped_manifest() -> dict[str, str]:
     """What shipped kernels must match to be used: meshforge's source fingerprint, Python, the
-    machine, numpy and numba (numba's own index also keys each kernel on numba's version and the
-    CPU's name and features, so a different CPU compiles as without shipped kernels)."""
+    machine, numpy, numba and numba's settings from the environment (``NUMBA_BOUNDSCHECK``,
+    ``NUMBA_OPT`` …: none when the wheel is built).  numba's own index also keys each kernel on
+    numba's version and the CPU's name and features, so a different CPU compiles as without
+    shipped kernels."""
     import platform
     from importlib.metadata import version
 
     import numpy
 
+    settings = sorted(f"{name}={value}" for name, value in os.environ.items()
+                      if name.startswith("NUMBA_") and name != "NUMBA_CACHE_DIR")
     return {"fingerprint": fingerprint, "python": f"{sys.implementation.cache_tag}{getattr(sys, 'abiflags', '')}",
-            "machine": platform.machine(), "numpy": numpy.__version__, "numba": version("numba")}
+            "machine": platform.machine(), "numpy": numpy.__version__, "numba": version("numba"),
+            "numba settings": " ".join(settings)}
 
 
 def _adopt_shipped(versioned: str) -> str:

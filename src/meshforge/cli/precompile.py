@@ -7,8 +7,10 @@ that the tour did not reach.
 
 from __future__ import annotations
 
+import argparse
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -19,11 +21,11 @@ NAME = "precompile"
 HELP = "compile all numba kernels once (first run only takes a while)"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_json_flag(parser)
 
 
-def tour_steps():
+def tour_steps() -> list[tuple[str, Callable[[], None]]]:
     """(name, callable) pairs that together call every entry kernel at least once."""
     return [
         ("file formats", _tour_io),
@@ -43,7 +45,7 @@ def tour_steps():
     ]
 
 
-def _tour_io():
+def _tour_io() -> None:
     from .. import data, io
 
     for name in data.names():
@@ -59,7 +61,7 @@ def _tour_io():
                     io.load(path)
 
 
-def _tour_connectivity():
+def _tour_connectivity() -> None:
     from .. import analysis, data, shapes
 
     for mesh in (data.load("spot"), data.load("hole_capsule"), shapes.icosphere(2)):
@@ -73,7 +75,7 @@ def _tour_connectivity():
     analysis.analyze(data.load("joined_tetrahedra"))
 
 
-def _tour_normals_curvature():
+def _tour_normals_curvature() -> None:
     from .. import data, shapes
     from ..geometry import curvature, normals
 
@@ -85,7 +87,7 @@ def _tour_normals_curvature():
     curvature.principal_curvatures(sphere)
 
 
-def _tour_spatial():
+def _tour_spatial() -> None:
     import numpy as np
 
     from .. import shapes
@@ -107,7 +109,7 @@ def _tour_spatial():
     quality.quality_section(sphere)
 
 
-def _tour_orientation():
+def _tour_orientation() -> None:
     from .. import data, shapes
     from ..orientation import orient
 
@@ -115,13 +117,13 @@ def _tour_orientation():
     orient(shapes.cylinder())
 
 
-def _tour_editing():
+def _tour_editing() -> None:
     from .. import editing
 
     editing.precompile_tour()
 
 
-def _tour_subdivision():
+def _tour_subdivision() -> None:
     import numpy as np
 
     from .. import data, shapes, subdivision
@@ -142,7 +144,7 @@ def _tour_subdivision():
     subdivision.four_point(square, closed=True)
 
 
-def _tour_smoothing():
+def _tour_smoothing() -> None:
     from .. import data, shapes, smoothing
 
     sphere = shapes.icosphere(2)
@@ -151,14 +153,14 @@ def _tour_smoothing():
     smoothing.fair(data.load("hole_capsule").triangulate(), [0, 1, 2])
 
 
-def _tour_holes():
+def _tour_holes() -> None:
     from .. import data, repair
 
     repair.fill_holes(data.load("hole_capsule"))  # triangulation (exact), refinement, fairing
     repair.minimum_weight_triangulation(data.load("hole_capsule").vertices[:8], exact=False)
 
 
-def _tour_decimation():
+def _tour_decimation() -> None:
     from .. import decimation, progressive
     from ..decimation import _vertex_removal
 
@@ -167,7 +169,7 @@ def _tour_decimation():
     progressive.precompile_tour()
 
 
-def _tour_remeshing():
+def _tour_remeshing() -> None:
     from .. import data, remeshing
 
     cube = data.load("chamfer_cube")  # feature lines and corners: every pass, both projections
@@ -175,7 +177,7 @@ def _tour_remeshing():
     remeshing.adaptive(cube, iterations=1)
 
 
-def _tour_deformation():
+def _tour_deformation() -> None:
     import numpy as np
 
     from .. import deformation, shapes
@@ -189,13 +191,13 @@ def _tour_deformation():
     deformation.laplacian_edit(bar, handles=handles, anchors=bottom, method="arap", energy="spokes", iterations=2)
 
 
-def _tour_render():
+def _tour_render() -> None:
     from .. import render
 
     render.precompile_tour()
 
 
-def _tour_volume():
+def _tour_volume() -> None:
     from .. import shapes, volume
 
     sphere = shapes.icosphere(1)
@@ -227,9 +229,10 @@ def compile_steps(names: list[str] | None = None, *, enabled: bool = False) -> d
     }
 
 
-SHARES = (("decimation", "spatial index and distances", "editing", "deformation", "rendering"),)
+SHARES = (("decimation", "editing", "deformation", "rendering"),)
 """The tour's steps compiled in a second process when the wheel is built (the rest in the first):
-about half the compile time each."""
+about half the compile time each (measured: decimation 35 %, editing 17 %, remeshing 9 %, the
+spatial index 9 %, the readers and writers 7 % of the whole)."""
 
 
 def ship(target: str, *, jobs: int = 2) -> int:
@@ -317,10 +320,10 @@ def merge_caches(source: str, target: str) -> None:
                 shutil.copyfile(os.path.join(folder, data), os.path.join(into, merged[key]))
             with open(os.path.join(into, name), "wb") as index:
                 pickle.dump(version, index, protocol=-1)
-                index.write(dumps((stamp, merged)))
+                index.write(dumps((stamp, merged)))  # type: ignore[no-untyped-call]  # numba is unannotated
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     result = compile_steps(enabled=not args.json)
     if args.json:
         print_json(result)
