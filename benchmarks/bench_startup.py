@@ -13,7 +13,8 @@ triangulated).
 - *No shipped kernels*: the source tree with a new empty cache folder, so the command compiles every
   kernel it uses (a wheel built with ``MESHFORGE_BUILD_KERNELS=0``, or one copied to another
   machine, numpy or numba).  ``--no-compile`` skips it (minutes of CPU for all the commands).
-- *Warm*: the median of ``--repeat`` runs once the cache holds the command's kernels.
+- *Warm*: the median of ``--repeat`` runs once the cache holds the command's kernels (the installed
+  package's, when there is one; else the source tree's).
 
 Each run is timed in CPU seconds (user + system of the process and its children, the figure to
 quote on a shared machine) and wall-clock seconds.  Python's bytecode is cached (in a scratch
@@ -29,6 +30,7 @@ compare columns measured in the same run.
 
     python benchmarks/bench_startup.py --out /tmp/startup.md
     python benchmarks/bench_startup.py --wheel dist/meshforge-0.2.0-py3-none-any.whl --no-compile
+    python benchmarks/bench_startup.py --installed-python .ci-venv/bin/python --no-compile
     python benchmarks/bench_startup.py --quick --baseline /tmp/meshforge-0.1/src
     python benchmarks/bench_startup.py --mesh ../shared/meshes/fandisk.off --no-cold --commands info
 """
@@ -101,18 +103,23 @@ class Tree:
         # pip compiled the installed copy's).
         env = {k: v for k, v in os.environ.items() if k not in ("PYTHONDONTWRITEBYTECODE", "XDG_CACHE_HOME")}
         if installed:
+            if self.installed.is_file():  # the interpreter of an environment meshforge was installed into
+                return {**{k: v for k, v in env.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")},
+                        "NUMBA_CACHE_DIR": str(cache)}
             return {**env, "PYTHONPATH": str(self.installed), "NUMBA_CACHE_DIR": str(cache)}
         return {**env, "PYTHONPATH": str(self.src), "NUMBA_CACHE_DIR": str(cache),
                 "PYTHONPYCACHEPREFIX": str(self.scratch / "pycache")}
 
-    def run(self, argv: list[str], cache: Path | None = None, installed: bool = False) -> tuple[float, float]:
+    def run(self, argv: list[str], cache: Path | None = None, source: bool = False) -> tuple[float, float]:
         """(CPU, wall-clock) seconds of ``python -m meshforge argv`` (the warm cache unless ``cache``; the
-        installed wheel if ``installed``).
+        installed package if there is one, unless ``source``).
 
         CPU: user + system time of the process and its children (``resource.getrusage``)."""
+        installed = self.installed is not None and not source
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
-        done = subprocess.run([sys.executable, "-m", "meshforge", *argv],
+        python = str(self.installed) if installed and self.installed.is_file() else sys.executable
+        done = subprocess.run([python, "-m", "meshforge", *argv],
                               env=self.env(cache or self.warm_cache, installed),
                               cwd=self.scratch, capture_output=True, text=True)
         seconds = time.perf_counter() - start
@@ -204,13 +211,13 @@ def measure(name: str, trees: list[Tree], source: Path, args: argparse.Namespace
             fresh = cold = None
             if not args.no_cold and tree.installed is not None:
                 cache = tree.scratch / f"fresh-{name}"
-                fresh = tree.run(argvs[-1], cache, installed=True)
+                fresh = tree.run(argvs[-1], cache)
                 shutil.rmtree(cache, ignore_errors=True)
             if not args.no_cold and not args.no_compile:
                 cache = tree.scratch / f"cold-{name}"
-                cold = tree.run(argvs[-1], cache)
+                cold = tree.run(argvs[-1], cache, source=True)
                 shutil.rmtree(cache, ignore_errors=True)
-            tree.run(argvs[-1])  # fill the warm cache
+            tree.run(argvs[-1])  # fill the warm cache (the installed package's, if there is one)
             results.append([(fresh, cold), []])
         except RuntimeError as error:
             argvs.append(None)
@@ -237,6 +244,8 @@ def main() -> int:
     parser.add_argument("--no-cold", action="store_true", help="skip the first runs (fresh install and no shipped kernels)")
     parser.add_argument("--no-compile", action="store_true", help="skip the first runs without shipped kernels")
     parser.add_argument("--wheel", help="a wheel built from this tree with its kernels (default: build one)")
+    parser.add_argument("--installed-python", help="the Python of an environment this tree was installed into with "
+                                                   "`pip install .` (its fresh-install runs instead of a wheel's)")
     parser.add_argument("--baseline", metavar="SRC", help="another meshforge source tree to measure beside this one")
     parser.add_argument("--out", help="write the markdown table here (default: standard output)")
     args = parser.parse_args()
@@ -249,7 +258,8 @@ def main() -> int:
 
     scratch = Path(tempfile.mkdtemp(prefix="meshforge-startup-"))
     try:
-        installed = None if args.no_cold else _install(args.wheel, scratch)
+        installed = (None if args.no_cold else Path(args.installed_python).absolute() if args.installed_python
+                     else _install(args.wheel, scratch))
         trees = [Tree("this", Path(meshforge.__file__).resolve().parents[1], scratch, installed)]
         if args.baseline:
             trees.append(Tree("baseline", Path(args.baseline).resolve(), scratch))
