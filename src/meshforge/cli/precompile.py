@@ -100,6 +100,7 @@ def _tour_spatial() -> None:
     bvh.ray_first_hit(points, -points)
     bvh.ray_hit_count(points, -points)
     bvh.contains(points)
+    bvh.contains(np.random.default_rng(1).normal(size=(10_000, 3)))  # enough points for the occupancy grid
     bvh.winding_number(points)
     bvh.winding_number(points, exact=True)
     bvh.overlapping_pairs()
