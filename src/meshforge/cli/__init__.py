@@ -15,6 +15,8 @@ import argparse
 import importlib
 import os
 import sys
+import types
+from typing import Any
 
 from ..errors import MeshError
 
@@ -28,12 +30,12 @@ and writes a mesh to ``-o OUT`` is a pipeline step (:mod:`meshforge.pipeline`); 
 library call its ``run`` makes) so pipelines run it in memory, and ``STEP = False`` if it is not a step."""
 
 
-def command(name: str):
+def command(name: str) -> types.ModuleType:
     """The module of the command ``name``."""
     return importlib.import_module(f".{name}", __name__)
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     if name == "COMMANDS":  # every command module, imported on request
         return tuple(command(n) for n in COMMAND_NAMES)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
@@ -67,7 +69,8 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
 
 def command_parser(name: str) -> argparse.ArgumentParser:
     """The complete parser of the command ``name`` (``meshforge NAME ...``)."""
-    return build_parser(name).get_default("subparsers")[name]
+    parser: argparse.ArgumentParser = build_parser(name).get_default("subparsers")[name]
+    return parser
 
 
 def _command_of(argv: list[str]) -> str | None:

@@ -9,7 +9,15 @@ the report says what is wrong and which command fixes it.
 
 from __future__ import annotations
 
-from ._common import FORMATS, add_json_flag, fmt, print_json
+import argparse
+import os
+from collections.abc import Iterable
+from typing import TYPE_CHECKING, Any
+
+from ._common import FORMATS, Report, add_json_flag, fmt, print_json
+
+if TYPE_CHECKING:
+    from ..mesh import Mesh
 
 SELF_INTERSECTION_LIMIT = 200_000
 """Faces above which ``info`` skips the self-intersection count (it says so): the count builds a BVH."""
@@ -18,7 +26,7 @@ NAME = "info"
 HELP = "print counts, topology and geometry of a mesh file"
 
 
-def add_arguments(parser) -> None:
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE", help=f"mesh file to inspect ({FORMATS})")
     parser.add_argument("--elements", action="store_true",
                         help="also list the offending elements (non-manifold edges/vertices, inconsistent edges)")
@@ -30,7 +38,7 @@ def add_arguments(parser) -> None:
     add_json_flag(parser)
 
 
-def report(path, *, elements: bool = False, self_intersections: bool = True) -> dict:
+def report(path: str | os.PathLike[str], *, elements: bool = False, self_intersections: bool = True) -> Report:
     """The info report of one file as a plain dict (what ``--json`` prints)."""
     from ..analysis import analyze
     from ..geometry import geometry_summary
@@ -55,7 +63,7 @@ def report(path, *, elements: bool = False, self_intersections: bool = True) -> 
     }
 
 
-def _self_intersections(mesh) -> dict:
+def _self_intersections(mesh: Mesh) -> Report:
     """The pairs and faces that cross each other, or why they were not counted."""
     if mesh.n_faces > SELF_INTERSECTION_LIMIT:
         return {"skipped": f"more than {SELF_INTERSECTION_LIMIT:,} faces"}
@@ -65,7 +73,7 @@ def _self_intersections(mesh) -> dict:
     return {"pairs": int(len(pairs)), "faces": int(len(set(pairs.ravel().tolist())))}
 
 
-def advice(r: dict) -> list[str]:
+def advice(r: Report) -> list[str]:
     hints = []
     if r["nonmanifold_edges"] or r["nonmanifold_vertices"] or r["degenerate_faces"] or r["duplicate_faces"]:
         hints.append("run `meshforge repair` to split non-manifold elements and drop degenerate/duplicate faces")
@@ -76,7 +84,7 @@ def advice(r: dict) -> list[str]:
     return hints
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     r = report(args.file, elements=args.elements, self_intersections=not args.no_self_intersections)
     if args.plot:
         from ..io import load
@@ -128,13 +136,13 @@ def run(args) -> int:
     return 0
 
 
-def _crossing_line(x: dict) -> str:
+def _crossing_line(x: Report) -> str:
     if "skipped" in x:
         return f"not counted ({x['skipped']})"
     return f"{x['faces']} faces in {x['pairs']} crossing pairs" if x["pairs"] else "none"
 
 
-def _quality_lines(q: dict) -> list[str]:
+def _quality_lines(q: Report) -> list[str]:
     if "q_mean" not in q:
         return [f"  quality             {q.get('note', '-')}"]
     return [
@@ -146,9 +154,9 @@ def _quality_lines(q: dict) -> list[str]:
     ]
 
 
-def _degree_name(k) -> str:
+def _degree_name(k: int) -> str:
     return {3: "tri", 4: "quad", 5: "pent", 6: "hex"}.get(int(k), f"{k}-gon")
 
 
-def _vec(v) -> str:
+def _vec(v: Iterable[Any]) -> str:
     return "(" + ", ".join(fmt(x) for x in v) + ")"
