@@ -62,6 +62,7 @@ from ._engine import (
 from ._settings import (
     DEFAULT_BOUNDARY_WEIGHT,
     DEFAULT_MAX_NORMAL_ANGLE,
+    ENGINES,
     FEATURE_MODES,
     NONMANIFOLD_MODES,
     DecimationSettings,
@@ -75,13 +76,14 @@ from ._parts import (
     parts_for,
     surviving_slots,
 )
+from ._passes import decimate_in_passes
 from ._targets import check_triangles, face_target, sharp_edges
 from ._vertex_removal import vertex_decimation
 
 if TYPE_CHECKING:
     from ._engine import _Records
 
-__all__ = ["COST_NAMES", "FEATURE_MODES", "LEAF_SHARE", "MAX_QUADRIC_ATTRIBUTES", "NONMANIFOLD_MODES",
+__all__ = ["COST_NAMES", "ENGINES", "FEATURE_MODES", "LEAF_SHARE", "MAX_QUADRIC_ATTRIBUTES", "NONMANIFOLD_MODES",
            "PARTS_MIN_FACES", "PART_FACES", "DecimationResult", "DecimationSettings", "decimate", "precompile_tour",
            "vertex_decimation"]
 
@@ -217,7 +219,21 @@ def decimate(
     records = None
     source: NDArray[np.integer[Any]]  # the slot (of the work mesh) of each output vertex
     seam_corners = 0
-    if n_parts > 1:
+    if s.engine == "passes":
+        em = EditableMesh.from_mesh(carried.mesh)
+        if keep_boundary:
+            em.lock_boundary()
+        if locked is not None:
+            em.locked_vertex[locked] = True
+        if feature_angle is not None and n_faces:
+            em.locked_edge[sharp_edges(em, work, float(feature_angle))] = True
+        stats, worst = decimate_in_passes(em, plan.fparams, plan.iparams, seam=locked)
+        out, vertex_map, _ = em.compact()
+        source = surviving_slots(vertex_map)
+        out = carried.finish(out, source, None)
+        if progress is not None:
+            progress(out.n_faces)
+    elif n_parts > 1:
         out, stats, worst, source = decimate_in_parts(carried.mesh, plan.fparams, plan.iparams, n_parts=n_parts,
                                                       keep_boundary=keep_boundary, locked=locked, threads=s.threads,
                                                       progress=progress)
@@ -326,10 +342,27 @@ def _plan(mesh: Mesh, *, target_faces: int | None, ratio: float | None, target_v
     code = COSTS[cost] if quadric_attributes is None else COST_QEM_ATTRIBUTES
     fparams, iparams = _parameters(code=code, target=target, target_vertices=target_vertices, max_error=max_error,
                                    settings=settings)
+    if settings.engine == "passes":
+        _check_passes(settings, cost=cost, corner_names=corner_names, n_faces=mesh.n_faces)
+        return _Plan(settings, target, code, quadric_attributes, corner_names, fparams, iparams, 1)
     parts = parts_for(mesh, cost=cost, parts=settings.parts, record=settings.record, feature_angle=feature_angle,
                       target_vertices=target_vertices, target=target,
                       attributes=quadric_attributes is not None or bool(corner_names and mesh.n_faces))
     return _Plan(settings, target, code, quadric_attributes, corner_names, fparams, iparams, parts)
+
+
+def _check_passes(settings: DecimationSettings, *, cost: str, corner_names: tuple[str, ...], n_faces: int) -> None:
+    """What ``engine="passes"`` supports: QEM, one piece, no quality, valence, seam or record options."""
+    unsupported = [name for name, used in (
+        ("cost", cost != "qem"), ("quadric_attributes", settings.quadric_attributes is not None),
+        ("corner_attributes", bool(corner_names and n_faces)), ("features='slide'", settings.features == "slide"),
+        ("min_angle", settings.min_angle is not None), ("max_aspect", settings.max_aspect is not None),
+        ("max_valence", settings.max_valence is not None), ("record", settings.record),
+        ("parts", settings.parts is not None and settings.parts > 1)) if used]
+    if unsupported:
+        raise ParameterError(f"engine='passes' supports cost='qem' without quadric_attributes, corner_attributes, "
+                             f"features='slide', min_angle, max_aspect, max_valence, record or parts > 1; "
+                             f"got {', '.join(unsupported)} (use engine='greedy')")
 
 
 def _known(options: dict[str, Any]) -> dict[str, Any]:
@@ -415,13 +448,14 @@ def _manifold_work_mesh(mesh: Mesh, *, refuse: bool) -> tuple[Mesh, NDArray[Any]
 def precompile_tour() -> None:
     """Run every compiled variant of the engine once on a tiny mesh (for ``meshforge precompile``):
     each cost's plain engine and its engine with seams (quality bounds, corner records, sliding
-    features), the attribute quadric's two, and the parts, cut-input and recording paths."""
+    features), the attribute quadric's two, the parts, pass-engine, cut-input and recording paths."""
     from ..shapes import grid
 
     for name in COST_NAMES:
         decimate(grid(4, 4), ratio=0.5, cost=name, max_valence=12, record=True)  # the plain engine
         decimate(grid(4, 4), ratio=0.5, cost=name, min_angle=1.0, max_aspect=50.0)  # the engine with seams
     decimate(grid(8, 8), ratio=0.25, parts=2)
+    decimate(grid(8, 8), ratio=0.25, engine="passes")
     from .. import data
 
     decimate(data.load("joined_tetrahedra"), ratio=0.5)  # a cut input (non-manifold edges)

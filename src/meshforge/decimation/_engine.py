@@ -229,7 +229,7 @@ def scratch_size(code: int, quadric_width: int) -> int:
 
 # ---------------------------------------------------------------------- the loop
 @_single
-def _joins_seam_vertices(he_to: NDArray[np.int32], he_next: NDArray[np.int32], vertex_he: NDArray[np.int32],
+def joins_seam_vertices(he_to: NDArray[np.int32], he_next: NDArray[np.int32], vertex_he: NDArray[np.int32],
                          seam: NDArray[np.bool_], stamp: NDArray[np.int64], mark: int, v0: int, v1: int) -> bool:
     """Collapsing v0 into the seam vertex v1 makes a new edge from v1 to another seam vertex
     (``stamp[w] == mark`` on the neighbours w of v1, as ``is_collapse_ok`` leaves them)."""
@@ -340,7 +340,7 @@ def run_engine(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
         v1 = he_to[h]
         fh = he_face[h]
         fo = he_face[h ^ 1]
-        if len(seam) > 0 and seam[v1] and _joins_seam_vertices(he_to, he_next, vertex_he, seam, state.stamp,
+        if len(seam) > 0 and seam[v1] and joins_seam_vertices(he_to, he_next, vertex_he, seam, state.stamp,
                                                                counts[STAMP], v0, v1):
             stats[S_REFUSED_TOPOLOGY] += 1
             continue

@@ -18,6 +18,8 @@ FEATURE_MODES = ("lock", "slide")
 """Accepted values of ``features``: sharp edges locked, or collapsed only along themselves."""
 NONMANIFOLD_MODES = ("keep", "refuse")
 """Accepted values of ``nonmanifold``: decimate around the defects and keep them, or raise."""
+ENGINES = ("greedy", "passes")
+"""Accepted values of ``engine``: the greedy heap, or passes of disjoint collapses."""
 
 
 @dataclass(frozen=True)
@@ -81,6 +83,11 @@ class DecimationSettings:
         ``PARTS_MIN_FACES`` faces, else 1.
     threads : int, optional
         ≥ 1: threads for the parts (default: the number of CPUs).
+    engine : {"greedy", "passes"}, default "greedy"
+        ``"greedy"``: one collapse at a time from an indexed heap, cheapest first (in parts on
+        large meshes); ``"passes"``: passes of endpoint-disjoint collapses under a cost bound,
+        each pass in memory order (QEM only, one piece, without quality, valence, seam and
+        recording options; see ``docs/decimation.md``, *Passes*).
     nonmanifold : {"keep", "refuse"}, default "keep"
         A mesh that is not an oriented manifold: ``"keep"`` cuts it there, decimates the rest
         and glues the cuts back (the output is non-manifold exactly where the input was);
@@ -102,6 +109,7 @@ class DecimationSettings:
     parts: int | None = None
     threads: int | None = None
     nonmanifold: str = "keep"
+    engine: str = "greedy"
 
     def __post_init__(self) -> None:
         def fix(name: str, value: object) -> None:  # frozen: normalise once
@@ -142,6 +150,7 @@ class DecimationSettings:
         if self.threads is not None:
             fix("threads", _integer("threads", self.threads, low=1))
         _choice("nonmanifold", self.nonmanifold, NONMANIFOLD_MODES)
+        _choice("engine", self.engine, ENGINES)
 
     def replace(self, **changes: Any) -> DecimationSettings:
         """A copy with the given fields changed (checked as a new record)."""
