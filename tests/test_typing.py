@@ -21,7 +21,6 @@ PENDING = (
     "cli/",
     # Annotated, but some kernels take numpy integer scalars (np.int32 / np.int64, passed to fix their compiled
     # signature) where their parameters say int: the kernel-scalar convention is not settled yet.
-    "decimation/",
     "geometry/spatial/",
     "io/",
 )

@@ -74,7 +74,7 @@ from ._costs import (
     merges_seam,
     vertex_quadrics,
 )
-from ._heap import LOW, entry_of, heap_pop, heap_remove, heap_set, item_of
+from ._heap import LOW, as_int64, entry_of, heap_pop, heap_remove, heap_set, item_of
 
 if TYPE_CHECKING:
     from ..editing import EditableMesh, EditState
@@ -180,7 +180,7 @@ def _set_up(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[np.
     # Every edge is costed by the loop's own _recost (inserted one by one: a sift-up of random keys
     # moves about one level, as fast as Floyd's build here), so the cost functions are inlined
     # into one kernel only and compile once for both entries.
-    size = np.int64(0)
+    size = 0
     carried = len(recost) > 0
     for e in range(n_e):
         if state.edge_deleted[e]:
@@ -332,7 +332,7 @@ def run_engine(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
             break
         size = heap_pop(heap, pos, size)
         cur[e] = np.inf  # no entry until a collapse next to it re-costs it
-        h = np.int64(best_h[e])  # (the guards and operators compile for int64 half-edges only)
+        h = as_int64(best_h[e])  # (the guards and operators compile for int64 half-edges only)
         if not is_collapse_ok(state, h):
             stats[S_REFUSED_TOPOLOGY] += 1
             continue

@@ -20,6 +20,8 @@ than float32's precision falls back to the item ids.  The caller keeps the exact
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -40,8 +42,16 @@ def entry_of(key: float, item: int, f32: NDArray[np.float32], u32: NDArray[np.ui
 
 
 @_small
-def item_of(entry: np.uint64) -> np.int64:
-    return np.int64(entry & LOW)
+def as_int64(x: Any) -> int:
+    """``x`` as an int64 scalar.  The kernels' scalar parameters are annotated ``int``; where a kernel
+    must pin an int64 (a heap slot, or a half-edge for the editing core's guards, compiled for int64
+    only), it converts with this: numba sees ``np.int64``, the type checker the ``int`` the callee takes."""
+    return np.int64(x)  # type: ignore[return-value]  # numpy's int64 is not an int to mypy; the kernels need it
+
+
+@_small
+def item_of(entry: np.uint64) -> int:
+    return as_int64(entry & LOW)
 
 
 @_inner
@@ -105,7 +115,7 @@ def _replace(heap: NDArray[np.uint64], pos: NDArray[np.int32], i: int, entry: np
 @_inner
 def heap_set(heap: NDArray[np.uint64], pos: NDArray[np.int32], size: int, entry: np.uint64) -> int:
     """Insert ``entry``, or move its item's entry to the new key; returns the new size."""
-    i = np.int64(pos[entry & LOW])
+    i = as_int64(pos[entry & LOW])
     if i < 0:
         heap[size] = entry
         _sift_up(heap, pos, size)
@@ -117,7 +127,7 @@ def heap_set(heap: NDArray[np.uint64], pos: NDArray[np.int32], size: int, entry:
 @_inner
 def heap_remove(heap: NDArray[np.uint64], pos: NDArray[np.int32], size: int, item: int) -> int:
     """Remove ``item``'s entry if it has one; returns the new size."""
-    i = np.int64(pos[item])
+    i = as_int64(pos[item])
     if i < 0:
         return size
     pos[item] = -1
@@ -130,5 +140,5 @@ def heap_remove(heap: NDArray[np.uint64], pos: NDArray[np.int32], size: int, ite
 @_small
 def heap_pop(heap: NDArray[np.uint64], pos: NDArray[np.int32], size: int) -> int:
     """Remove the top entry; returns the new size (read the top as ``heap[0]`` before)."""
-    new_size: int = heap_remove(heap, pos, size, np.int64(heap[0] & LOW))
+    new_size: int = heap_remove(heap, pos, size, item_of(heap[0]))
     return new_size

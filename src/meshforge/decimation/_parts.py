@@ -63,6 +63,7 @@ from ._engine import (
     CarriedCosts,
     Engine,
 )
+from ._heap import as_int64
 from ..errors import ParameterError
 
 if TYPE_CHECKING:
@@ -432,7 +433,7 @@ def _face_parts(points: NDArray[np.float64], faces: NDArray[np.int32], n_parts: 
         for k in range(3):
             centroid = (points[a, k] + points[b, k] + points[c, k]) / 3.0
             q = min(max((centroid - low[k]) * scale, 0.0), 1023.0)
-            code |= _spread10(np.int64(q)) << k
+            code |= _spread10(as_int64(q)) << k
         bucket[i] = code >> 14
         starts[(code >> 14) + 1] += 1
     for k in range(1 << 16):

@@ -73,6 +73,7 @@ from ._engine import (
     STOP_TARGET,
     joins_seam_vertices,
 )
+from ._heap import as_int64, item_of
 
 if TYPE_CHECKING:
     from ..editing import EditableMesh, EditState
@@ -80,7 +81,6 @@ if TYPE_CHECKING:
 _entry = kernel
 _single = kernel(inner=True, refcount=False, inline=True)
 
-LOW = np.uint64(0xFFFFFFFF)
 _BUCKETS = 1 << 16
 # Statistics of the passes (after the engine's N_STATS entries).
 S_PASSES = 8
@@ -210,7 +210,7 @@ def run_passes(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
         pass_mark += 1
         n_chosen = 0
         for i in range(n_cand):
-            e = np.int64(ordered[i] & LOW)
+            e = item_of(ordered[i])
             a = he_to[2 * e + 1]
             b = he_to[2 * e]
             if mark[a] == pass_mark or mark[b] == pass_mark:
@@ -229,7 +229,7 @@ def run_passes(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
                 break
             e = chosen[i]
             c = cur[e]
-            h = np.int64(best_h[e])
+            h = as_int64(best_h[e])
             cur[e] = np.inf  # out of the candidates until a collapse next to it re-costs it
             if not is_collapse_ok(state, h):
                 stats[S_REFUSED_TOPOLOGY] += 1
