@@ -12,6 +12,7 @@ conversions from numpy arrays (meshforge: half-edge build, decimation and compac
 
 from __future__ import annotations
 
+import os
 import sys
 
 import numpy as np
@@ -51,6 +52,7 @@ def add_cases(table: Table, mesh: mf.Mesh, target: int, *, samples: int | None =
     if len(f) >= PARTS_MIN_FACES:  # the default above decimates in parts: compare one piece and one thread
         table.add("meshforge qem, parts, 1 thread", meshforge_qem(threads=1), quality=quality)
         table.add("meshforge qem, one piece", meshforge_qem(parts=1), quality=quality)
+    table.add("meshforge qem, passes", meshforge_qem(engine="passes"), quality=quality)
     table.add("meshforge qem (area-weighted)", meshforge_qem(area_weighted=True), quality=quality)
 
     def fast_simplification_run():
@@ -105,12 +107,16 @@ def add_cases(table: Table, mesh: mf.Mesh, target: int, *, samples: int | None =
 
 
 def main(argv) -> None:
+    # --quick: skull only; run_all's quick mode (MESHFORGE_BENCH_QUICK=1) keeps the meshes the
+    # issue names (igea and the 1M-face igea) and leaves out the slow peers and the messy meshes.
     quick = "--quick" in argv
-    names = ["skull.obj"] if quick else ["igea.ply", "skull.obj"]
+    harness_quick = os.environ.get("MESHFORGE_BENCH_QUICK") == "1"
+    names = ["skull.obj"] if quick else ["igea.ply"] if harness_quick else ["igea.ply", "skull.obj"]
     big = "--no-big" not in argv and not quick
     # Warm the kernels (first compilation, or loading them from the cache) outside the timings.
     decimate(mf.shapes.icosphere(3), ratio=0.5)
     decimate(mf.shapes.icosphere(3), ratio=0.5, area_weighted=True)
+    decimate(mf.shapes.icosphere(3), ratio=0.5, engine="passes")
     for name in names:
         mesh = shared_triangles(name)
         if mesh is None:
@@ -118,7 +124,7 @@ def main(argv) -> None:
         for ratio in (0.1, 0.01):
             target = round(ratio * mesh.n_faces)
             table = Table(f"decimate to {ratio:.0%} - {name} ({mesh.n_faces} -> {target} faces)", warmup=1, repeat=3)
-            add_cases(table, mesh, target)
+            add_cases(table, mesh, target, slow_peers=not harness_quick)
             table.print()
     if big and shared_mesh("igea.ply") is not None:
         # igea Loop-subdivided once (~1.07M faces); one timed run each, 2M samples per direction.
@@ -132,7 +138,8 @@ def main(argv) -> None:
                           repeat=3)
             add_cases(table, mesh, target, samples=2_000_000, slow_peers=False)
             table.print()
-    messy(quick)
+    if not harness_quick:
+        messy(quick)
 
 
 def messy(quick: bool) -> None:

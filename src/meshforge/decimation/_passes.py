@@ -73,7 +73,7 @@ from ._engine import (
     STOP_TARGET,
     joins_seam_vertices,
 )
-from ._heap import as_int64, item_of
+from ._heap import as_int64
 
 if TYPE_CHECKING:
     from ..editing import EditableMesh, EditState
@@ -85,26 +85,6 @@ _BUCKETS = 1 << 16
 # Statistics of the passes (after the engine's N_STATS entries).
 S_PASSES = 8
 N_PASS_STATS = 9
-
-
-@_single
-def _key(c: float, e: int, f32: NDArray[np.float32], u32: NDArray[np.uint32]) -> np.uint64:
-    f32[0] = c
-    return (np.uint64(u32[0]) << np.uint64(32)) | np.uint64(e)
-
-
-@_single
-def _mark_ring(he_to: NDArray[np.int32], he_next: NDArray[np.int32], vertex_he: NDArray[np.int32],
-               mark: NDArray[np.int32], v: int, m: int) -> None:
-    """Mark v and its neighbours with m."""
-    mark[v] = m
-    g0 = vertex_he[v]
-    g = g0
-    while True:
-        mark[he_to[g]] = m
-        g = he_next[g ^ 1]
-        if g == g0:
-            return
 
 
 @_entry
@@ -147,7 +127,7 @@ def run_passes(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
     dirty_list = np.empty(n_e, np.int32)
     n_dirty = 0
     mark = np.zeros(n_v, np.int32)
-    keys = np.empty(n_e, np.uint64)
+    ordered = np.empty(n_e, np.int32)
     chosen = np.empty(n_e, np.int32)
     hist = np.zeros(_BUCKETS, np.int64)
     p = np.zeros(3)
@@ -194,23 +174,28 @@ def run_passes(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
             top = b
             if total >= want:
                 break
-        bound_key = np.uint64(top + 1) << np.uint64(48)  # above every key of a cost in buckets 0..top
-        # 2. the candidates
-        n_cand = 0
+        # 2. the candidates (the edges of buckets 0..top), ordered by bucket with a counting
+        #    sort: by cost to 1/128 (the top 16 bits), in memory order within a bucket
+        start = 0
+        for k in range(top + 1):
+            count = hist[k]
+            hist[k] = start
+            start += count
+        n_cand = start
         for i in range(n_live):
             e = live[i]
             c = cur[e]
             if c < np.inf and c <= max_cost:
-                k = _key(c, e, f32, u32)
-                if k < bound_key:
-                    keys[n_cand] = k
-                    n_cand += 1
+                f32[0] = c
+                k = u32[0] >> 16
+                if k <= top:
+                    ordered[hist[k]] = e
+                    hist[k] += 1
         # 3. cheapest first, each candidate without an end taken by one before it
-        ordered = np.sort(keys[:n_cand])
         pass_mark += 1
         n_chosen = 0
         for i in range(n_cand):
-            e = item_of(ordered[i])
+            e = ordered[i]
             a = he_to[2 * e + 1]
             b = he_to[2 * e]
             if mark[a] == pass_mark or mark[b] == pass_mark:
