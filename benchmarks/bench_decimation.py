@@ -6,6 +6,10 @@ input and the result (``meshforge.geometry.distance.surface_distance``, 10 sampl
 each mesh plus its vertices), relative to the input's bounding-box diagonal; faces left;
 manifoldness of the output (``meshforge.analyze``).  Times include each library's own
 conversions from numpy arrays (meshforge: half-edge build, decimation and compaction).
+"meshforge qem, passes" is ``engine="passes"`` (endpoint-disjoint collapses in passes, one
+piece).  Every table is a ``harness.Table``, so ``run_all.py --only bench_decimation`` renders
+one row per mesh and ratio into RESULTS.md; its quick mode (MESHFORGE_BENCH_QUICK=1) runs igea
+and the 1M-face igea without Open3D and the messy meshes.
 
     python benchmarks/bench_decimation.py [--quick]
 """

@@ -1,35 +1,33 @@
-"""Decimation in passes of independent collapses (QEM): the ``engine="passes"`` of :func:`decimate`.
+"""Decimation in passes of endpoint-disjoint collapses (QEM): ``engine="passes"`` of :func:`decimate`.
 
-Each pass collapses a set of edges none of which can see another's change, all of them
-within one error bound, read in memory order instead of one heap pop at a time:
+Each pass collapses a set of edges that share no end, all of them under one cost bound, and
+applies them in memory order instead of one heap pop at a time:
 
-1. **Re-cost** the edges a collapse of the previous pass touched (the edges around its kept
-   vertex: their quadric or an end moved); every other edge keeps its cost.
-2. **Bound.** The costs' float32 bits, top 16 (sign 0, exponent, 7 mantissa bits), in a
-   histogram; the bound is the top of the first bucket at which at least ``want`` live edges
-   are cheaper, ``want`` the collapses still needed (faces above the target / 2).  The
-   candidates are the edges at or below the bound (and ``max_error``).
-3. **Independent set by local minima.** A candidate's key is (float32 cost, edge id), one
-   uint64 as in the heap; ``vkey[v]`` is the smallest key of a candidate at v.  Edge (a, b)
-   is chosen when its key is the smallest at every vertex of the closed 1-rings of a and b.
-   Two chosen edges then never have an end in each other's closed 1-rings (each would be
-   smaller than the other), so no chosen collapse changes another's faces, quadrics, link or
-   fold test: the collapses of a pass commute, and are applied in edge order (memory order:
-   the half-edges, positions and quadrics they touch are mostly in cache).  The cheapest
-   candidate is always chosen; every choice is the cheapest of its neighbourhood, the rule of
-   the greedy order within a 2-ring.
-4. **Apply** each chosen collapse after the greedy engine's guards (the editing core's
-   ``is_collapse_ok``: link condition, boundary rules, locks; the part-seam rule; the fold
-   test ``collapse_flips_triangle_normals``); a refused edge leaves the candidates until a
-   collapse next to it re-costs it, as in the greedy engine.  The pass that would overshoot
-   the target applies its chosen collapses cheapest first and stops at the target.
+1. **Re-cost** the edges around the vertices the previous pass kept (their quadric or an end
+   moved); every other edge keeps its cost (refused edges stay out until re-costed, as in the
+   greedy engine).
+2. **Bound.** A histogram of the top 16 bits of the edges' float32 costs (sign 0, the exponent
+   and 7 mantissa bits: buckets 1/128 of a cost wide); the bound is the top of the first bucket
+   at which at least ``want`` edges are at or under it, ``want`` the collapses still needed
+   ((faces − target) / 2).  The candidates are the edges of buckets 0..top (and under
+   ``max_error``), put in bucket order by a counting sort over the same histogram (memory
+   order within a bucket).
+3. **Matching.** In that order, a candidate is taken when neither of its ends was taken in
+   the pass.  A QEM cost depends only on the quadrics and positions of the edge's two ends,
+   and no other collapse of the pass touches those, so every collapse applied in the pass costs
+   exactly what it was sorted by; what another collapse can change — the link condition, the
+   fold test of the faces around it — is checked when it is applied.
+4. **Apply** in edge order (memory order: the half-edges, positions and quadrics a collapse
+   touches are mostly in cache), each after the greedy engine's guards (the editing core's
+   ``is_collapse_ok``: link condition, boundary rules, locks; the part-seam rule for the cut
+   copies of non-manifold input; the fold test ``collapse_flips_triangle_normals``), carrying
+   the vertex data as the greedy engine does.  The pass whose matching reaches the target
+   applies its collapses cheapest first and stops at the target.
 
-This is the structure of Kapoor's meshoptimizer simplifier (passes over flat arrays, costs
-sorted by their top bits, an error limit per pass) and of the parallel independent-set
-decimators (D. Luebke, "A developer's survey of polygonal simplification algorithms", 2001;
-local minima as in M. Luby, "A simple parallel algorithm for the maximal independent set
-problem", 1986), with Garland & Heckbert's quadrics, optimal placement, the link condition and
-the fold test of the greedy engine.
+This is the structure of A. Kapoulkine's meshoptimizer simplifier (passes over flat arrays,
+costs sorted by their top bits, an error limit per pass, each vertex in one collapse per pass)
+with Garland & Heckbert's quadrics and optimal placement, the link condition and the fold test
+of the greedy engine, so the output stays manifold.
 """
 
 from __future__ import annotations
@@ -213,6 +211,8 @@ def run_passes(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
             if counts[LIVE_FACES] <= target or counts[LIVE_VERTICES] <= target_vertices:
                 break
             e = chosen[i]
+            if edge_deleted[e]:  # cannot happen (no chosen edge has an end another one removes); be safe
+                continue
             c = cur[e]
             h = as_int64(best_h[e])
             cur[e] = np.inf  # out of the candidates until a collapse next to it re-costs it
