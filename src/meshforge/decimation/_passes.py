@@ -126,6 +126,7 @@ def run_passes(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
     n_dirty = 0
     mark = np.zeros(n_v, np.int32)
     ordered = np.empty(n_e, np.int32)
+    taken = np.zeros(n_e, np.bool_)
     chosen = np.empty(n_e, np.int32)
     hist = np.zeros(_BUCKETS, np.int64)
     p = np.zeros(3)
@@ -200,12 +201,22 @@ def run_passes(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
                 continue
             mark[a] = pass_mark
             mark[b] = pass_mark
+            taken[e] = True
             chosen[n_chosen] = e
             n_chosen += 1
         stats[S_PASSES] += 1
         stats[S_POPPED] += n_chosen
-        if 2 * n_chosen < counts[LIVE_FACES] - target:  # not the last pass: in memory order
-            chosen[:n_chosen] = np.sort(chosen[:n_chosen])
+        if 2 * n_chosen < counts[LIVE_FACES] - target:  # not the last pass: in memory order (live is)
+            n_chosen = 0
+            for i in range(n_live):
+                e = live[i]
+                if taken[e]:
+                    taken[e] = False
+                    chosen[n_chosen] = e
+                    n_chosen += 1
+        else:
+            for i in range(n_chosen):
+                taken[chosen[i]] = False
         # 4. apply, with the greedy engine's guards on the mesh as it is now
         for i in range(n_chosen):
             if counts[LIVE_FACES] <= target or counts[LIVE_VERTICES] <= target_vertices:
