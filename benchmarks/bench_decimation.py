@@ -6,12 +6,17 @@ input and the result (``meshforge.geometry.distance.surface_distance``, 10 sampl
 each mesh plus its vertices), relative to the input's bounding-box diagonal; faces left;
 manifoldness of the output (``meshforge.analyze``).  Times include each library's own
 conversions from numpy arrays (meshforge: half-edge build, decimation and compaction).
+"meshforge qem, passes" is ``engine="passes"`` (endpoint-disjoint collapses in passes, one
+piece).  Every table is a ``harness.Table``, so ``run_all.py --only bench_decimation`` renders
+one row per mesh and ratio into RESULTS.md; its quick mode (MESHFORGE_BENCH_QUICK=1) runs igea
+and the 1M-face igea without Open3D and the messy meshes.
 
     python benchmarks/bench_decimation.py [--quick]
 """
 
 from __future__ import annotations
 
+import os
 import sys
 
 import numpy as np
@@ -51,6 +56,7 @@ def add_cases(table: Table, mesh: mf.Mesh, target: int, *, samples: int | None =
     if len(f) >= PARTS_MIN_FACES:  # the default above decimates in parts: compare one piece and one thread
         table.add("meshforge qem, parts, 1 thread", meshforge_qem(threads=1), quality=quality)
         table.add("meshforge qem, one piece", meshforge_qem(parts=1), quality=quality)
+    table.add("meshforge qem, passes", meshforge_qem(engine="passes"), quality=quality)
     table.add("meshforge qem (area-weighted)", meshforge_qem(area_weighted=True), quality=quality)
 
     def fast_simplification_run():
@@ -105,12 +111,16 @@ def add_cases(table: Table, mesh: mf.Mesh, target: int, *, samples: int | None =
 
 
 def main(argv) -> None:
+    # --quick: skull only; run_all's quick mode (MESHFORGE_BENCH_QUICK=1) keeps the meshes the
+    # issue names (igea and the 1M-face igea) and leaves out the slow peers and the messy meshes.
     quick = "--quick" in argv
-    names = ["skull.obj"] if quick else ["igea.ply", "skull.obj"]
+    harness_quick = os.environ.get("MESHFORGE_BENCH_QUICK") == "1"
+    names = ["skull.obj"] if quick else ["igea.ply"] if harness_quick else ["igea.ply", "skull.obj"]
     big = "--no-big" not in argv and not quick
     # Warm the kernels (first compilation, or loading them from the cache) outside the timings.
     decimate(mf.shapes.icosphere(3), ratio=0.5)
     decimate(mf.shapes.icosphere(3), ratio=0.5, area_weighted=True)
+    decimate(mf.shapes.icosphere(3), ratio=0.5, engine="passes")
     for name in names:
         mesh = shared_triangles(name)
         if mesh is None:
@@ -118,7 +128,7 @@ def main(argv) -> None:
         for ratio in (0.1, 0.01):
             target = round(ratio * mesh.n_faces)
             table = Table(f"decimate to {ratio:.0%} - {name} ({mesh.n_faces} -> {target} faces)", warmup=1, repeat=3)
-            add_cases(table, mesh, target)
+            add_cases(table, mesh, target, slow_peers=not harness_quick)
             table.print()
     if big and shared_mesh("igea.ply") is not None:
         # igea Loop-subdivided once (~1.07M faces); one timed run each, 2M samples per direction.
@@ -132,7 +142,8 @@ def main(argv) -> None:
                           repeat=3)
             add_cases(table, mesh, target, samples=2_000_000, slow_peers=False)
             table.print()
-    messy(quick)
+    if not harness_quick:
+        messy(quick)
 
 
 def messy(quick: bool) -> None:

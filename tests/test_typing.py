@@ -17,10 +17,7 @@ PACKAGE = ROOT / "src" / "meshforge"
 
 #: Parts of the package whose annotations are not finished yet: their errors are left out of the assertion.
 #: Remove an entry once ``mypy src/meshforge/<entry>`` (from the repository root) reports none for it.
-PENDING = (
-    "cli/",
-    "decimation/",
-)
+PENDING: tuple[str, ...] = ()
 
 
 _ERROR = re.compile(r"^(?P<path>[^:\n]+):\d+(?::\d+)?: error: .*$", re.M)

@@ -74,7 +74,7 @@ from ._costs import (
     merges_seam,
     vertex_quadrics,
 )
-from ._heap import LOW, entry_of, heap_pop, heap_remove, heap_set, item_of
+from ._heap import LOW, as_int64, entry_of, heap_pop, heap_remove, heap_set, item_of
 
 if TYPE_CHECKING:
     from ..editing import EditableMesh, EditState
@@ -180,7 +180,7 @@ def _set_up(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[np.
     # Every edge is costed by the loop's own _recost (inserted one by one: a sift-up of random keys
     # moves about one level, as fast as Floyd's build here), so the cost functions are inlined
     # into one kernel only and compile once for both entries.
-    size = np.int64(0)
+    size = 0
     carried = len(recost) > 0
     for e in range(n_e):
         if state.edge_deleted[e]:
@@ -229,7 +229,7 @@ def scratch_size(code: int, quadric_width: int) -> int:
 
 # ---------------------------------------------------------------------- the loop
 @_single
-def _joins_seam_vertices(he_to: NDArray[np.int32], he_next: NDArray[np.int32], vertex_he: NDArray[np.int32],
+def joins_seam_vertices(he_to: NDArray[np.int32], he_next: NDArray[np.int32], vertex_he: NDArray[np.int32],
                          seam: NDArray[np.bool_], stamp: NDArray[np.int64], mark: int, v0: int, v1: int) -> bool:
     """Collapsing v0 into the seam vertex v1 makes a new edge from v1 to another seam vertex
     (``stamp[w] == mark`` on the neighbours w of v1, as ``is_collapse_ok`` leaves them)."""
@@ -332,7 +332,7 @@ def run_engine(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
             break
         size = heap_pop(heap, pos, size)
         cur[e] = np.inf  # no entry until a collapse next to it re-costs it
-        h = np.int64(best_h[e])  # (the guards and operators compile for int64 half-edges only)
+        h = as_int64(best_h[e])  # (the guards and operators compile for int64 half-edges only)
         if not is_collapse_ok(state, h):
             stats[S_REFUSED_TOPOLOGY] += 1
             continue
@@ -340,7 +340,7 @@ def run_engine(state: EditState, fparams: NDArray[np.float64], iparams: NDArray[
         v1 = he_to[h]
         fh = he_face[h]
         fo = he_face[h ^ 1]
-        if len(seam) > 0 and seam[v1] and _joins_seam_vertices(he_to, he_next, vertex_he, seam, state.stamp,
+        if len(seam) > 0 and seam[v1] and joins_seam_vertices(he_to, he_next, vertex_he, seam, state.stamp,
                                                                counts[STAMP], v0, v1):
             stats[S_REFUSED_TOPOLOGY] += 1
             continue
