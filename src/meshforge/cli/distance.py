@@ -30,19 +30,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def report(path_a: str, path_b: str, *, samples: int | None = None, symmetric: bool = True,
-           include_vertices: bool = True, seed: int = 0, advance: Advance | None = None) -> dict[str, Any]:
+           include_vertices: bool = True, seed: int = 0, advance: Advance) -> dict[str, Any]:
     """The distance report as a plain dict (what ``--json`` prints); ``advance`` ticks 3 times."""
     from ..geometry.distance import surface_distance
     from ..io import load
 
-    tick = advance or (lambda name=None: None)
     a = load(path_a).triangulate()
-    tick(f"read {a.n_faces} faces")
+    advance(f"read {a.n_faces} faces")
     b = load(path_b).triangulate()
-    tick(f"read {b.n_faces} faces")
+    advance(f"read {b.n_faces} faces")
     result = surface_distance(a, b, samples=samples, symmetric=symmetric, include_vertices=include_vertices,
                               seed=seed)
-    tick("done")
+    advance("done")
     return {"a": str(path_a), "b": str(path_b), **result.to_dict()}
 
 
